@@ -1,0 +1,1 @@
+"""lyodrum command line: argument parsing and printing only."""

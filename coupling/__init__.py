@@ -1,0 +1,1 @@
+"""lyodrum: scenes, statistics, validation, outputs; one entry point per command."""

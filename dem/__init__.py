@@ -1,0 +1,1 @@
+"""lyodrum: full DEM of the tumbling bed (mechanics, contact conduction, drying)."""

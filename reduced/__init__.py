@@ -1,0 +1,1 @@
+"""lyodrum: the reduced stochastic bead-state model and the shared bead law."""
