@@ -1,0 +1,47 @@
+"""The two kinds of failure the command line distinguishes (INTERFACE.md "Exit status").
+
+`InputError` is bad input — a scene file, a command-line option, a missing or incompatible
+file: the CLI prints its one-line message and exits 2. `InternalError` is a failure of the
+program itself (exit 1, with a report file).
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+
+
+def _one_line(text: str) -> str:
+    """Collapse whitespace runs (newlines included) so a message never spans lines."""
+    return " ".join(str(text).split())
+
+
+class InputError(Exception):
+    """Bad input, reported as one line ``FILE: KEY[, KEY...]: REASON``.
+
+    Parameters
+    ----------
+    file
+        The file (scene path) or the command-line option (``"--set"``, ``"--duration"``) the
+        problem is in.
+    keys
+        The scene key, or every key involved when several clash; ``""`` or ``()`` when the
+        problem is the file itself.
+    reason
+        What is wrong, e.g. ``expected a length, got "120 kg"``.
+    """
+
+    def __init__(self, file: str | PathLike | None, keys: str | Sequence[str] = (), reason: str = ""):
+        self.file = "" if file is None else str(file)
+        if isinstance(keys, str):
+            keys = (keys,) if keys else ()
+        self.keys: tuple[str, ...] = tuple(str(k) for k in keys)
+        self.reason = str(reason)
+        super().__init__(self.file, self.keys, self.reason)
+
+    def __str__(self) -> str:
+        parts = [p for p in (self.file, ", ".join(self.keys), self.reason) if p]
+        return _one_line(": ".join(parts))
+
+
+class InternalError(Exception):
+    """A failure of lyodrum itself (a broken invariant), not of the user's input."""
