@@ -1,0 +1,246 @@
+"""DEM contact samples -> `ContactStatistics` (MODEL.md §2 and §6: geometry, not conductance).
+
+Definitions (the same as the LIGGGHTS anchor's `analyze_stats.py`, so both codes compare like
+for like):
+
+- A bead touches a wall in a sample when its overlap is > 0, i.e. its elastic Hertz force
+  `F_n > 0`. Its contact radius is `a = (3 F_n R* / (4 E*))^(1/3)` with the **real** moduli
+  (`1/E* = (1-nu_b^2)/E_b + (1-nu_w^2)/E_w`), whatever stiffness the mechanics used;
+  cylinder `R* = sqrt(R R')`, `R' = (1/R - 1/R_drum)^-1`; end caps `R* = R`; bead-bead
+  `R* = R/2`, `1/E* = 2 (1-nu_b^2)/E_b`.
+- **Bridging rule.** The raw flag flickers (a bead lying on the wall loses and regains contact
+  from one sample to the next). Gaps of at most `bridging_s` (a whole number of samples) between
+  two contacts of the same bead are closed; the anchor's last row (<= 0.1 s) is the default.
+  An episode's radius is the time mean of the *raw* `a` over the bridged episode, bridged
+  samples counting as `a = 0`, so that `sum(episode_s * episode_a_m)` is the raw `integral a dt`:
+  bridging keeps `phi_w <a>`. `contact_fraction` and `mean_a_m` are measured on the raw signal.
+- **Censoring.** Only complete episodes (started and ended inside the window) enter
+  `episode_s`; gaps are those between two episodes of the same bead (always complete). Long
+  episodes and gaps are therefore under-represented when the window is short; the counts of
+  censored episodes are in the provenance.
+- Bead-bead contact lifetimes: runs of one pair's presence, with the same bridging rule.
+- Sampling errors: batch means over `n_batches` contiguous sub-windows, SE = std / sqrt(B).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dem.observers import ContactSamples
+from reduced.statistics_record import ContactStatistics, EpisodeStatistics, PairStatistics
+
+#: Default gap bridging [s]: the anchor table's last row.
+DEFAULT_BRIDGING_S = 0.1
+#: Batches of the batch-means sampling errors.
+DEFAULT_BATCHES = 8
+#: At most this many bead-bead radius samples are stored (evenly thinned).
+MAX_PAIR_RADIUS_SAMPLES = 20000
+
+
+# ------------------------------------------------------------------ Hertz geometry (§2)
+def effective_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
+    """`E* = 1 / ((1-nu1^2)/E1 + (1-nu2^2)/E2)` [Pa] (MODEL.md §2)."""
+    return 1.0 / ((1.0 - nu1**2) / E1 + (1.0 - nu2**2) / E2)
+
+
+def cylinder_effective_radius(R: float, R_drum: float) -> float:
+    """`R* = sqrt(R R')`, `R' = (1/R - 1/R_drum)^-1`: a sphere inside a concave cylinder [m]."""
+    R_around = 1.0 / (1.0 / R - 1.0 / R_drum)
+    return math.sqrt(R * R_around)
+
+
+def hertz_radius(F_n, R_eff: float, E_eff: float):
+    """Hertz contact radius `a = (3 F_n R* / (4 E*))^(1/3)` [m]; `F_n` clipped at zero."""
+    return np.cbrt(3.0 * np.maximum(F_n, 0.0) * R_eff / (4.0 * E_eff))
+
+
+# ------------------------------------------------------------------ runs and episodes
+def runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (exclusive) indices of the runs of True in a 1-D boolean series."""
+    d = np.diff(np.concatenate(([0], flag.astype(np.int8), [0])))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+
+
+def bridge(flag: np.ndarray, nmax: int) -> np.ndarray:
+    """Close the gaps of at most `nmax` samples between two runs of True (1-D)."""
+    out = flag.copy()
+    if nmax <= 0:
+        return out
+    starts, ends = runs(flag)
+    for e, s in zip(ends[:-1], starts[1:]):
+        if s - e <= nmax:
+            out[e:s] = True
+    return out
+
+
+def extract_episodes(a: np.ndarray, dt: float, nbridge: int) -> dict:
+    """Episodes and gaps of every bead from its sampled contact radius.
+
+    Parameters
+    ----------
+    a : (n_frames, n_beads) raw contact radius [m], 0 off contact
+    dt : sampling interval [s]
+    nbridge : gaps of at most this many samples are bridged
+
+    Returns
+    -------
+    dict with ``episode_s``, ``episode_a_m`` (time mean of the raw `a` over each complete bridged
+    episode), ``gap_s``, ``episode_start`` (frame of each episode's start), ``gap_start``,
+    ``censored`` (episodes cut by the window).
+    """
+    T = a.shape[0]
+    dur, mean_a, start, gap, gap_start = [], [], [], [], []
+    censored = 0
+    csum = np.vstack([np.zeros((1, a.shape[1])), np.cumsum(a, axis=0)])
+    for i in range(a.shape[1]):
+        f = bridge(a[:, i] > 0.0, nbridge)
+        s, e = runs(f)
+        for s0, e0 in zip(s, e):
+            if s0 > 0 and e0 < T:
+                dur.append((e0 - s0) * dt)
+                mean_a.append((csum[e0, i] - csum[s0, i]) / (e0 - s0))
+                start.append(s0)
+            else:
+                censored += 1
+        for e0, s1 in zip(e[:-1], s[1:]):
+            gap.append((s1 - e0) * dt)
+            gap_start.append(e0)
+    return {
+        "episode_s": np.asarray(dur, float), "episode_a_m": np.asarray(mean_a, float),
+        "episode_start": np.asarray(start, np.int64), "gap_s": np.asarray(gap, float),
+        "gap_start": np.asarray(gap_start, np.int64), "censored": censored,
+    }
+
+
+def pair_lifetimes(frame, i, j, n_beads: int, n_frames: int, dt: float, nbridge: int):
+    """Lifetimes [s] of complete bead-bead contacts and the frame each one started.
+
+    A pair's contact is a run of frames where it is sampled in contact, gaps of at most
+    `nbridge` frames bridged; runs touching the window's first or last frame are censored.
+    """
+    key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
+    order = np.lexsort((frame, key))
+    k, f = key[order], np.asarray(frame, np.int64)[order]
+    if k.size == 0:
+        return np.zeros(0), np.zeros(0, np.int64), 0
+    new = np.ones(k.size, bool)
+    new[1:] = (k[1:] != k[:-1]) | (f[1:] - f[:-1] > nbridge + 1)
+    first = np.flatnonzero(new)
+    last = np.concatenate((first[1:] - 1, [k.size - 1]))
+    f0, f1 = f[first], f[last]
+    complete = (f0 > 0) & (f1 < n_frames - 1)
+    return (f1 - f0 + 1)[complete] * dt, f0[complete], int((~complete).sum())
+
+
+# ------------------------------------------------------------------ summaries
+def force_percentiles(F: np.ndarray) -> dict[str, float]:
+    """p10, p50, p90 and mean of per-contact normal forces [N] (NaN when none)."""
+    if F.size == 0:
+        return {"p10": math.nan, "p50": math.nan, "p90": math.nan, "mean": math.nan}
+    p10, p50, p90 = np.percentile(F, [10, 50, 90])
+    return {"p10": float(p10), "p50": float(p50), "p90": float(p90), "mean": float(F.mean())}
+
+
+def batch_se(values: np.ndarray) -> float:
+    """Standard error of the mean of batch means: std(ddof=1)/sqrt(B), NaN with < 2 finite."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    return float(v.std(ddof=1) / math.sqrt(v.size)) if v.size >= 2 else math.nan
+
+
+def _batches(n_frames: int, n_batches: int) -> np.ndarray:
+    return np.linspace(0, n_frames, n_batches + 1).round().astype(int)
+
+
+def _mean_or_nan(x) -> float:
+    x = np.asarray(x, float)
+    return float(x.mean()) if x.size else math.nan
+
+
+def _wall_statistics(a, F, dt, nbridge, edges, errors, name):
+    """EpisodeStatistics of one wall kind plus its batch-means errors into `errors`."""
+    touch = a > 0.0
+    ep = extract_episodes(a, dt, nbridge)
+    frac = float(touch.mean())
+    mean_a = float(a[touch].mean()) if touch.any() else math.nan
+    per = {"contact_fraction": [], "mean_a_m": [], "force_mean_N": [], "episode_mean_s": [],
+           "gap_mean_s": []}
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        t = touch[lo:hi]
+        per["contact_fraction"].append(t.mean())
+        per["mean_a_m"].append(a[lo:hi][t].mean() if t.any() else math.nan)
+        per["force_mean_N"].append(F[lo:hi][t].mean() if t.any() else math.nan)
+        m = (ep["episode_start"] >= lo) & (ep["episode_start"] < hi)
+        per["episode_mean_s"].append(_mean_or_nan(ep["episode_s"][m]))
+        g = (ep["gap_start"] >= lo) & (ep["gap_start"] < hi)
+        per["gap_mean_s"].append(_mean_or_nan(ep["gap_s"][g]))
+    for k, v in per.items():
+        errors[f"{name}.{k}"] = batch_se(v)
+    stats = EpisodeStatistics(
+        episode_s=ep["episode_s"], episode_a_m=ep["episode_a_m"], gap_s=ep["gap_s"],
+        contact_fraction=frac, mean_a_m=mean_a, force_percentiles_N=force_percentiles(F[touch]))
+    return stats, ep["censored"]
+
+
+def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_bead: float,
+                       nu_bead: float, E_wall: float, nu_wall: float, caps: bool,
+                       bridging_s: float = DEFAULT_BRIDGING_S, warmup_s: float = 0.0,
+                       n_batches: int = DEFAULT_BATCHES, mechanics: dict | None = None,
+                       provenance: dict | None = None) -> ContactStatistics:
+    """Reduce contact samples to the record the reduced model reads (MODEL.md §6).
+
+    Parameters
+    ----------
+    samples : the sampled contacts of the statistics window
+    R, R_drum : bead and drum radius [m]
+    E_bead, nu_bead, E_wall, nu_wall : the **real** moduli [Pa] and Poisson ratios
+    caps : also reduce the end-cap episodes (needed when the caps are heated)
+    bridging_s : gaps up to this long are bridged (rounded to whole samples)
+    """
+    dt = samples.dt
+    nbridge = int(round(bridging_s / dt))
+    edges = _batches(samples.n_frames, n_batches)
+    errors: dict[str, float] = {}
+    E_w = effective_modulus(E_bead, nu_bead, E_wall, nu_wall)
+    a_wall = hertz_radius(samples.wall_F, cylinder_effective_radius(R, R_drum), E_w)
+    wall, cens_wall = _wall_statistics(a_wall, samples.wall_F, dt, nbridge, edges, errors, "wall")
+    cap_stats, cens_caps = None, 0
+    if caps:
+        a_cap = hertz_radius(samples.cap_F, R, E_w)
+        cap_stats, cens_caps = _wall_statistics(a_cap, samples.cap_F, dt, nbridge, edges, errors,
+                                                "caps")
+    # bead-bead
+    E_p = effective_modulus(E_bead, nu_bead, E_bead, nu_bead)
+    a_pair = hertz_radius(samples.pair_F, 0.5 * R, E_p)
+    n_per_frame = np.bincount(samples.pair_frame, minlength=samples.n_frames)
+    coordination = 2.0 * n_per_frame / samples.n_beads
+    life, life_start, cens_pairs = pair_lifetimes(samples.pair_frame, samples.pair_i,
+                                                  samples.pair_j, samples.n_beads,
+                                                  samples.n_frames, dt, nbridge)
+    per = {"coordination_number": [], "mean_a_m": [], "force_mean_N": [], "lifetime_mean_s": []}
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        m = (samples.pair_frame >= lo) & (samples.pair_frame < hi)
+        per["coordination_number"].append(coordination[lo:hi].mean())
+        per["mean_a_m"].append(_mean_or_nan(a_pair[m]))
+        per["force_mean_N"].append(_mean_or_nan(samples.pair_F[m]))
+        per["lifetime_mean_s"].append(_mean_or_nan(life[(life_start >= lo) & (life_start < hi)]))
+    for k, v in per.items():
+        errors[f"pairs.{k}"] = batch_se(v)
+    thin = max(1, int(math.ceil(a_pair.size / MAX_PAIR_RADIUS_SAMPLES)))
+    pairs = PairStatistics(
+        coordination_number=float(coordination.mean()), mean_a_m=_mean_or_nan(a_pair),
+        a_m=a_pair[::thin].copy(), lifetime_s=life, force_percentiles_N=force_percentiles(
+            samples.pair_F))
+    prov = dict(provenance or {})
+    prov.setdefault("method", "")
+    prov["censored"] = {"wall_episodes": cens_wall, "cap_episodes": cens_caps,
+                        "pair_contacts": cens_pairs}
+    prov["bridging_rule"] = (f"gaps of <= {nbridge} samples ({nbridge * dt:.3g} s) bridged; "
+                             "episode radius = raw time-mean over the bridged episode "
+                             "(bridged samples count as a = 0); phi and mean_a on the raw signal")
+    prov["batches"] = n_batches
+    return ContactStatistics(
+        wall=wall, caps=cap_stats, pairs=pairs, bridging_s=nbridge * dt,
+        sampling_interval_s=dt, window_s=samples.window_s, warmup_s=warmup_s,
+        mechanics=dict(mechanics or {}), provenance=prov, sampling_errors=errors)

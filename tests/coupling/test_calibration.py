@@ -1,0 +1,122 @@
+"""Episode extraction, bridging, censoring and the Hertz geometry of coupling/calibration.py."""
+import math
+
+import numpy as np
+import pytest
+
+from coupling.calibration import (bridge, contact_statistics, cylinder_effective_radius,
+                                  effective_modulus, extract_episodes, hertz_radius,
+                                  pair_lifetimes)
+from dem.observers import ContactSamples
+
+
+def series(*chunks):
+    """Build a 0/1 series from (value, length) chunks."""
+    return np.concatenate([np.full(n, v, float) for v, n in chunks])
+
+
+def test_bridge_closes_only_short_inner_gaps():
+    f = series((0, 2), (1, 3), (0, 2), (1, 1), (0, 3), (1, 2), (0, 2)).astype(bool)
+    np.testing.assert_array_equal(bridge(f, 2), series((0, 2), (1, 6), (0, 3), (1, 2), (0, 2)) > 0)
+    np.testing.assert_array_equal(bridge(f, 3), series((0, 2), (1, 11), (0, 2)) > 0)
+    np.testing.assert_array_equal(bridge(f, 0), f)
+
+
+def test_episodes_known_answer_with_censoring():
+    dt = 0.02
+    # bead 0: censored run at the start, complete runs of 3 and 1 samples, censored at the end
+    b0 = series((1, 2), (0, 4), (1, 3), (0, 2), (1, 1), (0, 5), (1, 3))
+    b1 = series((0, 20))  # never touches
+    a = np.stack([b0 * 1e-5, b1], axis=1)
+    ep = extract_episodes(a, dt, nbridge=0)
+    np.testing.assert_allclose(ep["episode_s"], [3 * dt, 1 * dt])
+    np.testing.assert_allclose(ep["gap_s"], [4 * dt, 2 * dt, 5 * dt])
+    assert ep["censored"] == 2
+    np.testing.assert_array_equal(ep["episode_start"], [6, 11])
+
+
+def test_bridged_episode_radius_keeps_phi_times_mean_radius():
+    dt = 0.02
+    rng = np.random.default_rng(0)
+    T, N = 400, 30
+    raw = (rng.random((T, N)) < 0.4) * rng.uniform(1e-5, 3e-5, (T, N))
+    raw[0] = raw[-1] = 0.0  # no censoring: every run is complete
+    touch = raw > 0
+    raw_integral = raw.sum() * dt  # integral of a dt on the raw signal
+    for nb in (0, 1, 5):
+        ep = extract_episodes(raw, dt, nb)
+        assert np.sum(ep["episode_s"] * ep["episode_a_m"]) == pytest.approx(raw_integral, rel=1e-12)
+        if nb:  # bridging lengthens episodes and lowers their mean radius
+            assert ep["episode_s"].sum() > touch.sum() * dt
+    # a single bridged episode: a = 1,0,2 over 3 samples -> mean 1
+    a = series((0, 1), (1, 1), (0, 1), (2, 1), (0, 1))[:, None]
+    ep = extract_episodes(a, 1.0, 1)
+    np.testing.assert_allclose(ep["episode_s"], [3.0])
+    np.testing.assert_allclose(ep["episode_a_m"], [1.0])
+
+
+def test_contact_statistics_raw_fraction_and_radius_from_forces():
+    """phi_w and <a> of the record are those of the raw signal, a from F with the real moduli."""
+    dt, T, N = 0.02, 200, 10
+    R, R_drum = 2.5e-3, 60e-3
+    F = np.zeros((T, N))
+    F[10:20, 0] = 2e-3  # one complete episode of bead 0, constant force
+    F[30:31, 0] = 2e-3  # and a one-sample episode after a 10-sample gap
+    F[50:60:2, 1] = 1e-3  # flickering bead 1: on every other sample
+    s = ContactSamples(dt=dt, t0=0.0, wall_F=F, cap_F=np.zeros_like(F),
+                       pair_frame=np.zeros(0, np.int64), pair_i=np.zeros(0, np.int64),
+                       pair_j=np.zeros(0, np.int64), pair_F=np.zeros(0))
+    E, nu, Ew, nuw = 25e9, 0.4, 200e9, 0.3
+    st = contact_statistics(s, R=R, R_drum=R_drum, E_bead=E, nu_bead=nu, E_wall=Ew, nu_wall=nuw,
+                            caps=False, bridging_s=0.02)
+    assert st.wall.contact_fraction == pytest.approx((10 + 1 + 5) / (T * N))
+    Es = 1 / ((1 - nu**2) / E + (1 - nuw**2) / Ew)
+    Rs = math.sqrt(R * 1 / (1 / R - 1 / R_drum))
+    a2, a1 = (3 * 2e-3 * Rs / (4 * Es)) ** (1 / 3), (3 * 1e-3 * Rs / (4 * Es)) ** (1 / 3)
+    assert st.wall.mean_a_m == pytest.approx((11 * a2 + 5 * a1) / 16)
+    # bead 1's five contacts bridge into one episode of 9 samples with mean radius 5 a1 / 9
+    order = np.argsort(st.wall.episode_s)
+    np.testing.assert_allclose(st.wall.episode_s[order], [dt, 9 * dt, 10 * dt])
+    np.testing.assert_allclose(st.wall.episode_a_m[order], [a2, 5 * a1 / 9, a2])
+    np.testing.assert_allclose(st.wall.gap_s, [10 * dt])
+    assert st.bridging_s == pytest.approx(0.02)
+    assert st.wall.force_percentiles_N["mean"] == pytest.approx((11 * 2e-3 + 5 * 1e-3) / 16)
+
+
+def test_hertz_geometry_closed_forms():
+    R = 2.5e-3
+    assert cylinder_effective_radius(R, 1e12) == pytest.approx(R)  # flat wall limit
+    assert cylinder_effective_radius(R, 60e-3) == pytest.approx(R * math.sqrt(24 / 23))
+    Es = effective_modulus(25e9, 0.4, 25e9, 0.4)
+    assert Es == pytest.approx(25e9 / (2 * 0.84))
+    # a^3 = 3 F R*/(4 E*); negative forces carry no area
+    np.testing.assert_allclose(hertz_radius(np.array([1e-3, -1.0]), R, Es) ** 3,
+                               [3e-3 * R / (4 * Es), 0.0])
+
+
+def test_pair_lifetimes_bridging_and_censoring():
+    # pair (0,1): frames 2-4 and 6 -> one lifetime of 5 frames with bridging 1, two without;
+    # pair (2,3): frames 0-3, censored; pair (1,2) given as (2,1): frames 5-5
+    frame = np.array([2, 3, 4, 6, 0, 1, 2, 3, 5])
+    i = np.array([0, 0, 0, 1, 2, 2, 2, 2, 2])
+    j = np.array([1, 1, 1, 0, 3, 3, 3, 3, 1])
+    life, start, cens = pair_lifetimes(frame, i, j, 4, 10, 0.1, nbridge=1)
+    assert sorted(np.round(life, 12)) == [0.1, 0.5] and cens == 1
+    life, start, cens = pair_lifetimes(frame, i, j, 4, 10, 0.1, nbridge=0)
+    assert sorted(np.round(life, 12)) == [0.1, 0.1, 0.3] and cens == 1
+
+
+def test_sampling_error_of_fraction_matches_binomial_for_independent_samples():
+    """Batch means of an uncorrelated signal give the binomial standard error."""
+    rng = np.random.default_rng(1)
+    T, N, p = 4000, 50, 0.26
+    F = (rng.random((T, N)) < p) * 1e-3
+    s = ContactSamples(dt=0.02, t0=0.0, wall_F=F, cap_F=np.zeros_like(F),
+                       pair_frame=np.zeros(0, np.int64), pair_i=np.zeros(0, np.int64),
+                       pair_j=np.zeros(0, np.int64), pair_F=np.zeros(0))
+    ses = [contact_statistics(s, R=2.5e-3, R_drum=0.06, E_bead=25e9, nu_bead=0.4, E_wall=2e11,
+                              nu_wall=0.3, caps=False, n_batches=nb).sampling_errors[
+                                  "wall.contact_fraction"] for nb in (8, 16, 32)]
+    expected = math.sqrt(p * (1 - p) / (T * N))
+    # the batch-means SE from B batches has relative spread ~ 1/sqrt(2(B-1))
+    assert np.mean(ses) == pytest.approx(expected, rel=0.35)
