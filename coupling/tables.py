@@ -1,0 +1,149 @@
+"""Atomic output files: tables (CSV or Parquet by suffix), text and bytes (INTERFACE.md
+"Output files": "Tables are written as CSV or Parquet by the file's suffix, always atomically").
+
+Every writer goes through :func:`atomic_output`: the content is written to a temporary file in
+the target's own directory (so the final rename stays on one file system), flushed and fsynced,
+then moved over the target with ``os.replace`` (atomic on POSIX) and the directory entry is
+fsynced. A reader therefore sees the old file or the new one, never a half-written file — also
+after Ctrl-C or a crash, which leaves at most a hidden ``.NAME.*.tmp`` that is removed on error.
+
+Parquet files carry metadata (scene digest, effects, code version, ...) in their schema
+metadata under the key ``lyodrum`` (a JSON object); CSV has no place for it and writes none.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from coupling.errors import InputError
+
+TABLE_SUFFIXES = (".csv", ".parquet")
+METADATA_KEY = b"lyodrum"
+# Read once at import (setting it is the only way to read it, and not thread-safe later).
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
+
+def table_format(path: str | os.PathLike, option: str = "") -> str:
+    """``"csv"`` or ``"parquet"`` from the file's suffix (case-insensitive).
+
+    Raises
+    ------
+    InputError
+        For any other suffix (``option`` names the command-line option, e.g. ``--timeseries``).
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in TABLE_SUFFIXES:
+        raise InputError(path, option, f"a table must end in .csv or .parquet, not {suffix or 'nothing'!r}")
+    return suffix[1:]
+
+
+def check_output_path(path: str | os.PathLike, option: str = "", table: bool = False) -> Path:
+    """Check before any work that ``path`` can be written: its directory exists and is
+    writable, and (for a table) its suffix is known. Returns the path; raises ``InputError``."""
+    p = Path(path)
+    if table:
+        table_format(p, option)
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(path, option, f"the directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise InputError(path, option, f"the directory {str(parent)!r} is not writable")
+    if p.is_dir():
+        raise InputError(path, option, "is a directory")
+    return p
+
+
+def _fsync_dir(directory: Path) -> None:
+    with contextlib.suppress(OSError):  # not every file system lets a directory be opened
+        fd = os.open(directory, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; on a clean exit fsync it and move it onto
+    ``path``; on an exception remove it and leave ``path`` untouched.
+
+    For writers that need a file name (rerun's ``save``, pyarrow): they must have closed the
+    file when the ``with`` block ends.
+    """
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    fd, tmp_name = tempfile.mkstemp(dir=directory, prefix=f".{target.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual mode
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+    _fsync_dir(directory)
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically."""
+    with atomic_output(path) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(data)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> None:
+    """Write ``text`` to ``path`` atomically (JSON summaries, reports)."""
+    atomic_write_bytes(path, text.encode(encoding))
+
+
+def write_table(df: pd.DataFrame, path: str | os.PathLike, metadata: Mapping | None = None,
+                option: str = "") -> None:
+    """Write ``df`` as CSV or Parquet by the suffix of ``path``, atomically, without the index.
+
+    ``metadata`` (JSON-serialisable: scene digest, effects, code version, ...) goes into the
+    Parquet schema metadata under ``lyodrum``; CSV ignores it. Missing values (``NaN``) are
+    empty fields in CSV and nulls in Parquet.
+
+    Raises
+    ------
+    InputError
+        For a suffix other than ``.csv`` or ``.parquet``.
+    """
+    fmt = table_format(path, option)
+    with atomic_output(path) as tmp:
+        if fmt == "csv":
+            df.to_csv(tmp, index=False)
+        else:
+            table = pa.Table.from_pandas(df, preserve_index=False)
+            if metadata is not None:
+                merged = dict(table.schema.metadata or {})
+                merged[METADATA_KEY] = json.dumps(dict(metadata), sort_keys=True, default=str).encode()
+                table = table.replace_schema_metadata(merged)
+            pq.write_table(table, tmp)
+
+
+def read_table(path: str | os.PathLike) -> pd.DataFrame:
+    """Read a table written by :func:`write_table` (CSV or Parquet by suffix)."""
+    fmt = table_format(path)
+    return pd.read_csv(path) if fmt == "csv" else pd.read_parquet(path)
+
+
+def table_metadata(path: str | os.PathLike) -> dict:
+    """The ``lyodrum`` metadata of a Parquet table (``{}`` for CSV or none stored)."""
+    if table_format(path) == "csv":
+        return {}
+    meta = pq.read_schema(path).metadata or {}
+    return json.loads(meta[METADATA_KEY]) if METADATA_KEY in meta else {}
