@@ -1,0 +1,53 @@
+"""The ice/vapour equilibrium: IAPWS R14-08 sublimation pressure of ice Ih and its inverse.
+
+Used by the scene loader to compute `T_sub` from the drum pressure when a scene does not state
+it (MODEL.md §1, §3; reference/physics-notes.md §7).
+
+Wagner, Riethmann, Feistel, Harvey, "New equations for the sublimation pressure and melting
+pressure of H2O ice Ih", J. Phys. Chem. Ref. Data 40 (2011) 043103 (IAPWS R14-08(2011)):
+
+    ln(p_sub / p_t) = θ⁻¹ Σ_{i=1}^{3} a_i θ^{b_i},   θ = T / T_t,
+
+valid for 50 K <= T <= T_t = 273.16 K, p_t = 611.657 Pa.
+"""
+from __future__ import annotations
+
+import math
+
+TRIPLE_POINT_TEMPERATURE = 273.16  # [K]
+TRIPLE_POINT_PRESSURE = 611.657  # [Pa]
+LOWEST_TEMPERATURE = 50.0  # [K], lower end of the correlation's range
+_A = (-21.2144006, 27.3203819, -6.10598130)
+_B = (0.00333333333, 1.20666667, 1.70333333)
+
+
+def sublimation_pressure(temperature: float) -> float:
+    """Sublimation pressure of ice Ih [Pa] at ``temperature`` [K] (IAPWS R14-08)."""
+    theta = temperature / TRIPLE_POINT_TEMPERATURE
+    s = sum(a * theta**b for a, b in zip(_A, _B))
+    return TRIPLE_POINT_PRESSURE * math.exp(s / theta)
+
+
+LOWEST_PRESSURE = sublimation_pressure(LOWEST_TEMPERATURE)  # [Pa], about 1.9e-40 Pa
+
+
+def sublimation_temperature(pressure: float) -> float:
+    """The temperature [K] at which ice Ih is in equilibrium with its vapour at ``pressure`` [Pa].
+
+    Inverts `sublimation_pressure` by bisection on ``ln p`` (monotonic in T over the range) to
+    within 1e-10 K. Raises `ValueError` outside ``[LOWEST_PRESSURE, TRIPLE_POINT_PRESSURE]``.
+    """
+    if not LOWEST_PRESSURE <= pressure <= TRIPLE_POINT_PRESSURE:
+        raise ValueError(
+            f"{pressure:g} Pa is outside the range of the IAPWS R14-08 sublimation curve "
+            f"({LOWEST_PRESSURE:.2g} Pa to the triple point, {TRIPLE_POINT_PRESSURE} Pa)"
+        )
+    target = math.log(pressure)
+    lo, hi = LOWEST_TEMPERATURE, TRIPLE_POINT_TEMPERATURE
+    while hi - lo > 1e-10:
+        mid = 0.5 * (lo + hi)
+        if math.log(sublimation_pressure(mid)) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
