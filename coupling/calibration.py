@@ -244,3 +244,48 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
         wall=wall, caps=cap_stats, pairs=pairs, bridging_s=nbridge * dt,
         sampling_interval_s=dt, window_s=samples.window_s, warmup_s=warmup_s,
         mechanics=dict(mechanics or {}), provenance=prov, sampling_errors=errors)
+
+
+# ------------------------------------------------------------------ warm-up detection
+def steady_state_start(series: np.ndarray, block: int, z: float = 2.0,
+                       sub_batches: int = 4) -> int | None:
+    """First frame of the statistically steady state, or None if it is not reached.
+
+    The frames are cut into blocks of `block` frames; each block's mean of every series
+    (columns of `series`, e.g. the wall-contact fraction and the coordination number per frame)
+    has a standard error from `sub_batches` batch means within it. The steady state starts with
+    the first block `b` whose means agree with the mean over all later blocks, for every series:
+    `|m_b - M_later| <= z sqrt(se_b^2 + SE_later^2)`, with `SE_later` the batch-means error of the
+    later blocks (their sub-batch error when there is only one). Comparing with the pooled later
+    blocks (one test per series, not one per later block) keeps false alarms rare, and a slow
+    drift still fails because the later mean runs away from every early block.
+
+    Parameters
+    ----------
+    series : (n_frames, k) per-frame statistics
+    block : frames per block (at least `sub_batches`)
+    z : agreement threshold in standard errors
+    """
+    series = np.asarray(series, float)
+    if series.ndim == 1:
+        series = series[:, None]
+    n_blocks = series.shape[0] // block
+    if n_blocks < 2:
+        return None
+    blocks = series[: n_blocks * block].reshape(n_blocks, block, -1)
+    m = blocks.mean(axis=1)
+    sub = blocks[:, : (block // sub_batches) * sub_batches].reshape(
+        n_blocks, sub_batches, -1, series.shape[1]).mean(axis=2)
+    se = sub.std(axis=1, ddof=1) / math.sqrt(sub_batches)
+    # a block of constant values has se 0: allow for the rounding of per-frame ratios
+    se = np.maximum(se, 1e-12 * np.abs(m).max(initial=1.0))
+    for b in range(n_blocks - 1):
+        later = m[b + 1:]
+        M = later.mean(axis=0)
+        if later.shape[0] >= 2:
+            SE = later.std(axis=0, ddof=1) / math.sqrt(later.shape[0])
+        else:
+            SE = se[b + 1]
+        if (np.abs(m[b] - M) <= z * np.sqrt(se[b] ** 2 + SE**2)).all():
+            return b * block
+    return None

@@ -120,3 +120,19 @@ def test_sampling_error_of_fraction_matches_binomial_for_independent_samples():
     expected = math.sqrt(p * (1 - p) / (T * N))
     # the batch-means SE from B batches has relative spread ~ 1/sqrt(2(B-1))
     assert np.mean(ses) == pytest.approx(expected, rel=0.35)
+
+
+def test_steady_state_start_finds_the_end_of_a_transient():
+    from coupling.calibration import steady_state_start
+    rng = np.random.default_rng(4)
+    t = np.arange(3000) * 0.02
+    # relaxation with time constant 2 s towards 0.26, plus noise of sd 0.02
+    frac = 0.26 - 0.2 * np.exp(-t / 2.0) + rng.normal(0, 0.02, t.size)
+    coord = 2.95 + 1.0 * np.exp(-t / 1.0) + rng.normal(0, 0.2, t.size)
+    start = steady_state_start(np.stack([frac, coord], 1), block=50)
+    assert start is not None
+    # the transient is below the noise's block error (0.02/sqrt(50) ~ 0.003) after ~ 2 ln(0.2/0.006) = 7 s
+    assert 4.0 <= t[start] <= 12.0
+    # a steady series is steady from its first block; a drifting one never
+    assert steady_state_start(rng.normal(0.26, 0.02, (1000, 1)), block=50) == 0
+    assert steady_state_start(np.linspace(0, 1, 1000) + rng.normal(0, 0.01, 1000), block=50) is None
