@@ -1,0 +1,173 @@
+"""`lyodrum` command line: argument parsing and printing only (INTERFACE.md "Commands").
+
+Everything else happens in `coupling.run.dispatch`, imported only once the arguments are
+parsed, so that ``lyodrum --help`` and bad command lines answer at once. Exit status: 0 done,
+2 bad input (one line on stderr), 1 internal failure (one line, full report in a file),
+130 after Ctrl-C.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+DURATION = "D"  # metavar of options that take a duration with its unit, e.g. "10 s"
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line naming the option and the reason."""
+
+    def error(self, message: str):
+        text = " ".join(message.split())
+        self.exit(2, f"{self.prog}: {text} (see {self.prog} --help)\n")
+
+
+def _add_common(p: argparse.ArgumentParser, json_option: bool = True) -> None:
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene value, e.g. --set 'drum.speed=3 rpm' (repeatable)")
+    if json_option:
+        p.add_argument("--json", action="store_true",
+                       help="print one JSON object on stdout (the summary goes to stderr)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="lyodrum", allow_abbrev=False,
+                     description="Dynamic freeze-drying of frozen beads in a rotating drum with a hot "
+                                 "wall: DEM and reduced stochastic bead model.",
+                     epilog="Durations take a unit: '10 s', '10s', '2 h'. Exit status: 0 done, 2 bad "
+                            "input, 1 internal error, 130 interrupted.")
+    parser.add_argument("--version", action="version", version=f"lyodrum {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True, parser_class=_Parser)
+
+    def command(name: str, help_text: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=help_text, description=help_text, allow_abbrev=False)
+
+    p = command("estimate", "reduced model (or --model penetration): when is every bead dry?")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _add_common(p)
+    p.add_argument("--timeseries", metavar="F", help="time series table (.csv or .parquet)")
+    p.add_argument("--beads-out", metavar="F", help="per-bead final state (.csv or .parquet)")
+    p.add_argument("--every", metavar=DURATION, help="output interval (default process.duration / 1000)")
+    p.add_argument("--record", metavar="F.rrd", help="rerun recording")
+    p.add_argument("--plot", metavar="F.png", help="the paper's two figures")
+    p.add_argument("--model", choices=("reduced", "penetration"), default="reduced",
+                   help="reduced stochastic bead model (default) or the bed-average penetration model")
+
+    p = command("dem", "full DEM run")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _add_common(p)
+    p.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    p.add_argument("--duration", metavar=DURATION, help="process time to simulate (default process.duration)")
+    p.add_argument("--trajectory-every", metavar=DURATION, help="write DIR/trajectory.parquet at this interval")
+    p.add_argument("--record", metavar="F.rrd", help="rerun recording")
+    p.add_argument("--color", choices=("T", "X"), default="T", help="colour beads by temperature or water content")
+    p.add_argument("--checkpoint-every", metavar=DURATION, help="keep checkpoints in DIR at this interval")
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in DIR")
+
+    p = command("calibrate", "short DEM run -> contact statistics for the reduced model")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _add_common(p)
+    p.add_argument("--out", metavar="F.stats.json", required=True, help="contact statistics file to write")
+    p.add_argument("--duration", metavar=DURATION, help="simulated time of the DEM run")
+
+    p = command("validate", "reduced model against full thermal DEM on the same scene")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _add_common(p)
+    p.add_argument("--budget", metavar=DURATION, help="wall-time budget (default 30 min)")
+    p.add_argument("--record", metavar="F.rrd", help="rerun recording")
+    p.add_argument("--plot", metavar="F.png", help="comparison plot")
+
+    p = command("accuracy", "what accuracy costs in time")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _add_common(p)
+    p.add_argument("--budget", metavar=DURATION, help="wall-time budget")
+    p.add_argument("--plot", metavar="F.png", help="accuracy against cost")
+    p.add_argument("--out", metavar="F", help="table of the rows (.csv or .parquet)")
+
+    p = command("sweep", "design-space sweep on Dask")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a swept key and its values (repeatable: the grid is their product)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", metavar="F", required=True, help="one row per grid point (.csv or .parquet)")
+    p.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--workers", metavar="N", type=_positive_int, help="local worker processes")
+    p.add_argument("--plot", metavar="F", help="plot of the sweep")
+    p.add_argument("--calibrate", action="store_true", help="calibrate contact statistics per mechanical point")
+
+    p = command("replay", "open a recording in the rerun viewer")
+    p.add_argument("file", metavar="F.rrd", help="rerun recording")
+    p.add_argument("--web", action="store_true", help="serve the web viewer instead of the native one")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=argparse.SUPPRESS)
+    return parser
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("lyodrum")
+    except Exception:  # not installed: running from a source tree
+        return "unknown"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse ``argv``, run the command, and map every outcome to its exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        from coupling.run import dispatch
+
+        return dispatch(args.command, args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except SystemExit as exc:  # argparse (--help, errors) and commands that exit on purpose
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except BrokenPipeError:  # e.g. piped into `head`: not an error of ours, say nothing more
+        _silence_stdout()
+        return 1
+    except Exception as exc:
+        from coupling.errors import InputError
+
+        if isinstance(exc, InputError):
+            print(str(exc), file=sys.stderr)
+            return 2
+        print(_internal_error(exc), file=sys.stderr)
+        return 1
+
+
+def _internal_error(exc: BaseException) -> str:
+    """Write the traceback to a report file; return the one line to show."""
+    import tempfile
+    import traceback
+
+    message = " ".join(f"{type(exc).__name__}: {exc}".split())
+    if len(message) > 200:
+        message = message[:197] + "..."
+    try:
+        fd, path = tempfile.mkstemp(prefix="lyodrum-error-", suffix=".txt")
+        with open(fd, "w") as fh:
+            fh.write(f"lyodrum {_version()}\n{' '.join(sys.argv)}\n\n")
+            fh.write("".join(traceback.format_exception(exc)))
+    except OSError:
+        path = "not written"
+    return f"lyodrum: internal error: {message} (full report: {path})"
+
+
+def _silence_stdout() -> None:
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except OSError:
+        pass

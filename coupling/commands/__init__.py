@@ -1,0 +1,1 @@
+"""One module per command: run(scene, args) -> int (see coupling.run)."""

@@ -1,0 +1,79 @@
+"""One entry point for every command: load and check the inputs, then run the command module.
+
+`dispatch(command, args)` first does everything that can fail on bad input without any physics
+— durations on the command line, the scene with its ``--set`` overrides, files the command needs
+— so that bad input exits 2 before any work (INTERFACE.md). Then it imports
+`coupling.commands.<command>` (lazily: numba and friends load only now) and calls its
+``run(scene, args) -> int``; `replay` takes no scene: ``run(None, args)``.
+
+What a command module receives in ``args`` (an argparse Namespace, see `cli.main`):
+- ``args.scene`` the scene path as given, ``args.set`` the list of ``KEY=VALUE`` strings;
+- every duration option (``--duration``, ``--every``, ``--trajectory-every``,
+  ``--checkpoint-every``, ``--budget``) already converted to float seconds, or None;
+- ``args.json`` True when stdout must hold exactly one JSON object (the command prints it).
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+from coupling.errors import InputError
+
+DURATION_OPTIONS = ("duration", "every", "trajectory_every", "checkpoint_every", "budget")
+COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "replay")
+
+
+def dispatch(command: str, args) -> int:
+    """Check ``args`` for ``command``, load its scene and run it; returns the exit status."""
+    if command not in COMMANDS:
+        raise InputError("lyodrum", (), f'unknown command "{command}"')
+    _convert_durations(args)
+    if command == "replay":
+        scene = None
+        _require_file(args.file, "recording")
+    elif command == "sweep":
+        from coupling import scene as scene_module
+
+        # --set holds value lists here: check their syntax and keys now (each point loads its
+        # own scene later and fails alone); the base scene must load as it is.
+        scene_module.check_overrides(args.scene, args.set)
+        scene = scene_module.load(args.scene)
+    else:
+        from coupling import scene as scene_module
+
+        scene = scene_module.load(args.scene, args.set)
+        if command == "estimate" and getattr(args, "model", "reduced") == "reduced" \
+                and scene.reduced.contacts.model == "statistics":
+            scene_module.require_statistics(scene)
+    module = _command_module(command)
+    if module is None:
+        print(f"lyodrum {command}: not available in this version", file=sys.stderr)
+        return 2
+    return int(module.run(scene, args) or 0)
+
+
+def _convert_durations(args) -> None:
+    from coupling.scene import parse_duration
+
+    for name in DURATION_OPTIONS:
+        value = getattr(args, name, None)
+        if isinstance(value, str):
+            setattr(args, name, parse_duration(value, "--" + name.replace("_", "-")))
+
+
+def _require_file(path: str, what: str) -> None:
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(path, (), f"no such {what} file" if not p.exists() else f"not a {what} file")
+
+
+def _command_module(command: str):
+    name = f"coupling.commands.{command}"
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        if exc.name == name:
+            return None
+        raise
