@@ -230,8 +230,9 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
     if beads_volume > RANDOM_CLOSE_PACKING * drum_volume:
         raise InputError(file, ("beads.count", "beads.diameter", "drum.diameter", "drum.length"),
                          f"{b.count} beads of {d * 1e3:g} mm ({beads_volume * 1e6:.4g} cm3) cannot fit the drum: "
-                         f"its {drum_volume * 1e6:.4g} cm3 hold at most {RANDOM_CLOSE_PACKING} of that "
-                         f"volume in beads (random close packing)")
+                         f"its {drum_volume * 1e6:.4g} cm3 hold at most "
+                         f"{RANDOM_CLOSE_PACKING * drum_volume * 1e6:.4g} cm3 of beads at random close "
+                         f"packing ({RANDOM_CLOSE_PACKING})")
     if b.at:
         _check_placements(sc, file)
     _check_limit(sc, file, stated_sublimation)
@@ -241,7 +242,8 @@ def _check_placements(sc: S.Scene, file: str) -> None:
     b, drum = sc.beads, sc.drum
     if len(b.at) != b.count:
         raise InputError(file, ("beads.at", "beads.count"),
-                         f"{len(b.at)} [[beads.at]] placements for beads.count = {b.count}")
+                         f"{len(b.at)} [[beads.at]] placements for beads.count = {b.count}: "
+                         "there must be one per bead")
     r, tol = b.radius, 1e-9 * drum.diameter
     cells: dict[tuple[int, int, int], list[int]] = {}
     for i, p in enumerate(b.at):

@@ -7,6 +7,7 @@ TOML value and returns its SI value or raises `BadValue` with the reason.
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from typing import Callable
@@ -23,6 +24,12 @@ class Key:
 
 
 def _show(value) -> str:
+    """A raw TOML value as the user wrote it (strings quoted, arrays as arrays)."""
+    if isinstance(value, (str, list, dict, bool)):
+        try:
+            return json.dumps(value, ensure_ascii=False)
+        except TypeError:  # TOML dates and times
+            pass
     return f'"{value}"' if isinstance(value, str) else repr(value)
 
 
@@ -128,7 +135,8 @@ def sublimation_temperature(value):
 def vector(kind: U.Kind):
     def read(value):
         if not isinstance(value, list) or len(value) != 3:
-            raise BadValue(f"expected three components [x, y, z] such as [{kind.example}, {kind.example}, {kind.example}], got {_show(value)}")
+            raise BadValue(f"expected three components [x, y, z] such as [{kind.example}, "
+                           f"{kind.example}, {kind.example}], got {_show(value)}")
         return tuple(U.quantity(v, kind) for v in value)
 
     return read

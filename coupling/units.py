@@ -10,13 +10,43 @@ import math
 import re
 from dataclasses import dataclass
 
-import pint
+import sys
 
 from coupling.errors import InputError
 
-# One registry for the process. Offset units ("20 degC") are converted to kelvin on parsing, so
-# that "-40 degC" reads as a temperature; temperature *differences* refuse offset units below.
-UREG = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+def _import_pint():
+    """Import pint without its optional dask integration, which lyodrum does not use and
+    which would import dask (~0.1 s) at every command-line start-up. pint decides with
+    ``find_spec("dask")``; a None entry in sys.modules makes that None for the duration of the
+    import only. If dask is already loaded, pint sees it as usual."""
+    if "dask" in sys.modules:
+        import pint
+        return pint
+    sys.modules["dask"] = None
+    try:
+        import pint
+    finally:
+        del sys.modules["dask"]
+    return pint
+
+
+pint = _import_pint()
+
+
+
+def _registry() -> pint.UnitRegistry:
+    """One registry for the process. Offset units ("20 degC") are converted to kelvin on
+    parsing, so that "-40 degC" reads as a temperature; temperature *differences* refuse offset
+    units (see `quantity`). pint's definition cache (~/.cache/pint) saves ~0.13 s per start-up;
+    without a usable cache the definitions are parsed afresh."""
+    try:
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=":auto:")
+    except Exception:
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+UREG = _registry()
 
 # A quantity must start with its number: pint would read a bare "mm" as 1 mm.
 _NUMBER_FIRST = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
