@@ -92,3 +92,186 @@ def repose_angle_deg(x: np.ndarray, y: np.ndarray, R: float) -> float:
     centres = 0.5 * (edges[:-1] + edges[1:])
     slope = np.polyfit(centres[ok], tops[ok], 1)[0]
     return float(np.degrees(np.arctan(abs(slope))))
+
+
+# ------------------------------------------------------------------ observers on triggers
+class Observer:
+    """Base: called every `period` simulated seconds (at whole steps, see `trigger_steps`).
+
+    Subclasses implement `observe(sim)`; `get_state`/`set_state` return/restore everything
+    they accumulated (plain numpy arrays and numbers), for checkpoints.
+    """
+
+    name = "observer"
+
+    def __init__(self, period: float, start: float = 0.0):
+        if not period > 0.0:
+            raise ValueError(f"{self.name}: period must be > 0, got {period}")
+        self.period = float(period)
+        self.start = float(start)
+        self.count = 0  # number of times observed so far
+
+    def next_step(self, dt: float) -> int:
+        """The step number of the next observation: round((start + count period) / dt)."""
+        return int(round((self.start + self.count * self.period) / dt))
+
+    def __call__(self, sim) -> None:
+        self.observe(sim)
+        self.count += 1
+
+    def observe(self, sim) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def get_state(self) -> dict:
+        return {"count": self.count}
+
+    def set_state(self, state: dict) -> None:
+        self.count = int(state["count"])
+
+
+class ContactSampler(Observer):
+    """Samples every bead's wall forces and every bead-bead contact (`ContactSamples`).
+
+    Reads `sim.contacts.wall_F_n` (N, 2: cylinder, cap) and `pair_i, pair_j, pair_F_n` (the
+    elastic Hertz normal force, 0 when not touching); a contact counts when its force is > 0.
+    """
+
+    name = "contacts"
+
+    def __init__(self, period: float, start: float = 0.0):
+        super().__init__(period, start)
+        self.t0 = None
+        self.wall, self.cap, self.pf, self.pi, self.pj, self.pF = ([] for _ in range(6))
+
+    def observe(self, sim) -> None:
+        c = sim.contacts
+        if self.t0 is None:
+            self.t0 = float(sim.time)
+        self.wall.append(np.maximum(c.wall_F_n[:, 0], 0.0).copy())
+        self.cap.append(np.maximum(c.wall_F_n[:, 1], 0.0).copy())
+        on = c.pair_F_n > 0.0
+        self.pi.append(c.pair_i[on].copy())
+        self.pj.append(c.pair_j[on].copy())
+        self.pF.append(c.pair_F_n[on].copy())
+        self.pf.append(np.full(int(on.sum()), self.count, np.int64))
+
+    def samples(self) -> ContactSamples:
+        """Everything sampled so far."""
+        n = len(self.wall)
+        if n == 0:
+            raise ValueError("no contact samples taken")
+        cat = lambda xs, dt: np.concatenate(xs) if xs else np.zeros(0, dt)  # noqa: E731
+        return ContactSamples(
+            dt=self.period, t0=self.t0, wall_F=np.stack(self.wall), cap_F=np.stack(self.cap),
+            pair_frame=cat(self.pf, np.int64), pair_i=cat(self.pi, np.int64),
+            pair_j=cat(self.pj, np.int64), pair_F=cat(self.pF, float))
+
+    def get_state(self) -> dict:
+        return {"count": self.count, "t0": self.t0, "wall": list(self.wall), "cap": list(self.cap),
+                "pf": list(self.pf), "pi": list(self.pi), "pj": list(self.pj), "pF": list(self.pF)}
+
+    def set_state(self, state: dict) -> None:
+        self.count, self.t0 = int(state["count"]), state["t0"]
+        for k in ("wall", "cap", "pf", "pi", "pj", "pF"):
+            setattr(self, k, list(state[k]))
+
+
+class FlowSampler(Observer):
+    """Per frame: time, angle of repose, mean bead speed, wall fraction, coordination number."""
+
+    name = "flow"
+    columns = ("time_s", "repose_deg", "mean_speed_m_per_s", "wall_fraction", "coordination")
+
+    def __init__(self, period: float, start: float = 0.0):
+        super().__init__(period, start)
+        self.rows: list[tuple] = []
+
+    def observe(self, sim) -> None:
+        b, c = sim.beads, sim.contacts
+        n = b.x.shape[0]
+        self.rows.append((
+            float(sim.time), repose_angle_deg(b.x[:, 0], b.x[:, 1], float(b.radius.mean())),
+            float(np.linalg.norm(b.v, axis=1).mean()),
+            float((c.wall_F_n[:, 0] > 0.0).sum() / n),
+            float(2.0 * (c.pair_F_n > 0.0).sum() / n)))
+
+    def table(self) -> dict[str, np.ndarray]:
+        a = np.array(self.rows, float).reshape(-1, len(self.columns))
+        return {k: a[:, i] for i, k in enumerate(self.columns)}
+
+    def get_state(self) -> dict:
+        return {"count": self.count, "rows": list(self.rows)}
+
+    def set_state(self, state: dict) -> None:
+        self.count, self.rows = int(state["count"]), list(state["rows"])
+
+
+class SnapshotSampler(Observer):
+    """Bead positions and velocities (for a trajectory table or a recording)."""
+
+    name = "snapshots"
+
+    def __init__(self, period: float, start: float = 0.0, sink=None):
+        super().__init__(period, start)
+        self.times: list[float] = []
+        self.x: list[np.ndarray] = []
+        self.v: list[np.ndarray] = []
+        self.sink = sink  # optional callable(t, x, v) called on every frame (e.g. a recording)
+
+    def observe(self, sim) -> None:
+        self.times.append(float(sim.time))
+        self.x.append(sim.beads.x.copy())
+        self.v.append(sim.beads.v.copy())
+        if self.sink is not None:
+            self.sink(self.times[-1], self.x[-1], self.v[-1])
+
+    def replay(self) -> None:
+        """Feed every stored frame to the sink again (a resumed run's new recording)."""
+        if self.sink is not None:
+            for t, x, v in zip(self.times, self.x, self.v):
+                self.sink(t, x, v)
+
+    def get_state(self) -> dict:
+        return {"count": self.count, "times": list(self.times), "x": list(self.x), "v": list(self.v)}
+
+    def set_state(self, state: dict) -> None:
+        self.count = int(state["count"])
+        self.times, self.x, self.v = list(state["times"]), list(state["x"]), list(state["v"])
+
+
+def run_observed(sim, end_step: int, observers, *, chunk_steps: int = 2000, on_chunk=None,
+                 should_stop=None) -> bool:
+    """Advance `sim` to step `end_step`, calling each observer at its trigger steps.
+
+    Observers due at the same step are called in list order (put a checkpoint last, so that
+    it stores what the others saw at that step). The simulation advances in whole steps
+    between trigger steps and at most `chunk_steps` at a time (for `on_chunk`, e.g. a progress
+    bar, and `should_stop`, e.g. a Ctrl-C flag, checked between chunks). The partition into
+    chunks depends on absolute step numbers only, so an interrupted and resumed run makes the
+    same `advance` calls from the resume point on as an uninterrupted one.
+
+    Returns
+    -------
+    bool
+        True when `end_step` was reached (the observers due at `end_step` called), False when
+        `should_stop()` stopped it early.
+    """
+    dt = sim.dt
+
+    def fire_due() -> None:
+        for o in observers:
+            if o.next_step(dt) <= sim.step:
+                o(sim)
+                while o.next_step(dt) <= sim.step:  # a period shorter than dt: once per step
+                    o.count += 1
+
+    while sim.step < end_step:
+        fire_due()
+        target = min([end_step, sim.step + chunk_steps] + [o.next_step(dt) for o in observers])
+        sim.advance(max(target - sim.step, 1))
+        if on_chunk is not None:
+            on_chunk(sim)
+        if should_stop is not None and should_stop():
+            return False
+    fire_due()
+    return True

@@ -28,3 +28,50 @@ def test_repose_angle_sign_free_and_nan_when_too_few_columns():
     # the mirrored bed (surface falling the other way) has the same angle (bins shift: 1 deg)
     assert repose_angle_deg(-x, y, R) == pytest.approx(20.0, abs=1.5)
     assert np.isnan(repose_angle_deg(np.array([0.0, 1e-3, 2e-3]), np.zeros(3), R))
+
+
+class CountingSim:
+    """A stand-in simulation: a counter advanced in whole steps, recording every advance."""
+
+    def __init__(self, dt=0.1):
+        self.dt, self.step, self.calls = dt, 0, []
+
+    @property
+    def time(self):
+        return self.step * self.dt
+
+    def advance(self, n):
+        self.calls.append(n)
+        self.step += n
+
+
+class Recorder:
+    def __init__(self, name, period, log, start=0.0):
+        from dem.observers import Observer
+        self.o = type("O", (Observer,), {"observe": lambda s, sim: log.append((name, sim.step))})(
+            period, start)
+
+
+def test_run_observed_triggers_and_resume_partition():
+    from dem.observers import run_observed
+    log = []
+    a, b = Recorder("a", 0.5, log).o, Recorder("b", 0.3, log, start=1.0).o
+    sim = CountingSim()
+    assert run_observed(sim, 20, [a, b], chunk_steps=4)
+    assert [s for n, s in log if n == "a"] == [0, 5, 10, 15, 20]
+    assert [s for n, s in log if n == "b"] == [10, 13, 16, 19]
+    full_calls = sim.calls
+    # stop after 9 steps (a should_stop flag), then resume with restored counters
+    log2 = []
+    a2, b2 = Recorder("a", 0.5, log2).o, Recorder("b", 0.3, log2, start=1.0).o
+    sim2 = CountingSim()
+    assert not run_observed(sim2, 20, [a2, b2], chunk_steps=4, should_stop=lambda: sim2.step >= 9)
+    state = {"a": a2.get_state(), "b": b2.get_state(), "step": sim2.step}
+    a3, b3 = Recorder("a", 0.5, log2).o, Recorder("b", 0.3, log2, start=1.0).o
+    a3.set_state(state["a"]), b3.set_state(state["b"])
+    sim3 = CountingSim()
+    sim3.step = state["step"]
+    assert run_observed(sim3, 20, [a3, b3], chunk_steps=4)
+    assert log2 == log
+    # from the first trigger step after the stop the advances are those of the full run
+    assert sim3.calls[1:] == full_calls[-len(sim3.calls) + 1:]
