@@ -1,0 +1,57 @@
+"""Which sub-models a DEM run compiles in: ints and bools only (ARCHITECTURE.md).
+
+`dem.step.make_step(effects)` captures the *mechanical* flags as compile-time constants, so
+numba removes the code of a switched-off effect; coefficients (mu_r, g, ...) stay run-time
+numbers in `MechParams`. The thermal flags are placeholders for the issues that add heat
+transfer and drying to the DEM: the mechanics in this package ignore them (they do not enter
+the compiled step's key), so switching them does not recompile or change a trajectory.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+#: the flags that change the compiled mechanics (the key of `make_step`)
+MECHANICAL = ("gravity", "rolling_friction")
+
+
+@dataclass(frozen=True)
+class Effects:
+    """Switches of the DEM (INTERFACE.md `[effects]`).
+
+    Attributes
+    ----------
+    gravity : body force -m g along -y
+    rolling_friction : CDT rolling-resistance torque (dem.contact.rolling_cdt)
+    wall_conduction, bead_conduction, drying, gas_conduction, radiation,
+    collisional_conduction : thermal effects, not implemented in dem's mechanics (placeholders)
+    """
+
+    gravity: bool = True
+    rolling_friction: bool = True
+    wall_conduction: bool = False
+    bead_conduction: bool = False
+    drying: bool = False
+    gas_conduction: bool = False
+    radiation: bool = False
+    collisional_conduction: bool = False
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if not isinstance(getattr(self, f.name), bool):
+                raise TypeError(f"Effects.{f.name} must be a bool")
+
+    @classmethod
+    def from_settings(cls, effects) -> "Effects":
+        """From a `coupling.settings.Effects`-like object (duck-typed); missing flags stay
+        at their defaults here."""
+        kw = {f.name: bool(getattr(effects, f.name)) for f in fields(cls) if hasattr(effects, f.name)}
+        return cls(**kw)
+
+    @property
+    def mechanical_key(self) -> tuple[bool, ...]:
+        """The flags that select the compiled mechanics, in `MECHANICAL` order."""
+        return tuple(getattr(self, name) for name in MECHANICAL)
+
+    def on(self) -> tuple[str, ...]:
+        """Names of the effects that are switched on, in declaration order."""
+        return tuple(f.name for f in fields(self) if getattr(self, f.name))

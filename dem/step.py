@@ -1,0 +1,349 @@
+"""The compiled DEM step: the only place where the mechanical effects are combined.
+
+`make_step(effects)` returns a compiled `run_chunk` with the switches of `effects`
+(`Effects.MECHANICAL`: gravity, rolling friction) bound as constants, so that numba drops the
+code of what is off (one disk-cache entry per combination). All coefficients come at run time
+in the float array `p` (layout `dem.params.K_*`), so sweeps never recompile.
+
+One step (LIGGGHTS `nve/sphere`, velocity Verlet):
+
+    v += dt/2 F/m,  omega += dt/2 T/I,  x += dt v           (kick, drift)
+    rebuild the Verlet list if a bead moved more than skin/2 (histories carried over)
+    forces: each bead-bead contact first, into per-pair arrays; then one pass per bead that
+            adds its pairs, its wall contacts (cylinder, end cap) and gravity
+    v += dt/2 F/m,  omega += dt/2 T/I                       (kick)
+
+A contact's force is the Hertz normal force (dem.contact.normal_hertz) plus the Mindlin
+tangential force with history (dem.contact.tangential_mindlin) on the relative velocity of the
+contact points, v_c = v_i - v_j - (R_i omega_i + R_j omega_j) x n (the wall's velocity
+Omega z x r_c instead of v_j for a wall); torques -R n x F_t plus the CDT rolling torque
+(dem.contact.rolling_cdt) when rolling friction is on.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numba import njit
+
+from dem.contact.normal_hertz import SQRT_5_6, hertz_normal
+from dem.contact.rolling_cdt import cdt_rolling_torque
+from dem.contact.tangential_mindlin import mindlin_tangential
+from dem.effects import Effects
+from dem.neighbors import build_pairs, index_pairs, transfer_history
+from dem.params import (K_BETA, K_CYL_CONCAVE, K_DT, K_G, K_G_BB, K_G_BW, K_HALF_L, K_MU,
+                        K_MU_R, K_OMEGA, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW)
+
+
+@njit(cache=True)
+def contact_force(delta, n1, n2, n3, vc1, vc2, vc3, Y_eff, G_eff, R_eff, m_eff, beta, mu,
+                  xi1, xi2, xi3, dt):
+    """Normal + tangential force on this bead for one contact.
+
+    vc : velocity of this bead's contact point minus the other body's [m/s]; n : unit normal
+    from the other body to this bead; xi : tangential history. dt = 0 evaluates the force
+    without advancing the history (set-up of a run).
+
+    Returns (Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3)."""
+    v_n = vc1 * n1 + vc2 * n2 + vc3 * n3
+    F_n, F_el, sqrt_Rd, gamma_n = hertz_normal(delta, v_n, Y_eff, R_eff, m_eff, beta)
+    vt1 = vc1 - v_n * n1
+    vt2 = vc2 - v_n * n2
+    vt3 = vc3 - v_n * n3
+    k_t = 8.0 * G_eff * sqrt_Rd
+    gamma_t = -2.0 * SQRT_5_6 * beta * math.sqrt(k_t * m_eff)
+    Ft1, Ft2, Ft3, xi1, xi2, xi3 = mindlin_tangential(xi1, xi2, xi3, vt1, vt2, vt3, n1, n2, n3,
+                                                      k_t, gamma_t, mu, F_n, dt)
+    return (F_n * n1 + Ft1, F_n * n2 + Ft2, F_n * n3 + Ft3, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3)
+
+
+def make_step(effects: Effects):
+    """The compiled chunk runner for these effects (memoised on `effects.mechanical_key`).
+
+    Returns `run_chunk(n_steps, x, v, omega, F, T, radius, mass, inertia, pair_i, pair_j,
+    pair_xi, pair_F_n, pair_delta, wall_xi, wall_F_n, wall_delta, x_ref, p, builds)` ->
+    `(pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds)`. Bead and wall arrays are
+    updated in place; the pair arrays are returned (new ones after a rebuild). `n_steps = 0`
+    is the set-up: build the list if `x_ref` is stale and evaluate the forces at the current
+    positions without advancing any history.
+    """
+    return _make_step(effects.mechanical_key)
+
+
+@lru_cache(maxsize=None)
+def _make_step(key):
+    GRAVITY, ROLLING = key
+
+    @njit(cache=True)
+    def run_chunk(n_steps, x, v, w, F, T, radius, mass, inertia, pair_i, pair_j, pair_xi,
+                  pair_F_n, pair_delta, wall_xi, wall_F_n, wall_delta, x_ref, p, builds):
+        n = x.shape[0]
+        dt = p[K_DT]
+        half_dt = 0.5 * dt
+        g = p[K_G]
+        Y_bb = p[K_Y_BB]
+        G_bb = p[K_G_BB]
+        Y_bw = p[K_Y_BW]
+        G_bw = p[K_G_BW]
+        beta = p[K_BETA]
+        mu = p[K_MU]
+        mu_r = p[K_MU_R]
+        R_drum = p[K_R_DRUM]
+        half_L = p[K_HALF_L]
+        Omega = p[K_OMEGA]
+        skin = p[K_SKIN]
+        half_skin_sq = 0.25 * skin * skin
+        lo = np.array([-R_drum, -R_drum, -half_L])
+        hi = np.array([R_drum, R_drum, half_L])
+        inv_m = 1.0 / mass
+        inv_I = 1.0 / inertia
+        R_cyl = radius.copy()  # effective radius of the cylinder contact
+        if p[K_CYL_CONCAVE] != 0.0:
+            for b in range(n):
+                R_cyl[b] = radius[b] * math.sqrt(R_drum / (R_drum - radius[b]))
+        istart, jstart, jlist = index_pairs(pair_i, pair_j, n)
+        P = pair_i.shape[0]
+        pF = np.empty((P, 3))
+        pTi = np.empty((P, 3))
+        pTj = np.empty((P, 3))
+        # set-up: a list that was never built (NaN x_ref) or is stale
+        rebuild = False
+        for b in range(n):
+            d0 = x[b, 0] - x_ref[b, 0]
+            d1 = x[b, 1] - x_ref[b, 1]
+            d2 = x[b, 2] - x_ref[b, 2]
+            if not (d0 * d0 + d1 * d1 + d2 * d2 <= half_skin_sq):
+                rebuild = True
+        hist_dt = dt if n_steps > 0 else 0.0
+        for step in range(max(n_steps, 1)):
+            if n_steps > 0:
+                for b in range(n):
+                    for d in range(3):
+                        v[b, d] += half_dt * F[b, d] * inv_m[b]
+                        w[b, d] += half_dt * T[b, d] * inv_I[b]
+                        x[b, d] += dt * v[b, d]
+                    d0 = x[b, 0] - x_ref[b, 0]
+                    d1 = x[b, 1] - x_ref[b, 1]
+                    d2 = x[b, 2] - x_ref[b, 2]
+                    if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq:
+                        rebuild = True
+            if rebuild:
+                new_i, new_j = build_pairs(x, radius, skin, lo, hi)
+                pair_xi = transfer_history(pair_i, pair_j, pair_xi, new_i, new_j)
+                pair_i = new_i
+                pair_j = new_j
+                P = pair_i.shape[0]
+                pair_F_n = np.zeros(P)
+                pair_delta = np.zeros(P)
+                pF = np.empty((P, 3))
+                pTi = np.empty((P, 3))
+                pTj = np.empty((P, 3))
+                istart, jstart, jlist = index_pairs(pair_i, pair_j, n)
+                x_ref[:, :] = x
+                builds += 1
+                rebuild = False
+
+            # ---- bead-bead contacts, one per listed pair ----------------------------------
+            for k in range(P):
+                i = pair_i[k]
+                j = pair_j[k]
+                d0 = x[i, 0] - x[j, 0]
+                d1 = x[i, 1] - x[j, 1]
+                d2 = x[i, 2] - x[j, 2]
+                Ri = radius[i]
+                Rj = radius[j]
+                r_sum = Ri + Rj
+                rsq = d0 * d0 + d1 * d1 + d2 * d2
+                if rsq >= r_sum * r_sum:
+                    pair_xi[k, 0] = 0.0
+                    pair_xi[k, 1] = 0.0
+                    pair_xi[k, 2] = 0.0
+                    pair_F_n[k] = 0.0
+                    pair_delta[k] = 0.0
+                    for d in range(3):
+                        pF[k, d] = 0.0
+                        pTi[k, d] = 0.0
+                        pTj[k, d] = 0.0
+                    continue
+                r = math.sqrt(rsq)
+                n1 = d0 / r
+                n2 = d1 / r
+                n3 = d2 / r
+                delta = r_sum - r
+                c1 = Ri * w[i, 0] + Rj * w[j, 0]
+                c2 = Ri * w[i, 1] + Rj * w[j, 1]
+                c3 = Ri * w[i, 2] + Rj * w[j, 2]
+                vc1 = v[i, 0] - v[j, 0] - (c2 * n3 - c3 * n2)
+                vc2 = v[i, 1] - v[j, 1] - (c3 * n1 - c1 * n3)
+                vc3 = v[i, 2] - v[j, 2] - (c1 * n2 - c2 * n1)
+                R_eff = Ri * Rj / r_sum
+                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+                Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
+                    delta, n1, n2, n3, vc1, vc2, vc3, Y_bb, G_bb, R_eff, m_eff, beta, mu,
+                    pair_xi[k, 0], pair_xi[k, 1], pair_xi[k, 2], hist_dt)
+                pair_xi[k, 0] = xi1
+                pair_xi[k, 1] = xi2
+                pair_xi[k, 2] = xi3
+                pair_F_n[k] = F_el
+                pair_delta[k] = delta
+                pF[k, 0] = Fx
+                pF[k, 1] = Fy
+                pF[k, 2] = Fz
+                # n x F_t; the lever arms are -R_i n (bead i) and +R_j n (bead j)
+                q1 = n2 * Ft3 - n3 * Ft2
+                q2 = n3 * Ft1 - n1 * Ft3
+                q3 = n1 * Ft2 - n2 * Ft1
+                ti1 = -Ri * q1
+                ti2 = -Ri * q2
+                ti3 = -Ri * q3
+                tj1 = -Rj * q1
+                tj2 = -Rj * q2
+                tj3 = -Rj * q3
+                if ROLLING:
+                    tr1, tr2, tr3 = cdt_rolling_torque(
+                        w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                        n1, n2, n3, mu_r, F_el, R_eff)
+                    ti1 += tr1
+                    ti2 += tr2
+                    ti3 += tr3
+                    tj1 -= tr1
+                    tj2 -= tr2
+                    tj3 -= tr3
+                pTi[k, 0] = ti1
+                pTi[k, 1] = ti2
+                pTi[k, 2] = ti3
+                pTj[k, 0] = tj1
+                pTj[k, 1] = tj2
+                pTj[k, 2] = tj3
+
+            # ---- per bead: gather pairs, walls, gravity ----------------------------------
+            for b in range(n):
+                fx = 0.0
+                fy = 0.0
+                fz = 0.0
+                tx = 0.0
+                ty = 0.0
+                tz = 0.0
+                for k in range(istart[b], istart[b + 1]):
+                    fx += pF[k, 0]
+                    fy += pF[k, 1]
+                    fz += pF[k, 2]
+                    tx += pTi[k, 0]
+                    ty += pTi[k, 1]
+                    tz += pTi[k, 2]
+                for q in range(jstart[b], jstart[b + 1]):
+                    k = jlist[q]
+                    fx -= pF[k, 0]
+                    fy -= pF[k, 1]
+                    fz -= pF[k, 2]
+                    tx += pTj[k, 0]
+                    ty += pTj[k, 1]
+                    tz += pTj[k, 2]
+                if GRAVITY:
+                    fy -= mass[b] * g
+                R = radius[b]
+                xb = x[b, 0]
+                yb = x[b, 1]
+                zb = x[b, 2]
+                # cylinder
+                rho_sq = xb * xb + yb * yb
+                lim = R_drum - R
+                if rho_sq > lim * lim:
+                    rho = math.sqrt(rho_sq)
+                    delta = rho + R - R_drum
+                    n1 = -xb / rho
+                    n2 = -yb / rho
+                    # wall velocity at the contact point r_c = -R_drum n
+                    u1 = Omega * R_drum * n2
+                    u2 = -Omega * R_drum * n1
+                    # omega x n (n3 = 0)
+                    c1 = -w[b, 2] * n2
+                    c2 = w[b, 2] * n1
+                    c3 = w[b, 0] * n2 - w[b, 1] * n1
+                    vc1 = v[b, 0] - R * c1 - u1
+                    vc2 = v[b, 1] - R * c2 - u2
+                    vc3 = v[b, 2] - R * c3
+                    Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
+                        delta, n1, n2, 0.0, vc1, vc2, vc3, Y_bw, G_bw, R_cyl[b], mass[b], beta,
+                        mu, wall_xi[b, 0, 0], wall_xi[b, 0, 1], wall_xi[b, 0, 2], hist_dt)
+                    wall_xi[b, 0, 0] = xi1
+                    wall_xi[b, 0, 1] = xi2
+                    wall_xi[b, 0, 2] = xi3
+                    wall_F_n[b, 0] = F_el
+                    wall_delta[b, 0] = delta
+                    fx += Fx
+                    fy += Fy
+                    fz += Fz
+                    tx -= R * (n2 * Ft3)
+                    ty -= R * (-n1 * Ft3)
+                    tz -= R * (n1 * Ft2 - n2 * Ft1)
+                    if ROLLING:
+                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega,
+                                                           n1, n2, 0.0, mu_r, F_el, R)
+                        tx += tr1
+                        ty += tr2
+                        tz += tr3
+                else:
+                    wall_xi[b, 0, 0] = 0.0
+                    wall_xi[b, 0, 1] = 0.0
+                    wall_xi[b, 0, 2] = 0.0
+                    wall_F_n[b, 0] = 0.0
+                    wall_delta[b, 0] = 0.0
+                # end cap (the nearer one)
+                if zb < 0.0:
+                    delta = R - (zb + half_L)
+                    n3 = 1.0
+                else:
+                    delta = zb + R - half_L
+                    n3 = -1.0
+                if delta > 0.0:
+                    u1 = -Omega * yb
+                    u2 = Omega * xb
+                    # omega x n with n = (0, 0, n3)
+                    c1 = w[b, 1] * n3
+                    c2 = -w[b, 0] * n3
+                    vc1 = v[b, 0] - R * c1 - u1
+                    vc2 = v[b, 1] - R * c2 - u2
+                    vc3 = v[b, 2]
+                    Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
+                        delta, 0.0, 0.0, n3, vc1, vc2, vc3, Y_bw, G_bw, R, mass[b], beta, mu,
+                        wall_xi[b, 1, 0], wall_xi[b, 1, 1], wall_xi[b, 1, 2], hist_dt)
+                    wall_xi[b, 1, 0] = xi1
+                    wall_xi[b, 1, 1] = xi2
+                    wall_xi[b, 1, 2] = xi3
+                    wall_F_n[b, 1] = F_el
+                    wall_delta[b, 1] = delta
+                    fx += Fx
+                    fy += Fy
+                    fz += Fz
+                    tx -= R * (-n3 * Ft2)
+                    ty -= R * (n3 * Ft1)
+                    if ROLLING:
+                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega,
+                                                           0.0, 0.0, n3, mu_r, F_el, R)
+                        tx += tr1
+                        ty += tr2
+                        tz += tr3
+                else:
+                    wall_xi[b, 1, 0] = 0.0
+                    wall_xi[b, 1, 1] = 0.0
+                    wall_xi[b, 1, 2] = 0.0
+                    wall_F_n[b, 1] = 0.0
+                    wall_delta[b, 1] = 0.0
+                F[b, 0] = fx
+                F[b, 1] = fy
+                F[b, 2] = fz
+                T[b, 0] = tx
+                T[b, 1] = ty
+                T[b, 2] = tz
+                if n_steps > 0:
+                    v[b, 0] += half_dt * fx * inv_m[b]
+                    v[b, 1] += half_dt * fy * inv_m[b]
+                    v[b, 2] += half_dt * fz * inv_m[b]
+                    w[b, 0] += half_dt * tx * inv_I[b]
+                    w[b, 1] += half_dt * ty * inv_I[b]
+                    w[b, 2] += half_dt * tz * inv_I[b]
+        return pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds
+
+    return run_chunk
