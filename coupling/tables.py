@@ -7,18 +7,24 @@ then moved over the target with ``os.replace`` (atomic on POSIX) and the directo
 fsynced. A reader therefore sees the old file or the new one, never a half-written file — also
 after Ctrl-C or a crash, which leaves at most a hidden ``.NAME.*.tmp`` that is removed on error.
 
+Also the JSON side of the output layer: :func:`json_text` (strict JSON, ``NaN`` -> ``null``) and
+:func:`flatten_fields` (one sweep row from a nested result).
+
 Parquet files carry metadata (scene digest, effects, code version, ...) in their schema
 metadata under the key ``lyodrum`` (a JSON object); CSV has no place for it and writes none.
 """
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
+import math
 import os
 import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -147,3 +153,49 @@ def table_metadata(path: str | os.PathLike) -> dict:
         return {}
     meta = pq.read_schema(path).metadata or {}
     return json.loads(meta[METADATA_KEY]) if METADATA_KEY in meta else {}
+
+
+def json_ready(obj):
+    """``obj`` with numpy scalars/arrays, tuples, paths and dataclasses turned into plain JSON
+    values, and every non-finite float (NaN, ±inf) into ``None`` (JSON ``null``)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        obj = dataclasses.asdict(obj)
+    if isinstance(obj, Mapping):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return [json_ready(v) for v in obj.tolist()]
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    return obj
+
+
+def json_text(obj, indent: int | None = 2) -> str:
+    """Strict JSON text of ``obj`` (via :func:`json_ready`; never ``NaN`` or ``Infinity``)."""
+    return json.dumps(json_ready(obj), indent=indent, allow_nan=False, ensure_ascii=False)
+
+
+def flatten_fields(obj: Mapping, prefix: str = "") -> dict:
+    """One row of scalars from a nested result (INTERFACE.md ``sweep``): nested fields joined
+    with dots (``indicators.temperature_rise.lag_s``), a two-element list as ``.low`` and
+    ``.high`` (also a ``None`` interval, ``*_ci_s``, so every row has the same columns); other
+    lists are kept as JSON text."""
+    row: dict = {}
+    for key, value in obj.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            row.update(flatten_fields(value, name + "."))
+        elif isinstance(value, (list, tuple)) and len(value) == 2:
+            row[name + ".low"], row[name + ".high"] = json_ready(value[0]), json_ready(value[1])
+        elif value is None and str(key).endswith("_ci_s"):
+            row[name + ".low"], row[name + ".high"] = None, None
+        elif isinstance(value, (list, tuple)):
+            row[name] = json_text(value, indent=None)
+        else:
+            row[name] = json_ready(value)
+    return row

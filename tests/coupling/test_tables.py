@@ -110,3 +110,29 @@ def test_atomic_bytes_and_mode(tmp_path):
     assert path.stat().st_mode & 0o777 == 0o666 & ~tables._UMASK
     atomic_write_bytes(path, b"new")  # replaces
     assert path.read_bytes() == b"new"
+
+
+def test_json_text_is_strict_and_plain():
+    from pathlib import Path
+
+    from coupling.tables import json_text
+    obj = {"drying_end_s": float("nan"), "ci": (np.float64(1.5), np.inf), "n": np.int64(500),
+           "arr": np.array([1.0, np.nan]), "path": Path("a/b.rrd"), "flag": np.bool_(True)}
+    text = json_text(obj)
+    assert json.loads(text) == {"drying_end_s": None, "ci": [1.5, None], "n": 500,
+                                "arr": [1.0, None], "path": "a/b.rrd", "flag": True}
+    assert "NaN" not in text and "Infinity" not in text
+
+
+def test_flatten_fields_as_the_sweep_contract_says():
+    from coupling.tables import flatten_fields
+    res = {"drying_end_s": 5.0, "drying_end_ci_s": [4.0, 6.0],
+           "drying_time_quantiles_s": {"p90": 3.0},
+           "indicators": {"temperature_rise": {"time_s": None, "lag_s": -1.0}},
+           "per_replicate_s": [1.0, 2.0, 3.0]}
+    assert flatten_fields(res) == {
+        "drying_end_s": 5.0, "drying_end_ci_s.low": 4.0, "drying_end_ci_s.high": 6.0,
+        "drying_time_quantiles_s.p90": 3.0, "indicators.temperature_rise.time_s": None,
+        "indicators.temperature_rise.lag_s": -1.0, "per_replicate_s": "[1.0, 2.0, 3.0]"}
+    assert flatten_fields({"drying_end_ci_s": None}) == {"drying_end_ci_s.low": None,
+                                                         "drying_end_ci_s.high": None}
