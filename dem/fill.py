@@ -1,0 +1,136 @@
+"""Initial beds: random non-overlapping insertion and settling, or explicit placement.
+
+`fill_and_settle` inserts the beads at random, without overlap, anywhere in the drum (as the
+LIGGGHTS anchor's `insert/pack` into the drum volume), then lets them fall and settle with the
+drum *at rest* until the mean kinetic energy per bead (translation + rotation) is below
+`ke_tol * m g R` (default 1e-4: speeds of ~2 mm/s for 5 mm beads), after at least `t_min`
+and at most `t_max` simulated seconds. The settled state (positions, velocities, contact
+histories) is what the run starts from at t = 0, when the drum starts to turn. Heat transfer
+is not part of this (INTERFACE.md: the DEM fills and settles before t = 0).
+
+`place` is the explicit `[[beads.at]]` placement: t = 0 is the placement itself.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from dem.effects import Effects
+from dem.params import MechParams
+from dem.state import BeadState, ContactState
+
+CELL_CAPACITY = 8  # spheres of diameter d whose centres lie in one cube of side d: at most 8
+
+
+@njit(cache=True)
+def _insert(n, R, R_in, half_z, gap, seed, max_attempts):
+    """Random sequential insertion of n spheres of radius R with centres in the cylinder
+    rho < R_in, |z| < half_z, at least 2R + gap apart. Returns (x, n_placed)."""
+    np.random.seed(seed)
+    d = 2.0 * R + gap
+    nx = max(1, int(math.ceil(2.0 * R_in / d)))
+    nz = max(1, int(math.ceil(2.0 * half_z / d)))
+    occ = -np.ones((nx, nx, nz, CELL_CAPACITY), np.int64)
+    x = np.zeros((n, 3))
+    placed = 0
+    attempts = 0
+    while placed < n and attempts < max_attempts:
+        attempts += 1
+        px = (2.0 * np.random.random() - 1.0) * R_in
+        py = (2.0 * np.random.random() - 1.0) * R_in
+        if px * px + py * py >= R_in * R_in:
+            continue
+        pz = (2.0 * np.random.random() - 1.0) * half_z
+        cx = min(int((px + R_in) / d), nx - 1)
+        cy = min(int((py + R_in) / d), nx - 1)
+        cz = min(int((pz + half_z) / d), nz - 1)
+        ok = True
+        for a in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for b in range(max(cy - 1, 0), min(cy + 2, nx)):
+                for c in range(max(cz - 1, 0), min(cz + 2, nz)):
+                    for s in range(CELL_CAPACITY):
+                        j = occ[a, b, c, s]
+                        if j < 0:
+                            break
+                        dx = px - x[j, 0]
+                        dy = py - x[j, 1]
+                        dz = pz - x[j, 2]
+                        if dx * dx + dy * dy + dz * dz < d * d:
+                            ok = False
+        if not ok:
+            continue
+        for s in range(CELL_CAPACITY):
+            if occ[cx, cy, cz, s] < 0:
+                occ[cx, cy, cz, s] = placed
+                break
+        x[placed, 0] = px
+        x[placed, 1] = py
+        x[placed, 2] = pz
+        placed += 1
+    return x, placed
+
+
+def random_positions(params: MechParams, n: int, seed: int, *, gap: float | None = None,
+                     max_attempts: int | None = None) -> np.ndarray:
+    """n non-overlapping bead centres (N, 3) [m], uniform in the drum (at least `gap`, default
+    0.1 R, from each other and from the walls). Raises ValueError if they do not fit."""
+    R = params.bead_radius
+    gap = 0.1 * R if gap is None else gap
+    R_in = params.drum_radius - R - gap
+    half_z = 0.5 * params.drum_length - R - gap
+    if R_in <= 0.0 or half_z < 0.0:
+        raise ValueError("the drum is too small for one bead")
+    max_attempts = 1000 * n + 10000 if max_attempts is None else max_attempts
+    x, placed = _insert(n, R, R_in, max(half_z, 1e-300), gap, int(seed) % (2 ** 32), max_attempts)
+    if placed < n:
+        raise ValueError(f"only {placed} of {n} beads fit by random insertion into the drum")
+    return x
+
+
+def place(params: MechParams, positions, velocities=None, omegas=None) -> BeadState:
+    """Explicit placement: beads of the scene's radius and mass m_d (1 + X) at `positions`
+    (N, 3) [m] with `velocities` [m/s] and spins `omegas` [rad/s] (default 0)."""
+    return BeadState.create(positions, velocities, omegas, radius=params.bead_radius,
+                            mass=params.bead_mass)
+
+
+@dataclass(frozen=True)
+class SettledBed:
+    """Result of `fill_and_settle`. `settled` is False if t_max came first."""
+
+    beads: BeadState
+    contacts: ContactState
+    settle_time: float  # simulated settling time [s]
+    ke_per_bead: float  # final mean kinetic energy per bead [J]
+    ke_threshold: float  # ke_tol m g R [J]
+    settled: bool
+    steps: int
+
+
+def fill_and_settle(params: MechParams, effects: Effects, n: int, seed: int, *,
+                    ke_tol: float = 1e-4, t_min: float = 0.1, t_max: float = 5.0,
+                    check_every: float = 0.01) -> SettledBed:
+    """Random insertion (seeded) and settling in the drum at rest (module docstring).
+
+    Without gravity (effects.gravity off) there is nothing to settle: the inserted beads are
+    returned at rest."""
+    from dem.simulate import Simulation
+
+    x = random_positions(params, n, seed)
+    still = params.with_(drum_speed=0.0)
+    sim = Simulation(still, effects, place(still, x))
+    threshold = ke_tol * params.bead_mass * params.gravity * params.bead_radius
+    if not effects.gravity:
+        return SettledBed(sim.beads, sim.contacts, 0.0, 0.0, threshold, True, 0)
+    every = max(1, int(round(check_every / sim.dt)))
+    ke = math.inf
+    while sim.time < t_max:
+        sim.advance(every)
+        e = sim.energy()
+        ke = (e["kinetic"] + e["rotational"]) / n
+        if sim.time >= t_min and ke < threshold:
+            break
+    return SettledBed(sim.beads, sim.contacts, sim.time, ke, threshold, ke < threshold, sim.step)
