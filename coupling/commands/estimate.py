@@ -1,0 +1,100 @@
+"""`lyodrum estimate SCENE`: when is every bead dry? (INTERFACE.md, issue 2)."""
+from __future__ import annotations
+
+import json
+import sys
+
+from coupling.errors import InputError
+from coupling.settings import Scene
+from coupling.tables import check_output_path
+
+
+def _progress_bar(total_s: float):
+    from tqdm import tqdm
+
+    # shown only when the run takes more than a few seconds
+    bar = tqdm(total=total_s / 3600.0, unit="h", delay=3.0, file=sys.stderr, leave=False,
+               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} h process time [{elapsed}]")
+
+    def update(done_s, _total_s):
+        bar.update(done_s / 3600.0 - bar.n)
+
+    return bar, update
+
+
+def _check_outputs(args) -> None:
+    for option, path, table in (("--timeseries", args.timeseries, True),
+                                ("--beads-out", args.beads_out, True),
+                                ("--record", args.record, False), ("--plot", args.plot, False)):
+        if path:
+            check_output_path(path, option, table=table)
+
+
+def run(scene: Scene, args) -> int:
+    if args.model == "penetration":
+        raise InputError("--model", (), "the penetration model is not available in this version "
+                         "(use the default reduced model)")
+    _check_outputs(args)
+    if args.every is not None and args.every <= 0:
+        raise InputError("--every", (), "the output interval must be positive")
+    from coupling.reduced_run import run_reduced
+
+    bar, update = _progress_bar(scene.process.duration)
+    try:
+        out = run_reduced(scene, S=1.0, every=args.every, progress=update)
+    finally:
+        bar.close()
+    summary = dict(out.summary)
+    summary["name"] = scene.name
+    summary["contact_statistics"] = {"provisional": summary["statistics_provisional"],
+                                     "method": summary["statistics_method"],
+                                     "file": summary["statistics"]}
+    written = _write_outputs(scene, args, out, summary)
+    if written:
+        summary["notes"] = summary["notes"] + [f"wrote {w}" for w in written]
+    from coupling.summary_text import estimate_summary
+
+    print(estimate_summary(summary), file=sys.stderr)
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    if out.result.interrupted:
+        print("interrupted: the outputs above hold what was computed so far", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
+    from coupling.tables import write_table
+
+    meta = {"scene": str(scene.path), "scene_digest": scene.digest,
+            "effects": list(scene.effects.on()), "model": "reduced",
+            "thermal_time_scaling": out.S}
+    written = []
+    if args.timeseries:
+        write_table(out.ts, args.timeseries, metadata=meta)
+        written.append(args.timeseries)
+    if args.beads_out:
+        write_table(out.beads, args.beads_out, metadata=meta)
+        written.append(args.beads_out)
+    if args.plot:
+        from coupling.plots import plot_estimate
+
+        plot_estimate(args.plot, out.ts, summary["indicators"],
+                      scene.process.sublimation_temperature, scene.process.water_content_limit,
+                      f"{scene.name}: reduced model, {summary['beads']} beads",
+                      primary_drying_end_s=summary["primary_drying_end_s"],
+                      drying_end_s=summary["drying_end_s"],
+                      drying_end_ci_s=summary["drying_end_ci_s"])
+        written.append(args.plot)
+    if args.record:
+        from coupling.recording.estimate import record_estimate
+
+        res = out.result
+        record_estimate(args.record, out.ts, res.hist.sum(axis=0), res.hist_edges,
+                        T_sub_K=scene.process.sublimation_temperature,
+                        limit=scene.process.water_content_limit,
+                        indicators=summary["indicators"],
+                        primary_drying_end_s=summary["primary_drying_end_s"],
+                        drying_end_s=summary["drying_end_s"])
+        written.append(args.record)
+    return written

@@ -1,0 +1,131 @@
+"""The stochastic contact environment of the reduced model, built from ContactStatistics.
+
+Wall contact of a bead is an alternating renewal process (MODEL.md §6): episodes whose length and
+time-mean contact radius are drawn *jointly* from the DEM's episodes, separated by gaps drawn from
+the DEM's gaps. Two corrections keep the wall heat `phi_w <K_w>` of the DEM, whatever bridging
+rule or window censoring shaped the samples:
+
+- the gaps are scaled by one factor so that the renewal process spends exactly the DEM's time
+  fraction `phi_w` on the wall (censoring loses long gaps; bridging merges short ones);
+- the radii are scaled by one factor so that their time-weighted mean is the DEM's `<a>`.
+
+Bead-bead exchange: `n_slots = ceil(Z)` random matchings of the ensemble, each pair with
+conductance geometry `(Z / n_slots) * 2a`, `a` drawn from the DEM's pair radii, so the mean
+bead-bead geometry per bead is `Z <2a>`; pairs break as a Poisson process with the DEM's mean
+contact lifetime and broken beads are re-paired at random.
+
+For steps much longer than a wall cycle the kernel draws a step's exposure `int 2a dt` from a gamma
+distribution with the renewal-reward mean `r dt` and variance `v dt` (the central limit of the
+renewal process) instead of walking every episode: `r = E[R]/E[C]`, `v = E[(R - r C)^2]/E[C]`,
+`R = 2a tau_on` the reward and `C = tau_on + tau_off` the length of one cycle.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from reduced.statistics_record import ContactStatistics, EpisodeStatistics
+
+
+@dataclass(frozen=True)
+class RenewalProcess:
+    """One wall (cylinder or heated caps) as seen by one bead."""
+
+    episode_s: np.ndarray  # (n,) [s]
+    episode_g: np.ndarray  # (n,) 2a [m], scaled (see module docstring)
+    gap_s: np.ndarray  # (m,) [s], scaled
+    rate_g: float  # r = E[R]/E[C] [m]: time-mean geometry, = phi * <2a>
+    var_g: float  # v [m^2 s]: variance growth of the exposure
+    cycle_s: float  # E[C] [s]
+    contact_fraction: float  # phi
+
+
+@dataclass(frozen=True)
+class PairProcess:
+    coordination: float  # Z
+    n_slots: int  # ceil(Z)
+    g_samples: np.ndarray  # 2a * Z / n_slots [m]
+    lifetime_s: float  # mean contact lifetime [s]
+
+
+def renewal_from_episodes(ep: EpisodeStatistics) -> RenewalProcess:
+    """Scale the DEM's episodes and gaps so the process keeps `phi <a>` (module docstring)."""
+    tau = np.asarray(ep.episode_s, dtype=float)
+    a = np.asarray(ep.episode_a_m, dtype=float)
+    gap = np.asarray(ep.gap_s, dtype=float)
+    if tau.size == 0 or gap.size == 0 or ep.contact_fraction <= 0.0:
+        raise ValueError("the statistics hold no complete wall episodes or gaps")
+    phi = float(ep.contact_fraction)
+    gap_scale = tau.mean() * (1.0 - phi) / (phi * gap.mean())
+    a_scale = ep.mean_a_m / (np.sum(a * tau) / np.sum(tau))
+    g = 2.0 * a * a_scale
+    gap = gap * gap_scale
+    cycle = tau.mean() + gap.mean()
+    rate = np.mean(g * tau) / cycle
+    # E[(R - r C)^2] with episode (tau, g) and gap drawn independently
+    dev = (g - rate) * tau
+    var = (np.mean(dev**2) - 2.0 * rate * np.mean(dev) * gap.mean() + rate**2 * np.mean(gap**2)) / cycle
+    return RenewalProcess(tau, g, gap, float(rate), float(var), float(cycle), phi)
+
+
+def pair_process(stats: ContactStatistics) -> PairProcess:
+    pairs = stats.pairs
+    Z = float(pairs.coordination_number)
+    n_slots = max(1, int(math.ceil(Z - 1e-9)))
+    a = np.asarray(pairs.a_m, dtype=float)
+    if a.size == 0:
+        a = np.array([pairs.mean_a_m])
+    a = a * (pairs.mean_a_m / a.mean())
+    life = np.asarray(pairs.lifetime_s, dtype=float)
+    lifetime = float(life.mean()) if life.size else 1.0
+    return PairProcess(Z, n_slots, 2.0 * a * Z / n_slots, lifetime)
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Everything the ensemble kernel needs to draw contacts, as flat arrays."""
+
+    walls: tuple[RenewalProcess, ...]  # cylinder, and the end caps when heated
+    pairs: PairProcess | None  # None: no bead-bead contacts (constant model)
+    fixed_K: float = 0.0  # constant model: f * K [W/K]; 0 with statistics
+
+    def flat(self):
+        """Concatenated renewal arrays with offsets, for the kernel."""
+        n = len(self.walls)
+        ep_ptr = np.zeros(n + 1, dtype=np.int64)
+        gap_ptr = np.zeros(n + 1, dtype=np.int64)
+        for k, w in enumerate(self.walls):
+            ep_ptr[k + 1] = ep_ptr[k] + w.episode_s.size
+            gap_ptr[k + 1] = gap_ptr[k] + w.gap_s.size
+        cat = lambda xs: np.concatenate(xs) if xs else np.zeros(0)  # noqa: E731
+        return dict(
+            ep_s=cat([w.episode_s for w in self.walls]),
+            ep_g=cat([w.episode_g for w in self.walls]),
+            ep_ptr=ep_ptr,
+            gap_s=cat([w.gap_s for w in self.walls]),
+            gap_ptr=gap_ptr,
+            rate_g=np.array([w.rate_g for w in self.walls]),
+            var_g=np.array([w.var_g for w in self.walls]),
+            cycle_s=np.array([w.cycle_s for w in self.walls]),
+            phi=np.array([w.contact_fraction for w in self.walls]),
+        )
+
+    @property
+    def shortest_cycle_s(self) -> float:
+        return min((w.cycle_s for w in self.walls), default=math.inf)
+
+
+def environment_from_statistics(stats: ContactStatistics, heated_caps: bool) -> Environment:
+    walls = [renewal_from_episodes(stats.wall)]
+    if heated_caps:
+        if stats.caps is None:
+            raise ValueError("the end caps are heated but the statistics hold no cap episodes")
+        walls.append(renewal_from_episodes(stats.caps))
+    return Environment(tuple(walls), pair_process(stats))
+
+
+def constant_environment(wall_conductance: float, wall_contact_fraction: float) -> Environment:
+    """The constant model of INTERFACE.md: every bead's wall heat flow is f K (T_wall - T)."""
+    return Environment((), None, fixed_K=wall_conductance * wall_contact_fraction)

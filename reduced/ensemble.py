@@ -1,0 +1,251 @@
+"""The fast ensemble integrator of the reduced model: replicates of bead ensembles, each with its
+own stochastic contact environment, integrated in macro steps by the compiled kernel.
+
+Time-scale gap: contact episodes last ~0.1-1 s, a bead's thermal response ~10^3 s or more. The
+macro step is a small fraction of the shortest thermal time constant (`step_fraction`), so the
+piecewise-exact path map of each step is accurate, and when a step spans many wall cycles the
+step's wall exposure is drawn at once from the renewal process' central limit (kernel docstring).
+In a thermally scaled run (S large) the step falls below the cycle and every episode is walked.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from reduced import bead
+from reduced.contacts import Environment
+from reduced.history import FIXED, GEOMETRY, ContactHistory
+from reduced.kernel import N_OUT, histogram, make_advance, row_stats
+from reduced.law import C_DRY, M_D
+from reduced.rng import spawn_states
+
+COARSE_CYCLES = 4.0  # a step spanning at least this many wall cycles draws its exposure at once
+STEP_FRACTION = 0.05  # default macro step: this fraction of the shortest thermal time constant
+
+
+@dataclass(frozen=True)
+class EnsembleSettings:
+    replicates: int
+    beads: int  # per replicate
+    batch: int  # beads.count: the batch size for min/max
+    duration: float  # [s] simulated (process time / S)
+    every: float  # [s] simulated output interval
+    limit: float  # water-content limit
+    T_wall: float  # [K]
+    lam_wall: float  # [W/(m K)]
+    T0: float  # [K]
+    X0: float
+    seed: int
+    wall: bool = True
+    pairs: bool = True
+    drying: bool = True
+    time_step: float | None = None  # [s] simulated; None = auto
+    step_fraction: float = STEP_FRACTION
+    stop_when_dry: bool = True
+    record: bool = False  # keep the contact history of replicate 0 (for the reference solver)
+    hist_bins: int = 40  # water-content histogram per output row, from 0 to X0
+    force_mode: str | None = None  # "exact" or "coarse" to override the automatic choice
+
+
+@dataclass
+class EnsembleResult:
+    t_rows: np.ndarray  # (n_rows,) simulated time of each output row
+    rows: np.ndarray  # (R, n_rows, N_OUT) per-replicate sums (kernel.O_*)
+    hist: np.ndarray  # (R, n_rows, n_bins) bead counts per water-content bin
+    hist_edges: np.ndarray  # (n_bins + 1,)
+    T: np.ndarray  # (R, M) final [K]
+    X: np.ndarray  # (R, M) final
+    drying_time: np.ndarray  # (R, M) [s] simulated, nan if never
+    primary_time: np.ndarray  # (R, M)
+    wall_heat: np.ndarray  # (R, M) [J] scaled (per bead)
+    energy_closure: float
+    dt: float
+    mode: str
+    n_steps: int
+    wall_time_s: float
+    flashed: bool
+    interrupted: bool = False
+    history: ContactHistory | None = None
+    notes: list[str] = field(default_factory=list)
+
+
+def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> float:
+    """Shortest thermal time constant m_d c / K of a bead in this environment [s] (scaled)."""
+    if env.fixed_K > 0.0:
+        K = env.fixed_K
+    else:
+        K = sum(lam_max * w.rate_g / w.contact_fraction for w in env.walls)
+        if env.pairs is not None:
+            K += lam_max * float(np.mean(env.pairs.g_samples)) * env.pairs.n_slots
+    if K <= 0.0:
+        return math.inf
+    return law[M_D] * law[C_DRY] / K
+
+
+def choose_step(law, env, st: EnsembleSettings, lam_max: float) -> tuple[float, int, bool]:
+    """Macro step dt, output stride (steps per output row) and whether to draw coarsely."""
+    if st.time_step is not None:
+        dt = st.time_step
+    else:
+        dt = st.step_fraction * thermal_time_constant(law, env, lam_max)
+    dt = min(dt, st.every)
+    stride = max(1, int(math.ceil(st.every / dt * (1.0 - 1e-12))))
+    dt = st.every / stride
+    coarse = dt >= COARSE_CYCLES * env.shortest_cycle_s
+    if st.force_mode is not None:
+        coarse = st.force_mode == "coarse"
+    return dt, stride, coarse
+
+
+def _initial_renewal(env: Environment, R: int, M: int, seed: int):
+    """Stationary start of every bead's renewal processes: on the wall with probability phi, the
+    residual of a length-biased episode (or gap) otherwise uniform within it."""
+    n_w = max(1, len(env.walls))
+    phase = np.zeros((R, n_w, M), dtype=np.int8)
+    remain = np.zeros((R, n_w, M))
+    gcur = np.zeros((R, n_w, M))
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 7]))
+    for k, w in enumerate(env.walls):
+        on = rng.random((R, M)) < w.contact_fraction
+        ie = rng.choice(w.episode_s.size, size=(R, M), p=w.episode_s / w.episode_s.sum())
+        ig = rng.choice(w.gap_s.size, size=(R, M), p=w.gap_s / w.gap_s.sum())
+        u = rng.random((R, M))
+        phase[:, k] = on
+        remain[:, k] = np.where(on, w.episode_s[ie], w.gap_s[ig]) * u
+        gcur[:, k] = np.where(on, w.episode_g[ie], 0.0)
+    return phase, remain, gcur
+
+
+def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progress=None
+                 ) -> EnsembleResult:
+    """Integrate R replicates of M beads from (T0, X0) for `st.duration` (simulated seconds).
+
+    `progress(t_done, t_total)` is called after each chunk. Ctrl-C stops at the end of the
+    current chunk and returns what was computed (`interrupted = True`)."""
+    R, M = st.replicates, st.beads
+    if st.record and R != 1:
+        raise ValueError("recording a contact history needs exactly one replicate")
+    lam_max = bead.conductivity(law, st.X0)
+    dt, stride, coarse = choose_step(law, env, st, lam_max)
+    n_rows_total = int(math.ceil(st.duration / st.every - 1e-9))
+    T0, X0, flashed = bead.flash(law, st.T0, st.X0) if st.drying else (st.T0, st.X0, False)
+    T = np.full((R, M), T0)
+    X = np.full((R, M), X0)
+    wall_heat = np.zeros((R, M))
+    drying_time = np.full((R, M), np.nan)
+    primary_time = np.full((R, M), np.nan)
+    if X0 <= st.limit:
+        drying_time[:] = 0.0
+    if X0 <= law[1]:
+        primary_time[:] = 0.0
+    flat = env.flat()
+    n_w = len(env.walls)
+    phase, remain, gcur = _initial_renewal(env, R, M, st.seed)
+    if n_w == 0:  # the constant model: kernel arrays of length 0 keep one signature
+        for key in ("rate_g", "var_g"):
+            flat[key] = np.zeros(0)
+    pairs = env.pairs
+    n_slots = pairs.n_slots if (pairs is not None) else 0
+    partner = np.full((R, n_slots, M), -1, dtype=np.int64)
+    pg = np.zeros((R, n_slots, M))
+    g_samples = pairs.g_samples if pairs is not None else np.zeros(1)
+    p_break = 1.0 - math.exp(-dt / pairs.lifetime_s) if pairs is not None else 0.0
+    rng = spawn_states(st.seed, R)
+    fixed = env.fixed_K > 0.0 or n_w == 0
+    advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse, fixed,
+                           st.record)
+    rows = np.zeros((R, n_rows_total + 1, N_OUT))
+    edges = np.linspace(0.0, max(st.X0, 1e-6), st.hist_bins + 1)
+    hist = np.zeros((R, n_rows_total + 1, st.hist_bins))
+    for r in range(R):
+        row_stats(law, T[r], X[r], wall_heat[r], st.batch, rows[r, 0])
+        histogram(X[r], edges, hist[r, 0])
+    n_steps_total = n_rows_total * stride
+    if st.record:
+        rec_g = np.zeros((n_steps_total, M))
+        rec_partner = np.full((n_steps_total, n_slots, M), -1, dtype=np.int64)
+        rec_pg = np.zeros((n_steps_total, n_slots, M))
+    else:
+        rec_g = np.zeros((1, 1))
+        rec_partner = np.zeros((1, 1, 1), dtype=np.int64)
+        rec_pg = np.zeros((1, 1, 1))
+    # chunks of output rows sized to ~2e6 bead-steps, so progress and Ctrl-C stay responsive
+    rows_per_chunk = max(1, int(2e6 / max(1, R * M * stride)))
+    start = time.perf_counter()
+    done_rows = 0
+    interrupted = False
+    never_dries = st.T_wall <= law[0] or not st.drying
+    while done_rows < n_rows_total:
+        n = min(rows_per_chunk, n_rows_total - done_rows)
+        s0 = done_rows * stride
+        try:
+            advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
+                    st.batch, T, X, wall_heat, drying_time, primary_time,
+                    phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
+                    flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
+                    partner, pg, g_samples, p_break, rng, rows[:, done_rows + 1:], edges,
+                    hist[:, done_rows + 1:],
+                    rec_g[s0:] if st.record else rec_g,
+                    rec_partner[s0:] if st.record else rec_partner,
+                    rec_pg[s0:] if st.record else rec_pg)
+        except KeyboardInterrupt:
+            interrupted = True
+            break
+        done_rows += n
+        if progress is not None:
+            progress(done_rows * st.every, n_rows_total * st.every)
+        if st.stop_when_dry and not never_dries and not np.isnan(drying_time).any():
+            break
+    wall_time = time.perf_counter() - start
+    rows = rows[:, : done_rows + 1]
+    hist = hist[:, : done_rows + 1]
+    t_rows = np.arange(done_rows + 1) * st.every
+    stored = law[M_D] * (_stored(law, T, X) - _stored(law, np.full_like(T, st.T0),
+                                                      np.full_like(X, st.X0)))
+    delivered = wall_heat.sum()
+    closure = abs(stored.sum() - delivered) / max(abs(delivered), 1e-300)
+    history = None
+    if st.record:
+        history = _history(rec_g[: done_rows * stride], rec_partner[: done_rows * stride],
+                           rec_pg[: done_rows * stride], dt, fixed, st.lam_wall)
+    res = EnsembleResult(t_rows, rows, hist, edges, T, X, drying_time, primary_time, wall_heat, closure, dt,
+                         "coarse" if coarse else "exact", done_rows * stride, wall_time, flashed,
+                         interrupted, history)
+    if flashed:
+        res.notes.append(
+            "the initial state is off equilibrium: beads were flashed adiabatically onto their "
+            f"stage boundary first (T0 {st.T0 - 273.15:.2f} -> {T0 - 273.15:.2f} degC, "
+            f"X0 {st.X0:.4f} -> {X0:.4f})")
+    return res
+
+
+def _stored(law, T, X):
+    out = np.empty(T.size)
+    Tf, Xf = T.ravel(), X.ravel()
+    for k in range(T.size):
+        out[k] = bead.stored_heat(law, Tf[k], Xf[k])
+    return out.reshape(T.shape)
+
+
+def _history(rec_g, rec_partner, rec_pg, dt, fixed, lam_wall) -> ContactHistory:
+    n_steps, n_slots, M = rec_partner.shape
+    ptr = np.zeros(n_steps + 1, dtype=np.int64)
+    pi, pj, pgs = [], [], []
+    for k in range(n_steps):
+        cnt = 0
+        for sl in range(n_slots):
+            part = rec_partner[k, sl]
+            i = np.nonzero(part > np.arange(M))[0]
+            pi.append(i)
+            pj.append(part[i])
+            pgs.append(rec_pg[k, sl, i])
+            cnt += i.size
+        ptr[k + 1] = ptr[k] + cnt
+    cat = lambda xs, dt_: np.concatenate(xs).astype(dt_) if xs else np.zeros(0, dt_)  # noqa
+    return ContactHistory(
+        t_edges=np.arange(n_steps + 1) * dt, g_wall=rec_g.copy(), pair_ptr=ptr,
+        pair_i=cat(pi, np.int64), pair_j=cat(pj, np.int64), pair_g=cat(pgs, np.float64),
+        wall_mode=FIXED if fixed else GEOMETRY, wall_conductivity=lam_wall)

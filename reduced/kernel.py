@@ -1,0 +1,256 @@
+"""The compiled ensemble step of the reduced model (MODEL.md §1, §6).
+
+`make_advance(wall, pairs, drying, coarse, record)` returns a kernel compiled for exactly that
+combination: a switched-off path is a constant-false branch that numba removes. Contacts are drawn
+whatever the thermal effects (common random numbers: two scenes that differ only in their physics
+see the same contact history).
+
+One step of length dt, per replicate (replicates run in parallel, each with its own random
+stream; beads of a replicate are coupled through their pairs and so stay on one thread):
+1. wall exposure `G = int 2a dt` over the step from each wall's renewal process: every episode
+   walked exactly (`coarse = False`), or one gamma draw with the renewal-reward mean and variance
+   when a step spans many cycles (`coarse = True`); the bead then exchanges heat with the wall
+   through `K = lam_iw s_i G / dt` by the piecewise-exact path map (`bead.exchange_fixed`);
+2. bead-bead pairs of each matching slot: pairs break with probability `1 - exp(-dt/lifetime)`,
+   broken beads are re-paired at random, and each pair exchanges heat by the two-body path map
+   (`bead.pair_exchange`), so pair heat cancels exactly;
+3. first crossings of the water-content limit and of X_des (ice gone), interpolated in the step.
+Output rows hold per-replicate sums for the time series and a water-content histogram.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numba import njit, prange
+
+from reduced import bead
+from reduced.law import X_DES
+from reduced.rng import gamma, randint, uniform
+
+# columns of the per-replicate output row
+O_T_SUM, O_T_SQ, O_T_MIN, O_T_MAX, O_X_SUM, O_X_SQ, O_X_MIN, O_X_MAX = range(8)
+O_N_HEAT, O_N_SUB, O_N_DES, O_WALL_HEAT = 8, 9, 10, 11
+N_OUT = 12
+
+
+@njit(cache=True)
+def row_stats(p, T, X, wall_heat, batch, out):
+    """Fill one output row (`out`, length N_OUT) from one replicate's beads.
+
+    Sums run over all beads; minima and maxima are taken within each batch of `batch` beads and
+    summed over the batches (the caller divides by the number of batches), INTERFACE.md."""
+    n = T.shape[0]
+    out[:] = 0.0
+    n_batches = max(1, n // batch)
+    for b0 in range(n_batches):
+        lo = b0 * batch
+        hi = n if b0 == n_batches - 1 else lo + batch
+        tmin = np.inf
+        tmax = -np.inf
+        xmin = np.inf
+        xmax = -np.inf
+        for i in range(lo, hi):
+            tmin = min(tmin, T[i])
+            tmax = max(tmax, T[i])
+            xmin = min(xmin, X[i])
+            xmax = max(xmax, X[i])
+        out[O_T_MIN] += tmin
+        out[O_T_MAX] += tmax
+        out[O_X_MIN] += xmin
+        out[O_X_MAX] += xmax
+    for i in range(n):
+        t = T[i]
+        x = X[i]
+        out[O_T_SUM] += t
+        out[O_T_SQ] += t * t
+        out[O_X_SUM] += x
+        out[O_X_SQ] += x * x
+        st = bead.stage(p, t, x)
+        if st == bead.SUBLIMATION:
+            out[O_N_SUB] += 1.0
+        elif st == bead.DESORPTION:
+            out[O_N_DES] += 1.0
+        else:
+            out[O_N_HEAT] += 1.0
+        out[O_WALL_HEAT] += wall_heat[i]
+
+
+@njit(cache=True)
+def histogram(X, edges, counts):
+    """Bead counts per water-content bin [e_k, e_k+1); outside values go to the end bins."""
+    counts[:] = 0.0
+    nb = edges.shape[0] - 1
+    for i in range(X.shape[0]):
+        k = np.searchsorted(edges, X[i], side="right") - 1
+        if k < 0:
+            k = 0
+        elif k >= nb:
+            k = nb - 1
+        counts[k] += 1.0
+
+
+@njit(cache=True)
+def _draw_index(s, lo, hi):
+    return lo + randint(s, hi - lo)
+
+
+@njit(cache=True)
+def wall_exposure_exact(s, k, i, dt, phase, remain, gcur, ep_s, ep_g, ep_ptr, gap_s, gap_ptr):
+    """Walk bead i's renewal process of wall k through one step; returns int 2a dt [m s]."""
+    G = 0.0
+    t = 0.0
+    while t < dt:
+        run = min(remain[k, i], dt - t)
+        if phase[k, i] == 1:
+            G += gcur[k, i] * run
+        remain[k, i] -= run
+        t += run
+        if remain[k, i] <= 0.0:
+            if phase[k, i] == 1:
+                phase[k, i] = 0
+                remain[k, i] = gap_s[_draw_index(s, gap_ptr[k], gap_ptr[k + 1])]
+            else:
+                phase[k, i] = 1
+                j = _draw_index(s, ep_ptr[k], ep_ptr[k + 1])
+                remain[k, i] = ep_s[j]
+                gcur[k, i] = ep_g[j]
+    return G
+
+
+@njit(cache=True)
+def wall_exposure_coarse(s, k, dt, rate_g, var_g):
+    """Gamma draw of the exposure over a step spanning many cycles (renewal-reward CLT)."""
+    mean = rate_g[k] * dt
+    if var_g[k] <= 0.0:
+        return mean
+    return gamma(s, mean * mean / (var_g[k] * dt), var_g[k] / rate_g[k])
+
+
+@njit(cache=True)
+def repair_slot(s, partner, pg, g_samples, p_break, scratch):
+    """Break pairs of one matching slot at random and re-pair the free beads at random."""
+    n = partner.shape[0]
+    for i in range(n):
+        j = partner[i]
+        if j > i and uniform(s) < p_break:
+            partner[i] = -1
+            partner[j] = -1
+    nfree = 0
+    for i in range(n):
+        if partner[i] < 0:
+            scratch[nfree] = i
+            nfree += 1
+    for a in range(nfree - 1, 0, -1):  # Fisher-Yates
+        b = randint(s, a + 1)
+        tmp = scratch[a]
+        scratch[a] = scratch[b]
+        scratch[b] = tmp
+    for a in range(0, nfree - 1, 2):
+        i = scratch[a]
+        j = scratch[a + 1]
+        partner[i] = j
+        partner[j] = i
+        g = g_samples[randint(s, g_samples.shape[0])]
+        pg[i] = g
+        pg[j] = g
+
+
+@lru_cache(maxsize=None)
+def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall: bool,
+                 record: bool):
+    """Compile the ensemble step for one combination of effects and modes (module docstring)."""
+    WALL = wall
+    PAIRS = pairs
+    DRYING = drying
+    COARSE = coarse
+    FIXED = fixed_wall
+    RECORD = record
+
+    @njit(cache=True, parallel=True)
+    def advance(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
+                T, X, wall_heat, drying_time, primary_time,
+                phase, remain, gcur, ep_s, ep_g, ep_ptr, gap_s, gap_ptr, rate_g, var_g, fixed_K,
+                partner, pg, g_samples, p_break, rng, out, hist_edges, hist,
+                rec_g, rec_partner, rec_pg):
+        R, M = T.shape
+        n_walls = rate_g.shape[0]
+        n_slots = partner.shape[1]
+        X_des = p[X_DES]
+        for r in prange(R):
+            s = rng[r]
+            scratch = np.empty(M, dtype=np.int64)
+            x_start = np.empty(M)
+            row = 0
+            for step in range(n_steps):
+                t_start = t0 + step * dt
+                x_start[:] = X[r]
+                # 1. wall
+                for i in range(M):
+                    G = 0.0
+                    for k in range(n_walls):
+                        if COARSE:
+                            G += wall_exposure_coarse(s, k, dt, rate_g, var_g)
+                        else:
+                            G += wall_exposure_exact(s, k, i, dt, phase[r], remain[r], gcur[r],
+                                                     ep_s, ep_g, ep_ptr, gap_s, gap_ptr)
+                    if FIXED:
+                        K = fixed_K
+                    else:
+                        lam = bead.harmonic_mean(bead.conductivity(p, X[r, i]), lam_wall)
+                        K = lam * bead.size_factor(p, X[r, i]) * G / dt
+                    if RECORD:
+                        rec_g[step, i] = K if FIXED else G / dt
+                    if WALL:
+                        x_old = X[r, i]
+                        if DRYING:
+                            Tn, Xn, q = bead.exchange_fixed(p, T[r, i], x_old, K, T_wall, dt)
+                        else:
+                            Tn, Xn, q = bead.exchange_fixed_sensible(p, T[r, i], x_old, K,
+                                                                     T_wall, dt)
+                        T[r, i] = Tn
+                        X[r, i] = Xn
+                        wall_heat[r, i] += q
+                # 2. bead-bead pairs
+                for sl in range(n_slots):
+                    repair_slot(s, partner[r, sl], pg[r, sl], g_samples, p_break, scratch)
+                    if RECORD:
+                        rec_partner[step, sl, :] = partner[r, sl]
+                        rec_pg[step, sl, :] = pg[r, sl]
+                    if PAIRS:
+                        for i in range(M):
+                            j = partner[r, sl, i]
+                            if j > i:
+                                # conductance from the states at the start of the step, as the
+                                # history (and the reference solver) defines it
+                                lam = bead.harmonic_mean(bead.conductivity(p, x_start[i]),
+                                                         bead.conductivity(p, x_start[j]))
+                                sz = 0.5 * (bead.size_factor(p, x_start[i])
+                                            + bead.size_factor(p, x_start[j]))
+                                K = lam * sz * pg[r, sl, i]
+                                if DRYING:
+                                    a, b_, c, d, q = bead.pair_exchange(
+                                        p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
+                                else:
+                                    a, b_, c, d, q = bead.pair_exchange_sensible(
+                                        p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
+                                T[r, i] = a
+                                X[r, i] = b_
+                                T[r, j] = c
+                                X[r, j] = d
+                # 3. first crossings, interpolated within the step
+                if DRYING:
+                    for i in range(M):
+                        x0 = x_start[i]
+                        x1 = X[r, i]
+                        if math.isnan(drying_time[r, i]) and x1 <= limit:
+                            drying_time[r, i] = t_start + dt * (x0 - limit) / (x0 - x1)
+                        if math.isnan(primary_time[r, i]) and x1 <= X_des:
+                            primary_time[r, i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+                if (step + 1) % out_every == 0:
+                    row_stats(p, T[r], X[r], wall_heat[r], batch, out[r, row])
+                    histogram(X[r], hist_edges, hist[r, row])
+                    row += 1
+
+    return advance

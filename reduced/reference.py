@@ -1,0 +1,358 @@
+"""Reference solver of one reduced-model realisation: scikit-sundae CVODE on a recorded
+`ContactHistory` (MODEL.md §1-2, issue 2 item 5).
+
+An implementation independent of the fast path-map integrator (`reduced.bead`,
+`reduced.ensemble`), so that comparing the two is a test. Each bead carries `(T, X)` and a
+discrete stage flag; the flags are frozen while CVODE (BDF, tight tolerances) integrates, and
+every stage switch is a root of a switch function (`reference_kernels.stage_switch_functions`).
+At a root the switching beads are moved exactly onto their boundary (`T = T_sub`, `X = X_des`
+or `T = T_iso(X)`), their flags change and CVODE restarts there. At every history step boundary
+the coefficients change, CVODE restarts, and beads on a boundary are re-classified by the sign
+of the heat they now receive (MODEL.md §1 "Heat loss", "Below the isobar").
+
+Heat is in the law's scaled units (capacities and enthalpies already ÷ S): "scaled J".
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from sksundae.cvode import CVODE
+
+from reduced.history import ContactHistory
+from reduced.law import C_DES, C_DRY, DRYING, M_D, T_SUB, X_DES
+from reduced.reference_kernels import (
+    bead_rates, contact_heat_inflow, distance2_colouring, grouped_dq_jacobian,
+    stage_switch_functions,
+)
+from reduced.reference_law import (
+    DESORPTION, HEATING, SENSIBLE, SUBLIMATION, flash_to_equilibrium, stored_heat,
+)
+
+_CV_ROOT_RETURN = 2
+# A bead within this distance of a boundary at a step start counts as on it (then projected):
+# far below the solver's own error (rtol * T ~ 1e-6 K), so the ledger does not notice.
+_ON_BOUNDARY_T = 1e-10  # [K per K of T_sub]
+_ON_BOUNDARY_X = 1e-13  # [kg/kg]
+
+
+@dataclass(frozen=True)
+class ReferenceResult:
+    """States at the output times and the solver's ledger and cost.
+
+    `wall_heat_J` is the heat the wall delivered to all beads since `t_out`'s start of the
+    history (integrated as an extra ODE state), `stored_heat_J` the beads' stored heat
+    `Σ m_d [h(T, X) - h(T_0, X_0)]` from the state function alone; `energy_closure` is
+    `max_t |stored - wall| / max_t max(|wall|, Σ_i |stored_i|)`. Both in scaled J.
+    """
+
+    t_out: np.ndarray  # (n_out,) [s]
+    T: np.ndarray  # (n_out, n_beads) [K]
+    X: np.ndarray  # (n_out, n_beads) [kg/kg]
+    stage: np.ndarray  # (n_out, n_beads) int8, MODEL.md §1 codes 1-4
+    wall_heat_J: np.ndarray  # (n_out,) cumulative heat from the wall [scaled J]
+    stored_heat_J: np.ndarray  # (n_out,) heat stored by all beads [scaled J]
+    energy_closure: float  # relative ledger error
+    flashed: np.ndarray  # (n_beads,) bool: initial state moved onto its boundary first
+    T_start: np.ndarray  # (n_beads,) [K] initial state after the flash
+    X_start: np.ndarray  # (n_beads,)
+    n_rhs: int  # right-hand-side calls by CVODE (Jacobian difference quotients excluded)
+    n_jac: int  # Jacobian evaluations
+    n_rhs_jac: int  # rhs evaluations inside the difference-quotient Jacobians
+    n_events: int  # stage switches located as roots
+    n_restarts: int  # CVODE (re)initialisations: history steps + root returns
+    wall_time_s: float
+
+
+@dataclass
+class _Step:
+    """Coefficients and Jacobian structure of one history step."""
+
+    g_wall: np.ndarray
+    pi: np.ndarray
+    pj: np.ndarray
+    pg: np.ndarray
+    pattern: sp.csc_matrix
+    group_ptr: np.ndarray
+    group_beads: np.ndarray
+
+
+def _prepare_step(history: ContactHistory, k: int) -> _Step:
+    n = history.n_beads
+    pi, pj, pg = history.pairs(k)
+    pi = np.ascontiguousarray(pi, dtype=np.int64)
+    pj = np.ascontiguousarray(pj, dtype=np.int64)
+    pg = np.ascontiguousarray(pg, dtype=np.float64)
+    # bead adjacency (self included) without duplicates
+    a = np.concatenate([pi, pj, np.arange(n)])
+    b = np.concatenate([pj, pi, np.arange(n)])
+    key = np.unique(a * n + b)
+    a, b = key // n, key % n
+    adj_ptr = np.searchsorted(a, np.arange(n + 1)).astype(np.int64)
+    n_col, colour = distance2_colouring(n, adj_ptr, b.astype(np.int64))
+    order = np.argsort(colour, kind="stable").astype(np.int64)
+    group_ptr = np.searchsorted(colour[order], np.arange(n_col + 1)).astype(np.int64)
+    # Jacobian pattern: column T_j or X_j reaches rows T_i, X_i of every i adjacent to j
+    rows = np.concatenate([a, a + n, a, a + n, [2 * n]])
+    cols = np.concatenate([b, b, b + n, b + n, [2 * n]])
+    pattern = sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(2 * n + 1, 2 * n + 1))
+    pattern.sum_duplicates()
+    pattern.sort_indices()
+    pattern.indices = pattern.indices.astype(np.int32)
+    pattern.indptr = pattern.indptr.astype(np.int32)
+    return _Step(np.ascontiguousarray(history.g_wall[k], dtype=np.float64), pi, pj, pg, pattern,
+                 group_ptr, order)
+
+
+def _heat_inflow(law, y, n, step, wall_mode, lam_wall, T_wall):
+    Q, K, K_sum, lam, size = (np.empty(n) for _ in range(5))
+    contact_heat_inflow(law, y[:n], y[n:2 * n], step.g_wall, wall_mode, lam_wall, T_wall,
+                        step.pi, step.pj, step.pg, Q, K, K_sum, lam, size)
+    return Q
+
+
+def _on_isobar(law, T, X):
+    tol_T = _ON_BOUNDARY_T * law[T_SUB]
+    if law[C_DES] > 0.0:
+        return T >= law[T_SUB] + (law[X_DES] - X) / law[C_DES] - tol_T
+    return X >= law[X_DES] - _ON_BOUNDARY_X
+
+
+def _classify_at_step_start(law, y, stage, Q):
+    """Stages of beads on a boundary, now that the coefficients (and so `Q`) changed."""
+    n = stage.size
+    T_sub, X_des = law[T_SUB], law[X_DES]
+    for i in range(n):
+        st = stage[i]
+        if st == HEATING and y[i] >= T_sub * (1.0 - _ON_BOUNDARY_T) and Q[i] >= 0.0:
+            st = SUBLIMATION
+            y[i] = T_sub
+        elif st == SUBLIMATION and Q[i] < 0.0:
+            st = HEATING
+        if st == SUBLIMATION and y[n + i] <= X_des + _ON_BOUNDARY_X:
+            st = DESORPTION
+            y[n + i] = X_des
+        if st == DESORPTION and Q[i] < 0.0:
+            st = SENSIBLE
+        elif st == SENSIBLE and Q[i] >= 0.0 and _on_isobar(law, y[i], y[n + i]):
+            st = DESORPTION
+            if law[C_DES] > 0.0:
+                y[i] = T_sub + (X_des - y[n + i]) / law[C_DES]
+        stage[i] = st
+
+
+def _switch_at_root(law, y, stage, fired):
+    """Apply the stage switches whose switch functions fell through zero (`fired`)."""
+    n = stage.size
+    T_sub, X_des = law[T_SUB], law[X_DES]
+    for i in np.flatnonzero((fired[0::2] != 0) | (fired[1::2] != 0)):
+        st = stage[i]
+        first, second = fired[2 * i] != 0, fired[2 * i + 1] != 0
+        if st == HEATING and first:
+            stage[i] = SUBLIMATION
+            y[i] = T_sub
+        elif st == SUBLIMATION and second:
+            # ice gone; if it also began to lose heat at that instant it leaves the isobar
+            stage[i] = SENSIBLE if first else DESORPTION
+            y[n + i] = X_des
+            y[i] = T_sub
+        elif st == SUBLIMATION and first:
+            stage[i] = HEATING
+        elif st == DESORPTION and first:
+            stage[i] = SENSIBLE
+        elif st == SENSIBLE and first:
+            stage[i] = DESORPTION
+            if law[C_DES] > 0.0:
+                y[i] = T_sub + (X_des - y[n + i]) / law[C_DES]
+
+
+def _default_atol(law, n, rtol):
+    """Absolute tolerances: 1 K of T, 1e-3 of X, the batch's sensible heat per K for W,
+    each times rtol (only X near zero and W near its start are governed by them)."""
+    atol = np.empty(2 * n + 1)
+    atol[:n] = rtol * 1.0
+    atol[n:2 * n] = rtol * 1e-3
+    atol[2 * n] = rtol * n * law[M_D] * law[C_DRY] * 1.0
+    return atol
+
+
+class _Counters:
+    def __init__(self):
+        self.rhs = 0
+        self.jac = 0
+        self.rhs_jac = 0
+
+
+def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dense, counters):
+    n = stage.size
+    work = np.empty((5, n))
+    work_j = np.empty((5, n))
+    y_tmp = np.empty(2 * n + 1)
+    f_tmp = np.empty(2 * n + 1)
+    pat = step.pattern
+    n_groups = step.group_ptr.size - 1
+    args = (stage, law, step.g_wall, wall_mode, lam_wall, T_wall, step.pi, step.pj, step.pg)
+
+    def rhs(t, y, yp):
+        counters.rhs += 1
+        bead_rates(y, yp, *args, work)
+
+    def events(t, y, e):
+        stage_switch_functions(y, e, *args, work)
+
+    events.terminal = [True] * (2 * n)
+    events.direction = [-1] * (2 * n)
+
+    if dense:
+        data = np.empty(pat.nnz)
+        cols = np.repeat(np.arange(2 * n + 1), np.diff(pat.indptr))
+        rows = pat.indices.astype(np.int64)
+
+        def jac(t, y, yp, JJ):
+            counters.jac += 1
+            counters.rhs_jac += 2 * n_groups
+            grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads,
+                                pat.indptr, pat.indices, data, y_tmp, f_tmp)
+            JJ[rows, cols] = data
+
+        options = dict(linsolver="dense")
+    else:
+
+        def jac(t, y, yp, JJ):
+            counters.jac += 1
+            counters.rhs_jac += 2 * n_groups
+            grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads,
+                                pat.indptr, pat.indices, JJ, y_tmp, f_tmp)
+
+        options = dict(linsolver="sparse", sparsity=pat)
+    drying = law[DRYING] != 0.0
+    with warnings.catch_warnings():
+        # our jacfn is itself the column-grouped difference quotient on this pattern
+        warnings.filterwarnings("ignore", message="Custom sparse Jacobian approximation")
+        solver = CVODE(rhs, method="BDF", rtol=rtol, atol=atol, jacfn=jac,
+                       eventsfn=events if drying else None, num_events=2 * n if drying else 0,
+                       max_num_steps=1_000_000, **options)
+    return solver, events
+
+
+def _forget_roots(events):
+    """scikit-sundae appends every root (with a copy of y) to the events function: keep the
+    memory bounded over thousands of switches."""
+    for name in ("_i", "_t", "_y"):
+        getattr(events, name).clear()
+
+
+def solve_reference(
+    law: np.ndarray,
+    history: ContactHistory,
+    T0: np.ndarray,
+    X0: np.ndarray,
+    T_wall: float,
+    t_out: np.ndarray,
+    rtol: float = 1e-8,
+    atol: np.ndarray | None = None,
+    dense_max_beads: int = 40,
+) -> ReferenceResult:
+    """Integrate every bead of one realisation through the bead law on `history`.
+
+    Parameters
+    ----------
+    law : packed bead law (`reduced.law.make_law`).
+    history : the contact environment (`reduced.history.ContactHistory`), constant per step.
+    T0, X0 : (n_beads,) initial temperatures [K] and water contents; off-equilibrium states are
+        flashed onto their boundary first (MODEL.md §1), see `ReferenceResult.flashed`.
+    T_wall : wall temperature [K] (cylinder and any heated caps alike).
+    t_out : nondecreasing output times within `history.t_edges[0] .. t_edges[-1]` [s].
+    rtol, atol : CVODE tolerances; `atol` an array over `[T (n), X (n), W]` (default
+        `_default_atol`).
+    dense_max_beads : up to this many beads the dense linear solver, above it SuperLU (sparse
+        pattern of each step's pairs).
+    """
+    start = time.perf_counter()
+    n = history.n_beads
+    T0 = np.broadcast_to(np.asarray(T0, dtype=float), (n,))
+    X0 = np.broadcast_to(np.asarray(X0, dtype=float), (n,))
+    t_out = np.asarray(t_out, dtype=float)
+    t_edges = np.asarray(history.t_edges, dtype=float)
+    if t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) < 0):
+        raise ValueError("t_out must be a nonempty nondecreasing 1-D array")
+    if t_out[0] < t_edges[0] or t_out[-1] > t_edges[-1]:
+        raise ValueError("t_out must lie within the history's t_edges")
+    if np.any(X0 < 0.0):
+        raise ValueError("water contents must be >= 0")
+    T_start, X_start, flashed = flash_to_equilibrium(law, T0, X0)
+    h_start = stored_heat(law, T_start, X_start)
+    stage = np.where(X_start > law[X_DES], HEATING, SENSIBLE).astype(np.int64)
+    y = np.concatenate([T_start, X_start, [0.0]])
+    if atol is None:
+        atol = _default_atol(law, n, rtol)
+    dense = n <= dense_max_beads
+    drying = law[DRYING] != 0.0
+    wall_mode, lam_wall = int(history.wall_mode), float(history.wall_conductivity)
+
+    n_out = t_out.size
+    T_o = np.empty((n_out, n))
+    X_o = np.empty((n_out, n))
+    st_o = np.empty((n_out, n), dtype=np.int8)
+    W_o = np.empty(n_out)
+    counters = _Counters()
+    n_events = 0
+    n_restarts = 0
+    out = 0  # next output to fill
+
+    def record_until(t):
+        nonlocal out
+        while out < n_out and t_out[out] <= t:
+            T_o[out], X_o[out], st_o[out], W_o[out] = y[:n], y[n:2 * n], stage, y[2 * n]
+            out += 1
+
+    for k in range(history.n_steps):
+        t_a, t_b = t_edges[k], t_edges[k + 1]
+        if t_b <= t_a:
+            continue
+        step = _prepare_step(history, k)
+        if drying:
+            _classify_at_step_start(law, y, stage, _heat_inflow(law, y, n, step, wall_mode,
+                                                                lam_wall, T_wall))
+        if k == 0:
+            record_until(t_a)
+        solver, events = _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dense,
+                              counters)
+        solver.init_step(t_a, y)
+        n_restarts += 1
+        targets = np.unique(np.append(t_out[(t_out > t_a) & (t_out < t_b)], t_b))
+        t_last_root, roots_here = t_a, 0
+        for target in targets:
+            while True:
+                r = solver.step(target, tstop=t_b)
+                if r.status < 0:
+                    raise RuntimeError(f"CVODE failed at t = {r.t} s: {r.message}")
+                y = np.array(r.y)
+                if r.status != _CV_ROOT_RETURN:
+                    break
+                fired = np.asarray(r.i_events[-1])
+                _forget_roots(events)
+                _switch_at_root(law, y, stage, fired)
+                n_events += int(np.count_nonzero(fired))
+                roots_here = roots_here + 1 if r.t == t_last_root else 1
+                t_last_root = r.t
+                if roots_here > 4 * n + 8:
+                    raise RuntimeError(f"stage switches chatter at t = {r.t} s")
+                solver.init_step(r.t, y)
+                n_restarts += 1
+            record_until(target)
+    record_until(np.inf)
+
+    h_o = stored_heat(law, T_o, X_o) - h_start
+    stored = law[M_D] * h_o.sum(axis=1)
+    scale = max(float(np.max(np.abs(W_o))), float(np.max(law[M_D] * np.abs(h_o).sum(axis=1))))
+    closure = float(np.max(np.abs(stored - W_o)) / scale) if scale > 0.0 else 0.0
+    return ReferenceResult(
+        t_out=t_out.copy(), T=T_o, X=X_o, stage=st_o, wall_heat_J=W_o, stored_heat_J=stored,
+        energy_closure=closure, flashed=flashed, T_start=T_start, X_start=X_start,
+        n_rhs=counters.rhs, n_jac=counters.jac, n_rhs_jac=counters.rhs_jac, n_events=n_events,
+        n_restarts=n_restarts, wall_time_s=time.perf_counter() - start,
+    )
