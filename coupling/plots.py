@@ -13,6 +13,7 @@ workers) and written atomically.
 from __future__ import annotations
 
 import os
+import textwrap
 
 import numpy as np
 import pandas as pd
@@ -63,6 +64,9 @@ def _markers(axes, scale, primary_end, drying_end, drying_ci, inds, unit):
         ci = "" if drying_ci is None else f" (95 % CI {drying_ci[0] / scale:.3g}–{drying_ci[1] / scale:.3g})"
         handles.append(Line2D([], [], color="#762A83", lw=1.8,
                               label=f"drying end {drying_end / scale:.3g} {unit}{ci}"))
+    else:
+        handles.append(Line2D([], [], color="#762A83", lw=1.8, alpha=0.3,
+                              label="drying end: not reached within the run"))
     for name in INDICATOR_NAMES:
         entry = (inds or {}).get(name) or {}
         if entry.get("time_s") is None:
@@ -87,9 +91,10 @@ def _rate_levels(rate_T, rate_X, inds, scale):
 def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: float, limit: float,
                           title: str, primary_drying_end_s: float | None = None,
                           drying_end_s: float | None = None,
-                          drying_end_ci_s: list | None = None) -> Figure:
+                          drying_end_ci_s: list | None = None, note: str | None = None) -> Figure:
     """The two-panel figure (see the module docstring); ``ts`` as INTERFACE.md, rates added
-    when absent. Returns the matplotlib ``Figure`` (axes: T, X, and their twins)."""
+    when absent; ``note`` (e.g. why the batch did not dry, provisional statistics) is printed
+    under the title. Returns the matplotlib ``Figure`` (axes: T, X, and their twins)."""
     if "heating_rate_K_per_s" not in ts or "drying_rate_per_s" not in ts:
         ts = add_rates(ts)
     t_s = ts["time_s"].to_numpy(float)
@@ -138,16 +143,19 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
         ax.legend(h1 + h2, l1 + l2, loc="best", fontsize=8, framealpha=0.85)
     if markers:
         fig.legend(handles=markers, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
-    fig.suptitle(title, fontsize=12)
+    if note:
+        title = title + "\n" + "\n".join(textwrap.wrap(note, 120))
+    fig.suptitle(title, fontsize=12 if not note else 10.5)
     return fig
 
 
 def plot_estimate(path: str | os.PathLike, ts: pd.DataFrame, indicators: dict | None,
                   T_sub_K: float, limit: float, title: str, *,
                   primary_drying_end_s: float | None = None, drying_end_s: float | None = None,
-                  drying_end_ci_s: list | None = None, dpi: int = 120) -> None:
+                  drying_end_ci_s: list | None = None, note: str | None = None,
+                  dpi: int = 120) -> None:
     """Draw :func:`build_estimate_figure` and write it to ``path`` as PNG, atomically."""
     fig = build_estimate_figure(ts, indicators, T_sub_K, limit, title, primary_drying_end_s,
-                                drying_end_s, drying_end_ci_s)
+                                drying_end_s, drying_end_ci_s, note)
     with atomic_output(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)

@@ -80,12 +80,15 @@ def test_figure_content_in_hours():
     assert "T_mean > T_sub + 1 K, lag -10 h" in labels
     assert "wall heat flow < 0.5 x plateau" in labels  # no lag known
     assert not any(lbl.startswith("dT_mean/dt") for lbl in labels)  # not reached: not drawn
+    assert len(labels) == 5
 
 
 def test_short_run_in_seconds_and_no_markers():
-    fig = build_estimate_figure(_ts(300.0), None, T_SUB_K, 0.07, "short")
+    fig = build_estimate_figure(_ts(300.0), None, T_SUB_K, 0.07, "short", note="not dry: 3 beads wet")
     assert fig.axes[1].get_xlabel() == "process time [s]"
-    assert _vlines(fig.axes[0]) == [] and fig.legends == []
+    assert fig._suptitle.get_text() == "short\nnot dry: 3 beads wet"
+    assert _vlines(fig.axes[0]) == []
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["drying end: not reached within the run"]
 
 
 def test_png_is_written_atomically(tmp_path):
