@@ -133,10 +133,9 @@ def _assign(raw: dict, key: str, value, file: str) -> None:
 
 
 def _suggest(key: str, candidates: Sequence[str] = _ALL_KEYS) -> str:
-    close = difflib.get_close_matches(key, candidates, n=1, cutoff=0.6)
-    if not close:
-        leaf = key.rsplit(".", 1)[-1]
-        close = [c for c in candidates if c.rsplit(".", 1)[-1] == leaf][:1]
+    leaf = key.rsplit(".", 1)[-1]  # a key put in the wrong section: name where it belongs
+    close = [c for c in candidates if c.rsplit(".", 1)[-1] == leaf and c != key][:1]
+    close = close or difflib.get_close_matches(key, candidates, n=1, cutoff=0.6)
     return f' (did you mean "{close[0]}"?)' if close else ""
 
 
@@ -183,7 +182,7 @@ def _read_placements(value, key: str, file: str, overridden: set) -> tuple[S.Pla
 def _require(values: dict, schema: dict, prefix: str, file: str) -> None:
     missing = [prefix + n for n, k in schema.items() if isinstance(k, Key) and k.required and n not in values]
     if missing:
-        example = " ".join(f"{m.rsplit('.', 1)[-1]} = {schema[m.rsplit('.', 1)[-1]].example}" for m in missing)
+        example = "; ".join(f"{m.rsplit('.', 1)[-1]} = {schema[m.rsplit('.', 1)[-1]].example}" for m in missing)
         raise InputError(file, missing, f"missing required key{'s' if len(missing) > 1 else ''} (e.g. {example})")
     for name, node in schema.items():
         if isinstance(node, dict):
@@ -270,14 +269,13 @@ def _check_limit(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
     if not sc.effects.drying or not t_wall > p.sublimation_temperature:
         return  # nothing dries (a cold wall is not an error: the run reports "not dry")
     t_key = "process.sublimation_temperature" if stated_sublimation else "process.pressure"
-    keys = ("process.water_content_limit", "material.desorption_threshold", "material.desorption_slope",
-            "drum.wall_temperature", t_key)
+    keys = ("process.water_content_limit", "material.desorption_threshold", "material.desorption_slope")
     lim, x_des, c_des = p.water_content_limit, m.desorption_threshold, m.desorption_slope
     if c_des > 0:
         dt = t_wall - p.sublimation_temperature
         residual = x_des - c_des * dt
         if lim <= residual:
-            raise InputError(file, keys, f"the limit {lim:g} can never be met: it is at or below the residual "
+            raise InputError(file, keys + ("drum.wall_temperature", t_key), f"the limit {lim:g} can never be met: it is at or below the residual "
                              f"X_des - C_des (T_wall - T_sub) = {x_des:g} - {c_des:g}/K x {dt:.4g} K = "
                              f"{residual:.4g}, which beads only approach")
     elif lim < x_des:

@@ -114,7 +114,7 @@ def temperature(value) -> float:
     """An absolute temperature in K; at or below absolute zero is refused."""
     t = U.quantity(value, U.TEMPERATURE)
     if not t > 0:
-        raise BadValue(f"{_show(value)} is {t:.6g} K: at or below absolute zero")
+        raise BadValue(f"{_show(value)} is at or below absolute zero ({t:.6g} K)")
     return t
 
 

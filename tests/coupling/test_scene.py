@@ -1,0 +1,242 @@
+"""Scene loading: SI values of the paper scene, defaults, overrides, immutability, digest, the
+residual-limit rule (MODEL.md §1) and T_sub from IAPWS R14-08 (physics-notes §7)."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import pytest
+
+from coupling import scene as scene_module
+from coupling import settings as S
+from coupling.errors import InputError
+from coupling.scene import load, parse_duration, require_statistics
+from coupling.sublimation import sublimation_pressure, sublimation_temperature
+
+PAPER = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
+PAPER_TEXT = PAPER.read_text()
+
+MINIMAL = """
+[drum]
+diameter = "120 mm"
+length = "40 mm"
+speed = "6 rpm"
+wall_temperature = "20 degC"
+[beads]
+count = 500
+diameter = "5 mm"
+dry_mass = "63.5 mg"
+initial_temperature = "-40 degC"
+initial_water_content = 0.33
+[material]
+porosity = 0.34
+dry_conductivity = "0.24 W/m/K"
+dry_heat_capacity = "1674 J/kg/K"
+desorption_threshold = 0.105
+desorption_slope = "0.001 1/K"
+[process]
+pressure = "0.5 mbar"
+duration = "400 h"
+water_content_limit = 0.07
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_paper_scene_si_values():
+    sc = load(PAPER)
+    assert sc.name == "paper-drum"
+    assert sc.drum.diameter == pytest.approx(0.120, rel=1e-15)
+    assert sc.drum.length == pytest.approx(0.040, rel=1e-15)
+    assert sc.drum.speed == pytest.approx(6 * 2 * math.pi / 60, rel=1e-12)  # 0.6283 rad/s
+    assert sc.drum.wall_temperature == pytest.approx(293.15, abs=1e-9)
+    assert sc.drum.end_caps == "adiabatic"
+    assert sc.beads.count == 500
+    assert sc.beads.diameter == pytest.approx(5e-3, rel=1e-15)
+    assert sc.beads.dry_mass == pytest.approx(63.5e-6, rel=1e-12)
+    assert sc.beads.initial_temperature == pytest.approx(233.15, abs=1e-9)
+    assert sc.beads.youngs_modulus == pytest.approx(25e9)
+    assert sc.material.desorption_slope == pytest.approx(1e-3)
+    assert sc.material.sublimation_enthalpy == pytest.approx(2.83e6)
+    assert sc.process.pressure == pytest.approx(50.0, rel=1e-12)
+    assert sc.process.sublimation_temperature == pytest.approx(246.45, abs=1e-9)
+    assert sc.process.sublimation_temperature_source == "scene"
+    assert sc.process.duration == pytest.approx(400 * 3600.0)
+    assert sc.reduced.beads == 500 and sc.reduced.replicates == 8
+    assert sc.reduced.statistics == PAPER.parent / "paper_drum.stats.json"
+    assert sc.dem.time_step is None and sc.reduced.time_step is None
+    assert sc.effects.on() == ("gravity", "rolling_friction", "wall_conduction", "bead_conduction", "drying")
+    assert len(sc.digest) == 64
+
+
+def test_minimal_scene_takes_documented_defaults(tmp_path):
+    sc = load(write(tmp_path, MINIMAL, "mini.toml"))
+    assert sc.name == "mini" and sc.description == ""
+    assert sc.drum == S.Drum(diameter=sc.drum.diameter, length=sc.drum.length, speed=sc.drum.speed,
+                             wall_temperature=sc.drum.wall_temperature)
+    assert sc.effects == S.Effects() and sc.dem == S.Dem() and sc.indicators == S.Indicators()
+    assert sc.reduced.beads == sc.beads.count  # default: one batch
+    assert sc.reduced.statistics is None and sc.reduced.contacts.model == "statistics"
+    assert sc.material.desorption_enthalpy == 0.0 and sc.material.ice_density == 917.0
+    # T_sub from IAPWS R14-08 at 50 Pa: -27.34 degC (physics-notes §7)
+    assert sc.process.sublimation_temperature == pytest.approx(245.81, abs=0.01)
+    assert sc.process.sublimation_temperature_source == "IAPWS R14-08 at 50 Pa"
+    with pytest.raises(InputError, match="no statistics file given"):
+        require_statistics(sc)
+
+
+@pytest.mark.parametrize("pressure, celsius", [(50, -27.34), (40, -29.51), (30, -32.25), (20, -36.02),
+                                               (10, -42.19), (5, -48.05), (1, -60.58), (53.33, -26.70)])
+def test_iapws_inverse_matches_tabulated(pressure, celsius):
+    t = sublimation_temperature(pressure)
+    assert t - 273.15 == pytest.approx(celsius, abs=0.006)
+    assert sublimation_pressure(t) == pytest.approx(pressure, rel=1e-9)
+
+
+def test_iapws_forward_table_and_range():
+    for celsius, pa in [(-40, 12.84), (-30, 38.01), (-20, 103.24), (-10, 259.87), (0, 611.15)]:
+        assert sublimation_pressure(celsius + 273.15) == pytest.approx(pa, abs=0.006)
+    assert sublimation_pressure(273.16) == pytest.approx(611.657, rel=1e-12)  # triple point
+    with pytest.raises(ValueError):
+        sublimation_temperature(700.0)
+
+
+def test_overrides_are_applied_and_recorded():
+    sc = load(PAPER, ["beads.count=1", "drum.speed=3 rpm", "effects.drying=false",
+                      "process.sublimation_temperature=auto", 'name="renamed"'])
+    assert sc.beads.count == 1 and sc.reduced.beads == 1
+    assert sc.drum.speed == pytest.approx(math.pi / 10)
+    assert sc.effects.drying is False
+    assert sc.process.sublimation_temperature == pytest.approx(245.815, abs=1e-3)
+    assert sc.name == "renamed"
+    assert sc.overrides == ("beads.count=1", "drum.speed=3 rpm", "effects.drying=false",
+                            "process.sublimation_temperature=auto", 'name="renamed"')
+    # the later override wins; a nested key is created where the file has none
+    assert load(PAPER, ["beads.count=3", "beads.count=4"]).beads.count == 4
+    assert load(PAPER, ["reduced.contacts.wall_conductance=2e-3 W/K"]).reduced.contacts.wall_conductance == 2e-3
+
+
+def test_override_values_read_as_toml():
+    assert scene_module.parse_override("beads.count=12") == ("beads.count", 12)
+    assert scene_module.parse_override("a.b = 0.5") == ("a.b", 0.5)
+    assert scene_module.parse_override("a=true") == ("a", True)
+    assert scene_module.parse_override("drum.speed=3 rpm") == ("drum.speed", "3 rpm")
+    assert scene_module.parse_override('a="x=y"') == ("a", "x=y")
+    with pytest.raises(InputError) as err:
+        scene_module.parse_override("beads.count")
+    assert err.value.file == "--set"
+
+
+def test_scene_is_immutable():
+    sc = load(PAPER)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.beads.count = 3
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.drum = None
+    assert isinstance(sc.beads.at, tuple) and isinstance(sc.overrides, tuple)
+
+
+def test_digest_is_stable_and_follows_the_physics(tmp_path):
+    base = load(PAPER)
+    assert load(PAPER).digest == base.digest
+    assert load(PAPER, ["drum.speed=6 rpm"]).digest == base.digest  # same resolved value
+    assert load(PAPER, ["drum.speed=7 rpm"]).digest != base.digest
+    assert load(PAPER, ["beads.seed=2"]).digest != base.digest
+    assert load(PAPER, ['description="other words"']).digest == base.digest  # labels only
+    # the same scene in another directory: same digest (statistics path taken as written)
+    assert load(write(tmp_path, PAPER_TEXT, "paper_drum.toml")).digest == base.digest
+
+
+def test_statistics_path_is_relative_to_the_scene(tmp_path):
+    sc = load(write(tmp_path, PAPER_TEXT))
+    assert sc.reduced.statistics == tmp_path / "paper_drum.stats.json"
+    with pytest.raises(InputError, match="does not exist") as err:
+        require_statistics(sc)
+    assert err.value.keys == ("reduced.statistics",)
+    (tmp_path / "paper_drum.stats.json").write_text("{}")
+    assert require_statistics(sc) == tmp_path / "paper_drum.stats.json"
+
+
+def test_placements(tmp_path):
+    text = PAPER_TEXT.replace("count = 500", "count = 2") + """
+[[beads.at]]
+position = ["0 mm", "-50 mm", "0 mm"]
+velocity = ["0 m/s", "-1 m/s", "0 m/s"]
+[[beads.at]]
+position = ["5 mm", "-50 mm", "0 mm"]
+"""
+    sc = load(write(tmp_path, text))
+    assert sc.beads.at[0] == S.Placement(position=(0.0, -0.05, 0.0), velocity=(0.0, -1.0, 0.0))
+    assert sc.beads.at[1].position == pytest.approx((0.005, -0.05, 0.0)) and sc.beads.at[1].velocity == (0, 0, 0)
+    # touching (centres one diameter apart) is allowed, 1 um closer is an overlap
+    with pytest.raises(InputError, match="overlap"):
+        load(write(tmp_path, text.replace('"5 mm", "-50 mm"', '"4.999 mm", "-50 mm"')))
+    # touching the wall is inside; 1 um further is outside
+    load(write(tmp_path, text.replace('"0 mm", "-50 mm"', '"0 mm", "-57.5 mm"')))
+    with pytest.raises(InputError, match="not inside the drum"):
+        load(write(tmp_path, text.replace('"0 mm", "-50 mm"', '"0 mm", "-57.501 mm"')))
+
+
+@pytest.mark.parametrize("limit, ok", [(0.0584, True), (0.0583, False), (0.02, False)])
+def test_residual_limit_with_desorption(limit, ok):
+    # residual 0.105 - 0.001 (293.15 - 246.45) = 0.0583 (MODEL.md §3)
+    call = lambda: load(PAPER, [f"process.water_content_limit={limit}"])  # noqa: E731
+    if ok:
+        assert call().process.water_content_limit == limit
+    else:
+        with pytest.raises(InputError, match="residual") as err:
+            call()
+        assert "process.water_content_limit" in err.value.keys
+        assert "process.sublimation_temperature" in err.value.keys
+
+
+def test_residual_limit_without_desorption():
+    flat = "material.desorption_slope=0 1/K"
+    assert load(PAPER, [flat, "process.water_content_limit=0.105"]).process.water_content_limit == 0.105
+    with pytest.raises(InputError, match="X_des = 0.105"):
+        load(PAPER, [flat, "process.water_content_limit=0.1049"])
+
+
+def test_cold_wall_is_not_an_error():
+    # nothing sublimates; the run reports "not dry" later (INTERFACE.md "Residual")
+    sc = load(PAPER, ["drum.wall_temperature=-30 degC", "process.water_content_limit=0.01"])
+    assert sc.drum.wall_temperature < sc.process.sublimation_temperature
+
+
+def test_unit_forms_and_temperature_difference():
+    sc = load(PAPER, ["indicators.temperature_rise=1 delta_degC", "drum.wall_temperature=68 degF",
+                      "reduced.time_step=2 min", "dem.time_step=1e-5 s", "process.duration=1.5 d"])
+    assert sc.indicators.temperature_rise == pytest.approx(1.0)
+    assert sc.drum.wall_temperature == pytest.approx(293.15)
+    assert sc.reduced.time_step == 120.0 and sc.dem.time_step == 1e-5
+    assert sc.process.duration == pytest.approx(1.5 * 86400)
+    with pytest.raises(InputError, match="not a difference"):
+        load(PAPER, ["indicators.temperature_rise=1 degC"])
+
+
+def test_parse_duration():
+    assert parse_duration("10 s", "--every") == 10.0
+    assert parse_duration("10s", "--every") == 10.0
+    assert parse_duration("2 h", "--every") == 7200.0
+    for bad in ("10", "10 kg", "-1 s", "soon"):
+        with pytest.raises(InputError) as err:
+            parse_duration(bad, "--every")
+        assert str(err.value).startswith("--every: ")
+
+
+def test_syntax_error_names_the_line(tmp_path):
+    path = write(tmp_path, PAPER_TEXT.replace("count = 500", "count = = 500"))
+    with pytest.raises(InputError, match=r"line 21") as err:
+        load(path)
+    assert err.value.file == str(path)
+
+
+def test_input_error_message_is_one_line():
+    e = InputError("scenes/x.toml", ("drum.diameter", "beads.diameter"), "too\nbig")
+    assert str(e) == "scenes/x.toml: drum.diameter, beads.diameter: too big"
+    assert str(InputError("f.toml", "", "no such scene file")) == "f.toml: no such scene file"
