@@ -49,6 +49,7 @@ def save_checkpoint(directory, *, key: dict, step: int, state, observers: dict,
             pickle.dump(payload, f, protocol=pickle.HIGHEST_PROTOCOL)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a checkpoint is an ordinary output
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -1,0 +1,384 @@
+"""`lyodrum dem SCENE --out DIR`: a full DEM run with flow statistics (INTERFACE.md).
+
+The run fills and settles the bed (t = 0 at the end of the settling, or at the `[[beads.at]]`
+placement), then turns the drum for `--duration / S` simulated seconds (S =
+`dem.thermal_time_scaling`; every duration on the command line is process time). Observers on
+triggers (`dem.observers`) sample the flow statistics every `SAMPLE_S` after the warm-up
+(two drum revolutions; at 0 rpm none beyond the settling; at most half the run, and the summary
+says so), the trajectory, the recording frames and the checkpoints. Outputs in DIR:
+`summary.json`, `trajectory.parquet` (with `--trajectory-every`), `checkpoint.pkl` (with
+`--checkpoint-every`, and always after Ctrl-C), all written atomically.
+
+The mechanics' own figures (time step, particle-steps per second, episode lengths, warm-up)
+are in simulated seconds and say so (MODEL.md §6).
+"""
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from coupling.calibration import flow_statistics
+from coupling.errors import InputError
+from dem.checkpoint import CheckpointMismatch, checkpoint_path, load_checkpoint, save_checkpoint
+from dem.observers import ContactSampler, FlowSampler, Observer, SnapshotSampler, run_observed
+
+#: interval of the flow-statistics samples [s simulated] (the anchor's 0.02 s)
+SAMPLE_S = 0.02
+#: recording frames [s simulated], at most `MAX_RECORD_FRAMES` over a run
+RECORD_S = 0.04
+MAX_RECORD_FRAMES = 2000
+#: revolutions of warm-up after filling before the flow statistics (INTERFACE.md)
+WARMUP_REVOLUTIONS = 2.0
+
+
+# ------------------------------------------------------------------ set-up shared with calibrate
+def mechanics(scene, effects=None):
+    """(MechParams, dem Effects) of a scene; `effects` overrides the scene's switches."""
+    from dem.effects import Effects
+    from dem.params import MechParams
+
+    params = MechParams.from_scene(scene)
+    eff = Effects.from_settings(scene.effects if effects is None else effects)
+    return params, eff
+
+
+def initial_simulation(scene, params, effects, seed: int | None = None):
+    """The simulation at t = 0: the settled random fill, or the explicit placement.
+
+    Returns (sim, info) with info about the filling (settling time, whether it settled).
+    """
+    from dem.fill import fill_and_settle, place
+    from dem.simulate import Simulation
+
+    seed = scene.beads.seed if seed is None else seed
+    if scene.beads.at:
+        beads = place(params, [p.position for p in scene.beads.at],
+                      [p.velocity for p in scene.beads.at])
+        return Simulation(params, effects, beads), {"filling": "placement", "settle_s": 0.0}
+    t = time.perf_counter()
+    try:
+        bed = fill_and_settle(params, effects, scene.beads.count, seed)
+    except ValueError as exc:  # beads that do not fit by random insertion
+        raise InputError(scene.path, ("beads.count", "beads.diameter", "drum.diameter"),
+                         str(exc)) from None
+    sim = Simulation(params, effects, bed.beads, bed.contacts, step=0, t0=0.0)
+    return sim, {"filling": "random insertion + settling at rest", "settle_s": bed.settle_time,
+                 "settled": bool(bed.settled), "settle_wall_s": time.perf_counter() - t}
+
+
+def revolution_s(scene) -> float:
+    """One drum revolution [s], inf at 0 rpm."""
+    w = abs(scene.drum.speed)
+    return 2.0 * math.pi / w if w > 0 else math.inf
+
+
+def warmup_window(scene, sim_duration: float) -> tuple[float, str]:
+    """Warm-up before the flow statistics [s simulated] and the rule that chose it."""
+    rev = revolution_s(scene)
+    if not math.isfinite(rev):
+        return 0.0, "0 rpm: the settling before t = 0"
+    w = WARMUP_REVOLUTIONS * rev
+    if w <= 0.5 * sim_duration:
+        return w, f"{WARMUP_REVOLUTIONS:g} drum revolutions after filling"
+    return 0.5 * sim_duration, (f"first half of the run: shorter than twice the default warm-up "
+                                f"({WARMUP_REVOLUTIONS:g} revolutions = {w:g} s); the bed may "
+                                "not have reached its steady flow")
+
+
+class SigintFlag:
+    """Turns Ctrl-C into a flag checked between compiled chunks (the state stays whole)."""
+
+    def __init__(self):
+        self.hit = False
+        self._old = None
+
+    def __enter__(self):
+        self._old = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        if self.hit:  # a second Ctrl-C: give up at once
+            raise KeyboardInterrupt
+        self.hit = True
+        print("\nlyodrum: interrupted, writing what was computed so far ...", file=sys.stderr)
+
+    def __exit__(self, *exc):
+        signal.signal(signal.SIGINT, self._old)
+        return False
+
+
+class Progress:
+    """tqdm bar on stderr: simulated time and steps per second; also times the chunks."""
+
+    def __init__(self, end_step: int, start_step: int, dt: float, n_beads: int, label: str):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=end_step, initial=start_step, unit="step", file=sys.stderr,
+                        desc=label, dynamic_ncols=True, mininterval=0.5, leave=False)
+        self.dt, self.n = dt, n_beads
+        self.first = None  # (wall time, step) after the first chunk: excludes compilation
+        self.last = None
+
+    def __call__(self, sim) -> None:
+        now = time.perf_counter()
+        if self.first is None:
+            self.first = (now, sim.step)
+        self.last = (now, sim.step)
+        self.bar.n = sim.step
+        rate = self.steps_per_s()
+        self.bar.set_postfix_str(f"t={sim.time:.3f} s sim, {rate:.0f} steps/s"
+                                 if math.isfinite(rate) else f"t={sim.time:.3f} s sim",
+                                 refresh=False)
+        self.bar.update(0)
+
+    def steps_per_s(self) -> float:
+        if self.first is None or self.last[1] == self.first[1]:
+            return math.nan
+        return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
+
+    def close(self):
+        self.bar.close()
+
+
+class CheckpointObserver(Observer):
+    """Saves the simulation and the other observers every `period` (put it last)."""
+
+    name = "checkpoint"
+
+    def __init__(self, period, directory, key, observers, start=0.0):
+        super().__init__(period, start)
+        self.directory, self.key, self.observers = directory, key, observers
+
+    def save(self, sim, saved_count=None):
+        states = {o.name: o.get_state() for o in self.observers}
+        # the count this observer will have once this call returns
+        states[self.name] = {"count": self.count + 1 if saved_count is None else saved_count}
+        return save_checkpoint(self.directory, key=self.key, step=sim.step,
+                               state=sim.get_state(), observers=states)
+
+    def observe(self, sim) -> None:
+        if sim.step > 0:  # nothing to keep at the very start
+            self.save(sim)
+
+
+# ------------------------------------------------------------------ the command
+def _key(scene, args, sim_duration, dt) -> dict:
+    """What a checkpoint must share with the run resuming it."""
+    return {"scene_digest": scene.digest, "overrides": list(scene.overrides),
+            "duration_s": sim_duration, "time_step_s": dt,
+            "trajectory_every": args.trajectory_every, "checkpoint_every": args.checkpoint_every,
+            "record": str(Path(args.record).resolve()) if args.record else None}
+
+
+def _trajectory_table(snap: SnapshotSampler, S: float):
+    import pandas as pd
+
+    n_frames = len(snap.times)
+    if n_frames == 0:
+        cols = ("time_s", "bead", "x_m", "y_m", "z_m", "vx_m_per_s", "vy_m_per_s", "vz_m_per_s",
+                "T_C", "X")
+        return pd.DataFrame({c: [] for c in cols})
+    x, v = np.stack(snap.x), np.stack(snap.v)
+    n = x.shape[1]
+    return pd.DataFrame({
+        "time_s": np.repeat(np.asarray(snap.times) * S, n),  # process time
+        "bead": np.tile(np.arange(n), n_frames),
+        "x_m": x[..., 0].ravel(), "y_m": x[..., 1].ravel(), "z_m": x[..., 2].ravel(),
+        "vx_m_per_s": v[..., 0].ravel(), "vy_m_per_s": v[..., 1].ravel(),
+        "vz_m_per_s": v[..., 2].ravel(),
+        # the mechanics-only DEM does not change temperatures or water contents: NaN, not a guess
+        "T_C": np.full(n * n_frames, np.nan), "X": np.full(n * n_frames, np.nan)})
+
+
+def run(scene, args) -> int:
+    """`lyodrum dem`: returns the exit status (0, or 130 after Ctrl-C)."""
+    from coupling.tables import atomic_write_text, check_output_path, write_table
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(out, "--out", "is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    if args.record:
+        check_output_path(args.record, "--record")
+    S = float(scene.dem.thermal_time_scaling)
+    duration = args.duration if args.duration is not None else scene.process.duration
+    sim_duration = duration / S
+    params, effects = mechanics(scene)
+    dt = params.dt
+    end_step = int(round(sim_duration / dt))
+    key = _key(scene, args, sim_duration, dt)
+    wall0 = time.perf_counter()
+
+    payload = None
+    if args.resume:
+        try:
+            payload = load_checkpoint(out, key)
+        except CheckpointMismatch as exc:
+            raise InputError(exc.path, exc.keys, "the checkpoint in --out was made with another "
+                             "scene or other options; rerun with the same command line, or "
+                             "without --resume to start afresh") from None
+        if payload is None:
+            print(f"lyodrum dem: no checkpoint in {out}: starting afresh", file=sys.stderr)
+
+    from dem.simulate import Simulation
+
+    fill_info = {}
+    if payload is None:
+        sim, fill_info = initial_simulation(scene, params, effects)
+        resumed_from = None
+    else:
+        sim = Simulation.from_state(params, effects, payload["state"])
+        fill_info = payload["extra"].get("fill", {})
+        resumed_from = sim.step
+        print(f"lyodrum dem: resuming from {checkpoint_path(out)} at t = {sim.time:g} s "
+              "simulated", file=sys.stderr)
+
+    warmup, warmup_rule = warmup_window(scene, sim_duration)
+    flow = FlowSampler(SAMPLE_S, start=warmup)
+    contacts = ContactSampler(SAMPLE_S, start=warmup)
+    observers = [flow, contacts]
+    traj = None
+    if args.trajectory_every:
+        traj = SnapshotSampler(args.trajectory_every / S)
+        traj.name = "trajectory"
+        observers.append(traj)
+    recording, rec_obs = None, None
+    if args.record:
+        from coupling.recording.dem import DemRecording
+
+        recording = DemRecording(args.record, R_drum=params.drum_radius, L=params.drum_length,
+                                 R_bead=params.bead_radius, omega=params.drum_speed)
+
+        def sink(t, x, v):
+            recording.log_frame(t, x, v, extra_times={"process_time": t * S})
+
+        rec_obs = SnapshotSampler(max(RECORD_S, sim_duration / MAX_RECORD_FRAMES), sink=sink)
+        rec_obs.name = "recording"
+        observers.append(rec_obs)
+    ck_every = args.checkpoint_every / S if args.checkpoint_every else None
+    if payload is not None:
+        for o in observers:
+            o.set_state(payload["observers"][o.name])
+        if rec_obs is not None:
+            rec_obs.replay()  # the new recording starts with the frames before the resume
+
+    def extra():
+        return {"fill": fill_info}
+
+    ck = CheckpointObserver(ck_every or math.inf, out, key, observers)
+    if payload is not None and "checkpoint" in payload["observers"]:
+        ck.set_state(payload["observers"]["checkpoint"])
+    if ck_every:
+        observers.append(ck)
+    start_step = sim.step
+    progress = Progress(end_step, start_step, dt, sim.n, "dem")
+    with SigintFlag() as stop:
+        try:
+            done = run_observed(sim, end_step, observers, on_chunk=progress,
+                                should_stop=lambda: stop.hit)
+        except BaseException:
+            progress.close()
+            if recording is not None:
+                recording.abort()
+            raise
+    progress.close()
+    where = None
+    if not done:
+        where = save_checkpoint(out, key=key, step=sim.step, state=sim.get_state(),
+                                observers={**{o.name: o.get_state() for o in observers
+                                              if o is not ck},
+                                           "checkpoint": ck.get_state()}, extra=extra())
+    elif ck_every:
+        # the final state too, so that a later --resume of a finished run has nothing to do
+        save_checkpoint(out, key=key, step=sim.step, state=sim.get_state(),
+                        observers={**{o.name: o.get_state() for o in observers if o is not ck},
+                                   "checkpoint": ck.get_state()}, extra=extra())
+
+    summary = _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_from,
+                       warmup, warmup_rule, flow, contacts, progress, fill_info, done,
+                       time.perf_counter() - wall0)
+    if traj is not None:
+        write_table(_trajectory_table(traj, S), out / "trajectory.parquet",
+                    metadata={"scene_digest": scene.digest, "time": "process time [s]",
+                              "thermal_time_scaling": S})
+    if recording is not None:
+        recording.close()
+    atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1) + "\n")
+    print(_one_line_summary(summary, out), file=sys.stderr)
+    if args.json:
+        print(json.dumps(_finite(summary)))
+    if not done:
+        print(f"lyodrum dem: interrupted at t = {sim.time:g} s simulated; partial summary in "
+              f"{out / 'summary.json'}, checkpoint {where} (continue with the same command "
+              "and --resume)", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _finite(x):
+    """JSON-safe: NaN and infinities as null."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_from, warmup,
+             warmup_rule, flow, contacts, progress, fill_info, done, wall_s) -> dict:
+    rate = progress.steps_per_s()
+    from dem.effects import MECHANICAL
+
+    compiled = [e for e in effects.on() if e in MECHANICAL]
+    thermal_requested = [e for e in scene.effects.on() if e not in MECHANICAL]
+    s = {
+        "scene": str(scene.path), "scene_digest": scene.digest, "complete": bool(done),
+        "steps": int(sim.step), "time_step_s": dt,
+        "simulated_s": sim.time, "process_time_s": sim.time * S,
+        "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
+        "particle_steps_per_s_note": "this process, compilation and set-up excluded "
+                                     "(the first compiled chunk is not counted)",
+        "beads": sim.n,
+        "effects": compiled,
+        "effects_not_simulated": thermal_requested,
+        "thermal_time_scaling": S,
+        "youngs_modulus_real_Pa": params.youngs_modulus,
+        "youngs_modulus_used_Pa": params.youngs_modulus_used,
+        "stiffness_scaling": params.stiffness_scaling,
+        "wall_youngs_modulus_Pa": params.wall_youngs_modulus,
+        "filling": fill_info,
+        "resumed_from_step": resumed_from,
+        "wall_time_s": wall_s,
+        "statistics_window": {"start_s": warmup, "end_s": sim.time,
+                              "warmup_s": warmup, "warmup_rule": warmup_rule,
+                              "sample_interval_s": SAMPLE_S, "frames": len(flow.rows),
+                              "units": "simulated seconds"},
+    }
+    if thermal_requested:
+        s["note"] = ("mechanics only: this DEM does not yet simulate the scene's thermal effects "
+                     f"({', '.join(thermal_requested)}); no energy_closure")
+    if contacts.count >= 2:
+        st = flow_statistics(contacts.samples(), flow.table())
+        s.update(st)
+    else:
+        s.update({"coordination_number": None, "wall_contact_fraction": None,
+                  "angle_of_repose_deg": None})
+        s["statistics_window"]["note"] = "the run ended before the warm-up: no flow statistics"
+    return s
+
+
+def _one_line_summary(s, out) -> str:
+    f = lambda v, fmt: "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)  # noqa: E731
+    return (f"lyodrum dem: {s['steps']} steps of {s['time_step_s']:.3g} s, "
+            f"{f(s['particle_steps_per_s'], '.3g')} particle-steps/s; coordination "
+            f"{f(s.get('coordination_number'), '.3f')}, wall fraction "
+            f"{f(s.get('wall_contact_fraction'), '.3f')}, repose "
+            f"{f(s.get('angle_of_repose_deg'), '.1f')} deg; summary in {out / 'summary.json'}")

@@ -1,0 +1,134 @@
+"""`lyodrum dem` end to end on a small drum: checkpoints, --resume, Ctrl-C, --json, recording."""
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
+SMALL = ["--set", "beads.count=40", "--set", "drum.diameter=50 mm", "--set", "drum.length=15 mm",
+         "--set", "drum.speed=30 rpm"]
+
+
+def lyodrum(*args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def run_ok(*args):
+    p = lyodrum(*args)
+    out, err = p.communicate(timeout=300)
+    return p.returncode, out, err
+
+
+def final_state(directory):
+    with open(Path(directory) / "checkpoint.pkl", "rb") as f:
+        return pickle.load(f)
+
+
+def assert_same_state(a, b):
+    assert a["step"] == b["step"]
+    assert a["state"].keys() == b["state"].keys()
+    for k in a["state"]:
+        np.testing.assert_array_equal(np.asarray(a["state"][k]), np.asarray(b["state"][k]), err_msg=k)
+
+
+STAT_KEYS = ("steps", "coordination_number", "wall_contact_fraction", "angle_of_repose_deg",
+             "wall_episodes_s", "wall_gaps_s", "wall_force_N", "pair_force_N", "statistics_window")
+
+
+COMMON = ["dem", str(SCENE), *SMALL, "--duration", "2s", "--checkpoint-every", "0.25s"]
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory):
+    """The uninterrupted run, shared by the interruption tests."""
+    ref = tmp_path_factory.mktemp("ref")
+    rc, out, err = run_ok(*COMMON, "--out", str(ref))
+    assert rc == 0, err
+    return ref
+
+
+def interrupt_and_resume(tmp_path, sig, ref):
+    common = COMMON
+    cut = tmp_path / "cut"
+    p = lyodrum(*common, "--out", str(cut))
+    deadline = time.time() + 120
+    while not (cut / "checkpoint.pkl").exists() and p.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    assert p.poll() is None, "the run ended before it could be interrupted"
+    time.sleep(0.2)
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=120)
+    return common, ref, cut, p.returncode, err
+
+
+def test_sigkill_then_resume_ends_bit_for_bit_in_the_uninterrupted_state(tmp_path, reference_run):
+    common, ref, cut, rc, err = interrupt_and_resume(tmp_path, signal.SIGKILL, reference_run)
+    assert rc == -signal.SIGKILL
+    interrupted_at = final_state(cut)["step"]
+    rc, out, err = run_ok(*common, "--out", str(cut), "--resume")
+    assert rc == 0, err
+    assert "resuming" in err
+    a, b = final_state(ref), final_state(cut)
+    assert interrupted_at < a["step"]
+    assert_same_state(a, b)
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (ref, cut))
+    for k in STAT_KEYS:
+        assert sa[k] == sb[k], k
+    assert sb["resumed_from_step"] == interrupted_at
+
+
+def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, reference_run):
+    common, ref, cut, rc, err = interrupt_and_resume(tmp_path, signal.SIGINT, reference_run)
+    assert rc == 130, err
+    assert "checkpoint" in err and "--resume" in err
+    partial = json.loads((cut / "summary.json").read_text())
+    assert partial["complete"] is False
+    assert partial["steps"] == final_state(cut)["step"]
+    rc, out, err = run_ok(*common, "--out", str(cut), "--resume")
+    assert rc == 0, err
+    assert_same_state(final_state(ref), final_state(cut))
+
+
+def test_resume_refuses_other_settings_and_starts_afresh_without_checkpoint(tmp_path):
+    d = tmp_path / "run"
+    base = ["dem", str(SCENE), *SMALL, "--out", str(d), "--checkpoint-every", "0.1s"]
+    rc, out, err = run_ok(*base, "--duration", "0.2s", "--resume", "--json")
+    assert rc == 0, err
+    assert "no checkpoint" in err and "starting afresh" in err
+    summary = json.loads(out)  # stdout is exactly one JSON object
+    assert summary["steps"] == round(0.2 / summary["time_step_s"])
+    for key in ("steps", "time_step_s", "particle_steps_per_s", "coordination_number",
+                "wall_contact_fraction", "angle_of_repose_deg", "effects", "thermal_time_scaling"):
+        assert key in summary
+    rc, out, err = run_ok(*base, "--duration", "0.3s", "--resume")
+    assert rc == 2 and "duration_s" in err and len(err.strip().splitlines()) == 1
+    rc, out, err = run_ok(*base, "--duration", "0.2s", "--resume", "--set", "beads.friction=0.3")
+    assert rc == 2 and "scene_digest" in err
+
+
+def test_recording_of_a_dem_run_has_the_frames(tmp_path):
+    from rerun.chunk import RrdReader
+    rrd = tmp_path / "r.rrd"
+    rc, out, err = run_ok("dem", str(SCENE), *SMALL, "--out", str(tmp_path / "o"), "--duration",
+                          "0.4s", "--record", str(rrd), "--trajectory-every", "0.1s")
+    assert rc == 0, err
+    import pandas as pd
+    traj = pd.read_parquet(tmp_path / "o" / "trajectory.parquet")
+    assert list(traj.columns) == ["time_s", "bead", "x_m", "y_m", "z_m", "vx_m_per_s",
+                                  "vy_m_per_s", "vz_m_per_s", "T_C", "X"]
+    assert len(traj) == 5 * 40 and np.allclose(sorted(set(traj.time_s)), [0, 0.1, 0.2, 0.3, 0.4],
+                                                atol=1e-4)
+    rows = {}
+    for chunk in RrdReader(str(rrd)).stream().collect().stream().to_chunks():
+        if not chunk.is_static:
+            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    # frames every 0.04 s from t = 0 to 0.4 s inclusive
+    assert rows["/world/beads"] == 11 and rows["/world/drum"] == 11
