@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from coupling.indicators import DEFINITIONS, INDICATOR_NAMES, KELVIN_OFFSET, add_rates
+from coupling.summary_text import interval_decimals
 from coupling.tables import atomic_output
 
 INDICATOR_STYLE = {  # colour-blind-safe (Okabe-Ito), one dash pattern each
@@ -61,9 +62,10 @@ def _markers(axes, scale, primary_end, drying_end, drying_ci, inds, unit):
             ax.axvline(drying_end / scale, color="#762A83", lw=1.8)
             if drying_ci is not None:
                 ax.axvspan(drying_ci[0] / scale, drying_ci[1] / scale, color="#762A83", alpha=0.12, lw=0)
-        ci = "" if drying_ci is None else f" (95 % CI {drying_ci[0] / scale:.3g}–{drying_ci[1] / scale:.3g})"
+        d = interval_decimals(drying_ci, scale)
+        ci = "" if drying_ci is None else f" (95 % CI {drying_ci[0] / scale:.{d}f}–{drying_ci[1] / scale:.{d}f})"
         handles.append(Line2D([], [], color="#762A83", lw=1.8,
-                              label=f"drying end {drying_end / scale:.3g} {unit}{ci}"))
+                              label=f"drying end {drying_end / scale:.{d}f} {unit}{ci}"))
     else:
         handles.append(Line2D([], [], color="#762A83", lw=1.8, alpha=0.3,
                               label="drying end: not reached within the run"))

@@ -20,35 +20,52 @@ def _finite(x) -> bool:
     return x is not None and isinstance(x, (int, float)) and math.isfinite(x)
 
 
-def format_duration(t_s: float | None, signed: bool = False) -> str:
+def _unit(t_s: float) -> tuple[str, float]:
+    a = abs(t_s)
+    if a >= 3 * 3600.0:
+        return "h", 3600.0
+    if a >= 600.0:
+        return "min", 60.0
+    return "s", 1.0
+
+
+def interval_decimals(ci, scale: float) -> int:
+    """Decimals that resolve an interval's width in its unit: 1, or more (up to 4) for a
+    narrow one, so that ``83.2 .. 83.2 h`` reads ``83.152 .. 83.180 h``."""
+    if not ci or not all(_finite(v) for v in ci) or ci[1] <= ci[0]:
+        return 1
+    return int(min(4, max(1, math.ceil(-math.log10((ci[1] - ci[0]) / scale)) + 1)))
+
+
+def format_duration(t_s: float | None, signed: bool = False, decimals: int = 1) -> str:
     """``"155.9 h (561,322 s)"``; minutes below 3 h, seconds below 10 min; ``"-"`` for None."""
     if not _finite(t_s):
         return "-"
     sign = "+" if signed and t_s >= 0 else ""
-    a = abs(t_s)
-    if a >= 3 * 3600.0:
-        main = f"{sign}{t_s / 3600.0:.1f} h"
-    elif a >= 600.0:
-        main = f"{sign}{t_s / 60.0:.1f} min"
-    else:
-        return f"{sign}{t_s:.1f} s"
-    return f"{main} ({sign}{t_s:,.0f} s)"
+    unit, scale = _unit(t_s)
+    if unit == "s":
+        return f"{sign}{t_s:.{decimals}f} s"
+    return f"{sign}{t_s / scale:.{decimals}f} {unit} ({sign}{t_s:,.0f} s)"
 
 
-def _short(t_s: float) -> str:
+def _short(t_s: float, decimals: int = 1, unit: tuple[str, float] | None = None) -> str:
     """The value alone in the unit :func:`format_duration` would pick (for ranges)."""
-    a = abs(t_s)
-    if a >= 3 * 3600.0:
-        return f"{t_s / 3600.0:.1f} h"
-    if a >= 600.0:
-        return f"{t_s / 60.0:.1f} min"
-    return f"{t_s:.1f} s"
+    name, scale = unit or _unit(t_s)
+    return f"{t_s / scale:.{decimals}f} {name}"
 
 
-def _ci(ci, replicates=None) -> str:
+def _ci(ci, replicates=None, t_s=None) -> str:
     if not ci or not all(_finite(v) for v in ci):
         return ", no confidence interval (one replicate)" if replicates == 1 else ""
-    return f", 95 % CI {_short(ci[0])} .. {_short(ci[1])} ({ci[0]:,.0f} .. {ci[1]:,.0f} s)"
+    unit = _unit(t_s if _finite(t_s) else ci[1])
+    d = interval_decimals(ci, unit[1])
+    return (f", 95 % CI {_short(ci[0], d, unit)} .. {_short(ci[1], d, unit)} "
+            f"({ci[0]:,.0f} .. {ci[1]:,.0f} s)")
+
+
+def _end(t_s, ci, replicates) -> str:
+    d = interval_decimals(ci, _unit(t_s)[1])
+    return format_duration(t_s, decimals=d) + _ci(ci, replicates, t_s)
 
 
 def _header(r: dict) -> str:
@@ -88,7 +105,7 @@ def estimate_summary(result: dict) -> str:
     lines = [_header(r)]
     what = f"drying end (every bead X <= {limit:g})" if _finite(limit) else "drying end"
     if _finite(r.get("drying_end_s")):
-        lines.append(f"{what}: {format_duration(r['drying_end_s'])}{_ci(r.get('drying_end_ci_s'), r.get('replicates'))}")
+        lines.append(f"{what}: {_end(r['drying_end_s'], r.get('drying_end_ci_s'), r.get('replicates'))}")
         if r.get("method"):
             lines.append(f"  method: {r['method']}")
     else:
@@ -96,8 +113,8 @@ def estimate_summary(result: dict) -> str:
         wet = f" ({r['wet_beads']} beads still wet)" if r.get("wet_beads") else ""
         lines.append(f"{what}: NOT REACHED{wet}: {reason}")
     if _finite(r.get("primary_drying_end_s")):
-        lines.append(f"primary drying end (last bead ice-free): {format_duration(r['primary_drying_end_s'])}"
-                     f"{_ci(r.get('primary_drying_end_ci_s'), r.get('replicates'))}")
+        lines.append("primary drying end (last bead ice-free): "
+                     + _end(r["primary_drying_end_s"], r.get("primary_drying_end_ci_s"), r.get("replicates")))
     else:
         why = r.get("primary_drying_end_reason") or "not reached within the duration"
         lines.append(f"primary drying end (last bead ice-free): NOT REACHED: {why}")

@@ -76,11 +76,19 @@ def test_figure_content_in_hours():
     assert _vlines(ax_T) == pytest.approx(expected) and _vlines(ax_X) == pytest.approx(expected)
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "primary drying end 60 h" in labels
-    assert "drying end 90 h (95 % CI 85–95)" in labels
+    assert "drying end 90.0 h (95 % CI 85.0–95.0)" in labels
     assert "T_mean > T_sub + 1 K, lag -10 h" in labels
     assert "wall heat flow < 0.5 x plateau" in labels  # no lag known
     assert not any(lbl.startswith("dT_mean/dt") for lbl in labels)  # not reached: not drawn
     assert len(labels) == 5
+
+
+def test_a_narrow_interval_is_resolved_in_the_legend():
+    t_end = 100 * 3600.0
+    fig = build_estimate_figure(_ts(t_end), None, T_SUB_K, 0.07, "t", drying_end_s=299397.0,
+                                drying_end_ci_s=[299348.0, 299447.0])
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["drying end 83.166 h (95 % CI 83.152–83.180)"]
 
 
 def test_short_run_in_seconds_and_no_markers():

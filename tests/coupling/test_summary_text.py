@@ -69,3 +69,9 @@ def test_one_replicate_says_there_is_no_interval():
     lines = estimate_summary(r).splitlines()
     assert lines[1].endswith("(561,322 s), no confidence interval (one replicate)")
     assert "primary drying end (last bead ice-free): NOT REACHED" in lines[3]
+
+
+def test_a_narrow_interval_gets_enough_decimals():
+    r = _result(drying_end_s=299397.0, drying_end_ci_s=[299348.0, 299447.0])
+    line = estimate_summary(r).splitlines()[1]
+    assert line.endswith(": 83.166 h (299,397 s), 95 % CI 83.152 h .. 83.180 h (299,348 .. 299,447 s)")
