@@ -161,3 +161,48 @@ def plot_estimate(path: str | os.PathLike, ts: pd.DataFrame, indicators: dict | 
                                 drying_end_s, drying_end_ci_s, note)
     with atomic_output(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
+
+
+def build_comparison_figure(runs: dict, T_sub_K: float, limit: float, title: str,
+                            ends: dict | None = None) -> Figure:
+    """Two panels (temperature, water content) overlaying several runs of one scene, e.g.
+    ``{"DEM": ts_dem, "reduced": ts_reduced}`` for ``validate --plot``: each run's mean (thick)
+    and batch min/max (thin), in its own colour and dash. ``ends`` maps a run's label to its
+    ``{"primary_drying_end_s", "drying_end_s"}`` for vertical markers (dotted, dashed)."""
+    t_last = max(float(ts["time_s"].iloc[-1]) for ts in runs.values())
+    unit, scale = time_unit(t_last)
+    fig = Figure(figsize=(10.0, 8.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_T, ax_X = fig.subplots(2, 1, sharex=True)
+    colors = ("#000000", "#D55E00", "#0072B2", "#009E73")
+    dashes = ("-", "--", "-.", ":")
+    for k, (label, ts) in enumerate(runs.items()):
+        t = ts["time_s"].to_numpy(float) / scale
+        c, ls = colors[k % len(colors)], dashes[k % len(dashes)]
+        for ax, mean, lo, hi in ((ax_T, "T_mean_C", "T_min_C", "T_max_C"), (ax_X, "X_mean", "X_min", "X_max")):
+            ax.plot(t, ts[mean].to_numpy(float), color=c, ls=ls, lw=2.0, label=f"{label}: mean")
+            ax.plot(t, ts[lo].to_numpy(float), color=c, ls=ls, lw=0.8, alpha=0.8, label=f"{label}: min / max")
+            ax.plot(t, ts[hi].to_numpy(float), color=c, ls=ls, lw=0.8, alpha=0.8)
+        for key, mark in (("primary_drying_end_s", ":"), ("drying_end_s", "--")):
+            value = ((ends or {}).get(label) or {}).get(key)
+            if value is not None:
+                for ax in (ax_T, ax_X):
+                    ax.axvline(value / scale, color=c, ls=mark, lw=1.2)
+    ax_T.axhline(T_sub_K - KELVIN_OFFSET, color="grey", lw=0.8, label="T_sub")
+    ax_X.axhline(limit, color="grey", lw=0.8, label=f"limit {limit:g}")
+    ax_T.set_ylabel("bead temperature [°C]")
+    ax_X.set_ylabel("water content X [kg/kg dry]")
+    ax_X.set_xlabel(f"process time [{unit}]  (vertical: dotted primary drying end, dashed drying end)")
+    for ax in (ax_T, ax_X):
+        ax.grid(alpha=0.25)
+        ax.legend(fontsize=8, loc="best")
+    fig.suptitle(title, fontsize=12)
+    return fig
+
+
+def plot_comparison(path: str | os.PathLike, runs: dict, T_sub_K: float, limit: float, title: str,
+                    *, ends: dict | None = None, dpi: int = 120) -> None:
+    """Draw :func:`build_comparison_figure` and write it to ``path`` as PNG, atomically."""
+    fig = build_comparison_figure(runs, T_sub_K, limit, title, ends)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)

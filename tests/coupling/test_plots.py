@@ -109,3 +109,22 @@ def test_png_is_written_atomically(tmp_path):
     width, height = struct.unpack(">II", data[16:24])
     assert (width, height) == (500, 425)  # 10 x 8.5 in at 50 dpi
     assert os.listdir(tmp_path) == ["estimate.png"]
+
+
+def test_comparison_figure_overlays_each_run(tmp_path):
+    from coupling.plots import build_comparison_figure, plot_comparison
+    t_end = 10 * 3600.0
+    runs = {"DEM": _ts(t_end, 50), "reduced": _ts(0.8 * t_end, 80)}
+    ends = {"DEM": {"drying_end_s": 9 * 3600.0, "primary_drying_end_s": 5 * 3600.0},
+            "reduced": {"drying_end_s": 7.2 * 3600.0}}
+    fig = build_comparison_figure(runs, T_SUB_K, 0.07, "validate", ends)
+    ax_T, ax_X = fig.axes
+    assert ax_X.get_xlabel().startswith("process time [h]")
+    means = {ln.get_label(): ln for ln in ax_X.get_lines() if ln.get_label().endswith(": mean")}
+    assert set(means) == {"DEM: mean", "reduced: mean"}
+    np.testing.assert_allclose(means["reduced: mean"].get_xdata(), runs["reduced"].time_s / 3600.0)
+    np.testing.assert_allclose(means["DEM: mean"].get_ydata(), runs["DEM"].X_mean)
+    assert _vlines(ax_T) == pytest.approx([5.0, 7.2, 9.0])
+    path = tmp_path / "validate.png"
+    plot_comparison(path, runs, T_SUB_K, 0.07, "validate", ends=ends, dpi=40)
+    assert path.read_bytes()[:4] == b"\x89PNG" and os.listdir(tmp_path) == ["validate.png"]
