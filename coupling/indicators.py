@@ -112,12 +112,14 @@ def _crossing(t: np.ndarray, y: np.ndarray, level: float, start: int, rising: bo
     Rising: the first pair ``(i-1, i)`` with ``i-1 >= start``, ``y[i-1] <= level < y[i]``.
     Falling: ``y[i-1] >= level > y[i]``. The time is linear between the two rows.
     """
-    for i in range(max(start, 0) + 1, len(t)):
-        a, b = y[i - 1], y[i]
-        hit = (a <= level < b) if rising else (a >= level > b)
-        if hit:
-            return float(t[i - 1] + (level - a) / (b - a) * (t[i] - t[i - 1]))
-    return None
+    s = max(start, 0)
+    a, b = y[s:-1], y[s + 1:]
+    hit = (a <= level) & (level < b) if rising else (a >= level) & (level > b)
+    idx = np.flatnonzero(hit)
+    if not idx.size:
+        return None
+    i = s + int(idx[0])  # the pair (i, i + 1)
+    return float(t[i] + (level - y[i]) / (y[i + 1] - y[i]) * (t[i + 1] - t[i]))
 
 
 def _first_index(mask: np.ndarray, start: int = 0) -> int | None:

@@ -24,7 +24,7 @@ def new_stream(recording_id: str | None = None):
     return rec
 
 
-def close_stream(rec) -> None:
+def close_stream(rec, timeout_s: float = 300.0) -> None:
     """Flush everything logged to ``rec``'s sink and detach it, so its file is complete."""
-    rec.flush()
+    rec.flush(timeout_sec=timeout_s)
     rec.disconnect()
