@@ -247,24 +247,25 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
 
 
 # ------------------------------------------------------------------ warm-up detection
-def steady_state_start(series: np.ndarray, block: int, z: float = 2.0,
+def steady_state_start(series: np.ndarray, block: int, z: float = 2.5,
                        sub_batches: int = 4) -> int | None:
     """First frame of the statistically steady state, or None if it is not reached.
 
-    The frames are cut into blocks of `block` frames; each block's mean of every series
-    (columns of `series`, e.g. the wall-contact fraction and the coordination number per frame)
-    has a standard error from `sub_batches` batch means within it. The steady state starts with
-    the first block `b` whose means agree with the mean over all later blocks, for every series:
-    `|m_b - M_later| <= z sqrt(se_b^2 + SE_later^2)`, with `SE_later` the batch-means error of the
-    later blocks (their sub-batch error when there is only one). Comparing with the pooled later
-    blocks (one test per series, not one per later block) keeps false alarms rare, and a slow
-    drift still fails because the later mean runs away from every early block.
+    The frames are cut into blocks of `block` frames. The steady state starts with the first
+    block `b` whose mean, for every series (columns of `series`, e.g. the wall-contact fraction
+    and the coordination number per frame), lies within the scatter of the later blocks' means:
+    `|m_b - M| <= z s sqrt(1 + 1/n)`, with `M` the mean of the `n` later block means and `s` their
+    scatter from successive differences, `s^2 = mean((m_{c+1} - m_c)^2) / 2` (von Neumann, blind
+    to a slow trend; n >= 3; with fewer, the blocks' own batch-means error from `sub_batches`
+    sub-batches). Judging a block by the scatter of the *later* blocks, not by its own spread,
+    keeps a block that contains a trend from passing because the trend widens its own error
+    bar; a slow drift fails because the later blocks' mean runs away from every early one.
 
     Parameters
     ----------
     series : (n_frames, k) per-frame statistics
     block : frames per block (at least `sub_batches`)
-    z : agreement threshold in standard errors
+    z : agreement threshold in standard deviations
     """
     series = np.asarray(series, float)
     if series.ndim == 1:
@@ -278,15 +279,17 @@ def steady_state_start(series: np.ndarray, block: int, z: float = 2.0,
         n_blocks, sub_batches, -1, series.shape[1]).mean(axis=2)
     se = sub.std(axis=1, ddof=1) / math.sqrt(sub_batches)
     # a block of constant values has se 0: allow for the rounding of per-frame ratios
-    se = np.maximum(se, 1e-12 * np.abs(m).max(initial=1.0))
+    floor = 1e-12 * max(float(np.abs(m).max()), 1.0)
     for b in range(n_blocks - 1):
         later = m[b + 1:]
-        M = later.mean(axis=0)
-        if later.shape[0] >= 2:
-            SE = later.std(axis=0, ddof=1) / math.sqrt(later.shape[0])
+        n = later.shape[0]
+        if n >= 3:
+            # von Neumann: the scatter of successive differences ignores a slow trend
+            noise = np.sqrt(0.5 * np.mean(np.diff(later, axis=0) ** 2, axis=0))
+            tol = z * noise * math.sqrt(1.0 + 1.0 / n)
         else:
-            SE = se[b + 1]
-        if (np.abs(m[b] - M) <= z * np.sqrt(se[b] ** 2 + SE**2)).all():
+            tol = z * np.sqrt(se[b] ** 2 + se[b + 1:].mean(axis=0) ** 2)
+        if (np.abs(m[b] - later.mean(axis=0)) <= np.maximum(tol, floor)).all():
             return b * block
     return None
 

@@ -255,8 +255,10 @@ def run(scene, args) -> int:
         recording = DemRecording(args.record, R_drum=params.drum_radius, L=params.drum_length,
                                  R_bead=params.bead_radius, omega=params.drum_speed)
 
+        from coupling.recording import PROCESS_TIME
+
         def sink(t, x, v):
-            recording.log_frame(t, x, v, extra_times={"process_time": t * S})
+            recording.log_frame(t, x, v, extra_times={PROCESS_TIME: t * S})
 
         rec_obs = SnapshotSampler(max(RECORD_S, sim_duration / MAX_RECORD_FRAMES), sink=sink)
         rec_obs.name = "recording"

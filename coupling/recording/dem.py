@@ -8,17 +8,18 @@ Entities (rerun-sdk 0.41):
   lines, one of them highlighted) turns with the drum.
 
 Frames are on the timeline ``sim_time`` (simulated seconds; a thermal run may add
-``process_time``). The file is written to a temporary name beside the target and renamed on
+``process_time``, `coupling.recording.PROCESS_TIME`). The file is written to a temporary name beside the target and renamed on
 `close()`, so a reader never sees a half-written recording.
 """
 from __future__ import annotations
 
 import os
-import uuid
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
+
+from coupling.recording import PROCESS_TIME, close_stream, new_stream
 
 TIMELINE = "sim_time"
 N_AXIAL = 6
@@ -71,9 +72,7 @@ class DemRecording:
         # wall speed, or what a bead falling one drum radius reaches at 0 rpm
         self.v_color_max = v_color_max or max(abs(omega) * R_drum, 0.1 * np.sqrt(9.81 * R_drum))
         self.frames = 0
-        self.rec = rr.RecordingStream("lyodrum", recording_id=recording_id or str(uuid.uuid4()),
-                                      send_properties=False)
-        self.rec.set_log_time_enabled(False)
+        self.rec = new_stream(recording_id)
         self.rec.save(self._tmp)
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
         strips = drum_wall_strips(R_drum, L)
@@ -101,8 +100,7 @@ class DemRecording:
 
     def close(self) -> Path:
         """Finish the file and move it into place atomically. Returns the path."""
-        self.rec.flush()
-        self.rec.disconnect()
+        close_stream(self.rec)
         os.replace(self._tmp, self.path)
         return self.path
 

@@ -133,6 +133,12 @@ def test_steady_state_start_finds_the_end_of_a_transient():
     assert start is not None
     # the transient is below the noise's block error (0.02/sqrt(50) ~ 0.003) after ~ 2 ln(0.2/0.006) = 7 s
     assert 4.0 <= t[start] <= 12.0
-    # a steady series is steady from its first block; a drifting one never
-    assert steady_state_start(rng.normal(0.26, 0.02, (1000, 1)), block=50) == 0
-    assert steady_state_start(np.linspace(0, 1, 1000) + rng.normal(0, 0.01, 1000), block=50) is None
+    # a steady series is steady from its first block (false alarms: ~5 % start one block
+    # later); a drifting one not before its last blocks, where too few remain to judge it
+    starts = [steady_state_start(np.random.default_rng(s).normal(0.26, 0.02, (1000, 2)), block=50)
+              for s in range(40)]
+    assert np.mean(np.array(starts) == 0) >= 0.85 and max(starts) <= 150
+    for s in range(10):
+        drift = np.linspace(0, 1, 1000) + np.random.default_rng(s).normal(0, 0.01, 1000)
+        start = steady_state_start(drift, block=50)
+        assert start is None or start >= 750

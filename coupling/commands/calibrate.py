@@ -1,0 +1,138 @@
+"""`lyodrum calibrate SCENE --out F.stats.json [--duration D]`: contact statistics from a short,
+mechanics-only DEM run (MODEL.md §6, issue 4 item 5).
+
+The run compiles the scene's mechanical effects only (gravity, rolling friction; no thermal
+effect), fills and settles the bed, turns the drum for D simulated seconds (default
+`DEFAULT_REVOLUTIONS` revolutions, `STILL_DURATION_S` at 0 rpm) and samples every bead's
+contacts every `SAMPLE_S`. The warm-up is *detected*, not assumed: the per-frame wall-contact
+fraction and coordination number are cut into blocks, and the statistics window starts with the
+first block that agrees with all later blocks within their errors
+(`coupling.calibration.steady_state_start`). The discarded warm-up, the sampling error of each
+statistic (batch means) and whether a steady state was found are in the file.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from datetime import datetime, timezone
+
+import numpy as np
+
+from coupling.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady_state_start)
+from coupling.statistics_file import mechanics_of, write_statistics
+from dem.observers import ContactSampler, run_observed
+
+SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval
+DEFAULT_REVOLUTIONS = 2.0  # default run: warm-up (detected) + the rest as window
+STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
+BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
+MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
+
+
+def default_duration(scene) -> float:
+    """Simulated seconds of the default calibration run."""
+    w = abs(scene.drum.speed)
+    return DEFAULT_REVOLUTIONS * 2.0 * math.pi / w if w > 0 else STILL_DURATION_S
+
+
+def detect_warmup(samples, scene) -> tuple[int, bool, int]:
+    """(first frame of the window, steady state found, block frames)."""
+    w = abs(scene.drum.speed)
+    block_s = max(BLOCK_MIN_S, 0.1 * 2.0 * math.pi / w) if w > 0 else BLOCK_MIN_S
+    block = max(8, int(round(block_s / samples.dt)))
+    touch = (samples.wall_F > 0).mean(axis=1)
+    coord = 2.0 * np.bincount(samples.pair_frame, minlength=samples.n_frames) / samples.n_beads
+    start = steady_state_start(np.stack([touch, coord], axis=1), block)
+    limit = int((1.0 - MIN_WINDOW_FRACTION) * samples.n_frames)
+    if start is None or start > limit:
+        return limit, False, block
+    return start, True, block
+
+
+def _code_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("lyodrum")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def calibrate(scene, duration: float | None = None, *, progress: bool = True):
+    """Run the mechanics-only DEM of `scene` and reduce it to `ContactStatistics`."""
+    import dataclasses
+
+    from coupling.commands.dem import Progress, initial_simulation, mechanics
+
+    duration = default_duration(scene) if duration is None else float(duration)
+    mech_effects = dataclasses.replace(
+        scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
+                          if f.name not in ("gravity", "rolling_friction")})
+    params, effects = mechanics(scene, mech_effects)
+    wall0 = time.perf_counter()
+    sim, fill = initial_simulation(scene, params, effects)
+    sampler = ContactSampler(SAMPLE_S)
+    end_step = int(round(duration / sim.dt))
+    bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
+    try:
+        run_observed(sim, end_step, [sampler], on_chunk=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    samples = sampler.samples()
+    start, steady, block = detect_warmup(samples, scene)
+    window = samples.frames(start, samples.n_frames)
+    warmup_s = window.t0 - samples.t0
+    rate = bar.steps_per_s() if bar is not None else math.nan
+    provenance = {
+        "scene": str(scene.path), "scene_digest": scene.digest,
+        "overrides": list(scene.overrides),
+        "code_version": _code_version(),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "provisional": False,
+        "method": ("lyodrum calibrate: mechanics-only DEM (effects "
+                   f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
+                   f"{SAMPLE_S:g} s; Hertz radii from the elastic normal force with the real "
+                   "moduli; warm-up detected by block means of the wall-contact fraction and "
+                   "coordination number"),
+        "dem": {"time_step_s": sim.dt, "steps": sim.step, "simulated_s": sim.time,
+                "stiffness_scaling": params.stiffness_scaling,
+                "youngs_modulus_real_Pa": params.youngs_modulus,
+                "youngs_modulus_used_Pa": params.youngs_modulus_used,
+                "seed": scene.beads.seed, "filling": fill,
+                "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None},
+        "warmup": {"steady_state_found": steady, "block_s": block * samples.dt,
+                   "discarded_s": warmup_s,
+                   "rule": "first block agreeing with all later blocks within 2 standard errors"
+                           if steady else "no steady state found: the first half discarded"},
+        "wall_time_s": time.perf_counter() - wall0,
+    }
+    stats = contact_statistics(
+        window, R=params.bead_radius, R_drum=params.drum_radius, E_bead=params.youngs_modulus,
+        nu_bead=params.poisson_ratio, E_wall=params.wall_youngs_modulus,
+        nu_wall=params.wall_poisson_ratio, caps=True, bridging_s=DEFAULT_BRIDGING_S,
+        warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance)
+    return stats
+
+
+def run(scene, args) -> int:
+    """`lyodrum calibrate`: writes the statistics file; returns 0."""
+    from coupling.tables import check_output_path
+
+    check_output_path(args.out, "--out")
+    stats = calibrate(scene, args.duration)
+    path = write_statistics(stats, args.out)
+    p = stats.provenance
+    if not p["warmup"]["steady_state_found"]:
+        print("lyodrum calibrate: warning: no statistically steady state found; the first half "
+              "of the run was discarded (a longer --duration helps)", file=sys.stderr)
+    se = stats.sampling_errors
+    print(f"lyodrum calibrate: {path}: wall fraction {stats.wall.contact_fraction:.3f} "
+          f"(+- {se.get('wall.contact_fraction', math.nan):.3f}), coordination "
+          f"{stats.pairs.coordination_number:.2f} (+- "
+          f"{se.get('pairs.coordination_number', math.nan):.2f}), "
+          f"{stats.wall.episode_s.size} wall episodes; warm-up {stats.warmup_s:.2f} s, "
+          f"window {stats.window_s:.2f} s simulated; {p['wall_time_s']:.0f} s wall",
+          file=sys.stderr)
+    return 0

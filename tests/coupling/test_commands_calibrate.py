@@ -1,0 +1,59 @@
+"""`lyodrum calibrate`: statistics of two seeds agree within their reported sampling errors."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coupling.commands.calibrate import calibrate
+from coupling.scene import load
+from coupling.statistics_file import check_mechanics, read_statistics, write_statistics
+
+SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
+SMALL = ["beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm"]
+
+# the statistics the reduced model is parameterised by, and how to read each from a record
+CORE = {
+    "wall.contact_fraction": lambda s: s.wall.contact_fraction,
+    "wall.mean_a_m": lambda s: s.wall.mean_a_m,
+    "wall.force_mean_N": lambda s: s.wall.force_percentiles_N["mean"],
+    "caps.contact_fraction": lambda s: s.caps.contact_fraction,
+    "pairs.coordination_number": lambda s: s.pairs.coordination_number,
+    "pairs.mean_a_m": lambda s: s.pairs.mean_a_m,
+}
+
+
+@pytest.fixture(scope="module")
+def two_seeds():
+    return [calibrate(load(SCENE, SMALL + [f"beads.seed={seed}"]), 8.0, progress=False)
+            for seed in (1, 2)]
+
+
+def test_two_seeds_agree_within_their_sampling_errors(two_seeds):
+    a, b = two_seeds
+    for key, get in CORE.items():
+        se = math.hypot(a.sampling_errors[key], b.sampling_errors[key])
+        assert se > 0 and math.isfinite(se), key
+        # 3 combined standard errors: a two-sided 0.3 % test per statistic
+        assert abs(get(a) - get(b)) <= 3 * se, (key, get(a), get(b), se)
+
+
+def test_record_is_complete_and_consistent(two_seeds, tmp_path):
+    s = two_seeds[0]
+    scene = load(SCENE, SMALL + ["beads.seed=1"])
+    assert check_mechanics(s, scene) == []
+    assert check_mechanics(s, load(SCENE, SMALL[:-1] + ["drum.speed=10 rpm"])) == ["drum.speed"]
+    p = s.provenance
+    assert p["provisional"] is False and p["warmup"]["discarded_s"] == s.warmup_s
+    assert s.warmup_s + s.window_s == pytest.approx(p["dem"]["simulated_s"], abs=0.03)
+    assert s.bridging_s == pytest.approx(0.1) and s.sampling_interval_s == 0.02
+    # bridging keeps phi <a>: the complete episodes carry no more contact-radius time than
+    # the raw signal of the whole window
+    beads = 40
+    raw_integral = s.wall.contact_fraction * s.wall.mean_a_m * beads * s.window_s
+    assert np.sum(s.wall.episode_s * s.wall.episode_a_m) <= raw_integral * (1 + 1e-9)
+    # Hertz radii with the real modulus: a few micrometres for mN forces on 5 mm beads
+    assert 1e-6 < s.wall.mean_a_m < 2e-5 and 1e-6 < s.pairs.mean_a_m < 2e-5
+    assert s.pairs.lifetime_s.size > 0 and s.wall.gap_s.size > 0
+    back = read_statistics(write_statistics(s, tmp_path / "s.stats.json"))
+    assert back.pairs.coordination_number == s.pairs.coordination_number
