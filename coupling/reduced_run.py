@@ -24,6 +24,11 @@ from reduced.kernel import (O_N_DES, O_N_HEAT, O_N_SUB, O_T_MAX, O_T_MIN, O_T_SQ
                             O_WALL_HEAT, O_X_MAX, O_X_MIN, O_X_SQ, O_X_SUM)
 
 
+TS_COLUMNS = ("time_s", "T_mean_C", "T_min_C", "T_max_C", "T_std_K", "X_mean", "X_min", "X_max",
+              "X_std", "heating_rate_K_per_s", "drying_rate_per_s", "frac_heating",
+              "frac_sublimating", "frac_desorbing", "wall_heat_J", "wall_heat_flow_W")
+
+
 @dataclass
 class ReducedOutcome:
     ts: pd.DataFrame
@@ -84,7 +89,7 @@ def time_series(res: EnsembleResult, S: float, batch: int) -> pd.DataFrame:
         "wall_heat_J": heat,
         "wall_heat_flow_W": flow,
     })
-    return add_rates(ts)
+    return add_rates(ts)[list(TS_COLUMNS)]
 
 
 def bead_table(law, res: EnsembleResult, S: float) -> pd.DataFrame:

@@ -178,26 +178,49 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     done_rows = 0
     interrupted = False
     never_dries = st.T_wall <= law[0] or not st.drying
-    while done_rows < n_rows_total:
+    state = [T, X, wall_heat, drying_time, primary_time, phase, remain, gcur, partner, pg, rng]
+
+    def call(row0, n):
+        s0 = row0 * stride
+        advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
+                st.batch, T, X, wall_heat, drying_time, primary_time,
+                phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
+                flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
+                partner, pg, g_samples, p_break, rng, rows[:, row0 + 1:], edges,
+                hist[:, row0 + 1:],
+                rec_g[s0:] if st.record else rec_g,
+                rec_partner[s0:] if st.record else rec_partner,
+                rec_pg[s0:] if st.record else rec_pg)
+
+    def all_dry():
+        return st.stop_when_dry and not never_dries and not np.isnan(drying_time).any()
+
+    # Each chunk starts from a snapshot: Ctrl-C (which Python raises only when the kernel call
+    # returns) restores it, so the state always matches the rows counted; and when the last bead
+    # dries inside a chunk, the chunk is redone row by row from the snapshot (bit-identical, the
+    # random streams are part of the state) so that the run ends at the first all-dry row.
+    while done_rows < n_rows_total and not interrupted:
         n = min(rows_per_chunk, n_rows_total - done_rows)
-        s0 = done_rows * stride
+        snap = [a.copy() for a in state]
         try:
-            advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
-                    st.batch, T, X, wall_heat, drying_time, primary_time,
-                    phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
-                    flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
-                    partner, pg, g_samples, p_break, rng, rows[:, done_rows + 1:], edges,
-                    hist[:, done_rows + 1:],
-                    rec_g[s0:] if st.record else rec_g,
-                    rec_partner[s0:] if st.record else rec_partner,
-                    rec_pg[s0:] if st.record else rec_pg)
+            call(done_rows, n)
+            if all_dry() and n > 1:
+                for a, b_ in zip(state, snap):
+                    a[...] = b_
+                while not all_dry():
+                    snap = [a.copy() for a in state]
+                    call(done_rows, 1)
+                    done_rows += 1
+                n = 0
+            done_rows += n
         except KeyboardInterrupt:
+            for a, b_ in zip(state, snap):
+                a[...] = b_
             interrupted = True
             break
-        done_rows += n
         if progress is not None:
             progress(done_rows * st.every, n_rows_total * st.every)
-        if st.stop_when_dry and not never_dries and not np.isnan(drying_time).any():
+        if all_dry():
             break
     wall_time = time.perf_counter() - start
     rows = rows[:, : done_rows + 1]

@@ -1,7 +1,6 @@
 """`lyodrum estimate SCENE`: when is every bead dry? (INTERFACE.md, issue 2)."""
 from __future__ import annotations
 
-import json
 import sys
 
 from coupling.errors import InputError
@@ -56,11 +55,22 @@ def run(scene: Scene, args) -> int:
 
     print(estimate_summary(summary), file=sys.stderr)
     if args.json:
-        print(json.dumps(summary, indent=1))
+        from coupling.tables import json_text
+
+        print(json_text(summary, indent=1))
     if out.result.interrupted:
         print("interrupted: the outputs above hold what was computed so far", file=sys.stderr)
         return 130
     return 0
+
+
+def _plot_note(summary) -> str | None:
+    parts = []
+    if summary.get("reason"):
+        parts.append("not dry: " + summary["reason"])
+    if summary.get("statistics_provisional"):
+        parts.append("contact statistics PROVISIONAL (geometric estimate, not DEM)")
+    return "; ".join(parts) or None
 
 
 def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
@@ -84,7 +94,7 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
                       f"{scene.name}: reduced model, {summary['beads']} beads",
                       primary_drying_end_s=summary["primary_drying_end_s"],
                       drying_end_s=summary["drying_end_s"],
-                      drying_end_ci_s=summary["drying_end_ci_s"])
+                      drying_end_ci_s=summary["drying_end_ci_s"], note=_plot_note(summary))
         written.append(args.plot)
     if args.record:
         from coupling.recording.estimate import record_estimate
