@@ -306,6 +306,17 @@ def distribution(x: np.ndarray) -> dict:
             "max": float(x.max()), "n": int(x.size)}
 
 
+def _angles(theta) -> dict:
+    """Angular positions of cylinder-contact beads [deg from the bottom, + rising side]."""
+    theta = np.asarray(theta, float)
+    if theta.size == 0:
+        return {"p5": math.nan, "p50": math.nan, "p95": math.nan, "max": math.nan,
+                "share_above_60": math.nan}
+    p5, p50, p95 = np.percentile(theta, [5, 50, 95])
+    return {"p5": float(p5), "p50": float(p50), "p95": float(p95), "max": float(theta.max()),
+            "share_above_60": float(np.mean(theta > 60.0))}
+
+
 def flow_statistics(samples: ContactSamples, flow: dict, *, n_batches: int = DEFAULT_BATCHES,
                     bridging_s: float = DEFAULT_BRIDGING_S) -> dict:
     """The flow statistics of a rolling bed, as the LIGGGHTS anchor measured them.
@@ -319,6 +330,8 @@ def flow_statistics(samples: ContactSamples, flow: dict, *, n_batches: int = DEF
     -------
     dict with `coordination_number`, `wall_contact_fraction`, `cap_contact_fraction`,
     `angle_of_repose_deg` (median over frames) and its p10/p90, `mean_speed_m_per_s`, the
+    angular positions of the beads on the cylinder and the count of beads high on the rising
+    wall (the anchor's observation of a layer riding up the wall), the
     episode and gap distributions of the cylinder contacts raw and with gaps <= `bridging_s`
     bridged, the normal-force distributions per contact (elastic Hertz part) and batch-means
     `sampling_errors`.
@@ -361,5 +374,7 @@ def flow_statistics(samples: ContactSamples, flow: dict, *, n_batches: int = DEF
         "wall_force_N": distribution(wall_force),
         "cap_force_N": distribution(samples.cap_F[samples.cap_F > 0.0]),
         "pair_force_N": distribution(samples.pair_F),
+        "wall_contact_angle_deg": _angles(flow.get("wall_angles", np.zeros(0))),
+        "beads_high_on_rising_wall": distribution(flow.get("high_on_wall", np.zeros(0))),
         "sampling_errors": errors,
     }

@@ -176,34 +176,63 @@ class ContactSampler(Observer):
             setattr(self, k, list(state[k]))
 
 
+def wall_angle_deg(x: np.ndarray, y: np.ndarray, drum_speed: float) -> np.ndarray:
+    """Angular position on the drum wall [deg]: 0 at the bottom, positive towards the rising
+    side (the side the wall moves up on: +x for a counter-clockwise drum, -x for clockwise)."""
+    side = -1.0 if drum_speed < 0 else 1.0
+    return np.degrees(np.arctan2(side * x, -y))
+
+
 class FlowSampler(Observer):
-    """Per frame: time, angle of repose, mean bead speed, wall fraction, coordination number."""
+    """Per frame: time, angle of repose, mean bead speed, wall fraction, coordination number,
+    and the beads high on the rising wall.
+
+    `high_on_wall` counts beads whose centre is within `HIGH_GAP` of the wall at more than
+    `HIGH_ANGLE_DEG` from the bottom on the rising side (the LIGGGHTS anchor's count of the
+    layer that rides up the wall, `in.wallcheck`); `wall_angles` keeps, per frame, the angular
+    positions of the beads touching the cylinder (`wall_angle_deg`).
+    """
 
     name = "flow"
-    columns = ("time_s", "repose_deg", "mean_speed_m_per_s", "wall_fraction", "coordination")
+    columns = ("time_s", "repose_deg", "mean_speed_m_per_s", "wall_fraction", "coordination",
+               "high_on_wall")
+    HIGH_GAP = 1e-4  # [m]
+    HIGH_ANGLE_DEG = 60.0
 
     def __init__(self, period: float, start: float = 0.0):
         super().__init__(period, start)
         self.rows: list[tuple] = []
+        self.wall_angles: list[np.ndarray] = []
 
     def observe(self, sim) -> None:
         b, c = sim.beads, sim.contacts
         n = b.x.shape[0]
+        R = float(b.radius.mean())
+        R_drum, speed = sim.params.drum_radius, sim.params.drum_speed
+        theta = wall_angle_deg(b.x[:, 0], b.x[:, 1], speed)
+        rho = np.hypot(b.x[:, 0], b.x[:, 1])
+        near = rho + b.radius > R_drum - self.HIGH_GAP
+        on = c.wall_F_n[:, 0] > 0.0
+        self.wall_angles.append(theta[on].astype(np.float32))
         self.rows.append((
-            float(sim.time), repose_angle_deg(b.x[:, 0], b.x[:, 1], float(b.radius.mean())),
-            float(np.linalg.norm(b.v, axis=1).mean()),
-            float((c.wall_F_n[:, 0] > 0.0).sum() / n),
-            float(2.0 * (c.pair_F_n > 0.0).sum() / n)))
+            float(sim.time), repose_angle_deg(b.x[:, 0], b.x[:, 1], R),
+            float(np.linalg.norm(b.v, axis=1).mean()), float(on.sum() / n),
+            float(2.0 * (c.pair_F_n > 0.0).sum() / n),
+            float((near & (theta > self.HIGH_ANGLE_DEG)).sum())))
 
     def table(self) -> dict[str, np.ndarray]:
         a = np.array(self.rows, float).reshape(-1, len(self.columns))
-        return {k: a[:, i] for i, k in enumerate(self.columns)}
+        out = {k: a[:, i] for i, k in enumerate(self.columns)}
+        out["wall_angles"] = (np.concatenate(self.wall_angles) if self.wall_angles
+                              else np.zeros(0, np.float32))
+        return out
 
     def get_state(self) -> dict:
-        return {"count": self.count, "rows": list(self.rows)}
+        return {"count": self.count, "rows": list(self.rows), "wall_angles": list(self.wall_angles)}
 
     def set_state(self, state: dict) -> None:
         self.count, self.rows = int(state["count"]), list(state["rows"])
+        self.wall_angles = list(state["wall_angles"])
 
 
 class SnapshotSampler(Observer):

@@ -55,8 +55,8 @@ def reference_run(tmp_path_factory):
     return ref
 
 
-def interrupt_and_resume(tmp_path, sig, ref):
-    common = COMMON
+def interrupt_and_resume(tmp_path, sig, ref, extra=()):
+    common = COMMON + list(extra)
     cut = tmp_path / "cut"
     p = lyodrum(*common, "--out", str(cut))
     deadline = time.time() + 120
@@ -85,9 +85,21 @@ def test_sigkill_then_resume_ends_bit_for_bit_in_the_uninterrupted_state(tmp_pat
     assert sb["resumed_from_step"] == interrupted_at
 
 
+def recorded_frames(rrd):
+    from rerun.chunk import RrdReader
+    rows = {}
+    for chunk in RrdReader(str(rrd)).stream().collect().stream().to_chunks():
+        if not chunk.is_static:
+            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    return rows
+
+
 def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, reference_run):
-    common, ref, cut, rc, err = interrupt_and_resume(tmp_path, signal.SIGINT, reference_run)
+    rrd = tmp_path / "cut.rrd"
+    common, ref, cut, rc, err = interrupt_and_resume(tmp_path, signal.SIGINT, reference_run,
+                                                     ["--record", str(rrd)])
     assert rc == 130, err
+    assert 0 < recorded_frames(rrd)["/world/beads"] < 51  # the partial recording is complete
     assert "checkpoint" in err and "--resume" in err
     partial = json.loads((cut / "summary.json").read_text())
     assert partial["complete"] is False
@@ -95,6 +107,8 @@ def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, ref
     rc, out, err = run_ok(*common, "--out", str(cut), "--resume")
     assert rc == 0, err
     assert_same_state(final_state(ref), final_state(cut))
+    # the resumed run's recording holds every frame of the run (0 to 2 s every 0.04 s)
+    assert recorded_frames(rrd)["/world/beads"] == 51
 
 
 def test_resume_refuses_other_settings_and_starts_afresh_without_checkpoint(tmp_path):
@@ -115,7 +129,6 @@ def test_resume_refuses_other_settings_and_starts_afresh_without_checkpoint(tmp_
 
 
 def test_recording_of_a_dem_run_has_the_frames(tmp_path):
-    from rerun.chunk import RrdReader
     rrd = tmp_path / "r.rrd"
     rc, out, err = run_ok("dem", str(SCENE), *SMALL, "--out", str(tmp_path / "o"), "--duration",
                           "0.4s", "--record", str(rrd), "--trajectory-every", "0.1s")
@@ -126,9 +139,6 @@ def test_recording_of_a_dem_run_has_the_frames(tmp_path):
                                   "vy_m_per_s", "vz_m_per_s", "T_C", "X"]
     assert len(traj) == 5 * 40 and np.allclose(sorted(set(traj.time_s)), [0, 0.1, 0.2, 0.3, 0.4],
                                                 atol=1e-4)
-    rows = {}
-    for chunk in RrdReader(str(rrd)).stream().collect().stream().to_chunks():
-        if not chunk.is_static:
-            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    rows = recorded_frames(rrd)
     # frames every 0.04 s from t = 0 to 0.4 s inclusive
     assert rows["/world/beads"] == 11 and rows["/world/drum"] == 11

@@ -75,3 +75,11 @@ def test_run_observed_triggers_and_resume_partition():
     assert log2 == log
     # from the first trigger step after the stop the advances are those of the full run
     assert sim3.calls[1:] == full_calls[-len(sim3.calls) + 1:]
+
+
+def test_wall_angle_is_positive_on_the_rising_side():
+    from dem.observers import wall_angle_deg
+    # counter-clockwise drum: the wall moves up on the +x side
+    np.testing.assert_allclose(wall_angle_deg(np.array([0.0, 1.0, -1.0]), np.array([-1.0, 0.0, 0.0]),
+                                              0.6), [0.0, 90.0, -90.0])
+    np.testing.assert_allclose(wall_angle_deg(np.array([1.0]), np.array([0.0]), -0.6), [-90.0])
