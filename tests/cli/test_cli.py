@@ -147,3 +147,42 @@ def test_help_and_bad_input_start_without_numba(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code, str(bad)], capture_output=True, text=True, cwd=ROOT)
     assert proc.stdout.strip() == "2 []", proc.stdout + proc.stderr
     assert proc.stderr.strip() == f"{bad}: beads.count: must be at least 1, got -1"
+
+
+def _interruptible(argv):
+    """Start a process with SIGINT at its default (a shell's background job would ignore it)."""
+    import signal
+
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def test_ctrl_c_in_a_running_command_exits_130_without_traceback():
+    import signal
+
+    code = ("import sys, time; import coupling.run as r; from cli.main import main\n"
+            "def slow(command, args):\n"
+            "    print('running', file=sys.stderr, flush=True); time.sleep(60)\n"
+            "r.dispatch = slow; sys.exit(main(['estimate', sys.argv[1]]))")
+    proc = _interruptible([sys.executable, "-c", code, PAPER])
+    assert proc.stderr.readline() == "running\n"
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert (proc.returncode, out, err) == (130, "", "interrupted\n")
+
+
+def test_ctrl_c_during_a_real_estimate_has_no_traceback():
+    import signal
+    import time
+
+    proc = _interruptible([sys.executable, "-m", "cli", "estimate", PAPER, "--json"])
+    time.sleep(1.5)  # past start-up: loading numba or integrating
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert "Traceback" not in out + err
+    # 130, or killed by SIGINT (-2: the shell reports 130 as well) when the interrupt landed inside
+    # a C extension's import, after which CPython re-raises SIGINT at exit although lyodrum
+    # handled it; 0 only if the run had already finished.
+    assert proc.returncode in (130, -signal.SIGINT, 0), err
+    if proc.returncode != 0:
+        assert err.replace("\r", "\n").strip().splitlines()[-1].startswith("interrupted"), err
