@@ -15,9 +15,11 @@ One step (LIGGGHTS `nve/sphere`, velocity Verlet):
 
 A contact's force is the Hertz normal force (dem.contact.normal_hertz) plus the Mindlin
 tangential force with history (dem.contact.tangential_mindlin) on the relative velocity of the
-contact points, v_c = v_i - v_j - (R_i omega_i + R_j omega_j) x n (the wall's velocity
-Omega z x r_c instead of v_j for a wall); torques -R n x F_t plus the CDT rolling torque
-(dem.contact.rolling_cdt) when rolling friction is on.
+contact points, v_c = v_i - v_j - (c_i omega_i + c_j omega_j) x n (the wall's velocity
+Omega z x r_c instead of v_j for a wall), with the lever arms c = R - delta/2 of LIGGGHTS
+(contact point in the middle of the overlap: a pair's torques then balance the moment of its
+forces exactly); torques -c n x F_t plus the CDT rolling torque (dem.contact.rolling_cdt)
+when rolling friction is on (rolling radius R_i R_j/(R_i + R_j) for a pair, c on a wall).
 """
 from __future__ import annotations
 
@@ -75,7 +77,6 @@ def make_step(effects: Effects):
 def _make_step(key):
     GRAVITY, ROLLING = key
 
-    @njit(cache=True)
     def run_chunk(n_steps, x, v, w, F, T, radius, mass, inertia, pair_i, pair_j, pair_xi,
                   pair_F_n, pair_delta, wall_xi, wall_F_n, wall_delta, x_ref, p, builds):
         n = x.shape[0]
@@ -171,9 +172,13 @@ def _make_step(key):
                 n2 = d1 / r
                 n3 = d2 / r
                 delta = r_sum - r
-                c1 = Ri * w[i, 0] + Rj * w[j, 0]
-                c2 = Ri * w[i, 1] + Rj * w[j, 1]
-                c3 = Ri * w[i, 2] + Rj * w[j, 2]
+                # contact point in the middle of the overlap: lever arms R - delta/2 (as
+                # LIGGGHTS), which sum to r, so each pair conserves angular momentum exactly
+                cri = Ri - 0.5 * delta
+                crj = Rj - 0.5 * delta
+                c1 = cri * w[i, 0] + crj * w[j, 0]
+                c2 = cri * w[i, 1] + crj * w[j, 1]
+                c3 = cri * w[i, 2] + crj * w[j, 2]
                 vc1 = v[i, 0] - v[j, 0] - (c2 * n3 - c3 * n2)
                 vc2 = v[i, 1] - v[j, 1] - (c3 * n1 - c1 * n3)
                 vc3 = v[i, 2] - v[j, 2] - (c1 * n2 - c2 * n1)
@@ -190,16 +195,16 @@ def _make_step(key):
                 pF[k, 0] = Fx
                 pF[k, 1] = Fy
                 pF[k, 2] = Fz
-                # n x F_t; the lever arms are -R_i n (bead i) and +R_j n (bead j)
+                # n x F_t; the lever arms are -cri n (bead i) and +crj n (bead j)
                 q1 = n2 * Ft3 - n3 * Ft2
                 q2 = n3 * Ft1 - n1 * Ft3
                 q3 = n1 * Ft2 - n2 * Ft1
-                ti1 = -Ri * q1
-                ti2 = -Ri * q2
-                ti3 = -Ri * q3
-                tj1 = -Rj * q1
-                tj2 = -Rj * q2
-                tj3 = -Rj * q3
+                ti1 = -cri * q1
+                ti2 = -cri * q2
+                ti3 = -cri * q3
+                tj1 = -crj * q1
+                tj2 = -crj * q2
+                tj3 = -crj * q3
                 if ROLLING:
                     tr1, tr2, tr3 = cdt_rolling_torque(
                         w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
@@ -261,9 +266,10 @@ def _make_step(key):
                     c1 = -w[b, 2] * n2
                     c2 = w[b, 2] * n1
                     c3 = w[b, 0] * n2 - w[b, 1] * n1
-                    vc1 = v[b, 0] - R * c1 - u1
-                    vc2 = v[b, 1] - R * c2 - u2
-                    vc3 = v[b, 2] - R * c3
+                    cr = R - 0.5 * delta  # lever arm, as for a pair
+                    vc1 = v[b, 0] - cr * c1 - u1
+                    vc2 = v[b, 1] - cr * c2 - u2
+                    vc3 = v[b, 2] - cr * c3
                     Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
                         delta, n1, n2, 0.0, vc1, vc2, vc3, Y_bw, G_bw, R_cyl[b], mass[b], beta,
                         mu, wall_xi[b, 0, 0], wall_xi[b, 0, 1], wall_xi[b, 0, 2], hist_dt)
@@ -275,12 +281,12 @@ def _make_step(key):
                     fx += Fx
                     fy += Fy
                     fz += Fz
-                    tx -= R * (n2 * Ft3)
-                    ty -= R * (-n1 * Ft3)
-                    tz -= R * (n1 * Ft2 - n2 * Ft1)
+                    tx -= cr * (n2 * Ft3)
+                    ty -= cr * (-n1 * Ft3)
+                    tz -= cr * (n1 * Ft2 - n2 * Ft1)
                     if ROLLING:
                         tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega,
-                                                           n1, n2, 0.0, mu_r, F_el, R)
+                                                           n1, n2, 0.0, mu_r, F_el, cr)
                         tx += tr1
                         ty += tr2
                         tz += tr3
@@ -303,8 +309,9 @@ def _make_step(key):
                     # omega x n with n = (0, 0, n3)
                     c1 = w[b, 1] * n3
                     c2 = -w[b, 0] * n3
-                    vc1 = v[b, 0] - R * c1 - u1
-                    vc2 = v[b, 1] - R * c2 - u2
+                    cr = R - 0.5 * delta
+                    vc1 = v[b, 0] - cr * c1 - u1
+                    vc2 = v[b, 1] - cr * c2 - u2
                     vc3 = v[b, 2]
                     Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
                         delta, 0.0, 0.0, n3, vc1, vc2, vc3, Y_bw, G_bw, R, mass[b], beta, mu,
@@ -317,11 +324,11 @@ def _make_step(key):
                     fx += Fx
                     fy += Fy
                     fz += Fz
-                    tx -= R * (-n3 * Ft2)
-                    ty -= R * (n3 * Ft1)
+                    tx -= cr * (-n3 * Ft2)
+                    ty -= cr * (n3 * Ft1)
                     if ROLLING:
                         tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega,
-                                                           0.0, 0.0, n3, mu_r, F_el, R)
+                                                           0.0, 0.0, n3, mu_r, F_el, cr)
                         tx += tr1
                         ty += tr2
                         tz += tr3
@@ -346,4 +353,10 @@ def _make_step(key):
                     w[b, 2] += half_dt * tz * inv_I[b]
         return pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds
 
-    return run_chunk
+    # One name per variant: numba names the compiled symbols and their environment (which
+    # boxes the returned arrays) after the qualname, and variants cached by different
+    # processes under one name collide when a process loads both ("'descr' is NULL").
+    name = "run_chunk_" + "_".join(f"{f}{int(v)}" for f, v in zip(("g", "r"), key))
+    run_chunk.__name__ = name
+    run_chunk.__qualname__ = name
+    return njit(cache=True)(run_chunk)

@@ -1,7 +1,8 @@
 """Constant directional torque rolling resistance (LIGGGHTS `rolling_friction cdt`).
 
 For a contact with elastic normal force F_el, rolling radius R_r (R* = R_i R_j/(R_i + R_j)
-for two beads, the bead radius R_i on a wall) and relative angular velocity w_r, the torque
+for two beads; the lever arm R_i - delta/2 on a wall, as LIGGGHTS) and relative angular
+velocity w_r, the torque
 on this bead is
 
     T_r = -mu_r F_el R_r w_r / |w_r|,   minus its component along the normal n (no torsion),
