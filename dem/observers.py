@@ -104,15 +104,21 @@ class Observer:
 
     name = "observer"
 
-    def __init__(self, period: float, start: float = 0.0):
+    #: `next_step` once the observer has taken `max_count` observations
+    NEVER = 2**62
+
+    def __init__(self, period: float, start: float = 0.0, max_count: int | None = None):
         if not period > 0.0:
             raise ValueError(f"{self.name}: period must be > 0, got {period}")
         self.period = float(period)
         self.start = float(start)
+        self.max_count = max_count  # None: no limit
         self.count = 0  # number of times observed so far
 
     def next_step(self, dt: float) -> int:
         """The step number of the next observation: round((start + count period) / dt)."""
+        if self.max_count is not None and self.count >= self.max_count:
+            return self.NEVER
         return int(round((self.start + self.count * self.period) / dt))
 
     def __call__(self, sim) -> None:
@@ -138,8 +144,8 @@ class ContactSampler(Observer):
 
     name = "contacts"
 
-    def __init__(self, period: float, start: float = 0.0):
-        super().__init__(period, start)
+    def __init__(self, period: float, start: float = 0.0, max_count: int | None = None):
+        super().__init__(period, start, max_count)
         self.t0 = None
         self.wall, self.cap, self.pf, self.pi, self.pj, self.pF = ([] for _ in range(6))
 
@@ -199,8 +205,8 @@ class FlowSampler(Observer):
     HIGH_GAP = 1e-4  # [m]
     HIGH_ANGLE_DEG = 60.0
 
-    def __init__(self, period: float, start: float = 0.0):
-        super().__init__(period, start)
+    def __init__(self, period: float, start: float = 0.0, max_count: int | None = None):
+        super().__init__(period, start, max_count)
         self.rows: list[tuple] = []
         self.wall_angles: list[np.ndarray] = []
 

@@ -35,6 +35,9 @@ RECORD_S = 0.04
 MAX_RECORD_FRAMES = 2000
 #: revolutions of warm-up after filling before the flow statistics (INTERFACE.md)
 WARMUP_REVOLUTIONS = 2.0
+#: the flow-statistics window is at most this many samples (200 s simulated): memory stays
+#: bounded in long (thermal) runs; the summary states the window
+MAX_STATISTICS_FRAMES = 10000
 
 
 # ------------------------------------------------------------------ set-up shared with calibrate
@@ -240,8 +243,8 @@ def run(scene, args) -> int:
               "simulated", file=sys.stderr)
 
     warmup, warmup_rule = warmup_window(scene, sim_duration)
-    flow = FlowSampler(SAMPLE_S, start=warmup)
-    contacts = ContactSampler(SAMPLE_S, start=warmup)
+    flow = FlowSampler(SAMPLE_S, start=warmup, max_count=MAX_STATISTICS_FRAMES)
+    contacts = ContactSampler(SAMPLE_S, start=warmup, max_count=MAX_STATISTICS_FRAMES)
     observers = [flow, contacts]
     traj = None
     if args.trajectory_every:
@@ -359,7 +362,8 @@ def _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_f
         "filling": fill_info,
         "resumed_from_step": resumed_from,
         "wall_time_s": wall_s,
-        "statistics_window": {"start_s": warmup, "end_s": sim.time,
+        "statistics_window": {"start_s": warmup,
+                              "end_s": flow.rows[-1][0] if flow.rows else None,
                               "warmup_s": warmup, "warmup_rule": warmup_rule,
                               "sample_interval_s": SAMPLE_S, "frames": len(flow.rows),
                               "units": "simulated seconds"},

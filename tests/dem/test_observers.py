@@ -83,3 +83,13 @@ def test_wall_angle_is_positive_on_the_rising_side():
     np.testing.assert_allclose(wall_angle_deg(np.array([0.0, 1.0, -1.0]), np.array([-1.0, 0.0, 0.0]),
                                               0.6), [0.0, 90.0, -90.0])
     np.testing.assert_allclose(wall_angle_deg(np.array([1.0]), np.array([0.0]), -0.6), [-90.0])
+
+
+def test_observer_with_max_count_stops_observing():
+    from dem.observers import run_observed
+    log = []
+    a = Recorder("a", 0.2, log).o
+    a.max_count = 3
+    sim = CountingSim()
+    run_observed(sim, 30, [a], chunk_steps=7)
+    assert [s for _, s in log] == [0, 2, 4] and sim.step == 30
