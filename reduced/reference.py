@@ -15,12 +15,11 @@ Heat is in the law's scaled units (capacities and enthalpies already ÷ S): "sca
 from __future__ import annotations
 
 import time
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from sksundae.cvode import CVODE
+from sksundae.cvode import CVODE, CVODEPrecond
 
 from reduced.history import ContactHistory
 from reduced.law import C_DES, C_DRY, DRYING, M_D, T_SUB, X_DES
@@ -186,7 +185,8 @@ class _Counters:
         self.rhs_jac = 0
 
 
-def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dense, counters):
+def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dense, krylov_dim,
+                 counters):
     n = stage.size
     work = np.empty((5, n))
     work_j = np.empty((5, n))
@@ -206,36 +206,63 @@ def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dens
     events.terminal = [True] * (2 * n)
     events.direction = [-1] * (2 * n)
 
+    data = np.empty(pat.nnz)
+
+    def dq_jacobian(y, yp, out):
+        counters.jac += 1
+        counters.rhs_jac += 2 * n_groups
+        grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads, pat.indptr,
+                            pat.indices, out, y_tmp, f_tmp)
+
+    drying = law[DRYING] != 0.0
+    options = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=1_000_000,
+                   eventsfn=events if drying else None, num_events=2 * n if drying else 0)
     if dense:
-        data = np.empty(pat.nnz)
         cols = np.repeat(np.arange(2 * n + 1), np.diff(pat.indptr))
         rows = pat.indices.astype(np.int64)
 
         def jac(t, y, yp, JJ):
-            counters.jac += 1
-            counters.rhs_jac += 2 * n_groups
-            grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads,
-                                pat.indptr, pat.indices, data, y_tmp, f_tmp)
+            dq_jacobian(y, yp, data)
             JJ[rows, cols] = data
 
-        options = dict(linsolver="dense")
-    else:
+        return CVODE(rhs, linsolver="dense", jacfn=jac, **options), events
+    # Many beads: random partners make the LU of I - γJ fill in badly (SuperLU_MT, or splu with
+    # any ordering, costs 15-60 ms at 1000 beads), while γ|J| stays modest for contact
+    # conductances on history steps of seconds. So: GMRES, preconditioned by each bead's own
+    # 2x2 block of I - γJ (its wall and the diagonal of its pair exchange).
+    tt, tx, xt, xx = _diagonal_block_positions(pat, n)
+    inv = np.empty((4, n))
 
-        def jac(t, y, yp, JJ):
-            counters.jac += 1
-            counters.rhs_jac += 2 * n_groups
-            grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads,
-                                pat.indptr, pat.indices, JJ, y_tmp, f_tmp)
+    def psetup(t, y, yp, jok, jnew, gamma):
+        if not jok:
+            dq_jacobian(y, yp, data)
+        jnew[0] = 0 if jok else 1
+        a = 1.0 - gamma * data[tt]
+        b = -gamma * data[tx]
+        c = -gamma * data[xt]
+        d = 1.0 - gamma * data[xx]
+        det = a * d - b * c
+        inv[0], inv[1], inv[2], inv[3] = d / det, -b / det, -c / det, a / det
 
-        options = dict(linsolver="sparse", sparsity=pat)
-    drying = law[DRYING] != 0.0
-    with warnings.catch_warnings():
-        # our jacfn is itself the column-grouped difference quotient on this pattern
-        warnings.filterwarnings("ignore", message="Custom sparse Jacobian approximation")
-        solver = CVODE(rhs, method="BDF", rtol=rtol, atol=atol, jacfn=jac,
-                       eventsfn=events if drying else None, num_events=2 * n if drying else 0,
-                       max_num_steps=1_000_000, **options)
-    return solver, events
+    def psolve(t, y, yp, r, z, gamma, delta, lr):
+        rT, rX = r[:n], r[n:2 * n]
+        z[:n] = inv[0] * rT + inv[1] * rX
+        z[n:2 * n] = inv[2] * rT + inv[3] * rX
+        z[2 * n] = r[2 * n]
+
+    precond = CVODEPrecond(psetup, psolve, side="left")
+    return CVODE(rhs, linsolver="gmres", krylov_dim=krylov_dim, precond=precond,
+                 **options), events
+
+
+def _diagonal_block_positions(pat, n):
+    """Positions in the CSC data of each bead's (T,T), (T,X), (X,T), (X,X) Jacobian entries."""
+    index = pat.copy()
+    index.data = np.arange(pat.nnz, dtype=float)
+    i = np.arange(n)
+    pos = [np.asarray(index[r, c]).ravel().astype(np.int64)
+           for r, c in ((i, i), (i, i + n), (i + n, i), (i + n, i + n))]
+    return tuple(pos)
 
 
 def _forget_roots(events):
@@ -254,7 +281,8 @@ def solve_reference(
     t_out: np.ndarray,
     rtol: float = 1e-8,
     atol: np.ndarray | None = None,
-    dense_max_beads: int = 40,
+    dense_max_beads: int = 60,
+    krylov_dim: int = 20,
 ) -> ReferenceResult:
     """Integrate every bead of one realisation through the bead law on `history`.
 
@@ -268,8 +296,9 @@ def solve_reference(
     t_out : nondecreasing output times within `history.t_edges[0] .. t_edges[-1]` [s].
     rtol, atol : CVODE tolerances; `atol` an array over `[T (n), X (n), W]` (default
         `_default_atol`).
-    dense_max_beads : up to this many beads the dense linear solver, above it SuperLU (sparse
-        pattern of each step's pairs).
+    dense_max_beads : up to this many beads CVODE's dense linear solver with the difference-
+        quotient Jacobian on each step's pair pattern; above it GMRES (`krylov_dim` vectors)
+        preconditioned by the beads' own 2x2 blocks of that Jacobian.
     """
     start = time.perf_counter()
     n = history.n_beads
@@ -319,8 +348,8 @@ def solve_reference(
                                                                 lam_wall, T_wall))
         if k == 0:
             record_until(t_a)
-        solver, events = _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dense,
-                              counters)
+        solver, events = _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol,
+                                      dense, krylov_dim, counters)
         solver.init_step(t_a, y)
         n_restarts += 1
         targets = np.unique(np.append(t_out[(t_out > t_a) & (t_out < t_b)], t_b))
