@@ -131,7 +131,10 @@ def main(argv: list[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     except SystemExit as exc:  # argparse (--help, errors) and commands that exit on purpose
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if exc.code is None or isinstance(exc.code, int):
+            return exc.code or 0
+        print(" ".join(str(exc.code).split()), file=sys.stderr)  # sys.exit("message")
+        return 1
     except BrokenPipeError:  # e.g. piped into `head`: not an error of ours, say nothing more
         _silence_stdout()
         return 1

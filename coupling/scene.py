@@ -43,6 +43,7 @@ def load(path: str | Path, overrides: Sequence[str] = ()) -> S.Scene:
     file = str(path)
     raw = _read_toml(Path(path))
     overridden = set()
+    overrides = tuple(overrides or ())
     for item in overrides:
         key, value = parse_override(item)
         check_key(file, key, "--set")
@@ -50,7 +51,7 @@ def load(path: str | Path, overrides: Sequence[str] = ()) -> S.Scene:
         overridden.add(key)
     values = _read_table(raw, SCHEMA, "", file, overridden)
     _require(values, SCHEMA, "", file)
-    scene = _build(Path(path), values, raw, tuple(overrides))
+    scene = _build(Path(path), values, raw, overrides)
     _check_scene(scene, file, stated_sublimation="sublimation_temperature" in values["process"]
                  and values["process"]["sublimation_temperature"] is not None)
     return dataclasses.replace(scene, digest=_digest(scene, raw))
@@ -92,7 +93,8 @@ def check_key(file: str, key: str, origin: str = "--set") -> None:
         if node is None:
             raise InputError(file, key, f"unknown key in {origin}{_suggest(key)}")
     if isinstance(node, dict):
-        raise InputError(file, key, f"{origin} of a whole section: set one of its keys, e.g. {key}.{next(iter(node))}")
+        raise InputError(file, key, f"{origin} of a whole section: set one of its keys, "
+                         f"e.g. {key}.{next(iter(node))}")
 
 
 def check_overrides(path: str | Path, overrides: Sequence[str]) -> list[tuple[str, object]]:
@@ -275,7 +277,8 @@ def _check_limit(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
         dt = t_wall - p.sublimation_temperature
         residual = x_des - c_des * dt
         if lim <= residual:
-            raise InputError(file, keys + ("drum.wall_temperature", t_key), f"the limit {lim:g} can never be met: it is at or below the residual "
+            raise InputError(file, keys + ("drum.wall_temperature", t_key),
+                             f"the limit {lim:g} can never be met: it is at or below the residual "
                              f"X_des - C_des (T_wall - T_sub) = {x_des:g} - {c_des:g}/K x {dt:.4g} K = "
                              f"{residual:.4g}, which beads only approach")
     elif lim < x_des:
@@ -286,6 +289,7 @@ def _check_limit(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
 def _digest(sc: S.Scene, raw: dict) -> str:
     """sha256 of the resolved physical and numerical settings (not the name, description, path)."""
     data = {name: dataclasses.asdict(getattr(sc, name)) for name in _SECTIONS}
-    data["reduced"]["statistics"] = raw.get("reduced", {}).get("statistics")  # as written, not cwd-dependent
+    # the statistics file as written in the scene: the digest must not depend on the cwd
+    data["reduced"]["statistics"] = raw.get("reduced", {}).get("statistics")
     text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()

@@ -55,7 +55,9 @@ def number(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, h
 
 def _interval(lo, hi, lo_open, hi_open) -> str:
     if hi == math.inf:
-        return ("positive" if lo_open else "at least 0") if lo == 0 else f"{'above' if lo_open else 'at least'} {lo:g}"
+        if lo == 0:
+            return "positive" if lo_open else "at least 0"
+        return f"{'above' if lo_open else 'at least'} {lo:g}"
     return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
 
 
@@ -122,7 +124,7 @@ def auto_or_duration(value):
     """``"auto"`` (None) or a positive duration in s."""
     if value == "auto":
         return None
-    if isinstance(value, str) and not U._NUMBER_FIRST.match(value):
+    if isinstance(value, str) and not U.starts_with_number(value):
         raise BadValue(f'expected "auto" or a duration such as "1e-5 s", got {_show(value)}')
     return quantity(U.DURATION, positive=True)(value)
 

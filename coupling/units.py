@@ -96,30 +96,48 @@ def quantity(value, kind: Kind) -> float:
     (rpm, rad/s, turn/min): "1 Hz" is refused as ambiguous between rad/s and turns per second.
     """
     if isinstance(value, bool) or not isinstance(value, (str, int, float)):
-        raise BadValue(f"expected {kind.name} as a string with its unit (e.g. {kind.example}), got {_quoted(value)}")
+        raise BadValue(f"expected {kind.name} as a string with its unit (e.g. {kind.example}), "
+                       f"got {_quoted(value)}")
     if not isinstance(value, str):
         raise BadValue(f"missing unit: expected {kind.name} such as {kind.example}, got {_quoted(value)}")
-    if not _NUMBER_FIRST.match(value):
-        raise BadValue(f"expected {kind.name}: a number and its unit such as {kind.example}, got {_quoted(value)}")
+    if not starts_with_number(value):
+        raise BadValue(f"expected {kind.name}: a number and its unit such as {kind.example}, "
+                       f"got {_quoted(value)}")
     try:
         q = UREG.Quantity(value)
     except pint.errors.UndefinedUnitError as exc:
         names = ", ".join(f'"{n}"' for n in getattr(exc, "unit_names", ()) or ())
-        raise BadValue(f"unknown unit {names or ''} in {_quoted(value)}: expected {kind.name} such as {kind.example}") from None
+        raise BadValue(f"unknown unit {names} in {_quoted(value)}: expected {kind.name} "
+                       f"such as {kind.example}") from None
     except Exception:  # pint raises several kinds on malformed expressions
         raise BadValue(f"cannot read {_quoted(value)} as {kind.name} such as {kind.example}") from None
     if not isinstance(q, UREG.Quantity) or q.unitless:
         raise BadValue(f"missing unit: expected {kind.name} such as {kind.example}, got {_quoted(value)}")
     if not q.is_compatible_with(kind.si):
-        raise BadValue(f"expected {kind.name} such as {kind.example}, got {_quoted(value)} ({_dimension_text(q)})")
-    if kind is TEMPERATURE_DIFFERENCE and not q._is_multiplicative:
-        raise BadValue(f'{_quoted(value)} is a temperature, not a difference: write it in K or delta_degC (e.g. "1 K")')
+        raise BadValue(f"expected {kind.name} such as {kind.example}, got {_quoted(value)} "
+                       f"({_dimension_text(q)})")
+    if kind is TEMPERATURE_DIFFERENCE and _has_offset(q):
+        raise BadValue(f"{_quoted(value)} is a temperature, not a difference: write it in K or "
+                       f'delta_degC (e.g. "1 K")')
     if kind is ANGULAR_SPEED and "radian" not in dict(q.to_base_units().unit_items()):
-        raise BadValue(f'{_quoted(value)} has no angle in its unit: write it as "6 rpm", "0.63 rad/s" or "0.1 turn/s"')
+        raise BadValue(f'{_quoted(value)} has no angle in its unit: write it as "6 rpm", "0.63 rad/s" '
+                       f'or "0.1 turn/s"')
     si = float(q.to(kind.si).magnitude)
     if not math.isfinite(si):
         raise BadValue(f"expected a finite value, got {_quoted(value)}")
     return si
+
+
+def starts_with_number(text: str) -> bool:
+    """True when ``text`` starts with a numeric literal (pint would read a bare "mm" as 1 mm)."""
+    return bool(_NUMBER_FIRST.match(text))
+
+
+def _has_offset(q) -> bool:
+    """True for an offset unit such as degC (2 degC is not twice 1 degC in kelvin)."""
+    one = UREG.Quantity(1.0, q.units).to("K").magnitude
+    two = UREG.Quantity(2.0, q.units).to("K").magnitude
+    return not math.isclose(two, 2.0 * one, rel_tol=1e-12)
 
 
 def _dimension_text(q) -> str:
