@@ -49,6 +49,10 @@ MECHANICS_KEYS = (
     "effects.rolling_friction",
 )
 
+# read once at import (reading it means setting it, which is not thread-safe later)
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
 #: Relative tolerance of `check_mechanics` (values round-trip through TOML units and JSON).
 MECHANICS_RTOL = 1e-6
 
@@ -249,6 +253,7 @@ def atomic_write_text(path, text: str) -> None:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; this is an ordinary output
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

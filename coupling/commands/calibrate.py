@@ -5,7 +5,7 @@ The run compiles the scene's mechanical effects only (gravity, rolling friction;
 effect), fills and settles the bed, turns the drum for D simulated seconds (default
 `DEFAULT_REVOLUTIONS` revolutions, `STILL_DURATION_S` at 0 rpm) and samples every bead's
 contacts every `SAMPLE_S`. The warm-up is *detected*, not assumed: the per-frame wall-contact
-fraction and coordination number are cut into blocks, and the statistics window starts with the
+fraction, coordination number, mean speed and angle of repose are cut into blocks, and the statistics window starts with the
 first block that agrees with all later blocks within their errors
 (`coupling.calibration.steady_state_start`). The discarded warm-up, the sampling error of each
 statistic (batch means) and whether a steady state was found are in the file.
@@ -21,10 +21,10 @@ import numpy as np
 
 from coupling.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady_state_start)
 from coupling.statistics_file import mechanics_of, write_statistics
-from dem.observers import ContactSampler, run_observed
+from dem.observers import ContactSampler, FlowSampler, run_observed
 
 SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval
-DEFAULT_REVOLUTIONS = 2.0  # default run: warm-up (detected) + the rest as window
+DEFAULT_REVOLUTIONS = 1.5  # default run: warm-up (detected, ~0.1-0.3 rev) + >= 1 rev window
 STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
 BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
@@ -36,14 +36,23 @@ def default_duration(scene) -> float:
     return DEFAULT_REVOLUTIONS * 2.0 * math.pi / w if w > 0 else STILL_DURATION_S
 
 
-def detect_warmup(samples, scene) -> tuple[int, bool, int]:
-    """(first frame of the window, steady state found, block frames)."""
+def detect_warmup(samples, flow: dict, scene) -> tuple[int, bool, int]:
+    """(first frame of the window, steady state found, block frames).
+
+    Detection series per frame: wall-contact fraction, coordination number, mean bead speed
+    and angle of repose (the last two show the onset of the flow, to which the contact
+    statistics are slow to react).
+    """
     w = abs(scene.drum.speed)
     block_s = max(BLOCK_MIN_S, 0.1 * 2.0 * math.pi / w) if w > 0 else BLOCK_MIN_S
     block = max(8, int(round(block_s / samples.dt)))
     touch = (samples.wall_F > 0).mean(axis=1)
     coord = 2.0 * np.bincount(samples.pair_frame, minlength=samples.n_frames) / samples.n_beads
-    start = steady_state_start(np.stack([touch, coord], axis=1), block)
+    series = [touch, coord, np.asarray(flow["mean_speed_m_per_s"], float)]
+    repose = np.asarray(flow["repose_deg"], float)
+    if np.isfinite(repose).mean() > 0.9:  # a bed with a surface (not a few scattered beads)
+        series.append(np.where(np.isfinite(repose), repose, np.nanmedian(repose)))
+    start = steady_state_start(np.stack(series, axis=1), block)
     limit = int((1.0 - MIN_WINDOW_FRACTION) * samples.n_frames)
     if start is None or start > limit:
         return limit, False, block
@@ -73,15 +82,16 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     wall0 = time.perf_counter()
     sim, fill = initial_simulation(scene, params, effects)
     sampler = ContactSampler(SAMPLE_S)
+    flow = FlowSampler(SAMPLE_S)
     end_step = int(round(duration / sim.dt))
     bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
     try:
-        run_observed(sim, end_step, [sampler], on_chunk=bar)
+        run_observed(sim, end_step, [sampler, flow], on_chunk=bar)
     finally:
         if bar is not None:
             bar.close()
     samples = sampler.samples()
-    start, steady, block = detect_warmup(samples, scene)
+    start, steady, block = detect_warmup(samples, flow.table(), scene)
     window = samples.frames(start, samples.n_frames)
     warmup_s = window.t0 - samples.t0
     rate = bar.steps_per_s() if bar is not None else math.nan
@@ -104,7 +114,10 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                 "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None},
         "warmup": {"steady_state_found": steady, "block_s": block * samples.dt,
                    "discarded_s": warmup_s,
-                   "rule": "first block agreeing with all later blocks within 2 standard errors"
+                   "series": "wall-contact fraction, coordination number, mean speed, angle of "
+                             "repose per sample",
+                   "rule": "first block whose means lie within 2.5 scatter units (successive "
+                           "differences of the later block means) of the later blocks' mean"
                            if steady else "no steady state found: the first half discarded"},
         "wall_time_s": time.perf_counter() - wall0,
     }
