@@ -16,18 +16,19 @@ from coupling.errors import InputError
 
 
 def _import_pint():
-    """Import pint without its optional dask integration, which lyodrum does not use and
-    which would import dask (~0.1 s) at every command-line start-up. pint decides with
-    ``find_spec("dask")``; a None entry in sys.modules makes that None for the duration of the
-    import only. If dask is already loaded, pint sees it as usual."""
-    if "dask" in sys.modules:
-        import pint
-        return pint
-    sys.modules["dask"] = None
+    """Import pint without its optional numpy and dask integrations when those are not loaded
+    yet: lyodrum reads scalars only, and the two imports would cost ~0.2-0.4 s at every
+    command-line start-up, also on a bad scene that exits at once. pint decides with
+    ``find_spec``/``import``; a None entry in sys.modules hides a package for the duration of
+    this import only. Already loaded packages are seen as usual."""
+    hidden = [name for name in ("numpy", "dask") if name not in sys.modules]
+    for name in hidden:
+        sys.modules[name] = None
     try:
         import pint
     finally:
-        del sys.modules["dask"]
+        for name in hidden:
+            del sys.modules[name]
     return pint
 
 
