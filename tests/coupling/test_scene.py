@@ -240,3 +240,37 @@ def test_input_error_message_is_one_line():
     e = InputError("scenes/x.toml", ("drum.diameter", "beads.diameter"), "too\nbig")
     assert str(e) == "scenes/x.toml: drum.diameter, beads.diameter: too big"
     assert str(InputError("f.toml", "", "no such scene file")) == "f.toml: no such scene file"
+
+
+# --- robustness: whatever a --set puts into whatever key, the loader answers with a Scene or an
+# InputError, never another exception (issue 7: no traceback on any input).
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from coupling.scene_schema import all_keys  # noqa: E402
+
+_VALUES = st.one_of(
+    st.booleans(), st.integers(-10**6, 10**20), st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(["", "auto", "0", "-1 mm", "1e400 K", "3 rpm", "20 degC", "-300 degC", "1 delta_degC",
+                     "5 mm", "mm", "1 Hz", "2 * mm", "[1, 2]", "{}", "(", "1 mm mm", "0.5 mbar", "NaN mm",
+                     '["0 mm", "0 mm", "0 mm"]', "[{position = [\"0 mm\", \"0 mm\", \"0 mm\"]}]"]),
+    st.text(max_size=12),
+)
+
+
+def _as_override_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, (int, float)) else value
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(key=st.sampled_from(all_keys() + ["drum.nope", "nope", "beads.at.position"]), value=_VALUES)
+def test_any_override_gives_a_scene_or_an_input_error(key, value):
+    item = f"{key}={_as_override_text(value)}"
+    try:
+        sc = load(PAPER, [item])
+    except InputError as exc:
+        assert "\n" not in str(exc) and str(exc)
+    else:
+        assert isinstance(sc, S.Scene) and sc.overrides == (item,)
