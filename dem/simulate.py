@@ -119,7 +119,9 @@ class Simulation:
         self._callbacks.append((int(every), fn))
 
     def advance(self, n_steps: int) -> None:
-        """Run n_steps compiled steps (in chunks, stopping at callback steps)."""
+        """Run n_steps compiled steps (in chunks, stopping at callback steps).
+
+        Raises FloatingPointError when a position became non-finite (an unstable step)."""
         end = self.step + int(n_steps)
         while self.step < end:
             n = min(self.chunk, end - self.step)
@@ -129,6 +131,10 @@ class Simulation:
             self._call(n)
             self.wall_time_s += _time.perf_counter() - t
             self.step += n
+            if not np.isfinite(self.beads.x).all():
+                raise FloatingPointError(
+                    f"non-finite bead positions by step {self.step} (t = {self.time:.6g} s): "
+                    f"the time step {self.dt:.4g} s is too large for the contact stiffness?")
             for every, fn in self._callbacks:
                 if self.step % every == 0:
                     fn(self)

@@ -75,3 +75,12 @@ def test_effects_from_settings_duck_typed():
     e = Effects.from_settings(S())
     assert e.mechanical_key == (False, True) and e.wall_conduction and not e.drying
     assert e.on() == ("rolling_friction", "wall_conduction")
+
+
+def test_an_unstable_time_step_is_reported_not_silently_carried_on():
+    p = P.with_(stiffness_scaling=1.0, drum_speed=0.0, time_step=1e-3)  # 25 GPa at 1 ms
+    R = p.bead_radius
+    sim = Simulation(p, Effects(gravity=False), place(p, [[0, 0, 0], [2 * R - 1e-5, 0, 0]]))
+    import pytest
+    with pytest.raises(FloatingPointError):
+        sim.advance(100000)
