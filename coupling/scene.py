@@ -40,8 +40,20 @@ def load(path: str | Path, overrides: Sequence[str] = ()) -> S.Scene:
         ``"KEY=VALUE"`` strings, applied in order to the raw table before validation; VALUE is
         read as a TOML value, or else as a string (so ``"drum.speed=3 rpm"`` works).
     """
+    return _resolve(Path(path), _read_toml(Path(path)), overrides)
+
+
+def loads(text: str, path: str | Path = "scene.toml", overrides: Sequence[str] = ()) -> S.Scene:
+    """As `load`, from TOML ``text``; ``path`` names it in messages and anchors relative paths."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(path, (), f"TOML syntax error: {exc}") from None
+    return _resolve(Path(path), raw, overrides)
+
+
+def _resolve(path: Path, raw: dict, overrides: Sequence[str]) -> S.Scene:
     file = str(path)
-    raw = _read_toml(Path(path))
     overridden = set()
     overrides = tuple(overrides or ())
     for item in overrides:
@@ -51,7 +63,7 @@ def load(path: str | Path, overrides: Sequence[str] = ()) -> S.Scene:
         overridden.add(key)
     values = _read_table(raw, SCHEMA, "", file, overridden)
     _require(values, SCHEMA, "", file)
-    scene = _build(Path(path), values, raw, overrides)
+    scene = _build(path, values, raw, overrides)
     _check_scene(scene, file, stated_sublimation="sublimation_temperature" in values["process"]
                  and values["process"]["sublimation_temperature"] is not None)
     return dataclasses.replace(scene, digest=_digest(scene, raw))

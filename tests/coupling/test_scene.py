@@ -274,3 +274,12 @@ def test_any_override_gives_a_scene_or_an_input_error(key, value):
         assert "\n" not in str(exc) and str(exc)
     else:
         assert isinstance(sc, S.Scene) and sc.overrides == (item,)
+
+
+def test_loads_matches_load(tmp_path):
+    from coupling.scene import loads
+
+    assert loads(PAPER_TEXT, PAPER).digest == load(PAPER).digest
+    assert loads(PAPER_TEXT, PAPER) == load(PAPER)
+    with pytest.raises(InputError, match="line 21"):
+        loads(PAPER_TEXT.replace("count = 500", "count = = 500"), "x.toml")
