@@ -36,7 +36,7 @@ def dispatch(command: str, args) -> int:
 
         # --set holds value lists here: check their syntax and keys now (each point loads its
         # own scene later and fails alone); the base scene must load as it is.
-        scene_module.check_overrides(args.scene, args.set)
+        scene_module.sweep_axes(args.scene, args.set)
         scene = scene_module.load(args.scene)
     else:
         from coupling import scene as scene_module

@@ -117,6 +117,48 @@ def check_overrides(path: str | Path, overrides: Sequence[str]) -> list[tuple[st
     return pairs
 
 
+def sweep_axes(path: str | Path, items: Sequence[str]) -> list[tuple[str, tuple[str, ...]]]:
+    """The axes of a sweep grid from ``--set KEY=V1,V2,...`` items: ``[(key, (v1, v2, ...))]``.
+
+    Values split at top-level commas (not inside brackets, braces or quotes, so a TOML array is
+    one value); each point then loads ``load(path, [f"{key}={v}", ...])``. Keys are checked
+    here; values only when their point loads (a bad value fails that point alone).
+    """
+    axes: list[tuple[str, tuple[str, ...]]] = []
+    for item in items:
+        if not isinstance(item, str) or "=" not in item:
+            raise InputError("--set", (), f'expected KEY=V1,V2,..., got "{item}"')
+        key, text = (part.strip() for part in item.split("=", 1))
+        if not key:
+            raise InputError("--set", (), f'no key before "=" in "{item}"')
+        check_key(str(path), key)
+        if any(key == k for k, _ in axes):
+            raise InputError("--set", key, "the same key is swept twice")
+        values = tuple(v.strip() for v in _split_top_level(text))
+        if not values or any(not v for v in values):
+            raise InputError("--set", key, f'empty value in "{item}"')
+        axes.append((key, values))
+    return axes
+
+
+def _split_top_level(text: str) -> list[str]:
+    parts, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(text):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    parts.append(text[start:])
+    return parts
+
+
 # --- reading ------------------------------------------------------------------------------
 
 def _read_toml(path: Path) -> dict:

@@ -283,3 +283,19 @@ def test_loads_matches_load(tmp_path):
     assert loads(PAPER_TEXT, PAPER) == load(PAPER)
     with pytest.raises(InputError, match="line 21"):
         loads(PAPER_TEXT.replace("count = 500", "count = = 500"), "x.toml")
+
+
+def test_sweep_axes_split_values_at_top_level_commas():
+    from coupling.scene import sweep_axes
+
+    axes = sweep_axes(PAPER, ["drum.speed=3 rpm, 6 rpm", 'beads.at=[{position = ["0 mm", "0 mm", "0 mm"]}],[]',
+                              'name="a,b",c'])
+    assert axes == [("drum.speed", ("3 rpm", "6 rpm")),
+                    ("beads.at", ('[{position = ["0 mm", "0 mm", "0 mm"]}]', "[]")),
+                    ("name", ('"a,b"', "c"))]
+    # each value is a plain override of its point
+    assert load(PAPER, [f"drum.speed={axes[0][1][0]}"]).drum.speed == pytest.approx(math.pi / 10)
+    for bad, match in [(["drum.speed=3 rpm,,6 rpm"], "empty value"), (["drum.speed"], "KEY=V1"),
+                       (["beads.count=1", "beads.count=2"], "swept twice"), (["drum.sped=1 rpm"], "unknown key")]:
+        with pytest.raises(InputError, match=match):
+            sweep_axes(PAPER, bad)
