@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from reduced.law import (
@@ -132,7 +133,7 @@ def conductivity(p, X):
 @njit(cache=True)
 def size_factor(p, X):
     """Contact-size factor of a lighter bead ((1 + X)/(1 + X_ini))^(1/3) (MODEL.md §6)."""
-    return ((1.0 + X) / (1.0 + p[X_INI])) ** (1.0 / 3.0)
+    return np.cbrt((1.0 + X) / (1.0 + p[X_INI]))
 
 
 @njit(cache=True)

@@ -73,13 +73,13 @@ class EnsembleResult:
 
 
 def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> float:
-    """Shortest thermal time constant m_d c / K of a bead in this environment [s] (scaled)."""
+    """Thermal time constant m_d c_dry / K_wall of a bead under the mean wall conductance [s]
+    (scaled). The wall sets the step: each pair exchange is an exact two-body solution for any
+    step, whereas the wall's exposure is spread over the step."""
     if env.fixed_K > 0.0:
         K = env.fixed_K
     else:
-        K = sum(lam_max * w.rate_g / w.contact_fraction for w in env.walls)
-        if env.pairs is not None:
-            K += lam_max * float(np.mean(env.pairs.g_samples)) * env.pairs.n_slots
+        K = sum(lam_max * w.rate_g for w in env.walls)
     if K <= 0.0:
         return math.inf
     return law[M_D] * law[C_DRY] / K

@@ -182,10 +182,15 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
             s = rng[r]
             scratch = np.empty(M, dtype=np.int64)
             x_start = np.empty(M)
+            lam = np.empty(M)  # bead conductivity and contact-size factor at the step's start:
+            size = np.empty(M)  # the coefficients are frozen over a step (as in the history)
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
-                x_start[:] = X[r]
+                for i in range(M):
+                    x_start[i] = X[r, i]
+                    lam[i] = bead.conductivity(p, x_start[i])
+                    size[i] = bead.size_factor(p, x_start[i])
                 # 1. wall
                 for i in range(M):
                     G = 0.0
@@ -198,8 +203,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                     if FIXED:
                         K = fixed_K
                     else:
-                        lam = bead.harmonic_mean(bead.conductivity(p, X[r, i]), lam_wall)
-                        K = lam * bead.size_factor(p, X[r, i]) * G / dt
+                        K = bead.harmonic_mean(lam[i], lam_wall) * size[i] * G / dt
                     if RECORD:
                         rec_g[step, i] = K if FIXED else G / dt
                     if WALL:
@@ -224,11 +228,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                             if j > i:
                                 # conductance from the states at the start of the step, as the
                                 # history (and the reference solver) defines it
-                                lam = bead.harmonic_mean(bead.conductivity(p, x_start[i]),
-                                                         bead.conductivity(p, x_start[j]))
-                                sz = 0.5 * (bead.size_factor(p, x_start[i])
-                                            + bead.size_factor(p, x_start[j]))
-                                K = lam * sz * pg[r, sl, i]
+                                K = (bead.harmonic_mean(lam[i], lam[j])
+                                     * 0.5 * (size[i] + size[j]) * pg[r, sl, i])
                                 if DRYING:
                                     a, b_, c, d, q = bead.pair_exchange(
                                         p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
