@@ -24,7 +24,7 @@ from sksundae.cvode import CVODE, CVODEPrecond
 from reduced.history import ContactHistory
 from reduced.law import C_DES, C_DRY, DRYING, M_D, T_SUB, X_DES
 from reduced.reference_kernels import (
-    bead_rates, contact_heat_inflow, distance2_colouring, grouped_dq_jacobian,
+    bead_rates, contact_heat_inflow, distance2_colouring, grouped_dq_jacobian, own_heat_blocks,
     stage_switch_functions,
 )
 from reduced.reference_law import (
@@ -74,17 +74,20 @@ class _Step:
     pi: np.ndarray
     pj: np.ndarray
     pg: np.ndarray
-    pattern: sp.csc_matrix
-    group_ptr: np.ndarray
-    group_beads: np.ndarray
+    pattern: sp.csc_matrix | None  # the dense path's Jacobian pattern and column groups
+    group_ptr: np.ndarray | None
+    group_beads: np.ndarray | None
 
 
-def _prepare_step(history: ContactHistory, k: int) -> _Step:
+def _prepare_step(history: ContactHistory, k: int, dense: bool) -> _Step:
     n = history.n_beads
     pi, pj, pg = history.pairs(k)
     pi = np.ascontiguousarray(pi, dtype=np.int64)
     pj = np.ascontiguousarray(pj, dtype=np.int64)
     pg = np.ascontiguousarray(pg, dtype=np.float64)
+    g_wall = np.ascontiguousarray(history.g_wall[k], dtype=np.float64)
+    if not dense:  # GMRES needs no Jacobian pattern
+        return _Step(g_wall, pi, pj, pg, None, None, None)
     # bead adjacency (self included) without duplicates
     a = np.concatenate([pi, pj, np.arange(n)])
     b = np.concatenate([pj, pi, np.arange(n)])
@@ -102,8 +105,7 @@ def _prepare_step(history: ContactHistory, k: int) -> _Step:
     pattern.sort_indices()
     pattern.indices = pattern.indices.astype(np.int32)
     pattern.indptr = pattern.indptr.astype(np.int32)
-    return _Step(np.ascontiguousarray(history.g_wall[k], dtype=np.float64), pi, pj, pg, pattern,
-                 group_ptr, order)
+    return _Step(g_wall, pi, pj, pg, pattern, group_ptr, order)
 
 
 def _heat_inflow(law, y, n, step, wall_mode, lam_wall, T_wall):
@@ -193,7 +195,6 @@ def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dens
     y_tmp = np.empty(2 * n + 1)
     f_tmp = np.empty(2 * n + 1)
     pat = step.pattern
-    n_groups = step.group_ptr.size - 1
     args = (stage, law, step.g_wall, wall_mode, lam_wall, T_wall, step.pi, step.pj, step.pg)
 
     def rhs(t, y, yp):
@@ -206,18 +207,19 @@ def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dens
     events.terminal = [True] * (2 * n)
     events.direction = [-1] * (2 * n)
 
-    data = np.empty(pat.nnz)
-
-    def dq_jacobian(y, yp, out):
-        counters.jac += 1
-        counters.rhs_jac += 2 * n_groups
-        grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads, pat.indptr,
-                            pat.indices, out, y_tmp, f_tmp)
-
     drying = law[DRYING] != 0.0
     options = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=1_000_000,
                    eventsfn=events if drying else None, num_events=2 * n if drying else 0)
     if dense:
+        data = np.empty(pat.nnz)
+        n_groups = step.group_ptr.size - 1
+
+        def dq_jacobian(y, yp, out):
+            counters.jac += 1
+            counters.rhs_jac += 2 * n_groups
+            grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads,
+                                pat.indptr, pat.indices, out, y_tmp, f_tmp)
+
         cols = np.repeat(np.arange(2 * n + 1), np.diff(pat.indptr))
         rows = pat.indices.astype(np.int64)
 
@@ -229,40 +231,30 @@ def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dens
     # Many beads: random partners make the LU of I - γJ fill in badly (SuperLU_MT, or splu with
     # any ordering, costs 15-60 ms at 1000 beads), while γ|J| stays modest for contact
     # conductances on history steps of seconds. So: GMRES, preconditioned by each bead's own
-    # 2x2 block of I - γJ (its wall and the diagonal of its pair exchange).
-    tt, tx, xt, xx = _diagonal_block_positions(pat, n)
-    inv = np.empty((4, n))
+    # (lower-triangular) 2x2 block of I - γJ: its wall and the diagonal of its pair exchange.
+    J_TT = np.empty(n)
+    J_XT = np.empty(n)
+    work_p = np.empty((5, n))
+    p_TT = np.empty(n)
+    p_XT = np.empty(n)
 
     def psetup(t, y, yp, jok, jnew, gamma):
         if not jok:
-            dq_jacobian(y, yp, data)
+            counters.jac += 1
+            own_heat_blocks(y, *args, work_p, J_TT, J_XT)
         jnew[0] = 0 if jok else 1
-        a = 1.0 - gamma * data[tt]
-        b = -gamma * data[tx]
-        c = -gamma * data[xt]
-        d = 1.0 - gamma * data[xx]
-        det = a * d - b * c
-        inv[0], inv[1], inv[2], inv[3] = d / det, -b / det, -c / det, a / det
+        # inverse of [[1 - γ J_TT, 0], [-γ J_XT, 1]]
+        p_TT[:] = 1.0 / (1.0 - gamma * J_TT)
+        p_XT[:] = gamma * J_XT * p_TT
 
     def psolve(t, y, yp, r, z, gamma, delta, lr):
-        rT, rX = r[:n], r[n:2 * n]
-        z[:n] = inv[0] * rT + inv[1] * rX
-        z[n:2 * n] = inv[2] * rT + inv[3] * rX
+        z[:n] = p_TT * r[:n]
+        z[n:2 * n] = p_XT * r[:n] + r[n:2 * n]
         z[2 * n] = r[2 * n]
 
     precond = CVODEPrecond(psetup, psolve, side="left")
     return CVODE(rhs, linsolver="gmres", krylov_dim=krylov_dim, precond=precond,
                  **options), events
-
-
-def _diagonal_block_positions(pat, n):
-    """Positions in the CSC data of each bead's (T,T), (T,X), (X,T), (X,X) Jacobian entries."""
-    index = pat.copy()
-    index.data = np.arange(pat.nnz, dtype=float)
-    i = np.arange(n)
-    pos = [np.asarray(index[r, c]).ravel().astype(np.int64)
-           for r, c in ((i, i), (i, i + n), (i + n, i), (i + n, i + n))]
-    return tuple(pos)
 
 
 def _forget_roots(events):
@@ -342,7 +334,7 @@ def solve_reference(
         t_a, t_b = t_edges[k], t_edges[k + 1]
         if t_b <= t_a:
             continue
-        step = _prepare_step(history, k)
+        step = _prepare_step(history, k, dense)
         if drying:
             _classify_at_step_start(law, y, stage, _heat_inflow(law, y, n, step, wall_mode,
                                                                 lam_wall, T_wall))

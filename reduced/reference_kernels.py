@@ -38,7 +38,7 @@ def contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, 
     for i in range(n):
         phi = min(eps, X[i] * law[M_D] / (law[RHO_ICE] * law[V_BEAD]))
         lam[i] = (1.0 - eps) * law[LAM_DRY] + phi * law[LAM_ICE]
-        size[i] = ((1.0 + X[i]) / (1.0 + law[X_INI])) ** (1.0 / 3.0)
+        size[i] = np.cbrt((1.0 + X[i]) / (1.0 + law[X_INI]))
         if wall_mode == FIXED:
             k = g_wall[i]
         else:
@@ -202,3 +202,42 @@ def grouped_dq_jacobian(y, f0, stage, law, g_wall, wall_mode, lam_wall, T_wall, 
                     r = indices[k]
                     if r < 2 * n:
                         data[k] = (f_tmp[r] - f0[r]) / inc[j]
+
+
+@njit(cache=True)
+def own_heat_blocks(y, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, work,
+                    J_TT, J_XT):
+    """Each bead's own entries `∂(dT_i/dt)/∂T_i`, `∂(dX_i/dt)/∂T_i` of the Jacobian.
+
+    `∂Q_i/∂T_i = -Σ_j K_ij - K_w,i` (all of the bead's conductances); divided by the stage's
+    capacity as in `bead_rates`. The X-derivatives (capacities and conductivities change with
+    X) are left out: this is a preconditioner for GMRES, which makes up the rest.
+    """
+    n = stage.size
+    T = y[:n]
+    X = y[n:2 * n]
+    K_sum = work[4]
+    contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, work[0],
+                        work[1], K_sum, work[2], work[3])
+    m = law[M_D]
+    for i in range(n):
+        st = stage[i]
+        dq = -K_sum[i]
+        jtt = 0.0
+        jxt = 0.0
+        if law[DRYING] == 0.0:
+            if X[i] > law[X_DES]:
+                jtt = dq / (m * (law[C_DRY] + X[i] * law[C_ICE]))
+            else:
+                jtt = dq / (m * (law[C_DRY] + X[i] * law[C_W]))
+        elif st == 1:
+            jtt = dq / (m * (law[C_DRY] + X[i] * law[C_ICE]))
+        elif st == 2:
+            jxt = -dq / (m * law[DH_SUB])
+        elif st == 3:
+            jtt = dq / (m * (law[C_DRY] + X[i] * law[C_W] + law[C_DES] * law[DH_TOT]))
+            jxt = -law[C_DES] * jtt
+        else:
+            jtt = dq / (m * (law[C_DRY] + X[i] * law[C_W]))
+        J_TT[i] = jtt
+        J_XT[i] = jxt
