@@ -115,7 +115,7 @@ def stage(p, T, X):
             return SUBLIMATION
         return HEATING
     s = T - p[T_SUB]
-    if s >= isobar_excess(p, X) - _ON_BOUNDARY:
+    if X > 0.0 and s >= isobar_excess(p, X) - _ON_BOUNDARY:
         return DESORPTION
     return SENSIBLE
 
@@ -224,11 +224,11 @@ def flash(p, T, X):
         return T2, X2, True
     s = T - T_sub
     s_eq = isobar_excess(p, X)
-    if s <= s_eq or p[C_DES] <= 0.0:
+    if s <= s_eq or p[C_DES] <= 0.0 or X <= 0.0:
         return T, X, False
-    h = stored_heat(p, T, X)
-    s_new = _isobar_s_after(p, 0.0, h)
-    return T_sub + s_new, p[X_DES] - p[C_DES] * s_new, True
+    # h > 0 here: move from the isobar's start by h (absorb also handles the isobar's end at X = 0)
+    T2, X2 = absorb(p, T_sub, p[X_DES], stored_heat(p, T, X))
+    return T2, X2, True
 
 
 @njit(cache=True)
