@@ -4,8 +4,8 @@ The run fills and settles the bed (t = 0 at the end of the settling, or at the `
 placement), then turns the drum for `--duration / S` simulated seconds (S =
 `dem.thermal_time_scaling`; every duration on the command line is process time). Observers on
 triggers (`dem.observers`) sample the flow statistics every `SAMPLE_S` after the warm-up
-(two drum revolutions; at 0 rpm none beyond the settling; at most half the run, and the summary
-says so), the trajectory, the recording frames and the checkpoints. Outputs in DIR:
+(two drum revolutions; at 0 rpm none beyond the settling; half the run when the run is not
+longer than that, and the summary says so), the trajectory, the recording frames and the checkpoints. Outputs in DIR:
 `summary.json`, `trajectory.parquet` (with `--trajectory-every`), `checkpoint.pkl` (with
 `--checkpoint-every`, and always after Ctrl-C), all written atomically.
 
@@ -87,11 +87,11 @@ def warmup_window(scene, sim_duration: float) -> tuple[float, str]:
     if not math.isfinite(rev):
         return 0.0, "0 rpm: the settling before t = 0"
     w = WARMUP_REVOLUTIONS * rev
-    if w <= 0.5 * sim_duration:
+    if w < sim_duration:
         return w, f"{WARMUP_REVOLUTIONS:g} drum revolutions after filling"
-    return 0.5 * sim_duration, (f"first half of the run: shorter than twice the default warm-up "
-                                f"({WARMUP_REVOLUTIONS:g} revolutions = {w:g} s); the bed may "
-                                "not have reached its steady flow")
+    return 0.5 * sim_duration, (f"first half of the run: the run is not longer than the default "
+                                f"warm-up ({WARMUP_REVOLUTIONS:g} revolutions = {w:g} s); the "
+                                "bed may not have reached its steady flow")
 
 
 class SigintFlag:

@@ -142,3 +142,13 @@ def test_recording_of_a_dem_run_has_the_frames(tmp_path):
     rows = recorded_frames(rrd)
     # frames every 0.04 s from t = 0 to 0.4 s inclusive
     assert rows["/world/beads"] == 11 and rows["/world/drum"] == 11
+
+
+def test_warmup_window_rule():
+    from coupling.commands.dem import warmup_window
+    from coupling.scene import load
+    paper = load(SCENE)  # 6 rpm: one revolution is 10 s
+    assert warmup_window(paper, 30.0)[0] == pytest.approx(20.0)  # the anchor's protocol
+    w, rule = warmup_window(paper, 10.0)
+    assert w == pytest.approx(5.0) and "first half" in rule
+    assert warmup_window(load(SCENE, ["drum.speed=0 rpm"]), 10.0)[0] == 0.0
