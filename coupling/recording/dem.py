@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from coupling.recording import PROCESS_TIME, close_stream, new_stream
+from coupling.recording import close_stream, new_stream
 
 TIMELINE = "sim_time"
 N_AXIAL = 6

@@ -1,6 +1,5 @@
 """`lyodrum dem` end to end on a small drum: checkpoints, --resume, Ctrl-C, --json, recording."""
 import json
-import os
 import pickle
 import signal
 import subprocess
