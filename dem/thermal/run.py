@@ -1,0 +1,171 @@
+"""Glue between a running `dem.simulate.Simulation` and the thermal update.
+
+    coupling = ThermalCoupling(law, tp, wall=True, pairs=True, drying=True, heated_caps=False,
+                               state=ThermalState.create(...), interval_steps=50)
+    coupling.attach(sim)          # the update runs every `interval_steps` mechanical steps
+    sampler = ThermalSampler(period, coupling)   # an observer: time-series rows (+ checkpoints)
+    ...run_observed(sim, end, [sampler, ...]); coupling.advance_to(sim); sampler.finish(sim)
+
+`advance_to(sim)` integrates the thermal state from its last time `t_last` to `sim.time` with
+the contacts of the current step held (operator splitting, `dem.thermal.conduction`). It runs on
+the callback steps and whenever the sampler takes a row, so rows are exact in time; both happen
+at absolute step numbers, so a run resumed from a checkpoint (the sampler's state holds the
+thermal state) repeats the same intervals and ends bit for bit where the uninterrupted one does.
+
+Mass feedback (MODEL.md §1-2): with drying on, each update sets every bead's mechanical mass to
+m_d (1 + X_i) (`Simulation.set_mass`, inertia 2/5 m R^2 follows), so a drying bead presses less on
+the wall and its neighbours and its contact conductances fall as F^(1/3) by themselves; the
+reduced model's explicit `bead.size_factor` is not applied here (it would count that twice).
+
+Everything here is in simulated units: the law's capacities and enthalpies are divided by the
+thermal time scaling S, times are simulated seconds; `coupling.dem_thermal` converts to process
+units (MODEL.md §6).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from dem.observers import Observer
+from dem.thermal.conduction import make_thermal_update, stages, stored_heats
+from dem.thermal.state import ThermalState
+from reduced.law import M_D
+
+#: columns of a sampler row (simulated units)
+ROW_COLUMNS = ("t", "T_mean", "T_min", "T_max", "T_std", "X_mean", "X_min", "X_max", "X_std",
+               "n_heating", "n_sublimating", "n_desorbing", "wall_heat")
+
+
+def interval_steps(dt: float, target_s: float = 1e-3, max_s: float | None = None) -> int:
+    """Mechanical steps per thermal update: round(target / dt), at least 1, at most max_s / dt."""
+    n = max(1, int(round(target_s / dt)))
+    if max_s is not None:
+        n = max(1, min(n, int(max_s / dt)))
+    return n
+
+
+class ThermalCoupling:
+    """The thermal update attached to a simulation (module docstring)."""
+
+    def __init__(self, law: np.ndarray, tp: np.ndarray, *, wall: bool, pairs: bool, drying: bool,
+                 heated_caps: bool, state: ThermalState, interval_steps: int):
+        if interval_steps < 1:
+            raise ValueError("interval_steps must be >= 1")
+        self.law = np.ascontiguousarray(law, dtype=np.float64)
+        self.tp = np.ascontiguousarray(tp, dtype=np.float64)
+        self.drying = bool(drying)
+        self.switches = (bool(wall), bool(pairs), bool(drying), bool(heated_caps))
+        self.kernel = make_thermal_update(*self.switches)
+        self.state = state
+        self.n_th = int(interval_steps)
+        self.wall_time_s = 0.0
+        self.sim = None
+
+    def attach(self, sim) -> None:
+        """Run the update every `n_th` steps of `sim`; with drying, set the masses from X now."""
+        if sim.n != self.state.n:
+            raise ValueError(f"thermal state of {self.state.n} beads, simulation of {sim.n}")
+        self.sim = sim
+        if self.drying:
+            self.set_masses(sim)
+        sim.add_callback(self.advance_to, self.n_th)
+
+    def set_masses(self, sim) -> None:
+        sim.set_mass(self.law[M_D] * (1.0 + self.state.X))
+
+    def advance_to(self, sim) -> None:
+        """Integrate from `state.t_last` to `sim.time` with the current contacts held."""
+        import time
+
+        st = self.state
+        t = sim.time
+        dt = t - st.t_last
+        if dt <= 0.0:
+            return
+        c = sim.contacts
+        w0 = time.perf_counter()
+        self.kernel(self.law, self.tp, st.T, st.X, st.wall_heat, st.drying_time,
+                    st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
+                    sim.beads.radius, st.t_last, dt)
+        st.t_last = t
+        st.updates += 1
+        if self.drying:
+            self.set_masses(sim)
+        self.wall_time_s += time.perf_counter() - w0
+
+    # ---- ledger -------------------------------------------------------------------------
+    def stored_heat(self) -> np.ndarray:
+        """Heat each bead stored since its start, m_d [h(T, X) - h(T0, X0)] [J simulated]."""
+        st = self.state
+        now = np.empty(st.n)
+        start = np.empty(st.n)
+        stored_heats(self.law, st.T, st.X, now)
+        stored_heats(self.law, st.T0, st.X0, start)
+        return now - start
+
+    def energy_closure(self) -> float:
+        """|sum stored - sum wall heat| / max(|sum wall heat|, sum |stored_i|) (MODEL.md §1).
+
+        The denominator is the wall heat whenever the wall delivered any; with bead-bead
+        conduction alone it is the heat the beads moved, whose sum must vanish."""
+        stored = self.stored_heat()
+        wall = float(self.state.wall_heat.sum())
+        denom = max(abs(wall), float(np.abs(stored).sum()))
+        if denom == 0.0:
+            return 0.0
+        return abs(float(stored.sum()) - wall) / denom
+
+    def stage_codes(self) -> np.ndarray:
+        out = np.empty(self.state.n, np.int8)
+        stages(self.law, self.state.T, self.state.X, out)
+        return out
+
+    def row(self) -> tuple:
+        """One time-series row of the whole bed at `state.t_last` (ROW_COLUMNS)."""
+        st = self.state
+        s = self.stage_codes()
+        return (float(st.t_last), float(st.T.mean()), float(st.T.min()), float(st.T.max()),
+                float(st.T.std()), float(st.X.mean()), float(st.X.min()), float(st.X.max()),
+                float(st.X.std()), int(np.count_nonzero((s == 1) | (s == 4))),
+                int(np.count_nonzero(s == 2)), int(np.count_nonzero(s == 3)),
+                float(st.wall_heat.sum()))
+
+
+class ThermalSampler(Observer):
+    """Time-series rows of the thermal state every `period` [s simulated]; its checkpoint
+    state carries the thermal state, so `--resume` restores it with the other observers."""
+
+    name = "thermal"
+
+    def __init__(self, period: float, coupling: ThermalCoupling, start: float = 0.0):
+        super().__init__(period, start)
+        self.coupling = coupling
+        self.rows: list[tuple] = []
+
+    def observe(self, sim) -> None:
+        self.coupling.advance_to(sim)
+        self._append()
+
+    def _append(self) -> None:
+        r = self.coupling.row()
+        if not self.rows or r[0] > self.rows[-1][0]:
+            self.rows.append(r)
+
+    def finish(self, sim) -> None:
+        """Integrate to the end of the run and add its row (if not already the last)."""
+        self.coupling.advance_to(sim)
+        self._append()
+
+    def table(self) -> dict[str, np.ndarray]:
+        a = np.array(self.rows, float).reshape(-1, len(ROW_COLUMNS))
+        return {k: a[:, i] for i, k in enumerate(ROW_COLUMNS)}
+
+    def get_state(self) -> dict:
+        return {"count": self.count, "rows": list(self.rows),
+                "state": self.coupling.state.as_dict(), "wall_time_s": self.coupling.wall_time_s}
+
+    def set_state(self, state: dict) -> None:
+        self.count, self.rows = int(state["count"]), list(state["rows"])
+        self.coupling.state = ThermalState.from_dict(state["state"])
+        self.coupling.wall_time_s = float(state.get("wall_time_s", 0.0))
+        if self.coupling.sim is not None and self.coupling.drying:
+            self.coupling.set_masses(self.coupling.sim)  # the same m_d (1 + X) the run had

@@ -1,0 +1,69 @@
+"""Structure-of-arrays thermal state of the DEM's beads (MODEL.md §1).
+
+Per bead: temperature T [K], dry-basis water content X [kg/kg], the heat its wall contacts
+delivered so far `wall_heat` [J, simulated units: the law's capacities are divided by S], and
+the first times [s simulated] at which it reached the water-content limit (`drying_time`) and
+lost its ice (`primary_time`), NaN until then. A run without thermal effects carries arrays of
+length 0 (`ThermalState.empty()`), so signatures stay the same.
+
+`T0`, `X0` are the beads' starting state (after any adiabatic flash), from which the stored heat
+of the ledger is counted; `t_last` [s simulated] the time up to which the state is integrated.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+_ARRAYS = ("T", "X", "wall_heat", "drying_time", "primary_time", "T0", "X0")
+
+
+@dataclass
+class ThermalState:
+    T: np.ndarray
+    X: np.ndarray
+    wall_heat: np.ndarray
+    drying_time: np.ndarray
+    primary_time: np.ndarray
+    T0: np.ndarray
+    X0: np.ndarray
+    t_last: float = 0.0
+    updates: int = 0  # thermal updates done
+
+    @classmethod
+    def create(cls, n: int, T0: float, X0: float, *, limit: float, X_des: float,
+               t0: float = 0.0) -> "ThermalState":
+        """n beads at (T0, X0); a bead already at or below the limit (or without ice) counts
+        from t0."""
+        dry = np.full(n, t0 if X0 <= limit else np.nan)
+        primary = np.full(n, t0 if X0 <= X_des else np.nan)
+        return cls(T=np.full(n, float(T0)), X=np.full(n, float(X0)), wall_heat=np.zeros(n),
+                   drying_time=dry, primary_time=primary, T0=np.full(n, float(T0)),
+                   X0=np.full(n, float(X0)), t_last=float(t0))
+
+    @classmethod
+    def empty(cls) -> "ThermalState":
+        z = np.zeros(0)
+        return cls(*(z.copy() for _ in _ARRAYS))
+
+    @property
+    def n(self) -> int:
+        return self.T.shape[0]
+
+    def copy(self) -> "ThermalState":
+        return ThermalState(**{f.name: (getattr(self, f.name).copy()
+                                        if isinstance(getattr(self, f.name), np.ndarray)
+                                        else getattr(self, f.name)) for f in fields(self)})
+
+    def as_dict(self) -> dict:
+        """Plain copies (keys `thermal.<field>`), for checkpoints."""
+        d = {"thermal." + k: getattr(self, k).copy() for k in _ARRAYS}
+        d["thermal.t_last"] = float(self.t_last)
+        d["thermal.updates"] = int(self.updates)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ThermalState":
+        kw = {k: np.ascontiguousarray(np.array(d["thermal." + k], dtype=np.float64))
+              for k in _ARRAYS}
+        return cls(**kw, t_last=float(d["thermal.t_last"]), updates=int(d["thermal.updates"]))
