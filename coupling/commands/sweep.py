@@ -1,0 +1,229 @@
+"""`lyodrum sweep SCENE --set KEY=V1,V2,... --out F`: a design-space sweep on Dask (issue 8).
+
+The grid and the table are `coupling.sweep`'s; this module runs the points on Dask
+distributed: an in-process `LocalCluster` (``--workers N`` processes, default 2, one thread
+each, no dashboard, ``NUMBA_NUM_THREADS=1``) or the cluster of ``--scheduler ADDR``. Numba
+kernels are cached on disk (``cache=True`` in their modules), so each worker process compiles
+or loads them once, at its first point, not per task.
+
+``--calibrate``: a point whose mechanics differ from its statistics file's
+(`coupling.statistics_file.check_mechanics`) runs on a calibration of its own mechanics, made
+once per distinct mechanics by a Dask task and cached in ``F.calibration/`` next to the output
+(a later sweep reuses the files). Exit status: 0 when the sweep ran (failed points included),
+2 for input that spoils every point, 130 after Ctrl-C (with the finished points written).
+"""
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from pathlib import Path
+
+from coupling import sweep as sw
+from coupling.errors import InputError
+from coupling.settings import Scene
+
+DEFAULT_WORKERS = 2
+CONNECT_TIMEOUT_S = 10.0
+WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+              "OPENBLAS_NUM_THREADS": "1"}
+
+
+def _check_args(args, axes) -> None:
+    from coupling.tables import check_output_path
+
+    check_output_path(args.out, "--out", table=True)
+    if args.plot:
+        check_output_path(args.plot, "--plot")
+        if len(plot_keys(axes)) not in (1, 2):
+            raise InputError("--plot", (), "draws the drying end over one or two swept keys with "
+                             f"several values; this sweep has {len(plot_keys(axes))}")
+    if args.scheduler and args.workers:
+        print("lyodrum sweep: note: --workers sets the size of the local cluster; with "
+              "--scheduler the cluster's own workers run the points", file=sys.stderr)
+
+
+def plot_keys(axes) -> list[str]:
+    """The keys a plot runs over: those with more than one value (else the first key)."""
+    return [k for k, v in axes if len(v) > 1] or [k for k, _ in axes][:1]
+
+
+def calibration_duration(args) -> float | None:
+    """Simulated seconds of each calibration: ``--calibrate-duration`` when the parser has it,
+    else calibrate's default (`coupling.commands.calibrate.default_duration`)."""
+    value = getattr(args, "calibrate_duration", None)
+    if isinstance(value, str):
+        from coupling.scene import parse_duration
+
+        value = parse_duration(value, "--calibrate-duration")
+    return value
+
+
+def needs_calibration(point_scene) -> bool:
+    """A point on the statistics model whose statistics file is missing or of other mechanics."""
+    from coupling.statistics_file import check_mechanics, read_statistics
+
+    if point_scene.reduced.contacts.model != "statistics":
+        return False
+    path = point_scene.reduced.statistics
+    if path is None or not Path(path).is_file():
+        return True
+    try:
+        return bool(check_mechanics(read_statistics(path), point_scene))
+    except InputError:  # an unreadable statistics file: calibrate afresh
+        return True
+
+
+def plan_calibrations(scene_path: Path, axes, duration):
+    """For ``--calibrate``: load every point (cheap) and find the distinct mechanics to calibrate.
+
+    Returns ``({grid index: calibration key}, {calibration key: overrides of a first point},
+    {grid index: load error})``.
+    """
+    from coupling.scene import load
+    from coupling.statistics_file import mechanics_of
+
+    by_point, first, errors = {}, {}, {}
+    for i, values in enumerate(sw.grid(axes)):
+        try:
+            point_scene = load(scene_path, [f"{k}={v}" for k, v in values])
+        except InputError as exc:
+            errors[i] = str(exc)
+            continue
+        if needs_calibration(point_scene):
+            key = sw.calibration_key(mechanics_of(point_scene), duration)
+            by_point[i] = key
+            first.setdefault(key, [f"{k}={v}" for k, v in values])
+    return by_point, first, errors
+
+
+def _client(args):
+    """(client, cluster or None, description)."""
+    from distributed import Client, LocalCluster
+
+    if args.scheduler:
+        try:
+            client = Client(args.scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError("--scheduler", (), f"cannot connect to {args.scheduler}: "
+                             f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
+        return client, None, args.scheduler
+    n = args.workers or DEFAULT_WORKERS
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV)
+    return Client(cluster), cluster, f"local cluster of {n} worker processes"
+
+
+def _progress(total: int, initial: int):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="point", desc="sweep", file=sys.stderr,
+                leave=False, dynamic_ncols=True)
+
+
+def run(scene: Scene, args) -> int:
+    """`lyodrum sweep`: returns 0 (also with failed points) or 130 after Ctrl-C."""
+    from coupling.scene import sweep_axes
+
+    t0 = time.perf_counter()
+    axes = sweep_axes(args.scene, args.set)
+    _check_args(args, axes)
+    scene_path = Path(args.scene).resolve()
+    scene_text = scene_path.read_text(encoding="utf-8")
+    duration = calibration_duration(args)
+    cal_of, cal_first, load_errors = ({}, {}, {})
+    if args.calibrate:
+        cal_of, cal_first, load_errors = plan_calibrations(scene_path, axes, duration)
+    points = sw.plan(scene, axes, cal_of)
+    table = sw.SweepTable(args.out, [k for k, _ in axes], points, metadata={
+        "scene": str(args.scene), "scene_digest": scene.digest, "model": "reduced",
+        "axes": [[k, list(v)] for k, v in axes]})
+    skipped = table.load_previous()
+    if table.dropped:
+        what = "an unreadable table" if table.dropped < 0 else f"{table.dropped} rows of another sweep"
+        print(f"lyodrum sweep: {args.out} held {what}; they are replaced", file=sys.stderr)
+    todo = [p for p in points if not table.done(p)]
+    for p in todo:  # points that cannot even load (found while planning calibrations)
+        if p.index in load_errors:
+            table.add(p, sw.failed_row(p.values, load_errors[p.index]))
+    todo = [p for p in todo if not table.done(p)]
+    cal_dir = Path(str(args.out) + ".calibration")
+    computed, interrupted, where, calibrations = 0, False, "none needed", 0
+    bar = _progress(len(points), len(points) - len(todo))
+    try:
+        if todo:
+            client, cluster, where = _client(args)
+            try:
+                computed, calibrations = _run_points(client, todo, table, bar, scene_text,
+                                                     scene_path, cal_first, cal_dir, duration)
+            except KeyboardInterrupt:
+                interrupted = True
+            finally:
+                _close(client, cluster)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        table.flush()
+    counts = table.counts()
+    summary = {"points": len(points), "ok": counts["ok"], "failed": counts["failed"],
+               "computed": computed, "skipped": skipped, "calibrations": calibrations,
+               "out": str(args.out), "cluster": where, "keys": [k for k, _ in axes],
+               "wall_time_s": time.perf_counter() - t0, "interrupted": interrupted}
+    if args.plot and not interrupted:
+        from coupling.plots_sweep import plot_sweep
+
+        plot_sweep(args.plot, table.frame(), plot_keys(axes), title=f"{scene.name}: sweep")
+        summary["plot"] = str(args.plot)
+    print(f"lyodrum sweep: {summary['points']} points ({counts['ok']} ok, {counts['failed']} "
+          f"failed; {computed} computed, {skipped} kept from {args.out}) on {where}, "
+          f"{summary['wall_time_s']:.1f} s -> {args.out}", file=sys.stderr)
+    if args.json:
+        from coupling.tables import json_text
+
+        print(json_text(summary, indent=1))
+    if interrupted:
+        print("interrupted: the table holds the points finished so far; the same command "
+              "resumes", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal_dir, duration):
+    """Submit the calibrations and points, collect rows as they complete; (computed, calibrations)."""
+    from distributed import as_completed
+
+    cal_futures = {}
+    needed = {p.calibration for p in todo if p.calibration}
+    if needed:
+        cal_dir.mkdir(parents=True, exist_ok=True)
+    for key in sorted(needed):
+        cal_futures[key] = client.submit(
+            sw.calibrate_point, scene_text, str(scene_path), cal_first[key],
+            str(cal_dir / f"{key}.stats.json"), duration, key=f"lyodrum-calibrate-{key}", pure=False)
+    futures = {}
+    for p in todo:
+        f = client.submit(sw.run_point, scene_text, str(scene_path), p.values, (),
+                          cal_futures.get(p.calibration), key=f"lyodrum-point-{p.id}-{p.index}",
+                          pure=False)
+        futures[f] = p
+    computed = 0
+    for f in as_completed(list(futures)):
+        p = futures[f]
+        try:
+            row = f.result()
+        except Exception as exc:  # the task itself was lost (a worker died, ...)
+            row = sw.failed_row(p.values, sw.LOST + sw.short_error(exc))
+        table.add(p, row)
+        table.maybe_write()
+        computed += 1
+        bar.update(1)
+    return computed, len(cal_futures)
+
+
+def _close(client, cluster) -> None:
+    try:
+        client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
