@@ -110,7 +110,46 @@ def test_flash_lands_on_a_boundary_and_keeps_the_stored_heat(data):
     assert X <= X0
     if X > p[1]:
         assert T <= p[0] + 1e-12
-    elif p[2] > 0:
-        assert X <= bead.x_eq(p, T) + 1e-12  # not above the isobar
+    elif p[2] > 0 and X > 0.0:
+        assert X <= bead.x_eq(p, T) + 1e-12  # not above the isobar (a dry bead is past its end)
     if not flashed:
         assert (T, X) == (T0, X0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(log_a=st.floats(-8.0, -3.0), log_dt=st.floats(-2.0, 5.0), T0=st.floats(220.0, 300.0),
+       X0=st.floats(0.0, 0.4), T_w=st.floats(230.0, 320.0), pairs=st.booleans(),
+       mode=st.sampled_from(["exact", "coarse"]), seed=st.integers(0, 2**31))
+def test_fast_solver_invariants(log_a, log_dt, T0, X0, T_w, pairs, mode, seed):
+    """The ensemble integrator over 5 decades of contact size (K ~ 1e-8 .. 1e-2 W/K per contact)
+    and 7 of macro step: finite, in range, water never returns, ledger closed, reproducible."""
+    from dataclasses import replace
+
+    from reduced.ensemble import EnsembleSettings, run_ensemble
+    from tests.reduced.conftest import paper_law, small_environment
+
+    law = paper_law()
+    env = small_environment(a_wall=10.0**log_a, a_pair=10.0**log_a)
+    dt = 10.0**log_dt
+    stg = EnsembleSettings(replicates=2, beads=16, batch=16, duration=40 * dt, every=4 * dt,
+                           limit=0.07, T_wall=T_w, lam_wall=16.0, T0=T0, X0=X0, seed=seed,
+                           pairs=pairs, time_step=dt, force_mode=mode, stop_when_dry=False)
+    res = run_ensemble(law, env, stg)
+    T_start, X_start, _ = bead.flash(law, T0, X0)
+    assert np.all(np.isfinite(res.T)) and np.all(np.isfinite(res.X))
+    lo, hi = min(T_start, T_w), max(T_start, T_w)
+    assert np.all(res.T >= lo - 1e-7) and np.all(res.T <= hi + 1e-7)
+    assert np.all(res.X <= X_start + 1e-15)
+    assert np.all(res.X >= min(residual(law, hi), X_start) - 1e-12)
+    ice = res.X > law[1]
+    assert np.all(res.T[ice] <= law[0] + 1e-12)
+    x_max = res.rows[:, :, 7]  # kernel.O_X_MAX per replicate
+    assert np.all(np.diff(x_max, axis=1) <= 1e-15)
+    delivered = float(res.wall_heat.sum())
+    stored = sum(law[8] * (bead.stored_heat(law, t, x) - bead.stored_heat(law, T0, X0))
+                 for t, x in zip(res.T.ravel(), res.X.ravel()))
+    rounding = 1e-12 * law[8] * res.T.size * max(abs(bead.stored_heat(law, T0, X0)), 1e4)
+    assert abs(stored - delivered) <= 1e-9 * abs(delivered) + rounding
+    again = run_ensemble(law, env, stg)
+    assert np.array_equal(again.T, res.T) and np.array_equal(again.X, res.X)
+    assert replace(stg) == stg
