@@ -144,6 +144,7 @@ def vector(kind: U.Kind):
     return read
 
 
+MOLAR_MASS = U.Kind("a molar mass", "kg/mol", '"18.015 g/mol"')
 FRACTION = number(0.0, 1.0)
 POSITIVE_FRACTION = number(0.0, 1.0, lo_open=True)
 POISSON = number(0.0, 0.5, hi_open=True)
@@ -168,6 +169,7 @@ SCHEMA: dict = {
         "youngs_modulus": Key(quantity(U.MODULUS, positive=True)),
         "poisson_ratio": Key(POISSON),
         "conductivity": Key(quantity(U.CONDUCTIVITY, positive=True)),
+        "emissivity": Key(POSITIVE_FRACTION),
     },
     "beads": {
         "count": Key(integer(1), True, "500"),
@@ -196,12 +198,22 @@ SCHEMA: dict = {
         "vaporization_enthalpy": Key(quantity(U.SPECIFIC_ENTHALPY, positive=True)),
         "desorption_enthalpy": Key(quantity(U.SPECIFIC_ENTHALPY, nonnegative=True)),
         "ice_density": Key(quantity(U.DENSITY, positive=True)),
+        "emissivity": Key(POSITIVE_FRACTION),
     },
     "process": {
         "pressure": Key(quantity(U.PRESSURE, positive=True), True, '"0.5 mbar"'),
         "sublimation_temperature": Key(sublimation_temperature),
         "duration": Key(quantity(U.DURATION, positive=True), True, '"400 h"'),
         "water_content_limit": Key(NONNEGATIVE, True, "0.07"),
+        "gas": {  # effects.gas_conduction (reduced/gas_gap.py; scenes/README.md for sources)
+            "accommodation": Key(POSITIVE_FRACTION),
+            "roughness": Key(quantity(U.LENGTH, nonnegative=True)),
+            "conductivity": Key(quantity(U.CONDUCTIVITY, positive=True)),
+            "heat_capacity": Key(quantity(U.SPECIFIC_HEAT, positive=True)),
+            "molar_mass": Key(quantity(MOLAR_MASS, positive=True)),
+            "coverage": Key(POSITIVE_FRACTION),
+            "cutoff": Key(quantity(U.LENGTH, nonnegative=True)),
+        },
     },
     "effects": {
         name: Key(boolean)

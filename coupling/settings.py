@@ -20,6 +20,7 @@ class Drum:
     youngs_modulus: float = 200e9  # [Pa]
     poisson_ratio: float = 0.3
     conductivity: float = 16.0  # [W/(m K)]
+    emissivity: float = 0.85  # wall, for effects.radiation (physics-notes §4.1)
 
     @property
     def radius(self) -> float:
@@ -66,6 +67,21 @@ class Material:
     vaporization_enthalpy: float = 2.45e6  # [J/kg]
     desorption_enthalpy: float = 0.0  # [J/kg], added to the vaporisation enthalpy on the isobar
     ice_density: float = 917.0  # [kg/m3]
+    emissivity: float = 0.9  # bead surface, for effects.radiation
+
+
+@dataclass(frozen=True)
+class Gas:
+    """The vapour in the drum and the gap-conduction parameters ([process.gas], used by
+    effects.gas_conduction; reduced.gas_gap). Defaults and sources: scenes/README.md."""
+
+    accommodation: float = 0.7  # thermal accommodation coefficient gamma
+    roughness: float = 0.0  # [m] surface roughness delta added to the gap
+    conductivity: float = 0.016  # [W/(m K)] vapour at the drum conditions
+    heat_capacity: float = 1860.0  # [J/(kg K)] vapour c_p
+    molar_mass: float = 0.018015  # [kg/mol]
+    coverage: float = 0.8  # phi_A: fraction of the covered wall under the beads
+    cutoff: float = 0.5e-3  # [m] surface gap beyond which a pair carries no gap conduction
 
 
 @dataclass(frozen=True)
@@ -75,6 +91,11 @@ class Process:
     water_content_limit: float  # [kg/kg]
     sublimation_temperature: float  # [K] (stated, or computed from the pressure)
     sublimation_temperature_source: str = "scene"  # or the correlation used
+    gas: Gas = field(default_factory=Gas)
+
+    def __post_init__(self):
+        if isinstance(self.gas, dict):  # the loader passes the [process.gas] table's values
+            object.__setattr__(self, "gas", Gas(**self.gas))
 
 
 @dataclass(frozen=True)
