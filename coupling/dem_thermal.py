@@ -76,8 +76,10 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
                         Y_real_bead_bead=params.Y_eff_real_bead_bead,
                         Y_real_bead_wall=params.Y_eff_real_bead_wall,
                         R_drum=params.drum_radius, limit=limit)
-    period = (every if every is not None else scene.process.duration / 1000.0) / S
-    period = min(period, sim_duration) if sim_duration > 0 else period
+    # rows every `every` of process time, by default 1/1000 of the run (process.duration / 1000
+    # when the run is not shortened by --duration)
+    period = every / S if every is not None else sim_duration / 1000.0
+    period = min(period, sim_duration) if sim_duration > 0 else max(period, sim.dt)
     n_th = interval_steps(sim.dt, update_interval_s, max_s=period)
     coupling = ThermalCoupling(law, tp, wall=e.wall_conduction, pairs=e.bead_conduction,
                                drying=e.drying, heated_caps=scene.drum.end_caps == "heated",
@@ -188,3 +190,59 @@ def finite(obj):
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+# ------------------------------------------------------------------ `lyodrum dem` hooks
+def snapshot_sampler(run: ThermalRun, period: float, sink=None):
+    """A snapshot observer that also keeps each frame's T and X (trajectory, recording)."""
+    from dem.thermal.run import ThermalSnapshotSampler
+
+    s = ThermalSnapshotSampler(period, run.coupling, sink=sink)
+    s.name = "trajectory" if sink is None else "recording"
+    return s
+
+
+def with_thermal(table: pd.DataFrame, snapshots) -> pd.DataFrame:
+    """Fill the trajectory's T_C and X columns from a `ThermalSnapshotSampler`."""
+    if getattr(snapshots, "T", None) and len(table):
+        table = table.copy()
+        table["T_C"] = np.concatenate(snapshots.T) - 273.15
+        table["X"] = np.concatenate(snapshots.X)
+    return table
+
+
+def finish(run: ThermalRun, scene, sim, summary_in: dict, out, write_table, recording=None
+           ) -> dict:
+    """End of a thermal `lyodrum dem` run: integrate to the last step, write
+    DIR/timeseries.parquet and DIR/beads.parquet, log the series into the recording; returns
+    the summary keys to add (and drops the mechanics-only note)."""
+    import sys
+    from pathlib import Path
+
+    from dem.effects import MECHANICAL
+
+    run.sampler.finish(sim)
+    ts = timeseries(run)
+    beads = bead_table(run, sim)
+    meta = {"scene_digest": scene.digest, "time": "process time [s]",
+            "thermal_time_scaling": run.S}
+    write_table(ts, Path(out) / "timeseries.parquet", metadata=meta)
+    write_table(beads, Path(out) / "beads.parquet", metadata=meta)
+    if recording is not None:
+        from coupling.recording.dem_thermal import log_thermal_series
+
+        log_thermal_series(recording, ts, T_sub_K=scene.process.sublimation_temperature,
+                           limit=scene.process.water_content_limit)
+    summary_in.pop("note", None)
+    on = scene.effects.on()
+    simulated = [e for e in on if e in MECHANICAL or e in THERMAL_EFFECTS]
+    s = summary(run, scene, sim)
+    s["effects"] = simulated
+    s["effects_not_simulated"] = [e for e in on if e not in simulated]
+    s["timeseries"] = str(Path(out) / "timeseries.parquet")
+    s["beads_table"] = str(Path(out) / "beads.parquet")
+    end = s["drying_end_s"]
+    print(f"lyodrum dem: thermal (S = {run.S:g}): energy closure {s['energy_closure']:.2e}, "
+          f"wall heat {s['wall_heat_J']:.4g} J, drying end "
+          f"{'not reached' if end is None else f'{end:.4g} s'} (process time)", file=sys.stderr)
+    return s

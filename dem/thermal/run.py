@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dem.observers import Observer
+from dem.observers import Observer, SnapshotSampler
 from dem.thermal.conduction import make_thermal_update, stages, stored_heats
 from dem.thermal.state import ThermalState
 from reduced.law import M_D
@@ -169,3 +169,39 @@ class ThermalSampler(Observer):
         self.coupling.wall_time_s = float(state.get("wall_time_s", 0.0))
         if self.coupling.sim is not None and self.coupling.drying:
             self.coupling.set_masses(self.coupling.sim)  # the same m_d (1 + X) the run had
+
+
+class ThermalSnapshotSampler(SnapshotSampler):
+    """Positions and velocities with each bead's T and X (trajectory, recording frames).
+
+    It reads the thermal state as the last update left it (at most `n_th` steps old) and does
+    not integrate it itself, so asking for frames never changes a run's thermal history.
+    `sink(t, x, v, T, X)` is called on every frame (and again by `replay`)."""
+
+    def __init__(self, period: float, coupling: ThermalCoupling, start: float = 0.0, sink=None):
+        super().__init__(period, start)
+        self.coupling = coupling
+        self.thermal_sink = sink
+        self.T: list[np.ndarray] = []
+        self.X: list[np.ndarray] = []
+
+    def observe(self, sim) -> None:
+        super().observe(sim)
+        self.T.append(self.coupling.state.T.copy())
+        self.X.append(self.coupling.state.X.copy())
+        if self.thermal_sink is not None:
+            self.thermal_sink(self.times[-1], self.x[-1], self.v[-1], self.T[-1], self.X[-1])
+
+    def replay(self) -> None:
+        if self.thermal_sink is not None:
+            for frame in zip(self.times, self.x, self.v, self.T, self.X):
+                self.thermal_sink(*frame)
+
+    def get_state(self) -> dict:
+        d = super().get_state()
+        d.update(T=list(self.T), X=list(self.X))
+        return d
+
+    def set_state(self, state: dict) -> None:
+        super().set_state(state)
+        self.T, self.X = list(state["T"]), list(state["X"])
