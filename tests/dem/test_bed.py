@@ -84,3 +84,41 @@ def test_rolling_bead_without_rolling_friction_keeps_rolling():
     """rolling_friction off: the same bead keeps its speed (within 0.1 % over 0.5 s)."""
     t, vz, _ = rolling_bead(False, 0.01, duration=0.5)
     assert np.all(np.abs(vz / 0.05 - 1.0) < 1e-3)
+
+
+def contact_slip(sim):
+    """Velocity of the bead's contact point minus the wall's there, bead 0 on the cylinder."""
+    p = sim.params
+    x, v, w = sim.x[0], sim.v[0], sim.omega[0]
+    n = -np.array([x[0], x[1], 0.0]) / np.hypot(x[0], x[1])
+    cr = p.bead_radius - 0.5 * sim.contacts.wall_delta[0, 0]
+    u = p.drum_speed * np.cross([0.0, 0.0, 1.0], -p.drum_radius * n)
+    return v + np.cross(w, -cr * n) - u, cr
+
+
+def test_bead_in_a_turning_drum_rolls_with_the_wall():
+    """One bead let go at the bottom of the drum turning counter-clockwise at 6 rpm (wall
+    velocity +Omega R_drum along +x there; rolling friction off). Friction drags its contact
+    point until it moves with the wall; from then on it rolls without slip, rocking about the
+    bottom like a pendulum (undamped: nothing slips), so its spin averages Omega R_drum / c
+    (c = R - delta/2), in the drum's own sense. Checks the sign and size of the wall velocity
+    in the tangential force: the slip stays below 1e-3 of the wall speed, the mean spin over
+    ~5 rocking periods (T = 2 pi sqrt(7 (R_drum - R) / (5 g)) = 0.57 s) is within 1 %
+    (measured: slip 7e-7, spin 0.15 %)."""
+    Omega = 2 * math.pi / 10
+    p = MechParams(**{**PAPER, "rolling_friction": 0.0}, drum_speed=Omega)
+    R = p.bead_radius
+    R_eff = concave_equivalent_radius(R, p.drum_radius)
+    delta_eq = (3 * p.bead_mass * p.gravity / (4 * p.Y_eff_bead_wall * math.sqrt(R_eff))) ** (2 / 3)
+    sim = Simulation(p, Effects(rolling_friction=False),
+                     place(p, [[0.0, -(p.drum_radius - R + delta_eq), 0.0]]))
+    sim.run_for(0.3)
+    spins, slips = [], []
+    for _ in range(286):  # 2.86 s = 5 periods
+        sim.run_for(0.01)
+        slip, cr = contact_slip(sim)
+        slips.append(np.linalg.norm(slip))
+        spins.append(sim.omega[0, 2] * cr / (Omega * p.drum_radius))
+    assert max(slips) < 1e-3 * Omega * p.drum_radius
+    assert np.mean(spins) == pytest.approx(1.0, rel=1e-2)
+    assert abs(sim.x[0, 0]) < 0.5 * R  # it stays near the bottom
