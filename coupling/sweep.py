@@ -241,9 +241,11 @@ class SweepTable:
             df = self._read()
         except Exception:
             self.dropped = -1  # unreadable
+            self._dirty = True
             return 0
         if ID_COLUMN not in df.columns:
             self.dropped = len(df)
+            self._dirty = True
             return 0
         ids = {p.id for p in self.points}
         kept = 0
@@ -254,6 +256,7 @@ class SweepTable:
             elif not str(rec.get("error") or "").startswith(LOST):
                 self.rows[rec[ID_COLUMN]] = rec
                 kept += 1
+        self._dirty = self.dropped > 0
         return kept
 
     def _read(self):

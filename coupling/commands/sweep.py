@@ -109,8 +109,11 @@ def _client(args):
                              f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
         return client, None, args.scheduler
     n = args.workers or DEFAULT_WORKERS
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV)
+    # loopback only; no dashboard (the scheduler's HTTP server, which starts regardless for
+    # its health routes, gets a free port instead of 8787)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV,
+                           scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
     return Client(cluster), cluster, f"local cluster of {n} worker processes"
 
 
@@ -148,7 +151,8 @@ def run(scene: Scene, args) -> int:
             table.add(p, sw.failed_row(p.values, load_errors[p.index]))
     todo = [p for p in todo if not table.done(p)]
     cal_dir = Path(str(args.out) + ".calibration")
-    computed, interrupted, where, calibrations = 0, False, "none needed", 0
+    computed, interrupted, where = 0, False, "none needed (every point kept)"
+    calibrations = {"run": 0, "cached": 0}
     bar = _progress(len(points), len(points) - len(todo))
     try:
         if todo:
@@ -190,17 +194,25 @@ def run(scene: Scene, args) -> int:
 
 
 def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal_dir, duration):
-    """Submit the calibrations and points, collect rows as they complete; (computed, calibrations)."""
+    """Submit the calibrations and points, collect rows as they complete.
+
+    Returns (points computed, {"run": calibrations run, "cached": calibrations reused}).
+    """
     from distributed import as_completed
 
-    cal_futures = {}
+    cal_futures, cached = {}, 0
     needed = {p.calibration for p in todo if p.calibration}
     if needed:
         cal_dir.mkdir(parents=True, exist_ok=True)
     for key in sorted(needed):
+        file = cal_dir / f"{key}.stats.json"
+        if file.is_file():  # calibrated by an earlier sweep: equal mechanics, equal duration
+            cal_futures[key] = {"status": sw.STATUS_OK, "file": str(file), "cached": True}
+            cached += 1
+            continue
         cal_futures[key] = client.submit(
-            sw.calibrate_point, scene_text, str(scene_path), cal_first[key],
-            str(cal_dir / f"{key}.stats.json"), duration, key=f"lyodrum-calibrate-{key}", pure=False)
+            sw.calibrate_point, scene_text, str(scene_path), cal_first[key], str(file), duration,
+            key=f"lyodrum-calibrate-{key}", pure=False)
     futures = {}
     for p in todo:
         f = client.submit(sw.run_point, scene_text, str(scene_path), p.values, (),
@@ -218,7 +230,7 @@ def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal
         table.maybe_write()
         computed += 1
         bar.update(1)
-    return computed, len(cal_futures)
+    return computed, {"run": len(cal_futures) - cached, "cached": cached}
 
 
 def _close(client, cluster) -> None:
