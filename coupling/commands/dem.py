@@ -242,13 +242,18 @@ def run(scene, args) -> int:
         print(f"lyodrum dem: resuming from {checkpoint_path(out)} at t = {sim.time:g} s "
               "simulated", file=sys.stderr)
 
+    from coupling import dem_thermal  # thermal effects (agent THERMAL): None when the scene has none
+
+    thermal = dem_thermal.setup_thermal(scene, sim, params, sim_duration,
+                                        every=getattr(args, "every", None))
     warmup, warmup_rule = warmup_window(scene, sim_duration)
     flow = FlowSampler(SAMPLE_S, start=warmup, max_count=MAX_STATISTICS_FRAMES)
     contacts = ContactSampler(SAMPLE_S, start=warmup, max_count=MAX_STATISTICS_FRAMES)
-    observers = [flow, contacts]
+    observers = [flow, contacts] if thermal is None else [thermal.sampler, flow, contacts]
     traj = None
     if args.trajectory_every:
-        traj = SnapshotSampler(args.trajectory_every / S)
+        traj = (SnapshotSampler(args.trajectory_every / S) if thermal is None
+                else dem_thermal.snapshot_sampler(thermal, args.trajectory_every / S))
         traj.name = "trajectory"
         observers.append(traj)
     recording, rec_obs = None, None
@@ -263,7 +268,15 @@ def run(scene, args) -> int:
         def sink(t, x, v):
             recording.log_frame(t, x, v, extra_times={PROCESS_TIME: t * S})
 
-        rec_obs = SnapshotSampler(max(RECORD_S, sim_duration / MAX_RECORD_FRAMES), sink=sink)
+        rec_period = max(RECORD_S, sim_duration / MAX_RECORD_FRAMES)
+        if thermal is None:
+            rec_obs = SnapshotSampler(rec_period, sink=sink)
+        else:
+            from coupling.recording.dem_thermal import thermal_sink
+
+            rec_obs = dem_thermal.snapshot_sampler(thermal, rec_period, sink=thermal_sink(
+                recording, thermal.coupling, getattr(args, "color", None) or "T",
+                scene.drum.wall_temperature, S, PROCESS_TIME))
         rec_obs.name = "recording"
         observers.append(rec_obs)
     ck_every = args.checkpoint_every / S if args.checkpoint_every else None
@@ -308,8 +321,12 @@ def run(scene, args) -> int:
     summary = _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_from,
                        warmup, warmup_rule, flow, contacts, progress, fill_info, done,
                        time.perf_counter() - wall0)
+    if thermal is not None:
+        summary.update(dem_thermal.finish(thermal, scene, sim, summary, out, write_table,
+                                          recording))
     if traj is not None:
-        write_table(_trajectory_table(traj, S), out / "trajectory.parquet",
+        write_table(dem_thermal.with_thermal(_trajectory_table(traj, S), traj),
+                    out / "trajectory.parquet",
                     metadata={"scene_digest": scene.digest, "time": "process time [s]",
                               "thermal_time_scaling": S})
     if recording is not None:
