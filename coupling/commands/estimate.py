@@ -31,8 +31,7 @@ def _check_outputs(args) -> None:
 
 def run(scene: Scene, args) -> int:
     if args.model == "penetration":
-        raise InputError("--model", (), "the penetration model is not available in this version "
-                         "(use the default reduced model)")
+        return _run_penetration(scene, args)
     _check_outputs(args)
     if args.every is not None and args.every <= 0:
         raise InputError("--every", (), "the output interval must be positive")
@@ -108,3 +107,48 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
                         drying_end_s=summary["drying_end_s"])
         written.append(args.record)
     return written
+
+
+def _run_penetration(scene: Scene, args) -> int:
+    """``--model penetration``: the bed-average continuum estimate (coupling.penetration_run)."""
+    if args.beads_out:
+        raise InputError("--beads-out", (), "the penetration model is a bed average: it has no "
+                         "per-bead state (use the default reduced model)")
+    _check_outputs(args)
+    if args.every is not None and args.every <= 0:
+        raise InputError("--every", (), "the output interval must be positive")
+    from coupling.penetration_run import run_penetration
+    from coupling.summary_text import estimate_summary
+    from coupling.tables import json_text, write_table
+
+    out = run_penetration(scene, every=args.every)
+    summary, written = dict(out.summary), []
+    if args.timeseries:
+        write_table(out.ts, args.timeseries, metadata={
+            "scene": str(scene.path), "scene_digest": scene.digest,
+            "effects": list(scene.effects.on()), "model": "penetration", "thermal_time_scaling": 1.0})
+        written.append(args.timeseries)
+    if args.plot:
+        from coupling.plots import plot_estimate
+
+        plot_estimate(args.plot, out.ts, summary["indicators"], scene.process.sublimation_temperature,
+                      scene.process.water_content_limit, f"{scene.name}: penetration model (bed mean)",
+                      primary_drying_end_s=summary["primary_drying_end_s"],
+                      drying_end_s=summary["drying_end_s"],
+                      note=_plot_note(summary) or "bed-average model: no bead-to-bead dispersion")
+        written.append(args.plot)
+    if args.record:
+        from coupling.recording.estimate import record_estimate
+
+        record_estimate(args.record, out.ts, T_sub_K=scene.process.sublimation_temperature,
+                        limit=scene.process.water_content_limit, indicators=summary["indicators"],
+                        primary_drying_end_s=summary["primary_drying_end_s"],
+                        drying_end_s=summary["drying_end_s"])
+        written.append(args.record)
+    summary["notes"] = summary["notes"] + [f"wrote {w}" for w in written]
+    text = estimate_summary(summary)  # its wording is per bead: say what a bed average means
+    text = text.replace("(every bead X <=", "(bed mean X <=").replace("(last bead ice-free)", "(bed mean ice-free)")
+    print(text, file=sys.stderr)
+    if args.json:
+        print(json_text(summary, indent=1))
+    return 0
