@@ -204,6 +204,9 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
                      f"the bead diameter: the continuum bed side is at its limit (physics-notes §4.2)")
     if not par.wall_contact_radii and not par.wall_fixed_conductance and not (par.gas or par.radiation):
         notes.append("no wall heat path is on")
+    if scene.effects.collisional_conduction:
+        notes.append("effects.collisional_conduction has no counterpart in the penetration model: "
+                     "its contacts are the time-mean static ones")
     if plateau["lam_bed"] == 0.0:
         notes.append("no conduction path inside the bed: its side is dropped (alpha = alpha_WP)")
     inds = indicators(ts, pr.sublimation_temperature, res.primary_drying_end_s, scene.indicators)
