@@ -42,8 +42,9 @@ def test_random_positions_do_not_overlap_and_stay_inside():
 
 
 def test_random_positions_refuse_an_impossible_fill():
-    with pytest.raises(ValueError):
-        random_positions(anchor_params(25e6), 20000, seed=1)
+    # 5000 beads are 72 % of the drum's volume, beyond random sequential packing (~38 %)
+    with pytest.raises(ValueError, match="fit"):
+        random_positions(anchor_params(25e6), 5000, seed=1, max_attempts=300_000)
 
 
 def test_mech_params_from_scene_settings():
