@@ -239,8 +239,7 @@ def cmd_scaling(args) -> dict:
             "drying_end_s": s["drying_end_s"], "primary_drying_end_s": s["primary_drying_end_s"],
             "drying_time_mean_s": float(np.nanmean(dry)), "drying_time_std_s": float(np.nanstd(dry)),
             "drying_time_quantiles_s": s["drying_time_quantiles_s"], "wet_beads": s["wet_beads"],
-            "energy_closure": s["energy_closure"],
-            "scaled_wall_time_constant_s": None})
+            "energy_closure": s["energy_closure"]})
     return out
 
 
