@@ -24,6 +24,8 @@ is proportional to p (free-molecular).
 concave drum wall) at any surface separation `h >= 0`, by Gauss-Legendre quadrature in a
 logarithmic variable that resolves the narrow neck at the contact (module notes at the function).
 `pair_gap_conductance` adds the stated cut-off: pairs farther apart than `cutoff` carry none.
+`lens_table` tabulates G(h) up to the cut-off, uniform in ln(h + l + delta), for kernels that
+interpolate instead of integrating per pair.
 """
 from __future__ import annotations
 
@@ -159,3 +161,19 @@ def pair_gap_conductance(conductivity: float, mean_free_path: float, radius: flo
         return 0.0
     return lens_conductance(conductivity, mean_free_path, radius, other_curvature, separation,
                             roughness, None, points)
+
+
+def lens_table(conductivity: float, mean_free_path: float, radius: float, other_curvature: float,
+               cutoff: float, roughness: float = 0.0, n: int = 65) -> tuple[np.ndarray, np.ndarray]:
+    """``(h, G)``: `lens_conductance` at ``n`` separations from 0 to ``cutoff``, equally spaced in
+    ``ln(h + l + delta)`` (G varies about logarithmically in it), for linear interpolation in
+    that variable. Beyond ``cutoff`` the conductance is 0 (`pair_gap_conductance`)."""
+    L = mean_free_path + roughness
+    if not L > 0.0:
+        raise ValueError("l + roughness must be positive")
+    u = np.linspace(math.log(L), math.log(cutoff + L), n)
+    h = np.exp(u) - L
+    h[0] = 0.0
+    G = np.array([lens_conductance(conductivity, mean_free_path, radius, other_curvature, hk, roughness)
+                  for hk in h])
+    return h, G

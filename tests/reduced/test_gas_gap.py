@@ -4,8 +4,10 @@ import math
 
 import pytest
 
-from reduced.gas_gap import (lens_conductance, modified_mean_free_path, pair_gap_conductance,
-                             schlunder_coefficient)
+import numpy as np
+
+from reduced.gas_gap import (lens_conductance, lens_table, modified_mean_free_path,
+                             pair_gap_conductance, schlunder_coefficient)
 
 # physics-notes §4.1 example: water vapour at 250 K and 50 Pa, gamma 0.7, d 5 mm, smooth
 LAM, CP, M, GAMMA, D = 0.016, 1860.0, 0.018015, 0.7, 5e-3
@@ -108,3 +110,13 @@ def test_bad_inputs_are_refused():
         modified_mean_free_path(LAM, 200.0, M, 50.0, 250.0, 0.7)  # c_p below R/(2M)
     with pytest.raises(ValueError):
         lens_conductance(LAM, 1e-4, D / 2, 2.0 / (D / 2))  # the other sphere smaller: order them
+
+
+def test_lens_table_interpolates_within_a_permille():
+    R, l, delta, cut = 2.5e-3, 3.1e-4, 1e-6, 2.5e-3
+    h, G = lens_table(LAM, l, R, -1 / 0.06, cut, delta)
+    assert h[0] == 0.0 and h[-1] == pytest.approx(cut) and np.all(np.diff(G) < 0)
+    u = np.log(h + l + delta)
+    mid = np.exp(0.5 * (u[1:] + u[:-1])) - l - delta
+    exact = np.array([lens_conductance(LAM, l, R, -1 / 0.06, x, delta) for x in mid])
+    assert np.max(np.abs(np.interp(np.log(mid + l + delta), u, G) / exact - 1)) < 1e-3
