@@ -8,7 +8,14 @@ effect. The DEM simulates `duration / S`; here every thermal time and heat is mu
 S, rates divided by S (they are formed on the process-time series), heat flows and conductances
 unchanged (MODEL.md §6). The tables have the INTERFACE.md columns of the reduced model
 (`coupling.reduced_run.TS_COLUMNS`); the DEM bed is one batch, so its minima and maxima are the
-bed's.
+bed's. Rows come every `every` of process time (default: 1/1000 of the run, i.e.
+process.duration / 1000 unless --duration shortens it), on whole mechanical steps.
+
+When S is valid (benchmarks/README.md, "What the thermal time scaling S changes"): a bead's
+scaled time constant `m_d c / (K S)` (~1e4 s / S for the paper's beads) must stay long against
+its contact episodes and gaps (~0.1-5 s), or each bead stops averaging over its contacts and the
+bead-to-bead spread, and with it the batch's drying end, grows faster than sqrt(S). A scaled run
+is always a like-for-like reference for the reduced model at the same S (MODEL.md §6).
 """
 from __future__ import annotations
 
