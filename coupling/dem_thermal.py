@@ -253,3 +253,46 @@ def finish(run: ThermalRun, scene, sim, summary_in: dict, out, write_table, reco
           f"wall heat {s['wall_heat_J']:.4g} J, drying end "
           f"{'not reached' if end is None else f'{end:.4g} s'} (process time)", file=sys.stderr)
     return s
+
+
+@dataclass
+class DemThermalOutcome:
+    ts: pd.DataFrame  # INTERFACE.md time series (process units)
+    beads: pd.DataFrame  # per-bead state at the end
+    summary: dict  # `summary()` keys plus simulated_s, wall_time_s, seed
+    run: ThermalRun
+
+
+def simulate(scene, *, seed: int | None = None, duration: float | None = None,
+             every: float | None = None, stop_when_dry: bool = True, check_every_s: float = 1.0
+             ) -> DemThermalOutcome:
+    """A thermal DEM run of `scene` in-process (for `validate`/`accuracy`-like callers): fill and
+    settle with `seed` (default beads.seed), then `duration` of process time (default
+    process.duration), stopping at the first check (every `check_every_s` simulated) at which
+    every bead is at or below the limit when `stop_when_dry`. Raises ValueError for a scene
+    without thermal effects."""
+    import time
+
+    from coupling.commands.dem import initial_simulation, mechanics
+    from dem.observers import run_observed
+
+    t0 = time.perf_counter()
+    S = float(scene.dem.thermal_time_scaling)
+    params, eff = mechanics(scene)
+    sim, _ = initial_simulation(scene, params, eff, seed)
+    sim_duration = (scene.process.duration if duration is None else duration) / S
+    run = setup_thermal(scene, sim, params, sim_duration, every=every)
+    if run is None:
+        raise ValueError("the scene has no thermal effect")
+    end = int(round(sim_duration / sim.dt))
+    chunk = max(1, int(round(check_every_s / sim.dt)))
+    while sim.step < end:
+        run_observed(sim, min(end, sim.step + chunk), [run.sampler])
+        if stop_when_dry and scene.effects.drying and np.isfinite(
+                run.coupling.state.drying_time).all():
+            break
+    run.sampler.finish(sim)
+    s = summary(run, scene, sim)
+    s.update(simulated_s=sim.time, wall_time_s=time.perf_counter() - t0,
+             seed=scene.beads.seed if seed is None else seed)
+    return DemThermalOutcome(timeseries(run), bead_table(run, sim), s, run)

@@ -72,3 +72,21 @@ def test_recording_has_bead_frames_and_the_time_series(thermal_run):
     assert "/world/beads" in entities
     assert "/timeseries/water_content/mean" in entities
     assert "/timeseries/wall_heat_flow" in entities
+
+
+def test_in_process_simulate_stops_when_every_bead_is_dry():
+    from coupling.dem_thermal import simulate
+    from coupling.scene import load
+
+    scene = load(SCENE, ["beads.count=6", "drum.diameter=30 mm", "drum.length=10 mm",
+                         "drum.speed=30 rpm", "dem.thermal_time_scaling=1e6",
+                         "process.duration=5e6 s"])
+    out = simulate(scene, check_every_s=0.2)
+    s = out.summary
+    assert s["wet_beads"] == 0 and s["drying_end_s"] is not None
+    assert s["drying_end_s"] == pytest.approx(out.beads.drying_time_s.max())
+    # it stopped within one check interval (0.2 s simulated = 2e5 s process) of the drying end
+    assert out.ts.time_s.iloc[-1] - s["drying_end_s"] <= 0.2 * 1e6 + 1e-6
+    assert out.ts.time_s.iloc[-1] < 5e6
+    assert (out.beads.X <= 0.07).all() and s["energy_closure"] < 1e-6
+    assert s["primary_drying_end_s"] < s["drying_end_s"]
