@@ -305,3 +305,34 @@ def test_a_scene_without_thermal_effects_compiles_and_calls_no_thermal_kernel(se
     assert setup_thermal(scene, sim, p, 0.1) is None
     assert sim._callbacks == []
     assert make_thermal_update.cache_info() == before
+
+
+@pytest.mark.parametrize("heated", [False, True])
+def test_end_cap_conducts_only_when_heated_with_a_flat_contact_radius(heated):
+    """A bead held against the lower end cap (no gravity, set-up force): adiabatic caps pass
+    no heat; heated caps pass K = 2 lam a(F, R* = R) at the wall temperature."""
+    p = params()
+    delta = 1e-6
+    z = -0.5 * p.drum_length + R - delta
+    sim = Simulation(p, Effects(gravity=False), place(p, [[0.0, 0.0, z]]))
+    F = sim.contacts.wall_F_n[0, 1]
+    assert F == pytest.approx(4.0 / 3.0 * p.Y_eff_bead_wall * math.sqrt(R) * delta ** 1.5,
+                              rel=1e-12)
+    assert sim.contacts.wall_F_n[0, 0] == 0.0  # not on the cylinder
+    lw = law(1.0, drying=False)
+    st = ThermalState.create(1, 233.15, X_INI, limit=0.07, X_des=0.105)
+    tp = thermal_params(T_wall=293.15, lam_wall=16.0, Y_real_bead_bead=p.Y_eff_real_bead_bead,
+                        Y_real_bead_wall=p.Y_eff_real_bead_wall, R_drum=p.drum_radius,
+                        limit=0.07)
+    c = ThermalCoupling(lw, tp, wall=True, pairs=True, drying=False, heated_caps=heated,
+                        state=st, interval_steps=1)
+    dt = 10.0
+    hold(c, sim, 1, dt)
+    if not heated:
+        assert st.T[0] == 233.15 and st.wall_heat[0] == 0.0
+        return
+    a = (3.0 * F * R / (4.0 * p.Y_eff_real_bead_wall)) ** (1.0 / 3.0)
+    lam = 2 * lam_bead(X_INI) * 16.0 / (lam_bead(X_INI) + 16.0)
+    C = M_DRY * (lw[C_DRY] + X_INI * lw[C_ICE])
+    T = 293.15 - 60.0 * math.exp(-2.0 * lam * a * dt / C)
+    assert st.T[0] == pytest.approx(T, rel=1e-12) and st.T[0] > 233.15 + 1e-3
