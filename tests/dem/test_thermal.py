@@ -254,6 +254,12 @@ def test_tumbling_bed_closes_its_energy_ledger_and_keeps_the_invariants(settled_
                                        "primary_time_s", "x_m", "y_m"]
     s = summary(run, scene, sim)
     assert s["thermal_time_scaling"] == 3e5 and s["energy_closure"] < 1e-6
+    # the scene's run takes the REAL moduli for the contact radii (the mechanics the softened)
+    from dem.thermal.conduction import TP_Y_BB, TP_Y_BW
+    p = settled_bed[1]
+    assert p.stiffness_scaling == 1e-3
+    assert run.coupling.tp[TP_Y_BW] == p.Y_eff_real_bead_wall != p.Y_eff_bead_wall
+    assert run.coupling.tp[TP_Y_BB] == p.Y_eff_real_bead_bead != p.Y_eff_bead_bead
     # masses follow the water content (mass feedback)
     assert np.array_equal(sim.beads.mass, M_DRY * (1.0 + st.X))
 
