@@ -23,6 +23,8 @@ units (MODEL.md §6).
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from dem.observers import Observer, SnapshotSampler
@@ -74,8 +76,6 @@ class ThermalCoupling:
 
     def advance_to(self, sim) -> None:
         """Integrate from `state.t_last` to `sim.time` with the current contacts held."""
-        import time
-
         st = self.state
         t = sim.time
         dt = t - st.t_last
