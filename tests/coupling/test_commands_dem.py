@@ -13,6 +13,9 @@ import pytest
 SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 SMALL = ["--set", "beads.count=40", "--set", "drum.diameter=50 mm", "--set", "drum.length=15 mm",
          "--set", "drum.speed=30 rpm"]
+# mechanics only (the interruption tests keep the paper's thermal effects on)
+MECH = ["--set", "effects.wall_conduction=false", "--set", "effects.bead_conduction=false",
+        "--set", "effects.drying=false"]
 
 
 def lyodrum(*args, **kw):
@@ -82,6 +85,13 @@ def test_sigkill_then_resume_ends_bit_for_bit_in_the_uninterrupted_state(tmp_pat
     for k in STAT_KEYS:
         assert sa[k] == sb[k], k
     assert sb["resumed_from_step"] == interrupted_at
+    # the thermal part (the paper's effects are on) continues bit for bit too
+    import pandas as pd
+    assert sa["energy_closure"] == sb["energy_closure"]
+    pd.testing.assert_frame_equal(pd.read_parquet(ref / "timeseries.parquet"),
+                                  pd.read_parquet(cut / "timeseries.parquet"))
+    pd.testing.assert_frame_equal(pd.read_parquet(ref / "beads.parquet"),
+                                  pd.read_parquet(cut / "beads.parquet"))
 
 
 def recorded_frames(rrd):
@@ -112,7 +122,7 @@ def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, ref
 
 def test_resume_refuses_other_settings_and_starts_afresh_without_checkpoint(tmp_path):
     d = tmp_path / "run"
-    base = ["dem", str(SCENE), *SMALL, "--out", str(d), "--checkpoint-every", "0.1s"]
+    base = ["dem", str(SCENE), *SMALL, *MECH, "--out", str(d), "--checkpoint-every", "0.1s"]
     rc, out, err = run_ok(*base, "--duration", "0.2s", "--resume", "--json")
     assert rc == 0, err
     assert "no checkpoint" in err and "starting afresh" in err
@@ -129,7 +139,7 @@ def test_resume_refuses_other_settings_and_starts_afresh_without_checkpoint(tmp_
 
 def test_recording_of_a_dem_run_has_the_frames(tmp_path):
     rrd = tmp_path / "r.rrd"
-    rc, out, err = run_ok("dem", str(SCENE), *SMALL, "--out", str(tmp_path / "o"), "--duration",
+    rc, out, err = run_ok("dem", str(SCENE), *SMALL, *MECH, "--out", str(tmp_path / "o"), "--duration",
                           "0.4s", "--record", str(rrd), "--trajectory-every", "0.1s")
     assert rc == 0, err
     import pandas as pd
