@@ -16,6 +16,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from coupling.plots import time_unit
 from coupling.tables import atomic_output
 
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
@@ -39,11 +40,10 @@ def _ordered_unique(series) -> list[str]:
     return list(dict.fromkeys(str(v) for v in series))
 
 
-def _hours(df: pd.DataFrame, column: str) -> np.ndarray:
+def _seconds(df: pd.DataFrame, column: str) -> np.ndarray:
     if column not in df.columns:
         return np.full(len(df), np.nan)
-    x = pd.to_numeric(df[column], errors="coerce").to_numpy(dtype=float)
-    return x / 3600.0
+    return pd.to_numeric(df[column], errors="coerce").to_numpy(dtype=float)
 
 
 def build_sweep_figure(df: pd.DataFrame, keys, title: str = "") -> Figure:
@@ -54,20 +54,22 @@ def build_sweep_figure(df: pd.DataFrame, keys, title: str = "") -> Figure:
     fig = Figure(figsize=(7.0, 4.8), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    end = _hours(df, "drying_end_s")
+    end = _seconds(df, "drying_end_s")
+    finite = end[np.isfinite(end)]
+    unit, scale = time_unit(float(finite.max()) if finite.size else 0.0)
     ok = (df["status"] == "ok").to_numpy() if "status" in df.columns else np.ones(len(df), bool)
     if len(keys) == 1:
-        _line(ax, df, keys[0], end, _hours(df, "drying_end_ci_s.low"),
-              _hours(df, "drying_end_ci_s.high"), ok)
+        _line(ax, df, keys[0], end / scale, _seconds(df, "drying_end_ci_s.low") / scale,
+              _seconds(df, "drying_end_ci_s.high") / scale, ok, unit)
     else:
-        _heat_map(fig, ax, df, keys, end, ok)
+        _heat_map(fig, ax, df, keys, end / scale, ok, unit)
     ax.set_title(title or "sweep: drying end")
     return fig
 
 
-def _line(ax, df, key, end, low, high, ok) -> None:
+def _line(ax, df, key, end, low, high, ok, unit) -> None:
     labels = _ordered_unique(df[key])
-    mags, unit = numeric_axis(labels)
+    mags, x_unit = numeric_axis(labels)
     pos = {lab: (mags[i] if mags is not None else float(i)) for i, lab in enumerate(labels)}
     x = np.array([pos[str(v)] for v in df[key]], dtype=float)
     order = np.argsort(x, kind="stable")
@@ -86,13 +88,13 @@ def _line(ax, df, key, end, low, high, ok) -> None:
         ax.set_xticks(range(len(labels)), labels, rotation=30 if len(labels) > 6 else 0)
         ax.set_xlabel(key)
     else:
-        ax.set_xlabel(f"{key} [{unit}]" if unit else key)
-    ax.set_ylabel("drying end [h]")
+        ax.set_xlabel(f"{key} [{x_unit}]" if x_unit else key)
+    ax.set_ylabel(f"drying end [{unit}]")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
 
-def _heat_map(fig, ax, df, keys, end, ok) -> None:
+def _heat_map(fig, ax, df, keys, end, ok, unit) -> None:
     rows, cols = _ordered_unique(df[keys[0]]), _ordered_unique(df[keys[1]])
     grid = np.full((len(rows), len(cols)), np.nan)
     state = np.full((len(rows), len(cols)), "", dtype=object)
@@ -102,7 +104,7 @@ def _heat_map(fig, ax, df, keys, end, ok) -> None:
         state[i, j] = "" if math.isfinite(e) else ("failed" if not fine else "not dry")
     masked = np.ma.masked_invalid(grid)
     image = ax.imshow(masked, origin="lower", aspect="auto", cmap="viridis")
-    fig.colorbar(image, ax=ax, label="drying end [h]")
+    fig.colorbar(image, ax=ax, label=f"drying end [{unit}]")
     for i in range(len(rows)):
         for j in range(len(cols)):
             text = f"{grid[i, j]:.3g}" if math.isfinite(grid[i, j]) else (state[i, j] or "-")

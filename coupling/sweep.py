@@ -103,6 +103,17 @@ def _one_numba_thread() -> None:
         numba.set_num_threads(1)
 
 
+def worker_kernels() -> dict:
+    """What this process holds of the reduced model's compiled ensemble step: the variants made
+    (`reduced.kernel.make_advance` is memoised, each variant compiled or loaded from numba's
+    disk cache once) and how often they were asked for. ``client.run(worker_kernels)`` shows
+    that a worker compiles once, not per point."""
+    from reduced.kernel import make_advance
+
+    info = make_advance.cache_info()
+    return {"variants": info.currsize, "requests": info.hits + info.misses}
+
+
 def estimate_fields(scene, summary: Mapping) -> dict:
     """The `estimate --json` object of a reduced run (as `coupling.commands.estimate` builds it)."""
     fields = dict(summary)
@@ -295,8 +306,8 @@ class SweepTable:
         columns = head + list(rest) + [ID_COLUMN]
         df = pd.DataFrame([{c: row.get(c) for c in columns} for row in rows], columns=columns)
         for k in self.keys + ["status", "error", ID_COLUMN]:
-            df[k] = df[k].astype(object).where(df[k].notna(), None)
-            df[k] = [None if v is None else str(v) for v in df[k]]
+            df[k] = [None if v is None or (not isinstance(v, str) and pd.isna(v)) else str(v)
+                     for v in df[k]]
         return df
 
     def write(self) -> None:

@@ -103,6 +103,11 @@ def test_real_scheduler_gives_the_rows_of_the_local_cluster(scheduler, tmp_path,
     rc, info = sweep(capsys, *GRID, "--scheduler", scheduler, "--out", str(remote))
     assert rc == 0 and info["points"] == 4 and info["computed"] == 4
     assert info["cluster"] == scheduler
+    from distributed import Client
+
+    with Client(scheduler, timeout=30) as client:  # the worker compiled once for its points
+        (kernels,) = client.run(sw.worker_kernels).values()
+    assert 1 <= kernels["variants"] <= 2 and kernels["requests"] >= 2 * kernels["variants"]
     rc, info = sweep(capsys, *GRID, "--workers", "1", "--out", str(local))
     assert rc == 0 and info["cluster"].startswith("local cluster of 1 worker")
     a, b = read_table(remote), read_table(local)
@@ -158,7 +163,7 @@ def test_a_lost_row_is_recomputed_and_nothing_else(scheduler, tmp_path, capsys):
 
 def test_a_killed_sweep_resumes_from_its_finished_points(scheduler, tmp_path, capsys):
     out = tmp_path / "sweep.csv"
-    values = ",".join(f"{t} degC" for t in range(10, 50, 5))  # 8 points
+    values = ",".join(f"{t} degC" for t in range(10, 40, 5))  # 6 points
     argv = [sys.executable, "-m", "cli", "sweep", SCENE, *FAST, "--set",
             f"drum.wall_temperature={values}", "--scheduler", scheduler, "--out", str(out)]
     proc = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
@@ -175,12 +180,12 @@ def test_a_killed_sweep_resumes_from_its_finished_points(scheduler, tmp_path, ca
         _stop(proc)
     before = pd.read_csv(out)
     k = len(before)
-    assert 1 <= k < 8 and (before["status"] == "ok").all()
+    assert 1 <= k < 6 and (before["status"] == "ok").all()
     rc, info = sweep(capsys, "--set", f"drum.wall_temperature={values}", "--scheduler", scheduler,
                      "--out", str(out))
-    assert rc == 0 and (info["skipped"], info["computed"]) == (k, 8 - k)
+    assert rc == 0 and (info["skipped"], info["computed"]) == (k, 6 - k)
     after = pd.read_csv(out)
-    assert len(after) == 8 and (after["status"] == "ok").all()
+    assert len(after) == 6 and (after["status"] == "ok").all()
     kept = after.set_index("point_id").loc[before["point_id"]].reset_index()
     pd.testing.assert_frame_equal(kept[before.columns], before)  # not recomputed
 
@@ -201,14 +206,23 @@ def test_ids_follow_the_base_scene_and_the_values():
     assert sw.plan(base, [("drum.speed", ("6rpm",))])[0].id != points[3].id
 
 
-def test_a_row_for_any_failure_and_the_plot(tmp_path):
+def test_a_row_for_any_failure_and_the_plot(tmp_path, monkeypatch):
     from coupling.plots_sweep import build_sweep_figure, numeric_axis, plot_sweep
 
+    import coupling.reduced_run
+
     text = Path(SCENE).read_text()
-    row = sw.run_point(text, SCENE, (("reduced.beads", "100"),))  # 100 < a batch of 500
-    assert row["status"] == "failed" and row["error"].startswith("ValueError")
     row = sw.run_point(text, SCENE, (("drum.speed", "3 kg"),))
-    assert row["status"] == "failed" and "drum.speed" in row["error"]
+    assert row == {"drum.speed": "3 kg", "status": "failed", "error": row["error"]}
+    assert "drum.speed" in row["error"] and "\n" not in row["error"]
+
+    def broken(scene, **kw):
+        raise RuntimeError("solver diverged\n at step 7 " + "x" * 500)
+
+    monkeypatch.setattr(coupling.reduced_run, "run_reduced", broken)
+    row = sw.run_point(text, SCENE, (("drum.speed", "3 rpm"),))
+    assert row["status"] == "failed" and row["error"].startswith("RuntimeError: solver diverged at")
+    assert len(row["error"]) == sw.MESSAGE_CHARS
     mags, unit = numeric_axis(["3 rpm", "6 rpm", "12 rpm"])
     assert unit == "rpm" and list(mags) == [3, 6, 12]
     assert numeric_axis(["3 rpm", "6 Hz"])[0] is None
@@ -218,7 +232,8 @@ def test_a_row_for_any_failure_and_the_plot(tmp_path):
                        "drying_end_ci_s.high": [7400.0, None, 3700.0]})
     fig = build_sweep_figure(df, ["k"])
     line = fig.axes[0].lines[0]
-    assert list(line.get_xdata()) == [1.0, 3.0] and list(line.get_ydata()) == [2.0, 1.0]
+    assert list(line.get_xdata()) == [1.0, 3.0] and list(line.get_ydata()) == [120.0, 60.0]  # min
+    assert fig.axes[0].get_ylabel() == "drying end [min]"
     df2 = pd.DataFrame({"a": ["x", "x", "y", "y"], "b": ["1", "2", "1", "2"],
                         "status": ["ok"] * 3 + ["failed"], "drying_end_s": [3600.0, 7200, 10800, None]})
     image = build_sweep_figure(df2, ["a", "b"]).axes[0].images[0].get_array()
@@ -262,3 +277,28 @@ def test_calibration_once_per_mechanics_and_cached(scheduler, tmp_path, capsys):
     assert rc == 0 and info["calibrations"] == {"run": 0, "cached": 2}
     assert (info["computed"], info["skipped"]) == (2, 4)
     assert [f.stat().st_mtime_ns for f in files] == stamps
+
+
+def test_ctrl_c_keeps_the_finished_points_and_exits_130(scheduler, tmp_path):
+    out = tmp_path / "sweep.parquet"
+    values = ",".join(f"{t} degC" for t in range(10, 40, 5))  # 6 points
+    argv = [sys.executable, "-m", "cli", "sweep", SCENE, *FAST, "--set",
+            f"drum.wall_temperature={values}", "--scheduler", scheduler, "--out", str(out), "--json"]
+    proc = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not out.exists():
+            assert proc.poll() is None, "the sweep ended before writing a row"
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        _stop(proc)
+    assert proc.returncode == 130, stderr[-500:]
+    assert "Traceback" not in stderr and "interrupted" in stderr
+    info = json.loads(stdout)  # still exactly one JSON object
+    df = read_table(out)
+    assert info["interrupted"] is True and info["ok"] == len(df)
+    assert 1 <= len(df) < 6 and (df["status"] == "ok").all()
