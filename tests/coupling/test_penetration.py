@@ -80,7 +80,8 @@ def test_coefficient_algebra_at_the_plateau(runs):
     # alpha_bed = (2/sqrt(pi)) sqrt((rho c lam)_bed / t_R), by hand
     rho_dry = PACKING * sc.beads.dry_mass / (math.pi / 6 * sc.beads.diameter**3)
     rc = rho_dry * (sc.material.dry_heat_capacity + X * sc.material.ice_heat_capacity)
-    assert c["alpha_bed"] == pytest.approx(2 / math.sqrt(math.pi) * math.sqrt(rc * c["lam_bed"] / par.contact_time))
+    by_hand = 2 / math.sqrt(math.pi) * math.sqrt(rc * c["lam_bed"] / par.contact_time)
+    assert c["alpha_bed"] == pytest.approx(by_hand, rel=1e-12)
     # the Neumann root of Ph = rho_dry (X - X_des) dh_sub / (rho c (T_W - T_sub))
     Ph = rho_dry * (X - 0.105) * sc.material.sublimation_enthalpy / (rc * (sc.drum.wall_temperature - T_sub))
     z = neumann_root(Ph)
