@@ -147,7 +147,8 @@ def _run_penetration(scene: Scene, args) -> int:
         written.append(args.record)
     summary["notes"] = summary["notes"] + [f"wrote {w}" for w in written]
     text = estimate_summary(summary)  # its wording is per bead: say what a bed average means
-    text = text.replace("(every bead X <=", "(bed mean X <=").replace("(last bead ice-free)", "(bed mean ice-free)")
+    text = text.replace("(every bead X <=", "(bed mean X <=")
+    text = text.replace("(last bead ice-free)", "(bed mean ice-free)")
     print(text, file=sys.stderr)
     if args.json:
         print(json_text(summary, indent=1))
