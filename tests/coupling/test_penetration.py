@@ -160,3 +160,15 @@ def test_cli_penetration_estimate(tmp_path):
                           "penetration", "--beads-out", str(tmp_path / "b.csv")],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert bad.returncode == 2 and "per-bead" in bad.stderr
+
+
+def test_parameters_of_an_effect_that_is_off_change_nothing(runs):
+    base = runs["contact"]
+    other = run_penetration(load(PAPER, ["process.gas.accommodation=0.3", "process.gas.conductivity=0.03 W/m/K",
+                                         "drum.emissivity=0.2", "material.emissivity=0.5"]))
+    for k in ("drying_end_s", "primary_drying_end_s", "heating_end_s"):
+        assert other.summary[k] == base.summary[k]
+    assert other.ts.equals(base.ts)
+    # and with the effect on, they do
+    on = run_penetration(load(PAPER, [GAS, "process.gas.accommodation=0.3"]))
+    assert on.summary["drying_end_s"] > runs["gas"].summary["drying_end_s"]
