@@ -153,13 +153,14 @@ class ContactSampler(Observer):
         c = sim.contacts
         if self.t0 is None:
             self.t0 = float(sim.time)
-        self.wall.append(np.maximum(c.wall_F_n[:, 0], 0.0).copy())
-        self.cap.append(np.maximum(c.wall_F_n[:, 1], 0.0).copy())
+        # forces kept in float32 (7 digits; halves the memory of long or large runs)
+        self.wall.append(np.maximum(c.wall_F_n[:, 0], 0.0).astype(np.float32))
+        self.cap.append(np.maximum(c.wall_F_n[:, 1], 0.0).astype(np.float32))
         on = c.pair_F_n > 0.0
-        self.pi.append(c.pair_i[on].copy())
-        self.pj.append(c.pair_j[on].copy())
-        self.pF.append(c.pair_F_n[on].copy())
-        self.pf.append(np.full(int(on.sum()), self.count, np.int64))
+        self.pi.append(c.pair_i[on].astype(np.int32))
+        self.pj.append(c.pair_j[on].astype(np.int32))
+        self.pF.append(c.pair_F_n[on].astype(np.float32))
+        self.pf.append(np.full(int(on.sum()), self.count, np.int32))
 
     def samples(self) -> ContactSamples:
         """Everything sampled so far."""
@@ -168,9 +169,12 @@ class ContactSampler(Observer):
             raise ValueError("no contact samples taken")
         cat = lambda xs, dt: np.concatenate(xs) if xs else np.zeros(0, dt)  # noqa: E731
         return ContactSamples(
-            dt=self.period, t0=self.t0, wall_F=np.stack(self.wall), cap_F=np.stack(self.cap),
-            pair_frame=cat(self.pf, np.int64), pair_i=cat(self.pi, np.int64),
-            pair_j=cat(self.pj, np.int64), pair_F=cat(self.pF, float))
+            dt=self.period, t0=self.t0, wall_F=np.stack(self.wall).astype(float),
+            cap_F=np.stack(self.cap).astype(float),
+            pair_frame=cat(self.pf, np.int32).astype(np.int64),
+            pair_i=cat(self.pi, np.int32).astype(np.int64),
+            pair_j=cat(self.pj, np.int32).astype(np.int64),
+            pair_F=cat(self.pF, np.float32).astype(float))
 
     def get_state(self) -> dict:
         return {"count": self.count, "t0": self.t0, "wall": list(self.wall), "cap": list(self.cap),
