@@ -74,12 +74,12 @@ def measure(workers: int, trivial: int) -> dict:
                     pass
 
             t0 = time.perf_counter()
-            computed, _ = command._run_points(client, points, table, _Bar(), scene_text, SCENE,
-                                              {}, Path(d) / "cal", None)
+            command._run_points(client, points, table, _Bar(), scene_text, SCENE, {},
+                                Path(d) / "cal", None)
             table.flush()
             wall = time.perf_counter() - t0
             df = table.frame()
-        assert computed == len(points) and (df["status"] == "ok").all(), df["error"].tolist()
+        assert table.added == len(points) and (df["status"] == "ok").all(), df["error"].tolist()
         point_s = float(df["wall_time_s"].mean())
         out = {"workers": workers, "points": len(points), "start_s": start_s, "warm_s": warm_s,
                "sweep_s": wall, "points_per_min": 60.0 * len(points) / wall,

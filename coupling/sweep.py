@@ -236,6 +236,7 @@ class SweepTable:
         self.metadata = dict(metadata or {})
         self.rows: dict[str, dict] = {}
         self.dropped = 0  # rows of an earlier table that are not points of this sweep
+        self.added = 0  # rows added by this run (points evaluated now)
         self._dirty = False
         self._last_write = -math.inf
         self._write_s = 0.0
@@ -285,6 +286,7 @@ class SweepTable:
         row = dict(row)
         row[ID_COLUMN] = point.id
         self.rows[point.id] = row
+        self.added += 1
         self._dirty = True
 
     def counts(self) -> dict:

@@ -14,7 +14,9 @@ once per distinct mechanics by a Dask task and cached in ``F.calibration/`` next
 """
 from __future__ import annotations
 
+import contextlib
 import logging
+import signal
 import sys
 import time
 from pathlib import Path
@@ -109,12 +111,30 @@ def _client(args):
                              f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
         return client, None, args.scheduler
     n = args.workers or DEFAULT_WORKERS
-    # loopback only; no dashboard (the scheduler's HTTP server, which starts regardless for
-    # its health routes, gets a free port instead of 8787)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV,
-                           scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+    # Ctrl-C in a terminal reaches the whole process group: the worker processes are spawned
+    # with SIGINT ignored (inherited; Python keeps an ignored SIGINT), so that only this process
+    # handles it — writes the table, closes the cluster — and no worker prints a traceback.
+    with _sigint_ignored():
+        # loopback only; no dashboard (the scheduler's HTTP server, which starts regardless for
+        # its health routes, gets a free port instead of 8787)
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV,
+            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
     return Client(cluster), cluster, f"local cluster of {n} worker processes"
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _progress(total: int, initial: int):
@@ -151,25 +171,26 @@ def run(scene: Scene, args) -> int:
             table.add(p, sw.failed_row(p.values, load_errors[p.index]))
     todo = [p for p in todo if not table.done(p)]
     cal_dir = Path(str(args.out) + ".calibration")
-    computed, interrupted, where = 0, False, "none needed (every point kept)"
+    interrupted, where = False, "none needed (every point kept)"
     calibrations = {"run": 0, "cached": 0}
+    client = cluster = None
+    if todo:  # a scheduler that cannot be reached spoils every point: exit 2, nothing written
+        client, cluster, where = _client(args)
     bar = _progress(len(points), len(points) - len(todo))
     try:
         if todo:
-            client, cluster, where = _client(args)
-            try:
-                computed, calibrations = _run_points(client, todo, table, bar, scene_text,
-                                                     scene_path, cal_first, cal_dir, duration)
-            except KeyboardInterrupt:
-                interrupted = True
-            finally:
-                _close(client, cluster)
+            calibrations = _run_points(client, todo, table, bar, scene_text, scene_path,
+                                       cal_first, cal_dir, duration)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         bar.close()
-        table.flush()
-    counts = table.counts()
+        try:
+            table.flush()
+        finally:
+            if client is not None:
+                _close(client, cluster)
+    counts, computed = table.counts(), table.added
     summary = {"points": len(points), "ok": counts["ok"], "failed": counts["failed"],
                "computed": computed, "skipped": skipped, "calibrations": calibrations,
                "out": str(args.out), "cluster": where, "keys": [k for k, _ in axes],
@@ -196,7 +217,7 @@ def run(scene: Scene, args) -> int:
 def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal_dir, duration):
     """Submit the calibrations and points, collect rows as they complete.
 
-    Returns (points computed, {"run": calibrations run, "cached": calibrations reused}).
+    Returns ``{"run": calibrations run, "cached": calibrations reused}``.
     """
     from distributed import as_completed
 
@@ -219,7 +240,6 @@ def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal
                           cal_futures.get(p.calibration), key=f"lyodrum-point-{p.id}-{p.index}",
                           pure=False)
         futures[f] = p
-    computed = 0
     for f in as_completed(list(futures)):
         p = futures[f]
         try:
@@ -228,9 +248,8 @@ def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal
             row = sw.failed_row(p.values, sw.LOST + sw.short_error(exc))
         table.add(p, row)
         table.maybe_write()
-        computed += 1
         bar.update(1)
-    return computed, {"run": len(cal_futures) - cached, "cached": cached}
+    return {"run": len(cal_futures) - cached, "cached": cached}
 
 
 def _close(client, cluster) -> None:

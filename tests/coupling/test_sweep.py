@@ -279,11 +279,13 @@ def test_calibration_once_per_mechanics_and_cached(scheduler, tmp_path, capsys):
     assert [f.stat().st_mtime_ns for f in files] == stamps
 
 
-def test_ctrl_c_keeps_the_finished_points_and_exits_130(scheduler, tmp_path):
+def test_ctrl_c_keeps_the_finished_points_and_exits_130(tmp_path):
+    """Ctrl-C as a terminal sends it: SIGINT to the whole process group, the local cluster's
+    worker processes included — they ignore it, the sweep writes its rows and exits 130."""
     out = tmp_path / "sweep.parquet"
     values = ",".join(f"{t} degC" for t in range(10, 40, 5))  # 6 points
     argv = [sys.executable, "-m", "cli", "sweep", SCENE, *FAST, "--set",
-            f"drum.wall_temperature={values}", "--scheduler", scheduler, "--out", str(out), "--json"]
+            f"drum.wall_temperature={values}", "--workers", "1", "--out", str(out), "--json"]
     proc = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
@@ -292,13 +294,14 @@ def test_ctrl_c_keeps_the_finished_points_and_exits_130(scheduler, tmp_path):
             assert proc.poll() is None, "the sweep ended before writing a row"
             assert time.monotonic() < deadline
             time.sleep(0.05)
-        os.kill(proc.pid, signal.SIGINT)
+        os.killpg(proc.pid, signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         _stop(proc)
     assert proc.returncode == 130, stderr[-500:]
-    assert "Traceback" not in stderr and "interrupted" in stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    assert "interrupted" in stderr
     info = json.loads(stdout)  # still exactly one JSON object
     df = read_table(out)
-    assert info["interrupted"] is True and info["ok"] == len(df)
+    assert info["interrupted"] is True and info["ok"] == len(df) == info["computed"]
     assert 1 <= len(df) < 6 and (df["status"] == "ok").all()
