@@ -85,7 +85,7 @@ def warmup_window(scene, sim_duration: float) -> tuple[float, str]:
     """Warm-up before the flow statistics [s simulated] and the rule that chose it."""
     rev = revolution_s(scene)
     if not math.isfinite(rev):
-        return 0.0, "0 rpm: the settling before t = 0"
+        return 0.0, "0 rpm: none beyond the settling before t = 0 (or the placement)"
     w = WARMUP_REVOLUTIONS * rev
     if w < sim_duration:
         return w, f"{WARMUP_REVOLUTIONS:g} drum revolutions after filling"
