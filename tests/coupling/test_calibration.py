@@ -142,3 +142,30 @@ def test_steady_state_start_finds_the_end_of_a_transient():
         drift = np.linspace(0, 1, 1000) + np.random.default_rng(s).normal(0, 0.01, 1000)
         start = steady_state_start(drift, block=50)
         assert start is None or start >= 750
+
+
+def test_flow_statistics_known_answers():
+    from coupling.calibration import flow_statistics
+    T, N = 100, 10
+    F = np.zeros((T, N))
+    F[:, :3] = 2e-3  # three beads on the wall throughout (censored episodes)
+    F[10:15, 5] = 1e-3  # one complete 5-sample episode
+    frames = np.repeat(np.arange(T), 4)  # four pairs in contact in every frame
+    s = ContactSamples(dt=0.02, t0=20.0, wall_F=F, cap_F=np.zeros_like(F),
+                       pair_frame=frames, pair_i=np.tile([0, 1, 2, 3], T),
+                       pair_j=np.tile([1, 2, 3, 4], T), pair_F=np.full(4 * T, 3e-3))
+    flow = {"repose_deg": np.r_[np.full(60, 24.0), np.full(40, 30.0)],
+            "mean_speed_m_per_s": np.full(T, 0.027), "wall_angles": np.array([-10.0, 70.0]),
+            "high_on_wall": np.full(T, 2.0)}
+    st = flow_statistics(s, flow)
+    assert st["coordination_number"] == pytest.approx(2 * 4 / N)
+    assert st["wall_contact_fraction"] == pytest.approx((3 * T + 5) / (T * N))
+    assert st["angle_of_repose_deg"] == 24.0  # the median over frames
+    assert st["wall_episodes_s"]["raw"]["n"] == 1
+    assert st["wall_episodes_s"]["raw"]["mean"] == pytest.approx(0.1)
+    assert st["wall_episodes_censored"]["raw"] == 3
+    assert st["wall_force_N"]["mean"] == pytest.approx((3 * T * 2e-3 + 5e-3) / (3 * T + 5))
+    assert st["pair_force_N"]["p50"] == pytest.approx(3e-3)
+    assert st["wall_contact_angle_deg"]["share_above_60"] == 0.5
+    assert st["beads_high_on_rising_wall"]["mean"] == 2.0
+    assert st["sampling_errors"]["coordination_number"] == 0.0  # constant in every batch
