@@ -7,8 +7,10 @@ Contact geometry of a bead of radius R centred at (x, y, z), rho = sqrt(x^2 + y^
     lower cap: delta = R - (z + L/2),      n = (0, 0, +1)
     upper cap: delta = z + R - L/2,        n = (0, 0, -1)
 
-The wall moves at u = Omega z x r_c at the contact point r_c (Omega > 0: counter-clockwise
-seen from +z); that velocity enters the tangential force (dem.contact.tangential_mindlin).
+The wall moves at u = Omega z x r_c at the contact point r_c = x - (R - delta/2) n (the
+middle of the overlap, as the lever arm; Omega > 0: counter-clockwise seen from +z), so a bead
+in solid-body rotation with the drum has no slip; u enters the tangential force
+(dem.contact.tangential_mindlin).
 
 Effective radius of the cylinder contact. The contact of a sphere with the concave cylinder
 is slightly elliptical: radius R along the axis, R' = (1/R - 1/R_drum)^-1 around it; the

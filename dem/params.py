@@ -44,7 +44,8 @@ K_HALF_L = 10  # half drum length [m]
 K_OMEGA = 11  # drum angular speed about +z [rad/s]
 K_CYL_CONCAVE = 12  # 1.0: concave equivalent radius on the cylinder, 0.0: bead radius
 K_SKIN = 13  # neighbour-list skin [m]
-K_SIZE = 14
+K_OMEGA_ROLL = 14  # wall angular speed subtracted in the wall rolling torque [rad/s]
+K_SIZE = 15
 
 
 def effective_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
@@ -96,6 +97,9 @@ class MechParams:
     cylinder_radius : "concave" (R* = sqrt(R R'), R' = (1/R - 1/R_drum)^-1, the mechanics
         default: the same contact geometry as conduction) or "bead" (R* = R, as LIGGGHTS)
     neighbor_skin : Verlet skin [m]; None = 0.4 R (LIGGGHTS' anchor: 1 mm for R = 2.5 mm)
+    wall_rolling_relative : True (default): the CDT torque of a wall contact opposes the spin
+        relative to the turning wall, omega_i - Omega z; False: LIGGGHTS 3.8's convention,
+        omega_i alone (a bead carried round with the drum then feels a rolling torque)
     """
 
     bead_radius: float
@@ -119,6 +123,7 @@ class MechParams:
     impact_speed: float | None = None
     cylinder_radius: str = "concave"
     neighbor_skin: float | None = None
+    wall_rolling_relative: bool = True
 
     def __post_init__(self) -> None:
         positive = ("bead_radius", "dry_mass", "youngs_modulus", "stiffness_scaling",
@@ -248,4 +253,5 @@ class MechParams:
         p[K_OMEGA] = self.drum_speed
         p[K_CYL_CONCAVE] = 1.0 if self.cylinder_radius == "concave" else 0.0
         p[K_SKIN] = self.skin
+        p[K_OMEGA_ROLL] = self.drum_speed if self.wall_rolling_relative else 0.0
         return p

@@ -35,7 +35,7 @@ from dem.contact.tangential_mindlin import mindlin_tangential
 from dem.effects import Effects
 from dem.neighbors import build_pairs, index_pairs, transfer_history
 from dem.params import (K_BETA, K_CYL_CONCAVE, K_DT, K_G, K_G_BB, K_G_BW, K_HALF_L, K_MU,
-                        K_MU_R, K_OMEGA, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW)
+                        K_MU_R, K_OMEGA, K_OMEGA_ROLL, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW)
 
 
 @njit(cache=True)
@@ -93,6 +93,7 @@ def _make_step(key):
         R_drum = p[K_R_DRUM]
         half_L = p[K_HALF_L]
         Omega = p[K_OMEGA]
+        Omega_roll = p[K_OMEGA_ROLL]
         skin = p[K_SKIN]
         half_skin_sq = 0.25 * skin * skin
         lo = np.array([-R_drum, -R_drum, -half_L])
@@ -259,14 +260,15 @@ def _make_step(key):
                     delta = rho + R - R_drum
                     n1 = -xb / rho
                     n2 = -yb / rho
-                    # wall velocity at the contact point r_c = -R_drum n
-                    u1 = Omega * R_drum * n2
-                    u2 = -Omega * R_drum * n1
+                    cr = R - 0.5 * delta  # lever arm, as for a pair
+                    # wall velocity Omega z x r_c at the same contact point r_c = x - cr n,
+                    # so that solid-body rotation with the drum has no slip
+                    u1 = -Omega * (yb - cr * n2)
+                    u2 = Omega * (xb - cr * n1)
                     # omega x n (n3 = 0)
                     c1 = -w[b, 2] * n2
                     c2 = w[b, 2] * n1
                     c3 = w[b, 0] * n2 - w[b, 1] * n1
-                    cr = R - 0.5 * delta  # lever arm, as for a pair
                     vc1 = v[b, 0] - cr * c1 - u1
                     vc2 = v[b, 1] - cr * c2 - u2
                     vc3 = v[b, 2] - cr * c3
@@ -285,7 +287,7 @@ def _make_step(key):
                     ty -= cr * (-n1 * Ft3)
                     tz -= cr * (n1 * Ft2 - n2 * Ft1)
                     if ROLLING:
-                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega,
+                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega_roll,
                                                            n1, n2, 0.0, mu_r, F_el, cr)
                         tx += tr1
                         ty += tr2
@@ -327,7 +329,7 @@ def _make_step(key):
                     tx -= cr * (-n3 * Ft2)
                     ty -= cr * (n3 * Ft1)
                     if ROLLING:
-                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega,
+                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega_roll,
                                                            0.0, 0.0, n3, mu_r, F_el, cr)
                         tx += tr1
                         ty += tr2

@@ -9,7 +9,8 @@ on this bead is
 
 and the other body receives -T_r. Unlike LIGGGHTS, which takes w_r = omega_i on a wall, the
 wall's own angular velocity is subtracted (w_r = omega_i - Omega z): a bead carried in
-solid-body rotation with the drum does not roll and feels no rolling torque.
+solid-body rotation with the drum does not roll and feels no rolling torque
+(`MechParams.wall_rolling_relative = False` restores LIGGGHTS' convention).
 """
 from __future__ import annotations
 

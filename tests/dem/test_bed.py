@@ -92,7 +92,7 @@ def contact_slip(sim):
     x, v, w = sim.x[0], sim.v[0], sim.omega[0]
     n = -np.array([x[0], x[1], 0.0]) / np.hypot(x[0], x[1])
     cr = p.bead_radius - 0.5 * sim.contacts.wall_delta[0, 0]
-    u = p.drum_speed * np.cross([0.0, 0.0, 1.0], -p.drum_radius * n)
+    u = p.drum_speed * np.cross([0.0, 0.0, 1.0], x - cr * n)  # the wall at the contact point
     return v + np.cross(w, -cr * n) - u, cr
 
 
@@ -122,3 +122,23 @@ def test_bead_in_a_turning_drum_rolls_with_the_wall():
     assert max(slips) < 1e-3 * Omega * p.drum_radius
     assert np.mean(spins) == pytest.approx(1.0, rel=1e-2)
     assert abs(sim.x[0, 0]) < 0.5 * R  # it stays near the bottom
+
+
+def test_wall_rolling_torque_relative_to_the_turning_wall():
+    """A bead resting in the turning drum at the drum's own spin Omega z (solid-body
+    rotation at the contact) feels no CDT torque with the default convention; with
+    LIGGGHTS' (omega_i alone) it feels mu_r F_el c against its spin."""
+    Omega = 2 * math.pi / 10
+    for relative, expected in ((True, 0.0), (False, 1.0)):
+        p = MechParams(**PAPER, drum_speed=Omega, wall_rolling_relative=relative)
+        R = p.bead_radius
+        R_eff = concave_equivalent_radius(R, p.drum_radius)
+        delta_eq = (3 * p.bead_mass * p.gravity / (4 * p.Y_eff_bead_wall * math.sqrt(R_eff))) ** (2 / 3)
+        y0 = -(p.drum_radius - R + delta_eq)
+        # the contact point moves with the wall: v = Omega z x x_i, omega = Omega z
+        sim = Simulation(p, Effects(), place(p, [[0.0, y0, 0.0]], [[-Omega * y0, 0.0, 0.0]],
+                                             [[0.0, 0.0, Omega]]))
+        F_el = sim.contacts.wall_F_n[0, 0]
+        cr = R - 0.5 * sim.contacts.wall_delta[0, 0]
+        T_roll = -sim.beads.torque[0, 2]  # the tangential force is zero at set-up
+        assert T_roll == pytest.approx(expected * p.rolling_friction * F_el * cr, abs=1e-15)
