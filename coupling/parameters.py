@@ -50,7 +50,15 @@ def load_environment(scene: Scene, warn=None) -> tuple[Environment, dict]:
         return env, {"model": "constant", "statistics": None, "provisional": False,
                      "provenance": {}}
     path = require_statistics(scene)
-    stats = read_statistics(path)
+    return environment_for(scene, read_statistics(path), path, warn)
+
+
+def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, dict]:
+    """The environment from a ContactStatistics record (read from `path`, or made in memory,
+    e.g. by `validate`), after the same mechanics check as `load_environment`."""
+    from coupling.statistics_file import check_mechanics
+
+    warn = warn or (lambda msg: print(msg, file=sys.stderr))
     differ = check_mechanics(stats, scene)
     if differ:
         msg = (f"the contact statistics {path} come from other mechanics "

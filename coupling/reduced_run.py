@@ -16,7 +16,7 @@ import pandas as pd
 
 from coupling import batch as batch_mod
 from coupling.indicators import add_rates, indicators
-from coupling.parameters import law_from_scene, load_environment
+from coupling.parameters import environment_for, law_from_scene, load_environment
 from coupling.settings import Scene
 from reduced import bead
 from reduced.ensemble import EnsembleResult, EnsembleSettings, run_ensemble
@@ -125,13 +125,17 @@ def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
 
 
 def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, progress=None,
-                **over) -> ReducedOutcome:
-    """The reduced model for `scene` at thermal time scaling S (1: a user's estimate)."""
+                stats=None, **over) -> ReducedOutcome:
+    """The reduced model for `scene` at thermal time scaling S (1: a user's estimate), with the
+    scene's statistics file or the ContactStatistics record `stats`."""
     t0 = time.perf_counter()
     if S == 1.0 and scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
     law = law_from_scene(scene, S)
-    env, info = load_environment(scene)
+    if stats is None:
+        env, info = load_environment(scene)
+    else:
+        env, info = environment_for(scene, stats, "<in memory>")
     st = ensemble_settings(scene, S, every, **over)
     res = run_ensemble(law, env, st, progress=progress)
     ts = time_series(res, S, scene.beads.count)

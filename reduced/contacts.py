@@ -5,9 +5,12 @@ time-mean contact radius are drawn *jointly* from the DEM's episodes, separated 
 the DEM's gaps. Two corrections keep the wall heat `phi_w <K_w>` of the DEM, whatever bridging
 rule or window censoring shaped the samples:
 
-- the gaps are scaled by one factor so that the renewal process spends exactly the DEM's time
-  fraction `phi_w` on the wall (censoring loses long gaps; bridging merges short ones);
-- the radii are scaled by one factor so that their time-weighted mean is the DEM's `<a>`.
+- an episode's radius is its time mean over the bridged episode (flicker gaps count as a = 0),
+  so it already holds the duty factor of a flickering contact and is kept as measured;
+- the gaps are scaled by one factor so that the renewal process spends the time fraction
+  `phi_b = phi_w <a> / a_ep` in episodes (`a_ep` the time-weighted mean episode radius): its
+  exposure rate is then exactly the DEM's `phi_w <2a>` (censoring by the sampling window loses
+  the longest gaps, so the measured mean gap is too short).
 
 Bead-bead exchange: `n_slots = ceil(Z)` random matchings of the ensemble, each pair with
 conductance geometry `(Z / n_slots) * 2a`, `a` drawn from the DEM's pair radii, so the mean
@@ -58,9 +61,15 @@ def renewal_from_episodes(ep: EpisodeStatistics) -> RenewalProcess:
     if tau.size == 0 or gap.size == 0 or ep.contact_fraction <= 0.0:
         raise ValueError("the statistics hold no complete wall episodes or gaps")
     phi = float(ep.contact_fraction)
-    gap_scale = tau.mean() * (1.0 - phi) / (phi * gap.mean())
-    a_scale = ep.mean_a_m / (np.sum(a * tau) / np.sum(tau))
-    g = 2.0 * a * a_scale
+    # An episode's radius is its time mean over the (bridged) episode, flicker gaps counted as
+    # a = 0, so the radii stay as measured. The exposure rate must be the raw phi <a>; the time
+    # fraction inside episodes that gives it is phi_b = phi <a> / a_ep (a_ep: time-weighted mean
+    # episode radius; phi_b = phi without bridging), and one gap factor makes the renewal process
+    # spend exactly phi_b in episodes (censoring by the window loses the longest gaps).
+    a_ep = float(np.sum(a * tau) / np.sum(tau))
+    phi_b = min(phi * ep.mean_a_m / a_ep, 0.999)
+    gap_scale = tau.mean() * (1.0 - phi_b) / (phi_b * gap.mean())
+    g = 2.0 * a
     gap = gap * gap_scale
     cycle = tau.mean() + gap.mean()
     rate = np.mean(g * tau) / cycle
