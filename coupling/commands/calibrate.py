@@ -72,7 +72,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     """Run the mechanics-only DEM of `scene` and reduce it to `ContactStatistics`."""
     import dataclasses
 
-    from coupling.commands.dem import Progress, initial_simulation, mechanics
+    from coupling.dem_setup import Progress, initial_simulation, mechanics
 
     duration = default_duration(scene) if duration is None else float(duration)
     mech_effects = dataclasses.replace(

@@ -145,7 +145,7 @@ def test_steady_state_start_finds_the_end_of_a_transient():
 
 
 def test_flow_statistics_known_answers():
-    from coupling.calibration import flow_statistics
+    from coupling.flow_statistics import flow_statistics
     T, N = 100, 10
     F = np.zeros((T, N))
     F[:, :3] = 2e-3  # three beads on the wall throughout (censored episodes)
