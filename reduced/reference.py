@@ -34,8 +34,13 @@ from reduced.reference_law import (
 _CV_ROOT_RETURN = 2
 # A bead within this distance of a boundary at a step start counts as on it (then projected):
 # far below the solver's own error (rtol * T ~ 1e-6 K), so the ledger does not notice.
-_ON_BOUNDARY_T = 1e-10  # [K per K of T_sub]
+_ON_BOUNDARY_T = 1e-12  # [K]
 _ON_BOUNDARY_X = 1e-13  # [kg/kg]
+# A bead that starts to cool on its boundary starts this far inside (`_start_cooling`), in units
+# of the solver's absolute error allowance on T - T_sub near zero: inside that band CVODE's
+# solution can wobble, and each wobble across the boundary would be a spurious switch. The heat
+# this moves, m_d c * 10 atol (1e-7 K at the default rtol 1e-8), is ~1e-9 of a bead's budget.
+_INSIDE_ATOL = 10.0
 
 
 @dataclass(frozen=True)
@@ -108,71 +113,107 @@ def _prepare_step(history: ContactHistory, k: int, dense: bool) -> _Step:
     return _Step(g_wall, pi, pj, pg, pattern, group_ptr, order)
 
 
-def _heat_inflow(law, y, n, step, wall_mode, lam_wall, T_wall):
+def _heat_inflow(law, y, n, step, wall_mode, lam_wall, s_wall):
     Q, K, K_sum, lam, size = (np.empty(n) for _ in range(5))
-    contact_heat_inflow(law, y[:n], y[n:2 * n], step.g_wall, wall_mode, lam_wall, T_wall,
+    contact_heat_inflow(law, y[:n], y[n:2 * n], step.g_wall, wall_mode, lam_wall, s_wall,
                         step.pi, step.pj, step.pg, Q, K, K_sum, lam, size)
     return Q
 
 
-def _on_isobar(law, T, X):
-    tol_T = _ON_BOUNDARY_T * law[T_SUB]
+def _on_isobar(law, s, X):
     if law[C_DES] > 0.0:
-        return T >= law[T_SUB] + (law[X_DES] - X) / law[C_DES] - tol_T
+        return s >= (law[X_DES] - X) / law[C_DES] - _ON_BOUNDARY_T
     return X >= law[X_DES] - _ON_BOUNDARY_X
 
 
-def _classify_at_step_start(law, y, stage, Q):
+def _start_cooling(law, y, stage, i, inside_T):
+    """Bead `i` on its boundary (plateau or isobar) loses heat: stage 1 or 4, just inside.
+
+    It starts `inside_T` below the boundary, so that its switch function (`T_sub - T`, or
+    `T_iso(X) - T`) begins clearly positive: right at zero, roundoff (1 ulp of T) and the
+    solver's error wobble would read as crossings and restart it over and over.
+    """
+    n = stage.size
+    if stage[i] in (HEATING, SUBLIMATION):
+        stage[i] = HEATING
+        y[i] = min(y[i], -inside_T)
+    else:
+        stage[i] = SENSIBLE
+        if law[C_DES] > 0.0:
+            s_iso = (law[X_DES] - y[n + i]) / law[C_DES]
+            y[i] = min(y[i], s_iso - inside_T)
+
+
+def _start_heating_on_boundary(law, y, stage, i):
+    """Bead `i` on its boundary gains heat: sublimation at T_sub (desorption once the ice is
+    gone) or desorption on its isobar, projected exactly onto it."""
+    n = stage.size
+    X_des = law[X_DES]
+    if stage[i] in (HEATING, SUBLIMATION):
+        y[i] = 0.0
+        if y[n + i] <= X_des + _ON_BOUNDARY_X:
+            stage[i] = DESORPTION
+            y[n + i] = X_des
+        else:
+            stage[i] = SUBLIMATION
+    else:
+        stage[i] = DESORPTION
+        if law[C_DES] > 0.0:
+            y[i] = (X_des - y[n + i]) / law[C_DES]
+
+
+def _classify_at_step_start(law, y, stage, Q, inside_T):
     """Stages of beads on a boundary, now that the coefficients (and so `Q`) changed."""
     n = stage.size
-    T_sub, X_des = law[T_SUB], law[X_DES]
     for i in range(n):
         st = stage[i]
-        if st == HEATING and y[i] >= T_sub * (1.0 - _ON_BOUNDARY_T) and Q[i] >= 0.0:
-            st = SUBLIMATION
-            y[i] = T_sub
-        elif st == SUBLIMATION and Q[i] < 0.0:
-            st = HEATING
-        if st == SUBLIMATION and y[n + i] <= X_des + _ON_BOUNDARY_X:
-            st = DESORPTION
-            y[n + i] = X_des
-        if st == DESORPTION and Q[i] < 0.0:
-            st = SENSIBLE
-        elif st == SENSIBLE and Q[i] >= 0.0 and _on_isobar(law, y[i], y[n + i]):
-            st = DESORPTION
-            if law[C_DES] > 0.0:
-                y[i] = T_sub + (X_des - y[n + i]) / law[C_DES]
-        stage[i] = st
+        if st == HEATING and y[i] >= -_ON_BOUNDARY_T and Q[i] >= 0.0:
+            _start_heating_on_boundary(law, y, stage, i)
+        elif st == SUBLIMATION:
+            if Q[i] < 0.0:
+                _start_cooling(law, y, stage, i, inside_T)
+            else:
+                _start_heating_on_boundary(law, y, stage, i)  # ice gone at the step's end?
+        if stage[i] == DESORPTION and Q[i] < 0.0:
+            _start_cooling(law, y, stage, i, inside_T)
+        elif stage[i] == SENSIBLE and Q[i] >= 0.0 and _on_isobar(law, y[i], y[n + i]):
+            _start_heating_on_boundary(law, y, stage, i)
 
 
-def _switch_at_root(law, y, stage, fired):
-    """Apply the stage switches whose switch functions fell through zero (`fired`)."""
+def _switch_at_root(law, y, stage, fired, Q, inside_T):
+    """Apply the stage switches whose switch functions fell through zero (`fired`), with `Q`
+    the beads' heat flows at the root."""
     n = stage.size
-    T_sub, X_des = law[T_SUB], law[X_DES]
+    X_des = law[X_DES]
     for i in np.flatnonzero((fired[0::2] != 0) | (fired[1::2] != 0)):
         st = stage[i]
         first, second = fired[2 * i] != 0, fired[2 * i + 1] != 0
-        if st == HEATING and first:
-            stage[i] = SUBLIMATION
-            y[i] = T_sub
-        elif st == SUBLIMATION and second:
-            # ice gone; if it also began to lose heat at that instant it leaves the isobar
-            stage[i] = SENSIBLE if first else DESORPTION
+        if st == SUBLIMATION and second:  # ice gone: on the isobar at its foot
             y[n + i] = X_des
-            y[i] = T_sub
-        elif st == SUBLIMATION and first:
-            stage[i] = HEATING
-        elif st == DESORPTION and first:
-            stage[i] = SENSIBLE
-        elif st == SENSIBLE and first:
+            y[i] = 0.0
             stage[i] = DESORPTION
-            if law[C_DES] > 0.0:
-                y[i] = T_sub + (X_des - y[n + i]) / law[C_DES]
+        if st == HEATING or (st == SENSIBLE and first):  # reached its plateau / isobar
+            _start_heating_on_boundary(law, y, stage, i)
+        elif st in (SUBLIMATION, DESORPTION) and first:  # began to lose heat
+            _start_cooling(law, y, stage, i, inside_T)
+    _leave_on_heat_loss(law, y, stage, Q, inside_T)
+
+
+def _leave_on_heat_loss(law, y, stage, Q, inside_T):
+    """After a root: no bead may sit in a heat-gaining stage (2, 3) while it loses heat.
+
+    A bead whose plateau (or isobar) is reached just as its heat flow changes sign can arrive
+    there with `Q < 0` already; CVODE would then never see its `Q` fall through zero (it is
+    negative from the restart on) and the bead would re-freeze vapour. Switching it now is
+    what its own root would have done a moment later.
+    """
+    for i in np.flatnonzero(((stage == SUBLIMATION) | (stage == DESORPTION)) & (Q < 0.0)):
+        _start_cooling(law, y, stage, i, inside_T)
 
 
 def _default_atol(law, n, rtol):
-    """Absolute tolerances: 1 K of T, 1e-3 of X, the batch's sensible heat per K for W,
-    each times rtol (only X near zero and W near its start are governed by them)."""
+    """Absolute tolerances: 1 K of T - T_sub, 1e-3 of X, the batch's sensible heat per K for
+    W, each times rtol (they govern near the plateau, at small X and at the start of W)."""
     atol = np.empty(2 * n + 1)
     atol[:n] = rtol * 1.0
     atol[n:2 * n] = rtol * 1e-3
@@ -187,7 +228,7 @@ class _Counters:
         self.rhs_jac = 0
 
 
-def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dense, krylov_dim,
+def _make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol, dense, krylov_dim,
                  counters):
     n = stage.size
     work = np.empty((5, n))
@@ -195,7 +236,7 @@ def _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol, dens
     y_tmp = np.empty(2 * n + 1)
     f_tmp = np.empty(2 * n + 1)
     pat = step.pattern
-    args = (stage, law, step.g_wall, wall_mode, lam_wall, T_wall, step.pi, step.pj, step.pg)
+    args = (stage, law, step.g_wall, wall_mode, lam_wall, s_wall, step.pi, step.pj, step.pg)
 
     def rhs(t, y, yp):
         counters.rhs += 1
@@ -286,7 +327,7 @@ def solve_reference(
         flashed onto their boundary first (MODEL.md §1), see `ReferenceResult.flashed`.
     T_wall : wall temperature [K] (cylinder and any heated caps alike).
     t_out : nondecreasing output times within `history.t_edges[0] .. t_edges[-1]` [s].
-    rtol, atol : CVODE tolerances; `atol` an array over `[T (n), X (n), W]` (default
+    rtol, atol : CVODE tolerances; `atol` an array over `[T - T_sub (n), X (n), W]` (default
         `_default_atol`).
     dense_max_beads : up to this many beads CVODE's dense linear solver with the difference-
         quotient Jacobian on each step's pair pattern; above it GMRES (`krylov_dim` vectors)
@@ -307,10 +348,13 @@ def solve_reference(
     T_start, X_start, flashed = flash_to_equilibrium(law, T0, X0)
     h_start = stored_heat(law, T_start, X_start)
     stage = np.where(X_start > law[X_DES], HEATING, SENSIBLE).astype(np.int64)
-    y = np.concatenate([T_start, X_start, [0.0]])
+    # the state holds s = T - T_sub: near the plateau the tolerances then act on what matters
+    y = np.concatenate([T_start - law[T_SUB], X_start, [0.0]])
+    s_wall = float(T_wall) - law[T_SUB]
     if atol is None:
         atol = _default_atol(law, n, rtol)
     dense = n <= dense_max_beads
+    inside_T = _INSIDE_ATOL * float(np.max(atol[:n]))
     drying = law[DRYING] != 0.0
     wall_mode, lam_wall = int(history.wall_mode), float(history.wall_conductivity)
 
@@ -327,7 +371,8 @@ def solve_reference(
     def record_until(t):
         nonlocal out
         while out < n_out and t_out[out] <= t:
-            T_o[out], X_o[out], st_o[out], W_o[out] = y[:n], y[n:2 * n], stage, y[2 * n]
+            T_o[out] = y[:n] + law[T_SUB]
+            X_o[out], st_o[out], W_o[out] = y[n:2 * n], stage, y[2 * n]
             out += 1
 
     for k in range(history.n_steps):
@@ -337,15 +382,15 @@ def solve_reference(
         step = _prepare_step(history, k, dense)
         if drying:
             _classify_at_step_start(law, y, stage, _heat_inflow(law, y, n, step, wall_mode,
-                                                                lam_wall, T_wall))
+                                                                lam_wall, s_wall), inside_T)
         if k == 0:
             record_until(t_a)
-        solver, events = _make_solver(law, step, stage, wall_mode, lam_wall, T_wall, rtol, atol,
+        solver, events = _make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol,
                                       dense, krylov_dim, counters)
         solver.init_step(t_a, y)
         n_restarts += 1
         targets = np.unique(np.append(t_out[(t_out > t_a) & (t_out < t_b)], t_b))
-        t_last_root, roots_here = t_a, 0
+        roots_here = 0
         for target in targets:
             while True:
                 r = solver.step(target, tstop=t_b)
@@ -356,11 +401,12 @@ def solve_reference(
                     break
                 fired = np.asarray(r.i_events[-1])
                 _forget_roots(events)
-                _switch_at_root(law, y, stage, fired)
+                _switch_at_root(law, y, stage, fired,
+                                _heat_inflow(law, y, n, step, wall_mode, lam_wall, s_wall),
+                                inside_T)
                 n_events += int(np.count_nonzero(fired))
-                roots_here = roots_here + 1 if r.t == t_last_root else 1
-                t_last_root = r.t
-                if roots_here > 4 * n + 8:
+                roots_here += 1
+                if roots_here > 50 * n + 1000:  # far beyond a few switches per bead and step
                     raise RuntimeError(f"stage switches chatter at t = {r.t} s")
                 solver.init_step(r.t, y)
                 n_restarts += 1

@@ -1,8 +1,10 @@
 """Numba kernels of the reference solver: contact heat flows, stage-wise rates, switch functions
 and a column-grouped difference-quotient Jacobian (MODEL.md §1-2, `reduced.history`).
 
-State vector of `n` beads: `y = [T_0..T_{n-1}, X_0..X_{n-1}, W]`, `W` the cumulative heat the
-wall delivered (scaled J). The discrete stage of each bead is an argument (frozen between
+State vector of `n` beads: `y = [s_0..s_{n-1}, X_0..X_{n-1}, W]` with `s = T - T_sub` [K] (so
+that the tolerances act on the small deviations near the plateau), `W` the cumulative heat the
+wall delivered (scaled J). Every `T` argument below is such an `s`, and `T_wall` is
+`T_wall - T_sub`: only differences of temperature enter the heat flows. The discrete stage of each bead is an argument (frozen between
 events), so every rate here is smooth within one stage and one history step.
 """
 from __future__ import annotations
@@ -13,7 +15,7 @@ from numba import njit
 from reduced.history import FIXED
 from reduced.law import (
     C_DES, C_DRY, C_ICE, C_W, DH_SUB, DH_TOT, DRYING, EPS_DRY, LAM_DRY, LAM_ICE, M_D, RHO_ICE,
-    T_SUB, V_BEAD, X_DES, X_INI,
+    V_BEAD, X_DES, X_INI,
 )
 
 
@@ -123,14 +125,14 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
         st = stage[i]
         isolated = K_sum[i] == 0.0
         if st == 1:
-            e[2 * i] = law[T_SUB] - T[i]
+            e[2 * i] = -T[i]
         elif st == 2:
             e[2 * i] = 1.0 if isolated else Q[i]
             e[2 * i + 1] = X[i] - law[X_DES]
         elif st == 3:
             e[2 * i] = 1.0 if isolated else Q[i]
         elif law[C_DES] > 0.0:
-            e[2 * i] = law[T_SUB] + (law[X_DES] - X[i]) / law[C_DES] - T[i]
+            e[2 * i] = (law[X_DES] - X[i]) / law[C_DES] - T[i]
         elif X[i] >= law[X_DES] and not isolated:
             e[2 * i] = -Q[i]
         # A bead just moved onto a boundary sits exactly at the zero of its new stage's function;

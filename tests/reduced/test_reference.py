@@ -288,3 +288,17 @@ def test_rejects_outputs_outside_the_history():
     with pytest.raises(ValueError):
         solve_reference(law, constant_wall_history(1, 10.0, 1, 1e-3), T_COLD, 0.33, T_WALL,
                         [5.0, 1.0])
+
+
+def test_gmres_path_matches_the_dense_path():
+    """Many beads take GMRES with a block preconditioner instead of the dense direct solver:
+    the same run both ways agrees to the integration tolerance (the preconditioner changes
+    only how the Newton systems are solved, not what is solved)."""
+    law = make_law(**paper_law_kwargs(S=10.0))
+    h = random_history(10, 1200.0, 10.0, seed=8)
+    t = np.linspace(0, 1200.0, 13)
+    dense = solve_reference(law, h, T_COLD, 0.33, T_WALL, t, rtol=RTOL, dense_max_beads=100)
+    krylov = solve_reference(law, h, T_COLD, 0.33, T_WALL, t, rtol=RTOL, dense_max_beads=0)
+    np.testing.assert_allclose(krylov.T, dense.T, rtol=0, atol=T_TOL())
+    np.testing.assert_allclose(krylov.X, dense.X, rtol=0, atol=X_TOL)
+    assert krylov.energy_closure < 1e-6
