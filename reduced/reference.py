@@ -6,9 +6,13 @@ An implementation independent of the fast path-map integrator (`reduced.bead`,
 discrete stage flag; the flags are frozen while CVODE (BDF, tight tolerances) integrates, and
 every stage switch is a root of a switch function (`reference_kernels.stage_switch_functions`).
 At a root the switching beads are moved exactly onto their boundary (`T = T_sub`, `X = X_des`
-or `T = T_iso(X)`), their flags change and CVODE restarts there. At every history step boundary
-the coefficients change, CVODE restarts, and beads on a boundary are re-classified by the sign
-of the heat they now receive (MODEL.md §1 "Heat loss", "Below the isobar").
+or `T = T_iso(X)`), their flags change and CVODE restarts there (`reference_switching`). At
+every history step boundary the coefficients change, CVODE restarts, and beads on a boundary
+are re-classified by the sign of the heat they now receive (MODEL.md §1 "Heat loss", "Below the
+isobar"). The temperature state is `s = T - T_sub`, so that the absolute tolerance governs the
+small deviations near the plateau where the switches are decided; a bead that begins to cool
+on its boundary is started 10 atol (1e-7 K by default) inside its cooling stage, so that the
+solver's wobble cannot read as a crossing.
 
 Heat is in the law's scaled units (capacities and enthalpies already ÷ S): "scaled J".
 """
@@ -56,6 +60,7 @@ class ReferenceResult:
     n_events: int  # stage switches located as roots
     n_restarts: int  # CVODE (re)initialisations: history steps + root returns
     wall_time_s: float
+    notes: tuple[str, ...] = ()  # one-line remarks (the flash of off-equilibrium states)
 
 
 def solve_reference(
@@ -80,11 +85,16 @@ def solve_reference(
         flashed onto their boundary first (MODEL.md §1), see `ReferenceResult.flashed`.
     T_wall : wall temperature [K] (cylinder and any heated caps alike).
     t_out : nondecreasing output times within `history.t_edges[0] .. t_edges[-1]` [s].
-    rtol, atol : CVODE tolerances; `atol` an array over `[T - T_sub (n), X (n), W]` (default
-        `reference_cvode.default_atol`).
-    dense_max_beads : up to this many beads CVODE's dense linear solver with the difference-
-        quotient Jacobian on each step's pair pattern; above it GMRES (`krylov_dim` vectors)
-        preconditioned by the beads' own 2x2 blocks of that Jacobian.
+    rtol, atol : CVODE tolerances; `atol` a scalar or an array over `[T - T_sub (n), X (n), W]`
+        (default `reference_cvode.default_atol`: rtol times 1 K, 1e-3, the batch's heat per K).
+    dense_max_beads : up to this many beads CVODE's dense linear solver with a column-grouped
+        difference-quotient Jacobian on each step's pair pattern; above it GMRES (`krylov_dim`
+        vectors) preconditioned by each bead's own heat-exchange block (analytic).
+
+    Returns
+    -------
+    ReferenceResult
+        `notes` says in one line when initial states were flashed.
     """
     start = time.perf_counter()
     n = history.n_beads
@@ -106,6 +116,7 @@ def solve_reference(
     s_wall = float(T_wall) - law[T_SUB]
     if atol is None:
         atol = default_atol(law, n, rtol)
+    atol = np.broadcast_to(np.asarray(atol, dtype=float), (2 * n + 1,)).copy()
     dense = n <= dense_max_beads
     inside_T = INSIDE_ATOL * float(np.max(atol[:n]))
     drying = law[DRYING] != 0.0
@@ -175,4 +186,13 @@ def solve_reference(
         energy_closure=closure, flashed=flashed, T_start=T_start, X_start=X_start,
         n_rhs=counters.rhs, n_jac=counters.jac, n_rhs_jac=counters.rhs_jac, n_events=n_events,
         n_restarts=n_restarts, wall_time_s=time.perf_counter() - start,
+        notes=_flash_note(flashed),
     )
+
+
+def _flash_note(flashed):
+    if not np.any(flashed):
+        return ()
+    return (f"{int(flashed.sum())} of {flashed.size} beads started off equilibrium (ice above "
+            "T_sub, or ice-free above the isobar) and were flashed adiabatically onto their "
+            "stage boundary first",)

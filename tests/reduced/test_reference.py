@@ -178,6 +178,7 @@ def test_initial_ice_above_T_sub_flashes():
     r = run_one_bead(law, 1e-3, 260.0, 0.33, T_WALL, [0.0, 10.0])
     assert r.flashed[0] and r.T[0, 0] == law[T_SUB] and r.X[0, 0] == pytest.approx(X[0])
     assert r.stage[0, 0] == 2
+    assert len(r.notes) == 1 and "flashed" in r.notes[0]
 
 
 def test_partly_dry_bead_heats_sensibly_to_its_isobar_then_desorbs():
