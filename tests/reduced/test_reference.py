@@ -303,3 +303,39 @@ def test_gmres_path_matches_the_dense_path():
     np.testing.assert_allclose(krylov.T, dense.T, rtol=0, atol=T_TOL())
     np.testing.assert_allclose(krylov.X, dense.X, rtol=0, atol=X_TOL)
     assert krylov.energy_closure < 1e-6
+
+
+def test_desorbing_bead_that_loses_heat_leaves_its_isobar_and_returns():
+    """An ice-free bead on its isobar touching a cold bead with ice loses heat: it leaves the
+    isobar (stage 4) with X unchanged — no re-adsorption — while its neighbour sublimates; once
+    the neighbour's ice is gone both warm, and the bead desorbs again from its own isobar."""
+    law = law_of()
+    X_a = 0.09
+    T_iso = law[T_SUB] + (law[X_DES] - X_a) / law[C_DES]
+    h = two_bead_history(4e4, 1, K_wall=2e-4, K_pair=2e-3)
+    t = np.linspace(0, 4e4, 401)
+    r = solve_reference(law, h, [T_iso, T_COLD], [X_a, 0.12], T_WALL, t, rtol=RTOL)
+    assert not r.flashed.any()
+    off = r.stage[:, 0] == 4
+    assert off[1] and np.all(r.X[off, 0] == X_a) and np.all(r.T[off, 0] <= T_iso)
+    assert r.T[1, 0] < T_iso - 1.0
+    back = np.flatnonzero(r.stage[:, 0] == 3)
+    assert back.size and back[0] > np.flatnonzero(off)[0]
+    assert r.X[-1, 0] < X_a - 1e-3  # desorbed after its return
+    iso = r.stage[:, 0] == 3
+    np.testing.assert_allclose(r.X[iso, 0], law[X_DES] - law[C_DES] * (r.T[iso, 0] - law[T_SUB]),
+                               rtol=0, atol=X_TOL)
+    assert np.all(np.diff(r.X, axis=0) <= 1e-14)
+
+
+def test_no_refreezing_when_the_plateau_is_reached_as_the_heat_flow_turns():
+    """Regression: a bead reaching T_sub just as its heat flow turns negative used to be kept
+    sublimating with Q < 0, i.e. re-freezing vapour (X rose by ~4e-8 over seconds). Watched
+    second by second over the stretch where it happened."""
+    law = make_law(**paper_law_kwargs(S=10.0))
+    h = random_history(10, 320.0, 10.0, seed=8)
+    t = np.concatenate([[0.0], np.arange(200.0, 320.0, 1.0)])
+    r = solve_reference(law, h, T_COLD, 0.33, T_WALL, t, rtol=RTOL)
+    assert np.all(np.diff(r.X[1:], axis=0) <= 1e-13)
+    sub = r.stage == 2
+    assert np.all(np.abs(r.T[sub] - law[T_SUB]) == 0.0)
