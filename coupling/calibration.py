@@ -19,7 +19,9 @@ for like):
   episodes and gaps are therefore under-represented when the window is short; the counts of
   censored episodes are in the provenance.
 - Bead-bead contact lifetimes: runs of one pair's presence, with the same bridging rule.
-- Sampling errors: batch means over `n_batches` contiguous sub-windows, SE = std / sqrt(B).
+- Sampling errors: batch means over `n_batches` contiguous sub-windows, SE = std / sqrt(B):
+  the error of this run's time average. A bed that does not move (0 rpm) has SE 0, which
+  says nothing about another fill of the same scene (another seed).
 """
 from __future__ import annotations
 

@@ -120,6 +120,9 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                            "differences of the later block means) of the later blocks' mean"
                            if steady else "no steady state found: the first half discarded"},
         "wall_time_s": time.perf_counter() - wall0,
+        "sampling_errors": "batch means over 8 sub-windows of the statistics window: the error "
+                           "of this run's time averages (0 for a bed at rest, whose fill alone "
+                           "sets them)",
     }
     stats = contact_statistics(
         window, R=params.bead_radius, R_drum=params.drum_radius, E_bead=params.youngs_modulus,
