@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # LIGGGHTS 3.8.0, case A (as specified), shared/anchors/liggghts/README.md section 2
 ANCHOR = {
-    "angle_of_repose_deg": 24.8, "coordination_number": 2.95, "wall_contact_fraction": 0.260,
+    "angle_of_repose_deg": 24.8, "angle_of_repose_centroid_deg": 28.6, "coordination_number": 2.95, "wall_contact_fraction": 0.260,
     "cap_contact_fraction": 0.106, "mean_speed_m_per_s": 0.027,
     "wall_force_N.mean": 3.02e-3, "wall_force_N.p10": 0.40e-3, "wall_force_N.p50": 2.09e-3,
     "wall_force_N.p90": 6.84e-3,

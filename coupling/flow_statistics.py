@@ -87,6 +87,8 @@ def flow_statistics(samples: ContactSamples, flow: dict, *, n_batches: int = DEF
         "angle_of_repose_deg": float(np.median(finite)) if finite.size else math.nan,
         "angle_of_repose_p10_p90_deg": [float(np.percentile(finite, 10)), float(np.percentile(
             finite, 90))] if finite.size else [math.nan, math.nan],
+        "angle_of_repose_centroid_deg": (float(np.median(flow["repose_centroid_deg"]))
+                                         if "repose_centroid_deg" in flow else math.nan),
         "mean_speed_m_per_s": float(np.mean(flow["mean_speed_m_per_s"])),
         "wall_episodes_s": {"raw": distribution(raw["episode_s"]),
                             f"bridged_{nb * dt:.3g}_s": distribution(bridged["episode_s"])},

@@ -186,6 +186,12 @@ class ContactSampler(Observer):
             setattr(self, k, list(state[k]))
 
 
+def centroid_angle_deg(x: np.ndarray, y: np.ndarray) -> float:
+    """Bed angle from the direction drum centre -> bed centroid [deg] (the anchor's second
+    estimate: for a flat-surfaced circular segment the surface is perpendicular to it)."""
+    return float(abs(np.degrees(np.arctan2(-x.mean(), -y.mean()))))
+
+
 def wall_angle_deg(x: np.ndarray, y: np.ndarray, drum_speed: float) -> np.ndarray:
     """Angular position on the drum wall [deg]: 0 at the bottom, positive towards the rising
     side (the side the wall moves up on: +x for a counter-clockwise drum, -x for clockwise)."""
@@ -205,7 +211,7 @@ class FlowSampler(Observer):
 
     name = "flow"
     columns = ("time_s", "repose_deg", "mean_speed_m_per_s", "wall_fraction", "coordination",
-               "high_on_wall")
+               "high_on_wall", "repose_centroid_deg")
     HIGH_GAP = 1e-4  # [m]
     HIGH_ANGLE_DEG = 60.0
 
@@ -228,7 +234,8 @@ class FlowSampler(Observer):
             float(sim.time), repose_angle_deg(b.x[:, 0], b.x[:, 1], R),
             float(np.linalg.norm(b.v, axis=1).mean()), float(on.sum() / n),
             float(2.0 * (c.pair_F_n > 0.0).sum() / n),
-            float((near & (theta > self.HIGH_ANGLE_DEG)).sum())))
+            float((near & (theta > self.HIGH_ANGLE_DEG)).sum()),
+            centroid_angle_deg(b.x[:, 0], b.x[:, 1])))
 
     def table(self) -> dict[str, np.ndarray]:
         a = np.array(self.rows, float).reshape(-1, len(self.columns))

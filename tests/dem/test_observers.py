@@ -93,3 +93,12 @@ def test_observer_with_max_count_stops_observing():
     sim = CountingSim()
     run_observed(sim, 30, [a], chunk_steps=7)
     assert [s for _, s in log] == [0, 2, 4] and sim.step == 30
+
+
+def test_centroid_angle_of_a_tilted_segment():
+    from dem.observers import centroid_angle_deg
+    x, y = tilted_bed(0.0, n=100000)  # all points below the flat surface: centroid noise ~0.2 deg
+    assert centroid_angle_deg(x, y) == pytest.approx(0.0, abs=0.6)
+    # rotate the flat bed by 25 deg about the drum axis: the centroid turns with it
+    c, s = np.cos(np.radians(25)), np.sin(np.radians(25))
+    assert centroid_angle_deg(c * x - s * y, s * x + c * y) == pytest.approx(25.0, abs=0.6)
