@@ -161,6 +161,20 @@ def _mean_or_nan(x) -> float:
     return float(x.mean()) if x.size else math.nan
 
 
+def exposure_variance_rate(a: np.ndarray, dt: float, lag_fraction: float = 1.0 / 3.0):
+    """Var[int a dt over a lag] / lag across beads and start times [m^2 s], at the lag
+    `lag_fraction` of the window (long enough that successive wall passes, whose lengths are
+    anti-correlated in a rolling bed, average out). Returns (rate, lag_s); (None, None) when the
+    window is too short."""
+    n = a.shape[0]
+    L = int(n * lag_fraction)
+    if L < 2 or n - L < 2:
+        return None, None
+    C = np.vstack([np.zeros((1, a.shape[1])), np.cumsum(a, axis=0) * dt])
+    inc = C[L:] - C[:-L]
+    return float(inc.var() / (L * dt)), L * dt
+
+
 def _wall_statistics(a, F, dt, nbridge, edges, errors, name):
     """EpisodeStatistics of one wall kind plus its batch-means errors into `errors`."""
     touch = a > 0.0
@@ -180,9 +194,11 @@ def _wall_statistics(a, F, dt, nbridge, edges, errors, name):
         per["gap_mean_s"].append(_mean_or_nan(ep["gap_s"][g]))
     for k, v in per.items():
         errors[f"{name}.{k}"] = batch_se(v)
+    v, lag = exposure_variance_rate(a, dt)
     stats = EpisodeStatistics(
         episode_s=ep["episode_s"], episode_a_m=ep["episode_a_m"], gap_s=ep["gap_s"],
-        contact_fraction=frac, mean_a_m=mean_a, force_percentiles_N=force_percentiles(F[touch]))
+        contact_fraction=frac, mean_a_m=mean_a, force_percentiles_N=force_percentiles(F[touch]),
+        exposure_variance_rate=v, exposure_lag_s=lag)
     return stats, ep["censored"]
 
 

@@ -123,6 +123,12 @@ def _clean(x):
     return x
 
 
+def _optional_float(obj, key):
+    """An optional number (files of schema 1 written before it existed lack it)."""
+    v = obj.get(key) if isinstance(obj, dict) else None
+    return None if v is None else float(v)
+
+
 def _episodes_to_dict(e: EpisodeStatistics) -> dict:
     return {
         "episode_s": e.episode_s,
@@ -131,6 +137,8 @@ def _episodes_to_dict(e: EpisodeStatistics) -> dict:
         "contact_fraction": e.contact_fraction,
         "mean_a_m": e.mean_a_m,
         "force_percentiles_N": e.force_percentiles_N,
+        "exposure_variance_rate": e.exposure_variance_rate,
+        "exposure_lag_s": e.exposure_lag_s,
     }
 
 
@@ -204,6 +212,8 @@ class _Reader:
             contact_fraction=self.get(obj, "contact_fraction", prefix, float),
             mean_a_m=self.get(obj, "mean_a_m", prefix, float),
             force_percentiles_N=self.floats(obj, "force_percentiles_N", prefix),
+            exposure_variance_rate=_optional_float(obj, "exposure_variance_rate"),
+            exposure_lag_s=_optional_float(obj, "exposure_lag_s"),
         )
         if e.episode_s.shape != e.episode_a_m.shape:
             self.fail((f"{prefix}episode_s", f"{prefix}episode_a_m"),

@@ -10,7 +10,11 @@ rule or window censoring shaped the samples:
 - the gaps are scaled by one factor so that the renewal process spends the time fraction
   `phi_b = phi_w <a> / a_ep` in episodes (`a_ep` the time-weighted mean episode radius): its
   exposure rate is then exactly the DEM's `phi_w <2a>` (censoring by the sampling window loses
-  the longest gaps, so the measured mean gap is too short).
+  the longest gaps, so the measured mean gap is too short);
+- independent cycles drawn from the episode and gap samples spread the beads' exposures more
+  than the DEM's bed does (its successive wall passes are regular): when the statistics give the
+  DEM's long-lag variance rate of a bead's exposure, the spreads of episode lengths and gaps are
+  pulled towards their means until the renewal process has that variance rate.
 
 Bead-bead exchange: `n_slots = ceil(Z)` random matchings of the ensemble, each pair with
 conductance geometry `(Z / n_slots) * 2a`, `a` drawn from the DEM's pair radii, so the mean
@@ -43,6 +47,7 @@ class RenewalProcess:
     var_g: float  # v [m^2 s]: variance growth of the exposure
     cycle_s: float  # E[C] [s]
     contact_fraction: float  # phi
+    shrink: float = 1.0  # lam: 1 = the DEM's episode and gap spreads, < 1 pulled to the means
 
 
 @dataclass(frozen=True)
@@ -53,30 +58,63 @@ class PairProcess:
     lifetime_s: float  # mean contact lifetime [s]
 
 
-def renewal_from_episodes(ep: EpisodeStatistics) -> RenewalProcess:
-    """Scale the DEM's episodes and gaps so the process keeps `phi <a>` (module docstring)."""
-    tau = np.asarray(ep.episode_s, dtype=float)
-    a = np.asarray(ep.episode_a_m, dtype=float)
-    gap = np.asarray(ep.gap_s, dtype=float)
-    if tau.size == 0 or gap.size == 0 or ep.contact_fraction <= 0.0:
-        raise ValueError("the statistics hold no complete wall episodes or gaps")
-    phi = float(ep.contact_fraction)
-    # An episode's radius is its time mean over the (bridged) episode, flicker gaps counted as
-    # a = 0, so the radii stay as measured. The exposure rate must be the raw phi <a>; the time
-    # fraction inside episodes that gives it is phi_b = phi <a> / a_ep (a_ep: time-weighted mean
-    # episode radius; phi_b = phi without bridging), and one gap factor makes the renewal process
-    # spend exactly phi_b in episodes (censoring by the window loses the longest gaps).
-    a_ep = float(np.sum(a * tau) / np.sum(tau))
-    phi_b = min(phi * ep.mean_a_m / a_ep, 0.999)
-    gap_scale = tau.mean() * (1.0 - phi_b) / (phi_b * gap.mean())
-    g = 2.0 * a
-    gap = gap * gap_scale
+def _moments(tau, g, gap) -> tuple[float, float, float]:
+    """Renewal-reward rate r = E[R]/E[C] and variance rate v = E[(R - r C)^2]/E[C] of cycles
+    (episode (tau, g) and gap drawn independently), and the mean cycle E[C]."""
     cycle = tau.mean() + gap.mean()
     rate = np.mean(g * tau) / cycle
-    # E[(R - r C)^2] with episode (tau, g) and gap drawn independently
     dev = (g - rate) * tau
-    var = (np.mean(dev**2) - 2.0 * rate * np.mean(dev) * gap.mean() + rate**2 * np.mean(gap**2)) / cycle
-    return RenewalProcess(tau, g, gap, float(rate), float(var), float(cycle), phi)
+    var = (np.mean(dev**2) - 2.0 * rate * np.mean(dev) * gap.mean()
+           + rate**2 * np.mean(gap**2)) / cycle
+    return float(rate), float(var), float(cycle)
+
+
+def _shrunk(x, lam):
+    return x.mean() + lam * (x - x.mean())
+
+
+def renewal_from_episodes(ep: EpisodeStatistics) -> RenewalProcess:
+    """The renewal process of one wall from the DEM's episodes (module docstring).
+
+    Its exposure rate is the DEM's phi <2a> exactly (the mean gap is set by it). When the
+    statistics hold the DEM's long-lag exposure variance rate and the independent cycles would
+    exceed it (successive passes of a rolling bed are regular, independent draws are not),
+    episode lengths and gaps are pulled towards their means by one factor lam in [0, 1] until
+    the process' variance rate matches the DEM's."""
+    tau0 = np.asarray(ep.episode_s, dtype=float)
+    g = 2.0 * np.asarray(ep.episode_a_m, dtype=float)
+    gap0 = np.asarray(ep.gap_s, dtype=float)
+    if tau0.size == 0 or gap0.size == 0 or ep.contact_fraction <= 0.0:
+        raise ValueError("the statistics hold no complete wall episodes or gaps")
+    phi = float(ep.contact_fraction)
+    target_rate = 2.0 * phi * ep.mean_a_m
+
+    def build(lam):
+        tau = _shrunk(tau0, lam)
+        shape = _shrunk(gap0, lam)
+        mean_gap = np.mean(g * tau) / target_rate - tau.mean()
+        mean_gap = max(mean_gap, tau.mean() * 1e-3)  # phi_b < 1 (a bed always off the wall)
+        gap = shape * (mean_gap / shape.mean())
+        return tau, gap
+
+    lam = 1.0
+    tau, gap = build(lam)
+    rate, var, cycle = _moments(tau, g, gap)
+    if ep.exposure_variance_rate is not None:
+        target_var = 4.0 * ep.exposure_variance_rate  # of int 2a dt
+        if var > target_var:
+            lo, hi = 0.0, 1.0
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                t_, g_ = build(mid)
+                if _moments(t_, g, g_)[1] > target_var:
+                    hi = mid
+                else:
+                    lo = mid
+            lam = lo
+            tau, gap = build(lam)
+            rate, var, cycle = _moments(tau, g, gap)
+    return RenewalProcess(tau, g, gap, rate, var, cycle, phi, lam)
 
 
 def pair_process(stats: ContactStatistics) -> PairProcess:

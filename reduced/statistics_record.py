@@ -31,6 +31,10 @@ class EpisodeStatistics:
     contact_fraction: float  # phi: mean fraction of beads touching this wall (time average)
     mean_a_m: float  # time-weighted mean contact radius while touching [m]
     force_percentiles_N: dict[str, float] = field(default_factory=dict)  # p10, p50, p90, mean
+    # variance growth of a bead's exposure int a dt over long lags, Var/lag [m^2 s], measured on
+    # the raw signal at the lag `exposure_lag_s` (None: not measured, e.g. older files)
+    exposure_variance_rate: float | None = None
+    exposure_lag_s: float | None = None
 
 
 @dataclass(frozen=True)
