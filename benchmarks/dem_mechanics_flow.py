@@ -1,13 +1,14 @@
 """Flow statistics of the bare mechanics (dem.simulate) on the anchor's protocol.
 
-    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_mechanics_flow.py SEED [concave|bead|liggghts]
+    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_mechanics_flow.py SEED [concave|bead|liggghts|facets]
 
 E = 25 MPa, dt = 2.0055e-5 s (benchmarks/dem_speed.py's scene), fill + 0.5 s settling,
 20 s (2 revolutions) of rotation, then 10 s observed every 0.02 s. Prints one JSON line:
 coordination number, fractions of beads on the cylinder and on a cap, force percentiles
 (mean, p10, p50, p90 in mN), cylinder-contact beads above 60 deg on the rising side, median
 repose angle (dem.observers.repose_angle_deg). Mode `liggghts`: R* = R on the cylinder and
-the CDT wall torque against omega_i (LIGGGHTS 3.8's conventions). ~5-8 min per seed on a
+the CDT wall torque against omega_i (LIGGGHTS 3.8's conventions); mode `facets`: in addition
+the cylinder as the anchor's 96-facet prism turning with the drum (MechParams.cylinder_facets). ~5-8 min per seed on a
 loaded 2-core machine. The `lyodrum dem` pipeline's own comparison is dem_flow_statistics.py.
 """
 import json
@@ -33,6 +34,8 @@ def main() -> int:
     mode = sys.argv[2] if len(sys.argv) > 2 else "concave"
     if mode == "liggghts":
         p = d.params("a", cylinder_radius="bead", wall_rolling_relative=False)
+    elif mode == "facets":
+        p = d.params("a", cylinder_facets=96, wall_rolling_relative=False)
     else:
         p = d.params("a", cylinder_radius=mode)
     bed = fill_and_settle(p, Effects(), 500, seed, t_min=0.5, t_max=0.5)

@@ -45,7 +45,10 @@ K_OMEGA = 11  # drum angular speed about +z [rad/s]
 K_CYL_CONCAVE = 12  # 1.0: concave equivalent radius on the cylinder, 0.0: bead radius
 K_SKIN = 13  # neighbour-list skin [m]
 K_OMEGA_ROLL = 14  # wall angular speed subtracted in the wall rolling torque [rad/s]
-K_SIZE = 15
+K_FACETS = 15  # 0: smooth cylinder; n > 0: n flat facets turning with the drum (experiment)
+K_T0 = 16  # time at step 0 [s] (drum angle of the facets)
+K_STEP0 = 17  # steps done before this kernel call (set by Simulation before each call)
+K_SIZE = 18
 
 
 def effective_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
@@ -97,6 +100,10 @@ class MechParams:
     cylinder_radius : "concave" (R* = sqrt(R R'), R' = (1/R - 1/R_drum)^-1, the mechanics
         default: the same contact geometry as conduction) or "bead" (R* = R, as LIGGGHTS)
     neighbor_skin : Verlet skin [m]; None = 0.4 R (LIGGGHTS' anchor: 1 mm for R = 2.5 mm)
+    cylinder_facets : 0 (default): the smooth analytic cylinder. n > 0: an experiment that
+        mimics LIGGGHTS' triangle mesh: the cylinder is a regular n-gon prism with its
+        vertices on R_drum (facet centres at R_drum cos(pi/n)), turning with the drum; a bead
+        touches only the facet it overlaps most (flat: R* = R), keeping one history
     wall_rolling_relative : True (default): the CDT torque of a wall contact opposes the spin
         relative to the turning wall, omega_i - Omega z; False: LIGGGHTS 3.8's convention,
         omega_i alone (a bead carried round with the drum then feels a rolling torque)
@@ -124,6 +131,7 @@ class MechParams:
     cylinder_radius: str = "concave"
     neighbor_skin: float | None = None
     wall_rolling_relative: bool = True
+    cylinder_facets: int = 0
 
     def __post_init__(self) -> None:
         positive = ("bead_radius", "dry_mass", "youngs_modulus", "stiffness_scaling",
@@ -254,4 +262,5 @@ class MechParams:
         p[K_CYL_CONCAVE] = 1.0 if self.cylinder_radius == "concave" else 0.0
         p[K_SKIN] = self.skin
         p[K_OMEGA_ROLL] = self.drum_speed if self.wall_rolling_relative else 0.0
+        p[K_FACETS] = float(self.cylinder_facets)
         return p

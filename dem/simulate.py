@@ -23,7 +23,7 @@ import numpy as np
 from dem.contact.normal_hertz import hertz_elastic_energy
 from dem.drum import wall_radius
 from dem.effects import Effects
-from dem.params import MechParams
+from dem.params import K_STEP0, K_T0, MechParams
 from dem.state import WALL_CAP, WALL_CYLINDER, BeadState, ContactState, as_dict, from_dict
 from dem.step import make_step
 
@@ -147,6 +147,8 @@ class Simulation:
 
     def _call(self, n: int) -> None:
         b, c = self.beads, self.contacts
+        self._p[K_T0] = self.t0
+        self._p[K_STEP0] = float(self.step)
         (c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta, c.builds) = self._run(
             n, b.x, b.v, b.omega, b.force, b.torque, b.radius, b.mass, b.inertia,
             c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta,
@@ -226,8 +228,8 @@ class Simulation:
         for kind in (WALL_CYLINDER, WALL_CAP):
             on = c.wall_delta[:, kind] > 0.0
             if np.any(on):
-                R = np.array([wall_radius(kind, r, p.drum_radius, p.cylinder_radius == "concave")
-                              for r in b.radius[on]])
+                concave = p.cylinder_radius == "concave" and p.cylinder_facets == 0
+                R = np.array([wall_radius(kind, r, p.drum_radius, concave) for r in b.radius[on]])
                 el += float(np.sum(hertz_elastic_energy(c.wall_delta[on, kind], p.Y_eff_bead_wall, R)))
         return dict(kinetic=kin, rotational=rot, gravity=grav, elastic=el,
                     total=kin + rot + grav + el)

@@ -35,7 +35,8 @@ from dem.contact.tangential_mindlin import mindlin_tangential
 from dem.effects import Effects
 from dem.neighbors import build_pairs, index_pairs, transfer_history
 from dem.params import (K_BETA, K_CYL_CONCAVE, K_DT, K_G, K_G_BB, K_G_BW, K_HALF_L, K_MU,
-                        K_MU_R, K_OMEGA, K_OMEGA_ROLL, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW)
+                        K_MU_R, K_OMEGA, K_OMEGA_ROLL, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW,
+                        K_FACETS, K_T0, K_STEP0)
 
 
 @njit(cache=True)
@@ -94,6 +95,9 @@ def _make_step(key):
         half_L = p[K_HALF_L]
         Omega = p[K_OMEGA]
         Omega_roll = p[K_OMEGA_ROLL]
+        n_facets = int(p[K_FACETS])
+        d_phi = 2.0 * math.pi / max(n_facets, 1)
+        apothem = R_drum * math.cos(0.5 * d_phi)
         skin = p[K_SKIN]
         half_skin_sq = 0.25 * skin * skin
         lo = np.array([-R_drum, -R_drum, -half_L])
@@ -252,14 +256,36 @@ def _make_step(key):
                 xb = x[b, 0]
                 yb = x[b, 1]
                 zb = x[b, 2]
-                # cylinder
-                rho_sq = xb * xb + yb * yb
-                lim = R_drum - R
-                if rho_sq > lim * lim:
-                    rho = math.sqrt(rho_sq)
-                    delta = rho + R - R_drum
-                    n1 = -xb / rho
-                    n2 = -yb / rho
+                # cylinder: smooth, or the deepest of n flat facets turning with the drum
+                touching = False
+                delta = 0.0
+                n1 = 0.0
+                n2 = 0.0
+                R_c = R_cyl[b]
+                if n_facets == 0:
+                    rho_sq = xb * xb + yb * yb
+                    lim = R_drum - R
+                    if rho_sq > lim * lim:
+                        rho = math.sqrt(rho_sq)
+                        delta = rho + R - R_drum
+                        n1 = -xb / rho
+                        n2 = -yb / rho
+                        touching = True
+                else:
+                    # positions are those of step step0 + step + 1 (after the drift)
+                    t_now = p[K_T0] + (p[K_STEP0] + step + (1 if n_steps > 0 else 0)) * dt
+                    theta = Omega * t_now
+                    k_f = math.floor((math.atan2(yb, xb) - theta) / d_phi)
+                    phi_k = theta + (k_f + 0.5) * d_phi
+                    e1 = math.cos(phi_k)
+                    e2 = math.sin(phi_k)
+                    delta = R - (apothem - (xb * e1 + yb * e2))
+                    if delta > 0.0:
+                        n1 = -e1
+                        n2 = -e2
+                        R_c = R
+                        touching = True
+                if touching:
                     cr = R - 0.5 * delta  # lever arm, as for a pair
                     # wall velocity Omega z x r_c at the same contact point r_c = x - cr n,
                     # so that solid-body rotation with the drum has no slip
@@ -273,7 +299,7 @@ def _make_step(key):
                     vc2 = v[b, 1] - cr * c2 - u2
                     vc3 = v[b, 2] - cr * c3
                     Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                        delta, n1, n2, 0.0, vc1, vc2, vc3, Y_bw, G_bw, R_cyl[b], mass[b], beta,
+                        delta, n1, n2, 0.0, vc1, vc2, vc3, Y_bw, G_bw, R_c, mass[b], beta,
                         mu, wall_xi[b, 0, 0], wall_xi[b, 0, 1], wall_xi[b, 0, 2], hist_dt)
                     wall_xi[b, 0, 0] = xi1
                     wall_xi[b, 0, 1] = xi2

@@ -142,3 +142,31 @@ def test_wall_rolling_torque_relative_to_the_turning_wall():
         cr = R - 0.5 * sim.contacts.wall_delta[0, 0]
         T_roll = -sim.beads.torque[0, 2]  # the tangential force is zero at set-up
         assert T_roll == pytest.approx(expected * p.rolling_friction * F_el * cr, abs=1e-15)
+
+
+def test_faceted_cylinder_experiment_geometry():
+    """cylinder_facets = 96 (the anchor mesh's count): a bead resting on a facet centre of
+    the still drum is in flat Hertz contact (R* = R) with the plane at R_drum cos(pi/96)
+    (59.968 mm, the anchor's facet-centre radius), and the facets turn with the drum."""
+    n = 96
+    p = MechParams(**PAPER, cylinder_facets=n)
+    R, apothem = p.bead_radius, p.drum_radius * math.cos(math.pi / n)
+    delta = 2e-6
+    phi = (-24 + 0.5) * 2 * math.pi / n  # the facet centre just beside the bottom vertex
+    r = apothem - R + delta
+    sim = Simulation(p, Effects(gravity=False), place(p, [[r * math.cos(phi), r * math.sin(phi), 0.0]]))
+    assert sim.contacts.wall_delta[0, 0] == pytest.approx(delta, rel=1e-6)
+    assert sim.contacts.wall_F_n[0, 0] == pytest.approx(4 / 3 * p.Y_eff_bead_wall * math.sqrt(R) * delta ** 1.5, rel=1e-6)
+    # the facets turn with the drum: hold the bead in place while half a facet passes
+    turning = p.with_(drum_speed=2 * math.pi / n / (1000 * p.dt))  # half a facet in 500 steps
+    sim = Simulation(turning, Effects(gravity=False), place(p, [[r * math.cos(phi), r * math.sin(phi), 0.0]]))
+    sim.beads.v[:] = 0.0
+    d0 = sim.contacts.wall_delta[0, 0]
+    for _ in range(500):  # hold the bead still while the facets turn under it
+        sim.advance(1)
+        sim.beads.x[0] = [r * math.cos(phi), r * math.sin(phi), 0.0]
+        sim.beads.v[:] = 0.0
+    # after half a facet the vertex is under the bead: the facet plane is farther away
+    expected = R - (apothem - r * math.cos(0.5 * 2 * math.pi / n))
+    assert sim.contacts.wall_delta[0, 0] == pytest.approx(max(expected, 0.0), abs=1e-9)
+    assert sim.contacts.wall_delta[0, 0] < d0
