@@ -19,12 +19,15 @@ equivalent radius is R* = sqrt(R R') (MODEL.md §2). The mechanics use it by def
 wall contact come from one geometry, the same one conduction uses; `"bead"` gives R* = R as
 LIGGGHTS uses for any wall (2 % smaller R* for 5 mm beads in the 120 mm drum, i.e. 1 % less
 force at a given overlap). On a flat end cap R* = R.
+
+The compiled step (dem.step) evaluates this geometry inline, per bead, next to the forces.
+`MechParams.cylinder_facets = n` replaces the cylinder by a regular n-gon prism turning with
+the drum (an experiment that mimics the anchor's triangle mesh; see dem.params).
 """
 from __future__ import annotations
 
 import math
 
-from numba import njit
 
 
 def concave_equivalent_radius(R: float, R_drum: float) -> float:
@@ -39,31 +42,3 @@ def wall_radius(kind: int, R: float, R_drum: float, concave: bool = True) -> flo
     if kind == 0 and concave:
         return concave_equivalent_radius(R, R_drum)
     return R
-
-
-@njit(cache=True)
-def cylinder_contact(x, y, R, R_drum):
-    """Overlap and unit normal (pointing into the drum) of a bead on the cylinder.
-
-    Returns (delta, n1, n2, rho); delta <= 0 means no contact."""
-    rho = math.sqrt(x * x + y * y)
-    delta = rho + R - R_drum
-    if delta <= 0.0 or rho == 0.0:
-        return delta, 0.0, 0.0, rho
-    return delta, -x / rho, -y / rho, rho
-
-
-@njit(cache=True)
-def cap_contact(z, R, half_L):
-    """Overlap and normal z-component of a bead with the nearer end cap.
-
-    Returns (delta, n3, z_cap); delta <= 0 means no contact."""
-    if z < 0.0:
-        return R - (z + half_L), 1.0, -half_L
-    return z + R - half_L, -1.0, half_L
-
-
-@njit(cache=True)
-def wall_velocity(Omega, xc, yc):
-    """Velocity of the drum wall at (xc, yc): Omega z x r = Omega (-yc, xc, 0) [m/s]."""
-    return -Omega * yc, Omega * xc
