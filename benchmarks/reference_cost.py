@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 
 import numpy as np
@@ -66,11 +65,11 @@ def against_fast(n: int, hours: float, S: float) -> dict:
     fast = run_ensemble(law, env, st)
     fast_s = time.perf_counter() - t
     h = fast.history
-    r = solve_reference(law, h, T0, X0, T_WALL, h.t_edges)
+    r = solve_reference(law, h, T0, X0, T_WALL, h.t_edges, limit=LIMIT)
     stride = int(round(every / fast.dt))
     Xr = r.X[::stride][: fast.rows.shape[1]]
     dry_fast = float(np.max(fast.drying_time[0]))
-    dry_ref = float(np.max(_first_crossing(h.t_edges, r.X, LIMIT)))
+    dry_ref = float(np.max(r.drying_time_s))  # nan if a bead is still wet
     return dict(kind="fast", beads=n, process_s=hours * 3600.0, steps=h.n_steps, S=S,
                 fast_dt=fast.dt, fast_wall_s=fast_s, wall_s=r.wall_time_s, n_rhs=r.n_rhs,
                 n_jac=r.n_jac, n_events=r.n_events, n_restarts=r.n_restarts,
@@ -79,17 +78,6 @@ def against_fast(n: int, hours: float, S: float) -> dict:
                 dX_mean=float(np.abs(fast.rows[0, :, O_X_SUM] / n - Xr.mean(1)).max()),
                 dX_max=float(np.abs(fast.rows[0, :, O_X_MAX] - Xr.max(1)).max()),
                 drying_end_fast_s=dry_fast, drying_end_ref_s=dry_ref)
-
-
-def _first_crossing(t, X, limit):
-    """Per bead, the first time X falls to `limit`, linear within the output interval."""
-    out = np.full(X.shape[1], math.nan)
-    for i in range(X.shape[1]):
-        k = np.flatnonzero(X[:, i] <= limit)
-        if k.size and k[0] > 0:
-            k = k[0]
-            out[i] = t[k - 1] + (t[k] - t[k - 1]) * (X[k - 1, i] - limit) / (X[k - 1, i] - X[k, i])
-    return out
 
 
 def main() -> None:

@@ -60,6 +60,8 @@ class ReferenceResult:
     n_events: int  # stage switches located as roots
     n_restarts: int  # CVODE (re)initialisations: history steps + root returns
     wall_time_s: float
+    drying_time_s: np.ndarray  # (n_beads,) first X <= limit [s] (nan: never, or no limit)
+    primary_time_s: np.ndarray  # (n_beads,) ice gone, X reaches X_des [s] (nan: never)
     notes: tuple[str, ...] = ()  # one-line remarks (the flash of off-equilibrium states)
 
 
@@ -74,6 +76,7 @@ def solve_reference(
     atol: np.ndarray | None = None,
     dense_max_beads: int = 60,
     krylov_dim: int = 20,
+    limit: float | None = None,
 ) -> ReferenceResult:
     """Integrate every bead of one realisation through the bead law on `history`.
 
@@ -90,6 +93,9 @@ def solve_reference(
     dense_max_beads : up to this many beads CVODE's dense linear solver with a column-grouped
         difference-quotient Jacobian on each step's pair pattern; above it GMRES (`krylov_dim`
         vectors) preconditioned by each bead's own heat-exchange block (analytic).
+
+    limit : water-content limit: when given, each bead's first crossing of it is located as a
+        root (`ReferenceResult.drying_time_s`; 0 for a bead that starts at or below it).
 
     Returns
     -------
@@ -131,6 +137,15 @@ def solve_reference(
     n_events = 0
     n_restarts = 0
     out = 0  # next output to fill
+    drying_time = np.full(n, np.nan)
+    primary_time = np.full(n, np.nan)
+    watch = np.zeros(n, dtype=np.int64)
+    if drying and limit is not None:
+        drying_time[X_start <= limit] = t_edges[0]
+        watch[:] = X_start > limit
+
+    def note_ice_gone(t):
+        primary_time[np.isnan(primary_time) & (y[n:2 * n] <= law[X_DES])] = t
 
     def record_until(t):
         nonlocal out
@@ -147,10 +162,11 @@ def solve_reference(
         if drying:
             classify_at_step_start(law, y, stage, heat_inflow(law, y, n, step, wall_mode,
                                                                 lam_wall, s_wall), inside_T)
+            note_ice_gone(t_a)
         if k == 0:
             record_until(t_a)
         solver, events = make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol,
-                                      dense, krylov_dim, counters)
+                                      dense, krylov_dim, counters, limit, watch)
         solver.init_step(t_a, y)
         n_restarts += 1
         targets = np.unique(np.append(t_out[(t_out > t_a) & (t_out < t_b)], t_b))
@@ -165,10 +181,17 @@ def solve_reference(
                     break
                 fired = np.asarray(r.i_events[-1])
                 forget_roots(events)
-                switch_at_root(law, y, stage, fired,
-                                heat_inflow(law, y, n, step, wall_mode, lam_wall, s_wall),
-                                inside_T)
-                n_events += int(np.count_nonzero(fired))
+                crossed = np.flatnonzero(fired[2 * n:] != 0)
+                if crossed.size:  # the limit: no discontinuity, CVODE just goes on
+                    drying_time[crossed] = r.t
+                    watch[crossed] = 0
+                    if not np.any(fired[:2 * n]):
+                        continue
+                switch_at_root(law, y, stage, fired[:2 * n],
+                               heat_inflow(law, y, n, step, wall_mode, lam_wall, s_wall),
+                               inside_T)
+                note_ice_gone(r.t)
+                n_events += int(np.count_nonzero(fired[:2 * n]))
                 roots_here += 1
                 if roots_here > 50 * n + 1000:  # far beyond a few switches per bead and step
                     raise RuntimeError(f"stage switches chatter at t = {r.t} s")
@@ -186,7 +209,7 @@ def solve_reference(
         energy_closure=closure, flashed=flashed, T_start=T_start, X_start=X_start,
         n_rhs=counters.rhs, n_jac=counters.jac, n_rhs_jac=counters.rhs_jac, n_events=n_events,
         n_restarts=n_restarts, wall_time_s=time.perf_counter() - start,
-        notes=_flash_note(flashed),
+        drying_time_s=drying_time, primary_time_s=primary_time, notes=_flash_note(flashed),
     )
 
 

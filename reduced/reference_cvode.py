@@ -83,7 +83,10 @@ class Counters:
 
 
 def make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol, dense, krylov_dim,
-                 counters):
+                 counters, limit=None, watch=None):
+    """CVODE for one history step with the stage flags `stage` (shared, mutated between
+    restarts), and its events function (2 roots per bead, plus one per bead for the limit
+    crossing when `limit` is given: `watch` flags the beads not yet below it)."""
     n = stage.size
     work = np.empty((5, n))
     work_j = np.empty((5, n))
@@ -96,15 +99,18 @@ def make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol, dense
         counters.rhs += 1
         bead_rates(y, yp, *args, work)
 
-    def events(t, y, e):
-        stage_switch_functions(y, e, *args, work)
+    n_events = 2 * n + (n if limit is not None else 0)
+    lim = 0.0 if limit is None else float(limit)
 
-    events.terminal = [True] * (2 * n)
-    events.direction = [-1] * (2 * n)
+    def events(t, y, e):
+        stage_switch_functions(y, e, *args, work, lim, watch)
+
+    events.terminal = [True] * n_events
+    events.direction = [-1] * n_events
 
     drying = law[DRYING] != 0.0
     options = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=1_000_000,
-                   eventsfn=events if drying else None, num_events=2 * n if drying else 0)
+                   eventsfn=events if drying else None, num_events=n_events if drying else 0)
     if dense:
         data = np.empty(pat.nnz)
         n_groups = step.group_ptr.size - 1

@@ -103,14 +103,16 @@ def bead_rates(y, yp, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, p
 
 @njit(cache=True)
 def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg,
-                           work):
+                           work, limit, watch):
     """Root functions, two per bead, each falling through zero where its stage ends.
 
     1: `T_sub - T` (reaches the plateau); 2: `Q` (loses heat -> 1) and `X - X_des` (ice gone
     -> 3); 3: `Q` (loses heat -> 4); 4: `T_iso(X) - T` (heats up to its isobar -> 3), or with
     `C_des = 0` and `X = X_des` (on the vertical isobar) `-Q` (gains heat again -> 3).
-    Inactive slots hold 1, exact zeros are reported as +1e-300, and so do the heat-sign functions of a bead without any contact in
-    this step (its `Q` is identically zero: nothing can switch).
+    Inactive slots hold 1, exact zeros are reported as +1e-300, and so do the heat-sign
+    functions of a bead without any contact in this step (its `Q` is identically zero: nothing
+    can switch). When `e` has `3n` slots, `e[2n + i] = X_i - limit` for the beads still
+    watched (`watch[i] != 0`): their first crossing of the water-content limit.
     """
     n = stage.size
     T = y[:n]
@@ -141,6 +143,9 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
         for q in range(2 * i, 2 * i + 2):
             if e[q] == 0.0:
                 e[q] = 1e-300
+    if e.size > 2 * n:
+        for i in range(n):
+            e[2 * n + i] = X[i] - limit if watch[i] != 0 else 1.0
 
 
 @njit(cache=True)

@@ -66,14 +66,16 @@ def compare(law, step_fraction, seed):
     fast = run_ensemble(law, environment(seed), st)
     h = fast.history
     assert h is not None and h.n_beads == M and h.pair_i.size > 0
-    ref = solve_reference(law, h, T0, X0, T_WALL, h.t_edges)
+    ref = solve_reference(law, h, T0, X0, T_WALL, h.t_edges, limit=LIMIT)
     stride = int(round(EVERY / fast.dt))
     n_rows = fast.rows.shape[1]
     X_ref = ref.X[::stride][:n_rows]
     d_mean = np.abs(fast.rows[0, :, O_X_SUM] / M - X_ref.mean(axis=1)).max()
     d_max = np.abs(fast.rows[0, :, O_X_MAX] - X_ref.max(axis=1)).max()
     t_fast = fast.drying_time[0]
-    t_ref = drying_times(h.t_edges, ref.X, LIMIT)
+    t_ref = ref.drying_time_s  # located as roots
+    # the output-interpolated crossing agrees with the roots far below the tolerances here
+    np.testing.assert_allclose(drying_times(h.t_edges, ref.X, LIMIT), t_ref, rtol=1e-4)
     assert not np.isnan(t_fast).any() and not np.isnan(t_ref).any()  # every bead dried in both
     rel = t_fast / t_ref - 1.0
     end_rel = t_fast.max() / t_ref.max() - 1.0

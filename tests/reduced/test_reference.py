@@ -79,7 +79,7 @@ def test_one_bead_each_stage_matches_closed_form(K):
     s_lim = (law[X_DES] - X_lim) / law[C_DES]
     t_lim = t1 + t2 + desorption_time(s_lim)
     t = np.sort(np.append(np.linspace(0.0, 1.2 * t_lim, 97), t_lim))
-    r = run_one_bead(law, K, T_COLD, X0, T_WALL, t, rtol=RTOL)
+    r = run_one_bead(law, K, T_COLD, X0, T_WALL, t, rtol=RTOL, limit=X_lim)
     exact = np.array([state(tt) for tt in t])
     np.testing.assert_allclose(r.T[:, 0], exact[:, 0], rtol=0, atol=T_TOL())
     np.testing.assert_allclose(r.X[:, 0], exact[:, 1], rtol=0, atol=X_TOL)
@@ -91,7 +91,9 @@ def test_one_bead_each_stage_matches_closed_form(K):
     D = T_WALL - law[T_SUB]
     dXdt = -law[C_DES] * K * (D - s_lim) / (law[M_D] * (A - B * s_lim))
     assert abs((r.X[i, 0] - X_lim) / dXdt) < 1e-6 * t_lim
-    # the plateau: sublimation ends at t1 + t2, exactly as the heat balance says
+    # the same times located as roots: end of sublimation (t1 + t2) and the limit crossing
+    assert r.primary_time_s[0] == pytest.approx(t1 + t2, rel=1e-6)
+    assert r.drying_time_s[0] == pytest.approx(t_lim, rel=1e-6)
     assert r.n_events >= 2
 
 
@@ -339,3 +341,21 @@ def test_no_refreezing_when_the_plateau_is_reached_as_the_heat_flow_turns():
     assert np.all(np.diff(r.X[1:], axis=0) <= 1e-13)
     sub = r.stage == 2
     assert np.all(np.abs(r.T[sub] - law[T_SUB]) == 0.0)
+
+
+def test_drying_times_start_at_zero_below_the_limit_and_stay_nan_when_never_met():
+    law = law_of()
+    h = constant_wall_history(3, 2e4, 4, 1e-3)
+    r = solve_reference(law, h, [T_COLD, T_COLD, T_COLD], [0.33, 0.06, 0.10], T_WALL,
+                        [0.0, 2e4], limit=0.065)
+    assert r.drying_time_s[1] == 0.0 and r.primary_time_s[1] == 0.0
+    assert r.primary_time_s[2] == 0.0
+    # the limit is above the residual X_eq(T_wall) = 0.0583: the partly dry bead meets it
+    assert 0.0 < r.drying_time_s[2] < 2e4
+    t1, t2, _, _ = one_bead_closed_form(law, 1e-3, T_COLD, 0.33, T_WALL)
+    assert r.drying_time_s[0] > t1 + t2 == pytest.approx(r.primary_time_s[0], rel=1e-6)
+    # a limit below the residual is never met (approached only asymptotically)
+    below = solve_reference(law, h, T_COLD, [0.33, 0.06, 0.10], T_WALL, [0.0, 2e4], limit=0.05)
+    assert np.all(np.isnan(below.drying_time_s))
+    cold = solve_reference(law, h, T_COLD, 0.33, law[T_SUB] - 1.0, [0.0, 2e4], limit=0.065)
+    assert np.all(np.isnan(cold.drying_time_s)) and np.all(np.isnan(cold.primary_time_s))
