@@ -14,6 +14,10 @@ Run (from the repository root; 1000 beads take a few minutes):
 
     /work/venv/bin/python benchmarks/reference_cost.py                 # both, 10/100/1000 beads
     /work/venv/bin/python benchmarks/reference_cost.py --beads 10 100 --kind synthetic
+    /work/venv/bin/python benchmarks/reference_cost.py --beads 100 1000 --kind scene
+
+- `scene`: the issue's performance scene (paper scene, 25 MPa real modulus, geometric contact
+  statistics, 24 h; see `benchmarks/reduced_speed.py`), one recorded replicate.
 """
 from __future__ import annotations
 
@@ -80,10 +84,52 @@ def against_fast(n: int, hours: float, S: float) -> dict:
                 drying_end_fast_s=dry_fast, drying_end_ref_s=dry_ref)
 
 
+def against_scene(n: int) -> dict:
+    """The stochastic scene of the issue's performance target (`benchmarks/reduced_speed.py`:
+    the paper scene with a 25 MPa real bead modulus, its geometric contact statistics, 24 h):
+    one replicate of `n` beads recorded by the fast solver at its own step, then the reference."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from coupling.parameters import law_from_scene
+    from coupling.provisional import provisional_statistics
+    from coupling.reduced_run import ensemble_settings
+    from coupling.scene import load
+    from reduced.contacts import environment_from_statistics
+    from reduced.ensemble import run_ensemble
+    from reduced.kernel import O_X_MAX, O_X_SUM
+
+    root = Path(__file__).resolve().parents[1]
+    sc = load(root / "scenes" / "paper_drum.toml",
+              ["beads.youngs_modulus=25 MPa", "process.duration=24 h"])
+    env = environment_from_statistics(provisional_statistics(sc), False)
+    law = law_from_scene(sc, 1.0)
+    st = replace(ensemble_settings(sc, 1.0), replicates=1, beads=n, batch=n, record=True,
+                 stop_when_dry=False)
+    run_ensemble(law, env, replace(st, duration=st.every * 2))  # compile
+    t = time.perf_counter()
+    fast = run_ensemble(law, env, st)
+    fast_s = time.perf_counter() - t
+    h = fast.history
+    r = solve_reference(law, h, st.T0, st.X0, st.T_wall, h.t_edges, limit=st.limit)
+    stride = int(round(st.every / fast.dt))
+    Xr = r.X[::stride][: fast.rows.shape[1]]
+    return dict(kind="scene", beads=n, process_s=st.duration, steps=h.n_steps, S=1.0,
+                fast_dt=fast.dt, fast_wall_s=fast_s, wall_s=r.wall_time_s, n_rhs=r.n_rhs,
+                n_jac=r.n_jac, n_events=r.n_events, n_restarts=r.n_restarts,
+                closure=r.energy_closure,
+                us_per_bead_step=1e6 * r.wall_time_s / (n * h.n_steps),
+                dX_mean=float(np.abs(fast.rows[0, :, O_X_SUM] / n - Xr.mean(1)).max()),
+                dX_max=float(np.abs(fast.rows[0, :, O_X_MAX] - Xr.max(1)).max()),
+                drying_end_fast_s=float(np.max(fast.drying_time[0])),
+                drying_end_ref_s=float(np.max(r.drying_time_s)))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--beads", type=int, nargs="+", default=[10, 100, 1000])
-    ap.add_argument("--kind", choices=["synthetic", "fast", "both"], default="both")
+    ap.add_argument("--kind", choices=["synthetic", "fast", "both", "scene"], default="both",
+                    help="scene: the issue's 24 h stochastic scene (not part of 'both')")
     ap.add_argument("--hours", type=float, default=1.0, help="synthetic process time [h]")
     ap.add_argument("--fast-hours", type=float, default=6.0, help="fast-history duration [h]")
     ap.add_argument("--json", help="also write the rows to this file")
@@ -100,6 +146,9 @@ def main() -> None:
             print(json.dumps(rows[-1]), flush=True)
         if args.kind in ("fast", "both"):
             rows.append(against_fast(n, args.fast_hours, 4.0))
+            print(json.dumps(rows[-1]), flush=True)
+        if args.kind == "scene":
+            rows.append(against_scene(n))
             print(json.dumps(rows[-1]), flush=True)
     if args.json:
         with open(args.json, "w") as f:
