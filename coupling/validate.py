@@ -103,6 +103,24 @@ def mean_curves(runs: list[pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(stack.mean(axis=0), columns=list(TS_COLUMNS))
 
 
+def envelope_standard_errors(runs: list[pd.DataFrame], mean: pd.DataFrame,
+                             candidate: pd.DataFrame) -> dict:
+    """Largest standard error over the seeds of the DEM's batch minimum and maximum of X on the
+    rows both runs cover: the scatter the DEM's own envelopes carry (a batch extreme is noisy)."""
+    n = len(mean)
+    t = mean["time_s"].to_numpy(float)
+    inside = t <= float(candidate["time_s"].iloc[-1])
+    out = {}
+    for col in ("X_min", "X_max"):
+        if len(runs) < 2 or inside.sum() < 1:
+            out[col] = None
+            continue
+        stack = np.stack([r[col].to_numpy(float)[:n] for r in runs])
+        se = stack.std(axis=0, ddof=1) / math.sqrt(len(runs))
+        out[col] = float(se[inside].max())
+    return out
+
+
 def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: int, dt: float,
                    rate: float, warmup_s: float, drying_end_s: float) -> float:
     """The smallest S whose DEM runs fit the budget: wall = seeds x (warm-up + DRY_MARGIN x
@@ -166,6 +184,7 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     ends = {c: batch_mod.batch_end(dem_beads, scene.beads.count, c)
             for c in ("drying_time_s", "primary_time_s")}
     dem_ts = mean_curves([r.ts for r in dem_runs])
+    envelope_se = envelope_standard_errors([r.ts for r in dem_runs], dem_ts, red.ts)
     diff = curve_differences(dem_ts, red.ts)
     rse = {c: (e["sem_s"] / e["estimate_s"] if e["estimate_s"] and e["sem_s"] else None)
            for c, e in ends.items()}
@@ -185,6 +204,8 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
         **{k: diff[k] for k in ("max_abs_dX_mean", "max_abs_dT_mean_K", "max_abs_dX_min",
                                 "max_abs_dX_max")},
         "compared_span_s": diff["compared_span_s"],
+        "dem_X_min_se": envelope_se["X_min"],
+        "dem_X_max_se": envelope_se["X_max"],
         "drying_end_dem_rel_se": rse["drying_time_s"],
         "primary_drying_end_dem_rel_se": rse["primary_time_s"],
         "drying_end_dem_per_seed_s": ends["drying_time_s"]["per_replicate_s"],

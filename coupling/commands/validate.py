@@ -20,6 +20,7 @@ def verdict(out: dict) -> dict:
         return abs(err) <= max(TOLERANCES["drying_end_rel"], 2.0 * (rse or 0.0))
 
     env = [out.get("max_abs_dX_min"), out.get("max_abs_dX_max")]
+    se = [out.get("dem_X_min_se") or 0.0, out.get("dem_X_max_se") or 0.0]
     return {
         "drying_end": end_ok(out["drying_end_rel_error"], out["drying_end_dem_rel_se"]),
         "primary_drying_end": end_ok(out["primary_drying_end_rel_error"],
@@ -29,6 +30,9 @@ def verdict(out: dict) -> dict:
         "T_mean": None if out["max_abs_dT_mean_K"] is None
         else out["max_abs_dT_mean_K"] <= TOLERANCES["max_abs_dT_mean_K"],
         "X_envelopes": None if None in env else max(env) <= TOLERANCES["envelope_dX"],
+        # the same, allowing twice the DEM seeds' own scatter of their batch extremes
+        "X_envelopes_within_dem_scatter": None if None in env else all(
+            e <= max(TOLERANCES["envelope_dX"], 2.0 * s) for e, s in zip(env, se)),
     }
 
 

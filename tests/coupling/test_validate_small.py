@@ -1,0 +1,34 @@
+"""Issue 5 in CI: the reduced model, parameterised only by the contact statistics of a
+mechanics-only DEM run (`scenes/validate_small.stats.json`, written by `lyodrum calibrate`
+through `validate`'s calibration of `scenes/validate_small.toml`), against full thermal DEM of
+the same scene at the same thermal time scaling S, three DEM seeds, with the tolerances of
+issue 5. S = 6400 is what `validate --budget 10min` chose for this scene on this machine
+(2 cores): the DEM's 5 mm beads then see only ~13 drum revolutions of contacts before they are
+dry, the hard regime for a reduced model (MODEL.md §6)."""
+from pathlib import Path
+
+import pytest
+
+from coupling.commands.validate import TOLERANCES, verdict
+from coupling.scene import load
+from coupling.statistics_file import read_statistics
+from coupling.validate import validate
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.slow
+def test_reduced_model_matches_thermal_dem_on_the_small_scene():
+    scene = load(ROOT / "scenes" / "validate_small.toml")
+    stats = read_statistics(ROOT / "scenes" / "validate_small.stats.json")
+    out = validate(scene, S=6400.0, stats=stats, n_seeds=3, log=lambda msg: None)
+    ok = verdict(out)
+    summary = {k: out[k] for k in ("drying_end_rel_error", "primary_drying_end_rel_error",
+                                   "max_abs_dX_mean", "max_abs_dT_mean_K", "max_abs_dX_min",
+                                   "max_abs_dX_max", "drying_end_dem_rel_se", "dem_X_max_se")}
+    assert ok["drying_end"] and ok["primary_drying_end"], summary
+    assert ok["X_mean"] and ok["T_mean"], summary
+    assert ok["X_envelopes_within_dem_scatter"], summary
+    assert out["dem_energy_closure"] < 1e-6
+    assert out["reduced_wall_time_s"] * 50 < out["dem_wall_time_s"]
+    assert TOLERANCES["max_abs_dX_mean"] == 0.01
