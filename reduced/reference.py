@@ -47,7 +47,7 @@ class ReferenceResult:
     t_out: np.ndarray  # (n_out,) [s]
     T: np.ndarray  # (n_out, n_beads) [K]
     X: np.ndarray  # (n_out, n_beads) [kg/kg]
-    stage: np.ndarray  # (n_out, n_beads) int8, MODEL.md §1 codes 1-4
+    stage: np.ndarray  # (n_out, n_beads) int8, MODEL.md §1 codes 1-4 (drying off: 1 with ice, 4)
     wall_heat_J: np.ndarray  # (n_out,) cumulative heat from the wall [scaled J]
     stored_heat_J: np.ndarray  # (n_out,) heat stored by all beads [scaled J]
     energy_closure: float  # relative ledger error
