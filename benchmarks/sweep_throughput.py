@@ -14,7 +14,10 @@ when ``--repeat`` > 1, so both see the same machine load):
 - ``points_per_min``: the grid's points over the wall time from the first submission to the
   last row (warm workers, the table written as the command does);
 - ``overhead_per_point_s``: wall time x workers / points minus the mean point's own
-  ``wall_time_s`` (what scheduling, transfer and the table add per point).
+  ``wall_time_s`` (what scheduling, transfer and the table add per point);
+- ``cpu_share``: CPU seconds the worker processes used (getrusage, via ``client.run``) over
+  wall time x workers — how much of a core each worker got on the shared machine — and
+  ``points_per_cpu_min``, the throughput per CPU-minute, which the load does not change much.
 
 The scheduler's bare overhead: ``--trivial`` (default 200) no-op tasks submitted at once to the
 2-worker cluster, wall time per task.
@@ -39,6 +42,15 @@ SCENE = ROOT / "scenes" / "paper_drum.toml"
 AXES = [("drum.wall_temperature", ("10 degC", "20 degC", "30 degC", "40 degC")),
         ("beads.seed", ("1", "2"))]
 BASE = ["reduced.beads=2000"]
+WARM = (("reduced.replicates", "1"), ("process.duration", "1 h"))  # loads the kernels
+
+
+def _cpu_s() -> float:
+    """CPU seconds this process (a worker) has used."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 def _noop(i):
@@ -61,8 +73,7 @@ def measure(workers: int, trivial: int) -> dict:
     start_s = time.perf_counter() - t0
     try:
         t0 = time.perf_counter()
-        warm = [client.submit(sw.run_point, scene_text, str(SCENE), (("reduced.beads", "2000"),
-                              ("process.duration", "1 h")), pure=False, workers=[w])
+        warm = [client.submit(sw.run_point, scene_text, str(SCENE), WARM, pure=False, workers=[w])
                 for w in client.scheduler_info()["workers"]]
         client.gather(warm)
         warm_s = time.perf_counter() - t0
@@ -73,18 +84,22 @@ def measure(workers: int, trivial: int) -> dict:
                 def update(self, n):
                     pass
 
+            cpu0 = client.run(_cpu_s)
             t0 = time.perf_counter()
             command._run_points(client, points, table, _Bar(), scene_text, SCENE, {},
                                 Path(d) / "cal", None)
             table.flush()
             wall = time.perf_counter() - t0
+            cpu = sum(v - cpu0[k] for k, v in client.run(_cpu_s).items())
             df = table.frame()
         assert table.added == len(points) and (df["status"] == "ok").all(), df["error"].tolist()
         point_s = float(df["wall_time_s"].mean())
         out = {"workers": workers, "points": len(points), "start_s": start_s, "warm_s": warm_s,
                "sweep_s": wall, "points_per_min": 60.0 * len(points) / wall,
                "mean_point_wall_time_s": point_s,
-               "overhead_per_point_s": wall * workers / len(points) - point_s}
+               "overhead_per_point_s": wall * workers / len(points) - point_s,
+               "worker_cpu_s": cpu, "cpu_share": cpu / (wall * workers),
+               "points_per_cpu_min": 60.0 * len(points) / cpu}
         if trivial:
             t0 = time.perf_counter()
             futures = [client.submit(_noop, i, pure=False) for i in range(trivial)]
@@ -112,7 +127,9 @@ def main() -> int:
                   f"in {r['sweep_s']:.1f} s; a point {r['mean_point_wall_time_s']:.1f} s), start "
                   f"{r['start_s']:.1f} s, warm-up {r['warm_s']:.1f} s, overhead/point "
                   f"{r['overhead_per_point_s']:+.2f} s, trivial task "
-                  f"{1e3 * r.get('trivial_task_s', float('nan')):.2f} ms", file=sys.stderr)
+                  f"{1e3 * r.get('trivial_task_s', float('nan')):.2f} ms; workers got "
+                  f"{r['cpu_share']:.0%} of a core each, {r['points_per_cpu_min']:.2f} "
+                  f"points/CPU-min", file=sys.stderr)
     one = [r["points_per_min"] for r in runs if r["workers"] == 1]
     two = [r["points_per_min"] for r in runs if r["workers"] == 2]
     summary = {"runs": runs, "speedup_2_over_1": statistics.median(two) / statistics.median(one),

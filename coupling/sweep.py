@@ -184,6 +184,7 @@ def calibrate_point(scene_text: str, scene_path: str, overrides: Sequence[str], 
         from coupling.statistics_file import write_statistics
 
         scene = loads(scene_text, scene_path, list(overrides))
+        _one_numba_thread()
         stats = calibrate(scene, duration, progress=False)
         write_statistics(stats, out_file)
     except Exception as exc:

@@ -116,10 +116,11 @@ def _client(args):
     # handles it — writes the table, closes the cluster — and no worker prints a traceback.
     with _sigint_ignored():
         # loopback only; no dashboard (the scheduler's HTTP server, which starts regardless for
-        # its health routes, gets a free port instead of 8787)
+        # its health routes, gets a free port instead of 8787); the cluster's own logs are
+        # silenced (a point's failure is in its row; closing races log spurious errors)
         cluster = LocalCluster(
             n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV,
+            dashboard_address=None, silence_logs=logging.CRITICAL, env=WORKER_ENV,
             scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
     return Client(cluster), cluster, f"local cluster of {n} worker processes"
 

@@ -123,8 +123,9 @@ def test_real_scheduler_gives_the_rows_of_the_local_cluster(scheduler, tmp_path,
 def test_a_bad_value_fails_alone_with_its_reason(scheduler, tmp_path, capsys):
     out = tmp_path / "sweep.csv"
     rc, info = sweep(capsys, "--set", "beads.diameter=4 mm,-5 mm,6 mm", "--scheduler", scheduler,
-                     "--out", str(out))
+                     "--out", str(out), "--plot", str(tmp_path / "sweep.png"))
     assert rc == 0 and (info["ok"], info["failed"]) == (2, 1)
+    assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
     df = pd.read_csv(out, dtype={"beads.diameter": str})
     bad = df[df["beads.diameter"] == "-5 mm"].iloc[0]
     assert bad["status"] == "failed" and "beads.diameter" in bad["error"]
@@ -305,3 +306,15 @@ def test_ctrl_c_keeps_the_finished_points_and_exits_130(tmp_path):
     df = read_table(out)
     assert info["interrupted"] is True and info["ok"] == len(df) == info["computed"]
     assert 1 <= len(df) < 6 and (df["status"] == "ok").all()
+
+
+def test_input_that_spoils_every_point_exits_2_before_any_work(tmp_path, capsys):
+    out = tmp_path / "sweep.csv"
+    three = ["--set", "drum.speed=3 rpm,6 rpm", "--set", "beads.seed=1,2", "--set", "beads.count=40,50"]
+    assert main(["sweep", SCENE, *three, "--out", str(out), "--plot", str(tmp_path / "p.png")]) == 2
+    assert "--plot" in capsys.readouterr().err
+    assert main(["sweep", SCENE, "--set", "drum.speed=3 rpm", "--out", str(tmp_path / "s.txt")]) == 2
+    assert main(["sweep", SCENE, "--set", "drum.speed=3 rpm", "--out", str(out),
+                 "--scheduler", "tcp://127.0.0.1"]) == 2  # no port: refused at once
+    assert "--scheduler" in capsys.readouterr().err
+    assert not out.exists()
