@@ -95,12 +95,15 @@ def test_sigkill_then_resume_ends_bit_for_bit_in_the_uninterrupted_state(tmp_pat
 
 
 def recorded_frames(rrd):
+    """Distinct sim_time values per entity (chunks may be split and re-ordered on reading)."""
     from rerun.chunk import RrdReader
-    rows = {}
+    times = {}
     for chunk in RrdReader(str(rrd)).stream().collect().stream().to_chunks():
         if not chunk.is_static:
-            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
-    return rows
+            rb = chunk.to_record_batch()
+            if "sim_time" in rb.schema.names:  # the time series are on process_time only
+                times.setdefault(chunk.entity_path, set()).update(rb.column("sim_time").to_pylist())
+    return {k: len(v) for k, v in times.items()}
 
 
 def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, reference_run):

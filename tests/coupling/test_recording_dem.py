@@ -9,12 +9,17 @@ from coupling.recording.dem import DemRecording, viridis
 
 
 def read_back(path):
+    """(distinct sim_time values per temporal entity, rows per static entity)."""
     from rerun.chunk import RrdReader
-    rows, static = {}, {}
+    times, static = {}, {}
     for chunk in RrdReader(str(path)).stream().collect().stream().to_chunks():
-        target = static if chunk.is_static else rows
-        target[chunk.entity_path] = target.get(chunk.entity_path, 0) + chunk.num_rows
-    return rows, static
+        if chunk.is_static:
+            static[chunk.entity_path] = static.get(chunk.entity_path, 0) + chunk.num_rows
+        else:
+            rb = chunk.to_record_batch()
+            if "sim_time" in rb.schema.names:  # the time series are on process_time only
+                times.setdefault(chunk.entity_path, set()).update(rb.column("sim_time").to_pylist())
+    return {k: len(v) for k, v in times.items()}, static
 
 
 def test_recording_has_entities_and_frames(tmp_path):
