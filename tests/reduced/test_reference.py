@@ -61,7 +61,8 @@ def run_one_bead(law, K, T0, X0, T_w, t_out, **kw):
 
 
 # Tolerance on states: a BDF integration at relative tolerance rtol keeps its global error
-# within ~100 rtol of the state's scale over a few thermal time constants (it is ~6e-8 here).
+# within ~100 rtol of the state's scale over a few thermal time constants (measured: 1.8e-6 K
+# and 1.8e-9 in X on the one-bead runs, i.e. ~6 rtol).
 def T_TOL(scale=T_WALL):
     return 100 * RTOL * scale
 
@@ -129,16 +130,17 @@ def test_pairwise_exchange_cancels_without_wall():
     assert r.energy_closure < 1e-8
 
 
-def two_bead_history(t_end, n_steps, K_wall, K_pair):
-    """Bead 0 on the wall (K_wall) and in contact with bead 1 (K_pair), FIXED wall mode; pair
-    conductance from its geometric factor with the beads' conductivities (not constant)."""
+def two_bead_history(t_end, n_steps, K_wall, g_pair):
+    """Bead 0 on the wall (K_wall [W/K], FIXED wall mode) and in contact with bead 1 through the
+    pair geometry `g_pair` [m]: K = λ_01 s g, with the beads' current conductivities (~1 W/(m K)),
+    so g = 2e-3 m gives a strong contact of ~2e-3 W/K."""
     g = np.zeros((n_steps, 2))
     g[:, 0] = K_wall
     return ContactHistory(
         t_edges=np.linspace(0, t_end, n_steps + 1), g_wall=g,
         pair_ptr=np.arange(n_steps + 1, dtype=np.int64),
         pair_i=np.zeros(n_steps, dtype=np.int64), pair_j=np.ones(n_steps, dtype=np.int64),
-        pair_g=np.full(n_steps, K_pair), wall_mode=FIXED)
+        pair_g=np.full(n_steps, g_pair), wall_mode=FIXED)
 
 
 def test_bead_at_T_sub_with_ice_cools_when_it_loses_heat():
@@ -146,7 +148,7 @@ def test_bead_at_T_sub_with_ice_cools_when_it_loses_heat():
     below T_sub with X unchanged (stage 1), never re-freezes vapour; as the neighbour warms it
     comes back to T_sub and sublimates."""
     law = law_of()
-    h = two_bead_history(3000.0, 1, K_wall=2e-4, K_pair=2e-3 / 1.0)  # pair g [m]: K ~ 2e-3 W/K
+    h = two_bead_history(3000.0, 1, K_wall=2e-4, g_pair=2e-3)
     t = np.linspace(0, 3000.0, 301)
     r = solve_reference(law, h, [law[T_SUB], T_COLD], [0.30, 0.33], T_WALL, t, rtol=RTOL)
     assert r.stage[1, 0] == 1 and r.T[1, 0] < law[T_SUB] - 0.1
@@ -314,7 +316,7 @@ def test_desorbing_bead_that_loses_heat_leaves_its_isobar_and_returns():
     law = law_of()
     X_a = 0.09
     T_iso = law[T_SUB] + (law[X_DES] - X_a) / law[C_DES]
-    h = two_bead_history(4e4, 1, K_wall=2e-4, K_pair=2e-3)
+    h = two_bead_history(4e4, 1, K_wall=2e-4, g_pair=2e-3)
     t = np.linspace(0, 4e4, 401)
     r = solve_reference(law, h, [T_iso, T_COLD], [X_a, 0.12], T_WALL, t, rtol=RTOL)
     assert not r.flashed.any()
