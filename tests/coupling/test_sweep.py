@@ -140,6 +140,20 @@ def test_a_bad_value_fails_alone_with_its_reason(scheduler, tmp_path, capsys):
     assert (good["drying_end_s"] <= good["drying_end_ci_s.high"]).all()
     assert (good["drying_time_quantiles_s.p90"] <= good["drying_time_quantiles_s.max"]).all()
     assert (good["replicates"] == 2).all()
+    # a row holds what `estimate --json` prints for the same scene, field by field
+    assert main(["estimate", SCENE, *FAST, "--set", "beads.diameter=4 mm", "--json"]) == 0
+    from coupling.tables import flatten_fields
+
+    estimate = flatten_fields(json.loads(capsys.readouterr().out))
+    row = good[good["beads.diameter"] == "4 mm"].iloc[0]
+    for name, value in estimate.items():
+        if name in TIMING:
+            continue
+        got = row[name]
+        if value is None:
+            assert pd.isna(got), name
+        else:
+            assert got == value, name  # exact: CSV keeps floats to the last digit
 
 
 def test_a_lost_row_is_recomputed_and_nothing_else(scheduler, tmp_path, capsys):
