@@ -9,8 +9,14 @@ or loads them once, at its first point, not per task.
 ``--calibrate``: a point whose mechanics differ from its statistics file's
 (`coupling.statistics_file.check_mechanics`) runs on a calibration of its own mechanics, made
 once per distinct mechanics by a Dask task and cached in ``F.calibration/`` next to the output
-(a later sweep reuses the files). Exit status: 0 when the sweep ran (failed points included),
-2 for input that spoils every point, 130 after Ctrl-C (with the finished points written).
+(a later sweep reuses the files). Each calibration runs `lyodrum calibrate`'s default duration,
+or ``args.calibrate_duration`` when the parser provides ``--calibrate-duration``. The workers
+write the files, so a remote cluster needs the output's directory on a shared file system
+(as it needs the scene and its statistics file).
+
+Exit status: 0 when the sweep ran (failed points included), 2 for input that spoils every
+point (also a scheduler that cannot be reached), 130 after Ctrl-C (with the finished points
+written).
 """
 from __future__ import annotations
 
