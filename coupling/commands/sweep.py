@@ -21,6 +21,7 @@ written).
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import signal
 import sys
@@ -67,8 +68,11 @@ def calibration_duration(args) -> float | None:
     return value
 
 
-def needs_calibration(point_scene) -> bool:
-    """A point on the statistics model whose statistics file is missing or of other mechanics."""
+def needs_calibration(point_scene, read=None) -> bool:
+    """A point on the statistics model whose statistics file is missing or of other mechanics.
+
+    ``read(path)`` reads a statistics file (default `read_statistics`; the planner caches it).
+    """
     from coupling.statistics_file import check_mechanics, read_statistics
 
     if point_scene.reduced.contacts.model != "statistics":
@@ -77,7 +81,7 @@ def needs_calibration(point_scene) -> bool:
     if path is None or not Path(path).is_file():
         return True
     try:
-        return bool(check_mechanics(read_statistics(path), point_scene))
+        return bool(check_mechanics((read or read_statistics)(path), point_scene))
     except InputError:  # an unreadable statistics file: calibrate afresh
         return True
 
@@ -89,8 +93,9 @@ def plan_calibrations(scene_path: Path, axes, duration):
     {grid index: load error})``.
     """
     from coupling.scene import load
-    from coupling.statistics_file import mechanics_of
+    from coupling.statistics_file import mechanics_of, read_statistics
 
+    read = functools.lru_cache(maxsize=None)(read_statistics)  # one read per file, not per point
     by_point, first, errors = {}, {}, {}
     for i, values in enumerate(sw.grid(axes)):
         try:
@@ -98,7 +103,7 @@ def plan_calibrations(scene_path: Path, axes, duration):
         except InputError as exc:
             errors[i] = str(exc)
             continue
-        if needs_calibration(point_scene):
+        if needs_calibration(point_scene, read):
             key = sw.calibration_key(mechanics_of(point_scene), duration)
             by_point[i] = key
             first.setdefault(key, [f"{k}={v}" for k, v in values])
