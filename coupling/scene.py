@@ -290,6 +290,10 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
                          f"packing ({RANDOM_CLOSE_PACKING})")
     if b.at:
         _check_placements(sc, file)
+    if sc.reduced.beads < b.count:
+        raise InputError(file, ("reduced.beads", "beads.count"),
+                         f"an ensemble of {sc.reduced.beads} beads per replicate cannot represent a "
+                         f"batch of {b.count} (reduced.beads must be at least beads.count)")
     _check_limit(sc, file, stated_sublimation)
 
 
