@@ -1,0 +1,50 @@
+"""Issue 5 on the paper scene itself: reduced model vs full thermal DEM at one S.
+
+    .venv/bin/python benchmarks/validate_paper.py [--S 1e4] [--seeds 3] [--out benchmarks/results/validate_paper.json]
+
+Uses the shipped calibrated statistics (scenes/paper_drum.stats.json, from `lyodrum calibrate`),
+so the reduced model sees only mechanics; the DEM runs `--seeds` seeds from a steady rolling bed
+(two revolutions of warm-up without heat) until every bead is dry. Writes the validate JSON
+(with the acceptance of issue 5) and the two runs' curves next to it (.dem.csv, .reduced.csv).
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from coupling.commands.validate import TOLERANCES, verdict  # noqa: E402
+from coupling.scene import load  # noqa: E402
+from coupling.statistics_file import read_statistics  # noqa: E402
+from coupling.tables import json_text  # noqa: E402
+from coupling.validate import validate  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--S", type=float, default=1e4)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--scene", default=str(ROOT / "scenes" / "paper_drum.toml"))
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "validate_paper.json"))
+    a = ap.parse_args()
+    scene = load(a.scene)
+    stats = read_statistics(scene.reduced.statistics)
+    out = validate(scene, S=a.S, stats=stats, n_seeds=a.seeds)
+    tables = out.pop("tables")
+    out["acceptance"] = verdict(out)
+    out["tolerances"] = dict(TOLERANCES)
+    p = Path(a.out)
+    p.write_text(json_text(out, indent=1) + "\n")
+    tables["dem"].to_csv(p.with_suffix(".dem.csv"), index=False)
+    tables["reduced"].to_csv(p.with_suffix(".reduced.csv"), index=False)
+    print(json.dumps({k: out[k] for k in ("drying_end_s", "primary_drying_end_s",
+                                          "drying_end_rel_error", "primary_drying_end_rel_error",
+                                          "max_abs_dX_mean", "max_abs_dT_mean_K",
+                                          "max_abs_dX_min", "max_abs_dX_max", "acceptance",
+                                          "dem_wall_time_s", "reduced_wall_time_s")}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
