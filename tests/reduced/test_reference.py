@@ -361,3 +361,37 @@ def test_drying_times_start_at_zero_below_the_limit_and_stay_nan_when_never_met(
     assert np.all(np.isnan(below.drying_time_s))
     cold = solve_reference(law, h, T_COLD, 0.33, law[T_SUB] - 1.0, [0.0, 2e4], limit=0.065)
     assert np.all(np.isnan(cold.drying_time_s)) and np.all(np.isnan(cold.primary_time_s))
+
+
+def test_conductances_from_1e_9_to_10_W_per_K_in_a_coupled_run():
+    """Six beads, one on a 10 W/K wall (time constant ~0.01 s), one on a 1e-9 W/K wall, pairs
+    re-matched every 10 s with conductances log-uniform over 1e-9 .. 10 W/K: stiff and
+    non-stiff at once. Both linear-solver paths close the ledger and agree."""
+    law = law_of()
+    n, steps, t_end = 6, 20, 200.0
+    rng = np.random.default_rng(3)
+    g = np.zeros((steps, n))
+    g[:, 0], g[:, 1] = 10.0, 1e-9
+    pi, pj, pg, ptr = [], [], [], [0]
+    for _ in range(steps):
+        a = rng.permutation(n)
+        pi += list(a[0::2])
+        pj += list(a[1::2])
+        pg += list(10.0 ** rng.uniform(-9, 1, n // 2))  # geometry [m]; K = λ s g, λ ~ 1
+        ptr.append(len(pi))
+    h = ContactHistory(np.linspace(0, t_end, steps + 1), g, np.array(ptr), np.array(pi),
+                       np.array(pj), np.array(pg), wall_mode=FIXED)
+    T0 = np.linspace(T_COLD, 260.0, n)
+    t = np.linspace(0, t_end, 21)
+    runs = [solve_reference(law, h, T0, 0.33, T_WALL, t, rtol=RTOL, dense_max_beads=dm)
+            for dm in (100, 0)]
+    for r in runs:
+        assert r.energy_closure < 1e-6
+        assert np.all(np.diff(r.X, axis=0) <= 1e-12)
+        assert np.all(r.T <= T_WALL + T_TOL()) and np.all(r.T >= T_COLD - T_TOL())
+        ice = r.X > law[X_DES]
+        assert np.all(r.T[ice] <= law[T_SUB] + 1e-9)
+    assert runs[0].X[-1, 0] == pytest.approx(law[X_DES] - law[C_DES] * (T_WALL - law[T_SUB]),
+                                             abs=X_TOL)  # the 10 W/K bead is at its residual
+    np.testing.assert_allclose(runs[1].X, runs[0].X, rtol=0, atol=X_TOL)
+    np.testing.assert_allclose(runs[1].T, runs[0].T, rtol=0, atol=T_TOL())
