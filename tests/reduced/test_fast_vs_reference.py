@@ -96,3 +96,27 @@ def test_fast_solver_converges_onto_the_reference(seed):
     # first order in the step: halving it shrinks the discrepancy (module docstring)
     assert fine["d_mean"] <= 0.7 * coarse["d_mean"]
     assert abs(fine["bias"]) <= 0.8 * abs(coarse["bias"])
+
+
+def test_constant_model_fast_solver_matches_the_reference_to_its_tolerance():
+    """The constant contact model (fixed wall conductance, no pairs): nothing is split or frozen
+    over a step, and the fast solver's path map is piecewise exact, so the two solvers must
+    agree to the reference's own tolerance (100 rtol of the state, as in test_reference), not
+    just the issue's 0.002. Crossing times are the exception the fast solver states: it
+    interpolates them linearly in its step — within a hundredth of a step for the limit (on the
+    smooth isobar), within one step for the end of sublimation (where the path bends)."""
+    law = make_law(**paper_law_kwargs())
+    st = EnsembleSettings(replicates=1, beads=3, batch=3, duration=3000.0, every=30.0,
+                          limit=LIMIT, T_wall=T_WALL, lam_wall=16.0, T0=T0, X0=X0, seed=1,
+                          record=True, stop_when_dry=False)
+    fast = run_ensemble(law, Environment((), None, fixed_K=1e-3), st)
+    h = fast.history
+    assert h.wall_mode == 1 and h.pair_i.size == 0
+    ref = solve_reference(law, h, T0, X0, T_WALL, h.t_edges, limit=LIMIT)
+    stride = int(round(st.every / fast.dt))
+    Xr = ref.X[::stride][: fast.rows.shape[1]]
+    np.testing.assert_allclose(fast.rows[0, :, O_X_SUM] / 3, Xr.mean(axis=1), rtol=0,
+                               atol=100 * 1e-8 * X0)
+    np.testing.assert_allclose(fast.drying_time[0], ref.drying_time_s, rtol=0,
+                               atol=0.01 * fast.dt)
+    np.testing.assert_allclose(fast.primary_time[0], ref.primary_time_s, rtol=0, atol=fast.dt)
