@@ -107,8 +107,9 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
     """Root functions, two per bead, each falling through zero where its stage ends.
 
     1: `T_sub - T` (reaches the plateau); 2: `Q` (loses heat -> 1) and `X - X_des` (ice gone
-    -> 3); 3: `Q` (loses heat -> 4); 4: `T_iso(X) - T` (heats up to its isobar -> 3), or with
-    `C_des = 0` and `X = X_des` (on the vertical isobar) `-Q` (gains heat again -> 3).
+    -> 3); 3: `Q` (loses heat -> 4) and `X` (dry: the isobar ends -> 4); 4: `T_iso(X) - T`
+    (heats up to its isobar -> 3; none once dry), or with `C_des = 0` and `X = X_des` (on the
+    vertical isobar) `-Q` (gains heat again -> 3).
     Inactive slots hold 1, exact zeros are reported as +1e-300, and so do the heat-sign
     functions of a bead without any contact in this step (its `Q` is identically zero: nothing
     can switch). When `e` has `3n` slots, `e[2n + i] = X_i - limit` for the beads still
@@ -133,8 +134,11 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
             e[2 * i + 1] = X[i] - law[X_DES]
         elif st == 3:
             e[2 * i] = 1.0 if isolated else Q[i]
+            if law[C_DES] > 0.0:
+                e[2 * i + 1] = X[i]  # the isobar's dry end
         elif law[C_DES] > 0.0:
-            e[2 * i] = (law[X_DES] - X[i]) / law[C_DES] - T[i]
+            if X[i] > 0.0:
+                e[2 * i] = (law[X_DES] - X[i]) / law[C_DES] - T[i]
         elif X[i] >= law[X_DES] and not isolated:
             e[2 * i] = -Q[i]
         # A bead just moved onto a boundary sits exactly at the zero of its new stage's function;

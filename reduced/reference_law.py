@@ -71,6 +71,24 @@ def isobar_excess_of_heat(law: np.ndarray, h: np.ndarray) -> np.ndarray:
     return 2.0 * h / (A + np.sqrt(disc))
 
 
+def isobar_state_of_heat(law: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`(s, X)` of an ice-free bead with stored heat `h >= 0` that followed the isobar up.
+
+    The isobar ends at `X = 0`, `s_dry = X_des / C_des` (reached only with a wall hotter than
+    `T_sub + s_dry`): heat beyond `h_dry = A s_dry - B s_dry²/2` is sensible with `c_dry`.
+    """
+    h = np.asarray(h, dtype=float)
+    if law[C_DES] == 0.0:
+        return isobar_excess_of_heat(law, h), np.full(h.shape, law[X_DES])
+    A, B = isobar_constants(law)
+    s_dry = law[X_DES] / law[C_DES]
+    h_dry = A * s_dry - 0.5 * B * s_dry**2
+    on = h <= h_dry
+    s = np.where(on, isobar_excess_of_heat(law, np.minimum(h, h_dry)),
+                 s_dry + (h - h_dry) / law[C_DRY])
+    return s, np.where(on, law[X_DES] - law[C_DES] * s, 0.0)
+
+
 def flash_to_equilibrium(
     law: np.ndarray, T: np.ndarray, X: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -89,8 +107,8 @@ def flash_to_equilibrium(
         return T, X, np.zeros(T.shape, dtype=bool)
     T_sub, X_des, C_des = law[T_SUB], law[X_DES], law[C_DES]
     ice = X > X_des
-    if C_des > 0.0:
-        above_isobar = (~ice) & (T > T_sub + isobar_excess(law, X))
+    if C_des > 0.0:  # a dry bead (X = 0) has nothing left to desorb
+        above_isobar = (~ice) & (X > 0.0) & (T > T_sub + isobar_excess(law, X))
     else:
         # vertical isobar: only an ice-free bead exactly at X_des is on it; nothing lies above
         above_isobar = np.zeros(T.shape, dtype=bool)
@@ -103,9 +121,9 @@ def flash_to_equilibrium(
     latent = h <= 0.0  # the sensible excess is used up by sublimation: ice remains at T_sub
     Tf[latent] = T_sub
     Xf[latent] = X_des - h[latent] / law[DH_SUB]
-    s = isobar_excess_of_heat(law, h[~latent])
+    s, X_iso = isobar_state_of_heat(law, h[~latent])
     Tf[~latent] = T_sub + s
-    Xf[~latent] = X_des - C_des * s
+    Xf[~latent] = X_iso
     T[flashed] = Tf
     X[flashed] = Xf
     return T, X, flashed

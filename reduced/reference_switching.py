@@ -22,8 +22,8 @@ INSIDE_ATOL = 10.0
 
 
 def _on_isobar(law, s, X):
-    if law[C_DES] > 0.0:
-        return s >= (law[X_DES] - X) / law[C_DES] - _ON_BOUNDARY_T
+    if law[C_DES] > 0.0:  # a dry bead (X = 0) is past the isobar's end: sensible only
+        return X > 0.0 and s >= (law[X_DES] - X) / law[C_DES] - _ON_BOUNDARY_T
     return X >= law[X_DES] - _ON_BOUNDARY_X
 
 
@@ -93,6 +93,11 @@ def switch_at_root(law, y, stage, fired, Q, inside_T):
             y[n + i] = X_des
             y[i] = 0.0
             stage[i] = DESORPTION
+        if st == DESORPTION and second:  # dry: the isobar ends, sensible from here on
+            y[n + i] = 0.0
+            y[i] = X_des / law[C_DES]
+            stage[i] = SENSIBLE
+            continue
         if st == HEATING or (st == SENSIBLE and first):  # reached its plateau / isobar
             _start_heating_on_boundary(law, y, stage, i)
         elif st in (SUBLIMATION, DESORPTION) and first:  # began to lose heat

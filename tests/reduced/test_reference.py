@@ -395,3 +395,27 @@ def test_conductances_from_1e_9_to_10_W_per_K_in_a_coupled_run():
                                              abs=X_TOL)  # the 10 W/K bead is at its residual
     np.testing.assert_allclose(runs[1].X, runs[0].X, rtol=0, atol=X_TOL)
     np.testing.assert_allclose(runs[1].T, runs[0].T, rtol=0, atol=T_TOL())
+
+
+def test_the_isobar_ends_where_the_bead_is_dry():
+    """A wall hotter than T_sub + X_des/C_des (here +150 K): desorption ends at X = 0, exactly
+    at s_dry = X_des/C_des = 105 K and the closed-form time; then the dry bead heats with c_dry
+    alone. And a hot ice-free bead beyond the dry end flashes to X = 0 with its heat kept."""
+    law = law_of()
+    K, T_w = 1e-3, law[T_SUB] + 150.0
+    t1, t2, desorption_time, _ = one_bead_closed_form(law, K, T_COLD, 0.33, T_w)
+    s_dry = law[X_DES] / law[C_DES]
+    t_dry = t1 + t2 + desorption_time(s_dry)
+    tau = law[M_D] * law[C_DRY] / K
+    t = np.linspace(0, t_dry + 3 * tau, 121)
+    r = run_one_bead(law, K, T_COLD, 0.33, T_w, t, rtol=RTOL)
+    after = t > t_dry
+    np.testing.assert_array_equal(r.X[after, 0], 0.0)
+    np.testing.assert_array_equal(r.stage[after, 0], 4)
+    exact = T_w - (T_w - law[T_SUB] - s_dry) * np.exp(-(t[after] - t_dry) / tau)
+    np.testing.assert_allclose(r.T[after, 0], exact, rtol=0, atol=T_TOL())
+    assert np.all(r.X >= 0.0) and r.energy_closure < 1e-6
+    T, X, flashed = flash_to_equilibrium(law, [500.0], [0.08])
+    assert flashed[0] and X[0] == 0.0 and law[T_SUB] + s_dry < T[0] < 500.0
+    assert stored_heat(law, T, X)[0] == pytest.approx(stored_heat(law, [500.0], [0.08])[0],
+                                                      rel=1e-12)
