@@ -38,8 +38,8 @@ _CV_ROOT_RETURN = 2
 class ReferenceResult:
     """States at the output times and the solver's ledger and cost.
 
-    `wall_heat_J` is the heat the wall delivered to all beads since `t_out`'s start of the
-    history (integrated as an extra ODE state), `stored_heat_J` the beads' stored heat
+    `wall_heat_J` is the heat the wall delivered to all beads since the start of the history
+    (integrated as an extra ODE state), `stored_heat_J` the beads' stored heat
     `Σ m_d [h(T, X) - h(T_0, X_0)]` from the state function alone; `energy_closure` is
     `max_t |stored - wall| / max_t max(|wall|, Σ_i |stored_i|)`. Both in scaled J.
     """

@@ -4,8 +4,9 @@ and a column-grouped difference-quotient Jacobian (MODEL.md §1-2, `reduced.hist
 State vector of `n` beads: `y = [s_0..s_{n-1}, X_0..X_{n-1}, W]` with `s = T - T_sub` [K] (so
 that the tolerances act on the small deviations near the plateau), `W` the cumulative heat the
 wall delivered (scaled J). Every `T` argument below is such an `s`, and `T_wall` is
-`T_wall - T_sub`: only differences of temperature enter the heat flows. The discrete stage of each bead is an argument (frozen between
-events), so every rate here is smooth within one stage and one history step.
+`T_wall - T_sub`: only differences of temperature enter the heat flows. The discrete stage of
+each bead is an argument (frozen between events), so every rate here is smooth within one stage
+and one history step.
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ def contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, 
                         K_sum, lam, size):
     """`Q_i = Σ_j K_ij (T_j - T_i) + K_w,i (T_wall - T_i)` [W] (MODEL.md §1-2).
 
-    Bead conductivity `λ_i = (1 - ε) λ_dry + φ_i λ_ice`, `φ_i = min(ε, X_i m_d / (ρ_ice V))`;
+    Bead conductivity `λ_i = (1 - ε) λ_dry + φ_i λ_ice`, `φ_i = min(ε, X_i m_d/(ρ_ice V))`;
     contact-size factor `s_i = ((1 + X_i)/(1 + X_ini))^(1/3)`; wall `K = λ_iw s_i g` (GEOMETRY)
     or `K = g` (FIXED); pairs `K = λ_ij (s_i + s_j)/2 g`; λ_ab harmonic means.
     Fills `Q`, `K_wall`, `K_sum` (all of a bead's conductances) and the work arrays `lam`, `size`.

@@ -40,7 +40,7 @@ def isobar_excess(law: np.ndarray, X: np.ndarray) -> np.ndarray:
 
 
 def stored_heat(law: np.ndarray, T: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Stored heat per kg of dry matter, `h(T, X)` [J/kg, scaled by 1/S like the law] (MODEL.md §1).
+    """Stored heat per kg of dry matter, `h(T, X)` [J/kg, ÷ S like the law] (MODEL.md §1).
 
     With `s = T - T_sub`::
 

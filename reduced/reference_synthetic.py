@@ -11,7 +11,8 @@ import numpy as np
 from reduced.history import FIXED, GEOMETRY, ContactHistory
 
 
-def constant_wall_history(n_beads: int, t_end: float, n_steps: int, K_wall: float) -> ContactHistory:
+def constant_wall_history(n_beads: int, t_end: float, n_steps: int,
+                          K_wall: float) -> ContactHistory:
     """Every bead on the wall with the same fixed conductance `K_wall` [W/K], no pairs."""
     return ContactHistory(
         t_edges=np.linspace(0.0, t_end, n_steps + 1),
