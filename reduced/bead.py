@@ -176,15 +176,13 @@ def absorb(p, T, X, q):
         X = p[X_DES]
     s = T - T_sub
     s_eq = isobar_excess(p, X)
-    if s < s_eq - _ON_BOUNDARY:
+    if s < s_eq:  # below the isobar, however little: the heat to reach it is paid exactly
         c4 = p[C_DRY] + X * p[C_W]
         need = c4 * (s_eq - s)
         if q <= need:
             return T + q / c4, X
         q -= need
         s = s_eq
-    elif s < s_eq:
-        s = s_eq  # within rounding of the isobar
     if p[C_DES] > 0.0:
         s_dry = p[X_DES] / p[C_DES]  # the isobar ends where X = 0
         A = _isobar_A(p)
