@@ -49,11 +49,13 @@ def soft_case(beads: int, replicates: int):
 
 def timed(law, env, st, repeats):
     run_ensemble(law, env, replace(st, duration=st.every * 2))  # compile outside the timing
-    walls, res = [], None
+    walls, cpus, res = [], [], None
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         res = run_ensemble(law, env, st)
         walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    timed.cpu = statistics.median(cpus)  # CPU seconds of all threads: robust to a shared machine
     return statistics.median(walls), walls, res
 
 
@@ -69,6 +71,8 @@ def main():
     R, M = res.T.shape
     dried = not np.isnan(res.drying_time).any()
     print("\n## 1. 10,000 beads x 8 replicates, soft beads (25 MPa real), 24 h duration")
+    print(f"load average before: {os.getloadavg()[0]:.1f}; CPU {timed.cpu:.2f} s of all threads "
+          f"(wall on 2 idle cores >= CPU / 2 = {timed.cpu / 2:.2f} s)")
     print(f"wall {med:.2f} s (runs {', '.join(f'{w:.2f}' for w in walls)}), step {res.dt:.1f} s "
           f"({res.mode}), {res.n_steps} steps to the drying end, "
           f"{res.n_steps * R * M / med:.3g} bead-steps/s, all dry: {dried}, "
@@ -88,14 +92,15 @@ def main():
           f"max |dX_max| {np.max(np.abs(ts_c.X_max - ts_f.X_max)):.4f}")
 
     print("\n## 3. cost against ensemble size (8 replicates; 1e5: 2)")
-    print("| beads per replicate | replicates | wall s | bead-steps/s |")
-    print("|---|---|---|---|")
+    print("| beads per replicate | replicates | wall s | CPU s | bead-steps/s (wall) | bead-steps per CPU-s |")
+    print("|---|---|---|---|---|---|")
     sizes = [1_000, 10_000] + ([] if a.quick else [100_000])
     for n in sizes:
         reps = 8 if n < 100_000 else 2
         sc3, env3, law3, st3 = soft_case(n, reps)
         m3, _, r3 = timed(law3, env3, st3, 1 if n >= 100_000 else a.repeats)
-        print(f"| {n} | {reps} | {m3:.2f} | {r3.n_steps * reps * n / m3:.3g} |")
+        bs = r3.n_steps * reps * n
+        print(f"| {n} | {reps} | {m3:.2f} | {timed.cpu:.2f} | {bs / m3:.3g} | {bs / timed.cpu:.3g} |")
 
     print("\n## 4. lyodrum estimate scenes/paper_drum.toml (subprocess, end to end)")
     cmd = [sys.executable, "-m", "cli", "estimate", str(ROOT / "scenes" / "paper_drum.toml"), "--json"]
