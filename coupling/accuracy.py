@@ -1,0 +1,316 @@
+"""What accuracy costs in time (issue 6, INTERFACE.md `accuracy --json`): a ladder of settings
+per knob, each compared with that knob's reference, within one wall-time budget.
+
+A knob's settings run from the cheapest to the finest. Its reference is its finest setting that
+ran (said in `reference`), except where the knob is about something else (the scikit-sundae
+solver, the stochastic contact model, the full DEM). Each row holds the drying end, its relative
+error against the reference and the largest differences of the `X_mean` and `X_max` curves
+(`coupling.compare.curve_differences`, over the span both runs cover).
+
+Budget: before a row runs, its wall time is estimated from a scaling law (cost proportional to
+the work: beads x replicates / macro step for the reduced model, bead-steps for the DEM) with
+the rate measured by the pilot (a default estimate of the scene) and updated by every row that
+ran. A row that does not fit the budget left to its knob (an equal share of what is left) is
+listed in `omitted` with its estimate; so is a knob whose reference could not run, and every
+setting that cannot give numbers. The study may overrun its budget by one row's estimation
+error, plus the pilot, which always runs.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from coupling import batch as batch_mod
+from coupling.compare import curve_differences, relative_error
+from coupling.parameters import law_from_scene, load_environment
+from coupling.reduced_run import bead_table, ensemble_settings, run_reduced, time_series
+from coupling.settings import Scene
+from reduced import bead
+from reduced.contacts import Environment
+from reduced.ensemble import run_ensemble, thermal_time_constant
+
+ROW_KEYS = ("knob", "setting", "wall_time_s", "drying_end_s", "drying_end_rel_error",
+            "max_abs_dX_mean")
+BEAD_FACTORS = (1, 2, 4, 8)  # reduced.beads = factor x beads.count (expected-maximum route)
+REPLICATES = (2, 4, 8, 16)
+STEP_FRACTIONS = (0.4, 0.2, 0.1, 0.05, 0.02, 0.01)
+REFERENCE_MAX_BEADS = 1000  # the CVODE reference is ~15-30x the fast solver (benchmarks/README)
+REFERENCE_COST_FACTOR = 30.0  # its cost estimate: this x the fast solver's recorded run
+
+
+@dataclass
+class Run:
+    """One setting's outcome: curves (INTERFACE.md time-series columns) and the drying end."""
+
+    ts: pd.DataFrame
+    drying_end_s: float | None
+    wall_time_s: float
+    solver_wall_time_s: float | None = None  # the integration alone (the rest is overhead)
+
+
+@dataclass
+class Study:
+    """The budget and what the study has collected so far."""
+
+    budget_s: float
+    log: object = print
+    start: float = field(default_factory=time.perf_counter)
+    rows: list = field(default_factory=list)
+    reference: dict = field(default_factory=dict)
+    omitted: list = field(default_factory=list)
+    extra: dict = field(default_factory=dict)
+    seen: set = field(default_factory=set)
+
+    @contextlib.contextmanager
+    def notes_once(self):
+        """Each run's notes and warnings (stderr) passed on once, not once per row."""
+        buf = io.StringIO()
+        try:
+            with contextlib.redirect_stderr(buf):
+                yield
+        finally:
+            for line in buf.getvalue().splitlines():
+                if line.strip() and line not in self.seen:
+                    self.seen.add(line)
+                    self.log(line)
+
+    def left(self) -> float:
+        return self.budget_s - (time.perf_counter() - self.start)
+
+    def omit(self, knob: str, setting: str, reason: str) -> None:
+        self.omitted.append({"knob": knob, "setting": setting, "reason": reason})
+        self.log(f"accuracy: {knob} = {setting} omitted: {reason}")
+
+    def result(self) -> dict:
+        return {"rows": self.rows, "reference": self.reference, "omitted": self.omitted,
+                "budget_s": self.budget_s, "wall_time_s": time.perf_counter() - self.start,
+                **self.extra}
+
+
+def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, share: float,
+           reference_text: str | None = None) -> list:
+    """Run `settings` [(label, value)] cheapest first while each one's estimated wall time
+    `rate[0] * work(value) + rate[1]` fits `share` (the knob's part of the budget).
+
+    `rate` is [seconds per unit of work, seconds of overhead per row], the first updated from
+    every measured run (its integration time when it reports one, else its wall time less the
+    overhead).
+    Returns [(label, Run)] of what ran; the rows (errors against the last, finest one) are
+    appended to the study by `add_rows`."""
+    spent0 = time.perf_counter()
+    done = []
+    for label, value in settings:
+        used = time.perf_counter() - spent0
+        est = rate[0] * work(value) + rate[1]
+        room = min(share - used, study.left())
+        if est > room:
+            study.omit(knob, label, f"estimated {est:.3g} s of wall time, {max(room, 0):.3g} s "
+                                    "left of the knob's share of the budget")
+            continue
+        study.log(f"accuracy: {knob} = {label} (estimated {est:.3g} s)")
+        with study.notes_once():
+            run = execute(value)
+        if run.drying_end_s is None:
+            study.omit(knob, label, "no drying end within process.duration (no numbers)")
+            continue
+        if work(value) > 0:  # zero: a run reused from another knob
+            busy = run.solver_wall_time_s if run.solver_wall_time_s is not None \
+                else run.wall_time_s - rate[1]
+            rate[0] = max(busy, 1e-3) / work(value)
+        done.append((label, run))
+    if reference_text is not None:
+        add_rows(study, knob, done, reference_text)
+    return done
+
+
+def _keep_comparable(study: Study, knob: str, done: list) -> bool:
+    if len(done) == 1:
+        study.omit(knob, done[0][0], "the only setting that fitted the budget: nothing to "
+                   "compare it with")
+        return False
+    return bool(done)
+
+
+def add_rows(study: Study, knob: str, done: list, reference_text: str,
+             reference: Run | None = None) -> None:
+    """Rows of one knob against `reference` (default: its last, finest run)."""
+    if not done:
+        study.omit(knob, "all", "no setting of this knob fitted the budget")
+        return
+    if reference is None and not _keep_comparable(study, knob, done):
+        return
+    ref_label, ref = (None, reference) if reference is not None else done[-1]
+    study.reference[knob] = reference_text if ref_label is None else \
+        f"{reference_text}: {ref_label}"
+    for label, run in done:
+        diff = curve_differences(ref.ts, run.ts)
+        study.rows.append({
+            "knob": knob, "setting": label, "wall_time_s": run.wall_time_s,
+            "drying_end_s": run.drying_end_s,
+            "drying_end_rel_error": relative_error(run.drying_end_s, ref.drying_end_s),
+            "max_abs_dX_mean": diff["max_abs_dX_mean"] if diff["max_abs_dX_mean"] is not None
+            else 0.0,
+            "max_abs_dX_max": diff["max_abs_dX_max"] if diff["max_abs_dX_max"] is not None
+            else 0.0,
+        })
+
+
+def reduced_run(scene: Scene, every=None, **over) -> Run:
+    t = time.perf_counter()
+    out = run_reduced(scene, S=1.0, every=every, **over)
+    return Run(out.ts, out.summary["drying_end_s"], time.perf_counter() - t,
+               out.summary["solver_wall_time_s"])
+
+
+def run_with_environment(scene: Scene, env: Environment, **over) -> Run:
+    """The reduced model on an explicit environment (the mean-field one), as `run_reduced`."""
+    law = law_from_scene(scene, 1.0)
+    st = ensemble_settings(scene, 1.0, None, **over)
+    # one output row first, so that compiling this kernel variant is not counted
+    run_ensemble(law, env, dataclasses.replace(st, duration=st.every))
+    t = time.perf_counter()
+    res = run_ensemble(law, env, st)
+    beads = bead_table(law, res, 1.0)
+    end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
+    return Run(time_series(res, 1.0, scene.beads.count), end["estimate_s"],
+               time.perf_counter() - t, res.wall_time_s)
+
+
+def mean_field(env: Environment) -> Environment:
+    """Every bead receives the mean wall exposure `rate_g` each step (no variance: the coarse
+    draw is then deterministic) and no pair exchange (identical beads exchange nothing)."""
+    walls = tuple(dataclasses.replace(w, var_g=0.0) for w in env.walls)
+    return Environment(walls, None, env.fixed_K)
+
+
+def wall_time_constant(scene: Scene) -> float:
+    """m_d c_dry / K of a bead under the mean wall conductance [s] (the step's scale)."""
+    law = law_from_scene(scene, 1.0)
+    env, _ = load_environment(scene, warn=lambda msg: None)
+    return thermal_time_constant(law, env, bead.conductivity(law, scene.beads.initial_water_content))
+
+
+def reduced_knobs(scene: Scene, study: Study, pilot: Run, n_knobs_left: int) -> int:
+    """The reduced model's knobs; returns how many knobs are still to come after them."""
+    N, R = scene.beads.count, scene.reduced.replicates
+    M = scene.reduced.beads
+    pilot_st = ensemble_settings(scene, 1.0)
+    tau = wall_time_constant(scene)
+    dt0 = min(pilot_st.step_fraction * tau, pilot_st.every)
+    overhead = pilot.wall_time_s - (pilot.solver_wall_time_s or 0.0)
+    rate = [max(pilot.solver_wall_time_s or pilot.wall_time_s, 1e-3) / (R * M / dt0), overhead]
+
+    def share():
+        nonlocal n_knobs_left
+        n_knobs_left -= 1
+        return study.left() / (n_knobs_left + 1)
+
+    # number of beads per replicate
+    ladder(study, "reduced.beads", [(f"{f * N}", f * N) for f in BEAD_FACTORS],
+           lambda m: R * m / dt0, lambda m: reduced_run(scene, beads=m), rate, share(),
+           f"the finest bead count that ran ({R} replicates; > beads.count: expected maximum "
+           "of a batch from the per-bead distribution)")
+    # replicates
+    ladder(study, "reduced.replicates", [(f"{r}", r) for r in REPLICATES],
+           lambda r: r * M / dt0, lambda r: reduced_run(scene, replicates=r), rate, share(),
+           f"the most replicates that ran ({M} beads each)")
+    # macro time step: output every coarsest step, so every step is a whole fraction of it
+    every = min(STEP_FRACTIONS[0] * tau, scene.process.duration) if math.isfinite(tau) \
+        else scene.process.duration / 1000.0
+    ladder(study, "reduced.step_fraction",
+           [(f"{f:g}", every / math.ceil(STEP_FRACTIONS[0] / f - 1e-9)) for f in STEP_FRACTIONS],
+           lambda dt: R * M / dt,
+           lambda dt: reduced_run(scene, every=every, time_step=dt), rate, share(),
+           f"the finest macro step that ran (fractions of the wall time constant "
+           f"m_d c / K = {tau:.4g} s; output every {every:.4g} s)")
+    solver_knob(scene, study, rate, share())
+    s = share()
+    if scene.reduced.contacts.model == "constant":
+        study.omit("reduced.contacts", "mean-field", "the scene's contact model is already the "
+                   "constant (mean-field) one: nothing to compare")
+    else:
+        env, _ = load_environment(scene, warn=lambda msg: None)
+        ladder(study, "reduced.contacts", [("mean-field", "mean"), ("stochastic", "stoch")],
+               lambda v: (1 if v == "mean" else R) * M / dt0,
+               lambda v: run_with_environment(scene, mean_field(env), replicates=1,
+                                              force_mode="coarse") if v == "mean"
+               else reduced_run(scene), rate, s,
+               "the stochastic contact model from the statistics (the scene's own)")
+    return n_knobs_left
+
+
+def solver_knob(scene: Scene, study: Study, rate: list, share: float) -> None:
+    """Fast solver vs the scikit-sundae CVODE reference on the fast solver's own recorded
+    history: one replicate of one batch (the reference is slow: small ensembles only)."""
+    from reduced.reference import solve_reference
+
+    knob, N = "reduced.solver", scene.beads.count
+    if N > REFERENCE_MAX_BEADS:
+        study.omit(knob, "all", f"the CVODE reference is slow: at most {REFERENCE_MAX_BEADS} "
+                   f"beads (one replicate), the batch has {N}")
+        return
+    dt0 = min(ensemble_settings(scene, 1.0).step_fraction * wall_time_constant(scene),
+              ensemble_settings(scene, 1.0).every)
+    est_fast = rate[0] * N / dt0 + rate[1]
+    est = est_fast * (1.0 + REFERENCE_COST_FACTOR)
+    room = min(share, study.left())
+    if est > room:
+        study.omit(knob, "fast + CVODE reference", f"estimated {est:.3g} s ({REFERENCE_COST_FACTOR:g}x "
+                   f"the fast run for the reference), {max(room, 0):.3g} s left of its share")
+        return
+    t = time.perf_counter()
+    with study.notes_once():
+        out = run_reduced(scene, S=1.0, replicates=1, beads=N, record=True)
+    fast = Run(out.ts, out.summary["drying_end_s"], time.perf_counter() - t)
+    h = out.result.history
+    if fast.drying_end_s is None or h is None:
+        study.omit(knob, "all", "no drying end within process.duration (no numbers)")
+        return
+    t = time.perf_counter()
+    law = law_from_scene(scene, 1.0)
+    ref = solve_reference(law, h, np.full(N, scene.beads.initial_temperature),
+                          np.full(N, scene.beads.initial_water_content),
+                          scene.drum.wall_temperature, h.t_edges,
+                          limit=scene.process.water_content_limit)
+    # the reference's states at the fast solver's output rows (history step edges), so that
+    # the curves compare point by point, without interpolation between rows
+    rows = np.searchsorted(h.t_edges, fast.ts["time_s"].to_numpy(float) - 1e-9 * h.t_edges[1])
+    rows = rows[rows < h.t_edges.size]
+    ref_ts = pd.DataFrame({"time_s": ref.t_out[rows], "X_mean": ref.X[rows].mean(axis=1),
+                           "X_min": ref.X[rows].min(axis=1), "X_max": ref.X[rows].max(axis=1),
+                           "T_mean_C": ref.T[rows].mean(axis=1) - 273.15})
+    dry = ref.drying_time_s
+    ref_run = Run(ref_ts, None if np.isnan(dry).any() else float(np.max(dry)),
+                  time.perf_counter() - t)
+    if ref_run.drying_end_s is None:
+        study.omit(knob, "CVODE reference", "the reference's beads did not all dry")
+        return
+    add_rows(study, knob, [(f"fast (default step {h.t_edges[1]:.4g} s)", fast),
+                           ("CVODE reference (rtol 1e-8)", ref_run)],
+             f"scikit-sundae CVODE on the fast solver's recorded history, one replicate of "
+             f"{N} beads")
+
+
+def study(scene: Scene, budget_s: float, log=print, dem: bool = True) -> dict:
+    """The whole study (module docstring): the pilot, the reduced knobs, then the DEM knobs."""
+    st = Study(budget_s, log)
+    log("accuracy: pilot (the scene's default estimate)")
+    with st.notes_once():
+        pilot = reduced_run(scene)
+    st.extra["pilot"] = {"wall_time_s": pilot.wall_time_s, "drying_end_s": pilot.drying_end_s}
+    if pilot.drying_end_s is None:
+        st.omit("all", "all", "the scene's estimate does not dry within process.duration")
+        return st.result()
+    from coupling.accuracy_dem import DEM_KNOBS, dem_knobs
+
+    left = reduced_knobs(scene, st, pilot, 5 + (DEM_KNOBS if dem else 0))
+    if dem:
+        dem_knobs(scene, st, pilot, left)
+    return st.result()
