@@ -24,8 +24,8 @@ import numpy as np
 
 from coupling.flow_statistics import flow_statistics
 from coupling.dem_setup import (  # noqa: F401  (re-exported: calibrate, validate, sweep use them)
-    WARMUP_REVOLUTIONS, CheckpointObserver, Progress, SigintFlag, initial_simulation, mechanics,
-    revolution_s, warmup_window)
+    WARMUP_REVOLUTIONS, BeadLeftDrum, CheckpointObserver, Progress, SigintFlag, check_containment,
+    check_time_step, initial_simulation, instability_error, mechanics, revolution_s, warmup_window)
 from coupling.errors import InputError
 from dem.checkpoint import CheckpointMismatch, checkpoint_path, load_checkpoint, save_checkpoint
 from dem.observers import ContactSampler, FlowSampler, SnapshotSampler, run_observed
@@ -83,6 +83,8 @@ def run(scene, args) -> int:
     duration = args.duration if args.duration is not None else scene.process.duration
     sim_duration = duration / S
     params, effects = mechanics(scene)
+    time_step_warning = check_time_step(
+        scene, params, warn=lambda text: print(f"lyodrum dem: warning: {text}", file=sys.stderr))
     dt = params.dt
     end_step = int(round(sim_duration / dt))
     key = _key(scene, args, sim_duration, dt)
@@ -166,10 +168,18 @@ def run(scene, args) -> int:
         observers.append(ck)
     start_step = sim.step
     progress = Progress(end_step, start_step, dt, sim.n, "dem")
+
+    def on_chunk(s):
+        progress(s)
+        check_containment(s)  # a bead that left the drum stops the run here (BeadLeftDrum)
+
+    failure = None
     with SigintFlag() as stop:
         try:
-            done = run_observed(sim, end_step, observers, on_chunk=progress,
+            done = run_observed(sim, end_step, observers, on_chunk=on_chunk,
                                 should_stop=lambda: stop.hit)
+        except (FloatingPointError, BeadLeftDrum) as exc:
+            done, failure = False, exc
         except BaseException:
             progress.close()
             if recording is not None:
@@ -177,6 +187,24 @@ def run(scene, args) -> int:
             raise
     progress.close()
     where = None
+    if failure is not None:
+        # an unstable bed: keep what was computed (summary, trajectory, recording up to here)
+        # but no checkpoint of a broken state; then one line naming the bead and the cause
+        error = instability_error(scene, sim, failure, out / "summary.json")
+        summary = _summary(scene, sim, params, effects, S, dt, end_step, start_step,
+                           resumed_from, warmup, warmup_rule, flow, contacts, progress,
+                           fill_info, False, time.perf_counter() - wall0)
+        summary["failure"] = error.reason
+        if thermal is not None:
+            summary["thermal_note"] = "thermal tables not written: the run became unstable"
+        if traj is not None:
+            write_table(_trajectory_table(traj, S), out / "trajectory.parquet",
+                        metadata={"scene_digest": scene.digest, "time": "process time [s]",
+                                  "thermal_time_scaling": S})
+        if recording is not None:
+            recording.close()
+        atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1) + "\n")
+        raise error
     if not done:
         where = save_checkpoint(out, key=key, step=sim.step, state=sim.get_state(),
                                 observers={**{o.name: o.get_state() for o in observers
@@ -191,6 +219,8 @@ def run(scene, args) -> int:
     summary = _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_from,
                        warmup, warmup_rule, flow, contacts, progress, fill_info, done,
                        time.perf_counter() - wall0)
+    if time_step_warning:
+        summary["time_step_warning"] = time_step_warning
     if thermal is not None:
         summary.update(dem_thermal.finish(thermal, scene, sim, summary, out, write_table,
                                           recording))
@@ -245,6 +275,9 @@ def _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_f
         "youngs_modulus_real_Pa": params.youngs_modulus,
         "youngs_modulus_used_Pa": params.youngs_modulus_used,
         "stiffness_scaling": params.stiffness_scaling,
+        # Froude number of the drum wall, Omega^2 R_drum / g: above 1 the beads are thrown
+        # (cataracting) or carried round (centrifuging), see wall_contact_fraction
+        "froude_number": params.drum_speed ** 2 * params.drum_radius / params.gravity,
         "wall_youngs_modulus_Pa": params.wall_youngs_modulus,
         "filling": fill_info,
         "resumed_from_step": resumed_from,
