@@ -99,9 +99,9 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
     """Run `settings` [(label, value)] cheapest first while each one's estimated wall time
     `rate[0] * work(value) + rate[1]` fits `share` (the knob's part of the budget).
 
-    `rate` is [seconds per unit of work, seconds of overhead per row], the first updated from
-    every measured run (its integration time when it reports one, else its wall time less the
-    overhead).
+    `rate` is [seconds per unit of work, seconds of overhead per row], both updated from every
+    measured run (its integration time when it reports one, else its wall time less the
+    overhead; the overhead is the rest).
     Returns [(label, Run)] of what ran; the rows (errors against the last, finest one) are
     appended to the study by `add_rows`."""
     spent0 = time.perf_counter()
@@ -124,6 +124,8 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
             busy = run.solver_wall_time_s if run.solver_wall_time_s is not None \
                 else run.wall_time_s - rate[1]
             rate[0] = max(busy, 1e-3) / work(value)
+            if run.solver_wall_time_s is not None:
+                rate[1] = max(run.wall_time_s - run.solver_wall_time_s, 0.0)
         done.append((label, run))
     if reference_text is not None:
         add_rows(study, knob, done, reference_text)

@@ -58,7 +58,10 @@ def run(scene: Scene, args) -> int:
     if args.out:
         from coupling.tables import write_table
 
-        write_table(pd.DataFrame(out["rows"]), args.out, {"scene": str(scene.path)}, "--out")
+        from coupling.accuracy import ROW_KEYS
+
+        columns = list(ROW_KEYS) + ["max_abs_dX_max"]
+        write_table(pd.DataFrame(out["rows"], columns=columns), args.out, {"scene": str(scene.path)}, "--out")
     if args.json:
         from coupling.tables import json_text
 

@@ -1,0 +1,136 @@
+"""The accuracy study's ladder machinery (issue 6) on tiny scenes: errors shrink as a setting is
+refined, the rows have their columns and run from the cheapest setting to the finest, the
+budget is honoured and `--json` gives one object through the real CLI.
+
+Two scenes from the paper scene (40 beads, 2 replicates):
+- `constant`: the constant contact model (K = 1e-3 W/K, 2 h): deterministic, so the macro-step
+  ladder's error is the fast solver's in-step interpolation of the drying time alone, and more
+  beads or replicates change nothing at all;
+- `stochastic`: the shipped statistics (150 h): the step ladder is first order in the step on
+  top of the sampling scatter, and the fast solver agrees with CVODE on its own history.
+The DEM knobs are too slow for a unit test: here they must be omitted, with an estimate.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from coupling.accuracy import REPLICATES, ROW_KEYS, STEP_FRACTIONS, study
+from coupling.scene import load
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENE = ROOT / "scenes" / "paper_drum.toml"
+TINY = ["beads.count=40", "reduced.replicates=2"]
+STOCHASTIC = TINY + ["process.duration=150 h", "reduced.allow_other_mechanics=true"]
+CONSTANT = TINY + ["process.duration=2 h", "reduced.contacts.model=constant"]
+
+
+def knob_rows(out, knob):
+    return [r for r in out["rows"] if r["knob"] == knob]
+
+
+@pytest.fixture(scope="module")
+def constant():
+    return study(load(SCENE, CONSTANT), 60.0, log=lambda m: None, dem=False)
+
+
+@pytest.fixture(scope="module")
+def stochastic():
+    return study(load(SCENE, STOCHASTIC), 60.0, log=lambda m: None, dem=False)
+
+
+def test_step_ladder_error_shrinks_monotonically_in_the_constant_model(constant):
+    rows = knob_rows(constant, "reduced.step_fraction")
+    assert [r["setting"] for r in rows] == [f"{f:g}" for f in STEP_FRACTIONS]
+    err = [abs(r["drying_end_rel_error"]) for r in rows]
+    assert err[-1] == 0.0  # the reference: the finest step
+    assert all(a > b for a, b in zip(err, err[1:])), err
+    # the path map is piecewise exact for a fixed conductance: the curves agree to round-off
+    # at every step, only the in-step interpolation of the crossing time errs
+    assert max(r["max_abs_dX_mean"] for r in rows) < 1e-12
+
+
+def test_constant_model_has_nothing_to_sample(constant):
+    for knob in ("reduced.beads", "reduced.replicates"):
+        rows = knob_rows(constant, knob)
+        assert len(rows) == 4
+        ends = {r["drying_end_s"] for r in rows}
+        assert len(ends) == 1 and max(abs(r["drying_end_rel_error"]) for r in rows) == 0.0
+    assert [r["setting"] for r in knob_rows(constant, "reduced.replicates")] == \
+        [str(r) for r in REPLICATES]
+    # and no mean-field knob: the scene's model is already the mean field
+    assert any(o["knob"] == "reduced.contacts" and "already" in o["reason"]
+               for o in constant["omitted"])
+
+
+def test_fast_solver_agrees_with_cvode_to_its_tolerance_in_the_constant_model(constant):
+    fast, ref = knob_rows(constant, "reduced.solver")
+    assert ref["setting"].startswith("CVODE") and ref["drying_end_rel_error"] == 0.0
+    assert fast["max_abs_dX_mean"] < 100 * 1e-8 * 0.33  # test_fast_vs_reference's bound
+    assert abs(fast["drying_end_rel_error"]) < 1e-5
+
+
+def test_stochastic_ladders(stochastic):
+    rows = knob_rows(stochastic, "reduced.step_fraction")
+    err = [abs(r["drying_end_rel_error"]) for r in rows]
+    dX = [r["max_abs_dX_mean"] for r in rows]
+    assert len(rows) == len(STEP_FRACTIONS)
+    assert err[-2] < err[0] and dX[-2] < dX[0]
+    # first order: halving the coarsest step halves the X_mean error, within the scatter
+    assert 0.35 < dX[1] / dX[0] < 0.65
+    fast, ref = knob_rows(stochastic, "reduced.solver")
+    assert abs(fast["drying_end_rel_error"]) < 0.01 and fast["max_abs_dX_mean"] < 0.002
+    mf, st = knob_rows(stochastic, "reduced.contacts")
+    assert (mf["setting"], st["setting"]) == ("mean-field", "stochastic")
+    assert st["drying_end_rel_error"] == 0.0
+    # the mean field dries every bead as the mean one: its batch ends earlier than the
+    # stochastic batch, whose slowest bead sets the end
+    assert mf["drying_end_s"] < st["drying_end_s"]
+
+
+def test_rows_have_their_columns_and_numbers(stochastic):
+    assert stochastic["rows"]
+    for r in stochastic["rows"]:
+        assert set(ROW_KEYS) <= set(r)
+        for k in ROW_KEYS[2:]:
+            assert isinstance(r[k], float), (r, k)
+    for knob in {r["knob"] for r in stochastic["rows"]}:
+        assert knob in stochastic["reference"]
+    beads = [int(r["setting"]) for r in knob_rows(stochastic, "reduced.beads")]
+    assert beads == sorted(beads) and beads[0] == 40
+
+
+def cli(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "cli", "accuracy", str(SCENE), *args],
+                          capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+
+
+def test_cli_budget_json_plot_and_table(tmp_path):
+    sets = [a for s in STOCHASTIC for a in ("--set", s)]
+    budget = 5.0
+    png, csv = tmp_path / "a.png", tmp_path / "a.csv"
+    p = cli(*sets, "--budget", f"{budget} s", "--json", "--plot", str(png), "--out", str(csv))
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)  # exactly one object on stdout
+    assert {"rows", "reference", "omitted"} <= set(out)
+    # the stated slack: the pilot plus one row's estimation error (here < 1 s)
+    assert out["wall_time_s"] <= budget + out["pilot"]["wall_time_s"] + 1.0
+    omitted = {o["knob"] for o in out["omitted"]}
+    assert {"dem.thermal_time_scaling", "dem.stiffness_scaling", "hybrid_vs_dem"} <= omitted
+    assert all(o["reason"] for o in out["omitted"])
+    assert any("estimated" in o["reason"] for o in out["omitted"]
+               if o["knob"] == "dem.thermal_time_scaling")
+    table = pd.read_csv(csv)
+    assert list(table.columns[:6]) == list(ROW_KEYS) and len(table) == len(out["rows"])
+    assert png.stat().st_size > 1000 and png.read_bytes()[:4] == b"\x89PNG"
+    assert "knob" in p.stderr and "omitted:" in p.stderr
+
+
+def test_cli_rejects_a_non_positive_budget():
+    p = cli("--budget", "0 s")
+    assert p.returncode == 2 and "budget" in p.stderr
