@@ -1,5 +1,4 @@
 """Conservation laws: energy without damping and friction, momentum in bead-bead contacts."""
-import math
 
 import numpy as np
 import pytest

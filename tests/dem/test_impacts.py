@@ -8,7 +8,6 @@ Contact Mechanics §11.4), written out here independently of dem.contact.normal_
 """
 import math
 
-import numpy as np
 import pytest
 
 from dem.drum import concave_equivalent_radius
