@@ -42,6 +42,7 @@ BEAD_FACTORS = (1, 2, 4, 8)  # reduced.beads = factor x beads.count (expected-ma
 REPLICATES = (2, 4, 8, 16)
 STEP_FRACTIONS = (0.4, 0.2, 0.1, 0.05, 0.02, 0.01)
 REFERENCE_MAX_BEADS = 1000  # the CVODE reference is ~15-30x the fast solver (benchmarks/README)
+HISTORY_MARGIN = 1.3  # the recorded history's length, x the pilot's drying end
 REFERENCE_COST_FACTOR = 30.0  # its cost estimate: this x the fast solver's recorded run
 
 
@@ -232,7 +233,7 @@ def reduced_knobs(scene: Scene, study: Study, pilot: Run, n_knobs_left: int) -> 
            lambda dt: reduced_run(scene, every=every, time_step=dt), rate, share(),
            f"the finest macro step that ran (fractions of the wall time constant "
            f"m_d c / K = {tau:.4g} s; output every {every:.4g} s)")
-    solver_knob(scene, study, rate, share())
+    solver_knob(scene, study, rate, share(), pilot.drying_end_s)
     s = share()
     if scene.reduced.contacts.model == "constant":
         study.omit("reduced.contacts", "mean-field", "the scene's contact model is already the "
@@ -248,9 +249,11 @@ def reduced_knobs(scene: Scene, study: Study, pilot: Run, n_knobs_left: int) -> 
     return n_knobs_left
 
 
-def solver_knob(scene: Scene, study: Study, rate: list, share: float) -> None:
+def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: float) -> None:
     """Fast solver vs the scikit-sundae CVODE reference on the fast solver's own recorded
-    history: one replicate of one batch (the reference is slow: small ensembles only)."""
+    history: one replicate of one batch (the reference is slow: small ensembles only). The
+    history runs 1.3 x the pilot's drying end, not stopping when the fast solver's beads are
+    dry, so that the reference's beads (a little later or earlier) all dry within it too."""
     from reduced.reference import solve_reference
 
     knob, N = "reduced.solver", scene.beads.count
@@ -260,7 +263,7 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float) -> None:
         return
     dt0 = min(ensemble_settings(scene, 1.0).step_fraction * wall_time_constant(scene),
               ensemble_settings(scene, 1.0).every)
-    est_fast = rate[0] * N / dt0 + rate[1]
+    est_fast = (rate[0] * N / dt0) * HISTORY_MARGIN + rate[1]
     est = est_fast * (1.0 + REFERENCE_COST_FACTOR)
     room = min(share, study.left())
     if est > room:
@@ -269,7 +272,9 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float) -> None:
         return
     t = time.perf_counter()
     with study.notes_once():
-        out = run_reduced(scene, S=1.0, replicates=1, beads=N, record=True)
+        out = run_reduced(scene, S=1.0, replicates=1, beads=N, record=True,
+                          stop_when_dry=False,
+                          duration=min(scene.process.duration, HISTORY_MARGIN * t_dry))
     fast = Run(out.ts, out.summary["drying_end_s"], time.perf_counter() - t)
     h = out.result.history
     if fast.drying_end_s is None or h is None:
