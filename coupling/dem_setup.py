@@ -227,24 +227,28 @@ def check_time_step(scene, params, warn=None) -> str | None:
     """Refuse a time step above the stable step and placements too fast for the stiffness;
     warn when a given step is above the automatic one.
 
-    Raises InputError (exit 2): a `[[beads.at]]` velocity that would drive a bead deeper into
-    the wall than its radius (`wall_impact_overlap` >= R: the contacts are too soft for it,
-    the bead would pass the wall), or a step (given, or automatic with such placements) above
+    Raises InputError (exit 2): an impact speed (`impact_speed`: a `[[beads.at]]` velocity, or
+    the wall speed and a fall across the drum) that would drive a bead deeper into the wall
+    than its radius (`wall_impact_overlap` >= R: the contacts are too soft for it, the bead
+    would pass the wall), or a step (given, or automatic with such placements) above
     `stable_time_step` at `impact_speed`, naming dem.time_step and the stable step. Returns the
     warning text (also passed to `warn`, e.g. a print to stderr) when the automatic step < a
     given dt <= stable, else None.
     """
     v = impact_speed(scene, params)
-    if scene.beads.at and v > stable_time_step(params)["impact_speed"]:
-        delta = wall_impact_overlap(params, v)
-        if delta >= params.bead_radius:
+    delta = wall_impact_overlap(params, v)
+    if delta >= params.bead_radius:
+        if v > stable_time_step(params)["impact_speed"]:  # a placement's velocity
             i = max(range(len(scene.beads.at)), key=lambda k: math.hypot(*scene.beads.at[k].velocity))
-            raise InputError(scene.path, (f"beads.at[{i}].velocity", "dem.stiffness_scaling"),
-                             f"a bead hitting the wall at {v:.3g} m/s would overlap it by "
-                             f"{delta * 1e3:.3g} mm, more than its radius "
-                             f"{params.bead_radius * 1e3:.3g} mm, and pass through: the used "
-                             f"modulus {params.youngs_modulus_used:.3g} Pa is too soft for this "
-                             "speed (a slower bead or a larger dem.stiffness_scaling)")
+            keys, cure = (f"beads.at[{i}].velocity", "dem.stiffness_scaling"), "a slower bead"
+        else:  # the wall speed and a fall across the drum, as the automatic step expects
+            keys, cure = ("dem.stiffness_scaling", "drum.speed", "drum.diameter"), "a slower drum"
+        raise InputError(scene.path, keys,
+                         f"a bead hitting the wall at {v:.3g} m/s would overlap it by "
+                         f"{delta * 1e3:.3g} mm, more than its radius "
+                         f"{params.bead_radius * 1e3:.3g} mm, and pass through: the used "
+                         f"modulus {params.youngs_modulus_used:.3g} Pa is too soft for this "
+                         f"speed ({cure} or a larger dem.stiffness_scaling)")
     dt = params.dt
     s = stable_time_step(params, v)
     if dt > s["stable"]:

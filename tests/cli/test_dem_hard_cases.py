@@ -103,6 +103,16 @@ def test_a_bead_too_fast_for_the_soft_contacts_is_refused_before_it_passes_the_w
     assert_inside_and_finite(final_frame(tmp_path / "ok"))
 
 
+def test_a_random_fill_too_soft_for_a_fall_across_the_drum_is_refused(tmp_path):
+    # 2.5 kPa: a bead falling across the 120 mm paper drum onto its 6 rpm wall (1.57 m/s)
+    # would sink 4.4 mm into it; at 250 kPa (1e-5) it runs
+    rc, out, err = lyodrum("dem", PAPER, "--out", tmp_path / "o", *MECH, "--set", "beads.count=30",
+                           "--set", "dem.stiffness_scaling=1e-7", "--duration", "0.1 s")
+    assert_bad_input(rc, err, "dem.stiffness_scaling", "drum.speed", "1.57 m/s",
+                     "more than its radius", "pass through")
+    assert not (tmp_path / "o" / "summary.json").exists()
+
+
 def test_a_bed_becoming_unstable_during_the_run_stops_with_the_bead_the_time_and_the_cause(
         tmp_path, monkeypatch, capsys):
     """The step refusal bypassed (it is the first line of defence): the run itself must then
