@@ -113,8 +113,12 @@ def test_a_random_fill_too_soft_for_a_fall_across_the_drum_is_refused(tmp_path):
     assert not (tmp_path / "o" / "summary.json").exists()
 
 
+@pytest.mark.parametrize("effects, what", [
+    (MECH, "non-finite position at t = "),  # blown up to NaN within a chunk
+    ([], "left the drum at t = "),  # the paper's thermal effects on: shorter chunks, caught
+])                                  # while the escaped bead is still finite (44.6 mm out)
 def test_a_bed_becoming_unstable_during_the_run_stops_with_the_bead_the_time_and_the_cause(
-        tmp_path, monkeypatch, capsys):
+        tmp_path, monkeypatch, capsys, effects, what):
     """The step refusal bypassed (it is the first line of defence): the run itself must then
     notice the broken bed after the chunk it broke in, name the bead, the time and the stable
     step, exit 2 and keep what it computed."""
@@ -125,13 +129,12 @@ def test_a_bed_becoming_unstable_during_the_run_stops_with_the_bead_the_time_and
     scene = scene_with_placements(tmp_path, [((0, -10, 0), None), ((6, -10, 0), None),
                                              ((-6, -10, 0), None)])
     out = tmp_path / "o"
-    rc = main(["dem", str(scene), "--out", str(out), *SMALL, *MECH,
+    rc = main(["dem", str(scene), "--out", str(out), *SMALL, *effects,
                "--set", "dem.time_step=3e-4 s", "--duration", "0.5 s",
                "--trajectory-every", "0.01 s"])
     err = capsys.readouterr().err
-    line = assert_bad_input(rc, err, str(scene), "dem.time_step", "bead 0",
-                            "non-finite position at t = ", "stable step ~0.0001 s",
-                            "partial summary")
+    line = assert_bad_input(rc, err, str(scene), "dem.time_step", "bead 0", what,
+                            "stable step ~0.0001 s", "partial summary")
     t_fail = float(line.split("at t = ")[1].split()[0])
     assert 0.0 < t_fail < 0.5
     summary = json.loads((out / "summary.json").read_text())
