@@ -168,7 +168,6 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     FIXED = fixed_wall
     RECORD = record
 
-    @njit(cache=True, parallel=True)
     def advance(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
                 T, X, wall_heat, drying_time, primary_time,
                 phase, remain, gcur, ep_s, ep_g, ep_ptr, gap_s, gap_ptr, rate_g, var_g, fixed_K,
@@ -254,4 +253,10 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                     histogram(X[r], hist_edges, hist[r, row])
                     row += 1
 
-    return advance
+    # one compiled name per variant: numba names cached symbols after the qualname, and
+    # variants cached by different processes under one name can collide (see dem.step)
+    name = "advance_" + "_".join(f"{k}{int(v)}" for k, v in zip(
+        ("w", "p", "d", "c", "f", "r"), (wall, pairs, drying, coarse, fixed_wall, record)))
+    advance.__name__ = name
+    advance.__qualname__ = name
+    return njit(cache=True, parallel=True)(advance)
