@@ -31,6 +31,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
+from coupling.reasons import why_no_drying
 from coupling.errors import InputError
 from coupling.indicators import add_rates, indicators
 from coupling.parameters import bead_volume, law_from_scene
@@ -172,11 +173,8 @@ def _why_not(scene: Scene, res: PenetrationResult, par: BedParameters) -> str | 
     if res.drying_end_s is not None:
         return None
     T_sub = scene.process.sublimation_temperature
-    if scene.drum.wall_temperature <= T_sub:
-        return (f"the wall ({scene.drum.wall_temperature - 273.15:.2f} degC) is not above the "
-                f"sublimation temperature ({T_sub - 273.15:.2f} degC): nothing sublimates")
-    if not scene.effects.drying:
-        return "effects.drying is off: water contents stay"
+    if scene.drum.wall_temperature <= T_sub or not scene.effects.drying:
+        return why_no_drying(scene)
     if coefficients(par, res.T0, res.X0)["Q_W"] <= 0.0:
         return "no heat path is switched on: nothing reaches the bed"
     return (f"not reached within process.duration = {scene.process.duration / 3600:.4g} h: the bed "

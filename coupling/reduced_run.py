@@ -16,6 +16,7 @@ import pandas as pd
 
 from coupling import batch as batch_mod
 from coupling.indicators import add_rates, indicators
+from coupling.reasons import why_no_drying
 from coupling.parameters import environment_for, law_from_scene, load_environment
 from coupling.settings import Scene
 from reduced import bead
@@ -110,14 +111,9 @@ def bead_table(law, res: EnsembleResult, S: float) -> pd.DataFrame:
 def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
     if end["estimate_s"] is not None:
         return None
-    T_sub = scene.process.sublimation_temperature
-    if scene.drum.wall_temperature <= T_sub:
-        return (f"the wall ({scene.drum.wall_temperature - 273.15:.2f} degC) is not above the "
-                f"sublimation temperature ({T_sub - 273.15:.2f} degC): nothing sublimates")
-    if not scene.effects.drying:
-        return "effects.drying is off: water contents stay"
-    if not scene.effects.wall_conduction:
-        return "effects.wall_conduction is off: no heat reaches the bed"
+    reason = why_no_drying(scene)
+    if reason is not None:
+        return reason
     if res.interrupted:
         return "interrupted before every bead was dry"
     return (f"not reached within process.duration = {scene.process.duration / 3600:.4g} h: "
