@@ -46,22 +46,35 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
         beads = place(params, [p.position for p in scene.beads.at],
                       [p.velocity for p in scene.beads.at])
         return Simulation(params, effects, beads), {"filling": "placement", "settle_s": 0.0}
+    from coupling.staged_fill import DrumFull, staged_fill_and_settle
+
     t = time.perf_counter()
+    n = scene.beads.count
+    how = "random insertion + settling at rest"
     try:
-        bed = fill_and_settle(params, effects, scene.beads.count, seed)
-    except ValueError as exc:  # beads that do not fit by random insertion
+        try:
+            bed = fill_and_settle(params, effects, n, seed)
+        except ValueError as exc:  # more than one random insertion places
+            if not effects.gravity:
+                raise
+            bed, stages = staged_fill_and_settle(params, effects, n, seed)
+            how = f"random insertion in {stages} stages above the settled bed + settling at rest"
+    except ValueError as exc:  # beads that do not fit the drum even in stages
+        reach = (f"a bed poured in stages holds here "
+                 f"({100 * solid_fraction(params, exc.placed):.0f} %)"
+                 if isinstance(exc, DrumFull) else
+                 "one random insertion without overlap reaches (about 25-30 %)")
         raise InputError(scene.path, ("beads.count", "beads.diameter", "drum.diameter",
                                       "drum.length"),
-                         f"{exc}: the {scene.beads.count} beads are "
-                         f"{100 * solid_fraction(params, scene.beads.count):.0f} % of the drum "
-                         "volume, more than random insertion without overlap reaches (about "
-                         "25-30 %); use fewer beads or a larger drum") from None
+                         f"{exc}: the {n} beads are {100 * solid_fraction(params, n):.0f} % of "
+                         f"the drum volume, more than {reach}; use fewer beads or a larger "
+                         "drum") from None
     except FloatingPointError as exc:  # the bed blew up while settling
         raise InputError(scene.path, _stability_keys(scene),
                          f"the bed became unstable while settling before t = 0 ({exc}); "
                          f"{_stable_step_text(params)}") from None
     sim = Simulation(params, effects, bed.beads, bed.contacts, step=0, t0=0.0)
-    return sim, {"filling": "random insertion + settling at rest", "settle_s": bed.settle_time,
+    return sim, {"filling": how, "settle_s": bed.settle_time,
                  "settled": bool(bed.settled), "settle_wall_s": time.perf_counter() - t}
 
 

@@ -1,0 +1,93 @@
+"""Filling a drum beyond what one random insertion reaches: insertion in stages.
+
+Random sequential insertion without overlap (`dem.fill`) stops at about 25-30 % of the drum's
+volume; a settled random bed is denser (~55-60 %), so a drum filled to, say, 60 % of its
+volume by the settled bed (36 % by the beads themselves) cannot be inserted in one go. Here,
+as a pour in batches: insert what fits, let it settle with the drum at rest, then insert more
+beads at random in the empty space above the settled bed (every new centre more than a bead
+diameter above the highest bead), settle again, and so on until all are in. A stage that adds
+no bead means the drum is full: `DrumFull` says how many fit. Stage k uses the seed
+`seed + 7919 k` (stage 0 is `dem.fill`'s own insertion with `seed`), so the bed is reproducible.
+
+Settling follows `dem.fill.fill_and_settle` (same thresholds): each stage settles until the
+mean kinetic energy per bead is below 1e-4 m g R, after at least 0.1 s and at most 5 s.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dem.fill import SettledBed, _insert, place  # _insert: the compiled insertion (partial fills)
+
+SEED_STRIDE = 7919
+MAX_STAGES = 30
+
+
+class DrumFull(ValueError):
+    """Not all beads fit even in stages (`placed` of `requested`)."""
+
+    def __init__(self, placed: int, requested: int, stages: int):
+        self.placed, self.requested, self.stages = placed, requested, stages
+        super().__init__(f"only {placed} of {requested} beads fit by random insertion in "
+                         f"{stages} stages, each above the settled bed")
+
+
+def insert_partial(params, n: int, seed: int, max_attempts: int | None = None) -> np.ndarray:
+    """Up to n random non-overlapping centres (k, 3) in the drum, as `dem.fill.random_positions`
+    (gap 0.1 R from each other and the walls) but returning those that fit instead of failing."""
+    R = params.bead_radius
+    gap = 0.1 * R
+    R_in = params.drum_radius - R - gap
+    half_z = 0.5 * params.drum_length - R - gap
+    max_attempts = 1000 * n + 10000 if max_attempts is None else max_attempts
+    x, placed = _insert(n, R, R_in, max(half_z, 1e-300), gap, int(seed) % (2 ** 32), max_attempts)
+    return x[:placed].copy()
+
+
+def _settle(params, effects, x, ke_tol=1e-4, t_min=0.1, t_max=5.0, check_every=0.01):
+    from dem.simulate import Simulation
+
+    still = params.with_(drum_speed=0.0)
+    sim = Simulation(still, effects, place(still, x))
+    threshold = ke_tol * params.bead_mass * params.gravity * params.bead_radius
+    every = max(1, int(round(check_every / sim.dt)))
+    ke = math.inf
+    while sim.time < t_max:
+        sim.advance(every)
+        e = sim.energy()
+        ke = (e["kinetic"] + e["rotational"]) / sim.n
+        if sim.time >= t_min and ke < threshold:
+            break
+    return sim, ke, threshold
+
+
+def staged_fill_and_settle(params, effects, n: int, seed: int) -> tuple[SettledBed, int]:
+    """n beads inserted in stages above the settled bed (module docstring), settled at rest.
+
+    Returns (the settled bed, the number of stages). Raises DrumFull when a stage adds no bead.
+    Needs gravity (without it nothing settles and one insertion is all there is)."""
+    x = insert_partial(params, n, seed)
+    R = params.bead_radius
+    total_t, total_steps, stages = 0.0, 0, 1
+    candidates = int(math.ceil(0.35 * params.drum_radius ** 2 * params.drum_length
+                               / (4.0 / 3.0 * R ** 3))) + 1  # more than one insertion places
+    while True:
+        sim, ke, threshold = _settle(params, effects, x)
+        total_t += sim.time
+        total_steps += sim.step
+        if len(x) == n:
+            bed = SettledBed(sim.beads, sim.contacts, total_t, ke, threshold, ke < threshold,
+                             total_steps)
+            return bed, stages
+        if stages >= MAX_STAGES:
+            raise DrumFull(len(x), n, stages)
+        x = sim.x.copy()
+        top = float(x[:, 1].max())
+        new = insert_partial(params, candidates, seed + SEED_STRIDE * stages,
+                             max_attempts=200 * candidates)
+        new = new[new[:, 1] > top + 2.1 * R][: n - len(x)]
+        if len(new) == 0:
+            raise DrumFull(len(x), n, stages)
+        x = np.vstack([x, new])
+        stages += 1
