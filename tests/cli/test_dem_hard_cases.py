@@ -229,16 +229,44 @@ def test_one_bead_runs_alone_on_the_wall(tmp_path):
 
 
 # ---------------------------------------------------------------- a drum filled to 60 %
-@pytest.mark.parametrize("count, percent", [(230, 60), (138, 36)])
-def test_a_drum_filled_to_60_percent_is_refused_naming_the_count_and_the_drum(tmp_path, count,
-                                                                                percent):
-    """230 beads are 60 % of the small drum's volume (the loader's limit is random close
-    packing, 64 %); 138 beads (36 %) are a 60 % bulk filling once settled. Random insertion
-    without overlap places 96 and 95 of them: both refused, fast, exit 2."""
+def test_a_drum_filled_to_60_percent_by_its_settled_bed_is_poured_in_stages(tmp_path):
+    """138 beads are 36 % of the small drum's volume, a settled bed filling ~60 % of it. One
+    random insertion places 95 of them; the rest go in stages above the settled bed (4 stages
+    in all, measured), and the run starts from the settled full bed."""
+    out = tmp_path / "o"
+    rc, stdout, err = lyodrum("dem", PAPER, "--out", out, *SMALL, *MECH, "--set", "beads.count=138",
+                              "--duration", "0.2 s", "--trajectory-every", "0.1 s")
+    assert rc == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["beads"] == 138 and s["complete"] is True
+    assert "stages above the settled bed" in s["filling"]["filling"]
+    assert s["filling"]["settled"] is True
+    traj = pd.read_parquet(out / "trajectory.parquet")
+    assert traj.bead.nunique() == 138
+    for _, frame in traj.groupby("time_s"):
+        assert_inside_and_finite(frame)
+    assert s["coordination_number"] > 3.0  # a packed bed (measured 4.15), not a loose heap
+    # the settled bed reaches above the axis: the drum is more than half full
+    assert traj[traj.time_s == 0].y_m.max() > 0.0
+
+
+@pytest.mark.parametrize("count, percent, words", [
+    (230, 60, ["only 156 of 230 beads fit", "in 7 stages", "holds here (41 %)"]),
+    (300, 78, []),  # the loader's limit is random close packing, 64 %
+])
+def test_a_drum_filled_to_60_percent_by_the_beads_themselves_is_refused(tmp_path, count,
+                                                                        percent, words):
+    """230 beads are 60 % of the small drum's volume: below random close packing, so the scene
+    loads, but no poured bed holds them (measured: 156, 41 %): exit 2 naming the count and
+    the drum, after the stages, never a hang."""
     phi = count * 4 / 3 * math.pi * R_BEAD ** 3 / (math.pi * R_DRUM ** 2 * 2 * HALF_L)
     assert round(100 * phi) == percent
     rc, out, err = lyodrum("dem", PAPER, "--out", tmp_path / "o", *SMALL, *MECH,
                            "--set", f"beads.count={count}", "--duration", "0.1 s", timeout=120)
     line = assert_bad_input(rc, err, str(PAPER), "beads.count", "drum.diameter", "drum.length",
-                            f"of {count} beads fit by random insertion", f"{percent} % of the drum")
+                            *words)
+    if count == 230:
+        assert f"{percent} % of the drum volume" in line
+    else:
+        assert "random close packing" in line
     assert not (tmp_path / "o" / "summary.json").exists()

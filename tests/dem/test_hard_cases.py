@@ -149,3 +149,24 @@ def test_the_stable_step_settles_a_bed_and_twice_it_blows_up():
     assert inside(sim)
     with pytest.raises(FloatingPointError, match="non-finite"):
         fill_and_settle(p.with_(time_step=2 * stable), GRAVITY, 30, seed=1)
+
+
+# ---------------------------------------------------------------- a 60 % filling, in stages
+def test_staged_fill_is_reproducible_inside_and_without_deep_overlaps():
+    from coupling.staged_fill import staged_fill_and_settle
+
+    p = MechParams(**SMALL)
+    bed, stages = staged_fill_and_settle(p, GRAVITY, 138, seed=1)
+    again, _ = staged_fill_and_settle(p, GRAVITY, 138, seed=1)
+    assert stages > 1 and bed.settled and bed.beads.n == 138
+    np.testing.assert_array_equal(bed.beads.x, again.beads.x)
+    sim = Simulation(p, GRAVITY, bed.beads, bed.contacts)
+    assert inside(sim)
+    d = np.linalg.norm(sim.x[:, None] - sim.x[None], axis=2) + np.eye(138) * 1.0
+    assert d.min() > 2 * R * (1 - 0.02)  # resting contacts only: overlaps below 2 % of d
+    # the weight of the bed is carried: at rest it barely moves over 0.1 s (a bead or two
+    # on top may still roll: settling stops on the mean kinetic energy, as dem.fill's)
+    x0 = sim.x.copy()
+    sim.run_for(0.1)
+    moved = np.linalg.norm(sim.x - x0, axis=1)
+    assert np.median(moved) < 0.01 * R and np.mean(moved) < 0.05 * R
