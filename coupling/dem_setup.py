@@ -57,6 +57,8 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
         except ValueError as exc:  # more than one random insertion places
             if not effects.gravity:
                 raise
+            print(f"lyodrum: {exc}; pouring the rest in stages above the settled bed",
+                  file=sys.stderr)
             bed, stages = staged_fill_and_settle(params, effects, n, seed)
             how = f"random insertion in {stages} stages above the settled bed + settling at rest"
     except ValueError as exc:  # beads that do not fit the drum even in stages
