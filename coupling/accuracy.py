@@ -270,6 +270,7 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: flo
         study.omit(knob, "fast + CVODE reference", f"estimated {est:.3g} s ({REFERENCE_COST_FACTOR:g}x "
                    f"the fast run for the reference), {max(room, 0):.3g} s left of its share")
         return
+    study.log(f"accuracy: {knob} = fast + CVODE reference (estimated {est:.3g} s)")
     t = time.perf_counter()
     with study.notes_once():
         out = run_reduced(scene, S=1.0, replicates=1, beads=N, record=True,

@@ -134,3 +134,32 @@ def test_cli_budget_json_plot_and_table(tmp_path):
 def test_cli_rejects_a_non_positive_budget():
     p = cli("--budget", "0 s")
     assert p.returncode == 2 and "budget" in p.stderr
+
+
+def test_dem_knobs_and_hybrid_on_a_tiny_bed(monkeypatch):
+    """Ten beads at 30 rpm (short warm-up), two S and two time steps: the DEM ladders run from
+    the cheapest setting (largest S, automatic step) to the finest, the shared automatic-step
+    run is reused, and the reduced model beats the DEM's wall time at the reference S."""
+    from coupling import accuracy_dem
+    from coupling.accuracy import Run, Study
+
+    monkeypatch.setattr(accuracy_dem, "S_LADDER", (1e5, 3e4))
+    monkeypatch.setattr(accuracy_dem, "DT_FACTORS", (1.0, 0.5))
+    scene = load(SCENE, ["beads.count=10", "reduced.replicates=2", "drum.speed=30 rpm",
+                         "process.duration=300 h", "reduced.allow_other_mechanics=true"])
+    st = Study(300.0, log=lambda m: None)
+    from coupling.accuracy import reduced_run
+
+    with st.notes_once():
+        pilot = reduced_run(scene)
+    assert isinstance(pilot, Run) and pilot.drying_end_s is not None
+    accuracy_dem.dem_knobs(scene, st, pilot, 3)
+    s_rows = knob_rows(st.result(), "dem.thermal_time_scaling")
+    assert [r["setting"] for r in s_rows] == ["100000", "30000"]
+    assert s_rows[-1]["drying_end_rel_error"] == 0.0
+    dt_rows = knob_rows(st.result(), "dem.time_step")
+    assert len(dt_rows) == 2 and dt_rows[0]["wall_time_s"] == s_rows[0]["wall_time_s"]
+    assert dt_rows[1]["drying_end_rel_error"] == 0.0
+    h = st.result()["hybrid"]
+    assert h["thermal_time_scaling"] == 3e4 and h["speedup"] > 1.0
+    assert any(o["knob"] == "dem.stiffness_scaling" for o in st.omitted)
