@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from coupling.tables import atomic_output
 
 MARKERS = "osD^vP*Xh<>"
-COLORS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442",
+COLORS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#882255",
           "#000000", "#999999")
 
 
@@ -37,10 +37,10 @@ def build_accuracy_figure(rows: list[dict], title: str = "") -> Figure:
             ax.annotate(str(r["setting"]), (xi, 100 * yi), textcoords="offset points",
                         xytext=(4, 3), fontsize=7, color=COLORS[k % len(COLORS)])
     ax.axhline(100 * floor, color="0.6", lw=0.8, ls=":")
-    ax.text(ax.get_xlim()[0] if rows else 0, 100 * floor, " reference (0 %)", fontsize=7,
-            va="bottom", color="0.4")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ax.text(0.01, 100 * floor, "reference (0 %)", fontsize=7, va="bottom", color="0.4",
+            transform=ax.get_yaxis_transform())
     ax.set_xlabel("wall time [s]")
     ax.set_ylabel("|drying end error| against the knob's reference [%]")
     ax.set_title(title or "accuracy against cost", fontsize=10)
