@@ -13,7 +13,9 @@
 Every DEM row is one seed (the validation's warm-up of two revolutions, then heat until every
 bead is dry): its drying end carries the seed-to-seed scatter of a batch maximum.
 Cost law: wall = particle-steps / rate, particle-steps = N (fill + warm-up + 1.5 x drying end
-/ S) / dt, the rate from the statistics' calibration run until a DEM row measures it.
+/ S) / dt with the reduced model's drying end, the rate from the statistics' calibration run
+until a DEM row measures it (the measured rate then also absorbs how much later than the
+reduced model the DEM dries). A DEM run goes on until every bead is dry or process.duration.
 """
 from __future__ import annotations
 
@@ -25,7 +27,10 @@ from coupling.settings import Scene
 from coupling.validate import DRY_MARGIN, thermal_dem, warmup_seconds, with_scaling
 
 DEM_KNOBS = 3  # thermal_time_scaling, time_step, hybrid (stiffness_scaling is omitted at once)
-S_LADDER = (1e5, 3e4, 1e4, 3e3, 1e3)
+# From 3e4 down: at 1e5 a paper bead's scaled wall time constant m_d c / (K S) (3.9e4 s / S)
+# is 0.4 s, shorter than its wall episodes, and the paper scene's DEM at S = 1e5 was not dry
+# after 384 h of process time (measured 2026-12-15, ~01:10 UTC) while it dries in 215 h at 1e4.
+S_LADDER = (3e4, 1e4, 3e3, 1e3)
 DT_FACTORS = (1.0, 0.5, 0.25)  # x the automatic step
 SETTLE_S = 1.0  # simulated seconds of filling and settling, in the cost estimate
 DEFAULT_RATE = 3e6  # particle-steps per wall second when nothing measured it yet
@@ -46,7 +51,7 @@ def _rate(scene: Scene) -> float:
 
 def dem_run(scene: Scene, S: float, t_dry: float) -> Run:
     t = time.perf_counter()
-    max_process = min(scene.process.duration, DRY_MARGIN * 2.0 * t_dry)
+    max_process = scene.process.duration  # the run stops as soon as every bead is dry
     out = thermal_dem(with_scaling(scene, S), scene.beads.seed + 1000, max_process,
                       every=scene.process.duration / 1000.0, progress=False)
     return Run(out.ts, out.summary.get("drying_end_s"), time.perf_counter() - t)
@@ -107,7 +112,8 @@ def hybrid(scene: Scene, study: Study, dem_done: list) -> None:
     # the cheapest DEM setting at least as accurate as the reduced model, against the same
     # reference: the DEM rows of the S ladder
     dem_rows = [r for r in study.rows if r["knob"] == "dem.thermal_time_scaling"]
-    equal = next((r for r in dem_rows if abs(r["drying_end_rel_error"]) <= err), dem_rows[-1])
+    equal = next((r for r in dem_rows if abs(r["drying_end_rel_error"]) <= err),
+                 {"setting": S_label, "wall_time_s": dem_ref.wall_time_s})
     study.extra["hybrid"] = {
         "thermal_time_scaling": S,
         "reduced_wall_time_s": red.wall_time_s,
