@@ -163,3 +163,26 @@ def test_dem_knobs_and_hybrid_on_a_tiny_bed(monkeypatch):
     h = st.result()["hybrid"]
     assert h["thermal_time_scaling"] == 3e4 and h["speedup"] > 1.0
     assert any(o["knob"] == "dem.stiffness_scaling" for o in st.omitted)
+
+
+def test_single_dem_setting_is_no_comparison_but_still_gives_the_hybrid(monkeypatch):
+    """One S that fits: the S knob has nothing to compare (omitted, no row), the hybrid row
+    pair is still made against that DEM run."""
+    from coupling import accuracy_dem
+    from coupling.accuracy import Study, reduced_run
+
+    monkeypatch.setattr(accuracy_dem, "S_LADDER", (3e4,))
+    monkeypatch.setattr(accuracy_dem, "DT_FACTORS", (1.0,))
+    scene = load(SCENE, ["beads.count=10", "reduced.replicates=2", "drum.speed=30 rpm",
+                         "process.duration=300 h", "reduced.allow_other_mechanics=true"])
+    st = Study(300.0, log=lambda m: None)
+    with st.notes_once():
+        pilot = reduced_run(scene)
+    accuracy_dem.dem_knobs(scene, st, pilot, 3)
+    out = st.result()
+    assert not knob_rows(out, "dem.thermal_time_scaling")
+    assert any(o["knob"] == "dem.thermal_time_scaling" and "nothing to compare" in o["reason"]
+               for o in out["omitted"])
+    red, dem = knob_rows(out, "hybrid_vs_dem")
+    assert dem["drying_end_rel_error"] == 0.0
+    assert out["hybrid"]["speedup_at_equal_accuracy"] == pytest.approx(out["hybrid"]["speedup"])
