@@ -68,6 +68,8 @@ def staged_fill_and_settle(params, effects, n: int, seed: int) -> tuple[SettledB
     Returns (the settled bed, the number of stages). Raises DrumFull when a stage adds no bead.
     Needs gravity (without it nothing settles and one insertion is all there is)."""
     x = insert_partial(params, n, seed)
+    if len(x) == 0:
+        raise DrumFull(0, n, 1)
     R = params.bead_radius
     total_t, total_steps, stages = 0.0, 0, 1
     candidates = int(math.ceil(0.35 * params.drum_radius ** 2 * params.drum_length

@@ -24,8 +24,10 @@ import numpy as np
 
 from coupling.flow_statistics import flow_statistics
 from coupling.dem_setup import (  # noqa: F401  (re-exported: calibrate, validate, sweep use them)
-    WARMUP_REVOLUTIONS, BeadLeftDrum, CheckpointObserver, Progress, SigintFlag, check_containment,
-    check_time_step, initial_simulation, instability_error, mechanics, revolution_s, warmup_window)
+    WARMUP_REVOLUTIONS, CheckpointObserver, Progress, SigintFlag, initial_simulation, mechanics,
+    revolution_s, warmup_window)
+from coupling.dem_stability import (BeadLeftDrum, check_containment, check_time_step,
+                                    instability_error)
 from coupling.errors import InputError
 from dem.checkpoint import CheckpointMismatch, checkpoint_path, load_checkpoint, save_checkpoint
 from dem.observers import ContactSampler, FlowSampler, SnapshotSampler, run_observed

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from coupling.dem_setup import (BeadLeftDrum, check_containment, stable_time_step,
-                                wall_impact_overlap)
+from coupling.dem_stability import (BeadLeftDrum, check_containment, stable_time_step,
+                                    wall_impact_overlap)
 from dem.effects import Effects
 from dem.fill import fill_and_settle, place
 from dem.params import MechParams
