@@ -116,7 +116,7 @@ def check_time_step(scene, params, warn=None) -> str | None:
                          f"{s['impact_speed']:.3g} m/s at the used modulus)"
                          + ('; the automatic step is '
                             f'{s["auto"]:.3g} s (dem.time_step = "auto")' if given else
-                            f"; give dem.time_step below it for placements this fast"))
+                            "; give dem.time_step below it for placements this fast"))
     if scene.dem.time_step is not None and dt > s["auto"]:
         text = (f"{scene.path}: dem.time_step: {dt:.3g} s is above the automatic step "
                 f"{s['auto']:.3g} s (0.2 Rayleigh time, 0.1 Hertz contact time) though below the "

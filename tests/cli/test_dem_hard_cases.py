@@ -152,7 +152,7 @@ def test_a_time_step_above_the_stable_step_is_refused_naming_it(tmp_path):
     rc, out, err = lyodrum("dem", PAPER, "--out", tmp_path / "o", *SMALL, *MECH,
                            "--set", "beads.count=30", "--set", "dem.time_step=2e-4 s",
                            "--duration", "0.1 s")
-    line = assert_bad_input(rc, err, str(PAPER), "dem.time_step", "0.0002 s",
+    assert_bad_input(rc, err, str(PAPER), "dem.time_step", "0.0002 s",
                             "too large for the contact stiffness", "stable step is ~0.0001 s",
                             "automatic step is 2e-05 s")
     assert len(err.strip().splitlines()) == 1, err  # refused before any work
