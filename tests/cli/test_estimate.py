@@ -44,7 +44,8 @@ def test_paper_scene_json_tables_plot_and_recording(tmp_path):
     assert lo <= out["drying_end_s"] <= hi
     assert out["primary_drying_end_s"] < out["drying_end_s"]
     assert out["energy_closure"] < 1e-9
-    assert "PROVISIONAL" in p.stderr  # the shipped statistics say what they are
+    assert out["statistics_provisional"] is False  # the shipped statistics are calibrated
+    assert "PROVISIONAL" not in p.stderr
     ts = pd.read_parquet(tmp_path / "ts.parquet")
     assert list(ts.columns) == TS_COLUMNS
     assert ts["time_s"].iloc[0] == 0.0
@@ -114,3 +115,14 @@ def test_mechanics_mismatch_with_the_statistics_is_refused():
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "drum.speed" in lines[0] and "Traceback" not in p.stderr
     assert p.stdout == ""
+
+
+def test_provisional_statistics_are_flagged(tmp_path):
+    stats = tmp_path / "geo.stats.json"
+    subprocess.run([sys.executable, "-m", "coupling.provisional", SCENE, str(stats)], check=True,
+                   cwd=ROOT, timeout=120)
+    p = estimate("--set", f"reduced.statistics={stats}", "--set", "reduced.replicates=2")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["statistics_provisional"] is True
+    assert "PROVISIONAL" in p.stderr
