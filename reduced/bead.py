@@ -174,6 +174,8 @@ def absorb(p, T, X, q):
             return T, X - q / p[DH_SUB]
         q -= latent
         X = p[X_DES]
+    if X <= 0.0:  # bone dry: past the isobar's end, sensible with the dry capacity
+        return T + q / p[C_DRY], 0.0
     s = T - T_sub
     s_eq = isobar_excess(p, X)
     if s < s_eq:  # below the isobar, however little: the heat to reach it is paid exactly
@@ -191,7 +193,7 @@ def absorb(p, T, X, q):
         if q > room:
             return T_sub + s_dry + (q - room) / p[C_DRY], 0.0
     s_new = _isobar_s_after(p, s, q)
-    return T_sub + s_new, p[X_DES] - p[C_DES] * s_new
+    return T_sub + s_new, max(p[X_DES] - p[C_DES] * s_new, 0.0)
 
 
 @njit(cache=True)
@@ -297,6 +299,9 @@ def exchange_fixed(p, T, X, K, T_s, dt):
             X = p[X_DES]
             t_left -= t_lat
             continue
+        elif X <= 0.0:  # bone dry: sensible with the dry capacity, no boundary above
+            boundary = _INF
+            C = m * p[C_DRY]
         else:
             s_eq = isobar_excess(p, X)
             if not on_isobar and T - T_sub < s_eq - _ON_BOUNDARY:
@@ -362,12 +367,22 @@ def _absorb_piece(p, T, X, T_max):
             c1 = p[C_DRY] + X * p[C_ICE]
             return c1 * (p[T_SUB] - T), c1
         return p[DH_SUB] * (X - p[X_DES]), _INF
+    if X <= 0.0:
+        return _INF, p[C_DRY]
     s = T - p[T_SUB]
     s_eq = isobar_excess(p, X)
     if s < s_eq - _ON_BOUNDARY:
         c4 = p[C_DRY] + X * p[C_W]
         return c4 * (s_eq - s), c4
-    return _INF, _isobar_A(p) - _isobar_B(p) * (T_max - p[T_SUB])
+    A = _isobar_A(p)
+    B = _isobar_B(p)
+    if p[C_DES] <= 0.0:
+        return _INF, A
+    # the isobar ends where X = 0; its capacity falls along it, so take it at the end reached
+    s_dry = p[X_DES] / p[C_DES]
+    s_top = min(T_max - p[T_SUB], s_dry)
+    room = A * (s_dry - s) - 0.5 * B * (s_dry * s_dry - s * s)
+    return max(room, 0.0), A - B * s_top
 
 
 @njit(cache=True)
