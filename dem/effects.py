@@ -2,9 +2,11 @@
 
 `dem.step.make_step(effects)` captures the *mechanical* flags as compile-time constants, so
 numba removes the code of a switched-off effect; coefficients (mu_r, g, ...) stay run-time
-numbers in `MechParams`. The thermal flags are placeholders for the issues that add heat
-transfer and drying to the DEM: the mechanics in this package ignore them (they do not enter
-the compiled step's key), so switching them does not recompile or change a trajectory.
+numbers in `MechParams`. The thermal flags select the separate thermal update
+(`dem.thermal.conduction.make_thermal_update`, attached by `coupling.dem_thermal`), compiled for
+exactly the thermal terms a scene asks for; they do not enter the mechanical step's key, so
+switching them does not recompile the mechanics. `gas_conduction`, `radiation` and
+`collisional_conduction` are not simulated by the DEM yet (the run lists them as not simulated).
 """
 from __future__ import annotations
 
@@ -23,7 +25,8 @@ class Effects:
     gravity : body force -m g along -y
     rolling_friction : CDT rolling-resistance torque (dem.contact.rolling_cdt)
     wall_conduction, bead_conduction, drying, gas_conduction, radiation,
-    collisional_conduction : thermal effects, not implemented in dem's mechanics (placeholders)
+    collisional_conduction : thermal effects, simulated by dem.thermal (the first three) and
+        not yet by the DEM (the last three)
     """
 
     gravity: bool = True
