@@ -38,7 +38,8 @@ from coupling.parameters import bead_volume, law_from_scene
 from coupling.penetration import (BedParameters, GasParameters, PenetrationResult,
                                   RadiationParameters, coefficients, simulate)
 from coupling.provisional import PACKING, bed_half_angle
-from coupling.reduced_run import TS_COLUMNS, _finite
+from coupling.reduced_run import TS_COLUMNS
+from coupling.tables import json_ready
 from coupling.settings import Scene
 from reduced import bead, gas_gap, radiation
 
@@ -231,4 +232,4 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
                                "method": info.get("statistics_method"), "file": info.get("statistics")},
         "note": NOTE, "notes": notes, "interrupted": False,
     }
-    return PenetrationOutcome(ts, _finite(summary), res, par)
+    return PenetrationOutcome(ts, json_ready(summary), res, par)

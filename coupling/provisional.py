@@ -29,6 +29,7 @@ from datetime import datetime, timezone
 import numpy as np
 from scipy import stats as sps
 
+from coupling.calibration import cylinder_effective_radius, effective_modulus, hertz_radius
 from coupling.settings import Scene
 from coupling.statistics_file import mechanics_of
 from reduced.statistics_record import ContactStatistics, EpisodeStatistics, PairStatistics
@@ -48,19 +49,6 @@ def bed_half_angle(f: float) -> float:
         else:
             hi = mid
     return 0.5 * (lo + hi)
-
-
-def effective_modulus(E1, nu1, E2, nu2) -> float:
-    return 1.0 / ((1 - nu1**2) / E1 + (1 - nu2**2) / E2)
-
-
-def concave_radius(r: float, R_drum: float) -> float:
-    """Equivalent radius sqrt(R R') of a bead on the concave cylinder (MODEL.md §2)."""
-    return math.sqrt(r / (1.0 / r - 1.0 / R_drum))
-
-
-def hertz_radius(F, R_eff, E_eff):
-    return np.cbrt(3.0 * np.asarray(F) * R_eff / (4.0 * E_eff))
 
 
 def _lognormal_quantiles(mean: float, cv: float, n: int) -> np.ndarray:
@@ -89,7 +77,7 @@ def provisional_statistics(scene: Scene) -> ContactStatistics:
     depth = (np.arange(N_SAMPLES) + 0.5) / N_SAMPLES * H
     F_wall = mass * G + rho_bulk * G * depth * area_per_bead
     E_w = effective_modulus(b.youngs_modulus, b.poisson_ratio, d.youngs_modulus, d.poisson_ratio)
-    a_wall = hertz_radius(F_wall, concave_radius(r, R), E_w)
+    a_wall = hertz_radius(F_wall, cylinder_effective_radius(r, R), E_w)
     rng = np.random.default_rng(0)
     a_wall_ep = rng.permutation(a_wall)  # depth is independent of the episode length here
     E_b = effective_modulus(b.youngs_modulus, b.poisson_ratio, b.youngs_modulus, b.poisson_ratio)

@@ -7,7 +7,6 @@ flows unchanged (MODEL.md §6).
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, replace
 
@@ -17,6 +16,7 @@ import pandas as pd
 from coupling import batch as batch_mod
 from coupling.indicators import add_rates, indicators
 from coupling.reasons import why_no_drying
+from coupling.tables import json_ready
 from coupling.parameters import environment_for, law_from_scene, load_environment
 from coupling.settings import Scene
 from reduced import bead
@@ -172,17 +172,15 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "interrupted": res.interrupted,
         "notes": list(res.notes),
     }
-    return ReducedOutcome(ts, beads, _finite(summary), res, S)
+    return ReducedOutcome(ts, beads, json_ready(summary), res, S)
 
 
-def _finite(obj):
-    """JSON has no NaN/inf: write them as null."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
+def estimate_fields(scene: Scene, summary: dict) -> dict:
+    """The `estimate --json` object of a reduced run: its summary, the scene's name and where
+    its contact statistics came from (shared by `estimate` and `sweep`)."""
+    fields = dict(summary)
+    fields["name"] = scene.name
+    fields["contact_statistics"] = {"provisional": fields.get("statistics_provisional"),
+                                    "method": fields.get("statistics_method"),
+                                    "file": fields.get("statistics")}
+    return fields

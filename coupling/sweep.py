@@ -114,16 +114,6 @@ def worker_kernels() -> dict:
     return {"variants": info.currsize, "requests": info.hits + info.misses}
 
 
-def estimate_fields(scene, summary: Mapping) -> dict:
-    """The `estimate --json` object of a reduced run (as `coupling.commands.estimate` builds it)."""
-    fields = dict(summary)
-    fields["name"] = scene.name
-    fields["contact_statistics"] = {"provisional": fields.get("statistics_provisional"),
-                                    "method": fields.get("statistics_method"),
-                                    "file": fields.get("statistics")}
-    return fields
-
-
 def failed_row(values, message: str) -> dict:
     row = dict(values)
     row.update({"status": STATUS_FAILED, "error": message})
@@ -157,7 +147,7 @@ def run_point(scene_text: str, scene_path: str, values, extra: Sequence[str] = (
     try:
         scene = loads(scene_text, scene_path, [f"{k}={v}" for k, v in values] + extra)
         _one_numba_thread()
-        from coupling.reduced_run import run_reduced
+        from coupling.reduced_run import estimate_fields, run_reduced
 
         out = run_reduced(scene, S=1.0)
     except Exception as exc:  # a bad point (InputError or other) fails alone, in its row

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from coupling import batch as batch_mod
-from coupling.compare import curve_differences, relative_error
+from coupling.compare import curve_differences, relative_error, relative_standard_error
 from coupling.indicators import indicators
 from coupling.reduced_run import TS_COLUMNS, run_reduced
 from coupling.settings import Scene
@@ -186,8 +186,7 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     dem_ts = mean_curves([r.ts for r in dem_runs])
     envelope_se = envelope_standard_errors([r.ts for r in dem_runs], dem_ts, red.ts)
     diff = curve_differences(dem_ts, red.ts)
-    rse = {c: (e["sem_s"] / e["estimate_s"] if e["estimate_s"] and e["sem_s"] else None)
-           for c, e in ends.items()}
+    rse = {c: relative_standard_error(e) for c, e in ends.items()}
     T_sub = scene.process.sublimation_temperature
     dem_primary = ends["primary_time_s"]["estimate_s"]
     out = {

@@ -40,12 +40,6 @@ _ON_BOUNDARY = 1e-9  # [K] a bead this close below the isobar is on it (rounding
 
 
 @njit(cache=True)
-def has_ice(p, X):
-    """Ice is present while X > X_des."""
-    return X > p[X_DES]
-
-
-@njit(cache=True)
 def x_eq(p, T):
     """Desorption isobar X_eq(T) = X_des - C_des (T - T_sub) [kg/kg]."""
     return p[X_DES] - p[C_DES] * (T - p[T_SUB])
@@ -443,18 +437,3 @@ def pair_exchange_sensible(p, T_i, X_i, T_j, X_j, K, dt):
     kappa = 1.0 / C_i + 1.0 / C_j
     q = (T_j - T_i) * (-math.expm1(-K * dt * kappa)) / kappa
     return T_i + q / C_i, X_i, T_j - q / C_j, X_j, q
-
-
-@njit(cache=True)
-def apply_heat(p, T, X, Q):
-    """Apply Q [J per bead] (either sign) along the allowed path; returns (T, X)."""
-    q = Q / p[M_D]
-    if q >= 0.0:
-        return absorb(p, T, X, q)
-    return release(p, T, X, -q)
-
-
-@njit(cache=True)
-def apply_heat_sensible(p, T, X, Q):
-    """Drying off: apply Q [J per bead] sensibly."""
-    return absorb_sensible(p, T, X, Q / p[M_D])

@@ -35,18 +35,14 @@ def run(scene: Scene, args) -> int:
     _check_outputs(args)
     if args.every is not None and args.every <= 0:
         raise InputError("--every", (), "the output interval must be positive")
-    from coupling.reduced_run import run_reduced
+    from coupling.reduced_run import estimate_fields, run_reduced
 
     bar, update = _progress_bar(scene.process.duration)
     try:
         out = run_reduced(scene, S=1.0, every=args.every, progress=update)
     finally:
         bar.close()
-    summary = dict(out.summary)
-    summary["name"] = scene.name
-    summary["contact_statistics"] = {"provisional": summary["statistics_provisional"],
-                                     "method": summary["statistics_method"],
-                                     "file": summary["statistics"]}
+    summary = estimate_fields(scene, out.summary)
     written = _write_outputs(scene, args, out, summary)
     if written:
         summary["notes"] = summary["notes"] + [f"wrote {w}" for w in written]

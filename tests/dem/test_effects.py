@@ -55,7 +55,7 @@ def test_gravity_off_leaves_a_free_bead_at_rest_and_on_makes_it_fall():
 
 
 def test_thermal_flags_do_not_touch_the_mechanics():
-    """The thermal placeholders select the same compiled step and the same trajectory."""
+    """The thermal flags select the same compiled mechanical step and the same trajectory."""
     hot = Effects(wall_conduction=True, bead_conduction=True, drying=True, gas_conduction=True)
     assert make_step(hot) is make_step(Effects())
     a = trajectory(P, hot, 500)
