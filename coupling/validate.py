@@ -26,6 +26,8 @@ import pandas as pd
 
 from coupling import batch as batch_mod
 from coupling.compare import curve_differences, relative_error, relative_standard_error
+from coupling.dem_guard import run_contained
+from coupling.dem_stability import check_time_step
 from coupling.indicators import indicators
 from coupling.reduced_run import TS_COLUMNS, run_reduced
 from coupling.settings import Scene
@@ -61,13 +63,16 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
     or `max_process_s` of process time."""
     from coupling.commands.dem import Progress, initial_simulation, mechanics
     from coupling.dem_thermal import bead_table, setup_thermal, summary, timeseries
-    from dem.observers import run_observed
 
     S = float(scene.dem.thermal_time_scaling)
     params, effects = mechanics(scene)
+    check_time_step(scene, params)  # a step above the stable one: exit 2 before the run
     wall0 = time.perf_counter()
     sim, _ = initial_simulation(scene, params, effects, seed)
-    run_observed(sim, sim.step + int(round(warmup_seconds(scene) / sim.dt)), [])
+    # a bed that blows up or loses a bead: exit 2 naming it, never a comparison with it
+    outcome = f"DEM seed {seed} of validate, nothing written"
+    run_contained(scene, sim, sim.step + int(round(warmup_seconds(scene) / sim.dt)), [],
+                  outcome=outcome)
     t0 = sim.time
     sim_duration = max_process_s / S
     run = setup_thermal(scene, sim, params, sim_duration, every=every, t0=t0)
@@ -76,8 +81,8 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
     bar = Progress(end_step, sim.step, sim.dt, sim.n, f"dem seed {seed}") if progress else None
     steps0, tw = sim.step, time.perf_counter()
     try:
-        run_observed(sim, end_step, [run.sampler], on_chunk=bar,
-                     should_stop=lambda: not np.isnan(state.drying_time).any())
+        run_contained(scene, sim, end_step, [run.sampler], on_chunk=bar, outcome=outcome,
+                      should_stop=lambda: not np.isnan(state.drying_time).any())
     finally:
         if bar is not None:
             bar.close()

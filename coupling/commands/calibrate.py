@@ -20,8 +20,10 @@ from datetime import datetime, timezone
 import numpy as np
 
 from coupling.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady_state_start)
+from coupling.dem_guard import run_contained
+from coupling.dem_stability import check_time_step
 from coupling.statistics_file import mechanics_of, write_statistics
-from dem.observers import ContactSampler, FlowSampler, run_observed
+from dem.observers import ContactSampler, FlowSampler
 
 SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval
 DEFAULT_REVOLUTIONS = 1.5  # default run: warm-up (detected, ~0.1-0.3 rev) + >= 1 rev window
@@ -79,6 +81,10 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
         scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
                           if f.name not in ("gravity", "rolling_friction")})
     params, effects = mechanics(scene, mech_effects)
+    # a step above the stable one, or an impact too fast for the stiffness: exit 2 before the run
+    time_step_warning = check_time_step(
+        scene, params, warn=lambda text: print(f"lyodrum calibrate: warning: {text}",
+                                               file=sys.stderr))
     wall0 = time.perf_counter()
     sim, fill = initial_simulation(scene, params, effects)
     sampler = ContactSampler(SAMPLE_S)
@@ -86,7 +92,9 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     end_step = int(round(duration / sim.dt))
     bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
     try:
-        run_observed(sim, end_step, [sampler, flow], on_chunk=bar)
+        # a bed that blows up or loses a bead: exit 2 naming it, never statistics of it
+        run_contained(scene, sim, end_step, [sampler, flow], on_chunk=bar,
+                      outcome="no statistics file written")
     finally:
         if bar is not None:
             bar.close()
@@ -111,7 +119,8 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                 "youngs_modulus_real_Pa": params.youngs_modulus,
                 "youngs_modulus_used_Pa": params.youngs_modulus_used,
                 "seed": scene.beads.seed, "filling": fill,
-                "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None},
+                "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
+                "time_step_warning": time_step_warning},
         "warmup": {"steady_state_found": steady, "block_s": block * samples.dt,
                    "discarded_s": warmup_s,
                    "series": "wall-contact fraction, coordination number, mean speed, angle of "
