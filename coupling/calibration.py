@@ -19,6 +19,8 @@ for like):
   episodes and gaps are therefore under-represented when the window is short; the counts of
   censored episodes are in the provenance.
 - Bead-bead contact lifetimes: runs of one pair's presence, with the same bridging rule.
+- The window's contacts themselves (`reduced.network.ContactNetwork`: raw runs, no bridging,
+  each with its mean `2a`) are kept for the reduced model's replay of scaled runs.
 - Sampling errors: batch means over `n_batches` contiguous sub-windows, SE = std / sqrt(B):
   the error of this run's time average. A bed that does not move (0 rpm) has SE 0, which
   says nothing about another fill of the same scene (another seed).
@@ -30,6 +32,7 @@ import math
 import numpy as np
 
 from dem.observers import ContactSamples
+from reduced.network import network_from_radii
 from reduced.statistics_record import ContactStatistics, EpisodeStatistics, PairStatistics
 
 #: Default gap bridging [s]: the anchor table's last row.
@@ -251,6 +254,9 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
         coordination_number=float(coordination.mean()), mean_a_m=_mean_or_nan(a_pair),
         a_m=a_pair[::thin].copy(), lifetime_s=life, force_percentiles_N=force_percentiles(
             samples.pair_F))
+    network = network_from_radii(
+        a_wall, a_cap if caps else np.zeros_like(a_wall), samples.pair_frame, samples.pair_i,
+        samples.pair_j, a_pair, dt)
     prov = dict(provenance or {})
     prov.setdefault("method", "")
     prov["censored"] = {"wall_episodes": cens_wall, "cap_episodes": cens_caps,
@@ -262,7 +268,8 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
     return ContactStatistics(
         wall=wall, caps=cap_stats, pairs=pairs, bridging_s=nbridge * dt,
         sampling_interval_s=dt, window_s=samples.window_s, warmup_s=warmup_s,
-        mechanics=dict(mechanics or {}), provenance=prov, sampling_errors=errors)
+        mechanics=dict(mechanics or {}), provenance=prov, sampling_errors=errors,
+        network=network)
 
 
 # ------------------------------------------------------------------ warm-up detection

@@ -7,7 +7,8 @@ the scene keys whose mechanics differ, so that a scene with other mechanics can 
 
 Format: one JSON object with `schema_version` (== `reduced.statistics_record.SCHEMA_VERSION`),
 every field of the record, arrays as lists of floats; non-finite floats are written as `null`
-and read back as NaN (strict JSON has no NaN).
+and read back as NaN (strict JSON has no NaN). The optional `network` (the window's recorded
+contacts, `reduced.network`) is one compressed npz, base64-encoded, beside its sizes.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from coupling.errors import InputError
+from reduced.network import network_from_text, network_to_text
 from reduced.statistics_record import (
     SCHEMA_VERSION,
     ContactStatistics,
@@ -163,6 +165,7 @@ def statistics_to_dict(stats: ContactStatistics) -> dict:
         "mechanics": stats.mechanics,
         "provenance": stats.provenance,
         "sampling_errors": stats.sampling_errors,
+        "network": None if stats.network is None else network_to_text(stats.network),
     })
 
 
@@ -203,6 +206,17 @@ class _Reader:
     def floats(self, obj, key, prefix):
         d = self.get(obj, key, prefix, dict)
         return {str(k): self.get(d, k, f"{prefix}{key}.", float) for k in d}
+
+    def network(self, obj):
+        """The optional recorded contact network (files written before it existed lack it)."""
+        if obj is None:
+            return None
+        if not isinstance(obj, dict):
+            self.fail("network", "expected an object")
+        try:
+            return network_from_text(obj)
+        except ValueError as e:
+            self.fail("network", str(e))
 
     def episodes(self, obj, prefix) -> EpisodeStatistics:
         e = EpisodeStatistics(
@@ -250,6 +264,7 @@ def statistics_from_dict(obj, path="") -> ContactStatistics:
         provenance=r.get(obj, "provenance", "", dict),
         sampling_errors=r.floats(obj, "sampling_errors", ""),
         schema_version=SCHEMA_VERSION,
+        network=r.network(obj.get("network")),
     )
 
 

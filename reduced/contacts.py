@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from reduced.network import ContactNetwork
 from reduced.statistics_record import ContactStatistics, EpisodeStatistics
 
 
@@ -137,6 +138,10 @@ class Environment:
     walls: tuple[RenewalProcess, ...]  # cylinder, and the end caps when heated
     pairs: PairProcess | None  # None: no bead-bead contacts (constant model)
     fixed_K: float = 0.0  # constant model: f * K [W/K]; 0 with statistics
+    # the calibration window's recorded contacts (reduced.network), replayed when steps are
+    # shorter than a wall cycle; None: not recorded (older statistics files)
+    network: ContactNetwork | None = None
+    heated_caps: bool = False
 
     def flat(self):
         """Concatenated renewal arrays with offsets, for the kernel."""
@@ -170,7 +175,8 @@ def environment_from_statistics(stats: ContactStatistics, heated_caps: bool) -> 
         if stats.caps is None:
             raise ValueError("the end caps are heated but the statistics hold no cap episodes")
         walls.append(renewal_from_episodes(stats.caps))
-    return Environment(tuple(walls), pair_process(stats))
+    return Environment(tuple(walls), pair_process(stats), network=stats.network,
+                       heated_caps=heated_caps)
 
 
 def constant_environment(wall_conductance: float, wall_contact_fraction: float) -> Environment:

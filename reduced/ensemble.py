@@ -19,6 +19,7 @@ from reduced import bead
 from reduced.contacts import Environment
 from reduced.history import FIXED, GEOMETRY, ContactHistory
 from reduced.kernel import N_OUT, histogram, make_advance, row_stats
+from reduced.kernel_replay import initial_roles, make_replay
 from reduced.law import C_DRY, M_D
 from reduced.rng import spawn_states
 
@@ -47,7 +48,7 @@ class EnsembleSettings:
     stop_when_dry: bool = True
     record: bool = False  # keep the contact history of replicate 0 (for the reference solver)
     hist_bins: int = 40  # water-content histogram per output row, from 0 to X0
-    force_mode: str | None = None  # "exact" or "coarse" to override the automatic choice
+    force_mode: str | None = None  # "exact", "coarse" or "replay" to override the automatic choice
 
 
 @dataclass
@@ -100,6 +101,18 @@ def choose_step(law, env, st: EnsembleSettings, lam_max: float) -> tuple[float, 
     return dt, stride, coarse
 
 
+def use_replay(env: Environment, st: EnsembleSettings, coarse: bool) -> bool:
+    """Replay the recorded contact network when the steps do not span many wall cycles (a
+    thermally scaled run: the DEM's correlations between successive passes and between
+    neighbours then matter, `reduced.network`), unless a contact history is being recorded for
+    the reference solver (which takes the renewal process) or the mode is forced."""
+    if env.network is None or st.record:
+        return False
+    if st.force_mode is not None:
+        return st.force_mode == "replay"
+    return not coarse
+
+
 def _initial_renewal(env: Environment, R: int, M: int, seed: int):
     """Stationary start of every bead's renewal processes: on the wall with probability phi, the
     residual of a length-biased episode (or gap) otherwise uniform within it."""
@@ -130,7 +143,14 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         raise ValueError("recording a contact history needs exactly one replicate")
     lam_max = bead.conductivity(law, st.X0)
     dt, stride, coarse = choose_step(law, env, st, lam_max)
-    n_rows_total = int(math.ceil(st.duration / st.every - 1e-9))
+    replay = use_replay(env, st, coarse)
+    every = st.every
+    if replay:
+        # one step per recorded frame; output rows on whole frames
+        dt = env.network.frame_dt
+        stride = max(1, int(round(st.every / dt)))
+        every = stride * dt
+    n_rows_total = int(math.ceil(st.duration / every - 1e-9))
     T0, X0, flashed = bead.flash(law, st.T0, st.X0) if st.drying else (st.T0, st.X0, False)
     T = np.full((R, M), T0)
     X = np.full((R, M), X0)
@@ -155,8 +175,15 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     p_break = 1.0 - math.exp(-dt / pairs.lifetime_s) if pairs is not None else 0.0
     rng = spawn_states(st.seed, R)
     fixed = env.fixed_K > 0.0 or n_w == 0
-    advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse, fixed,
-                           st.record)
+    if replay:
+        net = env.network
+        wall_g = net.wall_frames(env.heated_caps)
+        pptr, pi, pj, pgeo = net.pair_frames()
+        frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng)
+        advance = make_replay(st.wall, st.pairs, st.drying)
+    else:
+        advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse,
+                               fixed, st.record)
     rows = np.zeros((R, n_rows_total + 1, N_OUT))
     edges = np.linspace(0.0, max(st.X0, 1e-6), st.hist_bins + 1)
     hist = np.zeros((R, n_rows_total + 1, st.hist_bins))
@@ -179,9 +206,17 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     interrupted = False
     never_dries = st.T_wall <= law[0] or not st.drying
     state = [T, X, wall_heat, drying_time, primary_time, phase, remain, gcur, partner, pg, rng]
+    if replay:
+        state += [frame, role, actor]
 
     def call(row0, n):
         s0 = row0 * stride
+        if replay:
+            advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
+                    st.batch, T, X, wall_heat, drying_time, primary_time, frame, role, actor,
+                    wall_g, pptr, pi, pj, pgeo, rng, rows[:, row0 + 1:], edges,
+                    hist[:, row0 + 1:])
+            return
         advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
                 st.batch, T, X, wall_heat, drying_time, primary_time,
                 phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
@@ -219,13 +254,13 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
             interrupted = True
             break
         if progress is not None:
-            progress(done_rows * st.every, n_rows_total * st.every)
+            progress(done_rows * every, n_rows_total * every)
         if all_dry():
             break
     wall_time = time.perf_counter() - start
     rows = rows[:, : done_rows + 1]
     hist = hist[:, : done_rows + 1]
-    t_rows = np.arange(done_rows + 1) * st.every
+    t_rows = np.arange(done_rows + 1) * every
     stored = law[M_D] * (_stored(law, T, X) - _stored(law, np.full_like(T, st.T0),
                                                       np.full_like(X, st.X0)))
     delivered = wall_heat.sum()
@@ -235,7 +270,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         history = _history(rec_g[: done_rows * stride], rec_partner[: done_rows * stride],
                            rec_pg[: done_rows * stride], dt, fixed, st.lam_wall)
     res = EnsembleResult(t_rows, rows, hist, edges, T, X, drying_time, primary_time, wall_heat, closure, dt,
-                         "coarse" if coarse else "exact", done_rows * stride, wall_time, flashed,
+                         "replay" if replay else "coarse" if coarse else "exact",
+                         done_rows * stride, wall_time, flashed,
                          interrupted, history)
     if flashed:
         res.notes.append(

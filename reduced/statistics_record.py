@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from reduced.network import ContactNetwork
+
 SCHEMA_VERSION = 1
 
 
@@ -60,6 +62,8 @@ class ContactStatistics:
     mechanics: dict  # the mechanical settings it came from (scene keys -> SI values)
     provenance: dict  # scene, digest, DEM settings, code version, created, provisional, method
     sampling_errors: dict = field(default_factory=dict)  # statistic -> standard error
+    # the window's contacts themselves, for the replay (None: not recorded, older files)
+    network: ContactNetwork | None = None
     schema_version: int = SCHEMA_VERSION
 
     @property

@@ -117,3 +117,40 @@ def test_check_mechanics_counts_unrecorded_keys_as_differing():
     s = dataclasses.replace(sample_stats(base), mechanics=mech)
     assert check_mechanics(s, base) == ["beads.count"]
     assert set(mechanics_of(base)) == set(MECHANICS_KEYS)
+
+
+def _with_network(scene):
+    from reduced.network import network_from_radii
+
+    rng = np.random.default_rng(1)
+    a_wall = np.where(rng.random((50, 500)) < 0.25, 5e-6, 0.0)
+    net = network_from_radii(a_wall, np.zeros_like(a_wall), np.array([0, 1, 1]),
+                             np.array([3, 3, 4]), np.array([9, 9, 7]), np.array([2e-6] * 3), 0.02)
+    return dataclasses.replace(sample_stats(scene), network=net)
+
+
+def test_the_contact_network_round_trips_and_older_files_read_without_it(tmp_path):
+    s = _with_network(paper_scene())
+    back = read_statistics(write_statistics(s, tmp_path / "n.json"))
+    for f in dataclasses.fields(back.network):
+        np.testing.assert_array_equal(getattr(s.network, f.name), getattr(back.network, f.name))
+    p = tmp_path / "old.json"
+    obj = json.loads((tmp_path / "n.json").read_text())
+    obj.pop("network")
+    p.write_text(json.dumps(obj))
+    assert read_statistics(p).network is None
+
+
+@pytest.mark.parametrize("edit", [
+    lambda n: n.__setitem__("arrays", n["arrays"][:30]),
+    lambda n: n.__setitem__("n_beads", 5),  # bead indices beyond the stated count
+    lambda n: n.__setitem__("encoding", "zip"),
+])
+def test_a_malformed_network_names_the_key(tmp_path, edit):
+    p = write_statistics(_with_network(paper_scene()), tmp_path / "n.json")
+    obj = json.loads(p.read_text())
+    edit(obj["network"])
+    p.write_text(json.dumps(obj))
+    with pytest.raises(InputError) as e:
+        read_statistics(p)
+    assert e.value.keys == ("network",)

@@ -1,0 +1,159 @@
+"""The compiled ensemble step of the reduced model on a replayed contact network (MODEL.md §6).
+
+Each replicate's beads play the roles of the calibration window's beads
+(`reduced.network.ContactNetwork`) in blocks of `n_rec` beads (the last block may be partial:
+its roles are a random subset, and contacts with unplayed roles are absent). Every block runs
+through the window from its own random frame; when it reaches the window's end it wraps to the
+start and its beads take new roles at random. So within a window the contacts keep the DEM's
+correlations — a buried bead stays buried and its neighbours are buried beads too — and beyond
+the window they are cut (the bed's memory longer than the window is not known).
+
+One step is one frame (`dt` = the sampling interval): 1. every bead exchanges heat with the wall
+through `K = lam_iw s_i g` with the frame's geometry `g = 2a` (`bead.exchange_fixed`); 2. every
+bead-bead contact of the frame by the two-body path map (`bead.pair_exchange`), conductance from
+the states at the start of the step; 3. first crossings, interpolated within the step.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numba import njit, prange
+
+from reduced import bead
+from reduced.kernel import histogram, row_stats
+from reduced.law import X_DES
+from reduced.rng import randint
+
+
+@njit(cache=True)
+def assign_roles(s, r, k, n_rec, M, role, actor, scratch):
+    """Give the beads of block k of replicate r new roles: a random permutation of the recorded
+    beads (a random subset for a partial last block)."""
+    lo = k * n_rec
+    m = min(n_rec, M - lo)
+    for b in range(n_rec):
+        scratch[b] = b
+    for a in range(n_rec - 1, 0, -1):  # Fisher-Yates
+        c = randint(s, a + 1)
+        tmp = scratch[a]
+        scratch[a] = scratch[c]
+        scratch[c] = tmp
+    for b in range(n_rec):
+        actor[r, k, b] = -1
+    for q in range(m):
+        role[r, lo + q] = scratch[q]
+        actor[r, k, scratch[q]] = lo + q
+
+
+@lru_cache(maxsize=None)
+def make_replay(wall: bool, pairs: bool, drying: bool):
+    """Compile the replay step for one combination of thermal effects (module docstring)."""
+    WALL = wall
+    PAIRS = pairs
+    DRYING = drying
+
+    def replay(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
+               T, X, wall_heat, drying_time, primary_time,
+               frame, role, actor, wall_g, pptr, pi, pj, pg, rng, out, hist_edges, hist):
+        R, M = T.shape
+        n_blocks = frame.shape[1]
+        n_frames, n_rec = wall_g.shape
+        X_des = p[X_DES]
+        for r in prange(R):
+            s = rng[r]
+            scratch = np.empty(n_rec, dtype=np.int64)
+            x_start = np.empty(M)
+            lam = np.empty(M)
+            size = np.empty(M)
+            row = 0
+            for step in range(n_steps):
+                t_start = t0 + step * dt
+                for i in range(M):
+                    x_start[i] = X[r, i]
+                    lam[i] = bead.conductivity(p, x_start[i])
+                    size[i] = bead.size_factor(p, x_start[i])
+                for k in range(n_blocks):
+                    f = frame[r, k]
+                    lo = k * n_rec
+                    hi = min(M, lo + n_rec)
+                    # 1. wall
+                    if WALL:
+                        for i in range(lo, hi):
+                            g = wall_g[f, role[r, i]]
+                            if g > 0.0:
+                                K = bead.harmonic_mean(lam[i], lam_wall) * size[i] * g
+                                if DRYING:
+                                    Tn, Xn, q = bead.exchange_fixed(p, T[r, i], X[r, i], K,
+                                                                    T_wall, dt)
+                                else:
+                                    Tn, Xn, q = bead.exchange_fixed_sensible(
+                                        p, T[r, i], X[r, i], K, T_wall, dt)
+                                T[r, i] = Tn
+                                X[r, i] = Xn
+                                wall_heat[r, i] += q
+                    # 2. bead-bead contacts of the frame
+                    if PAIRS:
+                        for e in range(pptr[f], pptr[f + 1]):
+                            i = actor[r, k, pi[e]]
+                            j = actor[r, k, pj[e]]
+                            if i < 0 or j < 0:
+                                continue
+                            K = (bead.harmonic_mean(lam[i], lam[j])
+                                 * 0.5 * (size[i] + size[j]) * pg[e])
+                            if DRYING:
+                                a, b_, c, d, q = bead.pair_exchange(
+                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
+                            else:
+                                a, b_, c, d, q = bead.pair_exchange_sensible(
+                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
+                            T[r, i] = a
+                            X[r, i] = b_
+                            T[r, j] = c
+                            X[r, j] = d
+                    f += 1
+                    if f >= n_frames:  # the window's end: wrap, new roles
+                        f = 0
+                        assign_roles(s, r, k, n_rec, M, role, actor, scratch)
+                    frame[r, k] = f
+                # 3. first crossings, interpolated within the step
+                if DRYING:
+                    for i in range(M):
+                        x0 = x_start[i]
+                        x1 = X[r, i]
+                        if math.isnan(drying_time[r, i]) and x1 <= limit:
+                            drying_time[r, i] = t_start + dt * (x0 - limit) / (x0 - x1)
+                        if math.isnan(primary_time[r, i]) and x1 <= X_des:
+                            primary_time[r, i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+                if (step + 1) % out_every == 0:
+                    row_stats(p, T[r], X[r], wall_heat[r], batch, out[r, row])
+                    histogram(X[r], hist_edges, hist[r, row])
+                    row += 1
+
+    name = "replay_" + "_".join(f"{k}{int(v)}" for k, v in zip(("w", "p", "d"),
+                                                                (wall, pairs, drying)))
+    replay.__name__ = name
+    replay.__qualname__ = name
+    return njit(cache=True, parallel=True)(replay)
+
+
+def initial_roles(n_rec: int, n_frames: int, R: int, M: int, rng_states) -> tuple:
+    """Random start frames and roles of every block (drawn from each replicate's own stream, so
+    a replicate's history does not depend on the thread count)."""
+    n_blocks = -(-M // n_rec)
+    frame = np.zeros((R, n_blocks), dtype=np.int64)
+    role = np.zeros((R, M), dtype=np.int64)
+    actor = np.full((R, n_blocks, n_rec), -1, dtype=np.int64)
+    _initial(n_rec, n_frames, R, M, rng_states, frame, role, actor)
+    return frame, role, actor
+
+
+@njit(cache=True)
+def _initial(n_rec, n_frames, R, M, rng_states, frame, role, actor):
+    scratch = np.empty(n_rec, dtype=np.int64)
+    for r in range(R):
+        s = rng_states[r]
+        for k in range(frame.shape[1]):
+            frame[r, k] = randint(s, n_frames)
+            assign_roles(s, r, k, n_rec, M, role, actor, scratch)

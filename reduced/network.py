@@ -1,0 +1,175 @@
+"""The recorded contact network of a calibration window (MODEL.md §6: geometry, not conductance).
+
+Why: the renewal process of `reduced.contacts` treats every bead as exchangeable and every
+pair partner as random. In a deep rolling bed neither holds: a bead buried in the bed's core
+misses the wall for several revolutions (its exposure variance keeps growing with the lag),
+and its neighbours are buried beads as cold as itself. When the thermal time scaling S makes a
+bead's drying comparable to a few revolutions, those correlations set the slowest beads, hence
+the batch end. The network keeps them: it is the DEM's own sequence of wall contacts and
+bead-bead contacts over the calibration window, as runs of frames with the run's time-mean
+Hertz geometry `2a` (mechanics only; the reduced kernel `reduced.kernel_replay` replays it).
+
+Runs, not frames, are stored: a run is an unbroken presence of one contact (one bead on one
+wall, or one bead pair) in consecutive samples, with `g = mean(2a)` over the run, so that
+`sum(g * length)` equals the sampled `integral 2a dt` exactly. Frames are counted from the
+window's start; `f1` is exclusive.
+"""
+from __future__ import annotations
+
+import base64
+import io
+import zipfile
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ContactNetwork:
+    frame_dt: float  # [s simulated] sampling interval
+    n_frames: int
+    n_beads: int
+    wall_bead: np.ndarray  # (nw,) int32: bead of each cylinder-wall run
+    wall_f0: np.ndarray  # (nw,) int32: first frame
+    wall_f1: np.ndarray  # (nw,) int32: one past the last frame
+    wall_g: np.ndarray  # (nw,) float32: time-mean 2a over the run [m]
+    cap_bead: np.ndarray  # the same for the end caps (both caps summed)
+    cap_f0: np.ndarray
+    cap_f1: np.ndarray
+    cap_g: np.ndarray
+    pair_i: np.ndarray  # (np,) int32, i < j
+    pair_j: np.ndarray
+    pair_f0: np.ndarray
+    pair_f1: np.ndarray
+    pair_g: np.ndarray  # (np,) float32: time-mean 2a of the bead-bead contact [m]
+
+    @property
+    def window_s(self) -> float:
+        return self.n_frames * self.frame_dt
+
+    def wall_frames(self, caps: bool) -> np.ndarray:
+        """Dense (n_frames, n_beads) geometry 2a [m] of the wall contacts per frame: the
+        cylinder, plus the end caps when they are heated (both share the wall's temperature
+        and conductivity)."""
+        g = np.zeros((self.n_frames, self.n_beads))
+        parts = [(self.wall_bead, self.wall_f0, self.wall_f1, self.wall_g)]
+        if caps:
+            parts.append((self.cap_bead, self.cap_f0, self.cap_f1, self.cap_g))
+        for b, f0, f1, gg in parts:
+            for k in range(b.size):
+                g[f0[k]:f1[k], b[k]] += gg[k]
+        return g
+
+    def pair_frames(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Bead-bead contacts per frame as CSR: (ptr (n_frames+1,), i, j, 2a [m])."""
+        length = (self.pair_f1 - self.pair_f0).astype(np.int64)
+        frame = np.repeat(self.pair_f0.astype(np.int64), length) + (
+            np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length))
+        src = np.repeat(np.arange(self.pair_i.size), length)
+        order = np.argsort(frame, kind="stable")
+        frame, src = frame[order], src[order]
+        ptr = np.zeros(self.n_frames + 1, dtype=np.int64)
+        np.add.at(ptr, frame + 1, 1)
+        ptr = np.cumsum(ptr)
+        return (ptr, self.pair_i[src].astype(np.int64), self.pair_j[src].astype(np.int64),
+                self.pair_g[src].astype(np.float64))
+
+
+_FIELDS = ("wall_bead", "wall_f0", "wall_f1", "wall_g", "cap_bead", "cap_f0", "cap_f1", "cap_g",
+           "pair_i", "pair_j", "pair_f0", "pair_f1", "pair_g")
+
+
+def _runs_of(a: np.ndarray):
+    """Runs of a > 0 down each column of a (n_frames, n_beads) array: bead, f0, f1, mean 2a."""
+    on = a > 0.0
+    pad = np.zeros((1, a.shape[1]), dtype=np.int8)
+    d = np.diff(np.vstack([pad, on.astype(np.int8), pad]), axis=0)
+    bead, start = np.nonzero(d.T == 1)  # transposed: sorted by bead, then frame
+    _, end = np.nonzero(d.T == -1)
+    csum = np.vstack([np.zeros((1, a.shape[1])), np.cumsum(a, axis=0)])
+    g = 2.0 * (csum[end, bead] - csum[start, bead]) / (end - start)
+    return (bead.astype(np.int32), start.astype(np.int32), end.astype(np.int32),
+            g.astype(np.float32))
+
+
+def pair_runs(frame, i, j, a, n_beads: int):
+    """Runs of consecutive frames of each bead pair with its mean 2a: i, j, f0, f1, g."""
+    key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
+    f = np.asarray(frame, np.int64)
+    order = np.lexsort((f, key))
+    k, f, a = key[order], f[order], np.asarray(a, float)[order]
+    if k.size == 0:
+        z = np.zeros(0, np.int32)
+        return z, z, z, z, np.zeros(0, np.float32)
+    new = np.ones(k.size, bool)
+    new[1:] = (k[1:] != k[:-1]) | (f[1:] != f[:-1] + 1)
+    first = np.flatnonzero(new)
+    run_id = np.cumsum(new) - 1
+    length = np.bincount(run_id)
+    g = 2.0 * np.bincount(run_id, weights=a) / length
+    kk = k[first]
+    return ((kk // n_beads).astype(np.int32), (kk % n_beads).astype(np.int32),
+            f[first].astype(np.int32), (f[first] + length).astype(np.int32),
+            g.astype(np.float32))
+
+
+def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: float
+                       ) -> ContactNetwork:
+    """The network of one window from sampled Hertz radii [m] (0 off contact).
+
+    Parameters
+    ----------
+    a_wall, a_cap : (n_frames, n_beads) radii of the cylinder and end-cap contacts
+    pair_frame, pair_i, pair_j, a_pair : every sampled bead-bead contact and its radius
+    dt : sampling interval [s]
+    """
+    n_frames, n_beads = a_wall.shape
+    w = _runs_of(np.asarray(a_wall, float))
+    c = _runs_of(np.asarray(a_cap, float))
+    p = pair_runs(pair_frame, pair_i, pair_j, a_pair, n_beads)
+    return ContactNetwork(float(dt), int(n_frames), int(n_beads), *w, *c, *p)
+
+
+def network_to_text(net: ContactNetwork) -> dict:
+    """JSON-ready form: the arrays as one compressed npz, base64-encoded."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **{k: getattr(net, k) for k in _FIELDS})
+    return {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
+            "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
+
+
+def network_from_text(obj: dict) -> ContactNetwork:
+    """Inverse of `network_to_text`; ValueError (with the reason) when malformed."""
+    if obj.get("encoding") != "npz+base64":
+        raise ValueError(f"unknown encoding {obj.get('encoding')!r}")
+    try:
+        raw = base64.b64decode(obj["arrays"], validate=True)
+        with np.load(io.BytesIO(raw), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in _FIELDS}
+        net = ContactNetwork(float(obj["frame_dt_s"]), int(obj["n_frames"]),
+                             int(obj["n_beads"]), **arrays)
+    except (KeyError, TypeError, ValueError, OSError, zipfile.BadZipFile) as e:
+        raise ValueError(f"cannot decode the contact network ({e})") from None
+    check_network(net)
+    return net
+
+
+def check_network(net: ContactNetwork) -> None:
+    """ValueError naming what is inconsistent (indices out of range, empty runs, bad g)."""
+    if not (net.frame_dt > 0 and net.n_frames > 0 and net.n_beads > 0):
+        raise ValueError("frame_dt_s, n_frames and n_beads must be positive")
+    for pre, beads in (("wall", (net.wall_bead,)), ("cap", (net.cap_bead,)),
+                       ("pair", (net.pair_i, net.pair_j))):
+        f0, f1, g = (getattr(net, f"{pre}_{k}") for k in ("f0", "f1", "g"))
+        sizes = {a.size for a in (*beads, f0, f1, g)}
+        if len(sizes) != 1:
+            raise ValueError(f"the {pre} arrays differ in length")
+        if f0.size == 0:
+            continue
+        if f0.min() < 0 or f1.max() > net.n_frames or (f1 <= f0).any():
+            raise ValueError(f"{pre} runs outside the window or empty")
+        for b in beads:
+            if b.min() < 0 or b.max() >= net.n_beads:
+                raise ValueError(f"{pre} bead index out of range")
+        if not np.isfinite(g).all() or (g < 0).any():
+            raise ValueError(f"{pre} geometry not finite and >= 0")
