@@ -11,6 +11,11 @@ unchanged (MODEL.md §6). The tables have the INTERFACE.md columns of the reduce
 bed's. Rows come every `every` of process time (default: 1/1000 of the run, i.e.
 process.duration / 1000 unless --duration shortens it), on whole mechanical steps.
 
+The heat paths beyond the paper (MODEL.md §5), `effects.gas_conduction` and `effects.radiation`,
+are set up by `heat_paths` from `[process.gas]`, `drum.emissivity`, `material.emissivity` and the
+bed's segment (`dem.thermal.paths`); the summary splits the wall heat over the paths
+(`wall_heat_by_path_J`) and states their models. `collisional_conduction` is not simulated.
+
 When S is valid (benchmarks/README.md, "What the thermal time scaling S changes"): a bead's
 scaled time constant `m_d c / (K S)` (~1e4 s / S for the paper's beads) must stay long against
 its contact episodes and gaps (~0.1-5 s), or each bead stops averaging over its contacts and the
@@ -34,7 +39,9 @@ from reduced.law import X_DES
 #: target length of a thermal update interval [s simulated] (operator splitting)
 UPDATE_INTERVAL_S = 1e-3
 
-THERMAL_EFFECTS = ("wall_conduction", "bead_conduction", "drying")
+THERMAL_EFFECTS = ("wall_conduction", "bead_conduction", "drying", "gas_conduction", "radiation")
+#: the effects that bring heat from the wall
+WALL_PATHS = ("wall_conduction", "gas_conduction", "radiation")
 
 
 def thermal_requested(scene) -> bool:
@@ -49,6 +56,7 @@ class ThermalRun:
     S: float
     notes: list
     law: np.ndarray
+    paths_info: object = None  # dem.thermal.paths_setup.PathsInfo (gas gap, radiation) or None
 
 
 def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | None = None,
@@ -88,12 +96,81 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
     period = every / S if every is not None else sim_duration / 1000.0
     period = min(period, sim_duration) if sim_duration > 0 else max(period, sim.dt)
     n_th = interval_steps(sim.dt, update_interval_s, max_s=period)
+    paths, info = heat_paths(scene, sim, params, T0)
     coupling = ThermalCoupling(law, tp, wall=e.wall_conduction, pairs=e.bead_conduction,
                                drying=e.drying, heated_caps=scene.drum.end_caps == "heated",
-                               state=state, interval_steps=n_th)
+                               state=state, interval_steps=n_th, paths=paths)
     coupling.attach(sim)
     sampler = ThermalSampler(period, coupling, start=t0)
-    return ThermalRun(coupling, sampler, S, notes, law)
+    return ThermalRun(coupling, sampler, S, notes, law, info)
+
+
+def heat_paths(scene, sim, params, T0: float):
+    """(ThermalPaths, PathsInfo) of the scene's gas gap and radiation, (None, None) when both
+    are off (MODEL.md §5; `dem.thermal.paths`). The gas-gap table covers every temperature
+    between the beads' start `T0` and the wall; the radiation's free surface is the chord of
+    the bed segment of the scene's filling degree (as the penetration model's)."""
+    e = scene.effects
+    if not (e.gas_conduction or e.radiation):
+        return None, None
+    from coupling.errors import InputError
+    from dem.thermal.paths_setup import GasInputs, RadiationInputs, build_paths
+    from reduced import gas_gap, radiation
+
+    R = float(sim.beads.radius[0]) if sim.n else 0.5 * scene.beads.diameter
+    if sim.n and not np.all(sim.beads.radius == R):
+        raise ValueError("the gas-gap table and the radiation cell assume equal beads")
+    d, g = scene.drum, scene.process.gas
+    gas = rad = None
+    if e.gas_conduction:
+        if not 2.0 * g.heat_capacity > gas_gap.R_GAS / g.molar_mass:
+            raise InputError(scene.path, ("process.gas.heat_capacity", "process.gas.molar_mass"),
+                             f"the vapour heat capacity must exceed R/(2M) = "
+                             f"{gas_gap.R_GAS / (2 * g.molar_mass):.4g} J/(kg K)")
+        gas = GasInputs(g.conductivity, g.heat_capacity, g.molar_mass, scene.process.pressure,
+                        g.accommodation, g.roughness, g.cutoff)
+    if e.radiation:
+        from coupling.parameters import bead_volume
+        from coupling.provisional import PACKING, bed_half_angle
+
+        f = scene.beads.count * bead_volume(scene) / (PACKING * math.pi * d.radius ** 2 * d.length)
+        A_s, A_o = radiation.free_surface_areas(params.drum_radius, d.length,
+                                                bed_half_angle(min(f, 1.0)))
+        rad = RadiationInputs(d.emissivity, scene.material.emissivity, g.coverage, A_s, A_o)
+    T_w = scene.drum.wall_temperature
+    return build_paths(bead_radius=R, drum_radius=params.drum_radius, drum_length=d.length,
+                       T_low=min(T0, T_w), T_high=max(T0, T_w), skin=params.skin, gas=gas,
+                       radiation=rad)
+
+
+def paths_summary(run: ThermalRun) -> dict:
+    """The wall heat by path [J, process time] and the models of the gas gap and radiation."""
+    from dem.thermal.paths import PATH_NAMES
+
+    st = run.coupling.state
+    out = {"wall_heat_by_path_J": None, "gas_gap": None, "radiation": None}
+    info = run.paths_info
+    if info is None:
+        return out
+    out["wall_heat_by_path_J"] = {k: float(v) * run.S for k, v in zip(PATH_NAMES, st.path_heat)}
+    if info.table is not None:
+        t = info.table
+        out["gas_gap"] = {
+            "model": "gap-lens integral per bead-wall and bead-bead pair whose surfaces are "
+                     "within the cut-off (reduced.gas_gap.lens_conductance, tabulated in "
+                     "h + l + delta), Knudsen-corrected by the modified mean free path at the "
+                     "gap's mean temperature",
+            "cutoff_m": t.cutoff, "mean_free_path_m": t.l_ref, "at_temperature_K": t.T_ref,
+            "table_interpolation_error": t.error}
+    if info.cell_area is not None:
+        out["radiation"] = {
+            "model": "grey bodies (reduced.radiation): beads with their centre within one "
+                     "diameter of a heated wall face it as parallel plates over pi R^2 / "
+                     "phi_A; unshadowed beads of the free surface take pi R^2 / phi_A of the "
+                     "free surface's enclosure exchange; other beads none",
+            "eps_wall_layer": info.eps_wall_layer, "eps_free_surface": info.eps_free_surface,
+            "cell_area_m2": info.cell_area, "wall_layer_gap_m": info.wall_layer_gap}
+    return out
 
 
 def timeseries(run: ThermalRun) -> pd.DataFrame:
@@ -152,8 +229,9 @@ def summary(run: ThermalRun, scene, sim) -> dict:
             reason = "effects.drying is off: water contents stay"
         elif scene.drum.wall_temperature <= scene.process.sublimation_temperature:
             reason = "the wall is not above the sublimation temperature: nothing sublimates"
-        elif not scene.effects.wall_conduction:
-            reason = "effects.wall_conduction is off: no heat reaches the bed"
+        elif not any(getattr(scene.effects, k) for k in WALL_PATHS):
+            reason = ("effects.wall_conduction, gas_conduction and radiation are off: no heat "
+                      "reaches the bed")
         else:
             reason = (f"not reached within the simulated process time "
                       f"({st.t_last * S / 3600:.4g} h): "
@@ -183,6 +261,7 @@ def summary(run: ThermalRun, scene, sim) -> dict:
         "thermal_wall_time_s": run.coupling.wall_time_s,
         "conduction": "static Hertz, K = 2 lam_ij a, a from the elastic force with the real "
                       "modulus (MODEL.md §2)",
+        **paths_summary(run),
         "thermal_notes": list(run.notes),
         "T_mean_end_C": float(st.T.mean()) - 273.15 if st.n else None,
         "X_mean_end": float(st.X.mean()) if st.n else None,

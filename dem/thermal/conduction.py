@@ -84,7 +84,6 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
         Y_bw = tp[TP_Y_BW]
         R_drum = tp[TP_R_DRUM]
         limit = tp[TP_LIMIT]
-        X_des = law[X_DES]
         x_start = np.empty(n)
         lam = np.empty(n)  # conductivities frozen over the interval
         for i in range(n):
@@ -129,13 +128,7 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
                 T[j] = c
                 X[j] = d
         if DRYING:
-            for i in range(n):
-                x0 = x_start[i]
-                x1 = X[i]
-                if math.isnan(drying_time[i]) and x1 <= limit:
-                    drying_time[i] = t_start + dt * (x0 - limit) / (x0 - x1)
-                if math.isnan(primary_time[i]) and x1 <= X_des:
-                    primary_time[i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+            record_crossings(law, limit, x_start, X, drying_time, primary_time, t_start, dt)
 
     # one symbol name per variant (numba names cached symbols after the qualname; see dem.step)
     name = "thermal_update_" + "_".join(
@@ -143,6 +136,21 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
     update.__name__ = name
     update.__qualname__ = name
     return njit(cache=True)(update)
+
+
+@njit(cache=True)
+def record_crossings(law, limit, x_start, X, drying_time, primary_time, t_start, dt):
+    """First crossings of the water-content limit and of X_des (ice gone) within the interval
+    [t_start, t_start + dt], interpolated linearly in X from `x_start` to `X` (as
+    `reduced.kernel`); times stay NaN until then."""
+    X_des = law[X_DES]
+    for i in range(X.shape[0]):
+        x0 = x_start[i]
+        x1 = X[i]
+        if math.isnan(drying_time[i]) and x1 <= limit:
+            drying_time[i] = t_start + dt * (x0 - limit) / (x0 - x1)
+        if math.isnan(primary_time[i]) and x1 <= X_des:
+            primary_time[i] = t_start + dt * (x0 - X_des) / (x0 - x1)
 
 
 @njit(cache=True)

@@ -3,6 +3,7 @@
     coupling = ThermalCoupling(law, tp, wall=True, pairs=True, drying=True, heated_caps=False,
                                state=ThermalState.create(...), interval_steps=50)
     coupling.attach(sim)          # the update runs every `interval_steps` mechanical steps
+    # paths=ThermalPaths(gas, radiation, pp, table): gas gap and radiation (dem.thermal.paths)
     sampler = ThermalSampler(period, coupling)   # an observer: time-series rows (+ checkpoints)
     ...run_observed(sim, end, [sampler, ...]); coupling.advance_to(sim); sampler.finish(sim)
 
@@ -24,6 +25,7 @@ units (MODEL.md §6).
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,18 +47,39 @@ def interval_steps(dt: float, target_s: float = 1e-3, max_s: float | None = None
     return n
 
 
+@dataclass(frozen=True)
+class ThermalPaths:
+    """The heat paths beyond the paper for `dem.thermal.paths` (MODEL.md §5): which are on,
+    their packed parameters `pp` (`dem.thermal.paths.path_params`) and the gas-gap table
+    `table` (`dem.thermal.gas_gap_table.GasGapTable.G`; zeros (3, 2) without gas)."""
+
+    gas: bool
+    radiation: bool
+    pp: np.ndarray
+    table: np.ndarray
+
+
 class ThermalCoupling:
     """The thermal update attached to a simulation (module docstring)."""
 
     def __init__(self, law: np.ndarray, tp: np.ndarray, *, wall: bool, pairs: bool, drying: bool,
-                 heated_caps: bool, state: ThermalState, interval_steps: int):
+                 heated_caps: bool, state: ThermalState, interval_steps: int,
+                 paths: ThermalPaths | None = None):
         if interval_steps < 1:
             raise ValueError("interval_steps must be >= 1")
         self.law = np.ascontiguousarray(law, dtype=np.float64)
         self.tp = np.ascontiguousarray(tp, dtype=np.float64)
         self.drying = bool(drying)
         self.switches = (bool(wall), bool(pairs), bool(drying), bool(heated_caps))
-        self.kernel = make_thermal_update(*self.switches)
+        # the paths beyond the paper only when one is on: otherwise the kernel (and every
+        # result) is exactly the one without them
+        self.paths = paths if paths is not None and (paths.gas or paths.radiation) else None
+        if self.paths is None:
+            self.kernel = make_thermal_update(*self.switches)
+        else:
+            from dem.thermal.paths import make_paths_update
+
+            self.kernel = make_paths_update(*self.switches, self.paths.gas, self.paths.radiation)
         self.state = state
         self.n_th = int(interval_steps)
         self.wall_time_s = 0.0
@@ -83,9 +106,16 @@ class ThermalCoupling:
             return
         c = sim.contacts
         w0 = time.perf_counter()
-        self.kernel(self.law, self.tp, st.T, st.X, st.wall_heat, st.drying_time,
-                    st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
-                    sim.beads.radius, st.t_last, dt)
+        if self.paths is None:
+            self.kernel(self.law, self.tp, st.T, st.X, st.wall_heat, st.drying_time,
+                        st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
+                        sim.beads.radius, st.t_last, dt)
+        else:
+            pa = self.paths
+            self.kernel(self.law, self.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat,
+                        st.path_heat, st.drying_time, st.primary_time, c.pair_i, c.pair_j,
+                        c.pair_F_n, c.wall_F_n, sim.beads.radius, sim.beads.x, c.x_ref,
+                        st.t_last, dt)
         st.t_last = t
         st.updates += 1
         if self.drying:

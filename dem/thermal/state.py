@@ -6,16 +6,21 @@ the first times [s simulated] at which it reached the water-content limit (`dryi
 lost its ice (`primary_time`), NaN until then. A run without thermal effects carries arrays of
 length 0 (`ThermalState.empty()`), so signatures stay the same.
 
+`path_heat` [J, simulated] splits the wall heat over the heat paths of `dem.thermal.paths`
+(Hertz contact, gas gap, radiation to the wall layer, to the free surface); it stays zero when a
+run has none of those paths (the wall heat is then all contact heat).
+
 `T0`, `X0` are the beads' starting state (after any adiabatic flash), from which the stored heat
 of the ledger is counted; `t_last` [s simulated] the time up to which the state is integrated.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 _ARRAYS = ("T", "X", "wall_heat", "drying_time", "primary_time", "T0", "X0")
+N_PATHS = 4  # dem.thermal.paths.PATH_NAMES
 
 
 @dataclass
@@ -29,6 +34,7 @@ class ThermalState:
     X0: np.ndarray
     t_last: float = 0.0
     updates: int = 0  # thermal updates done
+    path_heat: np.ndarray = field(default_factory=lambda: np.zeros(N_PATHS))
 
     @classmethod
     def create(cls, n: int, T0: float, X0: float, *, limit: float, X_des: float,
@@ -60,10 +66,14 @@ class ThermalState:
         d = {"thermal." + k: getattr(self, k).copy() for k in _ARRAYS}
         d["thermal.t_last"] = float(self.t_last)
         d["thermal.updates"] = int(self.updates)
+        d["thermal.path_heat"] = self.path_heat.copy()
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "ThermalState":
         kw = {k: np.ascontiguousarray(np.array(d["thermal." + k], dtype=np.float64))
               for k in _ARRAYS}
-        return cls(**kw, t_last=float(d["thermal.t_last"]), updates=int(d["thermal.updates"]))
+        # checkpoints written before the heat paths existed carry no split: zeros
+        ph = np.array(d.get("thermal.path_heat", np.zeros(N_PATHS)), dtype=np.float64)
+        return cls(**kw, t_last=float(d["thermal.t_last"]), updates=int(d["thermal.updates"]),
+                   path_heat=ph)

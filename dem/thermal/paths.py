@@ -1,0 +1,249 @@
+"""The thermal DEM update with the heat paths beyond the paper: gas-gap conduction and wall
+radiation (MODEL.md §5), beside the static Hertz contacts of `dem.thermal.conduction`.
+
+Used only when a scene switches on `gas_conduction` or `radiation`; otherwise the run keeps
+`dem.thermal.conduction.make_thermal_update`'s kernel, so a scene without them compiles and
+computes exactly what it did before. `make_paths_update` captures the six switches as
+compile-time constants (a switched-off path is removed by numba; one symbol name per variant).
+Operator splitting and the held contacts are those of `dem.thermal.conduction`; per interval:
+
+1. wall: every bead's conductances to the wall at ``T_wall`` are summed and exchanged in one
+   piecewise-exact step (`reduced.bead.exchange_fixed`):
+   - Hertz contact ``2 lam_iw a(F_n)`` (wall_conduction; cylinder and heated caps);
+   - gas gap (gas_conduction): the lens integral ``G(h + l(T_m) + delta)`` of a bead whose
+     surface is within the cut-off of the cylinder (or a heated cap), ``h`` its surface gap
+     (0 when it touches), ``T_m = (T_i + T_wall)/2`` (`dem.thermal.gas_gap_table`);
+   - radiation (radiation): ``K_rad`` of the wall layer or the free surface
+     (`dem.thermal.radiation_view`).
+   The heat goes to the bead's wall-heat ledger and is split over the paths in proportion to
+   their conductances (they share the driving difference) into ``path_heat`` =
+   [Hertz contact, gas gap, radiation to the wall layer, radiation to the free surface];
+2. bead-bead: with gas conduction, every pair whose surfaces are less than the cut-off apart
+   exchanges through ``G_pair(h + l(T_ij) + delta)`` plus,
+   when touching and bead_conduction is on, its Hertz conductance, in one exact two-body step
+   (`reduced.bead.pair_exchange`); without gas the touching pairs of the Verlet list as in
+   `dem.thermal.conduction`. The near pairs come from the mechanics' Verlet list while it
+   provably holds them all (a pair unlisted at the build was at least `skin` apart, so it is
+   still at least `skin - 2 d_max` apart, `d_max` the largest displacement since: complete when
+   that exceeds the cut-off), else from a cell list of the current positions
+   (`dem.neighbors.build_pairs`); either way exactly the pairs closer than the cut-off, in
+   (i, j) order, so one merge with the Verlet list finds each pair's force;
+3. first crossings of the limit and of X_des (`dem.thermal.conduction.record_crossings`).
+
+A table or a coefficient of a path that is off is never read (pass zeros).
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numba import njit
+
+from dem.neighbors import build_pairs
+from dem.thermal.conductance_hertz import hertz_conductance
+from dem.thermal.conduction import (TP_LAM_WALL, TP_LIMIT, TP_R_DRUM, TP_T_WALL, TP_Y_BB,
+                                    TP_Y_BW, record_crossings)
+from dem.thermal.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, mean_free_path,
+                                       table_conductance)
+from dem.thermal.radiation_view import free_surface_beads, radiative_conductance
+from reduced import bead
+
+# layout of the path parameter array `pp`
+PP_HALF_L = 0  # [m] half the drum length
+PP_CUTOFF = 1  # [m] surface gap beyond which a pair or a bead-wall gap carries no gas
+PP_L_REF = 2  # [m] modified mean free path at PP_T_REF
+PP_T_REF = 3  # [K]
+PP_ROUGH = 4  # [m] roughness delta
+PP_LN_L0 = 5  # ln of the table's first node [ln m]
+PP_D_LN_L = 6  # node spacing in ln L
+PP_RAD_WALL = 7  # [W/K^4] sigma eps_WS A_cell of a wall-layer bead
+PP_RAD_FREE = 8  # [W/K^4] sigma eps_s A_cell of a free-surface bead
+PP_RAD_NEAR = 9  # [m] surface gap below which a bead belongs to the wall layer
+PP_SKIN = 10  # [m] the mechanics' Verlet skin (dem.params.MechParams.skin)
+PP_SIZE = 11
+
+#: indices of `path_heat`
+PATH_CONTACT, PATH_GAS, PATH_RAD_WALL, PATH_RAD_FREE = 0, 1, 2, 3
+PATH_NAMES = ("contact", "gas_gap", "radiation_wall_layer", "radiation_free_surface")
+
+
+def path_params(*, half_length: float, cutoff: float = 0.0, l_ref: float = 0.0,
+                T_ref: float = 1.0, roughness: float = 0.0, ln_L0: float = 0.0,
+                d_ln_L: float = 1.0, rad_wall: float = 0.0, rad_free: float = 0.0,
+                rad_near: float = 0.0, skin: float = 0.0) -> np.ndarray:
+    """Pack the path parameters (SI) into the array `pp`."""
+    pp = np.zeros(PP_SIZE)
+    pp[PP_HALF_L] = half_length
+    pp[PP_CUTOFF] = cutoff
+    pp[PP_L_REF] = l_ref
+    pp[PP_T_REF] = T_ref
+    pp[PP_ROUGH] = roughness
+    pp[PP_LN_L0] = ln_L0
+    pp[PP_D_LN_L] = d_ln_L
+    pp[PP_RAD_WALL] = rad_wall
+    pp[PP_RAD_FREE] = rad_free
+    pp[PP_RAD_NEAR] = rad_near
+    pp[PP_SKIN] = skin
+    return pp
+
+
+@lru_cache(maxsize=None)
+def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, gas: bool,
+                      radiation: bool):
+    """Compile the update for this combination (module docstring).
+
+    Returns `update(law, tp, pp, G, T, X, wall_heat, path_heat, drying_time, primary_time,
+    pair_i, pair_j, pair_F_n, wall_F_n, radius, x, x_ref, t_start, dt)`: `tp` from
+    `dem.thermal.conduction.thermal_params`, `pp` from `path_params`, `G` the gas table
+    (`dem.thermal.gas_gap_table.GasGapTable.G`), `x` (N, 3) the positions [m], `x_ref` those
+    at the Verlet list's last build (`dem.state.ContactState.x_ref`); arrays updated in
+    place."""
+    WALL = bool(wall)
+    PAIRS = bool(pairs)
+    DRYING = bool(drying)
+    CAPS = bool(heated_caps)
+    GAS = bool(gas)
+    RAD = bool(radiation)
+    HERTZ_CAPS = CAPS and WALL
+
+    def update(law, tp, pp, G, T, X, wall_heat, path_heat, drying_time, primary_time, pair_i,
+               pair_j, pair_F_n, wall_F_n, radius, x, x_ref, t_start, dt):
+        n = T.shape[0]
+        T_wall = tp[TP_T_WALL]
+        lam_wall = tp[TP_LAM_WALL]
+        R_drum = tp[TP_R_DRUM]
+        half_L = pp[PP_HALF_L]
+        cutoff = pp[PP_CUTOFF]
+        l_ref = pp[PP_L_REF]
+        T_ref = pp[PP_T_REF]
+        rough = pp[PP_ROUGH]
+        ln_L0 = pp[PP_LN_L0]
+        d_ln_L = pp[PP_D_LN_L]
+        x_start = np.empty(n)
+        lam = np.empty(n)  # conductivities frozen over the interval
+        for i in range(n):
+            x_start[i] = X[i]
+            lam[i] = bead.conductivity(law, X[i])
+        surface = np.zeros(n, np.int64)
+        if RAD:
+            free_surface_beads(x, radius, R_drum, half_L, surface)
+        # ---- wall: Hertz + gas gap + radiation, one exchange per bead ----------------------
+        for i in range(n):
+            R = radius[i]
+            h_cyl = R_drum - math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]) - R
+            h_cap = half_L - abs(x[i, 2]) - R
+            K_c = 0.0
+            K_g = 0.0
+            K_rw = 0.0
+            K_rf = 0.0
+            if WALL:
+                lam_iw = bead.harmonic_mean(lam[i], lam_wall)
+                F = wall_F_n[i, 0]
+                if F > 0.0:
+                    K_c += hertz_conductance(lam_iw, F, R * math.sqrt(R_drum / (R_drum - R)),
+                                             tp[TP_Y_BW])
+                if HERTZ_CAPS:
+                    F = wall_F_n[i, 1]
+                    if F > 0.0:
+                        K_c += hertz_conductance(lam_iw, F, R, tp[TP_Y_BW])
+            if GAS:
+                l_m = mean_free_path(l_ref, T_ref, 0.5 * (T[i] + T_wall))
+                if h_cyl < cutoff:
+                    K_g += table_conductance(G, ROW_CYLINDER, ln_L0, d_ln_L,
+                                             max(h_cyl, 0.0) + l_m + rough)
+                if CAPS and h_cap < cutoff:
+                    K_g += table_conductance(G, ROW_CAP, ln_L0, d_ln_L,
+                                             max(h_cap, 0.0) + l_m + rough)
+            if RAD:
+                near = h_cyl < pp[PP_RAD_NEAR] or (CAPS and h_cap < pp[PP_RAD_NEAR])
+                if near:
+                    K_rw = radiative_conductance(pp[PP_RAD_WALL], T_wall, T[i])
+                elif surface[i] == 1:
+                    K_rf = radiative_conductance(pp[PP_RAD_FREE], T_wall, T[i])
+            K = K_c + K_g + K_rw + K_rf
+            if K > 0.0:
+                if DRYING:
+                    Tn, Xn, q = bead.exchange_fixed(law, T[i], X[i], K, T_wall, dt)
+                else:
+                    Tn, Xn, q = bead.exchange_fixed_sensible(law, T[i], X[i], K, T_wall, dt)
+                T[i] = Tn
+                X[i] = Xn
+                wall_heat[i] += q
+                path_heat[0] += q * (K_c / K)
+                path_heat[1] += q * (K_g / K)
+                path_heat[2] += q * (K_rw / K)
+                path_heat[3] += q * (K_rf / K)
+        # ---- bead-bead ------------------------------------------------------------------
+        if GAS:
+            # the Verlet list holds every pair closer than the cut-off while no two beads have
+            # together moved more than skin - cutoff since it was built; else a list of its own
+            d_max = 0.0
+            for i in range(n):
+                e0 = x[i, 0] - x_ref[i, 0]
+                e1 = x[i, 1] - x_ref[i, 1]
+                e2 = x[i, 2] - x_ref[i, 2]
+                d_max = max(d_max, e0 * e0 + e1 * e1 + e2 * e2)
+            if 2.0 * math.sqrt(d_max) < pp[PP_SKIN] - cutoff:
+                near_i = pair_i
+                near_j = pair_j
+            else:
+                lo = np.array([-R_drum, -R_drum, -half_L])
+                hi = np.array([R_drum, R_drum, half_L])
+                near_i, near_j = build_pairs(x, radius, cutoff, lo, hi)
+            m = 0
+            P = pair_i.shape[0]
+            for k in range(near_i.shape[0]):
+                i = near_i[k]
+                j = near_j[k]
+                d0 = x[i, 0] - x[j, 0]
+                d1 = x[i, 1] - x[j, 1]
+                d2 = x[i, 2] - x[j, 2]
+                h = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius[i] - radius[j]
+                if not h < cutoff:
+                    continue
+                K = table_conductance(G, ROW_PAIR, ln_L0, d_ln_L,
+                                      max(h, 0.0)
+                                      + mean_free_path(l_ref, T_ref, 0.5 * (T[i] + T[j]))
+                                      + rough)
+                if PAIRS:
+                    while m < P and (pair_i[m] < i or (pair_i[m] == i and pair_j[m] < j)):
+                        m += 1
+                    if m < P and pair_i[m] == i and pair_j[m] == j and pair_F_n[m] > 0.0:
+                        R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+                        K += hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), pair_F_n[m],
+                                               R_eff, tp[TP_Y_BB])
+                _pair_step(law, T, X, i, j, K, dt, DRYING)
+        elif PAIRS:
+            for k in range(pair_i.shape[0]):
+                F = pair_F_n[k]
+                if F <= 0.0:
+                    continue
+                i = pair_i[k]
+                j = pair_j[k]
+                R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+                K = hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, tp[TP_Y_BB])
+                _pair_step(law, T, X, i, j, K, dt, DRYING)
+        if DRYING:
+            record_crossings(law, tp[TP_LIMIT], x_start, X, drying_time, primary_time,
+                             t_start, dt)
+
+    name = "thermal_paths_" + "_".join(
+        f"{f}{int(v)}" for f, v in zip(("w", "p", "d", "c", "g", "r"),
+                                       (WALL, PAIRS, DRYING, CAPS, GAS, RAD)))
+    update.__name__ = name
+    update.__qualname__ = name
+    return njit(cache=True)(update)
+
+
+@njit(cache=True)
+def _pair_step(law, T, X, i, j, K, dt, drying):
+    """One exact two-body exchange of beads i and j through K over dt (in place)."""
+    if drying:
+        a, b_, c, d, q = bead.pair_exchange(law, T[i], X[i], T[j], X[j], K, dt)
+    else:
+        a, b_, c, d, q = bead.pair_exchange_sensible(law, T[i], X[i], T[j], X[j], K, dt)
+    T[i] = a
+    X[i] = b_
+    T[j] = c
+    X[j] = d

@@ -1,0 +1,91 @@
+"""Set-up of the heat paths beyond the paper (`dem.thermal.paths`) from SI numbers: the gas-gap
+table and the radiation coefficients, both from `reduced` (one implementation of each formula).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dem.thermal.gas_gap_table import GasGapTable, build_table
+from dem.thermal.paths import path_params
+from dem.thermal.run import ThermalPaths
+from reduced import radiation as rad
+
+
+@dataclass(frozen=True)
+class GasInputs:
+    """[process.gas] and the drum pressure, SI (`reduced.gas_gap.modified_mean_free_path`)."""
+
+    conductivity: float  # [W/(m K)]
+    heat_capacity: float  # [J/(kg K)]
+    molar_mass: float  # [kg/mol]
+    pressure: float  # [Pa]
+    accommodation: float
+    roughness: float  # [m]
+    cutoff: float  # [m]
+
+
+@dataclass(frozen=True)
+class RadiationInputs:
+    """Emissivities and the bed's segment areas (`reduced.radiation.free_surface_areas`)."""
+
+    eps_wall: float
+    eps_bed: float
+    coverage: float  # phi_A: a bead's wall (or free-surface) cell is pi R^2 / phi_A
+    free_surface_area: float  # A_s [m^2]
+    open_wall_area: float  # A_o [m^2]
+
+
+@dataclass(frozen=True)
+class PathsInfo:
+    """What the set-up computed, for the run's summary."""
+
+    table: GasGapTable | None
+    eps_wall_layer: float | None  # eps_WS
+    eps_free_surface: float | None  # eps_s
+    cell_area: float | None  # pi R^2 / phi_A [m^2]
+    wall_layer_gap: float | None  # [m]
+
+
+def radiation_coefficients(r: RadiationInputs, bead_radius: float) -> tuple[float, float, float]:
+    """(sigma eps_WS A_cell, sigma eps_s A_cell, A_cell): the per-bead grey-body coefficients
+    [W/K^4] of a wall-layer and a free-surface bead (`dem.thermal.radiation_view`)."""
+    if not 0.0 < r.coverage <= 1.0:
+        raise ValueError(f"the coverage factor must be in (0, 1], got {r.coverage}")
+    cell = math.pi * bead_radius ** 2 / r.coverage
+    eps_ws = rad.parallel_plate_emissivity(r.eps_wall, r.eps_bed)
+    eps_s = rad.free_surface_emissivity(r.eps_wall, r.eps_bed, r.free_surface_area,
+                                        r.open_wall_area)
+    return rad.SIGMA * eps_ws * cell, rad.SIGMA * eps_s * cell, cell
+
+
+def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T_low: float,
+                T_high: float, skin: float, gas: GasInputs | None = None,
+                radiation: RadiationInputs | None = None) -> tuple[ThermalPaths, PathsInfo]:
+    """The `ThermalPaths` of a run of equal beads of `bead_radius` whose temperatures stay in
+    [T_low, T_high] (the starting and wall temperatures), `skin` the mechanics' Verlet skin
+    [m]; None for a path that is off."""
+    kw = dict(half_length=0.5 * drum_length, skin=skin)
+    table = None
+    G = np.zeros((3, 2))
+    if gas is not None:
+        table = build_table(conductivity=gas.conductivity, heat_capacity=gas.heat_capacity,
+                            molar_mass=gas.molar_mass, pressure=gas.pressure,
+                            accommodation=gas.accommodation, roughness=gas.roughness,
+                            cutoff=gas.cutoff, bead_radius=bead_radius, drum_radius=drum_radius,
+                            T_low=T_low, T_high=T_high)
+        G = table.G
+        kw.update(cutoff=gas.cutoff, l_ref=table.l_ref, T_ref=table.T_ref,
+                  roughness=gas.roughness, ln_L0=table.ln_L0, d_ln_L=table.d_ln_L)
+    eps_ws = eps_s = cell = near = None
+    if radiation is not None:
+        c_wall, c_free, cell = radiation_coefficients(radiation, bead_radius)
+        near = bead_radius  # centre within one diameter of the wall
+        kw.update(rad_wall=c_wall, rad_free=c_free, rad_near=near)
+        eps_ws = c_wall / (rad.SIGMA * cell)
+        eps_s = c_free / (rad.SIGMA * cell)
+    paths = ThermalPaths(gas=gas is not None, radiation=radiation is not None,
+                         pp=path_params(**kw), table=np.ascontiguousarray(G))
+    return paths, PathsInfo(table, eps_ws, eps_s, cell, near)

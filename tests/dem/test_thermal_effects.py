@@ -1,0 +1,361 @@
+"""Heat paths beyond the paper in the thermal DEM (MODEL.md §5; dem.thermal.paths): the gas gap
+against reduced.gas_gap computed independently, radiation against sigma eps A (T_w^4 - T^4)
+with the stated view factors, the energy ledger, and switched-off effects leaving every result
+bit for bit as a scene without them."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dem.drum import concave_equivalent_radius
+from dem.effects import Effects
+from dem.fill import place
+from dem.params import MechParams
+from dem.simulate import Simulation
+from dem.thermal.conduction import make_thermal_update, thermal_params
+from dem.thermal.gas_gap_table import mean_free_path
+from dem.thermal.paths import PATH_CONTACT, PATH_GAS, PATH_RAD_FREE, PATH_RAD_WALL
+from dem.thermal.paths_setup import GasInputs, RadiationInputs, build_paths
+from dem.thermal.run import ThermalCoupling
+from dem.thermal.state import ThermalState
+from reduced import gas_gap, radiation
+from reduced.law import C_DRY, C_ICE, make_law
+
+R = 2.5e-3
+M_DRY = 63.5e-6
+X_INI = 0.33
+T_SUB = 246.45
+T_WALL = 293.15
+SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
+# [process.gas] defaults of the scene (scenes/README.md) at the paper's 50 Pa
+GAS = GasInputs(conductivity=0.016, heat_capacity=1860.0, molar_mass=0.018015, pressure=50.0,
+                accommodation=0.7, roughness=0.0, cutoff=0.5e-3)
+EPS_W, EPS_B, PHI_A = 0.85, 0.9, 0.8
+
+
+def law(drying=True):
+    return make_law(T_sub=T_SUB, X_des=0.105, C_des=0.001, c_dry=1674.0, c_ice=1950.0,
+                    c_w=4180.0, dh_sub=2.83e6, dh_vap=2.45e6, m_d=M_DRY, lam_dry=0.24,
+                    lam_ice=2.4, eps_dry=0.34, V_bead=math.pi / 6 * (2 * R) ** 3, X_ini=X_INI,
+                    drying=drying, S=1.0)
+
+
+def params(**kw):
+    base = dict(bead_radius=R, dry_mass=M_DRY, water_content=X_INI, youngs_modulus=25e9,
+                stiffness_scaling=1e-3, drum_speed=0.0)
+    base.update(kw)
+    return MechParams(**base)
+
+
+def mean_free_path_at(T):
+    return gas_gap.modified_mean_free_path(GAS.conductivity, GAS.heat_capacity, GAS.molar_mass,
+                                           GAS.pressure, T, GAS.accommodation)
+
+
+def free_surface_areas(p):
+    return radiation.free_surface_areas(p.drum_radius, p.drum_length, 0.8)
+
+
+def coupled(p, sim, T0, *, caps=False, gas=True, rad=False):
+    """Thermal coupling of `sim` with the paper's effects (Hertz wall and pair contacts,
+    drying) and the chosen paths, beads starting at T0, X_INI. (The variants are those of the
+    tumbling-bed tests, plus heated caps: few compilations on an empty cache.)"""
+    A_s, A_o = free_surface_areas(p)
+    paths, info = build_paths(
+        bead_radius=R, drum_radius=p.drum_radius, drum_length=p.drum_length,
+        T_low=T0, T_high=T_WALL, skin=p.skin, gas=GAS if gas else None,
+        radiation=RadiationInputs(EPS_W, EPS_B, PHI_A, A_s, A_o) if rad else None)
+    tp = thermal_params(T_wall=T_WALL, lam_wall=16.0, Y_real_bead_bead=p.Y_eff_real_bead_bead,
+                        Y_real_bead_wall=p.Y_eff_real_bead_wall, R_drum=p.drum_radius,
+                        limit=0.07)
+    st = ThermalState.create(sim.n, T0, X_INI, limit=0.07, X_des=0.105)
+    c = ThermalCoupling(law(), tp, wall=True, pairs=True, drying=True, heated_caps=caps,
+                        state=st, interval_steps=50, paths=paths)
+    return c, info
+
+
+def hold(c, sim, n_updates, dt):
+    """Thermal updates over contacts and positions that are held (no mechanics)."""
+    st, pa, k = c.state, c.paths, sim.contacts
+    for m in range(n_updates):
+        c.kernel(c.law, c.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
+                 st.drying_time, st.primary_time, k.pair_i, k.pair_j, k.pair_F_n, k.wall_F_n,
+                 sim.beads.radius, sim.beads.x, k.x_ref, m * dt, dt)
+
+
+def resting_on_cylinder(p):
+    """One bead at rest at the bottom of the cylinder at its static Hertz overlap."""
+    Rc = concave_equivalent_radius(R, p.drum_radius)
+    F = p.bead_mass * p.gravity
+    delta = (3.0 * F / (4.0 * p.Y_eff_bead_wall * math.sqrt(Rc))) ** (2.0 / 3.0)
+    return Simulation(p, Effects(), place(p, [[0.0, -(p.drum_radius - R + delta), 0.0]])), F
+
+
+# ------------------------------------------------------------------ gas gap: one bead on the wall
+def test_mean_free_path_of_the_kernel_is_reduced_gas_gaps_at_every_temperature():
+    l_ref = mean_free_path_at(T_WALL)
+    for T in (233.15, 250.0, 270.0, 293.15):
+        assert mean_free_path(l_ref, T_WALL, T) == pytest.approx(mean_free_path_at(T), rel=1e-14)
+
+
+def test_gas_gap_of_a_bead_at_rest_on_the_cylinder_is_the_lens_integral_of_reduced_gas_gap():
+    """A sublimating bead (held at T_sub) on the wall takes K (T_w - T_sub) dt per interval;
+    its gas-gap part (the path split, beside the Hertz contact) from the DEM against
+    `reduced.gas_gap.lens_conductance` at the gap's mean temperature (concave wall, h = 0),
+    within the table's own measured interpolation error."""
+    p = params()
+    sim, _ = resting_on_cylinder(p)
+    c, info = coupled(p, sim, T_SUB)
+    assert info.table.error < 1e-6
+    dt = 1e-3
+    hold(c, sim, 3, dt)
+    st = c.state
+    assert st.T[0] == T_SUB and st.X[0] < X_INI  # on the plateau: the flow is K (T_w - T_sub)
+    K = st.path_heat[PATH_GAS] / (3 * dt * (T_WALL - T_SUB))
+    l_m = mean_free_path_at(0.5 * (T_WALL + T_SUB))
+    K_ref = gas_gap.lens_conductance(GAS.conductivity, l_m, R, -1.0 / p.drum_radius, 0.0, 0.0)
+    assert abs(K / K_ref - 1.0) <= info.table.error
+    assert 3e-4 < K_ref < 4.5e-4  # ~30x the Hertz contact (MODEL.md §5)
+    assert st.path_heat[PATH_GAS] + st.path_heat[PATH_CONTACT] == pytest.approx(
+        st.wall_heat.sum(), rel=1e-14)
+    assert c.energy_closure() < 1e-9
+
+
+def test_gas_gap_and_hertz_contact_of_a_bead_on_the_wall_add():
+    p = params()
+    sim, F = resting_on_cylinder(p)
+    c, info = coupled(p, sim, T_SUB)
+    dt = 1e-3
+    hold(c, sim, 2, dt)
+    st = c.state
+    K = st.wall_heat[0] / (2 * dt * (T_WALL - T_SUB))
+    lam = 0.66 * 0.24 + 0.34 * 2.4
+    lam_iw = 2 * lam * 16.0 / (lam + 16.0)
+    Rc = concave_equivalent_radius(R, p.drum_radius)
+    K_hertz = 2 * lam_iw * (0.75 * F * Rc / p.Y_eff_real_bead_wall) ** (1.0 / 3.0)
+    K_gas = gas_gap.lens_conductance(GAS.conductivity, mean_free_path_at(0.5 * (T_WALL + T_SUB)),
+                                     R, -1.0 / p.drum_radius)
+    assert K == pytest.approx(K_hertz + K_gas, rel=2 * info.table.error + 1e-12)
+    assert st.path_heat[PATH_CONTACT] / st.path_heat[PATH_GAS] == pytest.approx(
+        K_hertz / K_gas, rel=2 * info.table.error + 1e-12)
+
+
+def test_bead_on_a_heated_end_cap_takes_schlunders_closed_form_alpha_wp_pi_r2():
+    """Flat wall, h = 0: the lens over the projected disc is alpha_WP* pi R^2 exactly
+    (`reduced.gas_gap.schlunder_coefficient`, a closed form, not the quadrature)."""
+    p = params()
+    z = -0.5 * p.drum_length + R - 1e-6
+    sim = Simulation(p, Effects(gravity=False), place(p, [[0.0, 0.0, z]]))
+    c, info = coupled(p, sim, T_SUB, caps=True, rad=True)  # the tumbling-bed test's variant
+    hold(c, sim, 2, 1e-3)
+    K = c.state.path_heat[PATH_GAS] / (2e-3 * (T_WALL - T_SUB))  # beside its Hertz contact
+    alpha = gas_gap.schlunder_coefficient(GAS.conductivity, 2 * R,
+                                          mean_free_path_at(0.5 * (T_WALL + T_SUB)))
+    assert abs(K / (alpha * math.pi * R * R) - 1.0) <= info.table.error + 1e-12
+    # adiabatic caps: no gas path to the cap (and the bead is far from the cylinder)
+    c2, _ = coupled(p, sim, T_SUB, caps=False)
+    hold(c2, sim, 2, 1e-3)
+    assert c2.state.wall_heat[0] == 0.0 and c2.state.T[0] == T_SUB
+
+
+# ------------------------------------------------------------------ gas gap: two beads apart
+@pytest.mark.parametrize("gap", [0.0, 0.2e-3, 0.45e-3, 0.6e-3])
+def test_two_beads_a_gap_apart_relax_with_the_sphere_sphere_lens_up_to_the_cutoff(gap):
+    """Two floating beads (no gravity, mid-drum) with surfaces `gap` apart, the mechanics'
+    Verlet list built with a tiny skin (so it does not hold the pair): equal capacities keep the
+    mean temperature and so l(T_m) and K, and the difference decays as exp(-2 K t / C)."""
+    p = params(neighbor_skin=1e-6)
+    d = R + 0.5 * gap
+    sim = Simulation(p, Effects(gravity=False), place(p, [[-d, 0.0, 0.0], [d, 0.0, 0.0]]))
+    if gap > 0.0:
+        assert sim.contacts.pair_i.size == 0  # not in the mechanics' list
+    c, info = coupled(p, sim, 233.15)  # both stay below T_sub: sensible, equal capacities
+    st = c.state
+    st.T[1] = st.T0[1] = 243.15
+    dt, n = 5.0, 40  # 2 K t / C ~ 0.5: the relaxation is seen, not its end
+    hold(c, sim, n, dt)
+    C = M_DRY * (c.law[C_DRY] + X_INI * c.law[C_ICE])
+    if gap > GAS.cutoff:
+        assert st.T.tolist() == [233.15, 243.15]
+        return
+    K = gas_gap.lens_conductance(GAS.conductivity, mean_free_path_at(238.15), R, 1.0 / R, gap)
+    K_dem = -C / (2 * n * dt) * math.log((st.T[1] - st.T[0]) / 10.0)
+    assert 0.05 < (st.T[1] - st.T[0]) / 10.0 < 0.95
+    assert abs(K_dem / K - 1.0) <= info.table.error + 1e-9
+    assert st.T.mean() == pytest.approx(238.15, rel=1e-14)
+    assert np.all(st.wall_heat == 0.0) and c.energy_closure() < 1e-12
+
+
+# ------------------------------------------------------------------ radiation
+def test_radiation_to_a_bead_on_the_wall_at_fixed_temperatures_is_sigma_eps_a_dt4():
+    """A sublimating bead (T = T_sub held by the plateau) on the wall: net flow
+    sigma eps_WS (pi R^2 / phi_A) (T_w^4 - T_sub^4), eps_WS of two parallel grey plates."""
+    p = params()
+    sim, _ = resting_on_cylinder(p)
+    c, info = coupled(p, sim, T_SUB, gas=False, rad=True)
+    # the heat is m_d dh(T, X): long intervals keep its rounding (ulp(X) / dX) below 1e-13
+    dt = 10.0
+    hold(c, sim, 4, dt)
+    st = c.state
+    assert st.T[0] == T_SUB
+    eps_eff = 1.0 / (1.0 / EPS_W + 1.0 / EPS_B - 1.0)
+    A = math.pi * R * R / PHI_A
+    Q = 5.670374419e-8 * eps_eff * A * (T_WALL ** 4 - T_SUB ** 4)
+    assert st.path_heat[PATH_RAD_WALL] / (4 * dt) == pytest.approx(Q, rel=1e-12)
+    assert Q == pytest.approx(radiation.wall_bead_flow(T_WALL, T_SUB, R, EPS_W, EPS_B, PHI_A),
+                              rel=1e-14)
+    assert st.path_heat[PATH_RAD_WALL] + st.path_heat[PATH_CONTACT] == pytest.approx(
+        st.wall_heat[0], rel=1e-14)
+    assert st.path_heat[PATH_RAD_FREE] == 0.0  # in the wall layer, not the free surface
+    assert c.energy_closure() < 1e-9
+
+
+def test_radiation_view_free_surface_bead_sees_the_enclosure_and_a_covered_one_nothing():
+    """Two floating beads one above the other in mid-drum (no wall within a diameter): the
+    free-surface normal points from their centroid to the axis (+y here); the upper bead is on
+    the free surface (sigma eps_s A_cell (T_w^4 - T^4)), the lower one is covered by it."""
+    p = params()
+    lower, upper = [0.0, -0.030, 0.0], [0.0, -0.030 + 2 * R + 1e-4, 0.0]
+    sim = Simulation(p, Effects(gravity=False), place(p, [lower, upper]))
+    c, info = coupled(p, sim, T_SUB, gas=False, rad=True)
+    hold(c, sim, 3, 10.0)  # long intervals: see the wall-layer test
+    st = c.state
+    A_s, A_o = free_surface_areas(p)
+    eps_s = radiation.free_surface_emissivity(EPS_W, EPS_B, A_s, A_o)
+    assert info.eps_free_surface == pytest.approx(eps_s, rel=1e-14)
+    Q = radiation.net_flow(eps_s, math.pi * R * R / PHI_A, T_WALL, T_SUB)
+    assert st.wall_heat[0] == 0.0 and st.T[0] == T_SUB
+    assert st.wall_heat[1] / 30.0 == pytest.approx(Q, rel=1e-12)
+    assert st.path_heat[PATH_RAD_FREE] == pytest.approx(st.wall_heat[1], rel=1e-14)
+
+
+# ------------------------------------------------------------------ a tumbling bed, scene set-up
+SMALL = ("beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm")
+
+
+def small_scene(*extra, S=3e5):
+    from coupling.scene import load
+
+    return load(SCENE, [*SMALL, f"dem.thermal_time_scaling={S:g}", "process.duration=120000 s",
+                        *extra])
+
+
+@pytest.fixture(scope="module")
+def settled_bed():
+    from coupling.commands.dem import initial_simulation, mechanics
+
+    scene = small_scene()
+    p, eff = mechanics(scene)
+    sim, _ = initial_simulation(scene, p, eff)
+    return p, eff, sim.get_state()
+
+
+def tumble(settled_bed, *extra, sim_s=0.15):
+    from coupling.dem_thermal import setup_thermal
+    from dem.observers import run_observed
+
+    p, eff, st0 = settled_bed
+    scene = small_scene(*extra)
+    sim = Simulation.from_state(p, eff, st0)
+    run = setup_thermal(scene, sim, p, sim_s)
+    run_observed(sim, int(round(sim_s / sim.dt)), [run.sampler])
+    run.sampler.finish(sim)
+    return scene, sim, run
+
+
+def same(a, b):
+    for k in ("T", "X", "wall_heat", "drying_time", "primary_time", "path_heat"):
+        if not np.array_equal(getattr(a, k), getattr(b, k), equal_nan=True):
+            return False
+    return True
+
+
+def test_switched_off_effects_leave_results_bit_identical_and_out_of_the_kernel(settled_bed):
+    """Off, an effect's parameters change nothing (bit for bit) and its code is not compiled
+    in: without gas and radiation the run uses the paper's kernel itself; with one of them on,
+    the other's variant flag is 0. On, each changes the result."""
+    odd_gas = ("process.gas.accommodation=0.2", "process.gas.cutoff=3 mm",
+               "process.gas.conductivity=0.05 W/m/K")
+    odd_rad = ("drum.emissivity=0.1", "material.emissivity=0.3")
+    _, _, base = tumble(settled_bed)
+    _, _, odd = tumble(settled_bed, *odd_gas, *odd_rad)
+    assert base.coupling.paths is None and odd.coupling.paths is None
+    assert base.coupling.kernel is make_thermal_update(*base.coupling.switches)
+    assert same(base.coupling.state, odd.coupling.state)
+    assert base.sampler.rows == odd.sampler.rows
+    for on, odd_off in (("effects.gas_conduction=true", odd_rad),
+                        ("effects.radiation=true", odd_gas)):
+        _, _, a = tumble(settled_bed, on)
+        _, _, b = tumble(settled_bed, on, *odd_off)
+        name = a.coupling.kernel.py_func.__name__
+        assert name.endswith("g1_r0" if "gas" in on else "g0_r1")
+        assert b.coupling.kernel is a.coupling.kernel
+        assert same(a.coupling.state, b.coupling.state) and a.sampler.rows == b.sampler.rows
+        assert not same(a.coupling.state, base.coupling.state)  # on, it does something
+
+
+def st_max(run):
+    return float(run.coupling.state.T.max())
+
+
+def test_tumbling_bed_with_gas_radiation_and_heated_caps_closes_its_ledger_by_path(settled_bed):
+    from coupling.dem_thermal import summary
+
+    # S = 1: over 0.15 s no bead gets near T_sub (~2 K of warming at most): the heats compare the
+    # paths' conductances
+    both = ("effects.gas_conduction=true", "effects.radiation=true", "drum.end_caps=heated")
+    scene, sim, run = tumble(settled_bed, *both, "dem.thermal_time_scaling=1")
+    assert st_max(run) < T_SUB
+    st = run.coupling.state
+    assert run.coupling.energy_closure() < 1e-9
+    assert float(st.path_heat.sum()) == pytest.approx(float(st.wall_heat.sum()), rel=1e-12)
+    assert np.all(st.path_heat > 0.0)  # every path delivered heat
+    # the gas gap carries far more than the Hertz contacts at 50 Pa (MODEL.md §5: ~30x)
+    assert st.path_heat[PATH_GAS] > 10.0 * st.path_heat[PATH_CONTACT]
+    assert st.wall_heat.sum() > 20.0 * st.path_heat[PATH_CONTACT]
+    ice = st.X > 0.105
+    assert np.all(st.T[ice] <= T_SUB + 1e-9) and np.all(st.T <= T_WALL + 1e-9)
+    s = summary(run, scene, sim)
+    by_path = s["wall_heat_by_path_J"]
+    assert sum(by_path.values()) == pytest.approx(s["wall_heat_J"], rel=1e-12)
+    assert s["gas_gap"]["cutoff_m"] == 0.5e-3 and s["radiation"]["eps_wall_layer"] > 0.0
+
+
+def test_vapour_heat_capacity_below_r_over_2m_is_refused_with_the_keys(settled_bed):
+    from coupling.dem_thermal import setup_thermal
+    from coupling.errors import InputError
+
+    p, eff, st0 = settled_bed
+    scene = small_scene("effects.gas_conduction=true", "process.gas.heat_capacity=200 J/kg/K")
+    with pytest.raises(InputError) as e:
+        setup_thermal(scene, Simulation.from_state(p, eff, st0), p, 0.1)
+    assert "process.gas.heat_capacity" in e.value.keys
+
+
+def test_near_pairs_from_the_verlet_list_or_a_cell_list_give_the_same_bits(settled_bed):
+    """The gas-gap pairs come from the mechanics' Verlet list when it provably holds every pair
+    closer than the cut-off, else from a fresh cell list: the same pairs in the same order, so
+    forcing the cell list (skin taken as 0) must not change a bit of a tumbling bed's run."""
+    from dem.thermal.paths import PP_SKIN
+
+    p, eff, st0 = settled_bed
+    runs = []
+    for force_cell_list in (False, True):
+        scene = small_scene("effects.gas_conduction=true", "dem.thermal_time_scaling=1e3")
+        sim = Simulation.from_state(p, eff, st0)
+        from coupling.dem_thermal import setup_thermal
+
+        run = setup_thermal(scene, sim, p, 0.1)
+        if force_cell_list:
+            run.coupling.paths.pp[PP_SKIN] = 0.0
+        reused = []
+        sim.add_callback(lambda s: reused.append(
+            2 * np.sqrt(((s.x - s.contacts.x_ref) ** 2).sum(axis=1).max())
+            < run.coupling.paths.pp[PP_SKIN] - 0.5e-3), 50)
+        sim.advance(int(round(0.1 / sim.dt)))
+        runs.append((run.coupling.state, reused))
+    (a, reused_a), (b, reused_b) = runs
+    assert any(reused_a) and not all(reused_a)  # both routes were taken in the first run
+    assert not any(reused_b)
+    assert same(a, b)
