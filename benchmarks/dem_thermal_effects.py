@@ -3,6 +3,11 @@ update with the paper's effects (Hertz contacts, drying), + gas gap, + radiation
 
     NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_thermal_effects.py \
         [--data F] [--seconds 0.5] [--repeats 3] [--json OUT]
+    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_thermal_effects.py --drying \
+        [--cases gas:300,radiation:2000,gas+radiation:300] [--seed 1] [--json OUT]
+
+`--drying` dries the paper scene in the thermal DEM for each case (heat paths) at its own
+thermal time scaling S, every case from the same rolling bed (`drying`'s docstring).
 
 The bed: the LIGGGHTS anchor's rolling bed (500 beads after fill, settling and one revolution,
 `benchmarks/dem_thermal.py`'s `--data`, mechanics as the anchor: 25 GPa softened 1000x, 6 rpm)
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -125,15 +131,79 @@ def run(args) -> dict:
     return out
 
 
+CASE_SETS = {"contact": [], "gas": ["effects.gas_conduction=true"],
+             "radiation": ["effects.radiation=true"],
+             "gas+radiation": ["effects.gas_conduction=true", "effects.radiation=true"]}
+
+
+def drying(args) -> dict:
+    """The paper scene dried in the thermal DEM with each case's paths, every case from the same
+    rolling bed (fill and settle with beads.seed, `--warmup` revolutions without heat, as
+    `lyodrum validate`), at its own S, until every bead is at the limit."""
+    from coupling.commands.dem import initial_simulation, mechanics
+    from coupling.dem_thermal import setup_thermal, summary
+    from coupling.scene import load
+    from dem.observers import run_observed
+    from dem.simulate import Simulation
+
+    path = ROOT / "scenes" / "paper_drum.toml"
+    scene0 = load(path)
+    p, eff = mechanics(scene0)
+    w0 = time.perf_counter()
+    sim, _ = initial_simulation(scene0, p, eff, args.seed)
+    sim.advance(int(round(args.warmup * 2 * math.pi / abs(scene0.drum.speed) / sim.dt)))
+    state0, t0 = sim.get_state(), sim.time
+    out = {"scene": str(path), "seed": args.seed, "warmup_revolutions": args.warmup,
+           "fill_and_warmup_wall_s": time.perf_counter() - w0, "runs": []}
+    for item in args.cases.split(","):
+        case, S = item.split(":")
+        S = float(S)
+        scene = load(path, CASE_SETS[case] + [f"dem.thermal_time_scaling={S:g}",
+                                              f"process.duration={args.max_hours * 3600:g} s"])
+        sim = Simulation.from_state(p, eff, state0)
+        sim_duration = scene.process.duration / S
+        run = setup_thermal(scene, sim, p, sim_duration, t0=t0)
+        st = run.coupling.state
+        end = sim.step + int(round(sim_duration / sim.dt))
+        chunk = int(round(1.0 / sim.dt))
+        w = time.perf_counter()
+        while sim.step < end and np.isnan(st.drying_time).any():
+            run_observed(sim, min(end, sim.step + chunk), [run.sampler])
+        run.sampler.finish(sim)
+        s = summary(run, scene, sim)
+        process_s = (sim.time - t0) * S
+        dry = (st.drying_time - t0) * S
+        row = {"case": case, "S": S, "simulated_s": sim.time - t0, "process_s": process_s,
+               "wall_s": time.perf_counter() - w,
+               "drying_end_s": None if s["drying_end_s"] is None else s["drying_end_s"] - t0 * S,
+               "primary_drying_end_s": (None if s["primary_drying_end_s"] is None
+                                        else s["primary_drying_end_s"] - t0 * S),
+               "drying_time_mean_s": float(np.nanmean(dry)),
+               "drying_time_p50_s": float(np.nanquantile(dry, 0.5)),
+               "wet_beads": s["wet_beads"], "energy_closure": s["energy_closure"],
+               "wall_heat_flow_mean_W": s["wall_heat_J"] / process_s,
+               "wall_heat_by_path_J": s["wall_heat_by_path_J"]}
+        out["runs"].append(row)
+        print(json.dumps(row), file=sys.stderr)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default="/tmp/thermal_anchor/post/rot_E25e6_cf0.5.data")
     ap.add_argument("--seconds", type=float, default=0.5)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--json")
+    ap.add_argument("--drying", action="store_true",
+                    help="dry the paper scene instead (cases --cases, seed --seed)")
+    ap.add_argument("--cases", default="gas:300,radiation:2000,gas+radiation:300",
+                    help="CASE:S,... with CASE one of " + ", ".join(CASE_SETS))
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--warmup", type=float, default=2.0, help="revolutions without heat")
+    ap.add_argument("--max-hours", type=float, default=40.0, help="process time at most")
     args = ap.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    res = run(args)
+    res = drying(args) if args.drying else run(args)
     text = json.dumps(res, indent=1)
     print(text)
     if args.json:

@@ -139,8 +139,7 @@ def heat_paths(scene, sim, params, T0: float):
         rad = RadiationInputs(d.emissivity, scene.material.emissivity, g.coverage, A_s, A_o)
     T_w = scene.drum.wall_temperature
     return build_paths(bead_radius=R, drum_radius=params.drum_radius, drum_length=d.length,
-                       T_low=min(T0, T_w), T_high=max(T0, T_w), skin=params.skin, gas=gas,
-                       radiation=rad)
+                       T_low=min(T0, T_w), T_high=max(T0, T_w), gas=gas, radiation=rad)
 
 
 def paths_summary(run: ThermalRun) -> dict:

@@ -22,12 +22,13 @@ Operator splitting and the held contacts are those of `dem.thermal.conduction`; 
    exchanges through ``G_pair(h + l(T_ij) + delta)`` plus,
    when touching and bead_conduction is on, its Hertz conductance, in one exact two-body step
    (`reduced.bead.pair_exchange`); without gas the touching pairs of the Verlet list as in
-   `dem.thermal.conduction`. The near pairs come from the mechanics' Verlet list while it
-   provably holds them all (a pair unlisted at the build was at least `skin` apart, so it is
-   still at least `skin - 2 d_max` apart, `d_max` the largest displacement since: complete when
-   that exceeds the cut-off), else from a cell list of the current positions
-   (`dem.neighbors.build_pairs`); either way exactly the pairs closer than the cut-off, in
-   (i, j) order, so one merge with the Verlet list finds each pair's force;
+   `dem.thermal.conduction`. The near pairs come from a Verlet list of the gas path's own
+   (pairs closer than cutoff + `skin` when built by `dem.neighbors.build_pairs`; rebuilt once
+   two beads may together have moved `skin` since, so it always holds every pair closer than
+   the cut-off; the mechanics' list does not guarantee that). Only the pairs closer than the
+   cut-off exchange, in (i, j) order, whenever the list was built: a run's result does not
+   depend on the list's history (a resumed run rebuilds it). One merge with the mechanics'
+   (sorted) list finds each touching pair's force;
 3. first crossings of the limit and of X_des (`dem.thermal.conduction.record_crossings`).
 
 A table or a coefficient of a path that is off is never read (pass zeros).
@@ -60,7 +61,7 @@ PP_D_LN_L = 6  # node spacing in ln L
 PP_RAD_WALL = 7  # [W/K^4] sigma eps_WS A_cell of a wall-layer bead
 PP_RAD_FREE = 8  # [W/K^4] sigma eps_s A_cell of a free-surface bead
 PP_RAD_NEAR = 9  # [m] surface gap below which a bead belongs to the wall layer
-PP_SKIN = 10  # [m] the mechanics' Verlet skin (dem.params.MechParams.skin)
+PP_SKIN = 10  # [m] skin of the gas list (pairs closer than cutoff + skin at its build)
 PP_SIZE = 11
 
 #: indices of `path_heat`
@@ -94,11 +95,12 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
     """Compile the update for this combination (module docstring).
 
     Returns `update(law, tp, pp, G, T, X, wall_heat, path_heat, drying_time, primary_time,
-    pair_i, pair_j, pair_F_n, wall_F_n, radius, x, x_ref, t_start, dt)`: `tp` from
-    `dem.thermal.conduction.thermal_params`, `pp` from `path_params`, `G` the gas table
-    (`dem.thermal.gas_gap_table.GasGapTable.G`), `x` (N, 3) the positions [m], `x_ref` those
-    at the Verlet list's last build (`dem.state.ContactState.x_ref`); arrays updated in
-    place."""
+    pair_i, pair_j, pair_F_n, wall_F_n, radius, x, near_i, near_j, near_ref, t_start, dt)` ->
+    `(near_i, near_j)`: `tp` from `dem.thermal.conduction.thermal_params`, `pp` from
+    `path_params`, `G` the gas table (`dem.thermal.gas_gap_table.GasGapTable.G`), `x` (N, 3)
+    the positions [m]; `near_i, near_j, near_ref` the gas list and the positions it was built
+    at (NaN: build it now), returned anew after a rebuild (`near_ref` updated in place);
+    arrays updated in place."""
     WALL = bool(wall)
     PAIRS = bool(pairs)
     DRYING = bool(drying)
@@ -108,7 +110,7 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
     HERTZ_CAPS = CAPS and WALL
 
     def update(law, tp, pp, G, T, X, wall_heat, path_heat, drying_time, primary_time, pair_i,
-               pair_j, pair_F_n, wall_F_n, radius, x, x_ref, t_start, dt):
+               pair_j, pair_F_n, wall_F_n, radius, x, near_i, near_j, near_ref, t_start, dt):
         n = T.shape[0]
         T_wall = tp[TP_T_WALL]
         lam_wall = tp[TP_LAM_WALL]
@@ -176,21 +178,21 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
                 path_heat[3] += q * (K_rf / K)
         # ---- bead-bead ------------------------------------------------------------------
         if GAS:
-            # the Verlet list holds every pair closer than the cut-off while no two beads have
-            # together moved more than skin - cutoff since it was built; else a list of its own
+            # the gas list holds every pair closer than the cut-off while no two beads have
+            # together moved more than its skin since it was built (a NaN reference: never)
             d_max = 0.0
             for i in range(n):
-                e0 = x[i, 0] - x_ref[i, 0]
-                e1 = x[i, 1] - x_ref[i, 1]
-                e2 = x[i, 2] - x_ref[i, 2]
-                d_max = max(d_max, e0 * e0 + e1 * e1 + e2 * e2)
-            if 2.0 * math.sqrt(d_max) < pp[PP_SKIN] - cutoff:
-                near_i = pair_i
-                near_j = pair_j
-            else:
+                e0 = x[i, 0] - near_ref[i, 0]
+                e1 = x[i, 1] - near_ref[i, 1]
+                e2 = x[i, 2] - near_ref[i, 2]
+                d = e0 * e0 + e1 * e1 + e2 * e2
+                if not d <= d_max:
+                    d_max = d
+            if not 2.0 * math.sqrt(d_max) < pp[PP_SKIN]:
                 lo = np.array([-R_drum, -R_drum, -half_L])
                 hi = np.array([R_drum, R_drum, half_L])
-                near_i, near_j = build_pairs(x, radius, cutoff, lo, hi)
+                near_i, near_j = build_pairs(x, radius, cutoff + pp[PP_SKIN], lo, hi)
+                near_ref[:, :] = x
             m = 0
             P = pair_i.shape[0]
             for k in range(near_i.shape[0]):
@@ -227,6 +229,7 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
         if DRYING:
             record_crossings(law, tp[TP_LIMIT], x_start, X, drying_time, primary_time,
                              t_start, dt)
+        return near_i, near_j
 
     name = "thermal_paths_" + "_".join(
         f"{f}{int(v)}" for f, v in zip(("w", "p", "d", "c", "g", "r"),

@@ -13,6 +13,10 @@ from dem.thermal.paths import path_params
 from dem.thermal.run import ThermalPaths
 from reduced import radiation as rad
 
+#: skin of the gas path's near list in bead radii (benchmarks/README.md, "Heat paths beyond the
+#: paper": a wider skin rebuilds less often but checks more pairs per update)
+GAS_SKIN_RADII = 1.0
+
 
 @dataclass(frozen=True)
 class GasInputs:
@@ -62,12 +66,12 @@ def radiation_coefficients(r: RadiationInputs, bead_radius: float) -> tuple[floa
 
 
 def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T_low: float,
-                T_high: float, skin: float, gas: GasInputs | None = None,
+                T_high: float, gas: GasInputs | None = None,
                 radiation: RadiationInputs | None = None) -> tuple[ThermalPaths, PathsInfo]:
     """The `ThermalPaths` of a run of equal beads of `bead_radius` whose temperatures stay in
-    [T_low, T_high] (the starting and wall temperatures), `skin` the mechanics' Verlet skin
-    [m]; None for a path that is off."""
-    kw = dict(half_length=0.5 * drum_length, skin=skin)
+    [T_low, T_high] (the starting and wall temperatures); None for a path that is off. The gas
+    list's skin is `GAS_SKIN_RADII` bead radii."""
+    kw = dict(half_length=0.5 * drum_length, skin=GAS_SKIN_RADII * bead_radius)
     table = None
     G = np.zeros((3, 2))
     if gas is not None:

@@ -80,6 +80,11 @@ class ThermalCoupling:
             from dem.thermal.paths import make_paths_update
 
             self.kernel = make_paths_update(*self.switches, self.paths.gas, self.paths.radiation)
+        # the gas path's near list (dem.thermal.paths): built at the first update; not part of
+        # the state, since the pairs it yields do not depend on when it was built
+        self.near_i = np.zeros(0, np.int64)
+        self.near_j = np.zeros(0, np.int64)
+        self.near_ref = np.full((state.n, 3), np.nan)
         self.state = state
         self.n_th = int(interval_steps)
         self.wall_time_s = 0.0
@@ -112,10 +117,13 @@ class ThermalCoupling:
                         sim.beads.radius, st.t_last, dt)
         else:
             pa = self.paths
-            self.kernel(self.law, self.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat,
-                        st.path_heat, st.drying_time, st.primary_time, c.pair_i, c.pair_j,
-                        c.pair_F_n, c.wall_F_n, sim.beads.radius, sim.beads.x, c.x_ref,
-                        st.t_last, dt)
+            if self.near_ref.shape[0] != sim.n:
+                self.near_ref = np.full((sim.n, 3), np.nan)
+            self.near_i, self.near_j = self.kernel(
+                self.law, self.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
+                st.drying_time, st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
+                sim.beads.radius, sim.beads.x, self.near_i, self.near_j, self.near_ref,
+                st.t_last, dt)
         st.t_last = t
         st.updates += 1
         if self.drying:

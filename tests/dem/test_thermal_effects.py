@@ -64,7 +64,7 @@ def coupled(p, sim, T0, *, caps=False, gas=True, rad=False):
     A_s, A_o = free_surface_areas(p)
     paths, info = build_paths(
         bead_radius=R, drum_radius=p.drum_radius, drum_length=p.drum_length,
-        T_low=T0, T_high=T_WALL, skin=p.skin, gas=GAS if gas else None,
+        T_low=T0, T_high=T_WALL, gas=GAS if gas else None,
         radiation=RadiationInputs(EPS_W, EPS_B, PHI_A, A_s, A_o) if rad else None)
     tp = thermal_params(T_wall=T_WALL, lam_wall=16.0, Y_real_bead_bead=p.Y_eff_real_bead_bead,
                         Y_real_bead_wall=p.Y_eff_real_bead_wall, R_drum=p.drum_radius,
@@ -79,9 +79,10 @@ def hold(c, sim, n_updates, dt):
     """Thermal updates over contacts and positions that are held (no mechanics)."""
     st, pa, k = c.state, c.paths, sim.contacts
     for m in range(n_updates):
-        c.kernel(c.law, c.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
-                 st.drying_time, st.primary_time, k.pair_i, k.pair_j, k.pair_F_n, k.wall_F_n,
-                 sim.beads.radius, sim.beads.x, k.x_ref, m * dt, dt)
+        c.near_i, c.near_j = c.kernel(
+            c.law, c.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
+            st.drying_time, st.primary_time, k.pair_i, k.pair_j, k.pair_F_n, k.wall_F_n,
+            sim.beads.radius, sim.beads.x, c.near_i, c.near_j, c.near_ref, m * dt, dt)
 
 
 def resting_on_cylinder(p):
@@ -333,29 +334,32 @@ def test_vapour_heat_capacity_below_r_over_2m_is_refused_with_the_keys(settled_b
     assert "process.gas.heat_capacity" in e.value.keys
 
 
-def test_near_pairs_from_the_verlet_list_or_a_cell_list_give_the_same_bits(settled_bed):
-    """The gas-gap pairs come from the mechanics' Verlet list when it provably holds every pair
-    closer than the cut-off, else from a fresh cell list: the same pairs in the same order, so
-    forcing the cell list (skin taken as 0) must not change a bit of a tumbling bed's run."""
+def test_gas_pairs_do_not_depend_on_when_their_near_list_was_built(settled_bed):
+    """The gas path's near list (skin: rebuilt when two beads may have moved that much) yields
+    exactly the pairs closer than the cut-off in (i, j) order: rebuilding it at every update
+    (skin 0) must not change a bit of a tumbling bed's run; nor must a coupling that starts
+    without a list halfway (as a resumed run does)."""
+    from coupling.dem_thermal import setup_thermal
     from dem.thermal.paths import PP_SKIN
 
     p, eff, st0 = settled_bed
+    scene = small_scene("effects.gas_conduction=true", "dem.thermal_time_scaling=1e3")
     runs = []
-    for force_cell_list in (False, True):
-        scene = small_scene("effects.gas_conduction=true", "dem.thermal_time_scaling=1e3")
+    for mode in ("default", "rebuild_every_update", "forget_halfway"):
         sim = Simulation.from_state(p, eff, st0)
-        from coupling.dem_thermal import setup_thermal
-
         run = setup_thermal(scene, sim, p, 0.1)
-        if force_cell_list:
-            run.coupling.paths.pp[PP_SKIN] = 0.0
-        reused = []
-        sim.add_callback(lambda s: reused.append(
-            2 * np.sqrt(((s.x - s.contacts.x_ref) ** 2).sum(axis=1).max())
-            < run.coupling.paths.pp[PP_SKIN] - 0.5e-3), 50)
-        sim.advance(int(round(0.1 / sim.dt)))
-        runs.append((run.coupling.state, reused))
-    (a, reused_a), (b, reused_b) = runs
-    assert any(reused_a) and not all(reused_a)  # both routes were taken in the first run
-    assert not any(reused_b)
-    assert same(a, b)
+        c = run.coupling
+        if mode == "rebuild_every_update":
+            c.paths.pp[PP_SKIN] = 0.0
+        builds = []
+        sim.add_callback(lambda s: builds.append(c.near_ref.copy()), 50)
+        half = int(round(0.05 / sim.dt))
+        sim.advance(half)
+        if mode == "forget_halfway":
+            c.near_ref[:] = np.nan
+        sim.advance(int(round(0.1 / sim.dt)) - half)
+        rebuilt = sum(not np.array_equal(a, b) for a, b in zip(builds, builds[1:]))
+        runs.append((c.state, rebuilt, len(builds)))
+    (a, n_a, u), (b, n_b, _), (f, _, _) = runs
+    assert 0 < n_a < u - 1 and n_b == u - 1  # the default list was reused between builds
+    assert same(a, b) and same(a, f)
