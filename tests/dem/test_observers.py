@@ -30,6 +30,33 @@ def test_repose_angle_sign_free_and_nan_when_too_few_columns():
     assert np.isnan(repose_angle_deg(np.array([0.0, 1e-3, 2e-3]), np.zeros(3), R))
 
 
+def s_shaped_bed(seed, n_cols=34):
+    """Columns of 6 beads under a surface that steepens from 22 deg to 45 deg towards +x, as
+    a rolling bed's does towards the rising wall (benchmarks/README.md, "Repose angle: the
+    cause": the measured profile)."""
+    rng = np.random.default_rng(seed)
+    xs, ys = [], []
+    for k in range(n_cols):
+        x = -0.025 + (k + rng.random()) * 0.0024
+        top = 0.4 * x + 10.0 * max(x - 0.02, 0.0) ** 2
+        for m in range(6):
+            xs.append(x + 1e-4 * rng.standard_normal())
+            ys.append(top - m * 2 * R)
+    return np.array(xs), np.array(ys)
+
+
+@pytest.mark.xfail(strict=True, reason="dem/observers.py lays the columns from the low-x end "
+                   "(the anchor's script); the centred columns proposed in benchmarks/README.md "
+                   "'Repose angle: the cause' make a bed and its mirror image agree; drop this "
+                   "marker with that change")
+def test_repose_angle_of_a_curved_surface_is_mirror_free():
+    # A drum turning the other way is the mirror image x -> -x of the same bed. With columns
+    # laid from the low-x end the two differ by ~2 deg on a curved surface (0.4-2.7 deg here).
+    for seed in range(5):
+        x, y = s_shaped_bed(seed)
+        assert repose_angle_deg(x, y, R) == pytest.approx(repose_angle_deg(-x, y, R), abs=1e-9)
+
+
 class CountingSim:
     """A stand-in simulation: a counter advanced in whole steps, recording every advance."""
 
