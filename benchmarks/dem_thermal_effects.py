@@ -165,7 +165,7 @@ def drying(args) -> dict:
         run = setup_thermal(scene, sim, p, sim_duration, t0=t0)
         st = run.coupling.state
         end = sim.step + int(round(sim_duration / sim.dt))
-        chunk = int(round(1.0 / sim.dt))
+        chunk = int(round(0.2 / sim.dt))  # the dry check every 0.2 s simulated
         w = time.perf_counter()
         while sim.step < end and np.isnan(st.drying_time).any():
             run_observed(sim, min(end, sim.step + chunk), [run.sampler])
