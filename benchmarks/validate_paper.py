@@ -1,11 +1,15 @@
 """Issue 5 on the paper scene itself: reduced model vs full thermal DEM at one S.
 
-    .venv/bin/python benchmarks/validate_paper.py [--S 1e4] [--seeds 3] [--out benchmarks/results/validate_paper.json]
+    .venv/bin/python benchmarks/validate_paper.py [--S 1e4] [--seeds 3] [--scene F.toml] [--out benchmarks/results/validate_paper.json]
 
 Uses the shipped calibrated statistics (scenes/paper_drum.stats.json, from `lyodrum calibrate`),
 so the reduced model sees only mechanics; the DEM runs `--seeds` seeds from a steady rolling bed
 (two revolutions of warm-up without heat) until every bead is dry. Writes the validate JSON
 (with the acceptance of issue 5) and the two runs' curves next to it (.dem.csv, .reduced.csv).
+
+Before/after: the JSON's `renewal` block compares the same DEM with the reduced model's
+previous design (the renewal process of `reduced.contacts`, `force_mode="exact"`) instead of
+the replay of the recorded contact network (`reduced.network`, the default for scaled runs).
 """
 import argparse
 import json
@@ -16,10 +20,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from coupling.commands.validate import TOLERANCES, verdict  # noqa: E402
+from coupling.compare import curve_differences, relative_error  # noqa: E402
+from coupling.reduced_run import run_reduced  # noqa: E402
 from coupling.scene import load  # noqa: E402
 from coupling.statistics_file import read_statistics  # noqa: E402
 from coupling.tables import json_text  # noqa: E402
-from coupling.validate import validate  # noqa: E402
+from coupling.validate import validate, with_scaling  # noqa: E402
 
 
 def main():
@@ -34,6 +40,21 @@ def main():
     out = validate(scene, S=a.S, stats=stats, n_seeds=a.seeds)
     tables = out.pop("tables")
     out["acceptance"] = verdict(out)
+    # the previous design on the same DEM curves
+    old = run_reduced(with_scaling(scene, a.S), S=a.S, stats=stats,
+                      every=scene.process.duration / 1000.0, force_mode="exact")
+    diff = curve_differences(tables["dem"], old.ts)
+    out["renewal"] = {
+        "drying_end_s": old.summary["drying_end_s"],
+        "primary_drying_end_s": old.summary["primary_drying_end_s"],
+        "drying_end_rel_error": relative_error(old.summary["drying_end_s"],
+                                               out["drying_end_s"]["dem"]),
+        "primary_drying_end_rel_error": relative_error(old.summary["primary_drying_end_s"],
+                                                       out["primary_drying_end_s"]["dem"]),
+        **{k: diff[k] for k in ("max_abs_dX_mean", "max_abs_dT_mean_K", "max_abs_dX_min",
+                                "max_abs_dX_max")},
+        "solver_mode": old.summary["solver_mode"],
+    }
     out["tolerances"] = dict(TOLERANCES)
     p = Path(a.out)
     p.write_text(json_text(out, indent=1) + "\n")
@@ -43,7 +64,8 @@ def main():
                                           "drying_end_rel_error", "primary_drying_end_rel_error",
                                           "max_abs_dX_mean", "max_abs_dT_mean_K",
                                           "max_abs_dX_min", "max_abs_dX_max", "acceptance",
-                                          "dem_wall_time_s", "reduced_wall_time_s")}, indent=1))
+                                          "dem_wall_time_s", "reduced_wall_time_s",
+                                          "reduced_solver_mode", "renewal")}, indent=1))
 
 
 if __name__ == "__main__":

@@ -19,8 +19,9 @@ for like):
   episodes and gaps are therefore under-represented when the window is short; the counts of
   censored episodes are in the provenance.
 - Bead-bead contact lifetimes: runs of one pair's presence, with the same bridging rule.
-- The window's contacts themselves (`reduced.network.ContactNetwork`: raw runs, no bridging,
-  each with its mean `2a`) are kept for the reduced model's replay of scaled runs.
+- The window's contacts themselves (`reduced.network.ContactNetwork`: runs with the same
+  bridging rule, each with its mean `2a`, bridged samples as 0) are kept for the reduced
+  model's replay of scaled runs.
 - Sampling errors: batch means over `n_batches` contiguous sub-windows, SE = std / sqrt(B):
   the error of this run's time average. A bed that does not move (0 rpm) has SE 0, which
   says nothing about another fill of the same scene (another seed).
@@ -256,7 +257,7 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
             samples.pair_F))
     network = network_from_radii(
         a_wall, a_cap if caps else np.zeros_like(a_wall), samples.pair_frame, samples.pair_i,
-        samples.pair_j, a_pair, dt)
+        samples.pair_j, a_pair, dt, nbridge)
     prov = dict(provenance or {})
     prov.setdefault("method", "")
     prov["censored"] = {"wall_episodes": cens_wall, "cap_episodes": cens_caps,

@@ -36,7 +36,11 @@ WARMUP_REVOLUTIONS = 2.0
 DEFAULT_SEEDS = 3
 BUDGET_SHARE_DEM = 0.75  # of the budget left after calibration; the rest is slack
 DRY_MARGIN = 1.5  # the DEM may run this much beyond the reduced estimate of the drying end
-CALIBRATION_REVOLUTIONS = 6.0  # warm-up detection keeps what is steady of it
+# The reduced model replays the calibration window's contacts in a scaled run and cuts the bed's
+# memory at the window's length: on the paper bed a 50 s (5 revolution) window dried 3 % early
+# with T_mean 2.8 K off, a 100 s one within 1 % and 1.3 K (benchmarks/README.md). Warm-up
+# detection keeps what is steady of it.
+CALIBRATION_REVOLUTIONS = 11.0
 
 
 def with_scaling(scene: Scene, S: float) -> Scene:
@@ -151,7 +155,7 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
         from coupling.commands.calibrate import calibrate
 
         if calibration_s is None and abs(scene.drum.speed) > 0:
-            # long enough that returns to the wall (about a revolution) are rarely censored
+            # long enough that the window holds the bed's slow memory (buried beads)
             calibration_s = CALIBRATION_REVOLUTIONS * 2.0 * math.pi / abs(scene.drum.speed)
         log("validate: calibrating the contact statistics on a mechanics-only DEM run")
         stats = calibrate(scene, calibration_s)

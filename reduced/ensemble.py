@@ -273,6 +273,13 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
                          "replay" if replay else "coarse" if coarse else "exact",
                          done_rows * stride, wall_time, flashed,
                          interrupted, history)
+    if replay:
+        t_last = float(np.nanmax(drying_time)) if np.isfinite(drying_time).any() else t_rows[-1]
+        if t_last > env.network.window_s:
+            res.notes.append(
+                f"the contacts were replayed from a {env.network.window_s:.3g} s calibration "
+                f"window, shorter than the {t_last:.3g} s (simulated) the beads took to dry: the "
+                "bed's memory beyond the window is cut (calibrate longer to keep it)")
     if flashed:
         res.notes.append(
             "the initial state is off equilibrium: beads were flashed adiabatically onto their "

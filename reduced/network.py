@@ -9,9 +9,10 @@ the batch end. The network keeps them: it is the DEM's own sequence of wall cont
 bead-bead contacts over the calibration window, as runs of frames with the run's time-mean
 Hertz geometry `2a` (mechanics only; the reduced kernel `reduced.kernel_replay` replays it).
 
-Runs, not frames, are stored: a run is an unbroken presence of one contact (one bead on one
-wall, or one bead pair) in consecutive samples, with `g = mean(2a)` over the run, so that
-`sum(g * length)` equals the sampled `integral 2a dt` exactly. Frames are counted from the
+Runs, not frames, are stored: a run is the presence of one contact (one bead on one wall, or
+one bead pair) in consecutive samples, flicker gaps of a few samples bridged, with
+`g = mean(2a)` over the run (bridged samples count as 0), so that `sum(g * length)` equals the
+sampled `integral 2a dt` exactly. Frames are counted from the
 window's start; `f1` is exclusive.
 """
 from __future__ import annotations
@@ -79,42 +80,48 @@ _FIELDS = ("wall_bead", "wall_f0", "wall_f1", "wall_g", "cap_bead", "cap_f0", "c
            "pair_i", "pair_j", "pair_f0", "pair_f1", "pair_g")
 
 
-def _runs_of(a: np.ndarray):
-    """Runs of a > 0 down each column of a (n_frames, n_beads) array: bead, f0, f1, mean 2a."""
-    on = a > 0.0
-    pad = np.zeros((1, a.shape[1]), dtype=np.int8)
-    d = np.diff(np.vstack([pad, on.astype(np.int8), pad]), axis=0)
-    bead, start = np.nonzero(d.T == 1)  # transposed: sorted by bead, then frame
-    _, end = np.nonzero(d.T == -1)
-    csum = np.vstack([np.zeros((1, a.shape[1])), np.cumsum(a, axis=0)])
-    g = 2.0 * (csum[end, bead] - csum[start, bead]) / (end - start)
-    return (bead.astype(np.int32), start.astype(np.int32), end.astype(np.int32),
-            g.astype(np.float32))
+def _merge(new: np.ndarray, key: np.ndarray, f: np.ndarray, nbridge: int) -> np.ndarray:
+    """Run starts of samples sorted by (key, frame): a new key, or a gap of more than
+    `nbridge` missing frames."""
+    new[0] = True
+    new[1:] = (key[1:] != key[:-1]) | (f[1:] - f[:-1] > nbridge + 1)
+    return new
 
 
-def pair_runs(frame, i, j, a, n_beads: int):
-    """Runs of consecutive frames of each bead pair with its mean 2a: i, j, f0, f1, g."""
-    key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
-    f = np.asarray(frame, np.int64)
-    order = np.lexsort((f, key))
-    k, f, a = key[order], f[order], np.asarray(a, float)[order]
+def _runs(key, frame, a, nbridge):
+    """Runs of the samples (key, frame, a>0), bridging gaps of at most `nbridge` frames; the
+    run's g is 2 sum(a) / its length in frames (bridged frames count as a = 0, so that
+    sum(g * length) is the sampled integral of 2a). Returns key, f0, f1, g per run."""
+    order = np.lexsort((frame, key))
+    k, f, a = key[order], frame[order], a[order]
     if k.size == 0:
-        z = np.zeros(0, np.int32)
-        return z, z, z, z, np.zeros(0, np.float32)
-    new = np.ones(k.size, bool)
-    new[1:] = (k[1:] != k[:-1]) | (f[1:] != f[:-1] + 1)
-    first = np.flatnonzero(new)
-    run_id = np.cumsum(new) - 1
-    length = np.bincount(run_id)
-    g = 2.0 * np.bincount(run_id, weights=a) / length
-    kk = k[first]
-    return ((kk // n_beads).astype(np.int32), (kk % n_beads).astype(np.int32),
-            f[first].astype(np.int32), (f[first] + length).astype(np.int32),
+        return k, f, f, np.zeros(0)
+    start = _merge(np.empty(k.size, bool), k, f, nbridge)
+    first = np.flatnonzero(start)
+    last = np.concatenate((first[1:] - 1, [k.size - 1]))
+    run_id = np.cumsum(start) - 1
+    f0, f1 = f[first], f[last] + 1
+    g = 2.0 * np.bincount(run_id, weights=a) / (f1 - f0)
+    return k[first], f0, f1, g
+
+
+def _wall_runs(a: np.ndarray, nbridge: int):
+    f, b = np.nonzero(a > 0.0)
+    bead, f0, f1, g = _runs(b.astype(np.int64), f.astype(np.int64), a[f, b], nbridge)
+    return (bead.astype(np.int32), f0.astype(np.int32), f1.astype(np.int32),
             g.astype(np.float32))
 
 
-def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: float
-                       ) -> ContactNetwork:
+def pair_runs(frame, i, j, a, n_beads: int, nbridge: int = 0):
+    """Runs of each bead pair's contact with its mean 2a: i, j, f0, f1, g (as `_runs`)."""
+    key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
+    kk, f0, f1, g = _runs(key, np.asarray(frame, np.int64), np.asarray(a, float), nbridge)
+    return ((kk // n_beads).astype(np.int32), (kk % n_beads).astype(np.int32),
+            f0.astype(np.int32), f1.astype(np.int32), g.astype(np.float32))
+
+
+def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: float,
+                       nbridge: int = 0) -> ContactNetwork:
     """The network of one window from sampled Hertz radii [m] (0 off contact).
 
     Parameters
@@ -122,18 +129,29 @@ def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: fl
     a_wall, a_cap : (n_frames, n_beads) radii of the cylinder and end-cap contacts
     pair_frame, pair_i, pair_j, a_pair : every sampled bead-bead contact and its radius
     dt : sampling interval [s]
+    nbridge : gaps of at most this many frames within one contact are bridged (its g is then
+        the mean over the bridged run, gaps counting as 0: the integral of 2a is kept, and a
+        flickering contact is one run instead of many)
     """
     n_frames, n_beads = a_wall.shape
-    w = _runs_of(np.asarray(a_wall, float))
-    c = _runs_of(np.asarray(a_cap, float))
-    p = pair_runs(pair_frame, pair_i, pair_j, a_pair, n_beads)
+    w = _wall_runs(np.asarray(a_wall, float), nbridge)
+    c = _wall_runs(np.asarray(a_cap, float), nbridge)
+    p = pair_runs(pair_frame, pair_i, pair_j, a_pair, n_beads, nbridge)
     return ContactNetwork(float(dt), int(n_frames), int(n_beads), *w, *c, *p)
+
+
+def _compact(name: str, x: np.ndarray, net: ContactNetwork) -> np.ndarray:
+    """Indices in the smallest unsigned type that holds them (the file is ~40 % smaller)."""
+    if x.dtype.kind != "i":
+        return x
+    top = net.n_beads if name.endswith(("_bead", "_i", "_j")) else net.n_frames
+    return x.astype(np.uint16) if top <= np.iinfo(np.uint16).max else x
 
 
 def network_to_text(net: ContactNetwork) -> dict:
     """JSON-ready form: the arrays as one compressed npz, base64-encoded."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, **{k: getattr(net, k) for k in _FIELDS})
+    np.savez_compressed(buf, **{k: _compact(k, getattr(net, k), net) for k in _FIELDS})
     return {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
             "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
 
@@ -145,7 +163,8 @@ def network_from_text(obj: dict) -> ContactNetwork:
     try:
         raw = base64.b64decode(obj["arrays"], validate=True)
         with np.load(io.BytesIO(raw), allow_pickle=False) as z:
-            arrays = {k: z[k] for k in _FIELDS}
+            arrays = {k: z[k].astype(np.int32) if z[k].dtype.kind == "u" else z[k]
+                      for k in _FIELDS}
         net = ContactNetwork(float(obj["frame_dt_s"]), int(obj["n_frames"]),
                              int(obj["n_beads"]), **arrays)
     except (KeyError, TypeError, ValueError, OSError, zipfile.BadZipFile) as e:

@@ -54,6 +54,30 @@ def test_runs_keep_every_bead_s_exposure_and_every_pair_s_frames():
     assert pg.sum() == pytest.approx(2.0 * a.sum(), rel=1e-6)
 
 
+def test_bridging_merges_flicker_and_keeps_every_integral():
+    a_wall, a_cap, frame, i, j, a = random_radii()
+    raw = network_from_radii(a_wall, a_cap, frame, i, j, a, 0.02)
+    net = network_from_radii(a_wall, a_cap, frame, i, j, a, 0.02, nbridge=5)
+    check_network(net)
+    assert net.wall_bead.size < 0.5 * raw.wall_bead.size
+    assert net.pair_i.size < raw.pair_i.size
+    g = net.wall_frames(caps=False)
+    assert np.allclose(g.sum(axis=0), 2.0 * a_wall.sum(axis=0), rtol=1e-6)
+    # per pair: the integral of 2a over the window is kept
+    raw_sum = {}
+    for f_, x, y, aa in zip(frame, i, j, a):
+        raw_sum[(x, y)] = raw_sum.get((x, y), 0.0) + 2.0 * aa
+    got = {}
+    for x, y, f0, f1, gg in zip(net.pair_i, net.pair_j, net.pair_f0, net.pair_f1, net.pair_g):
+        got[(x, y)] = got.get((x, y), 0.0) + float(gg) * (f1 - f0)
+    assert got.keys() == raw_sum.keys()
+    assert all(got[k] == pytest.approx(raw_sum[k], rel=1e-6) for k in got)
+    # runs of one pair never overlap
+    order = np.lexsort((net.pair_f0, net.pair_j, net.pair_i))
+    same = (np.diff(net.pair_i[order]) == 0) & (np.diff(net.pair_j[order]) == 0)
+    assert np.all(net.pair_f0[order][1:][same] >= net.pair_f1[order][:-1][same])
+
+
 def test_text_round_trip_is_exact_and_malformed_networks_are_refused():
     net = network_from_radii(*random_radii(), 0.02)
     back = network_from_text(network_to_text(net))
