@@ -75,12 +75,19 @@ def repose_angle_deg(x: np.ndarray, y: np.ndarray, R: float) -> float:
     bead diameter wide, each column with at least 3 beads gives its highest centre, and a
     least-squares line through these tops gives the angle `atan(|slope|)`. NaN with fewer than
     3 columns.
+
+    The n = floor(0.6 W / 2R) columns are centred in the window, so that a bed and its mirror
+    image (the drum turning the other way) give the same angle. The anchor's script lays them
+    from the low-x end and drops the remainder at the high-x end; on the S-shaped surface of
+    a rolling bed that reads ~2 deg steeper when the rising wall is at low x (LIGGGHTS' drum)
+    than at high x (lyodrum's): benchmarks/README.md, "Repose angle: the cause".
     """
     lo, hi = np.percentile(x, 2), np.percentile(x, 98)
     mid, half = 0.5 * (lo + hi), 0.3 * (hi - lo)
-    edges = np.arange(mid - half, mid + half + 1e-9, 2.0 * R)
-    if edges.size < 4:
+    n_col = int(np.floor(half / R + 1e-9))
+    if n_col < 3:
         return float("nan")
+    edges = mid + (np.arange(n_col + 1) - 0.5 * n_col) * 2.0 * R
     col = np.searchsorted(edges, x, side="right") - 1
     inside = (col >= 0) & (col < edges.size - 1)
     counts = np.bincount(col[inside], minlength=edges.size - 1)

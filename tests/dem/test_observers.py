@@ -45,13 +45,9 @@ def s_shaped_bed(seed, n_cols=34):
     return np.array(xs), np.array(ys)
 
 
-@pytest.mark.xfail(strict=True, reason="dem/observers.py lays the columns from the low-x end "
-                   "(the anchor's script); the centred columns proposed in benchmarks/README.md "
-                   "'Repose angle: the cause' make a bed and its mirror image agree; drop this "
-                   "marker with that change")
 def test_repose_angle_of_a_curved_surface_is_mirror_free():
     # A drum turning the other way is the mirror image x -> -x of the same bed. With columns
-    # laid from the low-x end the two differ by ~2 deg on a curved surface (0.4-2.7 deg here).
+    # laid from the low-x end (the anchor's script) the two differed by 0.4-2.7 deg here.
     for seed in range(5):
         x, y = s_shaped_bed(seed)
         assert repose_angle_deg(x, y, R) == pytest.approx(repose_angle_deg(-x, y, R), abs=1e-9)
