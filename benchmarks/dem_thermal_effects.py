@@ -1,5 +1,6 @@
 """Cost per DEM step of each heat path (issue 9): mechanics alone against mechanics + the thermal
-update with the paper's effects (Hertz contacts, drying), + gas gap, + radiation, + both.
+update with the paper's effects (Hertz contacts, drying), + gas gap, + radiation,
++ collisional conduction, + all three.
 
     NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_thermal_effects.py \
         [--data F] [--seconds 0.5] [--repeats 3] [--json OUT]
@@ -35,7 +36,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-MODES = ("mechanics", "contact", "contact+gas", "contact+radiation", "contact+gas+radiation")
+MODES = ("mechanics", "contact", "contact+gas", "contact+radiation", "contact+collisional",
+         "contact+gas+radiation+collisional")
 
 
 def bed(data: Path):
@@ -73,7 +75,8 @@ def thermal(scene, sim, p, mode: str):
 
     if mode == "mechanics":
         return None
-    e = replace(scene.effects, gas_conduction="gas" in mode, radiation="radiation" in mode)
+    e = replace(scene.effects, gas_conduction="gas" in mode, radiation="radiation" in mode,
+                collisional_conduction="collisional" in mode)
     sc = replace(scene, effects=e)
     law = law_from_scene(sc, 1.0)
     T0, X0 = sc.beads.initial_temperature, sc.beads.initial_water_content
@@ -133,6 +136,7 @@ def run(args) -> dict:
 
 CASE_SETS = {"contact": [], "gas": ["effects.gas_conduction=true"],
              "radiation": ["effects.radiation=true"],
+             "collisional": ["effects.collisional_conduction=true"],
              "gas+radiation": ["effects.gas_conduction=true", "effects.radiation=true"]}
 
 

@@ -1,7 +1,9 @@
 """The thermal DEM's heat paths beyond the paper from a scene (MODEL.md §5; issue 9): the gas
-gap (`effects.gas_conduction`, `[process.gas]`) and wall radiation (`effects.radiation`,
-`drum.emissivity`, `material.emissivity`), set up for `dem.thermal.paths`, and their part of a
-run's summary. Used by `coupling.dem_thermal.setup_thermal` and `summary`.
+gap (`effects.gas_conduction`, `[process.gas]`), wall radiation (`effects.radiation`,
+`drum.emissivity`, `material.emissivity`) and collisional conduction
+(`effects.collisional_conduction`, the real and the used moduli), set up for
+`dem.thermal.paths`, and their part of a run's summary. Used by
+`coupling.dem_thermal.setup_thermal` and `summary`.
 """
 from __future__ import annotations
 
@@ -11,12 +13,12 @@ import numpy as np
 
 
 def heat_paths(scene, sim, params, T0: float):
-    """(ThermalPaths, PathsInfo) of the scene's gas gap and radiation, (None, None) when both
-    are off (MODEL.md §5; `dem.thermal.paths`). The gas-gap table covers every temperature
+    """(ThermalPaths, PathsInfo) of the scene's gas gap, radiation and collisional conduction,
+    (None, None) when all are off (MODEL.md §5; `dem.thermal.paths`). The gas-gap table covers every temperature
     between the beads' start `T0` and the wall; the radiation's free surface is the chord of
     the bed segment of the scene's filling degree (as the penetration model's)."""
     e = scene.effects
-    if not (e.gas_conduction or e.radiation):
+    if not (e.gas_conduction or e.radiation or e.collisional_conduction):
         return None, None
     from coupling.errors import InputError
     from dem.thermal.paths_setup import GasInputs, RadiationInputs, build_paths
@@ -43,8 +45,11 @@ def heat_paths(scene, sim, params, T0: float):
                                                 bed_half_angle(min(f, 1.0)))
         rad = RadiationInputs(d.emissivity, scene.material.emissivity, g.coverage, A_s, A_o)
     T_w = scene.drum.wall_temperature
+    coll = ((params.Y_eff_bead_bead, params.Y_eff_bead_wall) if e.collisional_conduction
+            else None)
     return build_paths(bead_radius=R, drum_radius=params.drum_radius, drum_length=d.length,
-                       T_low=min(T0, T_w), T_high=max(T0, T_w), gas=gas, radiation=rad)
+                       T_low=min(T0, T_w), T_high=max(T0, T_w), gas=gas, radiation=rad,
+                       collisional=coll)
 
 
 def paths_summary(run) -> dict:
@@ -52,7 +57,7 @@ def paths_summary(run) -> dict:
     from dem.thermal.paths import PATH_NAMES
 
     st = run.coupling.state
-    out = {"wall_heat_by_path_J": None, "gas_gap": None, "radiation": None}
+    out = {"wall_heat_by_path_J": None, "gas_gap": None, "radiation": None, "collisional": None}
     info = run.paths_info
     if info is None:
         return out
@@ -74,4 +79,12 @@ def paths_summary(run) -> dict:
                      "free surface's enclosure exchange; other beads none",
             "eps_wall_layer": info.eps_wall_layer, "eps_free_surface": info.eps_free_surface,
             "cell_area_m2": info.cell_area, "wall_layer_gap_m": info.wall_layer_gap}
+    if run.coupling.paths is not None and run.coupling.paths.collisional:
+        out["collisional"] = {
+            "model": "a contact (bead-wall or bead-bead) touching at an update but not at the "
+                     "previous one is an impact: Sun & Chen's heat C pi a_max^2 sqrt(t_c) / "
+                     "(1/b_i + 1/b_j) with the REAL modulus at the impact speed from the "
+                     "contact's elastic energy balance, weighted max(1, dt_th / t_c,soft) for "
+                     "the sampling, instead of its static Hertz conductance in that update; "
+                     "isothermal wall (dem.thermal.collisional)"}
     return out

@@ -11,10 +11,11 @@ unchanged (MODEL.md §6). The tables have the INTERFACE.md columns of the reduce
 bed's. Rows come every `every` of process time (default: 1/1000 of the run, i.e.
 process.duration / 1000 unless --duration shortens it), on whole mechanical steps.
 
-The heat paths beyond the paper (MODEL.md §5), `effects.gas_conduction` and `effects.radiation`,
-are set up by `heat_paths` from `[process.gas]`, `drum.emissivity`, `material.emissivity` and the
-bed's segment (`dem.thermal.paths`); the summary splits the wall heat over the paths
-(`wall_heat_by_path_J`) and states their models. `collisional_conduction` is not simulated.
+The heat paths beyond the paper (MODEL.md §5), `effects.gas_conduction`, `effects.radiation`
+and `effects.collisional_conduction`, are set up by `coupling.dem_heat_paths.heat_paths` from
+`[process.gas]`, `drum.emissivity`, `material.emissivity`, the bed's segment and the moduli
+(`dem.thermal.paths`); the summary splits the wall heat over the paths
+(`wall_heat_by_path_J`) and states their models.
 
 When S is valid (benchmarks/README.md, "What the thermal time scaling S changes"): a bead's
 scaled time constant `m_d c / (K S)` (~1e4 s / S for the paper's beads) must stay long against
@@ -40,9 +41,10 @@ from reduced.law import X_DES
 #: target length of a thermal update interval [s simulated] (operator splitting)
 UPDATE_INTERVAL_S = 1e-3
 
-THERMAL_EFFECTS = ("wall_conduction", "bead_conduction", "drying", "gas_conduction", "radiation")
+THERMAL_EFFECTS = ("wall_conduction", "bead_conduction", "drying", "gas_conduction", "radiation",
+                   "collisional_conduction")
 #: the effects that bring heat from the wall
-WALL_PATHS = ("wall_conduction", "gas_conduction", "radiation")
+WALL_PATHS = ("wall_conduction", "gas_conduction", "radiation", "collisional_conduction")
 
 
 def thermal_requested(scene) -> bool:

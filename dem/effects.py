@@ -5,10 +5,10 @@ numba removes the code of a switched-off effect; coefficients (mu_r, g, ...) sta
 numbers in `MechParams`. The thermal flags select the separate thermal update
 (`dem.thermal.conduction.make_thermal_update`, attached by `coupling.dem_thermal`), compiled for
 exactly the thermal terms a scene asks for; they do not enter the mechanical step's key, so
-switching them does not recompile the mechanics. `gas_conduction` and `radiation` select
-`dem.thermal.paths`' update instead (compiled per combination; with both off the run keeps the
-paper's kernel, so nothing of them is compiled or computed). `collisional_conduction` is not
-simulated by the DEM yet (the run lists it as not simulated).
+switching them does not recompile the mechanics. `gas_conduction`, `radiation` and
+`collisional_conduction` select `dem.thermal.paths`' update instead (compiled per combination;
+with all three off the run keeps the paper's kernel, so nothing of them is compiled or
+computed).
 """
 from __future__ import annotations
 
@@ -27,8 +27,8 @@ class Effects:
     gravity : body force -m g along -y
     rolling_friction : CDT rolling-resistance torque (dem.contact.rolling_cdt)
     wall_conduction, bead_conduction, drying, gas_conduction, radiation,
-    collisional_conduction : thermal effects, simulated by dem.thermal (the first five: the
-        gas gap and radiation by dem.thermal.paths) and not yet by the DEM (the last)
+    collisional_conduction : thermal effects, simulated by dem.thermal (the last three by
+        dem.thermal.paths)
     """
 
     gravity: bool = True

@@ -1,9 +1,11 @@
-"""The thermal DEM update with the heat paths beyond the paper: gas-gap conduction and wall
-radiation (MODEL.md §5), beside the static Hertz contacts of `dem.thermal.conduction`.
+"""The thermal DEM update with the heat paths beyond the paper: gas-gap conduction, wall
+radiation and collisional conduction (MODEL.md §5), beside the static Hertz contacts of
+`dem.thermal.conduction`.
 
-Used only when a scene switches on `gas_conduction` or `radiation`; otherwise the run keeps
+Used only when a scene switches on `gas_conduction`, `radiation` or `collisional_conduction`;
+otherwise the run keeps
 `dem.thermal.conduction.make_thermal_update`'s kernel, so a scene without them compiles and
-computes exactly what it did before. `make_paths_update` captures the six switches as
+computes exactly what it did before. `make_paths_update` captures the seven switches as
 compile-time constants (a switched-off path is removed by numba; one symbol name per variant).
 Operator splitting and the held contacts are those of `dem.thermal.conduction`; per interval:
 
@@ -14,10 +16,13 @@ Operator splitting and the held contacts are those of `dem.thermal.conduction`; 
      surface is within the cut-off of the cylinder (or a heated cap), ``h`` its surface gap
      (0 when it touches), ``T_m = (T_i + T_wall)/2`` (`dem.thermal.gas_gap_table`);
    - radiation (radiation): ``K_rad`` of the wall layer or the free surface
-     (`dem.thermal.radiation_view`).
+     (`dem.thermal.radiation_view`);
+   - collisional (collisional_conduction): a wall contact that did not touch at the previous
+     update is an impact: Sun & Chen's heat with the real modulus, sampled
+     (`dem.thermal.collisional`), instead of its static Hertz conductance for this interval.
    The heat goes to the bead's wall-heat ledger and is split over the paths in proportion to
    their conductances (they share the driving difference) into ``path_heat`` =
-   [Hertz contact, gas gap, radiation to the wall layer, radiation to the free surface];
+   [Hertz contact, gas gap, radiation to the wall layer, to the free surface, impacts];
 2. bead-bead: with gas conduction, every pair whose surfaces are less than the cut-off apart
    exchanges through ``G_pair(h + l(T_ij) + delta)`` plus,
    when touching and bead_conduction is on, its Hertz conductance, in one exact two-body step
@@ -28,7 +33,9 @@ Operator splitting and the held contacts are those of `dem.thermal.conduction`; 
    the cut-off; the mechanics' list does not guarantee that). Only the pairs closer than the
    cut-off exchange, in (i, j) order, whenever the list was built: a run's result does not
    depend on the list's history (a resumed run rebuilds it). One merge with the mechanics'
-   (sorted) list finds each touching pair's force;
+   (sorted) list finds each touching pair's force. A touching pair that is new since the
+   previous update exchanges its sampled impact heat instead of its Hertz conductance
+   (collisional);
 3. first crossings of the limit and of X_des (`dem.thermal.conduction.record_crossings`).
 
 A table or a coefficient of a path that is off is never read (pass zeros).
@@ -42,6 +49,7 @@ import numpy as np
 from numba import njit
 
 from dem.neighbors import build_pairs
+from dem.thermal.collisional import pair_impact_conductance, wall_impact_conductance
 from dem.thermal.conductance_hertz import hertz_conductance
 from dem.thermal.conduction import (TP_LAM_WALL, TP_LIMIT, TP_R_DRUM, TP_T_WALL, TP_Y_BB,
                                     TP_Y_BW, record_crossings)
@@ -62,17 +70,21 @@ PP_RAD_WALL = 7  # [W/K^4] sigma eps_WS A_cell of a wall-layer bead
 PP_RAD_FREE = 8  # [W/K^4] sigma eps_s A_cell of a free-surface bead
 PP_RAD_NEAR = 9  # [m] surface gap below which a bead belongs to the wall layer
 PP_SKIN = 10  # [m] skin of the gas list (pairs closer than cutoff + skin at its build)
-PP_SIZE = 11
+PP_Y_SOFT_BB = 11  # [Pa] effective modulus the mechanics use, bead-bead (collisional)
+PP_Y_SOFT_BW = 12  # [Pa] the same, bead-wall
+PP_SIZE = 13
 
 #: indices of `path_heat`
-PATH_CONTACT, PATH_GAS, PATH_RAD_WALL, PATH_RAD_FREE = 0, 1, 2, 3
-PATH_NAMES = ("contact", "gas_gap", "radiation_wall_layer", "radiation_free_surface")
+PATH_CONTACT, PATH_GAS, PATH_RAD_WALL, PATH_RAD_FREE, PATH_COLLISION = 0, 1, 2, 3, 4
+PATH_NAMES = ("contact", "gas_gap", "radiation_wall_layer", "radiation_free_surface",
+              "collisional")
 
 
 def path_params(*, half_length: float, cutoff: float = 0.0, l_ref: float = 0.0,
                 T_ref: float = 1.0, roughness: float = 0.0, ln_L0: float = 0.0,
                 d_ln_L: float = 1.0, rad_wall: float = 0.0, rad_free: float = 0.0,
-                rad_near: float = 0.0, skin: float = 0.0) -> np.ndarray:
+                rad_near: float = 0.0, skin: float = 0.0, Y_soft_bead_bead: float = 0.0,
+                Y_soft_bead_wall: float = 0.0) -> np.ndarray:
     """Pack the path parameters (SI) into the array `pp`."""
     pp = np.zeros(PP_SIZE)
     pp[PP_HALF_L] = half_length
@@ -86,31 +98,37 @@ def path_params(*, half_length: float, cutoff: float = 0.0, l_ref: float = 0.0,
     pp[PP_RAD_FREE] = rad_free
     pp[PP_RAD_NEAR] = rad_near
     pp[PP_SKIN] = skin
+    pp[PP_Y_SOFT_BB] = Y_soft_bead_bead
+    pp[PP_Y_SOFT_BW] = Y_soft_bead_wall
     return pp
 
 
 @lru_cache(maxsize=None)
 def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, gas: bool,
-                      radiation: bool):
+                      radiation: bool, collisional: bool = False):
     """Compile the update for this combination (module docstring).
 
     Returns `update(law, tp, pp, G, T, X, wall_heat, path_heat, drying_time, primary_time,
-    pair_i, pair_j, pair_F_n, wall_F_n, radius, x, near_i, near_j, near_ref, t_start, dt)` ->
-    `(near_i, near_j)`: `tp` from `dem.thermal.conduction.thermal_params`, `pp` from
-    `path_params`, `G` the gas table (`dem.thermal.gas_gap_table.GasGapTable.G`), `x` (N, 3)
-    the positions [m]; `near_i, near_j, near_ref` the gas list and the positions it was built
+    pair_i, pair_j, pair_F_n, wall_F_n, radius, x, v, mass, near_i, near_j, near_ref,
+    touch_keys, touch_wall, t_start, dt)` -> `(near_i, near_j, touch_keys)`: `tp` from
+    `dem.thermal.conduction.thermal_params`, `pp` from `path_params`, `G` the gas table
+    (`dem.thermal.gas_gap_table.GasGapTable.G`), `x`, `v` (N, 3) positions [m] and velocities
+    [m/s], `mass` [kg]; `near_i, near_j, near_ref` the gas list and the positions it was built
     at (NaN: build it now), returned anew after a rebuild (`near_ref` updated in place);
-    arrays updated in place."""
+    `touch_keys` (sorted i n + j) and `touch_wall` (N, 2; 1 = touching) the contacts of the
+    previous update (collisional: a contact not among them is new), returned / updated for
+    the next; arrays updated in place."""
     WALL = bool(wall)
     PAIRS = bool(pairs)
     DRYING = bool(drying)
     CAPS = bool(heated_caps)
     GAS = bool(gas)
     RAD = bool(radiation)
-    HERTZ_CAPS = CAPS and WALL
+    COLL = bool(collisional)
 
     def update(law, tp, pp, G, T, X, wall_heat, path_heat, drying_time, primary_time, pair_i,
-               pair_j, pair_F_n, wall_F_n, radius, x, near_i, near_j, near_ref, t_start, dt):
+               pair_j, pair_F_n, wall_F_n, radius, x, v, mass, near_i, near_j, near_ref,
+               touch_keys, touch_wall, t_start, dt):
         n = T.shape[0]
         T_wall = tp[TP_T_WALL]
         lam_wall = tp[TP_LAM_WALL]
@@ -139,16 +157,31 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
             K_g = 0.0
             K_rw = 0.0
             K_rf = 0.0
-            if WALL:
+            K_k = 0.0
+            if WALL or COLL:
                 lam_iw = bead.harmonic_mean(lam[i], lam_wall)
+                # a new contact (collisional) is an impact; else the static Hertz contact
                 F = wall_F_n[i, 0]
                 if F > 0.0:
-                    K_c += hertz_conductance(lam_iw, F, R * math.sqrt(R_drum / (R_drum - R)),
-                                             tp[TP_Y_BW])
-                if HERTZ_CAPS:
+                    if COLL and touch_wall[i, 0] == 0:
+                        K_k += wall_impact_conductance(law, X, lam[i], x, v, mass, radius, i, 0,
+                                                       R_drum, half_L, tp[TP_Y_BW],
+                                                       pp[PP_Y_SOFT_BW], dt)
+                    elif WALL:
+                        K_c += hertz_conductance(lam_iw, F, R * math.sqrt(R_drum / (R_drum - R)),
+                                                 tp[TP_Y_BW])
+                if CAPS:
                     F = wall_F_n[i, 1]
                     if F > 0.0:
-                        K_c += hertz_conductance(lam_iw, F, R, tp[TP_Y_BW])
+                        if COLL and touch_wall[i, 1] == 0:
+                            K_k += wall_impact_conductance(law, X, lam[i], x, v, mass, radius,
+                                                           i, 1, R_drum, half_L, tp[TP_Y_BW],
+                                                           pp[PP_Y_SOFT_BW], dt)
+                        elif WALL:
+                            K_c += hertz_conductance(lam_iw, F, R, tp[TP_Y_BW])
+                if COLL:
+                    touch_wall[i, 0] = 1 if wall_F_n[i, 0] > 0.0 else 0
+                    touch_wall[i, 1] = 1 if wall_F_n[i, 1] > 0.0 else 0
             if GAS:
                 l_m = mean_free_path(l_ref, T_ref, 0.5 * (T[i] + T_wall))
                 if h_cyl < cutoff:
@@ -163,7 +196,7 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
                     K_rw = radiative_conductance(pp[PP_RAD_WALL], T_wall, T[i])
                 elif surface[i] == 1:
                     K_rf = radiative_conductance(pp[PP_RAD_FREE], T_wall, T[i])
-            K = K_c + K_g + K_rw + K_rf
+            K = K_c + K_g + K_rw + K_rf + K_k
             if K > 0.0:
                 if DRYING:
                     Tn, Xn, q = bead.exchange_fixed(law, T[i], X[i], K, T_wall, dt)
@@ -176,7 +209,12 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
                 path_heat[1] += q * (K_g / K)
                 path_heat[2] += q * (K_rw / K)
                 path_heat[3] += q * (K_rf / K)
+                path_heat[4] += q * (K_k / K)
         # ---- bead-bead ------------------------------------------------------------------
+        # touching pairs come in (i, j) order: one pointer into the previous update's keys
+        prev = np.zeros(1, np.int64)  # prev[0]: that pointer
+        new_keys = np.empty(pair_i.shape[0] if COLL else 0, np.int64)
+        n_new = 0
         if GAS:
             # the gas list holds every pair closer than the cut-off while no two beads have
             # together moved more than its skin since it was built (a NaN reference: never)
@@ -208,35 +246,67 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
                                       max(h, 0.0)
                                       + mean_free_path(l_ref, T_ref, 0.5 * (T[i] + T[j]))
                                       + rough)
-                if PAIRS:
+                if PAIRS or COLL:
                     while m < P and (pair_i[m] < i or (pair_i[m] == i and pair_j[m] < j)):
                         m += 1
                     if m < P and pair_i[m] == i and pair_j[m] == j and pair_F_n[m] > 0.0:
-                        R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
-                        K += hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), pair_F_n[m],
-                                               R_eff, tp[TP_Y_BB])
+                        K += _touching_pair(law, tp, pp, X, lam, x, v, mass, radius, i, j,
+                                            pair_F_n[m], touch_keys, prev, new_keys, n_new,
+                                            dt, PAIRS, COLL)
+                        n_new += 1
                 _pair_step(law, T, X, i, j, K, dt, DRYING)
-        elif PAIRS:
+        elif PAIRS or COLL:
             for k in range(pair_i.shape[0]):
                 F = pair_F_n[k]
                 if F <= 0.0:
                     continue
                 i = pair_i[k]
                 j = pair_j[k]
-                R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
-                K = hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, tp[TP_Y_BB])
-                _pair_step(law, T, X, i, j, K, dt, DRYING)
+                if COLL:
+                    K = _touching_pair(law, tp, pp, X, lam, x, v, mass, radius, i, j, F,
+                                       touch_keys, prev, new_keys, n_new, dt, PAIRS, COLL)
+                    n_new += 1
+                else:
+                    R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+                    K = hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff,
+                                          tp[TP_Y_BB])
+                if K > 0.0:
+                    _pair_step(law, T, X, i, j, K, dt, DRYING)
         if DRYING:
             record_crossings(law, tp[TP_LIMIT], x_start, X, drying_time, primary_time,
                              t_start, dt)
-        return near_i, near_j
+        if COLL:
+            return near_i, near_j, new_keys[:n_new].copy()
+        return near_i, near_j, touch_keys
 
     name = "thermal_paths_" + "_".join(
-        f"{f}{int(v)}" for f, v in zip(("w", "p", "d", "c", "g", "r"),
-                                       (WALL, PAIRS, DRYING, CAPS, GAS, RAD)))
+        f"{f}{int(s)}" for f, s in zip(("w", "p", "d", "c", "g", "r", "k"),
+                                       (WALL, PAIRS, DRYING, CAPS, GAS, RAD, COLL)))
     update.__name__ = name
     update.__qualname__ = name
     return njit(cache=True)(update)
+
+
+@njit(cache=True)
+def _touching_pair(law, tp, pp, X, lam, x, v, mass, radius, i, j, F, touch_keys, prev, new_keys,
+                   n_new, dt, pairs, collisional):
+    """Contact conductance of the touching pair (i, j) [W/K]: Sun & Chen's sampled impact when
+    collisional and the pair did not touch at the previous update, else static Hertz (when
+    pairs); records its key i n + j in new_keys[n_new] (collisional)."""
+    if collisional:
+        key = i * lam.shape[0] + j
+        t = prev[0]
+        while t < touch_keys.shape[0] and touch_keys[t] < key:
+            t += 1
+        prev[0] = t
+        new_keys[n_new] = key
+        if not (t < touch_keys.shape[0] and touch_keys[t] == key):
+            return pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, tp[TP_Y_BB],
+                                           pp[PP_Y_SOFT_BB], dt)
+    if pairs:
+        R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+        return hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, tp[TP_Y_BB])
+    return 0.0
 
 
 @njit(cache=True)

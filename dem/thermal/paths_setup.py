@@ -67,9 +67,11 @@ def radiation_coefficients(r: RadiationInputs, bead_radius: float) -> tuple[floa
 
 def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T_low: float,
                 T_high: float, gas: GasInputs | None = None,
-                radiation: RadiationInputs | None = None) -> tuple[ThermalPaths, PathsInfo]:
+                radiation: RadiationInputs | None = None,
+                collisional: tuple[float, float] | None = None) -> tuple[ThermalPaths, PathsInfo]:
     """The `ThermalPaths` of a run of equal beads of `bead_radius` whose temperatures stay in
-    [T_low, T_high] (the starting and wall temperatures); None for a path that is off. The gas
+    [T_low, T_high] (the starting and wall temperatures); None for a path that is off.
+    `collisional`: the effective moduli the mechanics use (bead-bead, bead-wall) [Pa]. The gas
     list's skin is `GAS_SKIN_RADII` bead radii."""
     kw = dict(half_length=0.5 * drum_length, skin=GAS_SKIN_RADII * bead_radius)
     table = None
@@ -90,6 +92,9 @@ def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T
         kw.update(rad_wall=c_wall, rad_free=c_free, rad_near=near)
         eps_ws = c_wall / (rad.SIGMA * cell)
         eps_s = c_free / (rad.SIGMA * cell)
+    if collisional is not None:
+        kw.update(Y_soft_bead_bead=collisional[0], Y_soft_bead_wall=collisional[1])
     paths = ThermalPaths(gas=gas is not None, radiation=radiation is not None,
-                         pp=path_params(**kw), table=np.ascontiguousarray(G))
+                         pp=path_params(**kw), table=np.ascontiguousarray(G),
+                         collisional=collisional is not None)
     return paths, PathsInfo(table, eps_ws, eps_s, cell, near)

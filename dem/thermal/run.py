@@ -57,6 +57,7 @@ class ThermalPaths:
     radiation: bool
     pp: np.ndarray
     table: np.ndarray
+    collisional: bool = False
 
 
 class ThermalCoupling:
@@ -73,13 +74,15 @@ class ThermalCoupling:
         self.switches = (bool(wall), bool(pairs), bool(drying), bool(heated_caps))
         # the paths beyond the paper only when one is on: otherwise the kernel (and every
         # result) is exactly the one without them
-        self.paths = paths if paths is not None and (paths.gas or paths.radiation) else None
+        self.paths = (paths if paths is not None
+                      and (paths.gas or paths.radiation or paths.collisional) else None)
         if self.paths is None:
             self.kernel = make_thermal_update(*self.switches)
         else:
             from dem.thermal.paths import make_paths_update
 
-            self.kernel = make_paths_update(*self.switches, self.paths.gas, self.paths.radiation)
+            self.kernel = make_paths_update(*self.switches, self.paths.gas, self.paths.radiation,
+                                            self.paths.collisional)
         # the gas path's near list (dem.thermal.paths): built at the first update; not part of
         # the state, since the pairs it yields do not depend on when it was built
         self.near_i = np.zeros(0, np.int64)
@@ -97,7 +100,37 @@ class ThermalCoupling:
         self.sim = sim
         if self.drying:
             self.set_masses(sim)
+        if self.paths is not None and self.paths.collisional:
+            self.set_touching(sim)
         sim.add_callback(self.advance_to, self.n_th)
+
+    def set_touching(self, sim) -> None:
+        """Take the contacts touching now as the previous update's (collisional conduction:
+        contacts already there when the thermal run starts are not impacts)."""
+        c, st = sim.contacts, self.state
+        on = c.pair_F_n > 0.0
+        st.touch_keys = (c.pair_i[on] * sim.n + c.pair_j[on]).astype(np.int64)
+        st.touch_wall = (c.wall_F_n > 0.0).astype(np.int8)
+
+    def update(self, sim, t_start: float, dt: float) -> None:
+        """One thermal update over [t_start, t_start + dt] with `sim`'s contacts and positions
+        as they are now (the compiled kernel; `advance_to` does the bookkeeping)."""
+        st, c = self.state, sim.contacts
+        if self.paths is None:
+            self.kernel(self.law, self.tp, st.T, st.X, st.wall_heat, st.drying_time,
+                        st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
+                        sim.beads.radius, t_start, dt)
+            return
+        pa = self.paths
+        if self.near_ref.shape[0] != sim.n:
+            self.near_ref = np.full((sim.n, 3), np.nan)
+        if pa.collisional and st.touch_wall.shape[0] != sim.n:
+            self.set_touching(sim)
+        self.near_i, self.near_j, st.touch_keys = self.kernel(
+            self.law, self.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
+            st.drying_time, st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
+            sim.beads.radius, sim.beads.x, sim.beads.v, sim.beads.mass, self.near_i,
+            self.near_j, self.near_ref, st.touch_keys, st.touch_wall, t_start, dt)
 
     def set_masses(self, sim) -> None:
         sim.set_mass(self.law[M_D] * (1.0 + self.state.X))
@@ -109,21 +142,8 @@ class ThermalCoupling:
         dt = t - st.t_last
         if dt <= 0.0:
             return
-        c = sim.contacts
         w0 = time.perf_counter()
-        if self.paths is None:
-            self.kernel(self.law, self.tp, st.T, st.X, st.wall_heat, st.drying_time,
-                        st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
-                        sim.beads.radius, st.t_last, dt)
-        else:
-            pa = self.paths
-            if self.near_ref.shape[0] != sim.n:
-                self.near_ref = np.full((sim.n, 3), np.nan)
-            self.near_i, self.near_j = self.kernel(
-                self.law, self.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
-                st.drying_time, st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
-                sim.beads.radius, sim.beads.x, self.near_i, self.near_j, self.near_ref,
-                st.t_last, dt)
+        self.update(sim, st.t_last, dt)
         st.t_last = t
         st.updates += 1
         if self.drying:

@@ -7,8 +7,8 @@ lost its ice (`primary_time`), NaN until then. A run without thermal effects car
 length 0 (`ThermalState.empty()`), so signatures stay the same.
 
 `path_heat` [J, simulated] splits the wall heat over the heat paths of `dem.thermal.paths`
-(Hertz contact, gas gap, radiation to the wall layer, to the free surface); it stays zero when a
-run has none of those paths (the wall heat is then all contact heat).
+(Hertz contact, gas gap, radiation to the wall layer, to the free surface, impacts); it stays
+zero when a run has none of those paths (the wall heat is then all contact heat).
 
 `T0`, `X0` are the beads' starting state (after any adiabatic flash), from which the stored heat
 of the ledger is counted; `t_last` [s simulated] the time up to which the state is integrated.
@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 _ARRAYS = ("T", "X", "wall_heat", "drying_time", "primary_time", "T0", "X0")
-N_PATHS = 4  # dem.thermal.paths.PATH_NAMES
+N_PATHS = 5  # dem.thermal.paths.PATH_NAMES
 
 
 @dataclass
@@ -35,6 +35,10 @@ class ThermalState:
     t_last: float = 0.0
     updates: int = 0  # thermal updates done
     path_heat: np.ndarray = field(default_factory=lambda: np.zeros(N_PATHS))
+    # the contacts of the last update (collisional conduction: a contact not among them is
+    # new): sorted keys i n + j of touching pairs, and (n, 2) flags cylinder / cap
+    touch_keys: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    touch_wall: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int8))
 
     @classmethod
     def create(cls, n: int, T0: float, X0: float, *, limit: float, X_des: float,
@@ -67,6 +71,8 @@ class ThermalState:
         d["thermal.t_last"] = float(self.t_last)
         d["thermal.updates"] = int(self.updates)
         d["thermal.path_heat"] = self.path_heat.copy()
+        d["thermal.touch_keys"] = self.touch_keys.copy()
+        d["thermal.touch_wall"] = self.touch_wall.copy()
         return d
 
     @classmethod
@@ -74,6 +80,10 @@ class ThermalState:
         kw = {k: np.ascontiguousarray(np.array(d["thermal." + k], dtype=np.float64))
               for k in _ARRAYS}
         # checkpoints written before the heat paths existed carry no split: zeros
-        ph = np.array(d.get("thermal.path_heat", np.zeros(N_PATHS)), dtype=np.float64)
+        ph = np.zeros(N_PATHS)
+        old = np.array(d.get("thermal.path_heat", ph), dtype=np.float64)
+        ph[:old.size] = old
+        keys = np.array(d.get("thermal.touch_keys", np.zeros(0)), dtype=np.int64)
+        wall = np.array(d.get("thermal.touch_wall", np.zeros((0, 2))), dtype=np.int8).reshape(-1, 2)
         return cls(**kw, t_last=float(d["thermal.t_last"]), updates=int(d["thermal.updates"]),
-                   path_heat=ph)
+                   path_heat=ph, touch_keys=keys, touch_wall=wall)

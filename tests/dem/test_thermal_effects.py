@@ -15,7 +15,8 @@ from dem.params import MechParams
 from dem.simulate import Simulation
 from dem.thermal.conduction import make_thermal_update, thermal_params
 from dem.thermal.gas_gap_table import mean_free_path
-from dem.thermal.paths import PATH_CONTACT, PATH_GAS, PATH_RAD_FREE, PATH_RAD_WALL
+from dem.thermal.paths import (PATH_COLLISION, PATH_CONTACT, PATH_GAS, PATH_RAD_FREE,
+                               PATH_RAD_WALL)
 from dem.thermal.paths_setup import GasInputs, RadiationInputs, build_paths
 from dem.thermal.run import ThermalCoupling
 from dem.thermal.state import ThermalState
@@ -57,7 +58,7 @@ def free_surface_areas(p):
     return radiation.free_surface_areas(p.drum_radius, p.drum_length, 0.8)
 
 
-def coupled(p, sim, T0, *, caps=False, gas=True, rad=False):
+def coupled(p, sim, T0, *, caps=False, gas=True, rad=False, coll=False):
     """Thermal coupling of `sim` with the paper's effects (Hertz wall and pair contacts,
     drying) and the chosen paths, beads starting at T0, X_INI. (The variants are those of the
     tumbling-bed tests, plus heated caps: few compilations on an empty cache.)"""
@@ -65,7 +66,8 @@ def coupled(p, sim, T0, *, caps=False, gas=True, rad=False):
     paths, info = build_paths(
         bead_radius=R, drum_radius=p.drum_radius, drum_length=p.drum_length,
         T_low=T0, T_high=T_WALL, gas=GAS if gas else None,
-        radiation=RadiationInputs(EPS_W, EPS_B, PHI_A, A_s, A_o) if rad else None)
+        radiation=RadiationInputs(EPS_W, EPS_B, PHI_A, A_s, A_o) if rad else None,
+        collisional=(p.Y_eff_bead_bead, p.Y_eff_bead_wall) if coll else None)
     tp = thermal_params(T_wall=T_WALL, lam_wall=16.0, Y_real_bead_bead=p.Y_eff_real_bead_bead,
                         Y_real_bead_wall=p.Y_eff_real_bead_wall, R_drum=p.drum_radius,
                         limit=0.07)
@@ -77,12 +79,8 @@ def coupled(p, sim, T0, *, caps=False, gas=True, rad=False):
 
 def hold(c, sim, n_updates, dt):
     """Thermal updates over contacts and positions that are held (no mechanics)."""
-    st, pa, k = c.state, c.paths, sim.contacts
     for m in range(n_updates):
-        c.near_i, c.near_j = c.kernel(
-            c.law, c.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
-            st.drying_time, st.primary_time, k.pair_i, k.pair_j, k.pair_F_n, k.wall_F_n,
-            sim.beads.radius, sim.beads.x, c.near_i, c.near_j, c.near_ref, m * dt, dt)
+        c.update(sim, m * dt, dt)
 
 
 def resting_on_cylinder(p):
@@ -148,7 +146,7 @@ def test_bead_on_a_heated_end_cap_takes_schlunders_closed_form_alpha_wp_pi_r2():
     p = params()
     z = -0.5 * p.drum_length + R - 1e-6
     sim = Simulation(p, Effects(gravity=False), place(p, [[0.0, 0.0, z]]))
-    c, info = coupled(p, sim, T_SUB, caps=True, rad=True)  # the tumbling-bed test's variant
+    c, info = coupled(p, sim, T_SUB, caps=True, rad=True, coll=True)  # the tumbling bed's
     hold(c, sim, 2, 1e-3)
     K = c.state.path_heat[PATH_GAS] / (2e-3 * (T_WALL - T_SUB))  # beside its Hertz contact
     alpha = gas_gap.schlunder_coefficient(GAS.conductivity, 2 * R,
@@ -231,6 +229,81 @@ def test_radiation_view_free_surface_bead_sees_the_enclosure_and_a_covered_one_n
     assert st.path_heat[PATH_RAD_FREE] == pytest.approx(st.wall_heat[1], rel=1e-14)
 
 
+# ------------------------------------------------------------------ collisional conduction
+def sun_chen_heat(v0, m_eff, R_eff, Y, inv_b):
+    """Sun & Chen's heat per kelvin of a Hertz impact (physics-notes §1.3, with a_max^2 =
+    R* delta_max), written out here independently of dem.thermal.collisional."""
+    delta_max = (15.0 * m_eff * v0 ** 2 / (16.0 * Y * math.sqrt(R_eff))) ** 0.4
+    t_c = 2.87 * (m_eff ** 2 / (R_eff * Y ** 2 * v0)) ** 0.2
+    return 0.87 * math.pi * R_eff * delta_max * math.sqrt(t_c) / inv_b, t_c
+
+
+def inverse_effusivity(X, S=1.0):
+    lw = law()
+    rho_c = M_DRY * (lw[C_DRY] + X * lw[C_ICE]) / (math.pi / 6 * (2 * R) ** 3)
+    return 1.0 / math.sqrt(rho_c * (0.66 * 0.24 + 0.34 * 2.4))
+
+
+@pytest.mark.parametrize("dt", [1e-4, 2e-3])
+def test_a_new_pair_contact_exchanges_sun_and_chens_heat_with_the_real_modulus(dt):
+    """Two beads seen mid-impact (overlap delta, approaching at v), both below T_sub: in the
+    update where the contact is new they exchange H w, H from the REAL modulus at the impact
+    speed sqrt(v^2 + (16/15) Y*_soft sqrt(R*) delta^(5/2) / m*) and w = max(1, dt / t_c,soft);
+    in the next update (the contact is no longer new) the static Hertz contact instead."""
+    p = params()
+    delta, v = 1e-6, 0.1
+    sim = Simulation(p, Effects(gravity=False),
+                     place(p, [[-R + delta / 2, 0.0, 0.0], [R - delta / 2, 0.0, 0.0]],
+                           velocities=[[v / 2, 0.0, 0.0], [-v / 2, 0.0, 0.0]]))
+    c, _ = coupled(p, sim, 233.15, gas=False, coll=True)
+    st = c.state
+    st.T[1] = st.T0[1] = 243.15
+    st.touch_keys = np.zeros(0, np.int64)  # nothing touched before: the contact is new
+    st.touch_wall = np.zeros((2, 2), np.int8)
+    c.update(sim, 0.0, dt)
+    m_eff, R_eff = 0.5 * p.bead_mass, 0.5 * R
+    v0 = math.sqrt(v ** 2 + 16 / 15 * p.Y_eff_bead_bead * math.sqrt(R_eff) * delta ** 2.5 / m_eff)
+    H, _ = sun_chen_heat(v0, m_eff, R_eff, p.Y_eff_real_bead_bead, 2 * inverse_effusivity(X_INI))
+    _, t_soft = sun_chen_heat(v0, m_eff, R_eff, p.Y_eff_bead_bead, 1.0)
+    w = max(1.0, dt / t_soft)
+    assert (w > 1.0) == (dt > 1e-3)  # both sides of the sampling weight
+    C = M_DRY * (c.law[C_DRY] + X_INI * c.law[C_ICE])
+    assert st.T[1] - st.T[0] == pytest.approx(10.0 * math.exp(-2.0 * H * w / C), rel=1e-12)
+    assert 1e-9 < H < 1e-7  # ~1e-8 J/K: a small path (physics-notes §1.3)
+    assert st.touch_keys.tolist() == [0 * 2 + 1]
+    gap = st.T[1] - st.T[0]
+    c.update(sim, dt, dt)  # held: the same contact, now static Hertz
+    F = sim.contacts.pair_F_n[0]
+    K = 2 * (0.66 * 0.24 + 0.34 * 2.4) * (0.75 * F * R_eff / p.Y_eff_real_bead_bead) ** (1 / 3)
+    assert st.T[1] - st.T[0] == pytest.approx(gap * math.exp(-2.0 * K * dt / C), rel=1e-12)
+    assert st.T.mean() == pytest.approx(238.15, rel=1e-14)  # what one bead loses the other gains
+    assert np.all(st.wall_heat == 0.0)
+
+
+def test_a_bead_hitting_the_wall_takes_the_impact_heat_of_an_isothermal_wall():
+    """A sublimating bead (T_sub held) seen mid-impact on the cylinder: q = H w (T_w - T_sub),
+    1/b_wall = 0, concave R*, m* = m; the ledger books it as the collisional path."""
+    p = params()
+    delta, v, dt = 1e-6, 0.2, 1e-3
+    Rc = concave_equivalent_radius(R, p.drum_radius)
+    y = -(p.drum_radius - R + delta)
+    sim = Simulation(p, Effects(gravity=False), place(p, [[0.0, y, 0.0]],
+                                                      velocities=[[0.0, -v, 0.0]]))
+    c, _ = coupled(p, sim, T_SUB, gas=False, coll=True)
+    st = c.state
+    st.touch_keys = np.zeros(0, np.int64)
+    st.touch_wall = np.zeros((1, 2), np.int8)
+    c.update(sim, 0.0, dt)
+    m = p.bead_mass
+    v0 = math.sqrt(v ** 2 + 16 / 15 * p.Y_eff_bead_wall * math.sqrt(Rc) * delta ** 2.5 / m)
+    H, _ = sun_chen_heat(v0, m, Rc, p.Y_eff_real_bead_wall, inverse_effusivity(X_INI))
+    _, t_soft = sun_chen_heat(v0, m, Rc, p.Y_eff_bead_wall, 1.0)
+    q = H * max(1.0, dt / t_soft) * (T_WALL - T_SUB)
+    assert st.wall_heat[0] == pytest.approx(q, rel=1e-9)  # rounding of m_d dh(T, X)
+    assert st.path_heat[PATH_COLLISION] == pytest.approx(st.wall_heat[0], rel=1e-14)
+    assert st.touch_wall.tolist() == [[1, 0]]
+
+
 # ------------------------------------------------------------------ a tumbling bed, scene set-up
 SMALL = ("beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm")
 
@@ -285,12 +358,14 @@ def test_switched_off_effects_leave_results_bit_identical_and_out_of_the_kernel(
     assert base.coupling.kernel is make_thermal_update(*base.coupling.switches)
     assert same(base.coupling.state, odd.coupling.state)
     assert base.sampler.rows == odd.sampler.rows
-    for on, odd_off in (("effects.gas_conduction=true", odd_rad),
-                        ("effects.radiation=true", odd_gas)):
+    for on, odd_off, variant in (("effects.gas_conduction=true", odd_rad, "g1_r0_k0"),
+                                 ("effects.radiation=true", odd_gas, "g0_r1_k0"),
+                                 ("effects.collisional_conduction=true", odd_gas + odd_rad,
+                                  "g0_r0_k1")):
         _, _, a = tumble(settled_bed, on)
         _, _, b = tumble(settled_bed, on, *odd_off)
         name = a.coupling.kernel.py_func.__name__
-        assert name.endswith("g1_r0" if "gas" in on else "g0_r1")
+        assert name.endswith(variant)
         assert b.coupling.kernel is a.coupling.kernel
         assert same(a.coupling.state, b.coupling.state) and a.sampler.rows == b.sampler.rows
         assert not same(a.coupling.state, base.coupling.state)  # on, it does something
@@ -300,18 +375,19 @@ def st_max(run):
     return float(run.coupling.state.T.max())
 
 
-def test_tumbling_bed_with_gas_radiation_and_heated_caps_closes_its_ledger_by_path(settled_bed):
+def test_tumbling_bed_with_every_path_and_heated_caps_closes_its_ledger_by_path(settled_bed):
     from coupling.dem_thermal import summary
 
     # S = 1: over 0.15 s no bead gets near T_sub (~2 K of warming at most): the heats compare the
     # paths' conductances
-    both = ("effects.gas_conduction=true", "effects.radiation=true", "drum.end_caps=heated")
+    both = ("effects.gas_conduction=true", "effects.radiation=true", "drum.end_caps=heated",
+            "effects.collisional_conduction=true")
     scene, sim, run = tumble(settled_bed, *both, "dem.thermal_time_scaling=1")
     assert st_max(run) < T_SUB
     st = run.coupling.state
     assert run.coupling.energy_closure() < 1e-9
     assert float(st.path_heat.sum()) == pytest.approx(float(st.wall_heat.sum()), rel=1e-12)
-    assert np.all(st.path_heat > 0.0)  # every path delivered heat
+    assert np.all(st.path_heat > 0.0)  # every path delivered heat (impacts on the wall too)
     # the gas gap carries far more than the Hertz contacts at 50 Pa (MODEL.md §5: ~30x)
     assert st.path_heat[PATH_GAS] > 10.0 * st.path_heat[PATH_CONTACT]
     assert st.wall_heat.sum() > 20.0 * st.path_heat[PATH_CONTACT]
@@ -321,6 +397,7 @@ def test_tumbling_bed_with_gas_radiation_and_heated_caps_closes_its_ledger_by_pa
     by_path = s["wall_heat_by_path_J"]
     assert sum(by_path.values()) == pytest.approx(s["wall_heat_J"], rel=1e-12)
     assert s["gas_gap"]["cutoff_m"] == 0.5e-3 and s["radiation"]["eps_wall_layer"] > 0.0
+    assert "Sun & Chen" in s["collisional"]["model"]
 
 
 def test_vapour_heat_capacity_below_r_over_2m_is_refused_with_the_keys(settled_bed):

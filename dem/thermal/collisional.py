@@ -1,0 +1,135 @@
+"""Collisional conduction in the thermal DEM: the heat of a short impact with the real modulus,
+whatever modulus the mechanics used (MODEL.md §5; physics-notes §1.3 and §2).
+
+Sun & Chen (1988): an impact between bodies i and j at normal approach speed v_0 conducts
+
+    H = C pi a_max^2 sqrt(t_c) / (1/b_i + 1/b_j)      [J/K]  (heat per kelvin of difference)
+
+with C = 0.87 (valid for a contact Fourier number k t_c / (rho c a_max^2) << 1: ~1e-2 for the
+paper's beads at 0.1 m/s), the effusivities b = sqrt(rho c k), and the Hertz impact's largest
+contact radius and duration
+
+    a_max = (15 m* R*^2 v_0^2 / (16 E*))^(1/5),   t_c = 2.87 (m*^2 / (R* E*^2 v_0))^(1/5).
+
+(physics-notes §1.3 prints a_max with R* instead of R*^2, which is not a length; the form here
+is Hertz's: a_max^2 = R* delta_max, delta_max = (15 m* v_0^2 / (16 E* sqrt(R*)))^(2/5).)
+
+Softened modulus (physics-notes §2). An impact is velocity-controlled: at the same v_0 a
+softened contact lasts longer (t_c ∝ E*^(-2/5)) and presses harder than the real one, and the
+static Hertz conductance of its force with the real modulus over-counts the real impact's heat
+by (E*_real / E*_soft)^(4/15) (~6x at 1000x softening). So H is evaluated with E*_real from the
+impact speed, which the softened mechanics keep (the r^(3/5) correction in closed form), and it
+replaces the static conductance of a contact in the update where the contact is new.
+
+Impact speed from the state of a contact seen during its impact: elastic energy balance of the
+Hertz contact, ``v_0^2 = v_n^2 + (16/15) E*_soft sqrt(R*) delta^(5/2) / m*`` (exact for an
+undamped impact; damping makes it a lower bound once the impact has dissipated).
+
+Sampling (operator splitting). A contact touching at an update that did not touch at the previous
+one is new. An impact shorter than the update interval dt_th is seen with probability
+t_c,soft / dt_th (t_c,soft its duration in the softened mechanics), a longer one exactly once, so
+each detected impact delivers ``H max(1, dt_th / t_c,soft)``: unbiased over impact phases.
+The wall is isothermal (as everywhere in this DEM): 1/b_wall = 0.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from reduced import bead
+from reduced.law import M_D, SCALING, V_BEAD
+
+#: Sun & Chen's constant
+C_SUN_CHEN = 0.87
+
+
+@njit(cache=True)
+def impact_speed(v_n, delta, Y_soft, R_eff, m_eff):
+    """v_0 [m/s] of a Hertz impact seen at overlap delta [m] and normal speed v_n [m/s]."""
+    if delta <= 0.0:
+        return abs(v_n)
+    return math.sqrt(v_n * v_n + 16.0 / 15.0 * Y_soft * math.sqrt(R_eff) * delta ** 2.5 / m_eff)
+
+
+@njit(cache=True)
+def impact_duration(v0, m_eff, R_eff, Y):
+    """Hertz impact duration t_c = 2.87 (m*^2 / (R* Y*^2 v_0))^(1/5) [s]."""
+    return 2.87 * (m_eff * m_eff / (R_eff * Y * Y * v0)) ** 0.2
+
+
+@njit(cache=True)
+def impact_radius(v0, m_eff, R_eff, Y):
+    """Largest Hertz contact radius a_max = (15 m* R*^2 v_0^2 / (16 Y*))^(1/5) [m]."""
+    return (15.0 * m_eff * R_eff * R_eff * v0 * v0 / (16.0 * Y)) ** 0.2
+
+
+@njit(cache=True)
+def impact_heat(v0, m_eff, R_eff, Y_real, inv_b_sum):
+    """Sun & Chen's heat per kelvin of one impact, H [J/K]; inv_b_sum = 1/b_i + 1/b_j
+    [m^2 K s^(1/2) / J] (module docstring)."""
+    if v0 <= 0.0:
+        return 0.0
+    a = impact_radius(v0, m_eff, R_eff, Y_real)
+    return C_SUN_CHEN * math.pi * a * a * math.sqrt(impact_duration(v0, m_eff, R_eff, Y_real)) \
+        / inv_b_sum
+
+
+@njit(cache=True)
+def sampled_impact_conductance(v0, m_eff, R_eff, Y_real, Y_soft, inv_b_sum, dt):
+    """The conductance [W/K] that delivers ``H max(1, dt / t_c,soft)`` over an interval dt."""
+    if v0 <= 0.0 or dt <= 0.0:
+        return 0.0
+    t_soft = impact_duration(v0, m_eff, R_eff, Y_soft)
+    return impact_heat(v0, m_eff, R_eff, Y_real, inv_b_sum) * max(1.0, dt / t_soft) / dt
+
+
+@njit(cache=True)
+def inverse_effusivity(rho_c, k):
+    """1/b = 1/sqrt(rho c k) of a bead [m^2 K s^(1/2) / J]; rho_c its REAL volumetric heat
+    capacity (not divided by the thermal time scaling: physics-notes §3, condition 3)."""
+    return 1.0 / math.sqrt(rho_c * k)
+
+
+@njit(cache=True)
+def bead_inverse_effusivity(law, X, lam):
+    """1/b of a bead at water content X with conductivity lam [W/(m K)]: rho c from the bead
+    law's sensible capacity times S (the real one) over the bead volume."""
+    rho_c = law[SCALING] * law[M_D] * bead.sensible_capacity(law, X) / law[V_BEAD]
+    return inverse_effusivity(rho_c, lam)
+
+
+@njit(cache=True)
+def pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, Y_real, Y_soft, dt):
+    """`sampled_impact_conductance` of the touching pair (i, j) seen now [W/K]."""
+    d0 = x[i, 0] - x[j, 0]
+    d1 = x[i, 1] - x[j, 1]
+    d2 = x[i, 2] - x[j, 2]
+    r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    v_n = ((v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2) / r
+    R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+    v0 = impact_speed(v_n, radius[i] + radius[j] - r, Y_soft, R_eff, m_eff)
+    inv_b = (bead_inverse_effusivity(law, X[i], lam[i])
+             + bead_inverse_effusivity(law, X[j], lam[j]))
+    return sampled_impact_conductance(v0, m_eff, R_eff, Y_real, Y_soft, inv_b, dt)
+
+
+@njit(cache=True)
+def wall_impact_conductance(law, X, lam, x, v, mass, radius, i, kind, R_drum, half_L, Y_real,
+                            Y_soft, dt):
+    """`sampled_impact_conductance` of bead i on the cylinder (kind 0; R* = sqrt(R R')) or on
+    the nearer end cap (kind 1; R* = R), an isothermal wall [W/K]."""
+    R = radius[i]
+    if kind == 0:
+        rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
+        v_n = (v[i, 0] * x[i, 0] + v[i, 1] * x[i, 1]) / rho  # the wall moves tangentially
+        delta = rho + R - R_drum
+        R_eff = R * math.sqrt(R_drum / (R_drum - R))
+    else:
+        v_n = v[i, 2]
+        delta = R - (half_L - abs(x[i, 2]))
+        R_eff = R
+    v0 = impact_speed(v_n, delta, Y_soft, R_eff, mass[i])
+    return sampled_impact_conductance(v0, mass[i], R_eff, Y_real, Y_soft,
+                                      bead_inverse_effusivity(law, X[i], lam), dt)
