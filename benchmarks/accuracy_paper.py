@@ -45,6 +45,16 @@ def markdown(out: dict, budget: str, command: str, started: str, load: str) -> s
                   f"{100 * h['drying_end_rel_error']:+.2f} % against the DEM; the cheapest DEM "
                   f"setting at least as accurate: {h['dem_at_equal_accuracy']} "
                   f"({h['speedup_at_equal_accuracy']:.3g}x). {h['note']}."]
+        a = h.get("at_process_scale")
+        if a:
+            cal = (f"; with the calibration run ({a['calibration_wall_time_s']:.4g} s) "
+                   f"**{a['speedup_with_calibration']:.3g}x**"
+                   if a.get("speedup_with_calibration") else "")
+            lines += ["", f"At the process's own scale (S = 1, drying end "
+                      f"{a['drying_end_s'] / 3600:.4g} h): reduced model "
+                      f"{a['reduced_wall_time_s']:.3g} s vs full DEM "
+                      f"~{a['dem_wall_time_s_extrapolated']:.3g} s (extrapolated), speed-up "
+                      f"**{a['speedup']:.3g}x**{cal}. {a['note']}."]
     lines += ["", "Plot: [`benchmarks/results/accuracy_paper.png`](results/accuracy_paper.png) "
               "(wall time vs |drying-end error|, one series per knob; references on the floor "
               "line); rows: `benchmarks/results/accuracy_paper.csv`, JSON: "

@@ -125,3 +125,42 @@ def hybrid(scene: Scene, study: Study, dem_done: list) -> None:
         "note": "one DEM seed: the DEM's own seed-to-seed scatter of the batch's drying end is "
                 "not resolved here (see `lyodrum validate`)",
     }
+    at_s1 = unscaled_cost(scene, study, S, dem_ref)
+    if at_s1 is not None:
+        study.extra["hybrid"]["at_process_scale"] = at_s1
+
+
+def unscaled_cost(scene: Scene, study: Study, S: float, dem_ref: Run) -> dict | None:
+    """What the hybrid saves where it is used: at S = 1 (the real process) the full DEM would
+    have to simulate the whole drying time. Its wall time there is extrapolated from the
+    measured DEM run (wall seconds per simulated second, the run's warm-up counted as simulated
+    time; the drying time from the pilot estimate); the hybrid pays the calibration run (from
+    the statistics' provenance) once and the reduced model's estimate (the pilot)."""
+    pilot = study.extra.get("pilot") or {}
+    if not pilot.get("drying_end_s") or not dem_ref.drying_end_s:
+        return None
+    simulated = dem_ref.drying_end_s / S + warmup_seconds(scene)
+    per_simulated_s = dem_ref.wall_time_s / simulated
+    dem_s1 = per_simulated_s * pilot["drying_end_s"]
+    calibration = None
+    try:
+        from coupling.statistics_file import read_statistics
+
+        calibration = read_statistics(scene.reduced.statistics).provenance.get("wall_time_s")
+    except Exception:  # noqa: BLE001 - a missing figure is reported as None, not an error
+        calibration = None
+    out = {
+        "drying_end_s": pilot["drying_end_s"],
+        "reduced_wall_time_s": pilot["wall_time_s"],
+        "dem_wall_time_s_extrapolated": dem_s1,
+        "speedup": dem_s1 / pilot["wall_time_s"],
+        "calibration_wall_time_s": calibration,
+        "speedup_with_calibration": (dem_s1 / (pilot["wall_time_s"] + calibration)
+                                     if calibration else None),
+        "note": (f"full DEM at S = 1 extrapolated from the S = {S:g} run "
+                 f"({per_simulated_s:.3g} wall s per simulated s, one seed) over the pilot's "
+                 "drying time; the reduced model's accuracy at S = 1 is not measured against "
+                 "DEM there (no DEM can run it): it is validated at S = 600-10^4 (lyodrum "
+                 "validate, README)"),
+    }
+    return out

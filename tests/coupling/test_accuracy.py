@@ -186,3 +186,28 @@ def test_single_dem_setting_is_no_comparison_but_still_gives_the_hybrid(monkeypa
     red, dem = knob_rows(out, "hybrid_vs_dem")
     assert dem["drying_end_rel_error"] == 0.0
     assert out["hybrid"]["speedup_at_equal_accuracy"] == pytest.approx(out["hybrid"]["speedup"])
+
+
+def test_the_unscaled_cost_extrapolates_the_dem_s_rate_over_the_pilot_s_drying_time():
+    """At S = 1 the DEM would simulate the whole drying time at the wall time per simulated
+    second its scaled run took (warm-up included); the hybrid pays the calibration once."""
+    import math
+
+    from coupling.accuracy import Run, Study
+    from coupling.accuracy_dem import unscaled_cost
+    from coupling.validate import warmup_seconds
+
+    scene = load(SCENE)
+    st = Study(300.0, log=lambda m: None)
+    st.extra["pilot"] = {"wall_time_s": 2.0, "drying_end_s": 4.6e5}
+    dem = Run(ts=None, drying_end_s=7.6e5, wall_time_s=600.0)
+    out = unscaled_cost(scene, st, 1e4, dem)
+    per_s = 600.0 / (76.0 + warmup_seconds(scene))
+    assert out["dem_wall_time_s_extrapolated"] == pytest.approx(per_s * 4.6e5)
+    assert out["speedup"] == pytest.approx(per_s * 4.6e5 / 2.0)
+    cal = out["calibration_wall_time_s"]  # the shipped statistics' calibration run
+    assert cal is not None and cal > 0
+    assert out["speedup_with_calibration"] == pytest.approx(per_s * 4.6e5 / (2.0 + cal))
+    assert math.isfinite(out["speedup"])
+    st.extra["pilot"] = {"wall_time_s": 2.0, "drying_end_s": None}
+    assert unscaled_cost(scene, st, 1e4, dem) is None
