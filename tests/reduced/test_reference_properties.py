@@ -27,6 +27,7 @@ from reduced import bead
 from reduced.history import FIXED, ContactHistory
 from reduced.law import C_DRY, C_ICE, C_W, DH_SUB, M_D, T_SUB, X_DES
 from reduced.reference import solve_reference
+from reduced.reference_cvode import default_atol
 from reduced.reference_switching import INSIDE_ATOL
 from reduced.reference_synthetic import constant_wall_history, paper_law_kwargs
 from tests.reduced.test_properties import laws, residual, states
@@ -66,14 +67,20 @@ def assert_invariants(law, r, T_w):
     wet = ~ice & (X > X_TOL)  # ice-free, not past the isobar's dry end
     assert np.all(X[wet] <= bead.x_eq(law, T[wet]) + X_TOL)  # never above its isobar
     assert set(np.unique(r.stage).tolist()) <= {1, 2, 3, 4}
-    # ledger: closed to 1e-6 of the heat moved, or, when little heat moves, to the heat of the
-    # solver's documented nudges (a bead that starts to cool on its boundary is moved
-    # INSIDE_ATOL atol = 1e-7 K into its cooling stage: m_d c 1e-7 K each, at most one per bead
-    # and restart); found by this test: 2 beads on the plateau, 1.6e-9 W/K to a cold wall, 1 s
+    # ledger: closed to 1e-6 of the heat moved, plus per CVODE (re)start the solver's absolute
+    # allowances, which dominate when little heat moves: the documented nudge (a bead that
+    # starts to cool on its boundary is moved INSIDE_ATOL atol = 1e-7 K into its cooling stage,
+    # m_d c 1e-7 K each, at most one per bead) and 100 atol of the wall heat W (its global
+    # error, as for the states above). Found by this test: 2 beads on the plateau with
+    # 1.6e-9 W/K to a cold wall (the nudge), a bead 0.02 K above a wall at T_sub (atol of W)
     err = float(np.max(np.abs(r.stored_heat_J - r.wall_heat_J)))
+    scale = err / r.energy_closure if r.energy_closure > 0.0 else 0.0  # the solver's own scale
+    n = T.shape[1]
     c_max = law[C_DRY] + float(r.X_start.max()) * max(law[C_ICE], law[C_W])
-    nudges = T.shape[1] * r.n_restarts * law[M_D] * c_max * INSIDE_ATOL * RTOL * 1.0
-    assert r.energy_closure < 1e-6 or err <= nudges, (r.energy_closure, err, nudges)
+    nudge = law[M_D] * c_max * INSIDE_ATOL * RTOL * 1.0
+    atol_W = default_atol(law, n, RTOL)[-1]
+    allowance = r.n_restarts * (n * nudge + 100.0 * atol_W)
+    assert err <= 1e-6 * scale + allowance, (r.energy_closure, err, allowance)
 
 
 @settings(max_examples=40, deadline=None)
@@ -100,7 +107,9 @@ def test_one_bead_on_a_fixed_wall_matches_the_piecewise_exact_path_map(data):
         assert abs(T_c - T_w) <= 1e-6, (T_c, T_w, str(exc))
         return
     assert_invariants(law, r, T_w)
-    assert (r.T_start[0], r.X_start[0]) == (Ts, Xs)  # both flash an off-equilibrium start alike
+    # both flash an off-equilibrium start alike (two implementations: to rounding; a state
+    # within an ulp of its isobar may count as flashed in one and not in the other)
+    assert abs(r.T_start[0] - Ts) <= 1e-9 and abs(r.X_start[0] - Xs) <= 1e-12
     for k, tk in enumerate(t):
         Tf, Xf, q = bead.exchange_fixed(law, Ts, Xs, K, T_w, tk)
         assert abs(r.T[k, 0] - Tf) <= T_TOL, (k, r.T[k, 0], Tf)
@@ -231,3 +240,29 @@ def test_a_bead_equilibrated_on_its_isobar_does_not_make_the_switching_chatter()
                         [0.0, t_end], rtol=RTOL)
     Tf, Xf, _ = bead.exchange_fixed(law, T0, X0, 1.0, 273.15, t_end)
     assert abs(r.T[-1, 0] - Tf) <= T_TOL and abs(r.X[-1, 0] - Xf) <= X_TOL
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="reference solver: classify_at_step_start decides each bead's stage "
+                          "with the heat flows Q computed before it moves beads onto their "
+                          "boundaries; a bead whose Q was exactly 0 (an identical partner) is "
+                          "put on its isobar 2e-14 K above the partner, so it loses heat from "
+                          "the restart on, CVODE never sees Q fall through zero, and it "
+                          "re-adsorbs (reduced/reference_switching.py; found by the coupled "
+                          "property above, HYPOTHESIS_PROFILE=explore)")
+def test_a_bead_on_its_isobar_next_to_an_identical_cooling_bead_never_readsorbs():
+    """Two identical ice-free beads on their isobar 37.9 K above T_sub, in contact (2e-3 m), the
+    second on a 1e-3 W/K wall at T_sub: the first loses heat through the pair, so it must leave
+    its isobar with X fixed (stage 4). Measured: it stays in stage 3 and X rises by 1.1e-3 in
+    1e-4 s (S = 1e3 law); with the paper law the same set-up passes."""
+    law = np.array([262.5618298697424, 0.17996823269230086, 0.001, 1.7565169138911316,
+                    1.543669441966142, 4.18, 2722.539103532352, 2450.0, 1.192092896e-07,
+                    1.101540492975922, 2.4, 0.3694088524637147, 6.544984694978737e-08, 917.0,
+                    0.33, 1.0, 1000.0])
+    T0, X0, t_end = 300.42527866259184, 0.1421047838994514, 1.0000510245411431e-04
+    h = ContactHistory(np.array([0.0, t_end]), np.array([[0.0, 1e-3]]), np.array([0, 1]),
+                       np.array([0]), np.array([1]), np.array([2e-3]), wall_mode=FIXED)
+    r = solve_reference(law, h, [T0, T0], [X0, X0], law[T_SUB], np.linspace(0.0, t_end, 5),
+                        rtol=RTOL)
+    assert np.all(np.diff(r.X, axis=0) <= 1e-12)
+    assert np.all(r.stage[1:, 0] == 4)
