@@ -245,10 +245,12 @@ def test_a_bead_equilibrated_on_its_isobar_does_not_make_the_switching_chatter()
 @pytest.mark.xfail(strict=True, raises=AssertionError,
                    reason="reference solver: classify_at_step_start decides each bead's stage "
                           "with the heat flows Q computed before it moves beads onto their "
-                          "boundaries; a bead whose Q was exactly 0 (an identical partner) is "
-                          "put on its isobar 2e-14 K above the partner, so it loses heat from "
-                          "the restart on, CVODE never sees Q fall through zero, and it "
-                          "re-adsorbs (reduced/reference_switching.py; found by the coupled "
+                          "boundaries; a bead whose Q was exactly 0 (a partner at the same "
+                          "temperature) stays in its heat-gaining stage while the partner is "
+                          "nudged or projected below it (here onto its isobar 2e-14 K above "
+                          "the partner), so it loses heat from the restart on, CVODE never "
+                          "sees Q fall through zero, and it re-adsorbs (on the plateau: "
+                          "re-freezes) (reduced/reference_switching.py; found by the coupled "
                           "property above, HYPOTHESIS_PROFILE=explore)")
 def test_a_bead_on_its_isobar_next_to_an_identical_cooling_bead_never_readsorbs():
     """Two identical ice-free beads on their isobar 37.9 K above T_sub, in contact (2e-3 m), the
