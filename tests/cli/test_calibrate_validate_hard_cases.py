@@ -63,6 +63,25 @@ def test_calibrate_stops_a_bed_blowing_up_mid_run_naming_bead_time_and_stable_st
     assert not stats.exists()
 
 
+def test_a_random_fill_blowing_up_while_it_settles_is_one_line_naming_the_stable_step(
+        tmp_path, monkeypatch, capsys):
+    """The step refusal bypassed: 30 beads poured at 2e-4 s (twice the stable step) blow up
+    while settling, before t = 0 (measured: non-finite by step 200); `coupling.dem_setup` turns
+    that into exit 2 naming the step, for every DEM command (here calibrate)."""
+    import coupling.commands.calibrate as calibrate_command
+    from cli.main import main
+
+    monkeypatch.setattr(calibrate_command, "check_time_step", lambda *a, **k: None)
+    stats = tmp_path / "s.stats.json"
+    rc = main(["calibrate", str(PAPER), "--out", str(stats), *SMALL, "--set", "beads.count=30",
+               "--set", "dem.time_step=2e-4 s", "--duration", "0.3 s"])
+    err = capsys.readouterr().err
+    assert_bad_input(rc, err, str(PAPER), "dem.time_step", "dem.stiffness_scaling",
+                     "the bed became unstable while settling before t = 0",
+                     "stable step ~0.0001 s")
+    assert not stats.exists()
+
+
 # ---------------------------------------------------------------- validate
 def test_validate_refuses_a_time_step_above_the_stable_step(tmp_path):
     rc, out, err = lyodrum("validate", PAPER, *SMALL, "--set", "beads.count=30",
