@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
@@ -52,3 +53,35 @@ def test_ctrl_c_during_a_long_estimate_keeps_the_partial_outputs_and_says_where(
     assert table["X_mean"].is_monotonic_decreasing and table["X_mean"].iloc[-1] < 0.33
     per_bead = pd.read_parquet(beads)
     assert len(per_bead) == 8 * 20000  # every bead of every replicate, dry or not
+
+
+@pytest.mark.xfail(strict=True, reason="reduced/ensemble.py run_ensemble calls progress() outside "
+                   "its try/except KeyboardInterrupt: a Ctrl-C landing while the progress bar "
+                   "redraws (between kernel chunks) escapes, and estimate exits 130 with "
+                   "'interrupted' but writes nothing (found by sending SIGINT as the bar writes)")
+def test_ctrl_c_landing_in_the_progress_bar_still_keeps_the_partial_outputs(tmp_path,
+                                                                            monkeypatch, capsys):
+    import coupling.commands.estimate as estimate_command
+    from cli.main import main
+
+    real = estimate_command._progress_bar
+
+    def bar_interrupted_at_its_first_update(total_s):
+        bar, update = real(total_s)
+        calls = []
+
+        def interrupted(done_s, total):
+            calls.append(done_s)
+            if len(calls) == 1:
+                raise KeyboardInterrupt
+            update(done_s, total)
+        return bar, interrupted
+
+    monkeypatch.setattr(estimate_command, "_progress_bar", bar_interrupted_at_its_first_update)
+    ts = tmp_path / "ts.parquet"
+    rc = main(["estimate", str(PAPER), "--timeseries", str(ts)])
+    err = capsys.readouterr().err
+    assert rc == 130
+    assert err.strip().splitlines()[-1] == ("interrupted: the outputs above hold what was "
+                                            "computed so far")
+    assert ts.exists()
