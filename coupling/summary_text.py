@@ -116,7 +116,9 @@ def estimate_summary(result: dict) -> str:
         lines.append("primary drying end (last bead ice-free): "
                      + _end(r["primary_drying_end_s"], r.get("primary_drying_end_ci_s"), r.get("replicates")))
     else:
-        why = r.get("primary_drying_end_reason") or "not reached within the duration"
+        why = r.get("primary_drying_end_reason") or (
+            "interrupted before every bead was ice-free" if r.get("interrupted")
+            else "not reached within the duration")
         lines.append(f"primary drying end (last bead ice-free): NOT REACHED: {why}")
     q = r.get("drying_time_quantiles_s") or {}
     if q:

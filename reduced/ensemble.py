@@ -254,7 +254,11 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
             interrupted = True
             break
         if progress is not None:
-            progress(done_rows * every, n_rows_total * every)
+            try:
+                progress(done_rows * every, n_rows_total * every)
+            except KeyboardInterrupt:  # the chunk is complete: keep it, stop here
+                interrupted = True
+                break
         if all_dry():
             break
     wall_time = time.perf_counter() - start

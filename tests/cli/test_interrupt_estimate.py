@@ -55,10 +55,6 @@ def test_ctrl_c_during_a_long_estimate_keeps_the_partial_outputs_and_says_where(
     assert len(per_bead) == 8 * 20000  # every bead of every replicate, dry or not
 
 
-@pytest.mark.xfail(strict=True, reason="reduced/ensemble.py run_ensemble calls progress() outside "
-                   "its try/except KeyboardInterrupt: a Ctrl-C landing while the progress bar "
-                   "redraws (between kernel chunks) escapes, and estimate exits 130 with "
-                   "'interrupted' but writes nothing (found by sending SIGINT as the bar writes)")
 def test_ctrl_c_landing_in_the_progress_bar_still_keeps_the_partial_outputs(tmp_path,
                                                                             monkeypatch, capsys):
     import coupling.commands.estimate as estimate_command

@@ -75,3 +75,13 @@ def test_a_narrow_interval_gets_enough_decimals():
     r = _result(drying_end_s=299397.0, drying_end_ci_s=[299348.0, 299447.0])
     line = estimate_summary(r).splitlines()[1]
     assert line.endswith(": 83.166 h (299,397 s), 95 % CI 83.152 h .. 83.180 h (299,348 .. 299,447 s)")
+
+
+def test_an_interrupted_run_says_so_for_the_primary_drying_end_too():
+    r = _result(drying_end_s=None, drying_end_ci_s=None, primary_drying_end_s=None,
+                reason="interrupted before every bead was dry", interrupted=True)
+    lines = estimate_summary(r).splitlines()
+    assert lines[2] == ("primary drying end (last bead ice-free): NOT REACHED: interrupted "
+                        "before every bead was ice-free")
+    done = _result(primary_drying_end_s=None, interrupted=False)
+    assert "NOT REACHED: not reached within the duration" in estimate_summary(done)
