@@ -159,9 +159,12 @@ def solve_reference(
         if t_b <= t_a:
             continue
         step = prepare_step(history, k, dense)
+
+        def inflow(y_now, step=step):
+            return heat_inflow(law, y_now, n, step, wall_mode, lam_wall, s_wall)
+
         if drying:
-            classify_at_step_start(law, y, stage, heat_inflow(law, y, n, step, wall_mode,
-                                                                lam_wall, s_wall), inside_T)
+            classify_at_step_start(law, y, stage, inflow, inside_T)
             note_ice_gone(t_a)
         if k == 0:
             record_until(t_a)
@@ -187,9 +190,7 @@ def solve_reference(
                     watch[crossed] = 0
                     if not np.any(fired[:2 * n]):
                         continue
-                switch_at_root(law, y, stage, fired[:2 * n],
-                               heat_inflow(law, y, n, step, wall_mode, lam_wall, s_wall),
-                               inside_T)
+                switch_at_root(law, y, stage, fired[:2 * n], inflow, inside_T)
                 note_ice_gone(r.t)
                 n_events += int(np.count_nonzero(fired[:2 * n]))
                 roots_here += 1

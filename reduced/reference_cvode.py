@@ -59,10 +59,12 @@ def prepare_step(history: ContactHistory, k: int, dense: bool) -> Step:
 
 
 def heat_inflow(law, y, n, step, wall_mode, lam_wall, s_wall):
+    """Each bead's heat inflow `Q` [W] and the sum `K_sum` of all its conductances [W/K]
+    (`Q / K_sum`: how far the K-weighted temperature of what it touches lies above it)."""
     Q, K, K_sum, lam, size = (np.empty(n) for _ in range(5))
     contact_heat_inflow(law, y[:n], y[n:2 * n], step.g_wall, wall_mode, lam_wall, s_wall,
                         step.pi, step.pj, step.pg, Q, K, K_sum, lam, size)
-    return Q
+    return Q, K_sum
 
 
 def default_atol(law, n, rtol):

@@ -19,6 +19,13 @@ from reduced.law import (
     V_BEAD, X_DES, X_INI,
 )
 
+# Hysteresis of the switches back onto a boundary [K]: a bead in a cooling stage (1, 4) reaches
+# its plateau or isobar only this far beyond it. A bead that has come to the temperature of what
+# it touches right on its boundary then stays in the stage it is in, instead of switching at
+# every rounding-level wobble of its state (~100 ulp of T - T_sub up to ~1000 K; the excursion
+# it allows is far below every tolerance on T and on X = X_eq(T)).
+ENTRY_MARGIN_T = 1e-12
+
 
 @njit(cache=True)
 def _harmonic_mean(a, b):
@@ -107,10 +114,11 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
                            work, limit, watch):
     """Root functions, two per bead, each falling through zero where its stage ends.
 
-    1: `T_sub - T` (reaches the plateau); 2: `Q` (loses heat -> 1) and `X - X_des` (ice gone
-    -> 3); 3: `Q` (loses heat -> 4) and `X` (dry: the isobar ends -> 4); 4: `T_iso(X) - T`
-    (heats up to its isobar -> 3; none once dry), or with `C_des = 0` and `X = X_des` (on the
-    vertical isobar) `-Q` (gains heat again -> 3).
+    1: `T_sub + δ - T` (reaches the plateau); 2: `Q` (loses heat -> 1) and `X - X_des` (ice
+    gone -> 3); 3: `Q` (loses heat -> 4) and `X` (dry: the isobar ends -> 4); 4:
+    `T_iso(X) + δ - T` (heats up to its isobar -> 3; none once dry), or with `C_des = 0` and
+    `X = X_des` (on the vertical isobar) `δ K_sum - Q` (gains heat again -> 3); `δ` is the
+    hysteresis `ENTRY_MARGIN_T`.
     Inactive slots hold 1, exact zeros are reported as +1e-300, and so do the heat-sign
     functions of a bead without any contact in this step (its `Q` is identically zero: nothing
     can switch). When `e` has `3n` slots, `e[2n + i] = X_i - limit` for the beads still
@@ -129,7 +137,7 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
         st = stage[i]
         isolated = K_sum[i] == 0.0
         if st == 1:
-            e[2 * i] = -T[i]
+            e[2 * i] = ENTRY_MARGIN_T - T[i]
         elif st == 2:
             e[2 * i] = 1.0 if isolated else Q[i]
             e[2 * i + 1] = X[i] - law[X_DES]
@@ -139,9 +147,9 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
                 e[2 * i + 1] = X[i]  # the isobar's dry end
         elif law[C_DES] > 0.0:
             if X[i] > 0.0:
-                e[2 * i] = (law[X_DES] - X[i]) / law[C_DES] - T[i]
+                e[2 * i] = (law[X_DES] - X[i]) / law[C_DES] + ENTRY_MARGIN_T - T[i]
         elif X[i] >= law[X_DES] and not isolated:
-            e[2 * i] = -Q[i]
+            e[2 * i] = ENTRY_MARGIN_T * K_sum[i] - Q[i]
         # A bead just moved onto a boundary sits exactly at the zero of its new stage's function;
         # count that as inside the stage (CVODE would otherwise find it "identically zero" and
         # warn). Only a later fall below zero is a switch (direction -1).

@@ -43,14 +43,6 @@ def wall_temperatures(law):
     return st.one_of(st.just(T_sub), st.floats(T_sub - 30.0, T_sub + 80.0))
 
 
-def chatter_time(exc: RuntimeError) -> float:
-    """The time of the reference's "stage switches chatter at t = ... s" error (re-raised if
-    the error is another one)."""
-    if "stage switches chatter" not in str(exc):
-        raise exc
-    return float(str(exc).split("at t = ")[1].split()[0])
-
-
 def assert_invariants(law, r, T_w):
     """The invariants of the module docstring on a ReferenceResult with wall temperature T_w."""
     T, X = r.T, r.X
@@ -96,16 +88,7 @@ def test_one_bead_on_a_fixed_wall_matches_the_piecewise_exact_path_map(data):
     t_end = 10.0 ** data.draw(st.floats(-6.0, 7.0))
     t = t_end * np.array([0.0, 1e-3, 0.01, 0.1, 0.3, 1.0])
     Ts, Xs, _ = bead.flash(law, T0, X0)
-    try:
-        r = solve_reference(law, constant_wall_history(1, t_end, 1, K), T0, X0, T_w, t,
-                            rtol=RTOL)
-    except RuntimeError as exc:
-        # the known failure (the strict xfails below): the switching chatters once the bead
-        # has reached the wall temperature on a stage boundary (plateau or isobar), where its
-        # heat inflow is zero to rounding. Never before: the exact path map says where it is.
-        T_c = bead.exchange_fixed(law, Ts, Xs, K, T_w, chatter_time(exc))[0]
-        assert abs(T_c - T_w) <= 1e-6, (T_c, T_w, str(exc))
-        return
+    r = solve_reference(law, constant_wall_history(1, t_end, 1, K), T0, X0, T_w, t, rtol=RTOL)
     assert_invariants(law, r, T_w)
     # both flash an off-equilibrium start alike (two implementations: to rounding; a state
     # within an ulp of its isobar may count as flashed in one and not in the other)
@@ -153,11 +136,11 @@ def test_coupled_beads_keep_every_invariant_and_repeat_exactly(data):
     dense = data.draw(st.sampled_from([100, 0]))  # direct and GMRES linear solvers
     h = coupled_history(np.random.default_rng(data.draw(st.integers(0, 2**32 - 1))), n,
                         n_steps, 1.0)
-    # the span: up to 10 time constants of the fastest exchange (m_d c_dry / K_max, pairs
-    # lambda <= 2.4 W/(m K)), so that no bead reaches an equilibrium on a boundary to rounding,
-    # where the switching chatters (the strict xfails below); down to 1e-4 of it
+    # the span: from 1e-3 up to 1e3 time constants of the fastest exchange (m_d c_dry / K_max,
+    # pairs lambda <= 2.4 W/(m K)), so that beads also come to equilibrium on a boundary, where
+    # the heat flows are zero to rounding (the switching chattered there, tests below)
     K_max = max(float(h.g_wall.max()), 2.4 * float(h.pair_g.max(initial=0.0)))
-    span = 10.0 * law[M_D] * law[C_DRY] / K_max * 10.0 ** data.draw(st.floats(-4.0, 0.0))
+    span = law[M_D] * law[C_DRY] / K_max * 10.0 ** data.draw(st.floats(-3.0, 3.0))
     h = ContactHistory(h.t_edges * span / n_steps, h.g_wall, h.pair_ptr, h.pair_i, h.pair_j,
                        h.pair_g, wall_mode=FIXED)
     t = np.sort(np.concatenate([h.t_edges, 0.5 * (h.t_edges[1:] + h.t_edges[:-1])]))
@@ -202,32 +185,32 @@ def test_constant_model_fast_solver_agrees_with_the_reference(log_K, T0, X0, T_w
     np.testing.assert_allclose(fast.X[0], ref.X[-1], rtol=0, atol=X_TOL)
 
 
-CHATTER = ("reference solver: a bead that has reached the wall temperature on a stage "
-           "boundary (plateau, isobar) has zero heat inflow to rounding, and its stage flag "
-           "flips at every root until the root limit; found by the properties above "
-           "(reduced/reference_switching.py)")
-
-
-@pytest.mark.xfail(strict=True, raises=RuntimeError, reason=CHATTER)
-def test_a_wall_at_T_sub_does_not_make_the_switching_chatter():
-    """The paper bead on a 0.1 W/K wall exactly at T_sub: it warms to T_sub and stays there
-    with X unchanged (the exact path map). Measured: chatter at t = 4317 s; also with the wall
-    1e-9 K below T_sub, not 1e-6 K below or 1e-9 K above."""
+@pytest.mark.parametrize("dT_wall", [0.0, -1e-9])
+def test_a_wall_at_T_sub_does_not_make_the_switching_chatter(dT_wall):
+    """The paper bead on a 0.1 W/K wall exactly at T_sub (or 1e-9 K below): it warms to the
+    wall and stays there with X unchanged (the exact path map), with one switch at most and
+    the ledger closed. Measured before the fix (reduced/reference_switching.py): the bead,
+    nudged 1e-7 K below T_sub each time its heat flow read negative, heated back and crossed
+    again every ~4 s, "stage switches chatter" at t = 4317 s (4499 s 1e-9 K below); not 1e-6 K
+    below or 1e-9 K above."""
     from reduced.law import make_law
 
     law = make_law(**paper_law_kwargs())
-    r = solve_reference(law, constant_wall_history(1, 1e5, 1, 0.1), 233.15, 0.33, law[T_SUB],
-                        [0.0, 1e5], rtol=RTOL)
-    Tf, Xf, _ = bead.exchange_fixed(law, 233.15, 0.33, 0.1, law[T_SUB], 1e5)
+    T_w = law[T_SUB] + dT_wall
+    r = solve_reference(law, constant_wall_history(1, 1e5, 1, 0.1), 233.15, 0.33, T_w,
+                        np.linspace(0.0, 1e5, 11), rtol=RTOL)
+    Tf, Xf, _ = bead.exchange_fixed(law, 233.15, 0.33, 0.1, T_w, 1e5)
     assert abs(r.T[-1, 0] - Tf) <= T_TOL and r.X[-1, 0] == Xf == 0.33
+    assert r.n_events <= 1
+    assert_invariants(law, r, T_w)
 
 
-@pytest.mark.xfail(strict=True, raises=RuntimeError, reason=CHATTER)
 def test_a_bead_equilibrated_on_its_isobar_does_not_make_the_switching_chatter():
     """A bead starting on its isobar 5 K above T_sub, 1 W/K to a wall 43 K above T_sub, with
     the law hypothesis found (S = 1e3: capacities 1e-3 of the paper's, C_des 1e-4): it desorbs
     to the residual at the wall temperature within milliseconds and stays. Measured: chatter
-    at t = 10.0 s (the paper law at S = 1 or 1e3, K 1e-3 .. 1 W/K, passes)."""
+    at t = 10.0 s, the bead nudged 1e-7 K off its isobar at every root where its heat flow read
+    negative by rounding (the paper law at S = 1 or 1e3, K 1e-3 .. 1 W/K, passed)."""
     # the law as hypothesis printed it (the chatter depends on the last digits)
     law = np.array([2.30000000e+02, 1.72707722e-01, 1.00000000e-04, 9.91036772e-01,
                     1.87765494e+00, 4.18000000e+00, 2.60000000e+03, 2.45000000e+03,
@@ -237,26 +220,19 @@ def test_a_bead_equilibrated_on_its_isobar_does_not_make_the_switching_chatter()
     T0, X0 = 235.0, 0.172207722
     t_end = 10.0 ** 2.4
     r = solve_reference(law, constant_wall_history(1, t_end, 1, 1.0), T0, X0, 273.15,
-                        [0.0, t_end], rtol=RTOL)
+                        np.linspace(0.0, t_end, 11), rtol=RTOL)
     Tf, Xf, _ = bead.exchange_fixed(law, T0, X0, 1.0, 273.15, t_end)
     assert abs(r.T[-1, 0] - Tf) <= T_TOL and abs(r.X[-1, 0] - Xf) <= X_TOL
+    assert r.n_events <= 2  # at most: leaves its isobar at the wall temperature by rounding
+    assert_invariants(law, r, 273.15)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="reference solver: classify_at_step_start decides each bead's stage "
-                          "with the heat flows Q computed before it moves beads onto their "
-                          "boundaries; a bead whose Q was exactly 0 (a partner at the same "
-                          "temperature) stays in its heat-gaining stage while the partner is "
-                          "nudged or projected below it (here onto its isobar 2e-14 K above "
-                          "the partner), so it loses heat from the restart on, CVODE never "
-                          "sees Q fall through zero, and it re-adsorbs (on the plateau: "
-                          "re-freezes) (reduced/reference_switching.py; found by the coupled "
-                          "property above, HYPOTHESIS_PROFILE=explore)")
 def test_a_bead_on_its_isobar_next_to_an_identical_cooling_bead_never_readsorbs():
     """Two identical ice-free beads on their isobar 37.9 K above T_sub, in contact (2e-3 m), the
     second on a 1e-3 W/K wall at T_sub: the first loses heat through the pair, so it must leave
-    its isobar with X fixed (stage 4). Measured: it stays in stage 3 and X rises by 1.1e-3 in
-    1e-4 s (S = 1e3 law); with the paper law the same set-up passes."""
+    its isobar with X fixed (stage 4). Measured before the fix (the stages were decided with the
+    heat flows from before the beads were projected onto their isobars): it stayed in stage 3
+    and X rose by 1.1e-3 in 1e-4 s (S = 1e3 law); with the paper law the same set-up passed."""
     law = np.array([262.5618298697424, 0.17996823269230086, 0.001, 1.7565169138911316,
                     1.543669441966142, 4.18, 2722.539103532352, 2450.0, 1.192092896e-07,
                     1.101540492975922, 2.4, 0.3694088524637147, 6.544984694978737e-08, 917.0,
