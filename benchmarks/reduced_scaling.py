@@ -1,0 +1,55 @@
+"""How the reduced model's answer depends on the thermal time scaling S, per contact mode.
+
+    .venv/bin/python benchmarks/reduced_scaling.py [--scene scenes/paper_drum.toml] [--S 1 100 1000 10000]
+
+For each S the reduced model runs (shipped statistics, the scene's replicates) with the
+replayed contact network (`replay`, the default of a scaled run), the renewal walk of the
+previous design (`exact`) and the renewal process' central-limit draws (`coarse`, the default
+at S = 1); modes a setting cannot use are skipped (coarse needs steps spanning several wall
+cycles). Prints one JSON line per run: S, mode, drying end and primary drying end (process
+hours), the spread of the per-bead drying time, wall seconds.
+"""
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from coupling.reduced_run import run_reduced  # noqa: E402
+from coupling.scene import load  # noqa: E402
+from coupling.validate import with_scaling  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scene", default=str(ROOT / "scenes" / "paper_drum.toml"))
+    ap.add_argument("--S", type=float, nargs="+", default=[1.0, 100.0, 1000.0, 10000.0])
+    ap.add_argument("--modes", nargs="+", default=["replay", "exact", "coarse"])
+    a = ap.parse_args()
+    scene = load(a.scene)
+    for S in a.S:
+        sc = with_scaling(scene, S) if S != 1.0 else scene
+        for mode in a.modes:
+            if mode == "replay" and S == 1.0:
+                continue  # 2e7 frames: the replay is for scaled runs
+            t = time.perf_counter()
+            out = run_reduced(sc, S=S, every=scene.process.duration / 1000.0, force_mode=mode)
+            s = out.summary
+            d = out.beads["drying_time_s"].to_numpy(float) / 3600.0
+            print(json.dumps({
+                "S": S, "mode": s["solver_mode"],
+                "drying_end_h": s["drying_end_s"] / 3600.0 if s["drying_end_s"] else None,
+                "primary_drying_end_h": (s["primary_drying_end_s"] / 3600.0
+                                         if s["primary_drying_end_s"] else None),
+                "per_bead_p50_h": float(np.nanmedian(d)), "per_bead_p99_h":
+                    float(np.nanpercentile(d, 99)), "wall_s": round(time.perf_counter() - t, 2)}),
+                flush=True)
+
+
+if __name__ == "__main__":
+    main()
