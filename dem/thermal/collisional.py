@@ -37,6 +37,7 @@ import math
 
 from numba import njit
 
+from dem.thermal.conductance_hertz import hertz_conductance
 from reduced import bead
 from reduced.law import M_D, SCALING, V_BEAD
 
@@ -133,3 +134,25 @@ def wall_impact_conductance(law, X, lam, x, v, mass, radius, i, kind, R_drum, ha
     v0 = impact_speed(v_n, delta, Y_soft, R_eff, mass[i])
     return sampled_impact_conductance(v0, mass[i], R_eff, Y_real, Y_soft,
                                       bead_inverse_effusivity(law, X[i], lam), dt)
+
+
+@njit(cache=True)
+def touching_pair_conductance(law, X, lam, x, v, mass, radius, i, j, F, Y_real, Y_soft,
+                              touch_keys, prev, new_keys, n_new, dt, pairs, collisional):
+    """Contact conductance of the touching pair (i, j) [W/K]: Sun & Chen's sampled impact when
+    collisional and the pair did not touch at the previous update, else static Hertz (when
+    pairs); records its key i n + j in new_keys[n_new] (collisional)."""
+    if collisional:
+        key = i * lam.shape[0] + j
+        t = prev[0]
+        while t < touch_keys.shape[0] and touch_keys[t] < key:
+            t += 1
+        prev[0] = t
+        new_keys[n_new] = key
+        if not (t < touch_keys.shape[0] and touch_keys[t] == key):
+            return pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, Y_real,
+                                           Y_soft, dt)
+    if pairs:
+        R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+        return hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, Y_real)
+    return 0.0

@@ -3,9 +3,8 @@ radiation and collisional conduction (MODEL.md §5), beside the static Hertz con
 `dem.thermal.conduction`.
 
 Used only when a scene switches on `gas_conduction`, `radiation` or `collisional_conduction`;
-otherwise the run keeps
-`dem.thermal.conduction.make_thermal_update`'s kernel, so a scene without them compiles and
-computes exactly what it did before. `make_paths_update` captures the seven switches as
+otherwise the run keeps `dem.thermal.conduction.make_thermal_update`'s kernel, so a scene
+without them compiles and computes exactly what it did before. `make_paths_update` captures the seven switches as
 compile-time constants (a switched-off path is removed by numba; one symbol name per variant).
 Operator splitting and the held contacts are those of `dem.thermal.conduction`; per interval:
 
@@ -24,8 +23,8 @@ Operator splitting and the held contacts are those of `dem.thermal.conduction`; 
    their conductances (they share the driving difference) into ``path_heat`` =
    [Hertz contact, gas gap, radiation to the wall layer, to the free surface, impacts];
 2. bead-bead: with gas conduction, every pair whose surfaces are less than the cut-off apart
-   exchanges through ``G_pair(h + l(T_ij) + delta)`` plus,
-   when touching and bead_conduction is on, its Hertz conductance, in one exact two-body step
+   exchanges through ``G_pair(h + l(T_ij) + delta)`` plus, when touching and bead_conduction
+   is on, its Hertz conductance, in one exact two-body step
    (`reduced.bead.pair_exchange`); without gas the touching pairs of the Verlet list as in
    `dem.thermal.conduction`. The near pairs come from a Verlet list of the gas path's own
    (pairs closer than cutoff + `skin` when built by `dem.neighbors.build_pairs`; rebuilt once
@@ -49,7 +48,7 @@ import numpy as np
 from numba import njit
 
 from dem.neighbors import build_pairs
-from dem.thermal.collisional import pair_impact_conductance, wall_impact_conductance
+from dem.thermal.collisional import touching_pair_conductance, wall_impact_conductance
 from dem.thermal.conductance_hertz import hertz_conductance
 from dem.thermal.conduction import (TP_LAM_WALL, TP_LIMIT, TP_R_DRUM, TP_T_WALL, TP_Y_BB,
                                     TP_Y_BW, record_crossings)
@@ -250,9 +249,9 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
                     while m < P and (pair_i[m] < i or (pair_i[m] == i and pair_j[m] < j)):
                         m += 1
                     if m < P and pair_i[m] == i and pair_j[m] == j and pair_F_n[m] > 0.0:
-                        K += _touching_pair(law, tp, pp, X, lam, x, v, mass, radius, i, j,
-                                            pair_F_n[m], touch_keys, prev, new_keys, n_new,
-                                            dt, PAIRS, COLL)
+                        K += touching_pair_conductance(
+                            law, X, lam, x, v, mass, radius, i, j, pair_F_n[m], tp[TP_Y_BB],
+                            pp[PP_Y_SOFT_BB], touch_keys, prev, new_keys, n_new, dt, PAIRS, COLL)
                         n_new += 1
                 _pair_step(law, T, X, i, j, K, dt, DRYING)
         elif PAIRS or COLL:
@@ -263,8 +262,9 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
                 i = pair_i[k]
                 j = pair_j[k]
                 if COLL:
-                    K = _touching_pair(law, tp, pp, X, lam, x, v, mass, radius, i, j, F,
-                                       touch_keys, prev, new_keys, n_new, dt, PAIRS, COLL)
+                    K = touching_pair_conductance(
+                        law, X, lam, x, v, mass, radius, i, j, F, tp[TP_Y_BB], pp[PP_Y_SOFT_BB],
+                        touch_keys, prev, new_keys, n_new, dt, PAIRS, COLL)
                     n_new += 1
                 else:
                     R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
@@ -285,28 +285,6 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
     update.__name__ = name
     update.__qualname__ = name
     return njit(cache=True)(update)
-
-
-@njit(cache=True)
-def _touching_pair(law, tp, pp, X, lam, x, v, mass, radius, i, j, F, touch_keys, prev, new_keys,
-                   n_new, dt, pairs, collisional):
-    """Contact conductance of the touching pair (i, j) [W/K]: Sun & Chen's sampled impact when
-    collisional and the pair did not touch at the previous update, else static Hertz (when
-    pairs); records its key i n + j in new_keys[n_new] (collisional)."""
-    if collisional:
-        key = i * lam.shape[0] + j
-        t = prev[0]
-        while t < touch_keys.shape[0] and touch_keys[t] < key:
-            t += 1
-        prev[0] = t
-        new_keys[n_new] = key
-        if not (t < touch_keys.shape[0] and touch_keys[t] == key):
-            return pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, tp[TP_Y_BB],
-                                           pp[PP_Y_SOFT_BB], dt)
-    if pairs:
-        R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
-        return hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, tp[TP_Y_BB])
-    return 0.0
 
 
 @njit(cache=True)
