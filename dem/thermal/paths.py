@@ -54,6 +54,7 @@ from dem.thermal.conduction import (TP_LAM_WALL, TP_LIMIT, TP_R_DRUM, TP_T_WALL,
                                     TP_Y_BW, record_crossings)
 from dem.thermal.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, mean_free_path,
                                        table_conductance)
+from dem.thermal.path_geometry import surface_gaps
 from dem.thermal.radiation_view import free_surface_beads, radiative_conductance
 from reduced import bead
 
@@ -150,8 +151,7 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
         # ---- wall: Hertz + gas gap + radiation, one exchange per bead ----------------------
         for i in range(n):
             R = radius[i]
-            h_cyl = R_drum - math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]) - R
-            h_cap = half_L - abs(x[i, 2]) - R
+            h_cyl, h_cap = surface_gaps(x, i, R, R_drum, half_L)
             K_c = 0.0
             K_g = 0.0
             K_rw = 0.0

@@ -468,3 +468,31 @@ def test_checkpoint_with_gas_and_radiation_continues_bit_for_bit(settled_bed):
     assert same(full.coupling.state, run2.coupling.state)
     assert full.sampler.rows == run2.sampler.rows
     np.testing.assert_array_equal(full_sim.x, sim2.x)
+
+
+def test_path_geometry_for_samplers_is_what_the_update_radiates_to(settled_bed):
+    """`dem.thermal.path_geometry` (for calibration samplers) classifies beads as the update
+    treats them: every bead on the sublimation plateau that the radiation-only update heats
+    (pairs at equal temperature exchange nothing, Hertz contacts only touch wall-layer beads)
+    is in the wall layer or on the free surface, and every such bead is heated."""
+    from dem.thermal.path_geometry import (FREE_SURFACE, INTERIOR, WALL_LAYER, near_pair_gaps,
+                                           path_states)
+
+    p, eff, st0 = settled_bed
+    sim = Simulation.from_state(p, eff, st0)
+    n = sim.n
+    gap, state = np.empty(n), np.empty(n, np.int8)
+    path_states(sim.x, sim.beads.radius, p.drum_radius, 0.5 * p.drum_length, False, gap, state)
+    assert {INTERIOR, WALL_LAYER, FREE_SURFACE} <= set(state.tolist())
+    c, _ = coupled(p, sim, T_SUB, gas=False, rad=True)
+    c.update(sim, 0.0, 1e-3)
+    heated = c.state.wall_heat > 0.0
+    assert np.array_equal(heated, state != INTERIOR)
+    assert np.all(gap[state == WALL_LAYER] < R) and np.all(gap[state != WALL_LAYER] >= R)
+    # near pairs with their gaps: every touching pair of the mechanics among them at h = 0
+    i, j, h = near_pair_gaps(sim.x, sim.beads.radius, 0.5e-3, p.drum_radius, 0.5 * p.drum_length)
+    assert np.all((h >= 0.0) & (h < 0.5e-3))
+    touching = {(a, b) for a, b, F in zip(sim.contacts.pair_i, sim.contacts.pair_j,
+                                          sim.contacts.pair_F_n) if F > 0.0}
+    listed = {(a, b): g for a, b, g in zip(i, j, h)}
+    assert touching and all(listed[k] == 0.0 for k in touching)
