@@ -59,7 +59,7 @@ class ThermalRun:
     S: float
     notes: list
     law: np.ndarray
-    paths_info: object = None  # dem.thermal.paths_setup.PathsInfo (gas gap, radiation) or None
+    paths_info: object = None  # dem.thermal.paths_setup.PathsInfo of the paths beyond the paper
 
 
 def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | None = None,
@@ -165,8 +165,8 @@ def summary(run: ThermalRun, scene, sim) -> dict:
         elif scene.drum.wall_temperature <= scene.process.sublimation_temperature:
             reason = "the wall is not above the sublimation temperature: nothing sublimates"
         elif not any(getattr(scene.effects, k) for k in WALL_PATHS):
-            reason = ("effects.wall_conduction, gas_conduction and radiation are off: no heat "
-                      "reaches the bed")
+            reason = ("effects.wall_conduction, gas_conduction, radiation and "
+                      "collisional_conduction are off: no heat reaches the bed")
         else:
             reason = (f"not reached within the simulated process time "
                       f"({st.t_last * S / 3600:.4g} h): "
