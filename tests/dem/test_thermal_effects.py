@@ -442,19 +442,20 @@ def test_gas_pairs_do_not_depend_on_when_their_near_list_was_built(settled_bed):
     assert same(a, b) and same(a, f)
 
 
-def test_checkpoint_with_gas_and_radiation_continues_bit_for_bit(settled_bed):
+def test_checkpoint_with_every_path_continues_bit_for_bit(settled_bed):
     """Run 0.1 s; or 0.05 s (+7 steps), pickle the simulation's and the sampler's states,
-    rebuild both (the gas near list is rebuilt, not restored) and run on: the same bits,
-    path heats included."""
+    rebuild both (the gas near list is rebuilt, not restored; the previous update's contacts
+    for collisional conduction are restored) and run on: the same bits, path heats included."""
     import pickle
 
     from coupling.dem_thermal import setup_thermal
     from dem.observers import run_observed
 
     p, eff, st0 = settled_bed
-    scene = small_scene("effects.gas_conduction=true", "effects.radiation=true")
-    _, full_sim, full = tumble(settled_bed, "effects.gas_conduction=true",
-                               "effects.radiation=true", sim_s=0.1)
+    every = ("effects.gas_conduction=true", "effects.radiation=true", "drum.end_caps=heated",
+             "effects.collisional_conduction=true")  # the ledger test's variant
+    scene = small_scene(*every)
+    _, full_sim, full = tumble(settled_bed, *every, sim_s=0.1)
     sim = Simulation.from_state(p, eff, st0)
     run = setup_thermal(scene, sim, p, 0.1)
     run_observed(sim, int(round(0.05 / sim.dt)) + 7, [run.sampler])
@@ -464,8 +465,9 @@ def test_checkpoint_with_gas_and_radiation_continues_bit_for_bit(settled_bed):
     run2.sampler.set_state(pickle.loads(saved[1]))
     run_observed(sim2, int(round(0.1 / sim2.dt)), [run2.sampler])
     run2.sampler.finish(sim2)
-    assert np.any(run2.coupling.state.path_heat[1:] > 0.0)
+    assert np.all(run2.coupling.state.path_heat > 0.0)
     assert same(full.coupling.state, run2.coupling.state)
+    assert np.array_equal(full.coupling.state.touch_keys, run2.coupling.state.touch_keys)
     assert full.sampler.rows == run2.sampler.rows
     np.testing.assert_array_equal(full_sim.x, sim2.x)
 
