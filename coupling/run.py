@@ -42,9 +42,12 @@ def dispatch(command: str, args) -> int:
         from coupling import scene as scene_module
 
         scene = scene_module.load(args.scene, args.set)
-        if command == "estimate" and getattr(args, "model", "reduced") == "reduced" \
-                and scene.reduced.contacts.model == "statistics":
-            scene_module.require_statistics(scene)
+        if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
+            from coupling.reduced_run import refuse_unsimulated_effects
+
+            refuse_unsimulated_effects(scene)  # the first thing wrong with such a scene
+            if scene.reduced.contacts.model == "statistics":
+                scene_module.require_statistics(scene)
     module = _command_module(command)
     if module is None:
         print(f"lyodrum {command}: not available in this version", file=sys.stderr)
