@@ -11,8 +11,10 @@ every history step boundary the coefficients change, CVODE restarts, and beads o
 are re-classified by the sign of the heat they now receive (MODEL.md §1 "Heat loss", "Below the
 isobar"). The temperature state is `s = T - T_sub`, so that the absolute tolerance governs the
 small deviations near the plateau where the switches are decided; a bead that begins to cool
-on its boundary is started 10 atol (1e-7 K by default) inside its cooling stage, so that the
-solver's wobble cannot read as a crossing.
+on its boundary is started up to 10 atol (1e-7 K by default) inside its cooling stage, so that
+the solver's wobble cannot read as a crossing, but never more than half way to the temperature
+it is heading for; a bead in a cooling stage re-enters its boundary only 1e-10 K beyond it
+(hysteresis), so a bead at equilibrium on its boundary does not switch back and forth.
 
 Heat is in the law's scaled units (capacities and enthalpies already ÷ S): "scaled J".
 """
@@ -92,7 +94,9 @@ def solve_reference(
         (default `reference_cvode.default_atol`: rtol times 1 K, 1e-3, the batch's heat per K).
     dense_max_beads : up to this many beads CVODE's dense linear solver with a column-grouped
         difference-quotient Jacobian on each step's pair pattern; above it GMRES (`krylov_dim`
-        vectors) preconditioned by each bead's own heat-exchange block (analytic).
+        vectors) preconditioned by the temperature coupling of the Jacobian (analytic: walls,
+        each bead's diagonal, and the pairs stiff on the step, those through a sparse LU;
+        `reference_cvode.CouplingPreconditioner`).
 
     limit : water-content limit: when given, each bead's first crossing of it is located as a
         root (`ReferenceResult.drying_time_s`; 0 for a bead that starts at or below it).

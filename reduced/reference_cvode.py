@@ -7,13 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.linalg import splu
 from sksundae.cvode import CVODE, CVODEPrecond
 
 from reduced.history import ContactHistory
 from reduced.law import C_DRY, DRYING, M_D
 from reduced.reference_kernels import (
-    bead_rates, contact_heat_inflow, distance2_colouring, grouped_dq_jacobian, own_heat_blocks,
-    stage_switch_functions,
+    ENTRY_MARGIN_REL, bead_rates, contact_heat_inflow, coupled_increments, distance2_colouring,
+    grouped_dq_jacobian, heat_coupling, stage_switch_functions,
 )
 
 @dataclass
@@ -102,10 +103,11 @@ def make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol, dense
         bead_rates(y, yp, *args, work)
 
     n_events = 2 * n + (n if limit is not None else 0)
+    margin_rel = ENTRY_MARGIN_REL * rtol
     lim = 0.0 if limit is None else float(limit)
 
     def events(t, y, e):
-        stage_switch_functions(y, e, *args, work, lim, watch)
+        stage_switch_functions(y, e, *args, work, margin_rel, lim, watch)
 
     events.terminal = [True] * n_events
     events.direction = [-1] * n_events
@@ -131,33 +133,78 @@ def make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol, dense
             JJ[rows, cols] = data
 
         return CVODE(rhs, linsolver="dense", jacfn=jac, **options), events
-    # Many beads: random partners make the LU of I - γJ fill in badly (SuperLU_MT, or splu with
-    # any ordering, costs 15-60 ms at 1000 beads), while γ|J| stays modest for contact
-    # conductances on history steps of seconds. So: GMRES, preconditioned by each bead's own
-    # (lower-triangular) 2x2 block of I - γJ: its wall and the diagonal of its pair exchange.
-    J_TT = np.empty(n)
-    J_XT = np.empty(n)
-    work_p = np.empty((5, n))
-    p_TT = np.empty(n)
-    p_XT = np.empty(n)
-
-    def psetup(t, y, yp, jok, jnew, gamma):
-        if not jok:
-            counters.jac += 1
-            own_heat_blocks(y, *args, work_p, J_TT, J_XT)
-        jnew[0] = 0 if jok else 1
-        # inverse of [[1 - γ J_TT, 0], [-γ J_XT, 1]]
-        p_TT[:] = 1.0 / (1.0 - gamma * J_TT)
-        p_XT[:] = gamma * J_XT * p_TT
-
-    def psolve(t, y, yp, r, z, gamma, delta, lr):
-        z[:n] = p_TT * r[:n]
-        z[n:2 * n] = p_XT * r[:n] + r[n:2 * n]
-        z[2 * n] = r[2 * n]
-
-    precond = CVODEPrecond(psetup, psolve, side="left")
-    return CVODE(rhs, linsolver="gmres", krylov_dim=krylov_dim, precond=precond,
+    precond = CouplingPreconditioner(n, step, args, counters)
+    return CVODE(rhs, linsolver="gmres", krylov_dim=krylov_dim,
+                 precond=CVODEPrecond(precond.setup, precond.solve, side="left"),
                  **options), events
+
+
+# A pair whose off-diagonal entry of I - γJ reaches this (relative to the diagonal's 1) is
+# factored exactly; weaker ones are left to GMRES: each is then at most this part of its row, and
+# with a few partners per bead the preconditioned matrix stays within ~0.5 of the identity.
+STIFF_PAIR = 0.05
+
+
+class CouplingPreconditioner:
+    """Left preconditioner of GMRES: `I - γJ` with J's temperature columns (`heat_coupling`).
+
+    Block lower-triangular over `[T, X, W]`: `A = I - γ diag(f_T) G` on the temperatures (`G =
+    ∂Q/∂T`: the wall and pair conductances), then `z_X = r_X + γ diag(f_X) G z_T` and `z_W = r_W -
+    γ K_w · z_T` exactly. `A` keeps its whole diagonal and the pairs that are stiff on this step
+    (`STIFF_PAIR`), solved with a sparse LU (`scipy.sparse.linalg.splu`); with none, it is
+    diagonal. Random partners make a full LU fill in badly (57 ms for 1000 beads), but stiff
+    pairs are rare where the beads are many (contact conductances ~1e-4 W/K on beads of
+    ~0.1 J/K) and are the whole difficulty where they occur: a stiffly coupled group exchanges
+    heat far faster than the step, and a preconditioner without its coupling leaves GMRES one
+    nearly singular mode per group (1e-7 kg beads, 1 W/K pairs, 3e3 s steps: CVODE gave up).
+    """
+
+    def __init__(self, n, step, args, counters):
+        self.n = n
+        self.step = step
+        self.args = args
+        self.counters = counters
+        self.work = np.empty((5, n))
+        self.k_pair = np.empty(step.pi.size)
+        self.f_T = np.empty(n)
+        self.f_X = np.empty(n)
+        self.K_sum = np.empty(n)
+        self.K_wall = np.empty(n)
+        self.gamma = 0.0
+        self.diag = np.ones(n)
+        self.lu = None
+
+    def setup(self, t, y, yp, jok, jnew, gamma):
+        if not jok:
+            self.counters.jac += 1
+            heat_coupling(y, *self.args, self.work, self.k_pair, self.f_T, self.f_X)
+            self.K_sum[:] = self.work[4]
+            self.K_wall[:] = self.work[1]
+        jnew[0] = 0 if jok else 1
+        self.gamma = gamma
+        n, st = self.n, self.step
+        self.diag = 1.0 + gamma * self.f_T * self.K_sum
+        a_ij = gamma * self.f_T[st.pi] * self.k_pair  # row i, column j
+        a_ji = gamma * self.f_T[st.pj] * self.k_pair
+        stiff = np.flatnonzero(np.maximum(a_ij, a_ji) > STIFF_PAIR)
+        if stiff.size == 0:
+            self.lu = None
+            return
+        pi, pj = st.pi[stiff], st.pj[stiff]
+        rows = np.concatenate([np.arange(n), pi, pj])
+        cols = np.concatenate([np.arange(n), pj, pi])
+        vals = np.concatenate([self.diag, -a_ij[stiff], -a_ji[stiff]])
+        A = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))  # duplicates summed
+        self.lu = splu(A, permc_spec="MMD_AT_PLUS_A")
+
+    def solve(self, t, y, yp, r, z, gamma, delta, lr):
+        n, st = self.n, self.step
+        r_T = r[:n]
+        z_T = r_T / self.diag if self.lu is None else self.lu.solve(r_T)
+        z[:n] = z_T
+        wall = coupled_increments(st.pi, st.pj, self.k_pair, self.K_wall, self.f_X, self.gamma,
+                                  z_T, r[n:2 * n], z[n:2 * n])
+        z[2 * n] = r[2 * n] - self.gamma * wall
 
 
 def forget_roots(events):

@@ -22,9 +22,16 @@ from reduced.law import (
 # Hysteresis of the switches back onto a boundary [K]: a bead in a cooling stage (1, 4) reaches
 # its plateau or isobar only this far beyond it. A bead that has come to the temperature of what
 # it touches right on its boundary then stays in the stage it is in, instead of switching at
-# every rounding-level wobble of its state (~100 ulp of T - T_sub up to ~1000 K; the excursion
-# it allows is far below every tolerance on T and on X = X_eq(T)).
-ENTRY_MARGIN_T = 1e-12
+# every wobble of its state: rounding (~1e-14 K at 50 K) and, on the GMRES path, the inexact
+# Newton solves (a stiff pair at the wall temperature on its isobar wobbled by ~1e-10 K and
+# chattered with a 1e-12 K margin). On the isobar, far from T_sub, the margin grows with the
+# solver's relative error allowance there: ENTRY_MARGIN_REL rtol |T_iso - T_sub| more (GMRES
+# drops Newton corrections below its tolerance, a fraction of rtol |s|: ~1e-9 K at 47 K). The
+# excursions allowed, 1e-10 K with ice above T_sub, 5e-8 K above the isobar at 47 K (C_des
+# times that in X), are far below every tolerance on T and X; and the re-entry is a flash,
+# with the stored heat kept (`reference_switching`).
+ENTRY_MARGIN_T = 1e-10
+ENTRY_MARGIN_REL = 0.1
 
 
 @njit(cache=True)
@@ -111,14 +118,15 @@ def bead_rates(y, yp, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, p
 
 @njit(cache=True)
 def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg,
-                           work, limit, watch):
+                           work, margin_rel, limit, watch):
     """Root functions, two per bead, each falling through zero where its stage ends.
 
     1: `T_sub + δ - T` (reaches the plateau); 2: `Q` (loses heat -> 1) and `X - X_des` (ice
     gone -> 3); 3: `Q` (loses heat -> 4) and `X` (dry: the isobar ends -> 4); 4:
     `T_iso(X) + δ - T` (heats up to its isobar -> 3; none once dry), or with `C_des = 0` and
     `X = X_des` (on the vertical isobar) `δ K_sum - Q` (gains heat again -> 3); `δ` is the
-    hysteresis `ENTRY_MARGIN_T`.
+    hysteresis `ENTRY_MARGIN_T`, on the isobar plus `margin_rel |T_iso - T_sub|`
+    (`margin_rel = ENTRY_MARGIN_REL rtol`).
     Inactive slots hold 1, exact zeros are reported as +1e-300, and so do the heat-sign
     functions of a bead without any contact in this step (its `Q` is identically zero: nothing
     can switch). When `e` has `3n` slots, `e[2n + i] = X_i - limit` for the beads still
@@ -147,7 +155,8 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
                 e[2 * i + 1] = X[i]  # the isobar's dry end
         elif law[C_DES] > 0.0:
             if X[i] > 0.0:
-                e[2 * i] = (law[X_DES] - X[i]) / law[C_DES] + ENTRY_MARGIN_T - T[i]
+                s_iso = (law[X_DES] - X[i]) / law[C_DES]
+                e[2 * i] = s_iso + ENTRY_MARGIN_T + margin_rel * abs(s_iso) - T[i]
         elif X[i] >= law[X_DES] and not isolated:
             e[2 * i] = ENTRY_MARGIN_T * K_sum[i] - Q[i]
         # A bead just moved onto a boundary sits exactly at the zero of its new stage's function;
@@ -225,39 +234,67 @@ def grouped_dq_jacobian(y, f0, stage, law, g_wall, wall_mode, lam_wall, T_wall, 
 
 
 @njit(cache=True)
-def own_heat_blocks(y, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, work,
-                    J_TT, J_XT):
-    """Each bead's own entries `∂(dT_i/dt)/∂T_i`, `∂(dX_i/dt)/∂T_i` of the Jacobian.
+def heat_coupling(y, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, work, k_pair,
+                  f_T, f_X):
+    """The temperature columns of the Jacobian, as conductances and stage factors.
 
-    `∂Q_i/∂T_i = -Σ_j K_ij - K_w,i` (all of the bead's conductances); divided by the stage's
-    capacity as in `bead_rates`. The X-derivatives (capacities and conductivities change with
-    X) are left out: this is a preconditioner for GMRES, which makes up the rest.
+    `∂Q_i/∂T_j = K_ij` (pair `p`: `k_pair[p]`), `∂Q_i/∂T_i = -K_sum,i` (all of the bead's
+    conductances, in `work[4]`; the wall's `K_w,i` in `work[1]`), so that
+    `∂(dT_i/dt)/∂T_j = f_T,i ∂Q_i/∂T_j` and `∂(dX_i/dt)/∂T_j = f_X,i ∂Q_i/∂T_j` with the
+    stage's factors of `bead_rates` (1: `f_T = 1/(m_d c1)`; 2: `f_X = -1/(m_d Δh_sub)`; 3:
+    `f_T = 1/(m_d c_app)`, `f_X = -C_des f_T`; 4: `f_T = 1/(m_d c4)`). The X-derivatives
+    (capacities and conductivities change with X) are left out: this is a preconditioner for
+    GMRES, which makes up the rest.
     """
     n = stage.size
     T = y[:n]
     X = y[n:2 * n]
-    K_sum = work[4]
+    lam = work[2]
+    size = work[3]
     contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, work[0],
-                        work[1], K_sum, work[2], work[3])
+                        work[1], work[4], lam, size)
+    for p in range(pi.size):
+        i = pi[p]
+        j = pj[p]
+        k_pair[p] = _harmonic_mean(lam[i], lam[j]) * 0.5 * (size[i] + size[j]) * pg[p]
     m = law[M_D]
     for i in range(n):
         st = stage[i]
-        dq = -K_sum[i]
-        jtt = 0.0
-        jxt = 0.0
+        ft = 0.0
+        fx = 0.0
         if law[DRYING] == 0.0:
             if X[i] > law[X_DES]:
-                jtt = dq / (m * (law[C_DRY] + X[i] * law[C_ICE]))
+                ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_ICE]))
             else:
-                jtt = dq / (m * (law[C_DRY] + X[i] * law[C_W]))
+                ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_W]))
         elif st == 1:
-            jtt = dq / (m * (law[C_DRY] + X[i] * law[C_ICE]))
+            ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_ICE]))
         elif st == 2:
-            jxt = -dq / (m * law[DH_SUB])
+            fx = -1.0 / (m * law[DH_SUB])
         elif st == 3:
-            jtt = dq / (m * (law[C_DRY] + X[i] * law[C_W] + law[C_DES] * law[DH_TOT]))
-            jxt = -law[C_DES] * jtt
+            ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_W] + law[C_DES] * law[DH_TOT]))
+            fx = -law[C_DES] * ft
         else:
-            jtt = dq / (m * (law[C_DRY] + X[i] * law[C_W]))
-        J_TT[i] = jtt
-        J_XT[i] = jxt
+            ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_W]))
+        f_T[i] = ft
+        f_X[i] = fx
+
+
+@njit(cache=True)
+def coupled_increments(pi, pj, k_pair, K_wall, f_X, gamma, z_T, r_X, z_X):
+    """`z_X = r_X + γ f_X (G z_T)` with `(G z)_i = Σ_j K_ij (z_j - z_i) - K_w,i z_i` (the X rows
+    of the GMRES preconditioner, `reference_cvode.CouplingPreconditioner`); returns
+    `Σ_i K_w,i z_i` for its W row."""
+    n = z_T.size
+    g = -K_wall * z_T
+    for p in range(pi.size):
+        i = pi[p]
+        j = pj[p]
+        f = k_pair[p] * (z_T[j] - z_T[i])
+        g[i] += f
+        g[j] -= f
+    wall = 0.0
+    for i in range(n):
+        z_X[i] = r_X[i] + gamma * f_X[i] * g[i]
+        wall += K_wall[i] * z_T[i]
+    return wall

@@ -10,8 +10,8 @@ bead at the residual of its wall on the isobar) has `Q = 0` to rounding, and the
 there is noise. Two rules keep such a bead from switching over and over (each switch a CVODE
 restart, each nudge a little heat out of the ledger):
 - hysteresis: a bead in a cooling stage (1, 4) re-enters its heat-gaining stage only once it is
-  `ENTRY_MARGIN_T` beyond its boundary (`reference_kernels.stage_switch_functions`), so a bead
-  left on its boundary is not switched back by rounding;
+  a margin beyond its boundary (`reference_kernels.ENTRY_MARGIN_T`, more on the isobar), so a
+  bead left on its boundary is not switched back by rounding or the solver's wobble;
 - a bead that starts to cool is nudged into its cooling stage by at most half the distance to
   its own equilibrium, `-Q / K_sum` (`_start_cooling`): never past it, where it would heat back
   to the boundary and cross it again.
@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from reduced.law import C_DES, X_DES
+from reduced.law import C_DES, T_SUB, X_DES
 from reduced.reference_kernels import ENTRY_MARGIN_T
-from reduced.reference_law import DESORPTION, HEATING, SENSIBLE, SUBLIMATION
+from reduced.reference_law import (
+    DESORPTION, HEATING, SENSIBLE, SUBLIMATION, flash_to_equilibrium,
+)
 
 # A bead within this distance of a boundary at a step start counts as on it (then projected):
 # far below the solver's own error (~rtol K near the plateau), so the ledger does not notice.
@@ -69,9 +71,21 @@ def _start_cooling(law, y, stage, i, inside_T, Q, K_sum):
 
 def _start_heating_on_boundary(law, y, stage, i):
     """Bead `i` on its boundary gains heat: sublimation at T_sub (desorption once the ice is
-    gone) or desorption on its isobar, projected exactly onto it."""
+    gone) or desorption on its isobar, projected exactly onto it.
+
+    A bead that arrives on its isobar a little above it (the hysteresis margin, up to ~5e-8 K)
+    is first flashed back onto it with its stored heat kept (MODEL.md §1), so that the margin
+    costs no heat from the ledger; the projection then only removes rounding. On the plateau
+    the margin is 1e-10 K, and moving the bead back at fixed X costs m_d c 1e-10 K (~4e-13 of
+    its latent budget) but keeps X exactly where it was (a wall at T_sub dries nothing).
+    """
     n = stage.size
     X_des = law[X_DES]
+    if stage[i] == SENSIBLE:
+        T_f, X_f, flashed = flash_to_equilibrium(law, [y[i] + law[T_SUB]], [y[n + i]])
+        if flashed[0]:
+            y[i] = T_f[0] - law[T_SUB]
+            y[n + i] = X_f[0]
     if stage[i] in (HEATING, SUBLIMATION):
         y[i] = 0.0
         if y[n + i] <= X_des + _ON_BOUNDARY_X:

@@ -309,6 +309,73 @@ def test_gmres_path_matches_the_dense_path():
     assert krylov.energy_closure < 1e-6
 
 
+@pytest.mark.parametrize("dense_max_beads", [100, 0])
+def test_stiff_pair_on_a_long_step_matches_the_matrix_exponential(dense_max_beads):
+    """Drying off (sensible heat only: a linear system), two 1e-7 kg beads in contact through
+    g = 6 m (K = λ g ~ 1 W/K, exchange time ~1e-4 s), bead 0 on a 1e-3 W/K wall, one 3000 s
+    history step: C dT/dt = K_p (T_j - T_i) + K_w (T_w - T_i), solved exactly by the matrix
+    exponential. Both linear-solver paths follow it, close the ledger and need few rhs calls.
+    Measured before the GMRES preconditioner held the pair coupling (each bead's own block
+    only): 359 503 rhs calls, 6 s, ledger closure 3.7e-4; now 832 rhs calls, closure 5e-13
+    (dense path: 459 calls, 6e-8)."""
+    from reduced.law import EPS_DRY, LAM_DRY, LAM_ICE, RHO_ICE, V_BEAD
+    from scipy.linalg import expm
+
+    law = make_law(**{**paper_law_kwargs(), "m_d": 1e-7}, drying=False)
+    X0, K_w, g, t_end = 0.33, 1e-3, 6.0, 3e3
+    phi = min(law[EPS_DRY], X0 * law[M_D] / (law[RHO_ICE] * law[V_BEAD]))
+    K_p = ((1.0 - law[EPS_DRY]) * law[LAM_DRY] + phi * law[LAM_ICE]) * g  # size factor 1 at X_ini
+    C = law[M_D] * (law[C_DRY] + X0 * law[C_ICE])
+    T0 = np.array([T_COLD, 260.0])
+    A = np.array([[-(K_p + K_w), K_p], [K_p, -K_p]]) / C
+    b = np.array([K_w * T_WALL, 0.0]) / C
+    t = np.array([0.0, 1e-5, 1e-4, 1e-3, 1.0, 100.0, t_end])
+    M = np.zeros((3, 3))
+    M[:2, :2], M[:2, 2] = A, b
+    exact = np.array([(expm(M * tk) @ np.append(T0, 1.0))[:2] for tk in t])
+    r = solve_reference(law, two_bead_history(t_end, 1, K_w, g), T0, X0, T_WALL, t, rtol=RTOL,
+                        dense_max_beads=dense_max_beads)
+    np.testing.assert_allclose(r.T, exact, rtol=0, atol=T_TOL())
+    assert r.energy_closure < 1e-6
+    assert r.n_rhs < 10_000
+
+
+def test_stiff_pairs_drying_to_the_residual_on_long_steps_both_linear_solvers():
+    """Six 1e-7 kg beads, re-paired every 3000 s step through g = 6 m (~0.9 W/K, exchange time
+    ~2e-4 s), half of them on a 1e-3 W/K wall each step: they dry within ~20 s and then sit at
+    the wall temperature on their isobar, at the residual, for hours, stiffly coupled. Both
+    linear-solver paths agree, close the ledger, never return water, and do not chatter.
+    Measured before: the switching chattered at t = 0.83 s (both paths; a bead's stage decided
+    on heat flows from before the projections); then, with that fixed, the GMRES path chattered
+    at t = 19 s (the pair at the wall temperature on its isobar, re-entering it by the solves'
+    ~1e-10 K wobble: 1e-12 K hysteresis; and at 612 s with the coupled preconditioner)."""
+    law = make_law(**{**paper_law_kwargs(), "m_d": 1e-7})
+    n, steps, dt = 6, 4, 3e3
+    rng = np.random.default_rng(0)
+    g = np.where(rng.random((steps, n)) < 0.5, 1e-3, 0.0)
+    pi, pj, ptr = [], [], [0]
+    for _ in range(steps):
+        a = rng.permutation(n)
+        pi += list(a[0::2])
+        pj += list(a[1::2])
+        ptr.append(len(pi))
+    h = ContactHistory(np.linspace(0, steps * dt, steps + 1), g, np.array(ptr), np.array(pi),
+                       np.array(pj), np.full(len(pi), 6.0), wall_mode=FIXED)
+    T0 = np.linspace(T_COLD, 260.0, n)
+    t = np.concatenate([[0.0, 1.0, 3.0, 10.0, 30.0], h.t_edges[1:]])
+    runs = [solve_reference(law, h, T0, 0.33, T_WALL, t, rtol=RTOL, dense_max_beads=dm)
+            for dm in (100, 0)]
+    X_res = law[X_DES] - law[C_DES] * (T_WALL - law[T_SUB])
+    for r in runs:
+        assert r.energy_closure < 1e-6
+        assert np.all(np.diff(r.X, axis=0) <= 1e-12)
+        assert r.n_events < 100  # a few switches per bead (each bead: 1 -> 2 -> 3 and so on)
+        np.testing.assert_allclose(r.X[-1], X_res, rtol=0, atol=X_TOL)
+        np.testing.assert_allclose(r.T[-1], T_WALL, rtol=0, atol=T_TOL())
+    np.testing.assert_allclose(runs[1].T, runs[0].T, rtol=0, atol=T_TOL())
+    np.testing.assert_allclose(runs[1].X, runs[0].X, rtol=0, atol=X_TOL)
+
+
 def test_desorbing_bead_that_loses_heat_leaves_its_isobar_and_returns():
     """An ice-free bead on its isobar touching a cold bead with ice loses heat: it leaves the
     isobar (stage 4) with X unchanged — no re-adsorption — while its neighbour sublimates; once
