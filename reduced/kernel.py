@@ -92,6 +92,19 @@ def histogram(X, edges, counts):
 
 
 @njit(cache=True)
+def first_crossings(x_start, X, limit, X_des, t_start, dt, drying_time, primary_time):
+    """First crossings of the water-content limit and of X_des (ice gone) within a step from
+    `t_start` to `t_start + dt`, linearly interpolated in X; NaN marks a bead not yet past."""
+    for i in range(X.shape[0]):
+        x0 = x_start[i]
+        x1 = X[i]
+        if math.isnan(drying_time[i]) and x1 <= limit:
+            drying_time[i] = t_start + dt * (x0 - limit) / (x0 - x1)
+        if math.isnan(primary_time[i]) and x1 <= X_des:
+            primary_time[i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+
+
+@njit(cache=True)
 def _draw_index(s, lo, hi):
     return lo + randint(s, hi - lo)
 
@@ -241,13 +254,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                                 X[r, j] = d
                 # 3. first crossings, interpolated within the step
                 if DRYING:
-                    for i in range(M):
-                        x0 = x_start[i]
-                        x1 = X[r, i]
-                        if math.isnan(drying_time[r, i]) and x1 <= limit:
-                            drying_time[r, i] = t_start + dt * (x0 - limit) / (x0 - x1)
-                        if math.isnan(primary_time[r, i]) and x1 <= X_des:
-                            primary_time[r, i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+                    first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],
+                                    primary_time[r])
                 if (step + 1) % out_every == 0:
                     row_stats(p, T[r], X[r], wall_heat[r], batch, out[r, row])
                     histogram(X[r], hist_edges, hist[r, row])

@@ -15,14 +15,13 @@ the states at the start of the step; 3. first crossings, interpolated within the
 """
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 
 import numpy as np
 from numba import njit, prange
 
 from reduced import bead
-from reduced.kernel import histogram, row_stats
+from reduced.kernel import first_crossings, histogram, row_stats
 from reduced.law import X_DES
 from reduced.rng import randint
 
@@ -119,13 +118,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool):
                     frame[r, k] = f
                 # 3. first crossings, interpolated within the step
                 if DRYING:
-                    for i in range(M):
-                        x0 = x_start[i]
-                        x1 = X[r, i]
-                        if math.isnan(drying_time[r, i]) and x1 <= limit:
-                            drying_time[r, i] = t_start + dt * (x0 - limit) / (x0 - x1)
-                        if math.isnan(primary_time[r, i]) and x1 <= X_des:
-                            primary_time[r, i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+                    first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],
+                                    primary_time[r])
                 if (step + 1) % out_every == 0:
                     row_stats(p, T[r], X[r], wall_heat[r], batch, out[r, row])
                     histogram(X[r], hist_edges, hist[r, row])

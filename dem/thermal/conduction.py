@@ -36,6 +36,7 @@ from numba import njit
 
 from dem.thermal.conductance_hertz import hertz_conductance
 from reduced import bead
+from reduced.kernel import first_crossings
 from reduced.law import M_D, X_DES
 
 # layout of the thermal parameter array `tp`
@@ -142,15 +143,8 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
 def record_crossings(law, limit, x_start, X, drying_time, primary_time, t_start, dt):
     """First crossings of the water-content limit and of X_des (ice gone) within the interval
     [t_start, t_start + dt], interpolated linearly in X from `x_start` to `X` (as
-    `reduced.kernel`); times stay NaN until then."""
-    X_des = law[X_DES]
-    for i in range(X.shape[0]):
-        x0 = x_start[i]
-        x1 = X[i]
-        if math.isnan(drying_time[i]) and x1 <= limit:
-            drying_time[i] = t_start + dt * (x0 - limit) / (x0 - x1)
-        if math.isnan(primary_time[i]) and x1 <= X_des:
-            primary_time[i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+    `reduced.kernel.first_crossings`, the same rule); times stay NaN until then."""
+    first_crossings(x_start, X, limit, law[X_DES], t_start, dt, drying_time, primary_time)
 
 
 @njit(cache=True)
