@@ -110,7 +110,8 @@ def use_replay(env: Environment, st: EnsembleSettings, coarse: bool) -> bool:
         return False
     if st.force_mode is not None:
         return st.force_mode == "replay"
-    return not coarse
+    # the network is one bed: a batch of another size is another bed (other mechanics)
+    return not coarse and env.network.n_beads == st.batch
 
 
 def _initial_renewal(env: Environment, R: int, M: int, seed: int):
@@ -277,6 +278,11 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
                          "replay" if replay else "coarse" if coarse else "exact",
                          done_rows * stride, wall_time, flashed,
                          interrupted, history)
+    if (not replay and not coarse and env.network is not None and not st.record
+            and st.force_mode is None):
+        res.notes.append(
+            f"the recorded contacts are of a bed of {env.network.n_beads} beads, the batch has "
+            f"{st.batch}: the renewal process was walked instead of replaying them")
     if replay:
         t_last = float(np.nanmax(drying_time)) if np.isfinite(drying_time).any() else t_rows[-1]
         if t_last > env.network.window_s:

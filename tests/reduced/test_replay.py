@@ -218,11 +218,15 @@ def test_a_block_plays_every_role_of_every_frame_once_per_window(law):
 def test_replay_is_chosen_only_for_steps_shorter_than_a_wall_cycle(law):
     net = random_net()
     env = replay_env(net)
-    slow = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0))
+    slow = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0,
+                                           beads=60, batch=30))
     assert slow.mode == "replay"  # S-scaled regime: steps shorter than the cycles
     fast = run_ensemble(law, env, settings(force_mode=None, duration=30 * HOUR,
                                            every=0.25 * HOUR, time_step=600.0))
     assert fast.mode == "coarse"
+    other_bed = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0,
+                                                beads=20, batch=20))  # the network has 30
+    assert other_bed.mode == "exact" and "renewal process was walked" in other_bed.notes[0]
     rec = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0,
                                           replicates=1, record=True))
     assert rec.mode == "exact" and rec.history is not None  # the reference takes the renewal
