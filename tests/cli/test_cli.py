@@ -4,6 +4,7 @@ the streams (one-line errors, internal-error report, Ctrl-C), and a start-up fre
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import types
@@ -176,9 +177,17 @@ def test_ctrl_c_during_a_real_estimate_has_no_traceback():
     import time
 
     proc = _interruptible([sys.executable, "-m", "cli", "estimate", PAPER, "--json"])
-    time.sleep(1.5)  # past start-up: loading numba or integrating
+    # interrupt once the progress bar has moved past 0: the kernels are compiled and the run
+    # integrates (a Ctrl-C inside numba's compiler lands in llvmlite's C callback, which prints
+    # its own "Exception ignored" report: a known limit, README)
+    seen, deadline = "", time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        seen += proc.stderr.read(1)
+        if re.search(r"\| *[1-9][0-9.]*/[0-9.]+ h process time", seen):
+            break
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
+    err = seen + err
     assert "Traceback" not in out + err
     # 130, or killed by SIGINT (-2: the shell reports 130 as well) when the interrupt landed inside
     # a C extension's import, after which CPython re-raises SIGINT at exit although lyodrum

@@ -178,7 +178,8 @@ def test_a_lost_row_is_recomputed_and_nothing_else(scheduler, tmp_path, capsys):
 
 def test_a_killed_sweep_resumes_from_its_finished_points(scheduler, tmp_path, capsys):
     out = tmp_path / "sweep.csv"
-    values = ",".join(f"{t} degC" for t in range(10, 40, 5))  # 6 points
+    values = ",".join(f"{t} degC" for t in range(10, 90, 5))  # 16 points: the interrupt lands
+    # well before the last one even when later points take a fraction of a second each
     argv = [sys.executable, "-m", "cli", "sweep", SCENE, *FAST, "--set",
             f"drum.wall_temperature={values}", "--scheduler", scheduler, "--out", str(out)]
     proc = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
@@ -195,12 +196,12 @@ def test_a_killed_sweep_resumes_from_its_finished_points(scheduler, tmp_path, ca
         _stop(proc)
     before = pd.read_csv(out)
     k = len(before)
-    assert 1 <= k < 6 and (before["status"] == "ok").all()
+    assert 1 <= k < 16 and (before["status"] == "ok").all()
     rc, info = sweep(capsys, "--set", f"drum.wall_temperature={values}", "--scheduler", scheduler,
                      "--out", str(out))
-    assert rc == 0 and (info["skipped"], info["computed"]) == (k, 6 - k)
+    assert rc == 0 and (info["skipped"], info["computed"]) == (k, 16 - k)
     after = pd.read_csv(out)
-    assert len(after) == 6 and (after["status"] == "ok").all()
+    assert len(after) == 16 and (after["status"] == "ok").all()
     kept = after.set_index("point_id").loc[before["point_id"]].reset_index()
     pd.testing.assert_frame_equal(kept[before.columns], before)  # not recomputed
 
@@ -298,7 +299,8 @@ def test_ctrl_c_keeps_the_finished_points_and_exits_130(tmp_path):
     """Ctrl-C as a terminal sends it: SIGINT to the whole process group, the local cluster's
     worker processes included — they ignore it, the sweep writes its rows and exits 130."""
     out = tmp_path / "sweep.parquet"
-    values = ",".join(f"{t} degC" for t in range(10, 40, 5))  # 6 points
+    values = ",".join(f"{t} degC" for t in range(10, 90, 5))  # 16 points: the interrupt lands
+    # well before the last one even when later points take a fraction of a second each
     argv = [sys.executable, "-m", "cli", "sweep", SCENE, *FAST, "--set",
             f"drum.wall_temperature={values}", "--workers", "1", "--out", str(out), "--json"]
     proc = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE,
@@ -319,7 +321,7 @@ def test_ctrl_c_keeps_the_finished_points_and_exits_130(tmp_path):
     info = json.loads(stdout)  # still exactly one JSON object
     df = read_table(out)
     assert info["interrupted"] is True and info["ok"] == len(df) == info["computed"]
-    assert 1 <= len(df) < 6 and (df["status"] == "ok").all()
+    assert 1 <= len(df) < 16 and (df["status"] == "ok").all()
 
 
 def test_input_that_spoils_every_point_exits_2_before_any_work(tmp_path, capsys):
