@@ -303,8 +303,11 @@ def test_ctrl_c_keeps_the_finished_points_and_exits_130(tmp_path):
     # well before the last one even when later points take a fraction of a second each
     argv = [sys.executable, "-m", "cli", "sweep", SCENE, *FAST, "--set",
             f"drum.wall_temperature={values}", "--workers", "1", "--out", str(out), "--json"]
+    # SIGINT at its default in the child: a suite started as a shell's background job (nohup
+    # ... &) inherits it ignored, and Python then installs no KeyboardInterrupt handler
     proc = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while not out.exists():
