@@ -105,6 +105,23 @@ def first_crossings(x_start, X, limit, X_des, t_start, dt, drying_time, primary_
 
 
 @njit(cache=True)
+def exchange_pair(p, T, X, i, j, g, lam, size, dt):
+    """Beads i and j of one replicate (`T`, `X` its rows) through `K = lam_ij s_ij g` by the
+    two-body path map with drying (`bead.pair_exchange`): heat cancels exactly. The conductance
+    is from the states at the start of the step (`lam`, `size`), as the history (and the
+    reference solver) defines it."""
+    K = bead.harmonic_mean(lam[i], lam[j]) * 0.5 * (size[i] + size[j]) * g
+    T[i], X[i], T[j], X[j], _ = bead.pair_exchange(p, T[i], X[i], T[j], X[j], K, dt)
+
+
+@njit(cache=True)
+def exchange_pair_sensible(p, T, X, i, j, g, lam, size, dt):
+    """`exchange_pair` without drying (`bead.pair_exchange_sensible`)."""
+    K = bead.harmonic_mean(lam[i], lam[j]) * 0.5 * (size[i] + size[j]) * g
+    T[i], X[i], T[j], X[j], _ = bead.pair_exchange_sensible(p, T[i], X[i], T[j], X[j], K, dt)
+
+
+@njit(cache=True)
 def _draw_index(s, lo, hi):
     return lo + randint(s, hi - lo)
 
@@ -238,20 +255,12 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         for i in range(M):
                             j = partner[r, sl, i]
                             if j > i:
-                                # conductance from the states at the start of the step, as the
-                                # history (and the reference solver) defines it
-                                K = (bead.harmonic_mean(lam[i], lam[j])
-                                     * 0.5 * (size[i] + size[j]) * pg[r, sl, i])
                                 if DRYING:
-                                    a, b_, c, d, q = bead.pair_exchange(
-                                        p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
+                                    exchange_pair(p, T[r], X[r], i, j, pg[r, sl, i], lam, size,
+                                                  dt)
                                 else:
-                                    a, b_, c, d, q = bead.pair_exchange_sensible(
-                                        p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
-                                T[r, i] = a
-                                X[r, i] = b_
-                                T[r, j] = c
-                                X[r, j] = d
+                                    exchange_pair_sensible(p, T[r], X[r], i, j, pg[r, sl, i],
+                                                           lam, size, dt)
                 # 3. first crossings, interpolated within the step
                 if DRYING:
                     first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],

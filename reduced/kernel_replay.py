@@ -21,7 +21,8 @@ import numpy as np
 from numba import njit, prange
 
 from reduced import bead
-from reduced.kernel import first_crossings, histogram, row_stats
+from reduced.kernel import (exchange_pair, exchange_pair_sensible, first_crossings, histogram,
+                            row_stats)
 from reduced.law import X_DES
 from reduced.rng import randint
 
@@ -99,18 +100,11 @@ def make_replay(wall: bool, pairs: bool, drying: bool):
                             j = actor[r, k, pj[e]]
                             if i < 0 or j < 0:
                                 continue
-                            K = (bead.harmonic_mean(lam[i], lam[j])
-                                 * 0.5 * (size[i] + size[j]) * pg[e])
                             if DRYING:
-                                a, b_, c, d, q = bead.pair_exchange(
-                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
+                                exchange_pair(p, T[r], X[r], i, j, pg[e], lam, size, dt)
                             else:
-                                a, b_, c, d, q = bead.pair_exchange_sensible(
-                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt)
-                            T[r, i] = a
-                            X[r, i] = b_
-                            T[r, j] = c
-                            X[r, j] = d
+                                exchange_pair_sensible(p, T[r], X[r], i, j, pg[e], lam, size,
+                                                       dt)
                     f += 1
                     if f >= n_frames:  # the window's end: wrap, new roles
                         f = 0
