@@ -101,17 +101,20 @@ def choose_step(law, env, st: EnsembleSettings, lam_max: float) -> tuple[float, 
     return dt, stride, coarse
 
 
-def use_replay(env: Environment, st: EnsembleSettings, coarse: bool) -> bool:
-    """Replay the recorded contact network when the steps do not span many wall cycles (a
-    thermally scaled run: the DEM's correlations between successive passes and between
-    neighbours then matter, `reduced.network`), unless a contact history is being recorded for
-    the reference solver (which takes the renewal process) or the mode is forced."""
+def use_replay(env: Environment, st: EnsembleSettings, thermal_step: float) -> bool:
+    """Replay the recorded contact network when a bead's thermal step (before any cap by the
+    output interval) does not span many wall cycles: a thermally scaled run, where the DEM's
+    correlations between successive passes and between neighbours matter (`reduced.network`);
+    not at S = 1, where a bead makes ~1e5 passes before it is dry, however finely the output
+    is sampled. Never when a contact history is recorded for the reference solver (which takes
+    the renewal process), unless forced."""
     if env.network is None or st.record:
         return False
     if st.force_mode is not None:
         return st.force_mode == "replay"
     # the network is one bed: a batch of another size is another bed (other mechanics)
-    return not coarse and env.network.n_beads == st.batch
+    return (thermal_step < COARSE_CYCLES * env.shortest_cycle_s
+            and env.network.n_beads == st.batch)
 
 
 def _initial_renewal(env: Environment, R: int, M: int, seed: int):
@@ -144,7 +147,9 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         raise ValueError("recording a contact history needs exactly one replicate")
     lam_max = bead.conductivity(law, st.X0)
     dt, stride, coarse = choose_step(law, env, st, lam_max)
-    replay = use_replay(env, st, coarse)
+    thermal_step = (st.time_step if st.time_step is not None
+                    else st.step_fraction * thermal_time_constant(law, env, lam_max))
+    replay = use_replay(env, st, thermal_step)
     every = st.every
     if replay:
         # one step per recorded frame; output rows on whole frames
@@ -278,8 +283,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
                          "replay" if replay else "coarse" if coarse else "exact",
                          done_rows * stride, wall_time, flashed,
                          interrupted, history)
-    if (not replay and not coarse and env.network is not None and not st.record
-            and st.force_mode is None):
+    if (not replay and thermal_step < COARSE_CYCLES * env.shortest_cycle_s
+            and env.network is not None and not st.record and st.force_mode is None):
         res.notes.append(
             f"the recorded contacts are of a bed of {env.network.n_beads} beads, the batch has "
             f"{st.batch}: the renewal process was walked instead of replaying them")

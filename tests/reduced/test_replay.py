@@ -12,7 +12,7 @@ from reduced.ensemble import EnsembleSettings, run_ensemble
 from reduced.network import (ContactNetwork, check_network, network_from_radii,
                              network_from_text, network_to_text)
 
-from .conftest import M_D, T_SUB, T_W, small_environment
+from .conftest import M_D, T_SUB, T_W, V, paper_law, small_environment
 
 HOUR = 3600.0
 
@@ -216,16 +216,22 @@ def test_a_block_plays_every_role_of_every_frame_once_per_window(law):
 
 
 def test_replay_is_chosen_only_for_steps_shorter_than_a_wall_cycle(law):
+    """Scaled (thermal step below a few wall cycles): replay; unscaled: the renewal process,
+    also when a short output interval caps the step (a bead still makes ~1e5 passes)."""
     net = random_net()
     env = replay_env(net)
-    slow = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0,
-                                           beads=60, batch=30))
-    assert slow.mode == "replay"  # S-scaled regime: steps shorter than the cycles
+    scaled = paper_law(m_d=M_D * 1e-4, V_bead=V * 1e-4)  # heat capacity / 1e4, as S = 1e4
+    slow = run_ensemble(scaled, env, settings(force_mode=None, duration=200.0, every=2.0,
+                                              beads=60, batch=30))
+    assert slow.mode == "replay"
+    capped = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0,
+                                             beads=60, batch=30))
+    assert capped.mode == "exact"  # unscaled: the output interval caps the step, no replay
     fast = run_ensemble(law, env, settings(force_mode=None, duration=30 * HOUR,
                                            every=0.25 * HOUR, time_step=600.0))
     assert fast.mode == "coarse"
-    other_bed = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0,
-                                                beads=20, batch=20))  # the network has 30
+    other_bed = run_ensemble(scaled, env, settings(force_mode=None, duration=200.0, every=2.0,
+                                                   beads=20, batch=20))  # the network has 30
     assert other_bed.mode == "exact" and "renewal process was walked" in other_bed.notes[0]
     rec = run_ensemble(law, env, settings(force_mode=None, duration=200.0, every=2.0,
                                           replicates=1, record=True))
