@@ -92,6 +92,16 @@ def histogram(X, edges, counts):
 
 
 @njit(cache=True)
+def freeze_coefficients(p, X, x_start, lam, size):
+    """Each bead's water content, conductivity and contact-size factor at a step's start: the
+    coefficients are frozen over the step (as in the history and the reference solver)."""
+    for i in range(X.shape[0]):
+        x_start[i] = X[i]
+        lam[i] = bead.conductivity(p, X[i])
+        size[i] = bead.size_factor(p, X[i])
+
+
+@njit(cache=True)
 def first_crossings(x_start, X, limit, X_des, t_start, dt, drying_time, primary_time):
     """First crossings of the water-content limit and of X_des (ice gone) within a step from
     `t_start` to `t_start + dt`, linearly interpolated in X; NaN marks a bead not yet past."""
@@ -216,10 +226,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
-                for i in range(M):
-                    x_start[i] = X[r, i]
-                    lam[i] = bead.conductivity(p, x_start[i])
-                    size[i] = bead.size_factor(p, x_start[i])
+                freeze_coefficients(p, X[r], x_start, lam, size)
                 # 1. wall
                 for i in range(M):
                     G = 0.0

@@ -21,8 +21,8 @@ import numpy as np
 from numba import njit, prange
 
 from reduced import bead
-from reduced.kernel import (exchange_pair, exchange_pair_sensible, first_crossings, histogram,
-                            row_stats)
+from reduced.kernel import (exchange_pair, exchange_pair_sensible, first_crossings,
+                            freeze_coefficients, histogram, row_stats)
 from reduced.law import X_DES
 from reduced.rng import randint
 
@@ -70,10 +70,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool):
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
-                for i in range(M):
-                    x_start[i] = X[r, i]
-                    lam[i] = bead.conductivity(p, x_start[i])
-                    size[i] = bead.size_factor(p, x_start[i])
+                freeze_coefficients(p, X[r], x_start, lam, size)
                 for k in range(n_blocks):
                     f = frame[r, k]
                     lo = k * n_rec
