@@ -210,7 +210,7 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
                        nu_bead: float, E_wall: float, nu_wall: float, caps: bool,
                        bridging_s: float = DEFAULT_BRIDGING_S, warmup_s: float = 0.0,
                        n_batches: int = DEFAULT_BATCHES, mechanics: dict | None = None,
-                       provenance: dict | None = None) -> ContactStatistics:
+                       provenance: dict | None = None, paths=None) -> ContactStatistics:
     """Reduce contact samples to the record the reduced model reads (MODEL.md §6).
 
     Parameters
@@ -220,6 +220,8 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
     E_bead, nu_bead, E_wall, nu_wall : the **real** moduli [Pa] and Poisson ratios
     caps : also reduce the end-cap episodes (needed when the caps are heated)
     bridging_s : gaps up to this long are bridged (rounded to whole samples)
+    paths : the `dem.observers.PathSamples` of the same frames (the gas gap's and radiation's
+        geometry, kept in the network), or None
     """
     dt = samples.dt
     nbridge = int(round(bridging_s / dt))
@@ -257,7 +259,7 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
             samples.pair_F))
     network = network_from_radii(
         a_wall, a_cap if caps else np.zeros_like(a_wall), samples.pair_frame, samples.pair_i,
-        samples.pair_j, a_pair, dt, nbridge)
+        samples.pair_j, a_pair, dt, nbridge, paths=paths)
     prov = dict(provenance or {})
     prov.setdefault("method", "")
     prov["censored"] = {"wall_episodes": cens_wall, "cap_episodes": cens_caps,

@@ -52,6 +52,32 @@ class ContactSamples:
             pair_j=self.pair_j[keep], pair_F=self.pair_F[keep])
 
 
+@dataclass(frozen=True)
+class PathSamples:
+    """Per-frame geometry of the heat paths beyond the paper (`PathSampler`), same frames as
+    the `ContactSamples` taken beside it."""
+
+    dt: float
+    cutoff: float  # [m] the gas cut-off the gap codes and near pairs are taken at
+    cyl_code: np.ndarray  # (n_frames, n_beads) uint8 gap code to the cylinder
+    cap_code: np.ndarray  # (n_frames, n_beads) uint8 gap code to the nearer end cap
+    flags: np.ndarray  # (n_frames, n_beads) uint8 layer flags (dem.thermal.path_geometry)
+    near_frame: np.ndarray  # (k,) int64 frame of each near pair (surfaces < cutoff apart)
+    near_i: np.ndarray  # (k,) int64, i < j
+    near_j: np.ndarray
+    near_h: np.ndarray  # (k,) [m] surface gap, 0 when touching
+
+    @property
+    def n_frames(self) -> int:
+        return self.cyl_code.shape[0]
+
+    def frames(self, lo: int, hi: int) -> "PathSamples":
+        keep = (self.near_frame >= lo) & (self.near_frame < hi)
+        return PathSamples(self.dt, self.cutoff, self.cyl_code[lo:hi], self.cap_code[lo:hi],
+                           self.flags[lo:hi], self.near_frame[keep] - lo, self.near_i[keep],
+                           self.near_j[keep], self.near_h[keep])
+
+
 def concat_samples(parts: list[ContactSamples]) -> ContactSamples:
     """Join consecutive sample blocks (same dt, same beads) into one."""
     if not parts:
@@ -190,6 +216,66 @@ class ContactSampler(Observer):
     def set_state(self, state: dict) -> None:
         self.count, self.t0 = int(state["count"]), state["t0"]
         for k in ("wall", "cap", "pf", "pi", "pj", "pF"):
+            setattr(self, k, list(state[k]))
+
+
+class PathSampler(Observer):
+    """Samples the geometry the gas gap and radiation act on (`PathSamples`): every bead's gaps
+    to the cylinder and the end caps (coded up to the gas cut-off), its layer flags, and the
+    bead pairs whose surfaces are less than the cut-off apart with their gaps; the definitions
+    of the thermal DEM's paths (`dem.thermal.path_geometry`)."""
+
+    name = "paths"
+
+    def __init__(self, period: float, cutoff: float, start: float = 0.0,
+                 max_count: int | None = None):
+        super().__init__(period, start, max_count)
+        if not cutoff >= 0.0:
+            raise ValueError(f"paths: the gas cut-off must be >= 0, got {cutoff}")
+        self.cutoff = float(cutoff)
+        self.cyl, self.cap, self.flags, self.nf, self.ni, self.nj, self.nh = (
+            [] for _ in range(7))
+
+    def observe(self, sim) -> None:
+        from dem.thermal.path_geometry import near_pair_gaps, wall_frame
+
+        x, radius = sim.beads.x, sim.beads.radius
+        R_drum, half_L = sim.params.drum_radius, 0.5 * sim.params.drum_length
+        n = x.shape[0]
+        cyl = np.empty(n, np.uint8)
+        cap = np.empty(n, np.uint8)
+        flags = np.empty(n, np.uint8)
+        wall_frame(x, radius, R_drum, half_L, self.cutoff, cyl, cap, flags)
+        i, j, h = near_pair_gaps(x, radius, self.cutoff, R_drum, half_L)
+        keep = h < self.cutoff if self.cutoff > 0.0 else h <= 0.0
+        self.cyl.append(cyl)
+        self.cap.append(cap)
+        self.flags.append(flags)
+        self.ni.append(i[keep].astype(np.int32))
+        self.nj.append(j[keep].astype(np.int32))
+        self.nh.append(h[keep].astype(np.float32))
+        self.nf.append(np.full(int(keep.sum()), self.count, np.int32))
+
+    def samples(self) -> PathSamples:
+        if not self.cyl:
+            raise ValueError("no path samples taken")
+        cat = lambda xs, dt: np.concatenate(xs) if xs else np.zeros(0, dt)  # noqa: E731
+        return PathSamples(
+            dt=self.period, cutoff=self.cutoff, cyl_code=np.stack(self.cyl),
+            cap_code=np.stack(self.cap), flags=np.stack(self.flags),
+            near_frame=cat(self.nf, np.int32).astype(np.int64),
+            near_i=cat(self.ni, np.int32).astype(np.int64),
+            near_j=cat(self.nj, np.int32).astype(np.int64),
+            near_h=cat(self.nh, np.float32).astype(float))
+
+    def get_state(self) -> dict:
+        return {"count": self.count, "cutoff": self.cutoff, "cyl": list(self.cyl),
+                "cap": list(self.cap), "flags": list(self.flags), "nf": list(self.nf),
+                "ni": list(self.ni), "nj": list(self.nj), "nh": list(self.nh)}
+
+    def set_state(self, state: dict) -> None:
+        self.count, self.cutoff = int(state["count"]), float(state["cutoff"])
+        for k in ("cyl", "cap", "flags", "nf", "ni", "nj", "nh"):
             setattr(self, k, list(state[k]))
 
 

@@ -43,6 +43,31 @@ class ContactNetwork:
     pair_f0: np.ndarray
     pair_f1: np.ndarray
     pair_g: np.ndarray  # (np,) float32: time-mean 2a of the bead-bead contact [m]
+    # the geometry of the gas gap and radiation (`dem.observers.PathSamples`; None in files
+    # made before it was recorded): per frame and bead the gap codes to the cylinder and the
+    # nearer cap (`dem.thermal.path_geometry.gap_code` at `gas_cutoff`) and the layer flags;
+    # the near pairs (surfaces < gas_cutoff apart) as runs with the fraction `near_w` of their
+    # frames inside the cut-off (bridged frames are outside) and their mean gap there
+    gas_cutoff: float | None = None  # [m]
+    cyl_code: np.ndarray | None = None  # (n_frames, n_beads) uint8
+    cap_code: np.ndarray | None = None
+    layer: np.ndarray | None = None
+    near_i: np.ndarray | None = None  # (nn,) int32, i < j
+    near_j: np.ndarray | None = None
+    near_f0: np.ndarray | None = None
+    near_f1: np.ndarray | None = None
+    near_w: np.ndarray | None = None  # (nn,) float32 in (0, 1]
+    near_h: np.ndarray | None = None  # (nn,) float32 [m]
+
+    @property
+    def has_paths(self) -> bool:
+        return self.gas_cutoff is not None
+
+    def near_frames(self) -> tuple[np.ndarray, ...]:
+        """The near pairs per frame as CSR: (ptr (n_frames+1,), i, j, w, h [m])."""
+        ptr, src = _csr(self.near_f0, self.near_f1, self.n_frames)
+        return (ptr, self.near_i[src].astype(np.int64), self.near_j[src].astype(np.int64),
+                self.near_w[src].astype(np.float64), self.near_h[src].astype(np.float64))
 
     @property
     def window_s(self) -> float:
@@ -63,21 +88,28 @@ class ContactNetwork:
 
     def pair_frames(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Bead-bead contacts per frame as CSR: (ptr (n_frames+1,), i, j, 2a [m])."""
-        length = (self.pair_f1 - self.pair_f0).astype(np.int64)
-        frame = np.repeat(self.pair_f0.astype(np.int64), length) + (
-            np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length))
-        src = np.repeat(np.arange(self.pair_i.size), length)
-        order = np.argsort(frame, kind="stable")
-        frame, src = frame[order], src[order]
-        ptr = np.zeros(self.n_frames + 1, dtype=np.int64)
-        np.add.at(ptr, frame + 1, 1)
-        ptr = np.cumsum(ptr)
+        ptr, src = _csr(self.pair_f0, self.pair_f1, self.n_frames)
         return (ptr, self.pair_i[src].astype(np.int64), self.pair_j[src].astype(np.int64),
                 self.pair_g[src].astype(np.float64))
 
 
+def _csr(f0, f1, n_frames):
+    """Runs [f0, f1) expanded to frames, as (ptr, run index per entry) sorted by frame."""
+    length = (f1 - f0).astype(np.int64)
+    frame = np.repeat(f0.astype(np.int64), length) + (
+        np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length))
+    src = np.repeat(np.arange(f0.size), length)
+    order = np.argsort(frame, kind="stable")
+    frame, src = frame[order], src[order]
+    ptr = np.zeros(n_frames + 1, dtype=np.int64)
+    np.add.at(ptr, frame + 1, 1)
+    return np.cumsum(ptr), src
+
+
 _FIELDS = ("wall_bead", "wall_f0", "wall_f1", "wall_g", "cap_bead", "cap_f0", "cap_f1", "cap_g",
            "pair_i", "pair_j", "pair_f0", "pair_f1", "pair_g")
+_PATH_FIELDS = ("cyl_code", "cap_code", "layer", "near_i", "near_j", "near_f0", "near_f1",
+                "near_w", "near_h")
 
 
 def _merge(new: np.ndarray, key: np.ndarray, f: np.ndarray, nbridge: int) -> np.ndarray:
@@ -120,8 +152,32 @@ def pair_runs(frame, i, j, a, n_beads: int, nbridge: int = 0):
             f0.astype(np.int32), f1.astype(np.int32), g.astype(np.float32))
 
 
+def near_runs(frame, i, j, h, n_beads: int, nbridge: int = 0):
+    """Runs of each near pair (bridging gaps of at most `nbridge` frames): i, j, f0, f1, the
+    fraction w of the run's frames sampled inside the cut-off and the mean gap h over those."""
+    frame = np.asarray(frame, np.int64)
+    key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
+    order = np.lexsort((frame, key))
+    k, f, hh = key[order], frame[order], np.asarray(h, float)[order]
+    if k.size == 0:
+        z = np.zeros(0, np.int32)
+        return z, z, z, z, np.zeros(0, np.float32), np.zeros(0, np.float32)
+    start = _merge(np.empty(k.size, bool), k, f, nbridge)
+    first = np.flatnonzero(start)
+    last = np.concatenate((first[1:] - 1, [k.size - 1]))
+    run_id = np.cumsum(start) - 1
+    f0, f1 = f[first], f[last] + 1
+    inside = np.bincount(run_id).astype(float)
+    w = inside / (f1 - f0)
+    hm = np.bincount(run_id, weights=hh) / inside
+    kk = k[first]
+    return ((kk // n_beads).astype(np.int32), (kk % n_beads).astype(np.int32),
+            f0.astype(np.int32), f1.astype(np.int32), w.astype(np.float32),
+            hm.astype(np.float32))
+
+
 def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: float,
-                       nbridge: int = 0) -> ContactNetwork:
+                       nbridge: int = 0, paths=None) -> ContactNetwork:
     """The network of one window from sampled Hertz radii [m] (0 off contact).
 
     Parameters
@@ -132,17 +188,28 @@ def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: fl
     nbridge : gaps of at most this many frames within one contact are bridged (its g is then
         the mean over the bridged run, gaps counting as 0: the integral of 2a is kept, and a
         flickering contact is one run instead of many)
+    paths : the `dem.observers.PathSamples` of the same frames, or None
     """
     n_frames, n_beads = a_wall.shape
     w = _wall_runs(np.asarray(a_wall, float), nbridge)
     c = _wall_runs(np.asarray(a_cap, float), nbridge)
     p = pair_runs(pair_frame, pair_i, pair_j, a_pair, n_beads, nbridge)
-    return ContactNetwork(float(dt), int(n_frames), int(n_beads), *w, *c, *p)
+    extra = {}
+    if paths is not None:
+        if paths.cyl_code.shape != (n_frames, n_beads):
+            raise ValueError("the path samples are not of the contact samples' frames")
+        ni, nj, nf0, nf1, nw, nh = near_runs(paths.near_frame, paths.near_i, paths.near_j,
+                                            paths.near_h, n_beads, nbridge)
+        extra = dict(gas_cutoff=float(paths.cutoff), cyl_code=paths.cyl_code.astype(np.uint8),
+                     cap_code=paths.cap_code.astype(np.uint8),
+                     layer=paths.flags.astype(np.uint8), near_i=ni, near_j=nj, near_f0=nf0,
+                     near_f1=nf1, near_w=nw, near_h=nh)
+    return ContactNetwork(float(dt), int(n_frames), int(n_beads), *w, *c, *p, **extra)
 
 
 def _compact(name: str, x: np.ndarray, net: ContactNetwork) -> np.ndarray:
     """Indices in the smallest unsigned type that holds them (the file is ~40 % smaller)."""
-    if x.dtype.kind != "i":
+    if x.dtype.kind != "i" or name in ("cyl_code", "cap_code", "layer"):
         return x
     top = net.n_beads if name.endswith(("_bead", "_i", "_j")) else net.n_frames
     return x.astype(np.uint16) if top <= np.iinfo(np.uint16).max else x
@@ -151,9 +218,13 @@ def _compact(name: str, x: np.ndarray, net: ContactNetwork) -> np.ndarray:
 def network_to_text(net: ContactNetwork) -> dict:
     """JSON-ready form: the arrays as one compressed npz, base64-encoded."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, **{k: _compact(k, getattr(net, k), net) for k in _FIELDS})
-    return {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
-            "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
+    names = _FIELDS + (_PATH_FIELDS if net.has_paths else ())
+    np.savez_compressed(buf, **{k: _compact(k, getattr(net, k), net) for k in names})
+    out = {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
+           "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
+    if net.has_paths:
+        out["gas_cutoff_m"] = net.gas_cutoff
+    return out
 
 
 def network_from_text(obj: dict) -> ContactNetwork:
@@ -162,9 +233,14 @@ def network_from_text(obj: dict) -> ContactNetwork:
         raise ValueError(f"unknown encoding {obj.get('encoding')!r}")
     try:
         raw = base64.b64decode(obj["arrays"], validate=True)
+        paths = "gas_cutoff_m" in obj
+        names = _FIELDS + (_PATH_FIELDS if paths else ())
         with np.load(io.BytesIO(raw), allow_pickle=False) as z:
-            arrays = {k: z[k].astype(np.int32) if z[k].dtype.kind == "u" else z[k]
-                      for k in _FIELDS}
+            arrays = {k: z[k].astype(np.int32) if (z[k].dtype.kind == "u"
+                                                    and z[k].dtype != np.uint8) else z[k]
+                      for k in names}
+        if paths:
+            arrays["gas_cutoff"] = float(obj["gas_cutoff_m"])
         net = ContactNetwork(float(obj["frame_dt_s"]), int(obj["n_frames"]),
                              int(obj["n_beads"]), **arrays)
     except (KeyError, TypeError, ValueError, OSError, zipfile.BadZipFile) as e:
@@ -192,3 +268,24 @@ def check_network(net: ContactNetwork) -> None:
                 raise ValueError(f"{pre} bead index out of range")
         if not np.isfinite(g).all() or (g < 0).any():
             raise ValueError(f"{pre} geometry not finite and >= 0")
+    if not net.has_paths:
+        return
+    if not net.gas_cutoff >= 0.0:
+        raise ValueError("gas_cutoff_m must be >= 0")
+    for k in ("cyl_code", "cap_code", "layer"):
+        a = getattr(net, k)
+        if a.shape != (net.n_frames, net.n_beads) or a.dtype != np.uint8:
+            raise ValueError(f"{k} is not one byte per frame and bead")
+    n = net.near_i.size
+    if any(getattr(net, f"near_{k}").size != n for k in ("j", "f0", "f1", "w", "h")):
+        raise ValueError("the near-pair arrays differ in length")
+    if n:
+        if net.near_f0.min() < 0 or net.near_f1.max() > net.n_frames or (
+                net.near_f1 <= net.near_f0).any():
+            raise ValueError("near-pair runs outside the window or empty")
+        if min(net.near_i.min(), net.near_j.min()) < 0 or max(
+                net.near_i.max(), net.near_j.max()) >= net.n_beads:
+            raise ValueError("near-pair bead index out of range")
+        if not (np.all(net.near_w > 0) and np.all(net.near_w <= 1) and np.all(net.near_h >= 0)
+                and np.all(np.isfinite(net.near_h))):
+            raise ValueError("near-pair duty not in (0, 1] or gap not finite and >= 0")

@@ -23,7 +23,7 @@ from coupling.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady
 from coupling.dem_guard import run_contained
 from coupling.dem_stability import check_time_step
 from coupling.statistics_file import mechanics_of, write_statistics
-from dem.observers import ContactSampler, FlowSampler
+from dem.observers import ContactSampler, FlowSampler, PathSampler
 
 SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval
 DEFAULT_REVOLUTIONS = 1.5  # default run: warm-up (detected, ~0.1-0.3 rev) + >= 1 rev window
@@ -89,11 +89,14 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     sim, fill = initial_simulation(scene, params, effects)
     sampler = ContactSampler(SAMPLE_S)
     flow = FlowSampler(SAMPLE_S)
+    # the gas gap's and radiation's geometry at the scene's cut-off, whatever effects it asks
+    # for: one calibration serves the scene with and without them
+    path_sampler = PathSampler(SAMPLE_S, scene.process.gas.cutoff)
     end_step = int(round(duration / sim.dt))
     bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
     try:
         # a bed that blows up or loses a bead: exit 2 naming it, never statistics of it
-        run_contained(scene, sim, end_step, [sampler, flow], on_chunk=bar,
+        run_contained(scene, sim, end_step, [sampler, flow, path_sampler], on_chunk=bar,
                       outcome="no statistics file written")
     finally:
         if bar is not None:
@@ -113,7 +116,9 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                    f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
                    f"{SAMPLE_S:g} s; Hertz radii from the elastic normal force with the real "
                    "moduli; warm-up detected by block means of the wall-contact fraction and "
-                   "coordination number"),
+                   "coordination number; gaps to the walls, layer flags and near pairs "
+                   f"(surfaces < {scene.process.gas.cutoff * 1e3:g} mm apart) sampled with "
+                   "them for the gas gap and radiation"),
         "dem": {"time_step_s": sim.dt, "steps": sim.step, "simulated_s": sim.time,
                 "stiffness_scaling": params.stiffness_scaling,
                 "youngs_modulus_real_Pa": params.youngs_modulus,
@@ -137,7 +142,8 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
         window, R=params.bead_radius, R_drum=params.drum_radius, E_bead=params.youngs_modulus,
         nu_bead=params.poisson_ratio, E_wall=params.wall_youngs_modulus,
         nu_wall=params.wall_poisson_ratio, caps=True, bridging_s=DEFAULT_BRIDGING_S,
-        warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance)
+        warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance,
+        paths=path_sampler.samples().frames(start, samples.n_frames))
     return stats
 
 

@@ -70,3 +70,50 @@ def near_pair_gaps(x, radius, cutoff, R_drum, half_L):
         d2 = x[i, 2] - x[j, 2]
         h[k] = max(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius[i] - radius[j], 0.0)
     return ci, cj, h
+
+
+#: bits of a bead's layer flags (`layer_flags`)
+LAYER_CYLINDER, LAYER_CAP, LAYER_FREE = 1, 2, 4
+#: a surface gap's code: 0 .. GAP_CODE_MAX across [0, cutoff); `GAP_CODE_BEYOND` at or past it
+GAP_CODE_MAX, GAP_CODE_BEYOND = 254, 255
+
+
+@njit(cache=True)
+def gap_code(h, cutoff):
+    """A surface gap [m] as one byte: 0 (touching) .. 254 across [0, cutoff), 255 beyond it
+    (resolution cutoff/254: 2 um at the default 0.5 mm, against a mean free path of 0.3 mm)."""
+    if not h < cutoff:
+        return GAP_CODE_BEYOND
+    if h <= 0.0:
+        return 0
+    return min(GAP_CODE_MAX, int(h / cutoff * GAP_CODE_MAX + 0.5))
+
+
+@njit(cache=True)
+def gap_from_code(code, cutoff):
+    """Inverse of `gap_code` within the cut-off [m]."""
+    return code * cutoff / GAP_CODE_MAX
+
+
+@njit(cache=True)
+def wall_frame(x, radius, R_drum, half_L, cutoff, cyl_code, cap_code, flags):
+    """One frame's wall geometry of every bead: the gap codes to the cylinder and to the nearer
+    end cap (`gap_code`) and the layer flags (`LAYER_CYLINDER` / `LAYER_CAP`: the centre within
+    one diameter of that wall, `LAYER_FREE`: unshadowed along the free-surface normal; the
+    definitions of `path_states` with the caps kept apart, since whether they are heated is the
+    thermal scene's choice)."""
+    n = x.shape[0]
+    surface = np.zeros(n, np.int64)
+    free_surface_beads(x, radius, R_drum, half_L, surface)
+    for i in range(n):
+        h_cyl, h_cap = surface_gaps(x, i, radius[i], R_drum, half_L)
+        cyl_code[i] = gap_code(h_cyl, cutoff)
+        cap_code[i] = gap_code(h_cap, cutoff)
+        f = 0
+        if h_cyl < radius[i]:
+            f |= LAYER_CYLINDER
+        if h_cap < radius[i]:
+            f |= LAYER_CAP
+        if surface[i] == 1:
+            f |= LAYER_FREE
+        flags[i] = f
