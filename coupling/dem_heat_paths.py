@@ -20,14 +20,28 @@ def heat_paths(scene, sim, params, T0: float):
     e = scene.effects
     if not (e.gas_conduction or e.radiation or e.collisional_conduction):
         return None, None
-    from coupling.errors import InputError
-    from dem.thermal.paths_setup import GasInputs, RadiationInputs, build_paths
-    from reduced import gas_gap, radiation
+    from dem.thermal.paths_setup import build_paths
 
     R = float(sim.beads.radius[0]) if sim.n else 0.5 * scene.beads.diameter
     if sim.n and not np.all(sim.beads.radius == R):
         raise ValueError("the gas-gap table and the radiation cell assume equal beads")
-    d, g = scene.drum, scene.process.gas
+    gas, rad = path_inputs(scene, params.drum_radius)
+    T_w = scene.drum.wall_temperature
+    coll = ((params.Y_eff_bead_bead, params.Y_eff_bead_wall) if e.collisional_conduction
+            else None)
+    return build_paths(bead_radius=R, drum_radius=params.drum_radius,
+                       drum_length=scene.drum.length, T_low=min(T0, T_w), T_high=max(T0, T_w),
+                       gas=gas, radiation=rad, collisional=coll)
+
+
+def path_inputs(scene, drum_radius: float):
+    """(GasInputs | None, RadiationInputs | None) of the scene's gas gap and radiation, SI
+    (`dem.thermal.paths_setup`); InputError for vapour properties the formula cannot take."""
+    from coupling.errors import InputError
+    from dem.thermal.paths_setup import GasInputs, RadiationInputs
+    from reduced import gas_gap, radiation
+
+    e, d, g = scene.effects, scene.drum, scene.process.gas
     gas = rad = None
     if e.gas_conduction:
         if not 2.0 * g.heat_capacity > gas_gap.R_GAS / g.molar_mass:
@@ -41,15 +55,36 @@ def heat_paths(scene, sim, params, T0: float):
         from coupling.provisional import PACKING, bed_half_angle
 
         f = scene.beads.count * bead_volume(scene) / (PACKING * math.pi * d.radius ** 2 * d.length)
-        A_s, A_o = radiation.free_surface_areas(params.drum_radius, d.length,
+        A_s, A_o = radiation.free_surface_areas(drum_radius, d.length,
                                                 bed_half_angle(min(f, 1.0)))
         rad = RadiationInputs(d.emissivity, scene.material.emissivity, g.coverage, A_s, A_o)
-    T_w = scene.drum.wall_temperature
-    coll = ((params.Y_eff_bead_bead, params.Y_eff_bead_wall) if e.collisional_conduction
-            else None)
-    return build_paths(bead_radius=R, drum_radius=params.drum_radius, drum_length=d.length,
-                       T_low=min(T0, T_w), T_high=max(T0, T_w), gas=gas, radiation=rad,
-                       collisional=coll)
+    return gas, rad
+
+
+def reduced_path_constants(scene):
+    """The reduced model's `reduced.heat_paths.PathConstants` of the scene (None when it asks
+    for neither the gas gap nor radiation): the DEM's table and coefficients (one formula)."""
+    from dem.thermal.paths_setup import radiation_coefficients
+    from reduced.gas_gap_table import build_table
+    from reduced.heat_paths import PathConstants
+
+    if not (scene.effects.gas_conduction or scene.effects.radiation):
+        return None
+    R, R_drum = 0.5 * scene.beads.diameter, scene.drum.radius
+    gas, rad = path_inputs(scene, R_drum)
+    T0, T_w = scene.beads.initial_temperature, scene.drum.wall_temperature
+    T_low, T_high = min(T0, T_w), max(T0, T_w)
+    table = None
+    if gas is not None:
+        table = build_table(conductivity=gas.conductivity, heat_capacity=gas.heat_capacity,
+                            molar_mass=gas.molar_mass, pressure=gas.pressure,
+                            accommodation=gas.accommodation, roughness=gas.roughness,
+                            cutoff=gas.cutoff, bead_radius=R, drum_radius=R_drum,
+                            T_low=T_low, T_high=T_high)
+    c_wall = c_free = 0.0
+    if rad is not None:
+        c_wall, c_free, _ = radiation_coefficients(rad, R)
+    return PathConstants(table, c_wall, c_free, rad is not None, T_low, T_high)
 
 
 def paths_summary(run) -> dict:

@@ -68,8 +68,18 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
                              msg + "; recalibrate or set reduced.allow_other_mechanics = true")
         warn("warning: " + msg)
     heated = scene.drum.end_caps == "heated"
+    from coupling.dem_heat_paths import reduced_path_constants
+
+    paths = reduced_path_constants(scene)
+    net = stats.network
+    if paths is not None and paths.gas and net is not None and net.has_paths and not math.isclose(
+            net.gas_cutoff, scene.process.gas.cutoff, rel_tol=1e-9, abs_tol=1e-12):
+        raise InputError(scene.path, ("process.gas.cutoff",),
+                         f"the contact statistics {path} recorded the near-wall gaps and near "
+                         f"pairs up to {net.gas_cutoff * 1e3:g} mm, the scene asks for "
+                         f"{scene.process.gas.cutoff * 1e3:g} mm: recalibrate with this cut-off")
     try:
-        env = environment_from_statistics(stats, heated)
+        env = environment_from_statistics(stats, heated, paths, scene.effects.wall_conduction)
     except ValueError as e:
         raise InputError(path, ("reduced.statistics",), str(e)) from None
     return env, {"model": "statistics", "statistics": str(path), "provisional": stats.provisional,

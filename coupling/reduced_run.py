@@ -121,9 +121,9 @@ def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
             f"{end['wet_beads']} beads still above the limit")
 
 
-#: Effects the thermal DEM and the penetration model simulate but the reduced model does not
-#: (yet): a scene asking for them is refused rather than answered without them.
-NOT_IN_REDUCED = ("gas_conduction", "radiation", "collisional_conduction")
+#: Effects the thermal DEM simulates but the reduced model does not (yet): a scene asking for
+#: them is refused rather than answered without them.
+NOT_IN_REDUCED = ("collisional_conduction",)
 
 
 def refuse_unsimulated_effects(scene: Scene) -> None:
@@ -131,9 +131,8 @@ def refuse_unsimulated_effects(scene: Scene) -> None:
     on = [f"effects.{k}" for k in NOT_IN_REDUCED if getattr(scene.effects, k)]
     if on:
         raise InputError(scene.path, tuple(on),
-                         "the reduced model does not simulate this heat path yet; "
-                         "`lyodrum estimate --model penetration` (bed average) and the thermal "
-                         "DEM (`lyodrum dem`) do")
+                         "the reduced model does not simulate this heat path yet; the thermal "
+                         "DEM (`lyodrum dem`) does")
 
 
 def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, progress=None,

@@ -142,6 +142,8 @@ class Environment:
     # shorter than a wall cycle; None: not recorded (older statistics files)
     network: ContactNetwork | None = None
     heated_caps: bool = False
+    # the gas gap and radiation the scene asks for (reduced.heat_paths); None: neither
+    paths: "PathEnvironment | None" = None
 
     def flat(self):
         """Concatenated renewal arrays with offsets, for the kernel."""
@@ -169,14 +171,26 @@ class Environment:
         return min((w.cycle_s for w in self.walls), default=math.inf)
 
 
-def environment_from_statistics(stats: ContactStatistics, heated_caps: bool) -> Environment:
+def environment_from_statistics(stats: ContactStatistics, heated_caps: bool,
+                                paths: "PathConstants | None" = None,
+                                wall: bool = True) -> Environment:
+    """The environment of a scene; `paths` its gas gap and radiation (ValueError when the
+    statistics lack their geometry), `wall` whether the Hertz wall contact conducts."""
+    from reduced import heat_paths
+
+    path_env = None
+    if paths is not None and (paths.gas or paths.radiation):
+        if stats.network is None or not stats.network.has_paths:
+            raise ValueError("the statistics hold no gas-gap or radiation geometry (made "
+                             "before lyodrum recorded it): recalibrate (`lyodrum calibrate`)")
+        path_env = heat_paths.build(stats.network, paths, heated_caps, wall)
     walls = [renewal_from_episodes(stats.wall)]
     if heated_caps:
         if stats.caps is None:
             raise ValueError("the end caps are heated but the statistics hold no cap episodes")
         walls.append(renewal_from_episodes(stats.caps))
     return Environment(tuple(walls), pair_process(stats), network=stats.network,
-                       heated_caps=heated_caps)
+                       heated_caps=heated_caps, paths=path_env)
 
 
 def constant_environment(wall_conductance: float, wall_contact_fraction: float) -> Environment:

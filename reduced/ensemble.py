@@ -17,6 +17,7 @@ import numpy as np
 
 from reduced import bead
 from reduced.contacts import Environment
+from reduced.heat_paths import N_EXPOSURES, PHI_NODES, PK_SIZE
 from reduced.history import FIXED, GEOMETRY, ContactHistory
 from reduced.kernel import N_OUT, histogram, make_advance, row_stats
 from reduced.kernel_replay import initial_roles, make_replay
@@ -79,6 +80,8 @@ def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> 
     step, whereas the wall's exposure is spread over the step."""
     if env.fixed_K > 0.0:
         K = env.fixed_K
+    elif env.paths is not None:
+        K = env.paths.mean_conductance(lam_max)
     else:
         K = sum(lam_max * w.rate_g for w in env.walls)
     if K <= 0.0:
@@ -136,6 +139,37 @@ def _initial_renewal(env: Environment, R: int, M: int, seed: int):
     return phase, remain, gcur
 
 
+def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay: bool):
+    """The kernels' path arguments: the scene's gas gap and radiation (`reduced.heat_paths`),
+    or placeholders of the right types when both are off (their branches are compiled out)."""
+    pe = env.paths
+    u8 = np.zeros((1, 1), np.uint8)
+    i64 = np.zeros(2, np.int64)
+    if pe is None:
+        renewal = (np.zeros(PK_SIZE), np.ones(PHI_NODES), np.ones(PHI_NODES),
+                   np.zeros(N_EXPOSURES), np.zeros((N_EXPOSURES, N_EXPOSURES)),
+                   np.zeros((2, 1, N_EXPOSURES)), 1.0, np.zeros((R, M), np.int64),
+                   np.zeros((R, M)), np.full((R, 0, M), -1, np.int64), np.zeros((R, 0, M)),
+                   np.zeros(1), 0.0)
+        replayed = (np.zeros(PK_SIZE), np.zeros((3, 2)), u8, u8, u8, i64, i64[:0], i64[:0],
+                    np.zeros(0), np.zeros(0))
+        return renewal, replayed
+    net = env.network
+    if replay:
+        nptr, ni, nj, nw, nh = net.near_frames()
+        return None, (pe.pk, pe.G, net.cyl_code, net.cap_code, net.layer, nptr, ni, nj, nw, nh)
+    # every bead plays a random recorded bead's series from a random frame (reduced.heat_paths)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 11]))
+    srole = rng.integers(0, net.n_beads, size=(R, M)).astype(np.int64)
+    spos = rng.random((R, M)) * net.n_frames
+    n_gs = pe.near_slots
+    p_break = 1.0 - math.exp(-dt / pe.near_lifetime_s) if n_gs else 0.0
+    renewal = (pe.pk, pe.phi_wall, pe.phi_pair, pe.mu, pe.sigma, pe.cumulative, pe.frame_dt,
+               srole, spos, np.full((R, n_gs, M), -1, np.int64), np.zeros((R, n_gs, M)),
+               pe.near_samples, p_break)
+    return renewal, None
+
+
 def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progress=None
                  ) -> EnsembleResult:
     """Integrate R replicates of M beads from (T0, X0) for `st.duration` (simulated seconds).
@@ -145,6 +179,9 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     R, M = st.replicates, st.beads
     if st.record and R != 1:
         raise ValueError("recording a contact history needs exactly one replicate")
+    if st.record and env.paths is not None:
+        raise ValueError("the reference solver replays contact histories of the paper's paths "
+                         "only (no gas gap or radiation)")
     lam_max = bead.conductivity(law, st.X0)
     dt, stride, coarse = choose_step(law, env, st, lam_max)
     thermal_step = (st.time_step if st.time_step is not None
@@ -181,15 +218,18 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     p_break = 1.0 - math.exp(-dt / pairs.lifetime_s) if pairs is not None else 0.0
     rng = spawn_states(st.seed, R)
     fixed = env.fixed_K > 0.0 or n_w == 0
+    gas = env.paths is not None and env.paths.constants.gas
+    radiation = env.paths is not None and env.paths.constants.radiation
+    path_renewal, path_replay = _path_arrays(env, R, M, st.seed, dt, replay)
     if replay:
         net = env.network
         wall_g = net.wall_frames(env.heated_caps)
         pptr, pi, pj, pgeo = net.pair_frames()
         frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng)
-        advance = make_replay(st.wall, st.pairs, st.drying)
+        advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps)
     else:
         advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse,
-                               fixed, st.record)
+                               fixed, st.record, gas, radiation)
     rows = np.zeros((R, n_rows_total + 1, N_OUT))
     edges = np.linspace(0.0, max(st.X0, 1e-6), st.hist_bins + 1)
     hist = np.zeros((R, n_rows_total + 1, st.hist_bins))
@@ -214,6 +254,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     state = [T, X, wall_heat, drying_time, primary_time, phase, remain, gcur, partner, pg, rng]
     if replay:
         state += [frame, role, actor]
+    elif env.paths is not None:
+        state += [path_renewal[7], path_renewal[8], path_renewal[9], path_renewal[10]]
 
     def call(row0, n):
         s0 = row0 * stride
@@ -221,7 +263,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
             advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
                     st.batch, T, X, wall_heat, drying_time, primary_time, frame, role, actor,
                     wall_g, pptr, pi, pj, pgeo, rng, rows[:, row0 + 1:], edges,
-                    hist[:, row0 + 1:])
+                    hist[:, row0 + 1:], *path_replay)
             return
         advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
                 st.batch, T, X, wall_heat, drying_time, primary_time,
@@ -231,7 +273,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
                 hist[:, row0 + 1:],
                 rec_g[s0:] if st.record else rec_g,
                 rec_partner[s0:] if st.record else rec_partner,
-                rec_pg[s0:] if st.record else rec_pg)
+                rec_pg[s0:] if st.record else rec_pg, *path_renewal)
 
     def all_dry():
         return st.stop_when_dry and not never_dries and not np.isnan(drying_time).any()

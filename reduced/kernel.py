@@ -26,6 +26,8 @@ import numpy as np
 from numba import njit, prange
 
 from reduced import bead
+from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_WALL_LAYER, PK_RAD_FREE,
+                                PK_RAD_WALL, phi_at, radiation_factor)
 from reduced.law import X_DES
 from reduced.rng import gamma, randint, uniform
 
@@ -132,6 +134,17 @@ def exchange_pair_sensible(p, T, X, i, j, g, lam, size, dt):
 
 
 @njit(cache=True)
+def exchange_pair_with(p, T, X, i, j, K, dt, drying):
+    """Beads i and j through a given conductance K [W/K] (the gas gap: no bead conductivity in
+    it) by the two-body path map, with or without drying."""
+    if drying:
+        T[i], X[i], T[j], X[j], _ = bead.pair_exchange(p, T[i], X[i], T[j], X[j], K, dt)
+    else:
+        T[i], X[i], T[j], X[j], _ = bead.pair_exchange_sensible(p, T[i], X[i], T[j], X[j], K,
+                                                                dt)
+
+
+@njit(cache=True)
 def _draw_index(s, lo, hi):
     return lo + randint(s, hi - lo)
 
@@ -169,6 +182,59 @@ def wall_exposure_coarse(s, k, dt, rate_g, var_g):
 
 
 @njit(cache=True)
+def paths_exposure_coarse(s, c, mu, sigma, dt):
+    """One gamma draw of a step's combined wall exposure `c . E` [W s/K] with mean `c . mu dt`
+    and variance `c' sigma c dt` (`reduced.heat_paths`: all paths in one draw keep their
+    correlation)."""
+    mean = 0.0
+    var = 0.0
+    for a in range(4):
+        mean += c[a] * mu[a]
+        for b in range(4):
+            var += c[a] * sigma[a, b] * c[b]
+    mean *= dt
+    var *= dt
+    if mean <= 0.0:
+        return 0.0
+    if var <= 0.0:
+        return mean
+    return gamma(s, mean * mean / var, var / mean)
+
+
+@njit(cache=True)
+def _cumulative_at(C, p, b, a):
+    nf = C.shape[0] - 1
+    q = int(p)
+    if q >= nf:
+        return C[nf, b, a]
+    return C[q, b, a] + (p - q) * (C[q + 1, b, a] - C[q, b, a])
+
+
+@njit(cache=True)
+def paths_exposure_walk(s, c, C, role, pos, i, n):
+    """Bead i's combined wall exposure `c . E` [W s/K] over `n` frames of its recorded series
+    (`reduced.heat_paths`): differences of the cumulative sums `C`, a new recorded bead from
+    frame 0 at the window's end."""
+    nf = C.shape[0] - 1
+    E = 0.0
+    left = n
+    while True:
+        p0 = pos[i]
+        end = p0 + left
+        p1 = min(end, float(nf))
+        b = role[i]
+        for a in range(4):
+            if c[a] != 0.0:
+                E += c[a] * (_cumulative_at(C, p1, b, a) - _cumulative_at(C, p0, b, a))
+        if end < nf:  # (a loop on `left > 0` could stall on rounding)
+            pos[i] = end
+            return E
+        left = end - nf
+        role[i] = randint(s, C.shape[1])
+        pos[i] = 0.0
+
+
+@njit(cache=True)
 def repair_slot(s, partner, pg, g_samples, p_break, scratch):
     """Break pairs of one matching slot at random and re-pair the free beads at random."""
     n = partner.shape[0]
@@ -199,20 +265,27 @@ def repair_slot(s, partner, pg, g_samples, p_break, scratch):
 
 @lru_cache(maxsize=None)
 def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall: bool,
-                 record: bool):
-    """Compile the ensemble step for one combination of effects and modes (module docstring)."""
+                 record: bool, gas: bool = False, radiation: bool = False):
+    """Compile the ensemble step for one combination of effects and modes (module docstring).
+    With `gas` or `radiation` the wall exposure is the combined one of `reduced.heat_paths`
+    (its walk or its gamma draw) and `gas` adds the near-pair slots."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
     COARSE = coarse
     FIXED = fixed_wall
     RECORD = record
+    GAS = gas
+    RAD = radiation
+    PATHS = gas or radiation
 
     def advance(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
                 T, X, wall_heat, drying_time, primary_time,
                 phase, remain, gcur, ep_s, ep_g, ep_ptr, gap_s, gap_ptr, rate_g, var_g, fixed_K,
                 partner, pg, g_samples, p_break, rng, out, hist_edges, hist,
-                rec_g, rec_partner, rec_pg):
+                rec_g, rec_partner, rec_pg,
+                pk, phi_wall, phi_pair, mu, sigma, C, frame_dt, srole, spos,
+                gpartner, gpg, g_gas_samples, p_break_gas):
         R, M = T.shape
         n_walls = rate_g.shape[0]
         n_slots = partner.shape[1]
@@ -223,12 +296,36 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
             x_start = np.empty(M)
             lam = np.empty(M)  # bead conductivity and contact-size factor at the step's start:
             size = np.empty(M)  # the coefficients are frozen over a step (as in the history)
+            c = np.zeros(4)
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
                 freeze_coefficients(p, X[r], x_start, lam, size)
                 # 1. wall
                 for i in range(M):
+                    if PATHS:
+                        Ti = T[r, i]
+                        c[E_CONTACT] = (bead.harmonic_mean(lam[i], lam_wall) * size[i]
+                                        if WALL else 0.0)
+                        c[E_GAS] = phi_at(phi_wall, pk, 0.5 * (Ti + T_wall)) if GAS else 0.0
+                        fr = radiation_factor(T_wall, Ti) if RAD else 0.0
+                        c[E_WALL_LAYER] = pk[PK_RAD_WALL] * fr
+                        c[E_FREE] = pk[PK_RAD_FREE] * fr
+                        if COARSE:
+                            E = paths_exposure_coarse(s, c, mu, sigma, dt)
+                        else:
+                            E = paths_exposure_walk(s, c, C, srole[r], spos[r], i, dt / frame_dt)
+                        K = E / dt
+                        if K > 0.0:
+                            if DRYING:
+                                Tn, Xn, q = bead.exchange_fixed(p, Ti, X[r, i], K, T_wall, dt)
+                            else:
+                                Tn, Xn, q = bead.exchange_fixed_sensible(p, Ti, X[r, i], K,
+                                                                         T_wall, dt)
+                            T[r, i] = Tn
+                            X[r, i] = Xn
+                            wall_heat[r, i] += q
+                        continue
                     G = 0.0
                     for k in range(n_walls):
                         if COARSE:
@@ -268,6 +365,16 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                                 else:
                                     exchange_pair_sensible(p, T[r], X[r], i, j, pg[r, sl, i],
                                                            lam, size, dt)
+                if GAS:  # near pairs: their own slots, conductance without bead conductivity
+                    for sl in range(gpartner.shape[1]):
+                        repair_slot(s, gpartner[r, sl], gpg[r, sl], g_gas_samples, p_break_gas,
+                                    scratch)
+                        for i in range(M):
+                            j = gpartner[r, sl, i]
+                            if j > i:
+                                K = gpg[r, sl, i] * phi_at(phi_pair, pk,
+                                                           0.5 * (T[r, i] + T[r, j]))
+                                exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
                 # 3. first crossings, interpolated within the step
                 if DRYING:
                     first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],
@@ -279,8 +386,11 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
 
     # one compiled name per variant: numba names cached symbols after the qualname, and
     # variants cached by different processes under one name can collide (see dem.step)
-    name = "advance_" + "_".join(f"{k}{int(v)}" for k, v in zip(
-        ("w", "p", "d", "c", "f", "r"), (wall, pairs, drying, coarse, fixed_wall, record)))
+    flags = list(zip(("w", "p", "d", "c", "f", "r"),
+                     (wall, pairs, drying, coarse, fixed_wall, record)))
+    if PATHS:  # the paper's variants keep their names (and cache entries)
+        flags += [("g", gas), ("rad", radiation)]
+    name = "advance_" + "_".join(f"{k}{int(v)}" for k, v in flags)
     advance.__name__ = name
     advance.__qualname__ = name
     return njit(cache=True, parallel=True)(advance)

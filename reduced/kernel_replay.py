@@ -9,9 +9,14 @@ correlations — a buried bead stays buried and its neighbours are buried beads 
 the window they are cut (the bed's memory longer than the window is not known).
 
 One step is one frame (`dt` = the sampling interval): 1. every bead exchanges heat with the wall
-through `K = lam_iw s_i g` with the frame's geometry `g = 2a` (`bead.exchange_fixed`); 2. every
-bead-bead contact of the frame by the two-body path map (`bead.pair_exchange`), conductance from
-the states at the start of the step; 3. first crossings, interpolated within the step.
+through `K = lam_iw s_i g` with the frame's geometry `g = 2a` (`bead.exchange_fixed`), plus, when
+the scene asks for them, the gas gap to the cylinder (and a heated cap) at the frame's recorded
+gap and the wall radiation of the frame's layer (`reduced.heat_paths`), all in one exchange as
+in the thermal DEM; 2. every bead-bead contact of the frame by the two-body path map
+(`bead.pair_exchange`), conductance from the states at the start of the step, then (gas) every
+near pair of the frame through its gas gap; 3. first crossings, interpolated within the step.
+Switched-off paths are constant-false branches numba removes: without gas and radiation the
+kernel computes exactly what it did before they existed.
 """
 from __future__ import annotations
 
@@ -21,8 +26,11 @@ import numpy as np
 from numba import njit, prange
 
 from reduced import bead
-from reduced.kernel import (exchange_pair, exchange_pair_sensible, first_crossings,
-                            freeze_coefficients, histogram, row_stats)
+from reduced.gas_gap_table import ROW_CAP, ROW_CYLINDER
+from reduced.heat_paths import (LAYER_CAP, LAYER_CYLINDER, LAYER_FREE, PK_RAD_FREE, PK_RAD_WALL,
+                                pair_gas, radiation_factor, wall_gas)
+from reduced.kernel import (exchange_pair, exchange_pair_sensible, exchange_pair_with,
+                            first_crossings, freeze_coefficients, histogram, row_stats)
 from reduced.law import X_DES
 from reduced.rng import randint
 
@@ -48,15 +56,22 @@ def assign_roles(s, r, k, n_rec, M, role, actor, scratch):
 
 
 @lru_cache(maxsize=None)
-def make_replay(wall: bool, pairs: bool, drying: bool):
-    """Compile the replay step for one combination of thermal effects (module docstring)."""
+def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
+                radiation: bool = False, caps: bool = False):
+    """Compile the replay step for one combination of thermal effects (module docstring);
+    `caps`: the end caps are heated (their gas gap and wall layer count)."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
+    GAS = gas
+    RAD = radiation
+    CAPS = caps
+    PATHS = gas or radiation
 
     def replay(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
                T, X, wall_heat, drying_time, primary_time,
-               frame, role, actor, wall_g, pptr, pi, pj, pg, rng, out, hist_edges, hist):
+               frame, role, actor, wall_g, pptr, pi, pj, pg, rng, out, hist_edges, hist,
+               pk, G, cyl_code, cap_code, layer, nptr, ni, nj, nw, nh):
         R, M = T.shape
         n_blocks = frame.shape[1]
         n_frames, n_rec = wall_g.shape
@@ -76,7 +91,36 @@ def make_replay(wall: bool, pairs: bool, drying: bool):
                     lo = k * n_rec
                     hi = min(M, lo + n_rec)
                     # 1. wall
-                    if WALL:
+                    if PATHS:
+                        for i in range(lo, hi):
+                            b = role[r, i]
+                            K = 0.0
+                            if WALL:
+                                g = wall_g[f, b]
+                                if g > 0.0:
+                                    K += bead.harmonic_mean(lam[i], lam_wall) * size[i] * g
+                            if GAS:
+                                T_gas = 0.5 * (T[r, i] + T_wall)
+                                K += wall_gas(G, pk, cyl_code[f, b], ROW_CYLINDER, T_gas)
+                                if CAPS:
+                                    K += wall_gas(G, pk, cap_code[f, b], ROW_CAP, T_gas)
+                            if RAD:
+                                fl = layer[f, b]
+                                if (fl & LAYER_CYLINDER) != 0 or (CAPS and (fl & LAYER_CAP) != 0):
+                                    K += pk[PK_RAD_WALL] * radiation_factor(T_wall, T[r, i])
+                                elif (fl & LAYER_FREE) != 0:
+                                    K += pk[PK_RAD_FREE] * radiation_factor(T_wall, T[r, i])
+                            if K > 0.0:
+                                if DRYING:
+                                    Tn, Xn, q = bead.exchange_fixed(p, T[r, i], X[r, i], K,
+                                                                    T_wall, dt)
+                                else:
+                                    Tn, Xn, q = bead.exchange_fixed_sensible(
+                                        p, T[r, i], X[r, i], K, T_wall, dt)
+                                T[r, i] = Tn
+                                X[r, i] = Xn
+                                wall_heat[r, i] += q
+                    elif WALL:
                         for i in range(lo, hi):
                             g = wall_g[f, role[r, i]]
                             if g > 0.0:
@@ -102,6 +146,14 @@ def make_replay(wall: bool, pairs: bool, drying: bool):
                             else:
                                 exchange_pair_sensible(p, T[r], X[r], i, j, pg[e], lam, size,
                                                        dt)
+                    if GAS:
+                        for e in range(nptr[f], nptr[f + 1]):
+                            i = actor[r, k, ni[e]]
+                            j = actor[r, k, nj[e]]
+                            if i < 0 or j < 0:
+                                continue
+                            K = nw[e] * pair_gas(G, pk, nh[e], 0.5 * (T[r, i] + T[r, j]))
+                            exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
                     f += 1
                     if f >= n_frames:  # the window's end: wrap, new roles
                         f = 0
@@ -116,8 +168,10 @@ def make_replay(wall: bool, pairs: bool, drying: bool):
                     histogram(X[r], hist_edges, hist[r, row])
                     row += 1
 
-    name = "replay_" + "_".join(f"{k}{int(v)}" for k, v in zip(("w", "p", "d"),
-                                                                (wall, pairs, drying)))
+    flags = [("w", wall), ("p", pairs), ("d", drying)]
+    if PATHS:  # the paper's variants keep their names (and cache entries)
+        flags += [("g", gas), ("r", radiation), ("c", caps)]
+    name = "replay_" + "_".join(f"{k}{int(v)}" for k, v in flags)
     replay.__name__ = name
     replay.__qualname__ = name
     return njit(cache=True, parallel=True)(replay)

@@ -13,7 +13,7 @@ Operator splitting and the held contacts are those of `dem.thermal.conduction`; 
    - Hertz contact ``2 lam_iw a(F_n)`` (wall_conduction; cylinder and heated caps);
    - gas gap (gas_conduction): the lens integral ``G(h + l(T_m) + delta)`` of a bead whose
      surface is within the cut-off of the cylinder (or a heated cap), ``h`` its surface gap
-     (0 when it touches), ``T_m = (T_i + T_wall)/2`` (`dem.thermal.gas_gap_table`);
+     (0 when it touches), ``T_m = (T_i + T_wall)/2`` (`reduced.gas_gap_table`);
    - radiation (radiation): ``K_rad`` of the wall layer or the free surface
      (`dem.thermal.radiation_view`);
    - collisional (collisional_conduction): a wall contact that did not touch at the previous
@@ -52,7 +52,7 @@ from dem.thermal.collisional import touching_pair_conductance, wall_impact_condu
 from dem.thermal.conductance_hertz import hertz_conductance
 from dem.thermal.conduction import (TP_LAM_WALL, TP_LIMIT, TP_R_DRUM, TP_T_WALL, TP_Y_BB,
                                     TP_Y_BW, record_crossings)
-from dem.thermal.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, mean_free_path,
+from reduced.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, mean_free_path,
                                        table_conductance)
 from dem.thermal.path_geometry import surface_gaps
 from dem.thermal.radiation_view import free_surface_beads, radiative_conductance
@@ -112,7 +112,7 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
     pair_i, pair_j, pair_F_n, wall_F_n, radius, x, v, mass, near_i, near_j, near_ref,
     touch_keys, touch_wall, t_start, dt)` -> `(near_i, near_j, touch_keys)`: `tp` from
     `dem.thermal.conduction.thermal_params`, `pp` from `path_params`, `G` the gas table
-    (`dem.thermal.gas_gap_table.GasGapTable.G`), `x`, `v` (N, 3) positions [m] and velocities
+    (`reduced.gas_gap_table.GasGapTable.G`), `x`, `v` (N, 3) positions [m] and velocities
     [m/s], `mass` [kg]; `near_i, near_j, near_ref` the gas list and the positions it was built
     at (NaN: build it now), returned anew after a rebuild (`near_ref` updated in place);
     `touch_keys` (sorted i n + j) and `touch_wall` (N, 2; 1 = touching) the contacts of the

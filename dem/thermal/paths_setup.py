@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dem.thermal.gas_gap_table import GasGapTable, build_table
+from reduced.gas_gap_table import GasGapTable, build_table
 from dem.thermal.paths import path_params
 from dem.thermal.run import ThermalPaths
 from reduced import radiation as rad

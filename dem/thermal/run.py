@@ -51,7 +51,7 @@ def interval_steps(dt: float, target_s: float = 1e-3, max_s: float | None = None
 class ThermalPaths:
     """The heat paths beyond the paper for `dem.thermal.paths` (MODEL.md §5): which are on,
     their packed parameters `pp` (`dem.thermal.paths.path_params`) and the gas-gap table
-    `table` (`dem.thermal.gas_gap_table.GasGapTable.G`; zeros (3, 2) without gas)."""
+    `table` (`reduced.gas_gap_table.GasGapTable.G`; zeros (3, 2) without gas)."""
 
     gas: bool
     radiation: bool

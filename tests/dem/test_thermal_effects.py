@@ -14,7 +14,7 @@ from dem.fill import place
 from dem.params import MechParams
 from dem.simulate import Simulation
 from dem.thermal.conduction import make_thermal_update, thermal_params
-from dem.thermal.gas_gap_table import mean_free_path
+from reduced.gas_gap_table import mean_free_path
 from dem.thermal.paths import (PATH_COLLISION, PATH_CONTACT, PATH_GAS, PATH_RAD_FREE,
                                PATH_RAD_WALL)
 from dem.thermal.paths_setup import GasInputs, RadiationInputs, build_paths

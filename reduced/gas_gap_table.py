@@ -1,5 +1,5 @@
-"""Gas-gap conductances for the thermal DEM, tabulated from `reduced.gas_gap` (MODEL.md §5,
-physics-notes §4.1).
+"""Gas-gap conductances for the thermal DEM and the reduced model, tabulated from
+`reduced.gas_gap` (MODEL.md §5, physics-notes §4.1).
 
 The gap-lens integral of `reduced.gas_gap.lens_conductance`,
 

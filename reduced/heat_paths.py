@@ -1,0 +1,251 @@
+"""The gas gap and wall radiation in the reduced model (MODEL.md §5; issue 9): the scene's
+constants packed for the kernels, and every bead's exposures from the calibration window's
+recorded geometry (the path fields of `reduced.network.ContactNetwork`).
+
+The paths are the thermal DEM's (`dem.thermal.paths`), one definition for both models:
+
+* gas to the wall: ``G_cyl(h + l(T_m) + delta)`` while the bead's surface is within the cut-off
+  of the cylinder (``G_cap`` for a heated end cap), ``T_m = (T + T_wall)/2``
+  (`reduced.gas_gap_table`);
+* radiation: ``c_wall (T_w^2 + T^2)(T_w + T)`` in the wall layer (the centre within one
+  diameter of the cylinder or a heated cap), else ``c_free (...)`` on the free surface;
+* gas between beads: ``G_pair(h + l(T_ij) + delta)`` for the pairs whose surfaces are within
+  the cut-off.
+
+The replay (`reduced.kernel_replay`) applies them frame by frame to the recorded gaps, flags and
+near pairs. The renewal modes (`reduced.kernel`: a batch of another size than the recorded bed,
+or steps spanning many wall cycles) see a bead's four wall exposures over a step, per recorded
+bead and frame: ``A = 2a`` (the contact geometry), ``B`` the gas conductance at the reference
+mean free path ``l(T_ref)`` [W/K], ``W`` and ``F`` the wall-layer and free-surface indicators. A
+step's conductance is ``(c_A A + phi(T_m) B + c_W W + c_F F) / dt`` with the coefficients frozen
+at the step's start: ``c_A = lam_iw s``, radiation's ``c (T_w^2 + T^2)(T_w + T)`` exactly, and
+``phi(T_m) = <G(h + l(T_m) + delta)> / <G(h + l(T_ref) + delta)>`` over the recorded near-wall
+gaps (exact for the mean; within a few per cent for any one gap, since l ~ 0.3 mm dominates
+the 0-0.5 mm gaps at 0.5 mbar).
+
+* walk (steps shorter than a few wall cycles): each bead plays one recorded bead's series from
+  a random frame and takes a new role at the window's end; its step's exposures are differences
+  of the series' cumulative sums;
+* coarse (steps spanning many cycles): one gamma draw of the step's combined exposure
+  ``c . E`` with mean ``c . mu dt`` and variance ``c' Sigma c dt``, ``mu`` the DEM's mean rates
+  and ``Sigma`` their covariance rates at a lag of a third of the window (as the contact's
+  `exposure_variance_rate`): one draw keeps the correlation of the paths (a bead near the wall
+  gets all of them at once);
+* bead-bead gas: `near_slots` random matchings like the contacts' (`reduced.contacts`), ``Z_g``
+  the mean number of near partners per bead, conductance samples ``G_pair(h + l(T_ref) +
+  delta) w Z_g / n_slots`` (w the run's duty inside the cut-off) times ``phi_pair(T_ij)``, and
+  the mean near-run length as the lifetime.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from reduced.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, GasGapTable,
+                                   mean_free_path, table_conductance)
+from reduced.network import ContactNetwork
+
+# layout of the packed constants `pk`
+PK_L_REF, PK_T_REF, PK_ROUGH, PK_LN_L0, PK_D_LN_L, PK_CUTOFF = 0, 1, 2, 3, 4, 5
+PK_RAD_WALL, PK_RAD_FREE = 6, 7  # [W/K^4]
+PK_PHI_T0, PK_PHI_DT = 8, 9  # [K] first node and spacing of the phi tables (gas temperature)
+PK_SIZE = 10
+
+#: exposures of the renewal modes
+E_CONTACT, E_GAS, E_WALL_LAYER, E_FREE = 0, 1, 2, 3
+N_EXPOSURES = 4
+#: layer flag bits (`dem.thermal.path_geometry`; kept here so that reduced does not import dem)
+LAYER_CYLINDER, LAYER_CAP, LAYER_FREE = 1, 2, 4
+GAP_CODE_MAX, GAP_CODE_BEYOND = 254, 255
+PHI_NODES = 33
+MAX_NEAR_SAMPLES = 20000
+
+
+@dataclass(frozen=True)
+class PathConstants:
+    """The scene's gas gap and radiation in SI (None / 0 for a path that is off)."""
+
+    table: GasGapTable | None  # gas_conduction
+    rad_wall: float = 0.0  # [W/K^4] sigma eps_WS A_cell of a wall-layer bead (radiation)
+    rad_free: float = 0.0  # [W/K^4] sigma eps_s A_cell of a free-surface bead
+    radiation: bool = False
+    T_low: float = 200.0  # [K] the beads' temperatures stay in [T_low, T_high]
+    T_high: float = 300.0
+
+    @property
+    def gas(self) -> bool:
+        return self.table is not None
+
+
+@dataclass(frozen=True)
+class PathEnvironment:
+    """What the kernels need of the paths, flat arrays (module docstring)."""
+
+    constants: PathConstants
+    pk: np.ndarray  # (PK_SIZE,)
+    G: np.ndarray  # (3, nodes) gas table, or zeros
+    phi_wall: np.ndarray  # (PHI_NODES,) phi of the wall's gas over the gas temperature
+    phi_pair: np.ndarray  # (PHI_NODES,) the same for the near pairs
+    mu: np.ndarray  # (4,) mean exposure rates (A [m], B [W/K], W, F [-])
+    sigma: np.ndarray  # (4, 4) their covariance rates [.. s]
+    cumulative: np.ndarray  # (n_frames + 1, n_beads, 4) cumulative exposures [.. s]
+    frame_dt: float
+    near_slots: int
+    near_samples: np.ndarray  # [W/K] at l(T_ref), times Z_g / near_slots
+    near_lifetime_s: float
+    near_coordination: float
+
+    def mean_conductance(self, lam_size_wall: float) -> float:
+        """Mean wall conductance of a bead [W/K] at its fastest (the wall's temperature for the
+        gas and radiation, `lam_size_wall` = lam_iw s for the contact)."""
+        Tw = self.constants.T_high
+        fr = 4.0 * Tw ** 3
+        return (lam_size_wall * self.mu[E_CONTACT] + self.phi_wall.max() * self.mu[E_GAS]
+                + self.constants.rad_wall * fr * self.mu[E_WALL_LAYER]
+                + self.constants.rad_free * fr * self.mu[E_FREE])
+
+
+def pack(c: PathConstants) -> tuple[np.ndarray, np.ndarray]:
+    pk = np.zeros(PK_SIZE)
+    G = np.zeros((3, 2))
+    if c.table is not None:
+        t = c.table
+        pk[PK_L_REF], pk[PK_T_REF], pk[PK_ROUGH] = t.l_ref, t.T_ref, t.roughness
+        pk[PK_LN_L0], pk[PK_D_LN_L], pk[PK_CUTOFF] = t.ln_L0, t.d_ln_L, t.cutoff
+        G = np.ascontiguousarray(t.G)
+    else:
+        pk[PK_T_REF], pk[PK_D_LN_L] = 1.0, 1.0
+    pk[PK_RAD_WALL], pk[PK_RAD_FREE] = c.rad_wall, c.rad_free
+    pk[PK_PHI_T0] = c.T_low
+    pk[PK_PHI_DT] = max(c.T_high - c.T_low, 1e-9) / (PHI_NODES - 1)
+    return pk, G
+
+
+def _gas(G, row, pk, h, T_gas):
+    l = pk[PK_L_REF] * np.sqrt(T_gas / pk[PK_T_REF])
+    L = h + l + pk[PK_ROUGH]
+    u = (np.log(L) - pk[PK_LN_L0]) / pk[PK_D_LN_L]
+    k = np.clip(np.floor(u).astype(np.int64), 0, G.shape[1] - 2)
+    f = u - k
+    return G[row, k] * (1.0 - f) + G[row, k + 1] * f
+
+
+def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
+          ) -> PathEnvironment:
+    """The path environment of a scene from a network with the path geometry (ValueError when
+    the network has none)."""
+    if not net.has_paths:
+        raise ValueError("the statistics hold no gas-gap or radiation geometry")
+    pk, G = pack(c)
+    nf, nb = net.n_frames, net.n_beads
+    E = np.zeros((nf, nb, N_EXPOSURES))
+    if wall:
+        E[:, :, E_CONTACT] = net.wall_frames(heated_caps)
+    T_nodes = c.T_low + pk[PK_PHI_DT] * np.arange(PHI_NODES)
+    phi_wall = np.ones(PHI_NODES)
+    phi_pair = np.ones(PHI_NODES)
+    near = (0, np.zeros(1), 1.0, 0.0)
+    if c.gas:
+        cut = c.table.cutoff
+        parts = [(net.cyl_code, ROW_CYLINDER)] + ([(net.cap_code, ROW_CAP)] if heated_caps else [])
+        counts = []
+        for codes, row in parts:
+            inside = codes != GAP_CODE_BEYOND
+            h = codes.astype(float) * (cut / GAP_CODE_MAX)
+            E[:, :, E_GAS] += np.where(inside, _gas(G, row, pk, h, c.table.T_ref), 0.0)
+            counts.append((np.bincount(codes[inside].ravel(), minlength=GAP_CODE_MAX + 1), row))
+        h_codes = np.arange(GAP_CODE_MAX + 1) * (cut / GAP_CODE_MAX)
+        ref = sum((n * _gas(G, row, pk, h_codes, c.table.T_ref)).sum() for n, row in counts)
+        if ref > 0:
+            phi_wall = np.array([sum((n * _gas(G, row, pk, h_codes, T)).sum()
+                                     for n, row in counts) / ref for T in T_nodes])
+        near = _near_pairs(net, G, pk, c.table.T_ref, T_nodes)
+        phi_pair = near[4]
+    if c.radiation:
+        lay = net.layer
+        wl = (lay & LAYER_CYLINDER) != 0
+        if heated_caps:
+            wl |= (lay & LAYER_CAP) != 0
+        E[:, :, E_WALL_LAYER] = wl
+        E[:, :, E_FREE] = (~wl) & ((lay & LAYER_FREE) != 0)
+    dt = net.frame_dt
+    mu = E.mean(axis=(0, 1))
+    C = np.zeros((nf + 1, nb, N_EXPOSURES))
+    np.cumsum(E * dt, axis=0, out=C[1:])
+    sigma = _covariance_rate(C, dt)
+    return PathEnvironment(c, pk, G, phi_wall, phi_pair, mu, sigma, C, dt, near[0], near[1],
+                           near[2], near[3])
+
+
+def _covariance_rate(C, dt, lag_fraction=1.0 / 3.0):
+    """Cov[exposures over a lag] / lag across beads and start times (`coupling.calibration.
+    exposure_variance_rate` for the contact): zeros when the window is too short."""
+    n = C.shape[0] - 1
+    L = int(n * lag_fraction)
+    if L < 2 or n - L < 2:
+        return np.zeros((N_EXPOSURES, N_EXPOSURES))
+    inc = (C[L:] - C[:-L]).reshape(-1, N_EXPOSURES)
+    return np.atleast_2d(np.cov(inc, rowvar=False, bias=True)) / (L * dt)
+
+
+def _near_pairs(net, G, pk, T_ref, T_nodes):
+    """(slots, samples, lifetime, Z_g, phi_pair) of the bead-bead gas (module docstring)."""
+    length = (net.near_f1 - net.near_f0).astype(float)
+    weight = net.near_w * length  # frames inside the cut-off
+    if weight.sum() <= 0.0:
+        return 0, np.zeros(1), 1.0, 0.0, np.ones(T_nodes.size)
+    h = net.near_h.astype(float)
+    g_ref = _gas(G, ROW_PAIR, pk, h, T_ref)
+    Z = 2.0 * weight.sum() / (net.n_frames * net.n_beads)
+    slots = max(1, int(math.ceil(Z - 1e-9)))
+    rng = np.random.default_rng(12345)  # a fixed thinning: the samples are part of the model
+    pick = rng.choice(h.size, size=min(MAX_NEAR_SAMPLES, h.size), p=weight / weight.sum())
+    # the time-weighted mean conductance of a near pair, kept exactly by the thinned samples
+    g_mean = (weight * g_ref).sum() / weight.sum()
+    samples = g_ref[pick] * (g_mean / g_ref[pick].mean()) * (Z / slots)
+    lifetime = float(length.mean() * net.frame_dt)
+    ref = (weight * g_ref).sum()
+    phi = np.array([(weight * _gas(G, ROW_PAIR, pk, h, T)).sum() / ref for T in T_nodes])
+    return slots, samples, lifetime, Z, phi
+
+
+@njit(cache=True)
+def phi_at(phi, pk, T_gas):
+    """phi at the gas temperature T_gas by linear interpolation (clipped to the table)."""
+    u = (T_gas - pk[PK_PHI_T0]) / pk[PK_PHI_DT]
+    n = phi.shape[0]
+    if u <= 0.0:
+        return phi[0]
+    if u >= n - 1:
+        return phi[n - 1]
+    k = int(u)
+    f = u - k
+    return phi[k] * (1.0 - f) + phi[k + 1] * f
+
+
+@njit(cache=True)
+def radiation_factor(T_wall, T):
+    """(T_w^2 + T^2)(T_w + T) [K^3]: K_rad = c times it (`dem.thermal.radiation_view`)."""
+    return (T_wall * T_wall + T * T) * (T_wall + T)
+
+
+@njit(cache=True)
+def wall_gas(G, pk, code, row, T_gas):
+    """The gas conductance [W/K] of a coded gap at the gas temperature (0 beyond the cut-off)."""
+    if code == GAP_CODE_BEYOND:
+        return 0.0
+    h = code * pk[PK_CUTOFF] / GAP_CODE_MAX
+    return table_conductance(G, row, pk[PK_LN_L0], pk[PK_D_LN_L],
+                             h + mean_free_path(pk[PK_L_REF], pk[PK_T_REF], T_gas)
+                             + pk[PK_ROUGH])
+
+
+@njit(cache=True)
+def pair_gas(G, pk, h, T_gas):
+    """The gas conductance [W/K] of a bead pair a gap h [m] apart."""
+    return table_conductance(G, ROW_PAIR, pk[PK_LN_L0], pk[PK_D_LN_L],
+                             h + mean_free_path(pk[PK_L_REF], pk[PK_T_REF], T_gas)
+                             + pk[PK_ROUGH])
