@@ -1,6 +1,8 @@
 """Issue 5 on the paper scene itself: reduced model vs full thermal DEM at one S.
 
-    .venv/bin/python benchmarks/validate_paper.py [--S 1e4] [--seeds 3] [--scene F.toml] [--out benchmarks/results/validate_paper.json]
+    .venv/bin/python benchmarks/validate_paper.py [--S 1e4] [--seeds 3] [--scene F.toml] [--set KEY=VALUE ...] [--out benchmarks/results/validate_paper.json]
+
+(`--set effects.gas_conduction=true` etc.: the heat paths beyond the paper, issue 9.)
 
 Uses the shipped calibrated statistics (scenes/paper_drum.stats.json, from `lyodrum calibrate`),
 so the reduced model sees only mechanics; the DEM runs `--seeds` seeds from a steady rolling bed
@@ -33,9 +35,10 @@ def main():
     ap.add_argument("--S", type=float, default=1e4)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--scene", default=str(ROOT / "scenes" / "paper_drum.toml"))
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "validate_paper.json"))
     a = ap.parse_args()
-    scene = load(a.scene)
+    scene = load(a.scene, a.set)
     stats = read_statistics(scene.reduced.statistics)
     out = validate(scene, S=a.S, stats=stats, n_seeds=a.seeds)
     tables = out.pop("tables")
