@@ -138,10 +138,10 @@ CASES = [
          reason=r"angular speed.*\(from --set\)"),
     case("set-whole-section", argv=ESTIMATE + ("--set", "drum=3"), keys=["drum"], reason="whole section"),
     # --- effects the reduced model does not simulate: refused, never silently left out
-    case("reduced-without-gas-path", argv=ESTIMATE + ("--set", "effects.gas_conduction=true",
-                                                      "--set", "effects.radiation=true"),
-         keys=["effects.gas_conduction", "effects.radiation"],
-         reason="reduced model does not simulate this heat path.*--model penetration"),
+    case("reduced-without-collisional-path", argv=ESTIMATE + (
+        "--set", "effects.collisional_conduction=true", "--set", "effects.gas_conduction=true"),
+         keys=["effects.collisional_conduction"],
+         reason="reduced model does not simulate this heat path.*lyodrum dem"),
     case("validate-without-collisional-path", argv=("validate", SCENE, "--set",
                                                     "effects.collisional_conduction=true"),
          keys=["effects.collisional_conduction"], reason="reduced model does not simulate"),
