@@ -63,12 +63,14 @@ def path_inputs(scene, drum_radius: float):
 
 def reduced_path_constants(scene):
     """The reduced model's `reduced.heat_paths.PathConstants` of the scene (None when it asks
-    for neither the gas gap nor radiation): the DEM's table and coefficients (one formula)."""
+    for none of the gas gap, radiation and collisional conduction): the DEM's table and
+    coefficients (one formula)."""
     from dem.thermal.paths_setup import radiation_coefficients
     from reduced.gas_gap_table import build_table
     from reduced.heat_paths import PathConstants
 
-    if not (scene.effects.gas_conduction or scene.effects.radiation):
+    e = scene.effects
+    if not (e.gas_conduction or e.radiation or e.collisional_conduction):
         return None
     R, R_drum = 0.5 * scene.beads.diameter, scene.drum.radius
     gas, rad = path_inputs(scene, R_drum)
@@ -84,7 +86,8 @@ def reduced_path_constants(scene):
     c_wall = c_free = 0.0
     if rad is not None:
         c_wall, c_free, _ = radiation_coefficients(rad, R)
-    return PathConstants(table, c_wall, c_free, rad is not None, T_low, T_high)
+    return PathConstants(table, c_wall, c_free, rad is not None, T_low, T_high,
+                         e.collisional_conduction)
 
 
 def paths_summary(run) -> dict:

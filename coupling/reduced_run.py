@@ -123,7 +123,7 @@ def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
 
 #: Effects the thermal DEM simulates but the reduced model does not (yet): a scene asking for
 #: them is refused rather than answered without them.
-NOT_IN_REDUCED = ("collisional_conduction",)
+NOT_IN_REDUCED: tuple[str, ...] = ()
 
 
 def refuse_unsimulated_effects(scene: Scene) -> None:

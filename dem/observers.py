@@ -66,6 +66,11 @@ class PathSamples:
     near_i: np.ndarray  # (k,) int64, i < j
     near_j: np.ndarray
     near_h: np.ndarray  # (k,) [m] surface gap, 0 when touching
+    # impacts (collisional conduction): contacts touching at a sample but not at the previous
+    # one, each with `dem.thermal.collisional.impact_geometry` at the sampling interval;
+    # None when not sampled
+    wall_impacts: tuple | None = None  # (frame, bead, kind 0 cylinder / 1 cap, geometry)
+    pair_impacts: tuple | None = None  # (frame, i, j, geometry)
 
     @property
     def n_frames(self) -> int:
@@ -73,9 +78,13 @@ class PathSamples:
 
     def frames(self, lo: int, hi: int) -> "PathSamples":
         keep = (self.near_frame >= lo) & (self.near_frame < hi)
+        cut = lambda imp: None if imp is None else tuple(  # noqa: E731
+            (a[(imp[0] >= lo) & (imp[0] < hi)] - (lo if k == 0 else 0))
+            for k, a in enumerate(imp))
         return PathSamples(self.dt, self.cutoff, self.cyl_code[lo:hi], self.cap_code[lo:hi],
                            self.flags[lo:hi], self.near_frame[keep] - lo, self.near_i[keep],
-                           self.near_j[keep], self.near_h[keep])
+                           self.near_j[keep], self.near_h[keep], cut(self.wall_impacts),
+                           cut(self.pair_impacts))
 
 
 def concat_samples(parts: list[ContactSamples]) -> ContactSamples:
@@ -228,13 +237,18 @@ class PathSampler(Observer):
     name = "paths"
 
     def __init__(self, period: float, cutoff: float, start: float = 0.0,
-                 max_count: int | None = None):
+                 max_count: int | None = None, moduli: tuple | None = None):
+        """`moduli`: (Y*_real, Y*_used) bead-bead and bead-wall [Pa], to sample the impacts."""
         super().__init__(period, start, max_count)
         if not cutoff >= 0.0:
             raise ValueError(f"paths: the gas cut-off must be >= 0, got {cutoff}")
         self.cutoff = float(cutoff)
+        self.moduli = None if moduli is None else tuple(float(m) for m in moduli)
         self.cyl, self.cap, self.flags, self.nf, self.ni, self.nj, self.nh = (
             [] for _ in range(7))
+        self.wimp, self.pimp = [], []
+        self.prev_wall = None  # (N, 2) touching at the previous sample
+        self.prev_keys = None  # sorted i N + j of the pairs touching then
 
     def observe(self, sim) -> None:
         from dem.thermal.path_geometry import near_pair_gaps, wall_frame
@@ -255,6 +269,33 @@ class PathSampler(Observer):
         self.nj.append(j[keep].astype(np.int32))
         self.nh.append(h[keep].astype(np.float32))
         self.nf.append(np.full(int(keep.sum()), self.count, np.int32))
+        if self.moduli is not None:
+            self._impacts(sim)
+
+    def _impacts(self, sim) -> None:
+        from dem.thermal.collisional import pair_impact_geometry, wall_impact_geometry
+
+        b, c = sim.beads, sim.contacts
+        Y_bb, Ys_bb, Y_bw, Ys_bw = self.moduli
+        R_drum, half_L = sim.params.drum_radius, 0.5 * sim.params.drum_length
+        touch = c.wall_F_n > 0.0
+        on = c.pair_F_n > 0.0
+        keys = np.sort(c.pair_i[on].astype(np.int64) * b.x.shape[0] + c.pair_j[on])
+        if self.prev_wall is not None:
+            bead, kind = np.nonzero(touch & ~self.prev_wall)
+            g = np.array([wall_impact_geometry(b.x, b.v, b.mass, b.radius, i, k, R_drum,
+                                               half_L, Y_bw, Ys_bw, self.period)
+                          for i, k in zip(bead, kind)], float)
+            self.wimp.append((np.full(bead.size, self.count, np.int32), bead.astype(np.int32),
+                              kind.astype(np.uint8), g.astype(np.float32)))
+            new = keys[~np.isin(keys, self.prev_keys, assume_unique=True)]
+            n = b.x.shape[0]
+            i, j = new // n, new % n
+            g = np.array([pair_impact_geometry(b.x, b.v, b.mass, b.radius, p, q, Y_bb, Ys_bb,
+                                               self.period) for p, q in zip(i, j)], float)
+            self.pimp.append((np.full(new.size, self.count, np.int32), i.astype(np.int32),
+                              j.astype(np.int32), g.astype(np.float32)))
+        self.prev_wall, self.prev_keys = touch.copy(), keys
 
     def samples(self) -> PathSamples:
         if not self.cyl:
@@ -266,16 +307,29 @@ class PathSampler(Observer):
             near_frame=cat(self.nf, np.int32).astype(np.int64),
             near_i=cat(self.ni, np.int32).astype(np.int64),
             near_j=cat(self.nj, np.int32).astype(np.int64),
-            near_h=cat(self.nh, np.float32).astype(float))
+            near_h=cat(self.nh, np.float32).astype(float),
+            wall_impacts=self._joined(self.wimp, (np.int32, np.int32, np.uint8, np.float32)),
+            pair_impacts=self._joined(self.pimp, (np.int32, np.int32, np.int32, np.float32)))
+
+    def _joined(self, parts, dtypes):
+        if self.moduli is None:
+            return None
+        return tuple(np.concatenate([p[k] for p in parts]) if parts else np.zeros(0, dt)
+                     for k, dt in enumerate(dtypes))
+
+    _STATE = ("cyl", "cap", "flags", "nf", "ni", "nj", "nh", "wimp", "pimp")
 
     def get_state(self) -> dict:
-        return {"count": self.count, "cutoff": self.cutoff, "cyl": list(self.cyl),
-                "cap": list(self.cap), "flags": list(self.flags), "nf": list(self.nf),
-                "ni": list(self.ni), "nj": list(self.nj), "nh": list(self.nh)}
+        st = {k: list(getattr(self, k)) for k in self._STATE}
+        st.update(count=self.count, cutoff=self.cutoff, moduli=self.moduli,
+                  prev_wall=self.prev_wall, prev_keys=self.prev_keys)
+        return st
 
     def set_state(self, state: dict) -> None:
         self.count, self.cutoff = int(state["count"]), float(state["cutoff"])
-        for k in ("cyl", "cap", "flags", "nf", "ni", "nj", "nh"):
+        self.moduli, self.prev_wall = state["moduli"], state["prev_wall"]
+        self.prev_keys = state["prev_keys"]
+        for k in self._STATE:
             setattr(self, k, list(state[k]))
 
 

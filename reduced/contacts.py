@@ -179,7 +179,7 @@ def environment_from_statistics(stats: ContactStatistics, heated_caps: bool,
     from reduced import heat_paths
 
     path_env = None
-    if paths is not None and (paths.gas or paths.radiation):
+    if paths is not None and (paths.gas or paths.radiation or paths.collisional):
         if stats.network is None or not stats.network.has_paths:
             raise ValueError("the statistics hold no gas-gap or radiation geometry (made "
                              "before lyodrum recorded it): recalibrate (`lyodrum calibrate`)")

@@ -150,23 +150,31 @@ def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay:
                    np.zeros(N_EXPOSURES), np.zeros((N_EXPOSURES, N_EXPOSURES)),
                    np.zeros((2, 1, N_EXPOSURES)), 1.0, np.zeros((R, M), np.int64),
                    np.zeros((R, M)), np.full((R, 0, M), -1, np.int64), np.zeros((R, 0, M)),
-                   np.zeros(1), 0.0)
+                   np.zeros(1), 0.0, 0.0)
         replayed = (np.zeros(PK_SIZE), np.zeros((3, 2)), u8, u8, u8, i64, i64[:0], i64[:0],
-                    np.zeros(0), np.zeros(0))
+                    np.zeros(0), np.zeros(0), i64, i64[:0], np.zeros(0), i64, i64[:0],
+                    i64[:0], np.zeros(0))
         return renewal, replayed
     net = env.network
     if replay:
-        nptr, ni, nj, nw, nh = net.near_frames()
-        return None, (pe.pk, pe.G, net.cyl_code, net.cap_code, net.layer, nptr, ni, nj, nw, nh)
+        near = net.near_frames() if pe.constants.gas else (i64, i64[:0], i64[:0], np.zeros(0),
+                                                            np.zeros(0))
+        if pe.constants.collisional:
+            impacts = net.wall_impact_frames(env.heated_caps) + net.pair_impact_frames()
+        else:
+            impacts = (i64, i64[:0], np.zeros(0), i64, i64[:0], i64[:0], np.zeros(0))
+        return None, (pe.pk, pe.G, net.cyl_code, net.cap_code, net.layer, *near, *impacts)
     # every bead plays a random recorded bead's series from a random frame (reduced.heat_paths)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 11]))
     srole = rng.integers(0, net.n_beads, size=(R, M)).astype(np.int64)
     spos = rng.random((R, M)) * net.n_frames
     n_gs = pe.near_slots
     p_break = 1.0 - math.exp(-dt / pe.near_lifetime_s) if n_gs else 0.0
+    # the bead-bead impacts' rate per bead, spread over the contact slots
+    zeta = pe.pair_impact_rate / env.pairs.n_slots if env.pairs is not None else 0.0
     renewal = (pe.pk, pe.phi_wall, pe.phi_pair, pe.mu, pe.sigma, pe.cumulative, pe.frame_dt,
                srole, spos, np.full((R, n_gs, M), -1, np.int64), np.zeros((R, n_gs, M)),
-               pe.near_samples, p_break)
+               pe.near_samples, p_break, zeta)
     return renewal, None
 
 
@@ -181,7 +189,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         raise ValueError("recording a contact history needs exactly one replicate")
     if st.record and env.paths is not None:
         raise ValueError("the reference solver replays contact histories of the paper's paths "
-                         "only (no gas gap or radiation)")
+                         "only (no gas gap, radiation or impacts)")
     lam_max = bead.conductivity(law, st.X0)
     dt, stride, coarse = choose_step(law, env, st, lam_max)
     thermal_step = (st.time_step if st.time_step is not None
@@ -220,16 +228,18 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     fixed = env.fixed_K > 0.0 or n_w == 0
     gas = env.paths is not None and env.paths.constants.gas
     radiation = env.paths is not None and env.paths.constants.radiation
+    collisional = env.paths is not None and env.paths.constants.collisional
     path_renewal, path_replay = _path_arrays(env, R, M, st.seed, dt, replay)
     if replay:
         net = env.network
         wall_g = net.wall_frames(env.heated_caps)
         pptr, pi, pj, pgeo = net.pair_frames()
         frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng)
-        advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps)
+        advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps,
+                              collisional)
     else:
         advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse,
-                               fixed, st.record, gas, radiation)
+                               fixed, st.record, gas, radiation, collisional)
     rows = np.zeros((R, n_rows_total + 1, N_OUT))
     edges = np.linspace(0.0, max(st.X0, 1e-6), st.hist_bins + 1)
     hist = np.zeros((R, n_rows_total + 1, st.hist_bins))

@@ -44,8 +44,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from reduced import bead
 from reduced.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, GasGapTable,
                                    mean_free_path, table_conductance)
+from reduced.law import M_D, SCALING, V_BEAD
 from reduced.network import ContactNetwork
 
 # layout of the packed constants `pk`
@@ -55,8 +57,8 @@ PK_PHI_T0, PK_PHI_DT = 8, 9  # [K] first node and spacing of the phi tables (gas
 PK_SIZE = 10
 
 #: exposures of the renewal modes
-E_CONTACT, E_GAS, E_WALL_LAYER, E_FREE = 0, 1, 2, 3
-N_EXPOSURES = 4
+E_CONTACT, E_GAS, E_WALL_LAYER, E_FREE, E_IMPACT = 0, 1, 2, 3, 4
+N_EXPOSURES = 5
 #: layer flag bits (`dem.thermal.path_geometry`; kept here so that reduced does not import dem)
 LAYER_CYLINDER, LAYER_CAP, LAYER_FREE = 1, 2, 4
 GAP_CODE_MAX, GAP_CODE_BEYOND = 254, 255
@@ -74,6 +76,7 @@ class PathConstants:
     radiation: bool = False
     T_low: float = 200.0  # [K] the beads' temperatures stay in [T_low, T_high]
     T_high: float = 300.0
+    collisional: bool = False  # collisional_conduction: the recorded impacts
 
     @property
     def gas(self) -> bool:
@@ -89,14 +92,15 @@ class PathEnvironment:
     G: np.ndarray  # (3, nodes) gas table, or zeros
     phi_wall: np.ndarray  # (PHI_NODES,) phi of the wall's gas over the gas temperature
     phi_pair: np.ndarray  # (PHI_NODES,) the same for the near pairs
-    mu: np.ndarray  # (4,) mean exposure rates (A [m], B [W/K], W, F [-])
-    sigma: np.ndarray  # (4, 4) their covariance rates [.. s]
-    cumulative: np.ndarray  # (n_frames + 1, n_beads, 4) cumulative exposures [.. s]
+    mu: np.ndarray  # (5,) mean exposure rates (A [m], B [W/K], W, F [-], I [m^2 s^-1/2])
+    sigma: np.ndarray  # (5, 5) their covariance rates [.. s]
+    cumulative: np.ndarray  # (n_frames + 1, n_beads, 5) cumulative exposures [.. s]
     frame_dt: float
     near_slots: int
     near_samples: np.ndarray  # [W/K] at l(T_ref), times Z_g / near_slots
     near_lifetime_s: float
     near_coordination: float
+    pair_impact_rate: float = 0.0  # [m^2 s^-1/2] bead-bead impact geometry per bead and second
 
     def mean_conductance(self, lam_size_wall: float) -> float:
         """Mean wall conductance of a bead [W/K] at its fastest (the wall's temperature for the
@@ -139,6 +143,9 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
     the network has none)."""
     if not net.has_paths:
         raise ValueError("the statistics hold no gas-gap or radiation geometry")
+    if c.collisional and not net.has_impacts:
+        raise ValueError("the statistics hold no impacts (made before lyodrum recorded them): "
+                         "recalibrate (`lyodrum calibrate`) for collisional conduction")
     pk, G = pack(c)
     nf, nb = net.n_frames, net.n_beads
     E = np.zeros((nf, nb, N_EXPOSURES))
@@ -172,12 +179,18 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
         E[:, :, E_WALL_LAYER] = wl
         E[:, :, E_FREE] = (~wl) & ((lay & LAYER_FREE) != 0)
     dt = net.frame_dt
+    pair_rate = 0.0
+    if c.collisional:
+        keep = np.ones(net.imp_frame.size, bool) if heated_caps else net.imp_kind == 0
+        np.add.at(E[:, :, E_IMPACT], (net.imp_frame[keep], net.imp_bead[keep]),
+                  net.imp_g[keep].astype(float) / dt)
+        pair_rate = 2.0 * float(net.pimp_g.astype(float).sum()) / (net.window_s * nb)
     mu = E.mean(axis=(0, 1))
     C = np.zeros((nf + 1, nb, N_EXPOSURES))
     np.cumsum(E * dt, axis=0, out=C[1:])
     sigma = _covariance_rate(C, dt)
     return PathEnvironment(c, pk, G, phi_wall, phi_pair, mu, sigma, C, dt, near[0], near[1],
-                           near[2], near[3])
+                           near[2], near[3], pair_rate)
 
 
 def _covariance_rate(C, dt, lag_fraction=1.0 / 3.0):
@@ -249,3 +262,19 @@ def pair_gas(G, pk, h, T_gas):
     return table_conductance(G, ROW_PAIR, pk[PK_LN_L0], pk[PK_D_LN_L],
                              h + mean_free_path(pk[PK_L_REF], pk[PK_T_REF], T_gas)
                              + pk[PK_ROUGH])
+
+
+@njit(cache=True)
+def inverse_effusivity(rho_c, k):
+    """1/b = 1/sqrt(rho c k) of a bead [m^2 K s^(1/2) / J]; rho_c its REAL volumetric heat
+    capacity (not divided by the thermal time scaling: physics-notes §3, condition 3)."""
+    return 1.0 / math.sqrt(rho_c * k)
+
+
+@njit(cache=True)
+def bead_inverse_effusivity(law, X, lam):
+    """1/b of a bead at water content X with conductivity lam [W/(m K)]: rho c from the bead
+    law's sensible capacity times S (the real one) over the bead volume (one implementation for
+    the DEM's and the reduced model's collisional conduction)."""
+    rho_c = law[SCALING] * law[M_D] * bead.sensible_capacity(law, X) / law[V_BEAD]
+    return inverse_effusivity(rho_c, lam)

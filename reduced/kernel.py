@@ -26,8 +26,9 @@ import numpy as np
 from numba import njit, prange
 
 from reduced import bead
-from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_WALL_LAYER, PK_RAD_FREE,
-                                PK_RAD_WALL, phi_at, radiation_factor)
+from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_IMPACT, E_WALL_LAYER,
+                                N_EXPOSURES, PK_RAD_FREE, PK_RAD_WALL, bead_inverse_effusivity,
+                                phi_at, radiation_factor)
 from reduced.law import X_DES
 from reduced.rng import gamma, randint, uniform
 
@@ -188,9 +189,9 @@ def paths_exposure_coarse(s, c, mu, sigma, dt):
     correlation)."""
     mean = 0.0
     var = 0.0
-    for a in range(4):
+    for a in range(N_EXPOSURES):
         mean += c[a] * mu[a]
-        for b in range(4):
+        for b in range(N_EXPOSURES):
             var += c[a] * sigma[a, b] * c[b]
     mean *= dt
     var *= dt
@@ -223,7 +224,7 @@ def paths_exposure_walk(s, c, C, role, pos, i, n):
         end = p0 + left
         p1 = min(end, float(nf))
         b = role[i]
-        for a in range(4):
+        for a in range(N_EXPOSURES):
             if c[a] != 0.0:
                 E += c[a] * (_cumulative_at(C, p1, b, a) - _cumulative_at(C, p0, b, a))
         if end < nf:  # (a loop on `left > 0` could stall on rounding)
@@ -265,10 +266,12 @@ def repair_slot(s, partner, pg, g_samples, p_break, scratch):
 
 @lru_cache(maxsize=None)
 def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall: bool,
-                 record: bool, gas: bool = False, radiation: bool = False):
+                 record: bool, gas: bool = False, radiation: bool = False,
+                 collisional: bool = False):
     """Compile the ensemble step for one combination of effects and modes (module docstring).
     With `gas` or `radiation` the wall exposure is the combined one of `reduced.heat_paths`
-    (its walk or its gamma draw) and `gas` adds the near-pair slots."""
+    (its walk or its gamma draw) and `gas` adds the near-pair slots; `collisional` adds the
+    wall impacts to that exposure and the bead-bead impacts to the contact slots."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
@@ -277,7 +280,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     RECORD = record
     GAS = gas
     RAD = radiation
-    PATHS = gas or radiation
+    COLL = collisional
+    PATHS = gas or radiation or collisional
 
     def advance(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
                 T, X, wall_heat, drying_time, primary_time,
@@ -285,7 +289,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                 partner, pg, g_samples, p_break, rng, out, hist_edges, hist,
                 rec_g, rec_partner, rec_pg,
                 pk, phi_wall, phi_pair, mu, sigma, C, frame_dt, srole, spos,
-                gpartner, gpg, g_gas_samples, p_break_gas):
+                gpartner, gpg, g_gas_samples, p_break_gas, zeta):
         R, M = T.shape
         n_walls = rate_g.shape[0]
         n_slots = partner.shape[1]
@@ -296,7 +300,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
             x_start = np.empty(M)
             lam = np.empty(M)  # bead conductivity and contact-size factor at the step's start:
             size = np.empty(M)  # the coefficients are frozen over a step (as in the history)
-            c = np.zeros(4)
+            c = np.zeros(N_EXPOSURES)
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
@@ -311,6 +315,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         fr = radiation_factor(T_wall, Ti) if RAD else 0.0
                         c[E_WALL_LAYER] = pk[PK_RAD_WALL] * fr
                         c[E_FREE] = pk[PK_RAD_FREE] * fr
+                        c[E_IMPACT] = (1.0 / bead_inverse_effusivity(p, X[r, i], lam[i])
+                                       if COLL else 0.0)
                         if COARSE:
                             E = paths_exposure_coarse(s, c, mu, sigma, dt)
                         else:
@@ -365,6 +371,13 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                                 else:
                                     exchange_pair_sensible(p, T[r], X[r], i, j, pg[r, sl, i],
                                                            lam, size, dt)
+                    if COLL:  # the bead-bead impacts' mean rate, per slot
+                        for i in range(M):
+                            j = partner[r, sl, i]
+                            if j > i:
+                                K = zeta / (bead_inverse_effusivity(p, X[r, i], lam[i])
+                                            + bead_inverse_effusivity(p, X[r, j], lam[j]))
+                                exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
                 if GAS:  # near pairs: their own slots, conductance without bead conductivity
                     for sl in range(gpartner.shape[1]):
                         repair_slot(s, gpartner[r, sl], gpg[r, sl], g_gas_samples, p_break_gas,
@@ -389,7 +402,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     flags = list(zip(("w", "p", "d", "c", "f", "r"),
                      (wall, pairs, drying, coarse, fixed_wall, record)))
     if PATHS:  # the paper's variants keep their names (and cache entries)
-        flags += [("g", gas), ("rad", radiation)]
+        flags += [("g", gas), ("rad", radiation), ("k", collisional)]
     name = "advance_" + "_".join(f"{k}{int(v)}" for k, v in flags)
     advance.__name__ = name
     advance.__qualname__ = name

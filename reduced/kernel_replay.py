@@ -28,7 +28,7 @@ from numba import njit, prange
 from reduced import bead
 from reduced.gas_gap_table import ROW_CAP, ROW_CYLINDER
 from reduced.heat_paths import (LAYER_CAP, LAYER_CYLINDER, LAYER_FREE, PK_RAD_FREE, PK_RAD_WALL,
-                                pair_gas, radiation_factor, wall_gas)
+                                bead_inverse_effusivity, pair_gas, radiation_factor, wall_gas)
 from reduced.kernel import (exchange_pair, exchange_pair_sensible, exchange_pair_with,
                             first_crossings, freeze_coefficients, histogram, row_stats)
 from reduced.law import X_DES
@@ -57,21 +57,25 @@ def assign_roles(s, r, k, n_rec, M, role, actor, scratch):
 
 @lru_cache(maxsize=None)
 def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
-                radiation: bool = False, caps: bool = False):
+                radiation: bool = False, caps: bool = False, collisional: bool = False):
     """Compile the replay step for one combination of thermal effects (module docstring);
-    `caps`: the end caps are heated (their gas gap and wall layer count)."""
+    `caps`: the end caps are heated (their gas gap and wall layer count); `collisional`: the
+    frame's recorded impacts add their heat `geometry b / dt` (wall) and
+    `geometry / (1/b_i + 1/b_j) / dt` (pairs), b the bead's effusivity."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
     GAS = gas
     RAD = radiation
     CAPS = caps
-    PATHS = gas or radiation
+    COLL = collisional
+    PATHS = gas or radiation or collisional
 
     def replay(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
                T, X, wall_heat, drying_time, primary_time,
                frame, role, actor, wall_g, pptr, pi, pj, pg, rng, out, hist_edges, hist,
-               pk, G, cyl_code, cap_code, layer, nptr, ni, nj, nw, nh):
+               pk, G, cyl_code, cap_code, layer, nptr, ni, nj, nw, nh,
+               iptr, ibead, ig, qptr, qi, qj, qg):
         R, M = T.shape
         n_blocks = frame.shape[1]
         n_frames, n_rec = wall_g.shape
@@ -82,6 +86,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
             x_start = np.empty(M)
             lam = np.empty(M)
             size = np.empty(M)
+            kimp = np.zeros(M)
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
@@ -92,9 +97,17 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                     hi = min(M, lo + n_rec)
                     # 1. wall
                     if PATHS:
+                        if COLL:
+                            for e in range(iptr[f], iptr[f + 1]):
+                                i = actor[r, k, ibead[e]]
+                                if i >= 0:
+                                    kimp[i] += ig[e]
                         for i in range(lo, hi):
                             b = role[r, i]
                             K = 0.0
+                            if COLL and kimp[i] > 0.0:
+                                K += kimp[i] / (bead_inverse_effusivity(p, X[r, i], lam[i]) * dt)
+                                kimp[i] = 0.0
                             if WALL:
                                 g = wall_g[f, b]
                                 if g > 0.0:
@@ -154,6 +167,15 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                                 continue
                             K = nw[e] * pair_gas(G, pk, nh[e], 0.5 * (T[r, i] + T[r, j]))
                             exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
+                    if COLL:
+                        for e in range(qptr[f], qptr[f + 1]):
+                            i = actor[r, k, qi[e]]
+                            j = actor[r, k, qj[e]]
+                            if i < 0 or j < 0:
+                                continue
+                            K = qg[e] / ((bead_inverse_effusivity(p, X[r, i], lam[i])
+                                          + bead_inverse_effusivity(p, X[r, j], lam[j])) * dt)
+                            exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
                     f += 1
                     if f >= n_frames:  # the window's end: wrap, new roles
                         f = 0
@@ -170,7 +192,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
 
     flags = [("w", wall), ("p", pairs), ("d", drying)]
     if PATHS:  # the paper's variants keep their names (and cache entries)
-        flags += [("g", gas), ("r", radiation), ("c", caps)]
+        flags += [("g", gas), ("r", radiation), ("c", caps), ("k", collisional)]
     name = "replay_" + "_".join(f"{k}{int(v)}" for k, v in flags)
     replay.__name__ = name
     replay.__qualname__ = name

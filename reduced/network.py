@@ -58,10 +58,43 @@ class ContactNetwork:
     near_f1: np.ndarray | None = None
     near_w: np.ndarray | None = None  # (nn,) float32 in (0, 1]
     near_h: np.ndarray | None = None  # (nn,) float32 [m]
+    # impacts (collisional conduction; `dem.observers.PathSamples`): new contacts per frame
+    # with their `dem.thermal.collisional.impact_geometry` [m^2 s^(1/2)]; None: not recorded
+    imp_frame: np.ndarray | None = None  # (ni,) int32
+    imp_bead: np.ndarray | None = None
+    imp_kind: np.ndarray | None = None  # uint8: 0 cylinder, 1 end cap
+    imp_g: np.ndarray | None = None  # float32
+    pimp_frame: np.ndarray | None = None
+    pimp_i: np.ndarray | None = None
+    pimp_j: np.ndarray | None = None
+    pimp_g: np.ndarray | None = None
 
     @property
     def has_paths(self) -> bool:
         return self.gas_cutoff is not None
+
+    @property
+    def has_impacts(self) -> bool:
+        return self.imp_frame is not None
+
+    def wall_impact_frames(self, caps: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Wall impacts per frame as CSR: (ptr, bead, geometry), the caps' only when heated."""
+        keep = np.ones(self.imp_frame.size, bool) if caps else self.imp_kind == 0
+        f = self.imp_frame[keep].astype(np.int64)
+        order = np.argsort(f, kind="stable")
+        ptr = np.zeros(self.n_frames + 1, np.int64)
+        np.add.at(ptr, f + 1, 1)
+        return (np.cumsum(ptr), self.imp_bead[keep][order].astype(np.int64),
+                self.imp_g[keep][order].astype(np.float64))
+
+    def pair_impact_frames(self) -> tuple[np.ndarray, ...]:
+        """Bead-bead impacts per frame as CSR: (ptr, i, j, geometry)."""
+        f = self.pimp_frame.astype(np.int64)
+        order = np.argsort(f, kind="stable")
+        ptr = np.zeros(self.n_frames + 1, np.int64)
+        np.add.at(ptr, f + 1, 1)
+        return (np.cumsum(ptr), self.pimp_i[order].astype(np.int64),
+                self.pimp_j[order].astype(np.int64), self.pimp_g[order].astype(np.float64))
 
     def near_frames(self) -> tuple[np.ndarray, ...]:
         """The near pairs per frame as CSR: (ptr (n_frames+1,), i, j, w, h [m])."""
@@ -110,6 +143,9 @@ _FIELDS = ("wall_bead", "wall_f0", "wall_f1", "wall_g", "cap_bead", "cap_f0", "c
            "pair_i", "pair_j", "pair_f0", "pair_f1", "pair_g")
 _PATH_FIELDS = ("cyl_code", "cap_code", "layer", "near_i", "near_j", "near_f0", "near_f1",
                 "near_w", "near_h")
+_BYTES = ("cyl_code", "cap_code", "layer", "imp_kind")
+_IMPACT_FIELDS = ("imp_frame", "imp_bead", "imp_kind", "imp_g", "pimp_frame", "pimp_i",
+                  "pimp_j", "pimp_g")
 
 
 def _merge(new: np.ndarray, key: np.ndarray, f: np.ndarray, nbridge: int) -> np.ndarray:
@@ -204,12 +240,18 @@ def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: fl
                      cap_code=paths.cap_code.astype(np.uint8),
                      layer=paths.flags.astype(np.uint8), near_i=ni, near_j=nj, near_f0=nf0,
                      near_f1=nf1, near_w=nw, near_h=nh)
+        if paths.wall_impacts is not None:
+            w_, p_ = paths.wall_impacts, paths.pair_impacts
+            extra.update(imp_frame=w_[0].astype(np.int32), imp_bead=w_[1].astype(np.int32),
+                         imp_kind=w_[2].astype(np.uint8), imp_g=w_[3].astype(np.float32),
+                         pimp_frame=p_[0].astype(np.int32), pimp_i=p_[1].astype(np.int32),
+                         pimp_j=p_[2].astype(np.int32), pimp_g=p_[3].astype(np.float32))
     return ContactNetwork(float(dt), int(n_frames), int(n_beads), *w, *c, *p, **extra)
 
 
 def _compact(name: str, x: np.ndarray, net: ContactNetwork) -> np.ndarray:
     """Indices in the smallest unsigned type that holds them (the file is ~40 % smaller)."""
-    if x.dtype.kind != "i" or name in ("cyl_code", "cap_code", "layer"):
+    if x.dtype.kind != "i" or name in ("cyl_code", "cap_code", "layer", "imp_kind"):
         return x
     top = net.n_beads if name.endswith(("_bead", "_i", "_j")) else net.n_frames
     return x.astype(np.uint16) if top <= np.iinfo(np.uint16).max else x
@@ -218,12 +260,15 @@ def _compact(name: str, x: np.ndarray, net: ContactNetwork) -> np.ndarray:
 def network_to_text(net: ContactNetwork) -> dict:
     """JSON-ready form: the arrays as one compressed npz, base64-encoded."""
     buf = io.BytesIO()
-    names = _FIELDS + (_PATH_FIELDS if net.has_paths else ())
+    names = (_FIELDS + (_PATH_FIELDS if net.has_paths else ())
+             + (_IMPACT_FIELDS if net.has_impacts else ()))
     np.savez_compressed(buf, **{k: _compact(k, getattr(net, k), net) for k in names})
     out = {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
            "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
     if net.has_paths:
         out["gas_cutoff_m"] = net.gas_cutoff
+    if net.has_impacts:
+        out["impacts"] = True
     return out
 
 
@@ -234,10 +279,11 @@ def network_from_text(obj: dict) -> ContactNetwork:
     try:
         raw = base64.b64decode(obj["arrays"], validate=True)
         paths = "gas_cutoff_m" in obj
-        names = _FIELDS + (_PATH_FIELDS if paths else ())
+        names = (_FIELDS + (_PATH_FIELDS if paths else ())
+                 + (_IMPACT_FIELDS if obj.get("impacts") else ()))
         with np.load(io.BytesIO(raw), allow_pickle=False) as z:
             arrays = {k: z[k].astype(np.int32) if (z[k].dtype.kind == "u"
-                                                    and z[k].dtype != np.uint8) else z[k]
+                                                    and k not in _BYTES) else z[k]
                       for k in names}
         if paths:
             arrays["gas_cutoff"] = float(obj["gas_cutoff_m"])
@@ -289,3 +335,17 @@ def check_network(net: ContactNetwork) -> None:
         if not (np.all(net.near_w > 0) and np.all(net.near_w <= 1) and np.all(net.near_h >= 0)
                 and np.all(np.isfinite(net.near_h))):
             raise ValueError("near-pair duty not in (0, 1] or gap not finite and >= 0")
+    if not net.has_impacts:
+        return
+    for pre, beads in (("imp", ("bead",)), ("pimp", ("i", "j"))):
+        arrays = [getattr(net, f"{pre}_{k}") for k in ("frame", *beads, "g")]
+        if len({a.size for a in arrays}) != 1:
+            raise ValueError(f"the {pre} arrays differ in length")
+        f, g = arrays[0], arrays[-1]
+        if f.size and (f.min() < 0 or f.max() >= net.n_frames):
+            raise ValueError(f"{pre} impacts outside the window")
+        for a in arrays[1:-1]:
+            if a.size and (a.min() < 0 or a.max() >= net.n_beads):
+                raise ValueError(f"{pre} bead index out of range")
+        if not (np.all(np.isfinite(g)) and np.all(g >= 0)):
+            raise ValueError(f"{pre} impact geometry not finite and >= 0")

@@ -91,7 +91,9 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     flow = FlowSampler(SAMPLE_S)
     # the gas gap's and radiation's geometry at the scene's cut-off, whatever effects it asks
     # for: one calibration serves the scene with and without them
-    path_sampler = PathSampler(SAMPLE_S, scene.process.gas.cutoff)
+    path_sampler = PathSampler(SAMPLE_S, scene.process.gas.cutoff, moduli=(
+        params.Y_eff_real_bead_bead, params.Y_eff_bead_bead, params.Y_eff_real_bead_wall,
+        params.Y_eff_bead_wall))
     end_step = int(round(duration / sim.dt))
     bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
     try:
@@ -118,7 +120,8 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                    "moduli; warm-up detected by block means of the wall-contact fraction and "
                    "coordination number; gaps to the walls, layer flags and near pairs "
                    f"(surfaces < {scene.process.gas.cutoff * 1e3:g} mm apart) sampled with "
-                   "them for the gas gap and radiation"),
+                   "them for the gas gap and radiation; new contacts as impacts with their speed "
+                   "from the contact's energy balance (collisional conduction)"),
         "dem": {"time_step_s": sim.dt, "steps": sim.step, "simulated_s": sim.time,
                 "stiffness_scaling": params.stiffness_scaling,
                 "youngs_modulus_real_Pa": params.youngs_modulus,

@@ -39,7 +39,7 @@ from numba import njit
 
 from dem.thermal.conductance_hertz import hertz_conductance
 from reduced import bead
-from reduced.law import M_D, SCALING, V_BEAD
+from reduced.heat_paths import bead_inverse_effusivity, inverse_effusivity  # noqa: F401
 
 #: Sun & Chen's constant
 C_SUN_CHEN = 0.87
@@ -77,27 +77,23 @@ def impact_heat(v0, m_eff, R_eff, Y_real, inv_b_sum):
 
 
 @njit(cache=True)
+def impact_geometry(v0, m_eff, R_eff, Y_real, Y_soft, dt):
+    """``H max(1, dt / t_c,soft)`` times ``1/b_i + 1/b_j`` [m^2 s^(1/2)]: the sampled heat of an
+    impact seen at an interval dt without the beads' thermal state, which the reduced model
+    supplies (`reduced.heat_paths`); 0 for v0 <= 0."""
+    if v0 <= 0.0 or dt <= 0.0:
+        return 0.0
+    t_soft = impact_duration(v0, m_eff, R_eff, Y_soft)
+    return impact_heat(v0, m_eff, R_eff, Y_real, 1.0) * max(1.0, dt / t_soft)
+
+
+@njit(cache=True)
 def sampled_impact_conductance(v0, m_eff, R_eff, Y_real, Y_soft, inv_b_sum, dt):
     """The conductance [W/K] that delivers ``H max(1, dt / t_c,soft)`` over an interval dt."""
     if v0 <= 0.0 or dt <= 0.0:
         return 0.0
     t_soft = impact_duration(v0, m_eff, R_eff, Y_soft)
     return impact_heat(v0, m_eff, R_eff, Y_real, inv_b_sum) * max(1.0, dt / t_soft) / dt
-
-
-@njit(cache=True)
-def inverse_effusivity(rho_c, k):
-    """1/b = 1/sqrt(rho c k) of a bead [m^2 K s^(1/2) / J]; rho_c its REAL volumetric heat
-    capacity (not divided by the thermal time scaling: physics-notes §3, condition 3)."""
-    return 1.0 / math.sqrt(rho_c * k)
-
-
-@njit(cache=True)
-def bead_inverse_effusivity(law, X, lam):
-    """1/b of a bead at water content X with conductivity lam [W/(m K)]: rho c from the bead
-    law's sensible capacity times S (the real one) over the bead volume."""
-    rho_c = law[SCALING] * law[M_D] * bead.sensible_capacity(law, X) / law[V_BEAD]
-    return inverse_effusivity(rho_c, lam)
 
 
 @njit(cache=True)
@@ -156,3 +152,35 @@ def touching_pair_conductance(law, X, lam, x, v, mass, radius, i, j, F, Y_real, 
         R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
         return hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, Y_real)
     return 0.0
+
+
+@njit(cache=True)
+def wall_impact_geometry(x, v, mass, radius, i, kind, R_drum, half_L, Y_real, Y_soft, dt):
+    """`impact_geometry` of bead i on the cylinder (kind 0) or the nearer end cap (kind 1),
+    with the impact speed as `wall_impact_conductance` takes it."""
+    R = radius[i]
+    if kind == 0:
+        rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
+        v_n = (v[i, 0] * x[i, 0] + v[i, 1] * x[i, 1]) / rho
+        delta = rho + R - R_drum
+        R_eff = R * math.sqrt(R_drum / (R_drum - R))
+    else:
+        v_n = v[i, 2]
+        delta = R - (half_L - abs(x[i, 2]))
+        R_eff = R
+    v0 = impact_speed(v_n, delta, Y_soft, R_eff, mass[i])
+    return impact_geometry(v0, mass[i], R_eff, Y_real, Y_soft, dt)
+
+
+@njit(cache=True)
+def pair_impact_geometry(x, v, mass, radius, i, j, Y_real, Y_soft, dt):
+    """`impact_geometry` of the touching pair (i, j), as `pair_impact_conductance`."""
+    d0 = x[i, 0] - x[j, 0]
+    d1 = x[i, 1] - x[j, 1]
+    d2 = x[i, 2] - x[j, 2]
+    r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    v_n = ((v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2) / r
+    R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+    v0 = impact_speed(v_n, radius[i] + radius[j] - r, Y_soft, R_eff, m_eff)
+    return impact_geometry(v0, m_eff, R_eff, Y_real, Y_soft, dt)
