@@ -121,26 +121,11 @@ def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
             f"{end['wet_beads']} beads still above the limit")
 
 
-#: Effects the thermal DEM simulates but the reduced model does not (yet): a scene asking for
-#: them is refused rather than answered without them.
-NOT_IN_REDUCED: tuple[str, ...] = ()
-
-
-def refuse_unsimulated_effects(scene: Scene) -> None:
-    """InputError naming the `[effects]` keys the reduced model would silently leave out."""
-    on = [f"effects.{k}" for k in NOT_IN_REDUCED if getattr(scene.effects, k)]
-    if on:
-        raise InputError(scene.path, tuple(on),
-                         "the reduced model does not simulate this heat path yet; the thermal "
-                         "DEM (`lyodrum dem`) does")
-
-
 def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, progress=None,
                 stats=None, **over) -> ReducedOutcome:
     """The reduced model for `scene` at thermal time scaling S (1: a user's estimate), with the
     scene's statistics file or the ContactStatistics record `stats`."""
     t0 = time.perf_counter()
-    refuse_unsimulated_effects(scene)
     if S == 1.0 and scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
     law = law_from_scene(scene, S)

@@ -43,9 +43,6 @@ def dispatch(command: str, args) -> int:
 
         scene = scene_module.load(args.scene, args.set)
         if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
-            from coupling.reduced_run import refuse_unsimulated_effects
-
-            refuse_unsimulated_effects(scene)  # the first thing wrong with such a scene
             if scene.reduced.contacts.model == "statistics":
                 scene_module.require_statistics(scene)
     module = _command_module(command)

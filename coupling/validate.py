@@ -150,9 +150,6 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     Returns the `validate --json` object of INTERFACE.md plus `tables` (not JSON): the DEM's
     mean curves and the reduced curves."""
     log = log or (lambda msg: print(msg, file=sys.stderr))
-    from coupling.reduced_run import refuse_unsimulated_effects
-
-    refuse_unsimulated_effects(scene)  # before the DEM runs, not after them
     wall0 = time.perf_counter()
     if stats is None:
         from coupling.commands.calibrate import calibrate

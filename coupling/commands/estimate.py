@@ -35,9 +35,8 @@ def run(scene: Scene, args) -> int:
     _check_outputs(args)
     if args.every is not None and args.every <= 0:
         raise InputError("--every", (), "the output interval must be positive")
-    from coupling.reduced_run import estimate_fields, refuse_unsimulated_effects, run_reduced
+    from coupling.reduced_run import estimate_fields, run_reduced
 
-    refuse_unsimulated_effects(scene)  # before the progress bar draws: one line on stderr
     bar, update = _progress_bar(scene.process.duration)
     try:
         out = run_reduced(scene, S=1.0, every=args.every, progress=update)

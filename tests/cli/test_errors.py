@@ -137,14 +137,6 @@ CASES = [
     case("set-bad-value", argv=ESTIMATE + ("--set", "drum.speed=fast"), keys=["drum.speed"],
          reason=r"angular speed.*\(from --set\)"),
     case("set-whole-section", argv=ESTIMATE + ("--set", "drum=3"), keys=["drum"], reason="whole section"),
-    # --- effects the reduced model does not simulate: refused, never silently left out
-    case("reduced-without-collisional-path", argv=ESTIMATE + (
-        "--set", "effects.collisional_conduction=true", "--set", "effects.gas_conduction=true"),
-         keys=["effects.collisional_conduction"],
-         reason="reduced model does not simulate this heat path.*lyodrum dem"),
-    case("validate-without-collisional-path", argv=("validate", SCENE, "--set",
-                                                    "effects.collisional_conduction=true"),
-         keys=["effects.collisional_conduction"], reason="reduced model does not simulate"),
     case("sweep-set-unknown-key", argv=("sweep", SCENE, "--out", "{dir}/s.csv", "--set", "drum.diamter=1 mm,2 mm"),
          keys=["drum.diamter"], reason="unknown key in --set"),
     # --- durations and other options

@@ -69,9 +69,15 @@ def _estimate(scene_path, *sets):
     return subprocess.run(argv, capture_output=True, text=True, cwd=ROOT)
 
 
-def test_statistics_without_the_paths_geometry_are_refused(tmp_path):
+NO_IMPACTS = {k: None for k in ("imp_frame", "imp_bead", "imp_kind", "imp_g", "pimp_frame",
+                                 "pimp_i", "pimp_j", "pimp_g")}
+
+
+@pytest.mark.parametrize("strip, effect", [({"gas_cutoff": None, **NO_IMPACTS}, GAS),
+                                           (NO_IMPACTS, "effects.collisional_conduction=true")])
+def test_statistics_without_the_paths_geometry_are_refused(tmp_path, strip, effect):
     stats = read_statistics(ROOT / "scenes" / "validate_small.stats.json")
-    old = replace(stats, network=replace(stats.network, gas_cutoff=None))
+    old = replace(stats, network=replace(stats.network, **strip))
     path = write_statistics(old, tmp_path / "old.stats.json")
     text = SMALL.read_text()
     sc = tmp_path / "s.toml"
@@ -80,7 +86,7 @@ def test_statistics_without_the_paths_geometry_are_refused(tmp_path):
     assert f'"{path}"' in sc.read_text()
     ok = _estimate(sc)  # the paper's paths need none of it
     assert ok.returncode == 0, ok.stderr
-    bad = _estimate(sc, GAS)
+    bad = _estimate(sc, effect)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     line = bad.stderr.strip().splitlines()
     assert len(line) == 1 and str(path) in line[0] and "recalibrate" in line[0]

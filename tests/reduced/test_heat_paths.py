@@ -142,6 +142,10 @@ def test_radiation_to_a_bead_on_the_plateau_is_sigma_eps_A_times_Tw4_minus_T4(la
         assert res.energy_closure < 1e-12
 
 
+_I64 = np.zeros(2, np.int64)
+_NO_IMPACTS = (_I64, _I64[:0], np.zeros(0), _I64, _I64[:0], _I64[:0], np.zeros(0))
+
+
 def test_gas_between_beads_is_the_sphere_sphere_lens_and_conserves_heat(law):
     """Bead 0 on the cylinder through the gas, bead 1 only a near neighbour of it (gap h,
     inside the cut-off 60 % of the frames): the two-bead system integrated from the formulas.
@@ -166,7 +170,7 @@ def test_gas_between_beads_is_the_sphere_sphere_lens_and_conserves_heat(law):
            np.zeros((n + 1, 2)), np.zeros(n + 2, np.int64), np.zeros(0, np.int64),
            np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1), np.zeros((1, 1, N_OUT)),
            np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G, net.cyl_code,
-           net.cap_code, net.layer, nptr, ni, nj, nw, nh)
+           net.cap_code, net.layer, nptr, ni, nj, nw, nh, *_NO_IMPACTS)
     m_c = M_D * (law[C_DRY] + 0.33 * law[C_ICE])
 
     def rhs(t, T):
@@ -229,3 +233,88 @@ def test_network_path_fields_round_trip_and_malformed_ones_are_refused():
         check_network(replace(net, layer=net.layer[:-1]))
     with pytest.raises(ValueError, match="no gas-gap or radiation geometry"):
         heat_paths.build(replace(net, gas_cutoff=None), constants(), False, True)
+
+
+def _replay_once(law, net, pe, n, T_start, coll=True):
+    """One pass of the replay kernel through `net` with the recorded roles (no wrap), from
+    the bead temperatures T_start; returns (T, X, wall heat) of the beads."""
+    from reduced.kernel import N_OUT
+    from reduced.kernel_replay import make_replay
+    from reduced.rng import spawn_states
+
+    nb = net.n_beads
+    replay = make_replay(False, False, False, False, False, False, coll)
+    T = np.array([T_start], float)
+    X = np.full((1, nb), 0.33)
+    heat = np.zeros((1, nb))
+    nan = np.full((1, nb), np.nan)
+    i64 = np.zeros(2, np.int64)
+    replay(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, nb, T, X, heat, nan.copy(), nan.copy(),
+           np.zeros((1, 1), np.int64), np.arange(nb)[None, :], np.arange(nb)[None, None, :],
+           np.zeros((net.n_frames, nb)), np.zeros(net.n_frames + 1, np.int64),
+           np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1),
+           np.zeros((1, 1, N_OUT)), np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G,
+           net.cyl_code, net.cap_code, net.layer, i64, i64[:0], i64[:0], np.zeros(0),
+           np.zeros(0), *net.wall_impact_frames(False), *net.pair_impact_frames())
+    return T[0], X[0], heat[0]
+
+
+def _inverse_b(law, X=0.33):
+    """1/sqrt(rho c k) of a bead from the law's numbers (S = 1)."""
+    rho_c = M_D * (law[C_DRY] + X * law[C_ICE]) / (math.pi / 6 * 0.005 ** 3)
+    return 1.0 / math.sqrt(rho_c * bead.conductivity(law, X))
+
+
+def test_a_recorded_impact_delivers_sun_and_chen_s_heat_with_the_bead_s_effusivity(law):
+    """Bead 0 hit by the wall at frame 2 (geometry g_w), then bead 0 hits bead 1 at frame 5
+    (g_p): the wall impact is one exact exchange with H = g_w b_0, the pair impact one exact
+    two-body exchange with H = g_p / (1/b_0 + 1/b_1); nothing else moves heat."""
+    g_w, g_p = 4e-8, 3e-8
+    net = replace(path_network(2, 10), imp_frame=np.array([2], np.int32),
+                  imp_bead=np.array([0], np.int32), imp_kind=np.array([0], np.uint8),
+                  imp_g=np.array([g_w], np.float32), pimp_frame=np.array([5], np.int32),
+                  pimp_i=np.array([0], np.int32), pimp_j=np.array([1], np.int32),
+                  pimp_g=np.array([g_p], np.float32))
+    check_network(net)
+    c = replace(constants(gas=False), collisional=True)
+    pe = heat_paths.build(net, c, False, False)
+    T, X, heat = _replay_once(law, net, pe, 9, [T0, T0])
+    m_c = M_D * (law[C_DRY] + 0.33 * law[C_ICE])
+    H_w = float(np.float32(g_w)) / _inverse_b(law)
+    T0_after = T_W - (T_W - T0) * math.exp(-H_w / m_c)
+    H_p = float(np.float32(g_p)) / (2.0 * _inverse_b(law))
+    # two equal beads: the difference decays by exp(-2 H / (m c))
+    d = (T0_after - T0) * math.exp(-2.0 * H_p / m_c)
+    mean = 0.5 * (T0_after + T0)
+    assert T[0] == pytest.approx(mean + 0.5 * d, rel=1e-12)
+    assert T[1] == pytest.approx(mean - 0.5 * d, rel=1e-12)
+    assert T0_after - T0 > 1e-3  # the impact did something measurable
+    assert heat.sum() == pytest.approx(m_c * (T0_after - T0), rel=1e-12)
+    # the DEM's conductance over an interval is the same heat (one formula for both)
+    from dem.thermal.collisional import impact_geometry, sampled_impact_conductance
+
+    args = (0.1, 6e-5, 1.2e-3, 1.5e10, 1.5e7)
+    assert impact_geometry(*args, 0.02) / _inverse_b(law) == pytest.approx(
+        sampled_impact_conductance(*args, _inverse_b(law), 0.02) * 0.02, rel=1e-12)
+
+
+def test_renewal_impact_rates_are_the_recorded_ones():
+    rng = np.random.default_rng(4)
+    nf, nb, n = 300, 10, 500
+    g = rng.uniform(1e-9, 5e-8, n).astype(np.float32)
+    kind = rng.integers(0, 2, n).astype(np.uint8)
+    net = replace(path_network(nb, nf), imp_frame=rng.integers(0, nf, n).astype(np.int32),
+                  imp_bead=rng.integers(0, nb, n).astype(np.int32), imp_kind=kind, imp_g=g,
+                  pimp_frame=np.arange(n, dtype=np.int32) % nf,
+                  pimp_i=np.zeros(n, np.int32), pimp_j=np.ones(n, np.int32), pimp_g=g)
+    c = replace(constants(gas=False), collisional=True)
+    window = nf * 0.02
+    for caps in (False, True):
+        pe = heat_paths.build(net, c, caps, False)
+        keep = np.ones(n, bool) if caps else kind == 0
+        assert pe.mu[heat_paths.E_IMPACT] == pytest.approx(
+            g[keep].astype(float).sum() / (window * nb), rel=1e-6)
+        assert pe.pair_impact_rate == pytest.approx(2 * g.astype(float).sum() / (window * nb),
+                                                    rel=1e-6)
+    with pytest.raises(ValueError, match="no impacts.*recalibrate"):
+        heat_paths.build(path_network(nb, nf), c, False, False)
