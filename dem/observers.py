@@ -67,7 +67,7 @@ class PathSamples:
     near_j: np.ndarray
     near_h: np.ndarray  # (k,) [m] surface gap, 0 when touching
     # impacts (collisional conduction): contacts touching at a sample but not at the previous
-    # one, each with `dem.thermal.collisional.impact_geometry` at the sampling interval;
+    # one, each with Sun & Chen's heat times 1/b and its sampling weight (`PathSampler`);
     # None when not sampled
     wall_impacts: tuple | None = None  # (frame, bead, kind 0 cylinder / 1 cap, geometry)
     pair_impacts: tuple | None = None  # (frame, i, j, geometry)
@@ -249,6 +249,7 @@ class PathSampler(Observer):
         self.wimp, self.pimp = [], []
         self.prev_wall = None  # (N, 2) touching at the previous sample
         self.prev_keys = None  # sorted i N + j of the pairs touching then
+        self.pending = None  # the last sample's impacts, weighed at the next sample
 
     def observe(self, sim) -> None:
         from dem.thermal.path_geometry import near_pair_gaps, wall_frame
@@ -273,28 +274,42 @@ class PathSampler(Observer):
             self._impacts(sim)
 
     def _impacts(self, sim) -> None:
+        """New contacts since the previous sample are impacts, each with Sun & Chen's heat
+        (without the beads' 1/b, which the reduced model supplies). Sampling weight, decided
+        at the next sample: a contact still touching then has lasted longer than the interval
+        and was certain to be seen (weight 1); one gone again was a bounce, seen with
+        probability t_c,soft / dt (weight max(1, dt / t_c,soft)), so the impacts' heat is
+        unbiased for both. (The thermal DEM weighs every new contact as a bounce: at its
+        ~1 ms interval that overstates an arrival that stays by dt_th / t_c,soft.)"""
         from dem.thermal.collisional import pair_impact_geometry, wall_impact_geometry
 
         b, c = sim.beads, sim.contacts
         Y_bb, Ys_bb, Y_bw, Ys_bw = self.moduli
         R_drum, half_L = sim.params.drum_radius, 0.5 * sim.params.drum_length
+        n = b.x.shape[0]
         touch = c.wall_F_n > 0.0
         on = c.pair_F_n > 0.0
-        keys = np.sort(c.pair_i[on].astype(np.int64) * b.x.shape[0] + c.pair_j[on])
+        keys = np.sort(c.pair_i[on].astype(np.int64) * n + c.pair_j[on])
+        if self.pending is not None:  # last sample's impacts: weigh them now
+            (f, bead, kind, g, tw), (fp, key, gp, tp) = self.pending
+            w = np.where(touch[bead, kind], 1.0, np.maximum(1.0, self.period / tw))
+            self.wimp.append((f, bead.astype(np.int32), kind.astype(np.uint8),
+                              (g * w).astype(np.float32)))
+            wp = np.where(np.isin(key, keys), 1.0, np.maximum(1.0, self.period / tp))
+            self.pimp.append((fp, (key // n).astype(np.int32), (key % n).astype(np.int32),
+                              (gp * wp).astype(np.float32)))
+            self.pending = None
         if self.prev_wall is not None:
             bead, kind = np.nonzero(touch & ~self.prev_wall)
-            g = np.array([wall_impact_geometry(b.x, b.v, b.mass, b.radius, i, k, R_drum,
-                                               half_L, Y_bw, Ys_bw, self.period)
-                          for i, k in zip(bead, kind)], float)
-            self.wimp.append((np.full(bead.size, self.count, np.int32), bead.astype(np.int32),
-                              kind.astype(np.uint8), g.astype(np.float32)))
+            gw = np.array([wall_impact_geometry(b.x, b.v, b.mass, b.radius, i, k, R_drum,
+                                                half_L, Y_bw, Ys_bw) for i, k in zip(bead, kind)],
+                          float).reshape(-1, 2)
             new = keys[~np.isin(keys, self.prev_keys, assume_unique=True)]
-            n = b.x.shape[0]
-            i, j = new // n, new % n
-            g = np.array([pair_impact_geometry(b.x, b.v, b.mass, b.radius, p, q, Y_bb, Ys_bb,
-                                               self.period) for p, q in zip(i, j)], float)
-            self.pimp.append((np.full(new.size, self.count, np.int32), i.astype(np.int32),
-                              j.astype(np.int32), g.astype(np.float32)))
+            gp = np.array([pair_impact_geometry(b.x, b.v, b.mass, b.radius, k // n, k % n,
+                                                Y_bb, Ys_bb) for k in new], float).reshape(-1, 2)
+            frame = np.full(bead.size, self.count, np.int32)
+            self.pending = ((frame, bead, kind, gw[:, 0], gw[:, 1]),
+                            (np.full(new.size, self.count, np.int32), new, gp[:, 0], gp[:, 1]))
         self.prev_wall, self.prev_keys = touch.copy(), keys
 
     def samples(self) -> PathSamples:
@@ -308,27 +323,40 @@ class PathSampler(Observer):
             near_i=cat(self.ni, np.int32).astype(np.int64),
             near_j=cat(self.nj, np.int32).astype(np.int64),
             near_h=cat(self.nh, np.float32).astype(float),
-            wall_impacts=self._joined(self.wimp, (np.int32, np.int32, np.uint8, np.float32)),
-            pair_impacts=self._joined(self.pimp, (np.int32, np.int32, np.int32, np.float32)))
+            wall_impacts=self._joined(self.wimp, (np.int32, np.int32, np.uint8, np.float32),
+                                      self._last()[0]),
+            pair_impacts=self._joined(self.pimp, (np.int32, np.int32, np.int32, np.float32),
+                                      self._last()[1]))
 
-    def _joined(self, parts, dtypes):
+    def _joined(self, parts, dtypes, last):
         if self.moduli is None:
             return None
+        parts = parts + ([last] if last is not None else [])
         return tuple(np.concatenate([p[k] for p in parts]) if parts else np.zeros(0, dt)
                      for k, dt in enumerate(dtypes))
+
+    def _last(self):
+        """The last sample's impacts (their weight not yet known) as arrivals (weight 1)."""
+        if self.pending is None:
+            return None, None
+        (f, bead, kind, g, _), (fp, key, gp, _) = self.pending
+        n = self.cyl[-1].size
+        return ((f, bead.astype(np.int32), kind.astype(np.uint8), g.astype(np.float32)),
+                (fp, (key // n).astype(np.int32), (key % n).astype(np.int32),
+                 gp.astype(np.float32)))
 
     _STATE = ("cyl", "cap", "flags", "nf", "ni", "nj", "nh", "wimp", "pimp")
 
     def get_state(self) -> dict:
         st = {k: list(getattr(self, k)) for k in self._STATE}
         st.update(count=self.count, cutoff=self.cutoff, moduli=self.moduli,
-                  prev_wall=self.prev_wall, prev_keys=self.prev_keys)
+                  prev_wall=self.prev_wall, prev_keys=self.prev_keys, pending=self.pending)
         return st
 
     def set_state(self, state: dict) -> None:
         self.count, self.cutoff = int(state["count"]), float(state["cutoff"])
         self.moduli, self.prev_wall = state["moduli"], state["prev_wall"]
-        self.prev_keys = state["prev_keys"]
+        self.prev_keys, self.pending = state["prev_keys"], state["pending"]
         for k in self._STATE:
             setattr(self, k, list(state[k]))
 

@@ -59,7 +59,8 @@ class ContactNetwork:
     near_w: np.ndarray | None = None  # (nn,) float32 in (0, 1]
     near_h: np.ndarray | None = None  # (nn,) float32 [m]
     # impacts (collisional conduction; `dem.observers.PathSamples`): new contacts per frame
-    # with their `dem.thermal.collisional.impact_geometry` [m^2 s^(1/2)]; None: not recorded
+    # with Sun & Chen's heat times 1/b, sampling weight included [m^2 s^(1/2)]; None: not
+    # recorded
     imp_frame: np.ndarray | None = None  # (ni,) int32
     imp_bead: np.ndarray | None = None
     imp_kind: np.ndarray | None = None  # uint8: 0 cylinder, 1 end cap

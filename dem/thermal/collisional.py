@@ -77,17 +77,6 @@ def impact_heat(v0, m_eff, R_eff, Y_real, inv_b_sum):
 
 
 @njit(cache=True)
-def impact_geometry(v0, m_eff, R_eff, Y_real, Y_soft, dt):
-    """``H max(1, dt / t_c,soft)`` times ``1/b_i + 1/b_j`` [m^2 s^(1/2)]: the sampled heat of an
-    impact seen at an interval dt without the beads' thermal state, which the reduced model
-    supplies (`reduced.heat_paths`); 0 for v0 <= 0."""
-    if v0 <= 0.0 or dt <= 0.0:
-        return 0.0
-    t_soft = impact_duration(v0, m_eff, R_eff, Y_soft)
-    return impact_heat(v0, m_eff, R_eff, Y_real, 1.0) * max(1.0, dt / t_soft)
-
-
-@njit(cache=True)
 def sampled_impact_conductance(v0, m_eff, R_eff, Y_real, Y_soft, inv_b_sum, dt):
     """The conductance [W/K] that delivers ``H max(1, dt / t_c,soft)`` over an interval dt."""
     if v0 <= 0.0 or dt <= 0.0:
@@ -155,9 +144,10 @@ def touching_pair_conductance(law, X, lam, x, v, mass, radius, i, j, F, Y_real, 
 
 
 @njit(cache=True)
-def wall_impact_geometry(x, v, mass, radius, i, kind, R_drum, half_L, Y_real, Y_soft, dt):
-    """`impact_geometry` of bead i on the cylinder (kind 0) or the nearer end cap (kind 1),
-    with the impact speed as `wall_impact_conductance` takes it."""
+def wall_impact_geometry(x, v, mass, radius, i, kind, R_drum, half_L, Y_real, Y_soft):
+    """(H (1/b), t_c,soft): the heat per kelvin of bead i's impact on the cylinder (kind 0) or
+    the nearer end cap (kind 1) times the bead's 1/b [m^2 s^(1/2)], and the impact's duration
+    in the softened mechanics [s]; the impact speed as `wall_impact_conductance` takes it."""
     R = radius[i]
     if kind == 0:
         rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
@@ -169,12 +159,15 @@ def wall_impact_geometry(x, v, mass, radius, i, kind, R_drum, half_L, Y_real, Y_
         delta = R - (half_L - abs(x[i, 2]))
         R_eff = R
     v0 = impact_speed(v_n, delta, Y_soft, R_eff, mass[i])
-    return impact_geometry(v0, mass[i], R_eff, Y_real, Y_soft, dt)
+    if v0 <= 0.0:
+        return 0.0, 1.0
+    return (impact_heat(v0, mass[i], R_eff, Y_real, 1.0),
+            impact_duration(v0, mass[i], R_eff, Y_soft))
 
 
 @njit(cache=True)
-def pair_impact_geometry(x, v, mass, radius, i, j, Y_real, Y_soft, dt):
-    """`impact_geometry` of the touching pair (i, j), as `pair_impact_conductance`."""
+def pair_impact_geometry(x, v, mass, radius, i, j, Y_real, Y_soft):
+    """(H (1/b_i + 1/b_j), t_c,soft) of the touching pair (i, j), as `pair_impact_conductance`."""
     d0 = x[i, 0] - x[j, 0]
     d1 = x[i, 1] - x[j, 1]
     d2 = x[i, 2] - x[j, 2]
@@ -183,4 +176,6 @@ def pair_impact_geometry(x, v, mass, radius, i, j, Y_real, Y_soft, dt):
     R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
     m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
     v0 = impact_speed(v_n, radius[i] + radius[j] - r, Y_soft, R_eff, m_eff)
-    return impact_geometry(v0, m_eff, R_eff, Y_real, Y_soft, dt)
+    if v0 <= 0.0:
+        return 0.0, 1.0
+    return impact_heat(v0, m_eff, R_eff, Y_real, 1.0), impact_duration(v0, m_eff, R_eff, Y_soft)

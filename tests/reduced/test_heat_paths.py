@@ -290,12 +290,17 @@ def test_a_recorded_impact_delivers_sun_and_chen_s_heat_with_the_bead_s_effusivi
     assert T[1] == pytest.approx(mean - 0.5 * d, rel=1e-12)
     assert T0_after - T0 > 1e-3  # the impact did something measurable
     assert heat.sum() == pytest.approx(m_c * (T0_after - T0), rel=1e-12)
-    # the DEM's conductance over an interval is the same heat (one formula for both)
-    from dem.thermal.collisional import impact_geometry, sampled_impact_conductance
+    # the sampler's geometry times b is the DEM's impact heat (one formula for both)
+    from dem.thermal.collisional import impact_heat, wall_impact_geometry
 
-    args = (0.1, 6e-5, 1.2e-3, 1.5e10, 1.5e7)
-    assert impact_geometry(*args, 0.02) / _inverse_b(law) == pytest.approx(
-        sampled_impact_conductance(*args, _inverse_b(law), 0.02) * 0.02, rel=1e-12)
+    x = np.array([[0.0, -(R_DRUM - R_BEAD) - 1e-6, 0.0]])
+    v = np.array([[0.0, -0.1, 0.0]])
+    unit, t_soft = wall_impact_geometry(x, v, np.array([6e-5]), np.array([R_BEAD]), 0, 0,
+                                        R_DRUM, 0.02, 1.5e10, 1.5e7)
+    R_eff = R_BEAD * math.sqrt(R_DRUM / (R_DRUM - R_BEAD))
+    assert unit / _inverse_b(law) == pytest.approx(
+        impact_heat(0.1, 6e-5, R_eff, 1.5e10, _inverse_b(law)), rel=1e-3)  # v0 ~ v_n
+    assert 1e-5 < t_soft < 1e-2
 
 
 def test_renewal_impact_rates_are_the_recorded_ones():
