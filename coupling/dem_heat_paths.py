@@ -65,8 +65,7 @@ def reduced_path_constants(scene):
     """The reduced model's `reduced.heat_paths.PathConstants` of the scene (None when it asks
     for none of the gas gap, radiation and collisional conduction): the DEM's table and
     coefficients (one formula)."""
-    from dem.thermal.paths_setup import radiation_coefficients
-    from reduced.gas_gap_table import build_table
+    from dem.thermal.paths_setup import gas_table, radiation_coefficients
     from reduced.heat_paths import PathConstants
 
     e = scene.effects
@@ -76,13 +75,7 @@ def reduced_path_constants(scene):
     gas, rad = path_inputs(scene, R_drum)
     T0, T_w = scene.beads.initial_temperature, scene.drum.wall_temperature
     T_low, T_high = min(T0, T_w), max(T0, T_w)
-    table = None
-    if gas is not None:
-        table = build_table(conductivity=gas.conductivity, heat_capacity=gas.heat_capacity,
-                            molar_mass=gas.molar_mass, pressure=gas.pressure,
-                            accommodation=gas.accommodation, roughness=gas.roughness,
-                            cutoff=gas.cutoff, bead_radius=R, drum_radius=R_drum,
-                            T_low=T_low, T_high=T_high)
+    table = None if gas is None else gas_table(gas, R, R_drum, T_low, T_high)
     c_wall = c_free = 0.0
     if rad is not None:
         c_wall, c_free, _ = radiation_coefficients(rad, R)

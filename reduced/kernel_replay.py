@@ -95,19 +95,17 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                     f = frame[r, k]
                     lo = k * n_rec
                     hi = min(M, lo + n_rec)
-                    # 1. wall
-                    if PATHS:
-                        if COLL:
-                            for e in range(iptr[f], iptr[f + 1]):
-                                i = actor[r, k, ibead[e]]
-                                if i >= 0:
-                                    kimp[i] += ig[e]
+                    # 1. wall: every path in one exchange (an off path adds nothing, so the
+                    # paper's paths alone compute what they did before the others existed)
+                    if COLL:
+                        for e in range(iptr[f], iptr[f + 1]):
+                            i = actor[r, k, ibead[e]]
+                            if i >= 0:
+                                kimp[i] += ig[e]
+                    if WALL or PATHS:
                         for i in range(lo, hi):
                             b = role[r, i]
                             K = 0.0
-                            if COLL and kimp[i] > 0.0:
-                                K += kimp[i] / (bead_inverse_effusivity(p, X[r, i], lam[i]) * dt)
-                                kimp[i] = 0.0
                             if WALL:
                                 g = wall_g[f, b]
                                 if g > 0.0:
@@ -123,21 +121,10 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                                     K += pk[PK_RAD_WALL] * radiation_factor(T_wall, T[r, i])
                                 elif (fl & LAYER_FREE) != 0:
                                     K += pk[PK_RAD_FREE] * radiation_factor(T_wall, T[r, i])
+                            if COLL and kimp[i] > 0.0:
+                                K += kimp[i] / (bead_inverse_effusivity(p, X[r, i], lam[i]) * dt)
+                                kimp[i] = 0.0
                             if K > 0.0:
-                                if DRYING:
-                                    Tn, Xn, q = bead.exchange_fixed(p, T[r, i], X[r, i], K,
-                                                                    T_wall, dt)
-                                else:
-                                    Tn, Xn, q = bead.exchange_fixed_sensible(
-                                        p, T[r, i], X[r, i], K, T_wall, dt)
-                                T[r, i] = Tn
-                                X[r, i] = Xn
-                                wall_heat[r, i] += q
-                    elif WALL:
-                        for i in range(lo, hi):
-                            g = wall_g[f, role[r, i]]
-                            if g > 0.0:
-                                K = bead.harmonic_mean(lam[i], lam_wall) * size[i] * g
                                 if DRYING:
                                     Tn, Xn, q = bead.exchange_fixed(p, T[r, i], X[r, i], K,
                                                                     T_wall, dt)

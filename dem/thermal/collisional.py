@@ -86,8 +86,8 @@ def sampled_impact_conductance(v0, m_eff, R_eff, Y_real, Y_soft, inv_b_sum, dt):
 
 
 @njit(cache=True)
-def pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, Y_real, Y_soft, dt):
-    """`sampled_impact_conductance` of the touching pair (i, j) seen now [W/K]."""
+def pair_impact_kinematics(x, v, mass, radius, i, j, Y_soft):
+    """(v_0, m*, R*) of the touching pair (i, j): the impact speed from its state now."""
     d0 = x[i, 0] - x[j, 0]
     d1 = x[i, 1] - x[j, 1]
     d2 = x[i, 2] - x[j, 2]
@@ -95,7 +95,30 @@ def pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, Y_real, Y_sof
     v_n = ((v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2) / r
     R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
     m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-    v0 = impact_speed(v_n, radius[i] + radius[j] - r, Y_soft, R_eff, m_eff)
+    return impact_speed(v_n, radius[i] + radius[j] - r, Y_soft, R_eff, m_eff), m_eff, R_eff
+
+
+@njit(cache=True)
+def wall_impact_kinematics(x, v, mass, radius, i, kind, R_drum, half_L, Y_soft):
+    """(v_0, R*) of bead i on the cylinder (kind 0; R* = sqrt(R R')) or the nearer end cap
+    (kind 1; R* = R); the wall moves tangentially, so only the bead's normal speed counts."""
+    R = radius[i]
+    if kind == 0:
+        rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
+        v_n = (v[i, 0] * x[i, 0] + v[i, 1] * x[i, 1]) / rho
+        delta = rho + R - R_drum
+        R_eff = R * math.sqrt(R_drum / (R_drum - R))
+    else:
+        v_n = v[i, 2]
+        delta = R - (half_L - abs(x[i, 2]))
+        R_eff = R
+    return impact_speed(v_n, delta, Y_soft, R_eff, mass[i]), R_eff
+
+
+@njit(cache=True)
+def pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, Y_real, Y_soft, dt):
+    """`sampled_impact_conductance` of the touching pair (i, j) seen now [W/K]."""
+    v0, m_eff, R_eff = pair_impact_kinematics(x, v, mass, radius, i, j, Y_soft)
     inv_b = (bead_inverse_effusivity(law, X[i], lam[i])
              + bead_inverse_effusivity(law, X[j], lam[j]))
     return sampled_impact_conductance(v0, m_eff, R_eff, Y_real, Y_soft, inv_b, dt)
@@ -106,17 +129,7 @@ def wall_impact_conductance(law, X, lam, x, v, mass, radius, i, kind, R_drum, ha
                             Y_soft, dt):
     """`sampled_impact_conductance` of bead i on the cylinder (kind 0; R* = sqrt(R R')) or on
     the nearer end cap (kind 1; R* = R), an isothermal wall [W/K]."""
-    R = radius[i]
-    if kind == 0:
-        rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
-        v_n = (v[i, 0] * x[i, 0] + v[i, 1] * x[i, 1]) / rho  # the wall moves tangentially
-        delta = rho + R - R_drum
-        R_eff = R * math.sqrt(R_drum / (R_drum - R))
-    else:
-        v_n = v[i, 2]
-        delta = R - (half_L - abs(x[i, 2]))
-        R_eff = R
-    v0 = impact_speed(v_n, delta, Y_soft, R_eff, mass[i])
+    v0, R_eff = wall_impact_kinematics(x, v, mass, radius, i, kind, R_drum, half_L, Y_soft)
     return sampled_impact_conductance(v0, mass[i], R_eff, Y_real, Y_soft,
                                       bead_inverse_effusivity(law, X[i], lam), dt)
 
@@ -148,17 +161,7 @@ def wall_impact_geometry(x, v, mass, radius, i, kind, R_drum, half_L, Y_real, Y_
     """(H (1/b), t_c,soft): the heat per kelvin of bead i's impact on the cylinder (kind 0) or
     the nearer end cap (kind 1) times the bead's 1/b [m^2 s^(1/2)], and the impact's duration
     in the softened mechanics [s]; the impact speed as `wall_impact_conductance` takes it."""
-    R = radius[i]
-    if kind == 0:
-        rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
-        v_n = (v[i, 0] * x[i, 0] + v[i, 1] * x[i, 1]) / rho
-        delta = rho + R - R_drum
-        R_eff = R * math.sqrt(R_drum / (R_drum - R))
-    else:
-        v_n = v[i, 2]
-        delta = R - (half_L - abs(x[i, 2]))
-        R_eff = R
-    v0 = impact_speed(v_n, delta, Y_soft, R_eff, mass[i])
+    v0, R_eff = wall_impact_kinematics(x, v, mass, radius, i, kind, R_drum, half_L, Y_soft)
     if v0 <= 0.0:
         return 0.0, 1.0
     return (impact_heat(v0, mass[i], R_eff, Y_real, 1.0),
@@ -168,14 +171,7 @@ def wall_impact_geometry(x, v, mass, radius, i, kind, R_drum, half_L, Y_real, Y_
 @njit(cache=True)
 def pair_impact_geometry(x, v, mass, radius, i, j, Y_real, Y_soft):
     """(H (1/b_i + 1/b_j), t_c,soft) of the touching pair (i, j), as `pair_impact_conductance`."""
-    d0 = x[i, 0] - x[j, 0]
-    d1 = x[i, 1] - x[j, 1]
-    d2 = x[i, 2] - x[j, 2]
-    r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    v_n = ((v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2) / r
-    R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
-    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-    v0 = impact_speed(v_n, radius[i] + radius[j] - r, Y_soft, R_eff, m_eff)
+    v0, m_eff, R_eff = pair_impact_kinematics(x, v, mass, radius, i, j, Y_soft)
     if v0 <= 0.0:
         return 0.0, 1.0
     return impact_heat(v0, m_eff, R_eff, Y_real, 1.0), impact_duration(v0, m_eff, R_eff, Y_soft)

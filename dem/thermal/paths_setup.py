@@ -65,6 +65,16 @@ def radiation_coefficients(r: RadiationInputs, bead_radius: float) -> tuple[floa
     return rad.SIGMA * eps_ws * cell, rad.SIGMA * eps_s * cell, cell
 
 
+def gas_table(gas: GasInputs, bead_radius: float, drum_radius: float, T_low: float,
+              T_high: float) -> GasGapTable:
+    """The gas-gap table of a run (`reduced.gas_gap_table.build_table`) from its inputs."""
+    return build_table(conductivity=gas.conductivity, heat_capacity=gas.heat_capacity,
+                       molar_mass=gas.molar_mass, pressure=gas.pressure,
+                       accommodation=gas.accommodation, roughness=gas.roughness,
+                       cutoff=gas.cutoff, bead_radius=bead_radius, drum_radius=drum_radius,
+                       T_low=T_low, T_high=T_high)
+
+
 def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T_low: float,
                 T_high: float, gas: GasInputs | None = None,
                 radiation: RadiationInputs | None = None,
@@ -77,11 +87,7 @@ def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T
     table = None
     G = np.zeros((3, 2))
     if gas is not None:
-        table = build_table(conductivity=gas.conductivity, heat_capacity=gas.heat_capacity,
-                            molar_mass=gas.molar_mass, pressure=gas.pressure,
-                            accommodation=gas.accommodation, roughness=gas.roughness,
-                            cutoff=gas.cutoff, bead_radius=bead_radius, drum_radius=drum_radius,
-                            T_low=T_low, T_high=T_high)
+        table = gas_table(gas, bead_radius, drum_radius, T_low, T_high)
         G = table.G
         kw.update(cutoff=gas.cutoff, l_ref=table.l_ref, T_ref=table.T_ref,
                   roughness=gas.roughness, ln_L0=table.ln_L0, d_ln_L=table.d_ln_L)
