@@ -170,7 +170,7 @@ def test_gas_between_beads_is_the_sphere_sphere_lens_and_conserves_heat(law):
            np.zeros((n + 1, 2)), np.zeros(n + 2, np.int64), np.zeros(0, np.int64),
            np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1), np.zeros((1, 1, N_OUT)),
            np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G, net.cyl_code,
-           net.cap_code, net.layer, nptr, ni, nj, nw, nh, *_NO_IMPACTS)
+           net.cap_code, net.layer, nptr, ni, nj, nw, nh, *_NO_IMPACTS, _I64[:0])
     m_c = M_D * (law[C_DRY] + 0.33 * law[C_ICE])
 
     def rhs(t, T):
@@ -255,7 +255,7 @@ def _replay_once(law, net, pe, n, T_start, coll=True):
            np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1),
            np.zeros((1, 1, N_OUT)), np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G,
            net.cyl_code, net.cap_code, net.layer, i64, i64[:0], i64[:0], np.zeros(0),
-           np.zeros(0), *net.wall_impact_frames(False), *net.pair_impact_frames())
+           np.zeros(0), *net.wall_impact_frames(False), *net.pair_impact_frames(), i64[:0])
     return T[0], X[0], heat[0]
 
 
