@@ -71,7 +71,6 @@ class PathSamples:
     # None when not sampled
     wall_impacts: tuple | None = None  # (frame, bead, kind 0 cylinder / 1 cap, geometry)
     pair_impacts: tuple | None = None  # (frame, i, j, geometry)
-    x: np.ndarray | None = None  # (n_frames, n_beads, 3) float32 bead centres [m]
 
     @property
     def n_frames(self) -> int:
@@ -85,7 +84,7 @@ class PathSamples:
         return PathSamples(self.dt, self.cutoff, self.cyl_code[lo:hi], self.cap_code[lo:hi],
                            self.flags[lo:hi], self.near_frame[keep] - lo, self.near_i[keep],
                            self.near_j[keep], self.near_h[keep], cut(self.wall_impacts),
-                           cut(self.pair_impacts), None if self.x is None else self.x[lo:hi])
+                           cut(self.pair_impacts))
 
 
 def concat_samples(parts: list[ContactSamples]) -> ContactSamples:
@@ -247,7 +246,7 @@ class PathSampler(Observer):
         self.moduli = None if moduli is None else tuple(float(m) for m in moduli)
         self.cyl, self.cap, self.flags, self.nf, self.ni, self.nj, self.nh = (
             [] for _ in range(7))
-        self.wimp, self.pimp, self.x = [], [], []
+        self.wimp, self.pimp = [], []
         self.prev_wall = None  # (N, 2) touching at the previous sample
         self.prev_keys = None  # sorted i N + j of the pairs touching then
         self.pending = None  # the last sample's impacts, weighed at the next sample
@@ -267,7 +266,6 @@ class PathSampler(Observer):
         self.cyl.append(cyl)
         self.cap.append(cap)
         self.flags.append(flags)
-        self.x.append(x.astype(np.float32))
         self.ni.append(i[keep].astype(np.int32))
         self.nj.append(j[keep].astype(np.int32))
         self.nh.append(h[keep].astype(np.float32))
@@ -328,8 +326,7 @@ class PathSampler(Observer):
             wall_impacts=self._joined(self.wimp, (np.int32, np.int32, np.uint8, np.float32),
                                       self._last()[0]),
             pair_impacts=self._joined(self.pimp, (np.int32, np.int32, np.int32, np.float32),
-                                      self._last()[1]),
-            x=np.stack(self.x))
+                                      self._last()[1]))
 
     def _joined(self, parts, dtypes, last):
         if self.moduli is None:
@@ -348,7 +345,7 @@ class PathSampler(Observer):
                 (fp, (key // n).astype(np.int32), (key % n).astype(np.int32),
                  gp.astype(np.float32)))
 
-    _STATE = ("cyl", "cap", "flags", "nf", "ni", "nj", "nh", "wimp", "pimp", "x")
+    _STATE = ("cyl", "cap", "flags", "nf", "ni", "nj", "nh", "wimp", "pimp")
 
     def get_state(self) -> dict:
         st = {k: list(getattr(self, k)) for k in self._STATE}

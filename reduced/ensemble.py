@@ -235,8 +235,6 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         wall_g = net.wall_frames(env.heated_caps)
         pptr, pi, pj, pgeo = net.pair_frames()
         frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng)
-        carried = net.wrap_map()
-        wrap_map = np.zeros(0, np.int64) if carried is None else carried
         advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps,
                               collisional)
     else:
@@ -275,7 +273,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
             advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
                     st.batch, T, X, wall_heat, drying_time, primary_time, frame, role, actor,
                     wall_g, pptr, pi, pj, pgeo, rng, rows[:, row0 + 1:], edges,
-                    hist[:, row0 + 1:], *path_replay, wrap_map)
+                    hist[:, row0 + 1:], *path_replay)
             return
         advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
                 st.batch, T, X, wall_heat, drying_time, primary_time,

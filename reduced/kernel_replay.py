@@ -55,19 +55,6 @@ def assign_roles(s, r, k, n_rec, M, role, actor, scratch):
         actor[r, k, scratch[q]] = lo + q
 
 
-@njit(cache=True)
-def carry_roles(r, k, n_rec, M, role, actor, wrap_map):
-    """At the window's end: every bead of block k of replicate r takes the recorded bead
-    nearest to where its own was (`reduced.network.ContactNetwork.wrap_map`)."""
-    lo = k * n_rec
-    m = min(n_rec, M - lo)
-    for b in range(n_rec):
-        actor[r, k, b] = -1
-    for q in range(m):
-        role[r, lo + q] = wrap_map[role[r, lo + q]]
-        actor[r, k, role[r, lo + q]] = lo + q
-
-
 @lru_cache(maxsize=None)
 def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                 radiation: bool = False, caps: bool = False, collisional: bool = False):
@@ -88,7 +75,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                T, X, wall_heat, drying_time, primary_time,
                frame, role, actor, wall_g, pptr, pi, pj, pg, rng, out, hist_edges, hist,
                pk, G, cyl_code, cap_code, layer, nptr, ni, nj, nw, nh,
-               iptr, ibead, ig, qptr, qi, qj, qg, wrap_map):
+               iptr, ibead, ig, qptr, qi, qj, qg):
         R, M = T.shape
         n_blocks = frame.shape[1]
         n_frames, n_rec = wall_g.shape
@@ -179,10 +166,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                     f += 1
                     if f >= n_frames:  # the window's end: wrap, new roles
                         f = 0
-                        if wrap_map.shape[0] > 0:
-                            carry_roles(r, k, n_rec, M, role, actor, wrap_map)
-                        else:
-                            assign_roles(s, r, k, n_rec, M, role, actor, scratch)
+                        assign_roles(s, r, k, n_rec, M, role, actor, scratch)
                     frame[r, k] = f
                 # 3. first crossings, interpolated within the step
                 if DRYING:

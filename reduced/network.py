@@ -69,28 +69,6 @@ class ContactNetwork:
     pimp_i: np.ndarray | None = None
     pimp_j: np.ndarray | None = None
     pimp_g: np.ndarray | None = None
-    # the bead centres at the window's first and last frame [m] (float32), so that a replay
-    # can carry each bead across the window's end to the recorded bead nearest to where it
-    # was (`wrap_map`); None: not recorded
-    x_first: np.ndarray | None = None
-    x_last: np.ndarray | None = None
-
-    def wrap_map(self) -> np.ndarray | None:
-        """The permutation m with x_first[m[b]] nearest x_last[b] overall (least total squared
-        distance, `scipy.optimize.linear_sum_assignment`): a bead playing b at the window's
-        last frame plays m[b] from its first, so a buried bead stays buried across the wrap.
-        None without positions."""
-        if self.x_last is None:
-            return None
-        from scipy.optimize import linear_sum_assignment
-
-        a = self.x_last.astype(float)
-        b = self.x_first.astype(float)
-        cost = ((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2)
-        rows, cols = linear_sum_assignment(cost)
-        m = np.empty(self.n_beads, np.int64)
-        m[rows] = cols
-        return m
 
     @property
     def has_paths(self) -> bool:
@@ -166,7 +144,6 @@ _FIELDS = ("wall_bead", "wall_f0", "wall_f1", "wall_g", "cap_bead", "cap_f0", "c
            "pair_i", "pair_j", "pair_f0", "pair_f1", "pair_g")
 _PATH_FIELDS = ("cyl_code", "cap_code", "layer", "near_i", "near_j", "near_f0", "near_f1",
                 "near_w", "near_h")
-_POSITION_FIELDS = ("x_first", "x_last")
 _BYTES = ("cyl_code", "cap_code", "layer", "imp_kind")
 _IMPACT_FIELDS = ("imp_frame", "imp_bead", "imp_kind", "imp_g", "pimp_frame", "pimp_i",
                   "pimp_j", "pimp_g")
@@ -264,9 +241,6 @@ def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: fl
                      cap_code=paths.cap_code.astype(np.uint8),
                      layer=paths.flags.astype(np.uint8), near_i=ni, near_j=nj, near_f0=nf0,
                      near_f1=nf1, near_w=nw, near_h=nh)
-        if paths.x is not None:
-            extra.update(x_first=paths.x[0].astype(np.float32),
-                         x_last=paths.x[-1].astype(np.float32))
         if paths.wall_impacts is not None:
             w_, p_ = paths.wall_impacts, paths.pair_impacts
             extra.update(imp_frame=w_[0].astype(np.int32), imp_bead=w_[1].astype(np.int32),
@@ -288,8 +262,7 @@ def network_to_text(net: ContactNetwork) -> dict:
     """JSON-ready form: the arrays as one compressed npz, base64-encoded."""
     buf = io.BytesIO()
     names = (_FIELDS + (_PATH_FIELDS if net.has_paths else ())
-             + (_IMPACT_FIELDS if net.has_impacts else ())
-             + (_POSITION_FIELDS if net.x_first is not None else ()))
+             + (_IMPACT_FIELDS if net.has_impacts else ()))
     np.savez_compressed(buf, **{k: _compact(k, getattr(net, k), net) for k in names})
     out = {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
            "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
@@ -297,8 +270,6 @@ def network_to_text(net: ContactNetwork) -> dict:
         out["gas_cutoff_m"] = net.gas_cutoff
     if net.has_impacts:
         out["impacts"] = True
-    if net.x_first is not None:
-        out["positions"] = True
     return out
 
 
@@ -310,8 +281,7 @@ def network_from_text(obj: dict) -> ContactNetwork:
         raw = base64.b64decode(obj["arrays"], validate=True)
         paths = "gas_cutoff_m" in obj
         names = (_FIELDS + (_PATH_FIELDS if paths else ())
-                 + (_IMPACT_FIELDS if obj.get("impacts") else ())
-                 + (_POSITION_FIELDS if obj.get("positions") else ()))
+                 + (_IMPACT_FIELDS if obj.get("impacts") else ()))
         with np.load(io.BytesIO(raw), allow_pickle=False) as z:
             arrays = {k: z[k].astype(np.int32) if (z[k].dtype.kind == "u"
                                                     and k not in _BYTES) else z[k]
@@ -345,11 +315,6 @@ def check_network(net: ContactNetwork) -> None:
                 raise ValueError(f"{pre} bead index out of range")
         if not np.isfinite(g).all() or (g < 0).any():
             raise ValueError(f"{pre} geometry not finite and >= 0")
-    if net.x_first is not None:
-        for k in _POSITION_FIELDS:
-            a = getattr(net, k)
-            if a is None or a.shape != (net.n_beads, 3) or not np.all(np.isfinite(a)):
-                raise ValueError(f"{k} is not a finite position per bead")
     if not net.has_paths:
         return
     if not net.gas_cutoff >= 0.0:

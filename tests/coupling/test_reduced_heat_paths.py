@@ -33,13 +33,7 @@ BEFORE = {(1.0, None): 359993.09450937517, (100.0, "exact"): 363921.07358665916,
 
 @pytest.mark.parametrize("S, mode", list(BEFORE))
 def test_switched_off_the_results_are_those_of_before(S, mode):
-    """The paths' kernels switched off are the kernels of before. (The replay's only other
-    change since, carrying beads across the window's end by position, needs the window's
-    positions: without them it reshuffles as it did.)"""
-    stats = read_statistics(ROOT / "scenes" / "validate_small.stats.json")
-    stats = replace(stats, network=replace(stats.network, x_first=None, x_last=None))
-    out = run_reduced(scene(), S=S, stats=stats,
-                      **({} if mode is None else {"force_mode": mode}))
+    out = run_reduced(scene(), S=S, **({} if mode is None else {"force_mode": mode}))
     assert out.summary["drying_end_s"] == BEFORE[(S, mode)]
 
 

@@ -170,7 +170,7 @@ def test_gas_between_beads_is_the_sphere_sphere_lens_and_conserves_heat(law):
            np.zeros((n + 1, 2)), np.zeros(n + 2, np.int64), np.zeros(0, np.int64),
            np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1), np.zeros((1, 1, N_OUT)),
            np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G, net.cyl_code,
-           net.cap_code, net.layer, nptr, ni, nj, nw, nh, *_NO_IMPACTS, _I64[:0])
+           net.cap_code, net.layer, nptr, ni, nj, nw, nh, *_NO_IMPACTS)
     m_c = M_D * (law[C_DRY] + 0.33 * law[C_ICE])
 
     def rhs(t, T):
@@ -255,7 +255,7 @@ def _replay_once(law, net, pe, n, T_start, coll=True):
            np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1),
            np.zeros((1, 1, N_OUT)), np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G,
            net.cyl_code, net.cap_code, net.layer, i64, i64[:0], i64[:0], np.zeros(0),
-           np.zeros(0), *net.wall_impact_frames(False), *net.pair_impact_frames(), i64[:0])
+           np.zeros(0), *net.wall_impact_frames(False), *net.pair_impact_frames())
     return T[0], X[0], heat[0]
 
 
@@ -324,33 +324,3 @@ def test_renewal_impact_rates_are_the_recorded_ones():
     with pytest.raises(ValueError, match="no impacts.*recalibrate"):
         heat_paths.build(path_network(nb, nf), c, False, False)
 
-
-def test_the_wrap_map_carries_each_bead_to_the_recorded_bead_where_it_was(law):
-    """With the window's first and last positions recorded, a bead crossing the window's end
-    takes the recorded bead nearest to where its own was: the least-squares assignment is the
-    permutation that moved them, and a bead on the wall stays the bead on the wall (without
-    positions the roles are reshuffled at random at every wrap)."""
-    rng = np.random.default_rng(7)
-    x_first = rng.uniform(-0.05, 0.05, (6, 3)).astype(np.float32)
-    perm = rng.permutation(6)
-    x_last = (x_first[perm] + 1e-5).astype(np.float32)  # bead b ends where perm[b] starts
-    net = replace(path_network(6, 10), x_first=x_first, x_last=x_last)
-    check_network(net)
-    assert np.array_equal(net.wrap_map(), perm)
-    back = network_from_text(network_to_text(net))
-    assert np.array_equal(back.x_last, x_last)
-    # two recorded beads, only bead 0 on the wall; positions unchanged over the window
-    base = ContactNetwork(0.02, 10, 2, np.array([0], np.int32), np.array([0], np.int32),
-                          np.array([10], np.int32), np.array([6e-6], np.float32),
-                          *([np.zeros(0, np.int32)] * 3), np.zeros(0, np.float32),
-                          *([np.zeros(0, np.int32)] * 4), np.zeros(0, np.float32))
-    on = base.wall_frames(False)
-    assert np.all(on[:, 0] > 0) and np.all(on[:, 1] == 0)
-    x = np.array([[0, -0.05, 0], [0, 0, 0]], np.float32)
-    st = settings(beads=2, batch=2, duration=4.0, every=4.0, replicates=4)  # 20 wraps
-    carried = run_ensemble(law, Environment(small_environment().walls, None,
-                                            network=replace(base, x_first=x, x_last=x)), st)
-    assert np.all((carried.wall_heat > 0).sum(axis=1) == 1)  # one bead took it all
-    shuffled = run_ensemble(law, Environment(small_environment().walls, None, network=base),
-                            st)
-    assert np.all((shuffled.wall_heat > 0).sum(axis=1) == 2)
