@@ -237,16 +237,9 @@ class PathSampler(Observer):
     name = "paths"
 
     def __init__(self, period: float, cutoff: float, start: float = 0.0,
-                 max_count: int | None = None, moduli: tuple | None = None,
-                 frame_every: int = 1):
-        """`moduli`: (Y*_real, Y*_used) bead-bead and bead-wall [Pa], to sample the impacts;
-        `frame_every`: the geometry is taken every this many samples (a frame), the impacts
-        at every sample (a bounce lasts ~0.5 ms: the DEM's thermal interval, 1 ms, tells it
-        from a flicker of a few ms; 0.02 s does not) and binned into the frames."""
+                 max_count: int | None = None, moduli: tuple | None = None):
+        """`moduli`: (Y*_real, Y*_used) bead-bead and bead-wall [Pa], to sample the impacts."""
         super().__init__(period, start, max_count)
-        if frame_every < 1:
-            raise ValueError(f"paths: frame_every must be >= 1, got {frame_every}")
-        self.frame_every = int(frame_every)
         if not cutoff >= 0.0:
             raise ValueError(f"paths: the gas cut-off must be >= 0, got {cutoff}")
         self.cutoff = float(cutoff)
@@ -259,12 +252,6 @@ class PathSampler(Observer):
         self.pending = None  # the last sample's impacts, weighed at the next sample
 
     def observe(self, sim) -> None:
-        if self.count % self.frame_every == 0:
-            self._geometry(sim)
-        if self.moduli is not None:
-            self._impacts(sim)
-
-    def _geometry(self, sim) -> None:
         from dem.thermal.path_geometry import near_pair_gaps, wall_frame
 
         x, radius = sim.beads.x, sim.beads.radius
@@ -282,7 +269,9 @@ class PathSampler(Observer):
         self.ni.append(i[keep].astype(np.int32))
         self.nj.append(j[keep].astype(np.int32))
         self.nh.append(h[keep].astype(np.float32))
-        self.nf.append(np.full(int(keep.sum()), self.count // self.frame_every, np.int32))
+        self.nf.append(np.full(int(keep.sum()), self.count, np.int32))
+        if self.moduli is not None:
+            self._impacts(sim)
 
     def _impacts(self, sim) -> None:
         """New contacts since the previous sample are impacts, each with Sun & Chen's heat
@@ -318,9 +307,9 @@ class PathSampler(Observer):
             new = keys[~np.isin(keys, self.prev_keys, assume_unique=True)]
             gp = np.array([pair_impact_geometry(b.x, b.v, b.mass, b.radius, k // n, k % n,
                                                 Y_bb, Ys_bb) for k in new], float).reshape(-1, 2)
-            f = self.count // self.frame_every
-            self.pending = ((np.full(bead.size, f, np.int32), bead, kind, gw[:, 0], gw[:, 1]),
-                            (np.full(new.size, f, np.int32), new, gp[:, 0], gp[:, 1]))
+            frame = np.full(bead.size, self.count, np.int32)
+            self.pending = ((frame, bead, kind, gw[:, 0], gw[:, 1]),
+                            (np.full(new.size, self.count, np.int32), new, gp[:, 0], gp[:, 1]))
         self.prev_wall, self.prev_keys = touch.copy(), keys
 
     def samples(self) -> PathSamples:
@@ -328,7 +317,7 @@ class PathSampler(Observer):
             raise ValueError("no path samples taken")
         cat = lambda xs, dt: np.concatenate(xs) if xs else np.zeros(0, dt)  # noqa: E731
         return PathSamples(
-            dt=self.period * self.frame_every, cutoff=self.cutoff, cyl_code=np.stack(self.cyl),
+            dt=self.period, cutoff=self.cutoff, cyl_code=np.stack(self.cyl),
             cap_code=np.stack(self.cap), flags=np.stack(self.flags),
             near_frame=cat(self.nf, np.int32).astype(np.int64),
             near_i=cat(self.ni, np.int32).astype(np.int64),
@@ -340,18 +329,11 @@ class PathSampler(Observer):
                                       self._last()[1]))
 
     def _joined(self, parts, dtypes, last):
-        """The impacts so far, summed per frame and bead (and kind) or bead pair."""
         if self.moduli is None:
             return None
         parts = parts + ([last] if last is not None else [])
-        a = tuple(np.concatenate([p[k] for p in parts]) if parts else np.zeros(0, dt)
-                  for k, dt in enumerate(dtypes))
-        n = self.cyl[-1].size
-        key = (a[0].astype(np.int64) * n + a[1]) * n + a[2]  # (frame, bead, kind) or (f, i, j)
-        u, inv = np.unique(key, return_inverse=True)
-        g = np.bincount(inv, weights=a[3].astype(float), minlength=u.size)
-        return ((u // (n * n)).astype(dtypes[0]), ((u // n) % n).astype(dtypes[1]),
-                (u % n).astype(dtypes[2]), g.astype(dtypes[3]))
+        return tuple(np.concatenate([p[k] for p in parts]) if parts else np.zeros(0, dt)
+                     for k, dt in enumerate(dtypes))
 
     def _last(self):
         """The last sample's impacts (their weight not yet known) as arrivals (weight 1)."""
@@ -368,13 +350,12 @@ class PathSampler(Observer):
     def get_state(self) -> dict:
         st = {k: list(getattr(self, k)) for k in self._STATE}
         st.update(count=self.count, cutoff=self.cutoff, moduli=self.moduli,
-                  frame_every=self.frame_every, prev_wall=self.prev_wall, prev_keys=self.prev_keys, pending=self.pending)
+                  prev_wall=self.prev_wall, prev_keys=self.prev_keys, pending=self.pending)
         return st
 
     def set_state(self, state: dict) -> None:
         self.count, self.cutoff = int(state["count"]), float(state["cutoff"])
         self.moduli, self.prev_wall = state["moduli"], state["prev_wall"]
-        self.frame_every = int(state["frame_every"])
         self.prev_keys, self.pending = state["prev_keys"], state["pending"]
         for k in self._STATE:
             setattr(self, k, list(state[k]))

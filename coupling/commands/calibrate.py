@@ -32,11 +32,6 @@ BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
 
 
-#: impacts are sampled this many times per frame (every 1 ms at 0.02 s frames: the thermal
-#: DEM's interval), the gas gap's and radiation's geometry once per frame
-IMPACT_SAMPLES_PER_FRAME = 20
-
-
 def default_duration(scene) -> float:
     """Simulated seconds of the default calibration run."""
     w = abs(scene.drum.speed)
@@ -96,8 +91,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     flow = FlowSampler(SAMPLE_S)
     # the gas gap's and radiation's geometry at the scene's cut-off, whatever effects it asks
     # for: one calibration serves the scene with and without them
-    path_sampler = PathSampler(SAMPLE_S / IMPACT_SAMPLES_PER_FRAME, scene.process.gas.cutoff,
-                               frame_every=IMPACT_SAMPLES_PER_FRAME, moduli=(
+    path_sampler = PathSampler(SAMPLE_S, scene.process.gas.cutoff, moduli=(
         params.Y_eff_real_bead_bead, params.Y_eff_bead_bead, params.Y_eff_real_bead_wall,
         params.Y_eff_bead_wall))
     end_step = int(round(duration / sim.dt))
@@ -126,8 +120,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                    "moduli; warm-up detected by block means of the wall-contact fraction and "
                    "coordination number; gaps to the walls, layer flags and near pairs "
                    f"(surfaces < {scene.process.gas.cutoff * 1e3:g} mm apart) sampled with "
-                   "them for the gas gap and radiation; new contacts every "
-                   f"{SAMPLE_S / IMPACT_SAMPLES_PER_FRAME * 1e3:g} ms as impacts with their speed "
+                   "them for the gas gap and radiation; new contacts as impacts with their speed "
                    "from the contact's energy balance (collisional conduction)"),
         "dem": {"time_step_s": sim.dt, "steps": sim.step, "simulated_s": sim.time,
                 "stiffness_scaling": params.stiffness_scaling,

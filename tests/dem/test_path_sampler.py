@@ -62,24 +62,3 @@ def test_an_arrival_that_stays_weighs_1_a_bounce_weighs_dt_over_its_duration():
     t_soft = impact_duration(v0, 6e-5, R_eff, Y_SOFT)
     assert 0.02 / t_soft > 5  # the weight matters
     assert g[1] == pytest.approx(H * 0.02 / t_soft, rel=1e-6)
-
-
-def test_impacts_are_binned_into_the_frames_and_summed_per_bead():
-    """Sampled every 1/4 frame: the geometry once per frame, each impact in the frame it
-    happened in, two impacts of one bead within a frame summed."""
-    x = np.array([[0.0, -(R_DRUM - R) - 1e-6, 0.0]])
-    v = np.array([[0.0, -0.1, 0.0]])
-    s = PathSampler(0.005, 5e-4, moduli=(Y, Y_SOFT, Y, Y_SOFT), frame_every=4)
-    on, off = [[1, 0]], [[0, 0]]
-    for F in (off, on, off, on, off, off, off, off, on, on):  # samples 0..9: frames 0, 1, 2
-        s(sim(x, v, F))
-    p = s.samples()
-    assert p.cyl_code.shape == (3, 1) and p.dt == pytest.approx(0.02)
-    f, bead, kind, g = p.wall_impacts
-    assert f.tolist() == [0, 2] and bead.tolist() == [0, 0]
-    R_eff = R * math.sqrt(R_DRUM / (R_DRUM - R))
-    v0 = math.sqrt(0.1 ** 2 + 16 / 15 * Y_SOFT * math.sqrt(R_eff) * 1e-6 ** 2.5 / 6e-5)
-    H = impact_heat(v0, 6e-5, R_eff, Y, 1.0)
-    w = max(1.0, 0.005 / impact_duration(v0, 6e-5, R_eff, Y_SOFT))
-    assert g[0] == pytest.approx(2 * H * w, rel=1e-6)  # two bounces in frame 0
-    assert g[1] == pytest.approx(H, rel=1e-6)  # an arrival that stays: weight 1
