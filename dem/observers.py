@@ -316,6 +316,7 @@ class PathSampler(Observer):
         if not self.cyl:
             raise ValueError("no path samples taken")
         cat = lambda xs, dt: np.concatenate(xs) if xs else np.zeros(0, dt)  # noqa: E731
+        last_wall, last_pair = self._last()
         return PathSamples(
             dt=self.period, cutoff=self.cutoff, cyl_code=np.stack(self.cyl),
             cap_code=np.stack(self.cap), flags=np.stack(self.flags),
@@ -324,9 +325,9 @@ class PathSampler(Observer):
             near_j=cat(self.nj, np.int32).astype(np.int64),
             near_h=cat(self.nh, np.float32).astype(float),
             wall_impacts=self._joined(self.wimp, (np.int32, np.int32, np.uint8, np.float32),
-                                      self._last()[0]),
+                                      last_wall),
             pair_impacts=self._joined(self.pimp, (np.int32, np.int32, np.int32, np.float32),
-                                      self._last()[1]))
+                                      last_pair))
 
     def _joined(self, parts, dtypes, last):
         if self.moduli is None:

@@ -89,19 +89,21 @@ def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> 
     return law[M_D] * law[C_DRY] / K
 
 
-def choose_step(law, env, st: EnsembleSettings, lam_max: float) -> tuple[float, int, bool]:
-    """Macro step dt, output stride (steps per output row) and whether to draw coarsely."""
+def choose_step(law, env, st: EnsembleSettings, lam_max: float
+                ) -> tuple[float, int, bool, float]:
+    """Macro step dt, output stride (steps per output row), whether to draw coarsely, and a
+    bead's thermal step (dt before the cap by the output interval)."""
     if st.time_step is not None:
-        dt = st.time_step
+        thermal_step = st.time_step
     else:
-        dt = st.step_fraction * thermal_time_constant(law, env, lam_max)
-    dt = min(dt, st.every)
+        thermal_step = st.step_fraction * thermal_time_constant(law, env, lam_max)
+    dt = min(thermal_step, st.every)
     stride = max(1, int(math.ceil(st.every / dt * (1.0 - 1e-12))))
     dt = st.every / stride
     coarse = dt >= COARSE_CYCLES * env.shortest_cycle_s
     if st.force_mode is not None:
         coarse = st.force_mode == "coarse"
-    return dt, stride, coarse
+    return dt, stride, coarse, thermal_step
 
 
 def use_replay(env: Environment, st: EnsembleSettings, thermal_step: float) -> bool:
@@ -139,9 +141,15 @@ def _initial_renewal(env: Environment, R: int, M: int, seed: int):
     return phase, remain, gcur
 
 
+#: the entries of the renewal path arguments that a run advances (srole, spos, near partners
+#: and their conductances): part of the state a chunk is redone from
+WALK_STATE = slice(7, 11)
+
+
 def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay: bool):
-    """The kernels' path arguments: the scene's gas gap and radiation (`reduced.heat_paths`),
-    or placeholders of the right types when both are off (their branches are compiled out)."""
+    """The kernels' path arguments (renewal, replay; the other None): the scene's gas gap,
+    radiation and impacts (`reduced.heat_paths`), or, when it asks for none of them, arrays of
+    the right types that the kernels never read (those branches are compiled out)."""
     pe = env.paths
     u8 = np.zeros((1, 1), np.uint8)
     i64 = np.zeros(2, np.int64)
@@ -191,9 +199,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         raise ValueError("the reference solver replays contact histories of the paper's paths "
                          "only (no gas gap, radiation or impacts)")
     lam_max = bead.conductivity(law, st.X0)
-    dt, stride, coarse = choose_step(law, env, st, lam_max)
-    thermal_step = (st.time_step if st.time_step is not None
-                    else st.step_fraction * thermal_time_constant(law, env, lam_max))
+    dt, stride, coarse, thermal_step = choose_step(law, env, st, lam_max)
     replay = use_replay(env, st, thermal_step)
     every = st.every
     if replay:
@@ -265,7 +271,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     if replay:
         state += [frame, role, actor]
     elif env.paths is not None:
-        state += [path_renewal[7], path_renewal[8], path_renewal[9], path_renewal[10]]
+        state += list(path_renewal[WALK_STATE])
 
     def call(row0, n):
         s0 = row0 * stride

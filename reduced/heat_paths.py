@@ -129,12 +129,17 @@ def pack(c: PathConstants) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _gas(G, row, pk, h, T_gas):
-    l = pk[PK_L_REF] * np.sqrt(T_gas / pk[PK_T_REF])
-    L = h + l + pk[PK_ROUGH]
-    u = (np.log(L) - pk[PK_LN_L0]) / pk[PK_D_LN_L]
-    k = np.clip(np.floor(u).astype(np.int64), 0, G.shape[1] - 2)
-    f = u - k
-    return G[row, k] * (1.0 - f) + G[row, k + 1] * f
+    """`gas_conductance` of every gap in the array h [m] at one gas temperature [W/K]."""
+    h = np.asarray(h, float)
+    return _gas_many(G, row, pk, h.ravel(), float(T_gas)).reshape(h.shape)
+
+
+@njit(cache=True)
+def _gas_many(G, row, pk, h, T_gas):
+    out = np.empty(h.shape[0])
+    for k in range(h.shape[0]):
+        out[k] = gas_conductance(G, row, pk, h[k], T_gas)
+    return out
 
 
 def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
@@ -246,22 +251,26 @@ def radiation_factor(T_wall, T):
 
 
 @njit(cache=True)
-def wall_gas(G, pk, code, row, T_gas):
-    """The gas conductance [W/K] of a coded gap at the gas temperature (0 beyond the cut-off)."""
-    if code == GAP_CODE_BEYOND:
-        return 0.0
-    h = code * pk[PK_CUTOFF] / GAP_CODE_MAX
+def gas_conductance(G, row, pk, h, T_gas):
+    """The gas conductance [W/K] of a gap h [m] of geometry `row` at the gas temperature: the
+    table of `reduced.gas_gap_table` at h + l(T_gas) + delta."""
     return table_conductance(G, row, pk[PK_LN_L0], pk[PK_D_LN_L],
                              h + mean_free_path(pk[PK_L_REF], pk[PK_T_REF], T_gas)
                              + pk[PK_ROUGH])
 
 
 @njit(cache=True)
+def wall_gas(G, pk, code, row, T_gas):
+    """The gas conductance [W/K] of a coded gap at the gas temperature (0 beyond the cut-off)."""
+    if code == GAP_CODE_BEYOND:
+        return 0.0
+    return gas_conductance(G, row, pk, code * pk[PK_CUTOFF] / GAP_CODE_MAX, T_gas)
+
+
+@njit(cache=True)
 def pair_gas(G, pk, h, T_gas):
     """The gas conductance [W/K] of a bead pair a gap h [m] apart."""
-    return table_conductance(G, ROW_PAIR, pk[PK_LN_L0], pk[PK_D_LN_L],
-                             h + mean_free_path(pk[PK_L_REF], pk[PK_T_REF], T_gas)
-                             + pk[PK_ROUGH])
+    return gas_conductance(G, ROW_PAIR, pk, h, T_gas)
 
 
 @njit(cache=True)

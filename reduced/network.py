@@ -81,21 +81,17 @@ class ContactNetwork:
     def wall_impact_frames(self, caps: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Wall impacts per frame as CSR: (ptr, bead, geometry), the caps' only when heated."""
         keep = np.ones(self.imp_frame.size, bool) if caps else self.imp_kind == 0
-        f = self.imp_frame[keep].astype(np.int64)
-        order = np.argsort(f, kind="stable")
-        ptr = np.zeros(self.n_frames + 1, np.int64)
-        np.add.at(ptr, f + 1, 1)
-        return (np.cumsum(ptr), self.imp_bead[keep][order].astype(np.int64),
-                self.imp_g[keep][order].astype(np.float64))
+        f = self.imp_frame[keep]
+        ptr, src = _csr(f, f + 1, self.n_frames)  # an impact is a run of one frame
+        return (ptr, self.imp_bead[keep][src].astype(np.int64),
+                self.imp_g[keep][src].astype(np.float64))
 
     def pair_impact_frames(self) -> tuple[np.ndarray, ...]:
         """Bead-bead impacts per frame as CSR: (ptr, i, j, geometry)."""
-        f = self.pimp_frame.astype(np.int64)
-        order = np.argsort(f, kind="stable")
-        ptr = np.zeros(self.n_frames + 1, np.int64)
-        np.add.at(ptr, f + 1, 1)
-        return (np.cumsum(ptr), self.pimp_i[order].astype(np.int64),
-                self.pimp_j[order].astype(np.int64), self.pimp_g[order].astype(np.float64))
+        f = self.pimp_frame
+        ptr, src = _csr(f, f + 1, self.n_frames)
+        return (ptr, self.pimp_i[src].astype(np.int64), self.pimp_j[src].astype(np.int64),
+                self.pimp_g[src].astype(np.float64))
 
     def near_frames(self) -> tuple[np.ndarray, ...]:
         """The near pairs per frame as CSR: (ptr (n_frames+1,), i, j, w, h [m])."""

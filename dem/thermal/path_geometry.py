@@ -55,6 +55,15 @@ def path_states(x, radius, R_drum, half_L, heated_caps, wall_gap, state):
 
 
 @njit(cache=True)
+def pair_surface_gap(x, radius, i, j):
+    """The surface gap of beads i and j [m] (negative when they overlap)."""
+    d0 = x[i, 0] - x[j, 0]
+    d1 = x[i, 1] - x[j, 1]
+    d2 = x[i, 2] - x[j, 2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius[i] - radius[j]
+
+
+@njit(cache=True)
 def near_pair_gaps(x, radius, cutoff, R_drum, half_L):
     """(i, j, h): the pairs i < j whose surfaces are less than `cutoff` apart, sorted by (i, j),
     and their gaps h [m] (0 when touching)."""
@@ -63,12 +72,7 @@ def near_pair_gaps(x, radius, cutoff, R_drum, half_L):
     ci, cj = build_pairs(x, radius, cutoff, lo, hi)
     h = np.empty(ci.shape[0])
     for k in range(ci.shape[0]):
-        i = ci[k]
-        j = cj[k]
-        d0 = x[i, 0] - x[j, 0]
-        d1 = x[i, 1] - x[j, 1]
-        d2 = x[i, 2] - x[j, 2]
-        h[k] = max(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius[i] - radius[j], 0.0)
+        h[k] = max(pair_surface_gap(x, radius, ci[k], cj[k]), 0.0)
     return ci, cj, h
 
 

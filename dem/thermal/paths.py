@@ -54,7 +54,7 @@ from dem.thermal.conduction import (TP_LAM_WALL, TP_LIMIT, TP_R_DRUM, TP_T_WALL,
                                     TP_Y_BW, record_crossings)
 from reduced.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, mean_free_path,
                                        table_conductance)
-from dem.thermal.path_geometry import surface_gaps
+from dem.thermal.path_geometry import pair_surface_gap, surface_gaps
 from dem.thermal.radiation_view import free_surface_beads, radiative_conductance
 from reduced import bead
 
@@ -235,10 +235,7 @@ def make_paths_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool, 
             for k in range(near_i.shape[0]):
                 i = near_i[k]
                 j = near_j[k]
-                d0 = x[i, 0] - x[j, 0]
-                d1 = x[i, 1] - x[j, 1]
-                d2 = x[i, 2] - x[j, 2]
-                h = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - radius[i] - radius[j]
+                h = pair_surface_gap(x, radius, i, j)
                 if not h < cutoff:
                     continue
                 K = table_conductance(G, ROW_PAIR, ln_L0, d_ln_L,
