@@ -175,8 +175,8 @@ def cmd_liggghts(args) -> dict:
 
 def cmd_cost(args) -> dict:
     """Mechanics alone vs mechanics + the paper's thermal effects, same start, interleaved."""
-    from coupling.parameters import law_from_scene
-    from coupling.scene import load
+    from coupling.scene.parameters import law_from_scene
+    from coupling.scene.load import load
 
     scene = load(Path(__file__).resolve().parents[1] / "scenes" / "paper_drum.toml")
     lw = law_from_scene(scene, 1.0)
@@ -209,9 +209,9 @@ def cmd_cost(args) -> dict:
 
 
 def cmd_scaling(args) -> dict:
-    from coupling.commands.dem import initial_simulation, mechanics
-    from coupling.dem_thermal import setup_thermal, summary
-    from coupling.scene import load
+    from coupling.dem_run.setup import initial_simulation, mechanics
+    from coupling.dem_run.thermal import setup_thermal, summary
+    from coupling.scene.load import load
     from dem.observers import run_observed
 
     scene_path = Path(__file__).resolve().parents[1] / "scenes" / "paper_drum.toml"

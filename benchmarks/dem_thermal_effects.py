@@ -42,7 +42,7 @@ MODES = ("mechanics", "contact", "contact+gas", "contact+radiation", "contact+co
 
 def bed(data: Path):
     """(scene, params, effects, state) of the benchmark's bed."""
-    from coupling.scene import load
+    from coupling.scene.load import load
     from dem.effects import Effects
     from dem.simulate import Simulation
 
@@ -56,7 +56,7 @@ def bed(data: Path):
         sim = Simulation.from_state(p, Effects(), sim0.get_state())
         sim.set_mass(np.full(sim.n, p.bead_mass))
         return scene, p, Effects(), sim.get_state(), f"LIGGGHTS anchor bed {data}"
-    from coupling.commands.dem import initial_simulation, mechanics
+    from coupling.dem_run.setup import initial_simulation, mechanics
 
     p, eff = mechanics(scene)
     sim, _ = initial_simulation(scene, p, eff)
@@ -65,8 +65,8 @@ def bed(data: Path):
 
 def thermal(scene, sim, p, mode: str):
     """A ThermalCoupling of `mode` attached to `sim` (None for mechanics alone)."""
-    from coupling.dem_thermal import heat_paths
-    from coupling.parameters import law_from_scene
+    from coupling.dem_run.thermal import heat_paths
+    from coupling.scene.parameters import law_from_scene
     from dataclasses import replace
 
     from dem.thermal.conduction import thermal_params
@@ -144,9 +144,9 @@ def drying(args) -> dict:
     """The paper scene dried in the thermal DEM with each case's paths, every case from the same
     rolling bed (fill and settle with beads.seed, `--warmup` revolutions without heat, as
     `lyodrum validate`), at its own S, until every bead is at the limit."""
-    from coupling.commands.dem import initial_simulation, mechanics
-    from coupling.dem_thermal import setup_thermal, summary
-    from coupling.scene import load
+    from coupling.dem_run.setup import initial_simulation, mechanics
+    from coupling.dem_run.thermal import setup_thermal, summary
+    from coupling.scene.load import load
     from dem.observers import run_observed
     from dem.simulate import Simulation
 

@@ -14,8 +14,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from coupling.penetration_run import run_penetration  # noqa: E402
-from coupling.scene import load  # noqa: E402
+from coupling.estimate.penetration_run import run_penetration  # noqa: E402
+from coupling.scene.load import load  # noqa: E402
 
 PAPER_S = 2500.0  # "all beads reached nearly the same water content after 2500 s"
 CASES = (("contact only", []),

@@ -24,10 +24,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from coupling.reduced_run import run_reduced  # noqa: E402
-from coupling.scene import load  # noqa: E402
-from coupling.statistics_file import read_statistics  # noqa: E402
-from coupling.validate import with_scaling  # noqa: E402
+from coupling.estimate.reduced_run import run_reduced  # noqa: E402
+from coupling.scene.load import load  # noqa: E402
+from coupling.statistics.file import read_statistics  # noqa: E402
+from coupling.studies.validate import with_scaling  # noqa: E402
 
 GAS, RAD, COLL = ("effects.gas_conduction=true", "effects.radiation=true",
                   "effects.collisional_conduction=true")

@@ -30,10 +30,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from coupling.parameters import law_from_scene  # noqa: E402
-from coupling.provisional import provisional_statistics  # noqa: E402
-from coupling.reduced_run import ensemble_settings, time_series  # noqa: E402
-from coupling.scene import load  # noqa: E402
+from coupling.scene.parameters import law_from_scene  # noqa: E402
+from coupling.statistics.provisional import provisional_statistics  # noqa: E402
+from coupling.estimate.reduced_run import ensemble_settings, time_series  # noqa: E402
+from coupling.scene.load import load  # noqa: E402
 from reduced.contacts import environment_from_statistics  # noqa: E402
 from reduced.ensemble import run_ensemble  # noqa: E402
 

@@ -91,10 +91,10 @@ def against_scene(n: int) -> dict:
     from dataclasses import replace
     from pathlib import Path
 
-    from coupling.parameters import law_from_scene
-    from coupling.provisional import provisional_statistics
-    from coupling.reduced_run import ensemble_settings
-    from coupling.scene import load
+    from coupling.scene.parameters import law_from_scene
+    from coupling.statistics.provisional import provisional_statistics
+    from coupling.estimate.reduced_run import ensemble_settings
+    from coupling.scene.load import load
     from reduced.contacts import environment_from_statistics
     from reduced.ensemble import run_ensemble
     from reduced.kernel import O_X_MAX, O_X_SUM

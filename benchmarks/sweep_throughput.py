@@ -60,9 +60,9 @@ def _noop(i):
 def measure(workers: int, trivial: int) -> dict:
     from distributed import as_completed
 
-    from coupling import sweep as sw
+    from coupling.studies import sweep as sw
     from coupling.commands import sweep as command
-    from coupling.scene import load
+    from coupling.scene.load import load
 
     scene_text = SCENE.read_text()
     base = load(SCENE, BASE)

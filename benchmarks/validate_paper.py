@@ -22,12 +22,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from coupling.commands.validate import TOLERANCES, verdict  # noqa: E402
-from coupling.compare import curve_differences, relative_error  # noqa: E402
-from coupling.reduced_run import run_reduced  # noqa: E402
-from coupling.scene import load  # noqa: E402
-from coupling.statistics_file import read_statistics  # noqa: E402
-from coupling.tables import json_text  # noqa: E402
-from coupling.validate import validate, with_scaling  # noqa: E402
+from coupling.studies.compare import curve_differences, relative_error  # noqa: E402
+from coupling.estimate.reduced_run import run_reduced  # noqa: E402
+from coupling.scene.load import load  # noqa: E402
+from coupling.statistics.file import read_statistics  # noqa: E402
+from coupling.output.tables import json_text  # noqa: E402
+from coupling.studies.validate import validate, with_scaling  # noqa: E402
 
 
 def main():

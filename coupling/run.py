@@ -32,14 +32,14 @@ def dispatch(command: str, args) -> int:
         scene = None
         _require_file(args.file, "recording")
     elif command == "sweep":
-        from coupling import scene as scene_module
+        from coupling.scene import load as scene_module
 
         # --set holds value lists here: check their syntax and keys now (each point loads its
         # own scene later and fails alone); the base scene must load as it is.
         scene_module.sweep_axes(args.scene, args.set)
         scene = scene_module.load(args.scene)
     else:
-        from coupling import scene as scene_module
+        from coupling.scene import load as scene_module
 
         scene = scene_module.load(args.scene, args.set)
         if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
@@ -53,7 +53,7 @@ def dispatch(command: str, args) -> int:
 
 
 def _convert_durations(args) -> None:
-    from coupling.scene import parse_duration
+    from coupling.scene.load import parse_duration
 
     for name in DURATION_OPTIONS:
         value = getattr(args, name, None)

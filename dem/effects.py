@@ -3,7 +3,7 @@
 `dem.step.make_step(effects)` captures the *mechanical* flags as compile-time constants, so
 numba removes the code of a switched-off effect; coefficients (mu_r, g, ...) stay run-time
 numbers in `MechParams`. The thermal flags select the separate thermal update
-(`dem.thermal.conduction.make_thermal_update`, attached by `coupling.dem_thermal`), compiled for
+(`dem.thermal.conduction.make_thermal_update`, attached by `coupling.dem_run.thermal`), compiled for
 exactly the thermal terms a scene asks for; they do not enter the mechanical step's key, so
 switching them does not recompile the mechanics. `gas_conduction`, `radiation` and
 `collisional_conduction` select `dem.thermal.paths`' update instead (compiled per combination;
@@ -47,7 +47,7 @@ class Effects:
 
     @classmethod
     def from_settings(cls, effects) -> "Effects":
-        """From a `coupling.settings.Effects`-like object (duck-typed); missing flags stay
+        """From a `coupling.scene.settings.Effects`-like object (duck-typed); missing flags stay
         at their defaults here."""
         kw = {f.name: bool(getattr(effects, f.name)) for f in fields(cls) if hasattr(effects, f.name)}
         return cls(**kw)

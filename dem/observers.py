@@ -12,7 +12,7 @@ Flow statistics (INTERFACE.md, the LIGGGHTS anchor's `analyze_stats.py`):
 - dynamic angle of repose: straight-line fit to the column tops of the bed across the central
   60 % of its width seen along the axis (`repose_angle_deg`), median over frames;
 - distributions of wall-contact episodes and gaps, bead-wall and bead-bead normal forces
-  (`coupling.calibration` reduces the samples).
+  (`coupling.statistics.calibration` reduces the samples).
 """
 from __future__ import annotations
 

@@ -152,7 +152,7 @@ class MechParams:
     # ---- construction -------------------------------------------------------------------
     @classmethod
     def from_scene(cls, scene, **overrides) -> "MechParams":
-        """From a `coupling.settings.Scene`-like object (duck-typed: dem does not import
+        """From a `coupling.scene.settings.Scene`-like object (duck-typed: dem does not import
         coupling): drum.*, beads.*, dem.time_step, dem.stiffness_scaling. Keyword overrides
         replace fields (e.g. `neighbor_skin=...`)."""
         d, b = scene.drum, scene.beads

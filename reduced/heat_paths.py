@@ -199,7 +199,7 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
 
 
 def _covariance_rate(C, dt, lag_fraction=1.0 / 3.0):
-    """Cov[exposures over a lag] / lag across beads and start times (`coupling.calibration.
+    """Cov[exposures over a lag] / lag across beads and start times (`coupling.statistics.calibration.
     exposure_variance_rate` for the contact): zeros when the window is too short."""
     n = C.shape[0] - 1
     L = int(n * lag_fraction)

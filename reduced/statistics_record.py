@@ -10,7 +10,7 @@ An *episode* is one unbroken contact as the DEM sampled it, after bridging gaps 
 and time-weighted mean radius measured on the raw signal, and the reduced model rescales its
 draws so that its renewal process reproduces them exactly.
 
-The versioned JSON file format is written and read by `coupling.statistics_file`.
+The versioned JSON file format is written and read by `coupling.statistics.file`.
 """
 from __future__ import annotations
 

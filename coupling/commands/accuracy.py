@@ -3,7 +3,7 @@
 The table goes to stderr; `--json` prints one object on stdout (`rows`, `reference`, `omitted`,
 plus `budget_s`, `wall_time_s`, `pilot`, `hybrid` when the DEM ran); `--plot F.png` the
 error/cost plot; `--out F.csv|F.parquet` the rows. `--budget D` bounds the study's wall time
-(default 10 min; `coupling.accuracy` says how and by what slack).
+(default 10 min; `coupling.studies.accuracy` says how and by what slack).
 """
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import sys
 import pandas as pd
 
 from coupling.errors import InputError
-from coupling.settings import Scene
-from coupling.tables import check_output_path
+from coupling.scene.settings import Scene
+from coupling.output.tables import check_output_path
 
 DEFAULT_BUDGET_S = 600.0
 
@@ -37,7 +37,7 @@ def run(scene: Scene, args) -> int:
     budget = args.budget if args.budget is not None else DEFAULT_BUDGET_S
     if budget <= 0:
         raise InputError("--budget", (), "the wall-time budget must be positive")
-    from coupling.accuracy import study
+    from coupling.studies.accuracy.study import study
 
     out = study(scene, budget, log=lambda msg: print(msg, file=sys.stderr))
     print(table_text(out["rows"]), file=sys.stderr)
@@ -51,19 +51,19 @@ def run(scene: Scene, args) -> int:
     print(f"lyodrum accuracy: {len(out['rows'])} rows, {len(out['omitted'])} omitted, "
           f"{out['wall_time_s']:.1f} s wall of a {budget:.0f} s budget", file=sys.stderr)
     if args.plot:
-        from coupling.plots_accuracy import plot_accuracy
+        from coupling.output.plots.accuracy import plot_accuracy
 
         plot_accuracy(args.plot, out["rows"], f"{scene.name}: accuracy against cost "
                       f"(budget {budget:.0f} s)")
     if args.out:
-        from coupling.tables import write_table
+        from coupling.output.tables import write_table
 
-        from coupling.accuracy import ROW_KEYS
+        from coupling.studies.accuracy.ledger import ROW_KEYS
 
         columns = list(ROW_KEYS) + ["max_abs_dX_max"]
         write_table(pd.DataFrame(out["rows"], columns=columns), args.out, {"scene": str(scene.path)}, "--out")
     if args.json:
-        from coupling.tables import json_text
+        from coupling.output.tables import json_text
 
         print(json_text(out, indent=1))
     return 0

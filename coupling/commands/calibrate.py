@@ -1,158 +1,17 @@
-"""`lyodrum calibrate SCENE --out F.stats.json [--duration D]`: contact statistics from a short,
-mechanics-only DEM run (MODEL.md §6, issue 4 item 5).
-
-The run compiles the scene's mechanical effects only (gravity, rolling friction; no thermal
-effect), fills and settles the bed, turns the drum for D simulated seconds (default
-`DEFAULT_REVOLUTIONS` revolutions, `STILL_DURATION_S` at 0 rpm) and samples every bead's
-contacts every `SAMPLE_S`. The warm-up is *detected*, not assumed: the per-frame wall-contact
-fraction, coordination number, mean speed and angle of repose are cut into blocks, and the statistics window starts with the
-first block that agrees with all later blocks within their errors
-(`coupling.calibration.steady_state_start`). The discarded warm-up, the sampling error of each
-statistic (batch means) and whether a steady state was found are in the file.
-"""
+"""`lyodrum calibrate SCENE --out F.stats.json [--duration D]`: writes the contact statistics
+of a short, mechanics-only DEM run (`coupling.statistics.calibrate`)."""
 from __future__ import annotations
 
 import math
 import sys
-import time
-from datetime import datetime, timezone
 
-import numpy as np
-
-from coupling.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady_state_start)
-from coupling.dem_guard import run_contained
-from coupling.dem_stability import check_time_step
-from coupling.statistics_file import mechanics_of, write_statistics
-from dem.observers import ContactSampler, FlowSampler, PathSampler
-
-SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval
-DEFAULT_REVOLUTIONS = 1.5  # default run: warm-up (detected, ~0.1-0.3 rev) + >= 1 rev window
-STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
-BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
-MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
-
-
-def default_duration(scene) -> float:
-    """Simulated seconds of the default calibration run."""
-    w = abs(scene.drum.speed)
-    return DEFAULT_REVOLUTIONS * 2.0 * math.pi / w if w > 0 else STILL_DURATION_S
-
-
-def detect_warmup(samples, flow: dict, scene) -> tuple[int, bool, int]:
-    """(first frame of the window, steady state found, block frames).
-
-    Detection series per frame: wall-contact fraction, coordination number, mean bead speed
-    and angle of repose (the last two show the onset of the flow, to which the contact
-    statistics are slow to react).
-    """
-    w = abs(scene.drum.speed)
-    block_s = max(BLOCK_MIN_S, 0.1 * 2.0 * math.pi / w) if w > 0 else BLOCK_MIN_S
-    block = max(8, int(round(block_s / samples.dt)))
-    touch = (samples.wall_F > 0).mean(axis=1)
-    coord = 2.0 * np.bincount(samples.pair_frame, minlength=samples.n_frames) / samples.n_beads
-    series = [touch, coord, np.asarray(flow["mean_speed_m_per_s"], float)]
-    repose = np.asarray(flow["repose_deg"], float)
-    if np.isfinite(repose).mean() > 0.9:  # a bed with a surface (not a few scattered beads)
-        series.append(np.where(np.isfinite(repose), repose, np.nanmedian(repose)))
-    start = steady_state_start(np.stack(series, axis=1), block)
-    limit = int((1.0 - MIN_WINDOW_FRACTION) * samples.n_frames)
-    if start is None or start > limit:
-        return limit, False, block
-    return start, True, block
-
-
-def _code_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("lyodrum")
-    except PackageNotFoundError:
-        return "unknown"
-
-
-def calibrate(scene, duration: float | None = None, *, progress: bool = True):
-    """Run the mechanics-only DEM of `scene` and reduce it to `ContactStatistics`."""
-    import dataclasses
-
-    from coupling.dem_setup import Progress, initial_simulation, mechanics
-
-    duration = default_duration(scene) if duration is None else float(duration)
-    mech_effects = dataclasses.replace(
-        scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
-                          if f.name not in ("gravity", "rolling_friction")})
-    params, effects = mechanics(scene, mech_effects)
-    # a step above the stable one, or an impact too fast for the stiffness: exit 2 before the run
-    time_step_warning = check_time_step(
-        scene, params, warn=lambda text: print(f"lyodrum calibrate: warning: {text}",
-                                               file=sys.stderr))
-    wall0 = time.perf_counter()
-    sim, fill = initial_simulation(scene, params, effects)
-    sampler = ContactSampler(SAMPLE_S)
-    flow = FlowSampler(SAMPLE_S)
-    # the gas gap's and radiation's geometry at the scene's cut-off, whatever effects it asks
-    # for: one calibration serves the scene with and without them
-    path_sampler = PathSampler(SAMPLE_S, scene.process.gas.cutoff, moduli=(
-        params.Y_eff_real_bead_bead, params.Y_eff_bead_bead, params.Y_eff_real_bead_wall,
-        params.Y_eff_bead_wall))
-    end_step = int(round(duration / sim.dt))
-    bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
-    try:
-        # a bed that blows up or loses a bead: exit 2 naming it, never statistics of it
-        run_contained(scene, sim, end_step, [sampler, flow, path_sampler], on_chunk=bar,
-                      outcome="no statistics file written")
-    finally:
-        if bar is not None:
-            bar.close()
-    samples = sampler.samples()
-    start, steady, block = detect_warmup(samples, flow.table(), scene)
-    window = samples.frames(start, samples.n_frames)
-    warmup_s = window.t0 - samples.t0
-    rate = bar.steps_per_s() if bar is not None else math.nan
-    provenance = {
-        "scene": str(scene.path), "scene_digest": scene.digest,
-        "overrides": list(scene.overrides),
-        "code_version": _code_version(),
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "provisional": False,
-        "method": ("lyodrum calibrate: mechanics-only DEM (effects "
-                   f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
-                   f"{SAMPLE_S:g} s; Hertz radii from the elastic normal force with the real "
-                   "moduli; warm-up detected by block means of the wall-contact fraction and "
-                   "coordination number; gaps to the walls, layer flags and near pairs "
-                   f"(surfaces < {scene.process.gas.cutoff * 1e3:g} mm apart) sampled with "
-                   "them for the gas gap and radiation; new contacts as impacts with their speed "
-                   "from the contact's energy balance (collisional conduction)"),
-        "dem": {"time_step_s": sim.dt, "steps": sim.step, "simulated_s": sim.time,
-                "stiffness_scaling": params.stiffness_scaling,
-                "youngs_modulus_real_Pa": params.youngs_modulus,
-                "youngs_modulus_used_Pa": params.youngs_modulus_used,
-                "seed": scene.beads.seed, "filling": fill,
-                "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
-                "time_step_warning": time_step_warning},
-        "warmup": {"steady_state_found": steady, "block_s": block * samples.dt,
-                   "discarded_s": warmup_s,
-                   "series": "wall-contact fraction, coordination number, mean speed, angle of "
-                             "repose per sample",
-                   "rule": "first block whose means lie within 2.5 scatter units (successive "
-                           "differences of the later block means) of the later blocks' mean"
-                           if steady else "no steady state found: the first half discarded"},
-        "wall_time_s": time.perf_counter() - wall0,
-        "sampling_errors": "batch means over 8 sub-windows of the statistics window: the error "
-                           "of this run's time averages (0 for a bed at rest, whose fill alone "
-                           "sets them)",
-    }
-    stats = contact_statistics(
-        window, R=params.bead_radius, R_drum=params.drum_radius, E_bead=params.youngs_modulus,
-        nu_bead=params.poisson_ratio, E_wall=params.wall_youngs_modulus,
-        nu_wall=params.wall_poisson_ratio, caps=True, bridging_s=DEFAULT_BRIDGING_S,
-        warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance,
-        paths=path_sampler.samples().frames(start, samples.n_frames))
-    return stats
+from coupling.statistics.calibrate import calibrate
+from coupling.statistics.file import write_statistics
 
 
 def run(scene, args) -> int:
     """`lyodrum calibrate`: writes the statistics file; returns 0."""
-    from coupling.tables import check_output_path
+    from coupling.output.tables import check_output_path
 
     check_output_path(args.out, "--out")
     stats = calibrate(scene, args.duration)

@@ -22,11 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.flow_statistics import flow_statistics
-from coupling.dem_setup import (  # noqa: F401  (re-exported: calibrate, validate, sweep use them)
+from coupling.dem_run.flow_statistics import flow_statistics
+from coupling.dem_run.setup import (  # noqa: F401  (re-exported: calibrate, validate, sweep use them)
     WARMUP_REVOLUTIONS, CheckpointObserver, Progress, SigintFlag, initial_simulation, mechanics,
     revolution_s, warmup_window)
-from coupling.dem_stability import (BeadLeftDrum, check_containment, check_time_step,
+from coupling.dem_run.stability import (BeadLeftDrum, check_containment, check_time_step,
                                     instability_error)
 from coupling.errors import InputError
 from dem.checkpoint import CheckpointMismatch, checkpoint_path, load_checkpoint, save_checkpoint
@@ -73,7 +73,7 @@ def _trajectory_table(snap: SnapshotSampler, S: float):
 
 def run(scene, args) -> int:
     """`lyodrum dem`: returns the exit status (0, or 130 after Ctrl-C)."""
-    from coupling.tables import atomic_write_text, check_output_path, write_table
+    from coupling.output.tables import atomic_write_text, check_output_path, write_table
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -116,7 +116,7 @@ def run(scene, args) -> int:
         print(f"lyodrum dem: resuming from {checkpoint_path(out)} at t = {sim.time:g} s "
               "simulated", file=sys.stderr)
 
-    from coupling import dem_thermal  # thermal effects (agent THERMAL): None when the scene has none
+    from coupling.dem_run import thermal as dem_thermal  # None when the scene asks for no heat
 
     thermal = dem_thermal.setup_thermal(scene, sim, params, sim_duration,
                                         every=getattr(args, "every", None))
@@ -132,12 +132,12 @@ def run(scene, args) -> int:
         observers.append(traj)
     recording, rec_obs = None, None
     if args.record:
-        from coupling.recording.dem import DemRecording
+        from coupling.output.recording.dem import DemRecording
 
         recording = DemRecording(args.record, R_drum=params.drum_radius, L=params.drum_length,
                                  R_bead=params.bead_radius, omega=params.drum_speed)
 
-        from coupling.recording import PROCESS_TIME
+        from coupling.output.recording import PROCESS_TIME
 
         def sink(t, x, v):
             recording.log_frame(t, x, v, extra_times={PROCESS_TIME: t * S})
@@ -146,7 +146,7 @@ def run(scene, args) -> int:
         if thermal is None:
             rec_obs = SnapshotSampler(rec_period, sink=sink)
         else:
-            from coupling.recording.dem_thermal import thermal_sink
+            from coupling.output.recording.dem_thermal import thermal_sink
 
             rec_obs = dem_thermal.snapshot_sampler(thermal, rec_period, sink=thermal_sink(
                 recording, thermal.coupling, getattr(args, "color", None) or "T",

@@ -4,8 +4,8 @@ from __future__ import annotations
 import sys
 
 from coupling.errors import InputError
-from coupling.settings import Scene
-from coupling.tables import check_output_path
+from coupling.scene.settings import Scene
+from coupling.output.tables import check_output_path
 
 
 def _progress_bar(total_s: float):
@@ -35,7 +35,7 @@ def run(scene: Scene, args) -> int:
     _check_outputs(args)
     if args.every is not None and args.every <= 0:
         raise InputError("--every", (), "the output interval must be positive")
-    from coupling.reduced_run import estimate_fields, run_reduced
+    from coupling.estimate.reduced_run import estimate_fields, run_reduced
 
     bar, update = _progress_bar(scene.process.duration)
     try:
@@ -46,11 +46,11 @@ def run(scene: Scene, args) -> int:
     written = _write_outputs(scene, args, out, summary)
     if written:
         summary["notes"] = summary["notes"] + [f"wrote {w}" for w in written]
-    from coupling.summary_text import estimate_summary
+    from coupling.output.summary_text import estimate_summary
 
     print(estimate_summary(summary), file=sys.stderr)
     if args.json:
-        from coupling.tables import json_text
+        from coupling.output.tables import json_text
 
         print(json_text(summary, indent=1))
     if out.result.interrupted:
@@ -69,7 +69,7 @@ def _plot_note(summary) -> str | None:
 
 
 def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
-    from coupling.tables import write_table
+    from coupling.output.tables import write_table
 
     meta = {"scene": str(scene.path), "scene_digest": scene.digest,
             "effects": list(scene.effects.on()), "model": "reduced",
@@ -82,7 +82,7 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
         write_table(out.beads, args.beads_out, metadata=meta)
         written.append(args.beads_out)
     if args.plot:
-        from coupling.plots import plot_estimate
+        from coupling.output.plots.estimate import plot_estimate
 
         plot_estimate(args.plot, out.ts, summary["indicators"],
                       scene.process.sublimation_temperature, scene.process.water_content_limit,
@@ -92,7 +92,7 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
                       drying_end_ci_s=summary["drying_end_ci_s"], note=_plot_note(summary))
         written.append(args.plot)
     if args.record:
-        from coupling.recording.estimate import record_estimate
+        from coupling.output.recording.estimate import record_estimate
 
         res = out.result
         record_estimate(args.record, out.ts, res.hist.sum(axis=0), res.hist_edges,
@@ -106,16 +106,16 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
 
 
 def _run_penetration(scene: Scene, args) -> int:
-    """``--model penetration``: the bed-average continuum estimate (coupling.penetration_run)."""
+    """``--model penetration``: the bed-average continuum estimate (coupling.estimate.penetration_run)."""
     if args.beads_out:
         raise InputError("--beads-out", (), "the penetration model is a bed average: it has no "
                          "per-bead state (use the default reduced model)")
     _check_outputs(args)
     if args.every is not None and args.every <= 0:
         raise InputError("--every", (), "the output interval must be positive")
-    from coupling.penetration_run import run_penetration
-    from coupling.summary_text import estimate_summary
-    from coupling.tables import json_text, write_table
+    from coupling.estimate.penetration_run import run_penetration
+    from coupling.output.summary_text import estimate_summary
+    from coupling.output.tables import json_text, write_table
 
     out = run_penetration(scene, every=args.every)
     summary, written = dict(out.summary), []
@@ -125,7 +125,7 @@ def _run_penetration(scene: Scene, args) -> int:
             "effects": list(scene.effects.on()), "model": "penetration", "thermal_time_scaling": 1.0})
         written.append(args.timeseries)
     if args.plot:
-        from coupling.plots import plot_estimate
+        from coupling.output.plots.estimate import plot_estimate
 
         plot_estimate(args.plot, out.ts, summary["indicators"], scene.process.sublimation_temperature,
                       scene.process.water_content_limit, f"{scene.name}: penetration model (bed mean)",
@@ -134,7 +134,7 @@ def _run_penetration(scene: Scene, args) -> int:
                       note=_plot_note(summary) or "bed-average model: no bead-to-bead dispersion")
         written.append(args.plot)
     if args.record:
-        from coupling.recording.estimate import record_estimate
+        from coupling.output.recording.estimate import record_estimate
 
         record_estimate(args.record, out.ts, T_sub_K=scene.process.sublimation_temperature,
                         limit=scene.process.water_content_limit, indicators=summary["indicators"],

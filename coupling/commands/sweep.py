@@ -1,13 +1,13 @@
 """`lyodrum sweep SCENE --set KEY=V1,V2,... --out F`: a design-space sweep on Dask (issue 8).
 
-The grid and the table are `coupling.sweep`'s; this module runs the points on Dask
+The grid and the table are `coupling.studies.sweep`'s; this module runs the points on Dask
 distributed: an in-process `LocalCluster` (``--workers N`` processes, default 2, one thread
 each, no dashboard, ``NUMBA_NUM_THREADS=1``) or the cluster of ``--scheduler ADDR``. Numba
 kernels are cached on disk (``cache=True`` in their modules), so each worker process compiles
 or loads them once, at its first point, not per task.
 
 ``--calibrate``: a point whose mechanics differ from its statistics file's
-(`coupling.statistics_file.check_mechanics`) runs on a calibration of its own mechanics, made
+(`coupling.statistics.file.check_mechanics`) runs on a calibration of its own mechanics, made
 once per distinct mechanics by a Dask task and cached in ``F.calibration/`` next to the output
 (a later sweep reuses the files). Each calibration runs `lyodrum calibrate`'s default duration,
 or ``args.calibrate_duration`` when the parser provides ``--calibrate-duration``. The workers
@@ -28,9 +28,9 @@ import sys
 import time
 from pathlib import Path
 
-from coupling import sweep as sw
+from coupling.studies import sweep as sw
 from coupling.errors import InputError
-from coupling.settings import Scene
+from coupling.scene.settings import Scene
 
 DEFAULT_WORKERS = 2
 CONNECT_TIMEOUT_S = 10.0
@@ -39,7 +39,7 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS
 
 
 def _check_args(args, axes) -> None:
-    from coupling.tables import check_output_path
+    from coupling.output.tables import check_output_path
 
     check_output_path(args.out, "--out", table=True)
     if args.plot:
@@ -59,10 +59,10 @@ def plot_keys(axes) -> list[str]:
 
 def calibration_duration(args) -> float | None:
     """Simulated seconds of each calibration: ``--calibrate-duration`` when the parser has it,
-    else calibrate's default (`coupling.commands.calibrate.default_duration`)."""
+    else calibrate's default (`coupling.statistics.calibrate.default_duration`)."""
     value = getattr(args, "calibrate_duration", None)
     if isinstance(value, str):
-        from coupling.scene import parse_duration
+        from coupling.scene.load import parse_duration
 
         value = parse_duration(value, "--calibrate-duration")
     return value
@@ -73,7 +73,7 @@ def needs_calibration(point_scene, read=None) -> bool:
 
     ``read(path)`` reads a statistics file (default `read_statistics`; the planner caches it).
     """
-    from coupling.statistics_file import check_mechanics, read_statistics
+    from coupling.statistics.file import check_mechanics, read_statistics
 
     if point_scene.reduced.contacts.model != "statistics":
         return False
@@ -92,8 +92,8 @@ def plan_calibrations(scene_path: Path, axes, duration):
     Returns ``({grid index: calibration key}, {calibration key: overrides of a first point},
     {grid index: load error})``.
     """
-    from coupling.scene import load
-    from coupling.statistics_file import mechanics_of, read_statistics
+    from coupling.scene.load import load
+    from coupling.statistics.file import mechanics_of, read_statistics
 
     read = functools.lru_cache(maxsize=None)(read_statistics)  # one read per file, not per point
     by_point, first, errors = {}, {}, {}
@@ -158,7 +158,7 @@ def _progress(total: int, initial: int):
 
 def run(scene: Scene, args) -> int:
     """`lyodrum sweep`: returns 0 (also with failed points) or 130 after Ctrl-C."""
-    from coupling.scene import sweep_axes
+    from coupling.scene.load import sweep_axes
 
     t0 = time.perf_counter()
     axes = sweep_axes(args.scene, args.set)
@@ -208,7 +208,7 @@ def run(scene: Scene, args) -> int:
                "out": str(args.out), "cluster": where, "keys": [k for k, _ in axes],
                "wall_time_s": time.perf_counter() - t0, "interrupted": interrupted}
     if args.plot and not interrupted:
-        from coupling.plots_sweep import plot_sweep
+        from coupling.output.plots.sweep import plot_sweep
 
         plot_sweep(args.plot, table.frame(), plot_keys(axes), title=f"{scene.name}: sweep")
         summary["plot"] = str(args.plot)
@@ -216,7 +216,7 @@ def run(scene: Scene, args) -> int:
           f"failed; {computed} computed, {skipped} kept from {args.out}) on {where}, "
           f"{summary['wall_time_s']:.1f} s -> {args.out}", file=sys.stderr)
     if args.json:
-        from coupling.tables import json_text
+        from coupling.output.tables import json_text
 
         print(json_text(summary, indent=1))
     if interrupted:

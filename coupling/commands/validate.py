@@ -4,8 +4,8 @@ from __future__ import annotations
 import sys
 
 from coupling.errors import InputError
-from coupling.settings import Scene
-from coupling.tables import check_output_path
+from coupling.scene.settings import Scene
+from coupling.output.tables import check_output_path
 
 #: acceptance of issue 5 (drying ends: 5 % or twice the DEM mean's relative standard error)
 TOLERANCES = {"drying_end_rel": 0.05, "max_abs_dX_mean": 0.01, "max_abs_dT_mean_K": 2.0,
@@ -59,7 +59,7 @@ def run(scene: Scene, args) -> int:
     budget = args.budget if args.budget is not None else 1800.0
     if budget <= 0:
         raise InputError("--budget", (), "the wall-time budget must be positive")
-    from coupling.validate import validate
+    from coupling.studies.validate import validate
 
     try:
         out = validate(scene, budget_s=budget)
@@ -69,7 +69,7 @@ def run(scene: Scene, args) -> int:
     out["acceptance"] = verdict(out)
     out["tolerances"] = dict(TOLERANCES)
     if args.plot:
-        from coupling.plots import plot_comparison
+        from coupling.output.plots.estimate import plot_comparison
 
         ends = {"DEM": {"drying_end_s": out["drying_end_s"]["dem"],
                         "primary_drying_end_s": out["primary_drying_end_s"]["dem"]},
@@ -81,7 +81,7 @@ def run(scene: Scene, args) -> int:
                         f"{scene.name}: reduced model vs thermal DEM at S = "
                         f"{out['thermal_time_scaling']:.3g}", ends=ends)
     if args.record:
-        from coupling.recording.estimate import record_estimate
+        from coupling.output.recording.estimate import record_estimate
 
         # one recording per run: the file names get .dem / .reduced before the suffix
         from pathlib import Path
@@ -93,7 +93,7 @@ def run(scene: Scene, args) -> int:
                             limit=scene.process.water_content_limit)
     print(_line(out), file=sys.stderr)
     if args.json:
-        from coupling.tables import json_text
+        from coupling.output.tables import json_text
 
         print(json_text(out, indent=1))
     return 0

@@ -19,7 +19,7 @@ the wall and its neighbours and its contact conductances fall as F^(1/3) by them
 reduced model's explicit `bead.size_factor` is not applied here (it would count that twice).
 
 Everything here is in simulated units: the law's capacities and enthalpies are divided by the
-thermal time scaling S, times are simulated seconds; `coupling.dem_thermal` converts to process
+thermal time scaling S, times are simulated seconds; `coupling.dem_run.thermal` converts to process
 units (MODEL.md §6).
 """
 from __future__ import annotations

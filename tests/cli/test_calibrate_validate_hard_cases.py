@@ -33,7 +33,7 @@ def test_calibrate_refuses_a_time_step_above_the_stable_step(tmp_path):
 
 
 def test_calibrate_warns_of_a_step_between_auto_and_stable_and_records_it(tmp_path):
-    from coupling.statistics_file import read_statistics
+    from coupling.statistics.file import read_statistics
 
     stats = tmp_path / "s.stats.json"
     scene = scene_with_placements(tmp_path, THREE)
@@ -47,7 +47,7 @@ def test_calibrate_warns_of_a_step_between_auto_and_stable_and_records_it(tmp_pa
 
 def test_calibrate_stops_a_bed_blowing_up_mid_run_naming_bead_time_and_stable_step(
         tmp_path, monkeypatch, capsys):
-    import coupling.commands.calibrate as calibrate_command
+    import coupling.statistics.calibrate as calibrate_command
     from cli.main import main
 
     monkeypatch.setattr(calibrate_command, "check_time_step", lambda *a, **k: None)
@@ -66,9 +66,9 @@ def test_calibrate_stops_a_bed_blowing_up_mid_run_naming_bead_time_and_stable_st
 def test_a_random_fill_blowing_up_while_it_settles_is_one_line_naming_the_stable_step(
         tmp_path, monkeypatch, capsys):
     """The step refusal bypassed: 30 beads poured at 2e-4 s (twice the stable step) blow up
-    while settling, before t = 0 (measured: non-finite by step 200); `coupling.dem_setup` turns
+    while settling, before t = 0 (measured: non-finite by step 200); `coupling.dem_run.setup` turns
     that into exit 2 naming the step, for every DEM command (here calibrate)."""
-    import coupling.commands.calibrate as calibrate_command
+    import coupling.statistics.calibrate as calibrate_command
     from cli.main import main
 
     monkeypatch.setattr(calibrate_command, "check_time_step", lambda *a, **k: None)
@@ -94,9 +94,9 @@ def test_validate_refuses_a_time_step_above_the_stable_step(tmp_path):
 @pytest.fixture
 def validate_with_shipped_statistics(monkeypatch):
     """`validate` with its calibration replaced by the shipped statistics file, so that the
-    thermal DEM seeds (coupling.validate.thermal_dem) are reached at any time step."""
-    import coupling.commands.calibrate as calibrate_command
-    from coupling.statistics_file import read_statistics
+    thermal DEM seeds (coupling.studies.validate.thermal_dem) are reached at any time step."""
+    import coupling.statistics.calibrate as calibrate_command
+    from coupling.statistics.file import read_statistics
 
     monkeypatch.setattr(calibrate_command, "calibrate",
                         lambda scene, duration=None, **k: read_statistics(SHIPPED_STATS))
@@ -115,7 +115,7 @@ def test_validate_dem_seeds_refuse_a_time_step_above_the_stable_step(
 
 def test_validate_stops_a_dem_seed_whose_bed_blows_up_naming_bead_time_and_stable_step(
         tmp_path, monkeypatch, capsys, validate_with_shipped_statistics):
-    import coupling.validate as validate_module
+    import coupling.studies.validate as validate_module
     from cli.main import main
 
     monkeypatch.setattr(validate_module, "check_time_step", lambda *a, **k: None)

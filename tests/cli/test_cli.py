@@ -15,7 +15,7 @@ import pytest
 from cli.main import build_parser, main
 from coupling import run as run_module
 from coupling.errors import InputError
-from coupling.settings import Scene
+from coupling.scene.settings import Scene
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "scenes" / "paper_drum.toml")

@@ -119,7 +119,7 @@ def test_mechanics_mismatch_with_the_statistics_is_refused():
 
 def test_provisional_statistics_are_flagged(tmp_path):
     stats = tmp_path / "geo.stats.json"
-    subprocess.run([sys.executable, "-m", "coupling.provisional", SCENE, str(stats)], check=True,
+    subprocess.run([sys.executable, "-m", "coupling.statistics.provisional", SCENE, str(stats)], check=True,
                    cwd=ROOT, timeout=120)
     p = estimate("--set", f"reduced.statistics={stats}", "--set", "reduced.replicates=2")
     assert p.returncode == 0, p.stderr

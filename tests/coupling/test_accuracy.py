@@ -20,8 +20,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coupling.accuracy import REPLICATES, ROW_KEYS, STEP_FRACTIONS, study
-from coupling.scene import load
+from coupling.studies.accuracy.ledger import ROW_KEYS
+from coupling.studies.accuracy.reduced_knobs import REPLICATES, STEP_FRACTIONS
+from coupling.studies.accuracy.study import study
+from coupling.scene.load import load
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE = ROOT / "scenes" / "paper_drum.toml"
@@ -140,15 +142,15 @@ def test_dem_knobs_and_hybrid_on_a_tiny_bed(monkeypatch):
     """Ten beads at 30 rpm (short warm-up), two S and two time steps: the DEM ladders run from
     the cheapest setting (largest S, automatic step) to the finest, the shared automatic-step
     run is reused, and the reduced model beats the DEM's wall time at the reference S."""
-    from coupling import accuracy_dem
-    from coupling.accuracy import Run, Study
+    from coupling.studies.accuracy import dem_knobs as accuracy_dem
+    from coupling.studies.accuracy.ledger import Run, Study
 
     monkeypatch.setattr(accuracy_dem, "S_LADDER", (1e5, 3e4))
     monkeypatch.setattr(accuracy_dem, "DT_FACTORS", (1.0, 0.5))
     scene = load(SCENE, ["beads.count=10", "reduced.replicates=2", "drum.speed=30 rpm",
                          "process.duration=300 h", "reduced.allow_other_mechanics=true"])
     st = Study(300.0, log=lambda m: None)
-    from coupling.accuracy import reduced_run
+    from coupling.studies.accuracy.reduced_knobs import reduced_run
 
     with st.notes_once():
         pilot = reduced_run(scene)
@@ -171,8 +173,9 @@ def test_dem_knobs_and_hybrid_on_a_tiny_bed(monkeypatch):
 def test_single_dem_setting_is_no_comparison_but_still_gives_the_hybrid(monkeypatch):
     """One S that fits: the S knob has nothing to compare (omitted, no row), the hybrid row
     pair is still made against that DEM run."""
-    from coupling import accuracy_dem
-    from coupling.accuracy import Study, reduced_run
+    from coupling.studies.accuracy import dem_knobs as accuracy_dem
+    from coupling.studies.accuracy.ledger import Study
+    from coupling.studies.accuracy.reduced_knobs import reduced_run
 
     monkeypatch.setattr(accuracy_dem, "S_LADDER", (3e4,))
     monkeypatch.setattr(accuracy_dem, "DT_FACTORS", (1.0,))
@@ -196,9 +199,9 @@ def test_the_unscaled_cost_extrapolates_the_dem_s_rate_over_the_pilot_s_drying_t
     second its scaled run took (warm-up included); the hybrid pays the calibration once."""
     import math
 
-    from coupling.accuracy import Run, Study
-    from coupling.accuracy_dem import unscaled_cost
-    from coupling.validate import warmup_seconds
+    from coupling.studies.accuracy.ledger import Run, Study
+    from coupling.studies.accuracy.dem_knobs import unscaled_cost
+    from coupling.studies.validate import warmup_seconds
 
     scene = load(SCENE)
     st = Study(300.0, log=lambda m: None)

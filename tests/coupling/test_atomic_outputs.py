@@ -16,7 +16,7 @@ def failing_fsync(fd):
 
 
 def test_a_statistics_file_written_over_stays_whole_when_the_write_fails(tmp_path, monkeypatch):
-    from coupling import statistics_file as sf
+    from coupling.statistics import file as sf
 
     stats = sf.read_statistics(SHIPPED)
     path = tmp_path / "s.stats.json"

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 from scipy import integrate, stats
 
-from coupling.batch import (
+from coupling.estimate.batch import (
     METHOD_EXPECTED_MAX,
     METHOD_MAX,
     batch_end,

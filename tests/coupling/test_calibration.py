@@ -1,10 +1,10 @@
-"""Episode extraction, bridging, censoring and the Hertz geometry of coupling/calibration.py."""
+"""Episode extraction, bridging, censoring and the Hertz geometry of coupling/statistics/calibration.py."""
 import math
 
 import numpy as np
 import pytest
 
-from coupling.calibration import (bridge, contact_statistics, cylinder_effective_radius,
+from coupling.statistics.calibration import (bridge, contact_statistics, cylinder_effective_radius,
                                   effective_modulus, extract_episodes, hertz_radius,
                                   pair_lifetimes)
 from dem.observers import ContactSamples
@@ -123,7 +123,7 @@ def test_sampling_error_of_fraction_matches_binomial_for_independent_samples():
 
 
 def test_steady_state_start_finds_the_end_of_a_transient():
-    from coupling.calibration import steady_state_start
+    from coupling.statistics.calibration import steady_state_start
     rng = np.random.default_rng(4)
     t = np.arange(3000) * 0.02
     # relaxation with time constant 2 s towards 0.26, plus noise of sd 0.02
@@ -145,7 +145,7 @@ def test_steady_state_start_finds_the_end_of_a_transient():
 
 
 def test_flow_statistics_known_answers():
-    from coupling.flow_statistics import flow_statistics
+    from coupling.dem_run.flow_statistics import flow_statistics
     T, N = 100, 10
     F = np.zeros((T, N))
     F[:, :3] = 2e-3  # three beads on the wall throughout (censored episodes)

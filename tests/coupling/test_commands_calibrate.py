@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupling.commands.calibrate import calibrate
-from coupling.scene import load
-from coupling.statistics_file import check_mechanics, read_statistics, write_statistics
+from coupling.statistics.calibrate import calibrate
+from coupling.scene.load import load
+from coupling.statistics.file import check_mechanics, read_statistics, write_statistics
 
 SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 SMALL = ["beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm"]

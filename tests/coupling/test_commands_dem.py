@@ -157,8 +157,8 @@ def test_recording_of_a_dem_run_has_the_frames(tmp_path):
 
 
 def test_warmup_window_rule():
-    from coupling.commands.dem import warmup_window
-    from coupling.scene import load
+    from coupling.dem_run.setup import warmup_window
+    from coupling.scene.load import load
     paper = load(SCENE)  # 6 rpm: one revolution is 10 s
     assert warmup_window(paper, 30.0)[0] == pytest.approx(20.0)  # the anchor's protocol
     w, rule = warmup_window(paper, 10.0)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from coupling.commands.replay import WEB_PORT, viewer_command
-from coupling.recording.dem import DemRecording
+from coupling.output.recording.dem import DemRecording
 
 
 def lyodrum(*args, env=None):

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coupling.compare import curve_differences, relative_error, relative_standard_error
+from coupling.studies.compare import curve_differences, relative_error, relative_standard_error
 
 
 def _ts(t, dX=0.0, dT=0.0):

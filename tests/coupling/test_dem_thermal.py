@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coupling.reduced_run import TS_COLUMNS
+from coupling.estimate.reduced_run import TS_COLUMNS
 
 SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 SMALL = ["--set", "beads.count=40", "--set", "drum.diameter=50 mm", "--set", "drum.length=15 mm",
@@ -75,8 +75,8 @@ def test_recording_has_bead_frames_and_the_time_series(thermal_run):
 
 
 def test_in_process_simulate_stops_when_every_bead_is_dry():
-    from coupling.dem_thermal import simulate
-    from coupling.scene import load
+    from coupling.dem_run.thermal import simulate
+    from coupling.scene.load import load
 
     scene = load(SCENE, ["beads.count=6", "drum.diameter=30 mm", "drum.length=10 mm",
                          "drum.speed=30 rpm", "dem.thermal_time_scaling=1e6",

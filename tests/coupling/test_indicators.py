@@ -7,14 +7,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coupling.indicators import (
+from coupling.estimate.indicators import (
     INDICATOR_NAMES,
     KELVIN_OFFSET,
     add_rates,
     indicators,
     plateau_start_index,
 )
-from coupling.settings import Indicators
+from coupling.scene.settings import Indicators
 
 T_SUB_K = 246.45  # -26.7 degC
 T_SUB_C = T_SUB_K - KELVIN_OFFSET

@@ -1,4 +1,4 @@
-"""The penetration model (coupling.penetration, coupling.penetration_run): closed forms of the
+"""The penetration model (reduced.penetration, coupling.estimate.penetration_run): closed forms of the
 heating and sublimation periods, the sublimation time with a state-dependent coefficient against
 its quadrature, the coefficient algebra, effect switches, and the real command line."""
 import json
@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from coupling.penetration import coefficients, neumann_root
-from coupling.penetration_run import TS_COLUMNS, bed_parameters, contact_time, run_penetration
-from coupling.provisional import PACKING, bed_half_angle
-from coupling.scene import load
+from reduced.penetration import coefficients, neumann_root
+from coupling.estimate.penetration_run import TS_COLUMNS, bed_parameters, contact_time, run_penetration
+from coupling.scene.bed import PACKING, bed_half_angle
+from coupling.scene.load import load
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "scenes" / "paper_drum.toml")
@@ -101,7 +101,7 @@ def test_contact_mapping_from_the_statistics():
     assert par.wall_area == pytest.approx(2 * bed_half_angle(f) * R * L)
     assert info["mixing_number"] == pytest.approx(par.contact_time * sc.drum.speed / (2 * math.pi))
     # alpha_contact = N phi_w 2 lam_ij a / A_W at the initial state (size factor 1)
-    from coupling.statistics_file import read_statistics
+    from coupling.statistics.file import read_statistics
     from reduced import bead
     st = read_statistics(sc.reduced.statistics)
     lam_b = bead.conductivity(par.law, sc.beads.initial_water_content)

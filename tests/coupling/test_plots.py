@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coupling.indicators import KELVIN_OFFSET
-from coupling.plots import build_estimate_figure, plot_estimate, time_unit
+from coupling.estimate.indicators import KELVIN_OFFSET
+from coupling.output.plots.estimate import build_estimate_figure, plot_estimate, time_unit
 
 T_SUB_K = 246.45
 
@@ -112,7 +112,7 @@ def test_png_is_written_atomically(tmp_path):
 
 
 def test_comparison_figure_overlays_each_run(tmp_path):
-    from coupling.plots import build_comparison_figure, plot_comparison
+    from coupling.output.plots.estimate import build_comparison_figure, plot_comparison
     t_end = 10 * 3600.0
     runs = {"DEM": _ts(t_end, 50), "reduced": _ts(0.8 * t_end, 80)}
     ends = {"DEM": {"drying_end_s": 9 * 3600.0, "primary_drying_end_s": 5 * 3600.0},

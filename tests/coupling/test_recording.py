@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 from rerun.chunk import RrdReader
 
-from coupling.recording import estimate as rec_estimate
-from coupling.recording.estimate import record_estimate, water_content_histograms
+from coupling.output.recording import estimate as rec_estimate
+from coupling.output.recording.estimate import record_estimate, water_content_histograms
 
 N_OUT = 40
 T_SUB_K = 246.45

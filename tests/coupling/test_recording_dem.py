@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.recording.dem import DemRecording, viridis
+from coupling.output.recording.dem import DemRecording, viridis
 
 
 def read_back(path):

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupling.reduced_run import run_reduced
-from coupling.scene import load
-from coupling.statistics_file import read_statistics, write_statistics
+from coupling.estimate.reduced_run import run_reduced
+from coupling.scene.load import load
+from coupling.statistics.file import read_statistics, write_statistics
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "scenes" / "validate_small.toml"

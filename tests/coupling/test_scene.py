@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from coupling import scene as scene_module
-from coupling import settings as S
+from coupling.scene import load as scene_module
+from coupling.scene import settings as S
 from coupling.errors import InputError
-from coupling.scene import load, parse_duration, require_statistics
-from coupling.sublimation import sublimation_pressure, sublimation_temperature
+from coupling.scene.load import load, parse_duration, require_statistics
+from reduced.sublimation import sublimation_pressure, sublimation_temperature
 
 PAPER = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 PAPER_TEXT = PAPER.read_text()
@@ -247,7 +247,7 @@ def test_input_error_message_is_one_line():
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from coupling.scene_schema import all_keys  # noqa: E402
+from coupling.scene.schema import all_keys  # noqa: E402
 
 _VALUES = st.one_of(
     st.booleans(), st.integers(-10**6, 10**20), st.floats(allow_nan=True, allow_infinity=True),
@@ -277,7 +277,7 @@ def test_any_override_gives_a_scene_or_an_input_error(key, value):
 
 
 def test_loads_matches_load(tmp_path):
-    from coupling.scene import loads
+    from coupling.scene.load import loads
 
     assert loads(PAPER_TEXT, PAPER).digest == load(PAPER).digest
     assert loads(PAPER_TEXT, PAPER) == load(PAPER)
@@ -286,7 +286,7 @@ def test_loads_matches_load(tmp_path):
 
 
 def test_sweep_axes_split_values_at_top_level_commas():
-    from coupling.scene import sweep_axes
+    from coupling.scene.load import sweep_axes
 
     axes = sweep_axes(PAPER, ["drum.speed=3 rpm, 6 rpm", 'beads.at=[{position = ["0 mm", "0 mm", "0 mm"]}],[]',
                               'name="a,b",c'])

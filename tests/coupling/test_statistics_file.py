@@ -1,4 +1,4 @@
-"""Round trip and error handling of the contact statistics file (coupling/statistics_file.py)."""
+"""Round trip and error handling of the contact statistics file (coupling/statistics/file.py)."""
 import dataclasses
 import json
 from pathlib import Path
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from coupling.errors import InputError
-from coupling.settings import (Beads, Dem, Drum, Effects, Indicators, Material, Process, Reduced,
+from coupling.scene.settings import (Beads, Dem, Drum, Effects, Indicators, Material, Process, Reduced,
                                Scene)
-from coupling.statistics_file import (MECHANICS_KEYS, check_mechanics, mechanics_of,
+from coupling.statistics.file import (MECHANICS_KEYS, check_mechanics, mechanics_of,
                                       read_statistics, write_statistics)
 from reduced.statistics_record import (SCHEMA_VERSION, ContactStatistics, EpisodeStatistics,
                                        PairStatistics)

@@ -1,5 +1,5 @@
 """The human-readable estimate summary: the figures it must show, and its notes."""
-from coupling.summary_text import estimate_summary, format_duration
+from coupling.output.summary_text import estimate_summary, format_duration
 
 
 def _result(**kw):

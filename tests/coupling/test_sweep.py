@@ -22,8 +22,8 @@ import pandas as pd
 import pytest
 
 from cli.main import main
-from coupling import sweep as sw
-from coupling.tables import read_table
+from coupling.studies import sweep as sw
+from coupling.output.tables import read_table
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE = str(ROOT / "scenes" / "paper_drum.toml")
@@ -142,7 +142,7 @@ def test_a_bad_value_fails_alone_with_its_reason(scheduler, tmp_path, capsys):
     assert (good["replicates"] == 2).all()
     # a row holds what `estimate --json` prints for the same scene, field by field
     assert main(["estimate", SCENE, *FAST, "--set", "beads.diameter=4 mm", "--json"]) == 0
-    from coupling.tables import flatten_fields
+    from coupling.output.tables import flatten_fields
 
     estimate = flatten_fields(json.loads(capsys.readouterr().out))
     row = good[good["beads.diameter"] == "4 mm"].iloc[0]
@@ -207,7 +207,7 @@ def test_a_killed_sweep_resumes_from_its_finished_points(scheduler, tmp_path, ca
 
 
 def test_ids_follow_the_base_scene_and_the_values():
-    from coupling.scene import load
+    from coupling.scene.load import load
 
     base = load(SCENE)
     axes = [("drum.speed", ("3 rpm", "6 rpm")), ("beads.seed", ("1", "2", "3"))]
@@ -223,9 +223,9 @@ def test_ids_follow_the_base_scene_and_the_values():
 
 
 def test_a_row_for_any_failure_and_the_plot(tmp_path, monkeypatch):
-    from coupling.plots_sweep import build_sweep_figure, numeric_axis, plot_sweep
+    from coupling.output.plots.sweep import build_sweep_figure, numeric_axis, plot_sweep
 
-    import coupling.reduced_run
+    import coupling.estimate.reduced_run
 
     text = Path(SCENE).read_text()
     row = sw.run_point(text, SCENE, (("drum.speed", "3 kg"),))
@@ -235,7 +235,7 @@ def test_a_row_for_any_failure_and_the_plot(tmp_path, monkeypatch):
     def broken(scene, **kw):
         raise RuntimeError("solver diverged\n at step 7 " + "x" * 500)
 
-    monkeypatch.setattr(coupling.reduced_run, "run_reduced", broken)
+    monkeypatch.setattr(coupling.estimate.reduced_run, "run_reduced", broken)
     row = sw.run_point(text, SCENE, (("drum.speed", "3 rpm"),))
     assert row["status"] == "failed" and row["error"].startswith("RuntimeError: solver diverged at")
     assert len(row["error"]) == sw.MESSAGE_CHARS
@@ -266,7 +266,7 @@ def test_calibration_once_per_mechanics_and_cached(scheduler, tmp_path, capsys):
     """Two bead counts x two wall temperatures: two calibrations (a 2 s DEM each), four points
     on them; a second sweep with a third temperature reuses both files."""
     from coupling.commands import sweep as command
-    from coupling.scene import load
+    from coupling.scene.load import load
 
     out = tmp_path / "cal.csv"
 

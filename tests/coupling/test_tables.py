@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from coupling import tables
+from coupling.output import tables
 from coupling.errors import InputError
-from coupling.tables import (
+from coupling.output.tables import (
     atomic_output,
     atomic_write_bytes,
     atomic_write_text,
@@ -115,7 +115,7 @@ def test_atomic_bytes_and_mode(tmp_path):
 def test_json_text_is_strict_and_plain():
     from pathlib import Path
 
-    from coupling.tables import json_text
+    from coupling.output.tables import json_text
     obj = {"drying_end_s": float("nan"), "ci": (np.float64(1.5), np.inf), "n": np.int64(500),
            "arr": np.array([1.0, np.nan]), "path": Path("a/b.rrd"), "flag": np.bool_(True)}
     text = json_text(obj)
@@ -125,7 +125,7 @@ def test_json_text_is_strict_and_plain():
 
 
 def test_flatten_fields_as_the_sweep_contract_says():
-    from coupling.tables import flatten_fields
+    from coupling.output.tables import flatten_fields
     res = {"drying_end_s": 5.0, "drying_end_ci_s": [4.0, 6.0],
            "drying_time_quantiles_s": {"p90": 3.0},
            "indicators": {"temperature_rise": {"time_s": None, "lag_s": -1.0}},

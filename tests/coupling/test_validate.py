@@ -6,8 +6,8 @@ import pandas as pd
 import pytest
 
 from coupling.commands.validate import TOLERANCES, verdict
-from coupling.reduced_run import TS_COLUMNS
-from coupling.validate import DRY_MARGIN, BUDGET_SHARE_DEM, choose_scaling, mean_curves
+from coupling.estimate.reduced_run import TS_COLUMNS
+from coupling.studies.validate import DRY_MARGIN, BUDGET_SHARE_DEM, choose_scaling, mean_curves
 
 
 def test_choose_scaling_fits_the_budget_exactly():

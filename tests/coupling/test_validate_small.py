@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 
 from coupling.commands.validate import TOLERANCES, verdict
-from coupling.scene import load
-from coupling.statistics_file import read_statistics
-from coupling.validate import validate
+from coupling.scene.load import load
+from coupling.statistics.file import read_statistics
+from coupling.studies.validate import validate
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from coupling.dem_stability import (BeadLeftDrum, check_containment, stable_time_step,
+from coupling.dem_run.stability import (BeadLeftDrum, check_containment, stable_time_step,
                                     wall_impact_overlap)
 from dem.effects import Effects
 from dem.fill import fill_and_settle, place
@@ -153,7 +153,7 @@ def test_the_stable_step_settles_a_bed_and_twice_it_blows_up():
 
 # ---------------------------------------------------------------- a 60 % filling, in stages
 def test_staged_fill_is_reproducible_inside_and_without_deep_overlaps():
-    from coupling.staged_fill import staged_fill_and_settle
+    from coupling.dem_run.staged_fill import staged_fill_and_settle
 
     p = MechParams(**SMALL)
     bed, stages = staged_fill_and_settle(p, GRAVITY, 138, seed=1)

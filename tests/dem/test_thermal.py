@@ -190,7 +190,7 @@ SMALL = ("beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.spe
 
 
 def small_scene(*extra, S=3e5):
-    from coupling.scene import load
+    from coupling.scene.load import load
 
     return load(SCENE, [*SMALL, f"dem.thermal_time_scaling={S:g}", "process.duration=120000 s",
                         *extra])
@@ -198,7 +198,7 @@ def small_scene(*extra, S=3e5):
 
 @pytest.fixture(scope="module")
 def settled_bed():
-    from coupling.commands.dem import initial_simulation, mechanics
+    from coupling.dem_run.setup import initial_simulation, mechanics
 
     scene = small_scene()
     p, eff = mechanics(scene)
@@ -207,7 +207,7 @@ def settled_bed():
 
 
 def thermal_bed(settled_bed, *extra, sim_s=0.4, state=None, resume=None):
-    from coupling.dem_thermal import setup_thermal
+    from coupling.dem_run.thermal import setup_thermal
     from dem.observers import run_observed
 
     scene0, p, eff, st0 = settled_bed
@@ -223,7 +223,7 @@ def thermal_bed(settled_bed, *extra, sim_s=0.4, state=None, resume=None):
 
 
 def test_tumbling_bed_closes_its_energy_ledger_and_keeps_the_invariants(settled_bed):
-    from coupling.dem_thermal import bead_table, summary, timeseries
+    from coupling.dem_run.thermal import bead_table, summary, timeseries
 
     scene, sim, run = thermal_bed(settled_bed)
     st = run.coupling.state
@@ -277,7 +277,7 @@ def test_drying_off_heats_without_losing_water(settled_bed):
 def test_checkpoint_of_the_thermal_state_continues_bit_for_bit(settled_bed):
     """Run 0.2 s; or run 0.1 s, pickle the simulation's and the sampler's states, rebuild both
     and run on: the same temperatures, water contents, positions and rows."""
-    from coupling.dem_thermal import setup_thermal
+    from coupling.dem_run.thermal import setup_thermal
     from dem.observers import run_observed
 
     _, full_sim, full = thermal_bed(settled_bed, sim_s=0.2)
@@ -301,7 +301,7 @@ def test_checkpoint_of_the_thermal_state_continues_bit_for_bit(settled_bed):
 
 
 def test_a_scene_without_thermal_effects_compiles_and_calls_no_thermal_kernel(settled_bed):
-    from coupling.dem_thermal import setup_thermal
+    from coupling.dem_run.thermal import setup_thermal
 
     scene0, p, eff, st0 = settled_bed
     scene = small_scene("effects.wall_conduction=false", "effects.bead_conduction=false",

@@ -309,7 +309,7 @@ SMALL = ("beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.spe
 
 
 def small_scene(*extra, S=3e5):
-    from coupling.scene import load
+    from coupling.scene.load import load
 
     return load(SCENE, [*SMALL, f"dem.thermal_time_scaling={S:g}", "process.duration=120000 s",
                         *extra])
@@ -317,7 +317,7 @@ def small_scene(*extra, S=3e5):
 
 @pytest.fixture(scope="module")
 def settled_bed():
-    from coupling.commands.dem import initial_simulation, mechanics
+    from coupling.dem_run.setup import initial_simulation, mechanics
 
     scene = small_scene()
     p, eff = mechanics(scene)
@@ -326,7 +326,7 @@ def settled_bed():
 
 
 def tumble(settled_bed, *extra, sim_s=0.15):
-    from coupling.dem_thermal import setup_thermal
+    from coupling.dem_run.thermal import setup_thermal
     from dem.observers import run_observed
 
     p, eff, st0 = settled_bed
@@ -376,7 +376,7 @@ def st_max(run):
 
 
 def test_tumbling_bed_with_every_path_and_heated_caps_closes_its_ledger_by_path(settled_bed):
-    from coupling.dem_thermal import summary
+    from coupling.dem_run.thermal import summary
 
     # S = 1: over 0.15 s no bead gets near T_sub (~2 K of warming at most): the heats compare the
     # paths' conductances
@@ -401,7 +401,7 @@ def test_tumbling_bed_with_every_path_and_heated_caps_closes_its_ledger_by_path(
 
 
 def test_vapour_heat_capacity_below_r_over_2m_is_refused_with_the_keys(settled_bed):
-    from coupling.dem_thermal import setup_thermal
+    from coupling.dem_run.thermal import setup_thermal
     from coupling.errors import InputError
 
     p, eff, st0 = settled_bed
@@ -416,7 +416,7 @@ def test_gas_pairs_do_not_depend_on_when_their_near_list_was_built(settled_bed):
     exactly the pairs closer than the cut-off in (i, j) order: rebuilding it at every update
     (skin 0) must not change a bit of a tumbling bed's run; nor must a coupling that starts
     without a list halfway (as a resumed run does)."""
-    from coupling.dem_thermal import setup_thermal
+    from coupling.dem_run.thermal import setup_thermal
     from dem.thermal.paths import PP_SKIN
 
     p, eff, st0 = settled_bed
@@ -448,7 +448,7 @@ def test_checkpoint_with_every_path_continues_bit_for_bit(settled_bed):
     for collisional conduction are restored) and run on: the same bits, path heats included."""
     import pickle
 
-    from coupling.dem_thermal import setup_thermal
+    from coupling.dem_run.thermal import setup_thermal
     from dem.observers import run_observed
 
     p, eff, st0 = settled_bed

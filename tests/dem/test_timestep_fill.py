@@ -48,10 +48,10 @@ def test_random_positions_refuse_an_impossible_fill():
 
 
 def test_mech_params_from_scene_settings():
-    """From the lead's frozen settings (coupling.settings), duck-typed by dem."""
+    """From the lead's frozen settings (coupling.scene.settings), duck-typed by dem."""
     from types import SimpleNamespace
 
-    from coupling.settings import Beads, Dem, Drum
+    from coupling.scene.settings import Beads, Dem, Drum
 
     drum = Drum(diameter=0.12, length=0.04, speed=0.6283, wall_temperature=293.15)
     beads = Beads(count=500, diameter=5e-3, dry_mass=63.5e-6, initial_temperature=233.15,

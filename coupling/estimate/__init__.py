@@ -1,0 +1,1 @@
+"""The estimate: reduced and penetration runs, batch ends, indicators."""

@@ -1,0 +1,187 @@
+"""Run the reduced model for a scene and turn its raw rows into the tables and the summary of
+INTERFACE.md (time series, per-bead state, the `estimate --json` object).
+
+Process units: the reduced model integrates simulated time at the scene's thermal time scaling S
+(1 for an estimate); thermal times and heats are multiplied back by S, rates divided by S, heat
+flows unchanged (MODEL.md §6).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pandas as pd
+
+from coupling.estimate import batch as batch_mod
+from coupling.errors import InputError
+from coupling.estimate.indicators import add_rates, indicators
+from coupling.estimate.reasons import why_no_drying
+from coupling.output.tables import json_ready
+from coupling.scene.parameters import environment_for, law_from_scene, load_environment
+from coupling.scene.settings import Scene
+from reduced import bead
+from reduced.ensemble import EnsembleResult, EnsembleSettings, run_ensemble
+from reduced.kernel import (O_N_DES, O_N_HEAT, O_N_SUB, O_T_MAX, O_T_MIN, O_T_SQ, O_T_SUM,
+                            O_WALL_HEAT, O_X_MAX, O_X_MIN, O_X_SQ, O_X_SUM)
+
+
+TS_COLUMNS = ("time_s", "T_mean_C", "T_min_C", "T_max_C", "T_std_K", "X_mean", "X_min", "X_max",
+              "X_std", "heating_rate_K_per_s", "drying_rate_per_s", "frac_heating",
+              "frac_sublimating", "frac_desorbing", "wall_heat_J", "wall_heat_flow_W")
+
+
+@dataclass
+class ReducedOutcome:
+    ts: pd.DataFrame
+    beads: pd.DataFrame
+    summary: dict
+    result: EnsembleResult
+    S: float
+
+
+def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
+                      ) -> EnsembleSettings:
+    """The ensemble settings of a scene (simulated time at scaling S)."""
+    duration = scene.process.duration / S
+    every_sim = (every if every is not None else scene.process.duration / 1000.0) / S
+    st = EnsembleSettings(
+        replicates=scene.reduced.replicates, beads=scene.reduced.beads, batch=scene.beads.count,
+        duration=duration, every=min(every_sim, duration),
+        limit=scene.process.water_content_limit, T_wall=scene.drum.wall_temperature,
+        lam_wall=scene.drum.conductivity, T0=scene.beads.initial_temperature,
+        X0=scene.beads.initial_water_content, seed=scene.beads.seed,
+        wall=scene.effects.wall_conduction, pairs=scene.effects.bead_conduction,
+        drying=scene.effects.drying,
+        time_step=None if scene.reduced.time_step is None else scene.reduced.time_step / S)
+    return replace(st, **over) if over else st
+
+
+def time_series(res: EnsembleResult, S: float, batch: int) -> pd.DataFrame:
+    """INTERFACE.md time-series columns from the kernel's per-replicate row sums."""
+    rows = res.rows
+    R, n, _ = rows.shape
+    M = res.T.shape[1]
+    B = R * M
+    n_batches = R * max(1, M // batch)
+    tot = rows.sum(axis=0)
+    T_mean = tot[:, O_T_SUM] / B
+    X_mean = tot[:, O_X_SUM] / B
+    T_var = np.maximum(tot[:, O_T_SQ] / B - T_mean**2, 0.0)
+    X_var = np.maximum(tot[:, O_X_SQ] / B - X_mean**2, 0.0)
+    t = res.t_rows * S
+    heat = tot[:, O_WALL_HEAT] * S  # process J, all simulated beads
+    flow = np.zeros(n)
+    if n > 1:
+        flow[1:] = np.diff(heat) / np.diff(t) / n_batches
+        flow[0] = flow[1]
+    ts = pd.DataFrame({
+        "time_s": t,
+        "T_mean_C": T_mean - 273.15,
+        "T_min_C": tot[:, O_T_MIN] / n_batches - 273.15,
+        "T_max_C": tot[:, O_T_MAX] / n_batches - 273.15,
+        "T_std_K": np.sqrt(T_var),
+        "X_mean": X_mean,
+        "X_min": tot[:, O_X_MIN] / n_batches,
+        "X_max": tot[:, O_X_MAX] / n_batches,
+        "X_std": np.sqrt(X_var),
+        "frac_heating": tot[:, O_N_HEAT] / B,
+        "frac_sublimating": tot[:, O_N_SUB] / B,
+        "frac_desorbing": tot[:, O_N_DES] / B,
+        "wall_heat_J": heat,
+        "wall_heat_flow_W": flow,
+    })
+    return add_rates(ts)[list(TS_COLUMNS)]
+
+
+def bead_table(law, res: EnsembleResult, S: float) -> pd.DataFrame:
+    R, M = res.T.shape
+    stage = np.array([[bead.stage(law, res.T[r, i], res.X[r, i]) for i in range(M)]
+                      for r in range(R)], dtype=np.int8)
+    return pd.DataFrame({
+        "replicate": np.repeat(np.arange(R), M),
+        "bead": np.tile(np.arange(M), R),
+        "T_C": res.T.ravel() - 273.15,
+        "X": res.X.ravel(),
+        "stage": stage.ravel(),
+        "drying_time_s": res.drying_time.ravel() * S,
+        "primary_time_s": res.primary_time.ravel() * S,
+    })
+
+
+def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
+    if end["estimate_s"] is not None:
+        return None
+    reason = why_no_drying(scene)
+    if reason is not None:
+        return reason
+    if res.interrupted:
+        return "interrupted before every bead was dry"
+    return (f"not reached within process.duration = {scene.process.duration / 3600:.4g} h: "
+            f"{end['wet_beads']} beads still above the limit")
+
+
+def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, progress=None,
+                stats=None, **over) -> ReducedOutcome:
+    """The reduced model for `scene` at thermal time scaling S (1: a user's estimate), with the
+    scene's statistics file or the ContactStatistics record `stats`."""
+    t0 = time.perf_counter()
+    if S == 1.0 and scene.dem.thermal_time_scaling != 1.0:
+        scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
+    law = law_from_scene(scene, S)
+    if stats is None:
+        env, info = load_environment(scene)
+    else:
+        env, info = environment_for(scene, stats, "<in memory>")
+    st = ensemble_settings(scene, S, every, **over)
+    res = run_ensemble(law, env, st, progress=progress)
+    ts = time_series(res, S, scene.beads.count)
+    beads = bead_table(law, res, S)
+    end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
+    primary = batch_mod.batch_end(beads, scene.beads.count, "primary_time_s")
+    T_sub = scene.process.sublimation_temperature
+    inds = indicators(ts, T_sub, primary["estimate_s"], scene.indicators)
+    summary = {
+        "scene": str(scene.path),
+        "model": "reduced",
+        "drying_end_s": end["estimate_s"],
+        "drying_end_ci_s": end["ci_s"],
+        "primary_drying_end_s": primary["estimate_s"],
+        "primary_drying_end_ci_s": primary["ci_s"],
+        "reason": _why_not(scene, end, res),
+        "method": end["method"],
+        "water_content_limit": scene.process.water_content_limit,
+        "beads": int(beads.shape[0]),
+        "batch_beads": scene.beads.count,
+        "replicates": st.replicates,
+        "wet_beads": end["wet_beads"],
+        "drying_time_quantiles_s": batch_mod.drying_time_quantiles(beads, "drying_time_s"),
+        "indicators": inds,
+        "energy_closure": res.energy_closure,
+        "wall_time_s": time.perf_counter() - t0,
+        "solver_wall_time_s": res.wall_time_s,
+        "time_step_s": res.dt * S,
+        "solver_mode": res.mode,
+        "thermal_time_scaling": S,
+        "sublimation_temperature_C": T_sub - 273.15,
+        "contact_model": info["model"],
+        "statistics": info["statistics"],
+        "statistics_provisional": info["provisional"],
+        "statistics_method": info["provenance"].get("method"),
+        "effects": list(scene.effects.on()),
+        "process_time_simulated_s": float(ts["time_s"].iloc[-1]),
+        "interrupted": res.interrupted,
+        "notes": list(res.notes),
+    }
+    return ReducedOutcome(ts, beads, json_ready(summary), res, S)
+
+
+def estimate_fields(scene: Scene, summary: dict) -> dict:
+    """The `estimate --json` object of a reduced run: its summary, the scene's name and where
+    its contact statistics came from (shared by `estimate` and `sweep`)."""
+    fields = dict(summary)
+    fields["name"] = scene.name
+    fields["contact_statistics"] = {"provisional": fields.get("statistics_provisional"),
+                                    "method": fields.get("statistics_method"),
+                                    "file": fields.get("statistics")}
+    return fields

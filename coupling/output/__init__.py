@@ -1,0 +1,1 @@
+"""What the user gets: tables, summary text, plots, rerun recordings."""

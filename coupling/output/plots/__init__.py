@@ -1,0 +1,1 @@
+"""Figures (matplotlib): the estimate's, the accuracy study's, the sweep's."""

@@ -1,0 +1,208 @@
+"""The paper's two figures for an estimate (MODEL.md §4; ``--plot F.png``).
+
+(a) Bed temperature: mean, the coldest/hottest-bead envelope, mean ± one standard deviation and
+the ``T_sub`` line, with the heating rate ``dT_mean/dt`` on a twin axis. (b) Water content (dry
+basis): the same bands and the limit line, with the drying rate ``-dX_mean/dt`` on a twin axis.
+Both panels carry vertical markers for the primary drying end (last bead ice-free), the drying
+end (with its confidence band) and the four monitoring indicators. Temperatures are drawn in °C
+(an edge of the program); the x axis is in s, min or h, and the rates per that unit.
+
+Drawn with matplotlib's object API on an Agg canvas (no pyplot state, safe in threads and
+workers) and written atomically.
+"""
+from __future__ import annotations
+
+import os
+import textwrap
+
+import numpy as np
+import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from coupling.estimate.indicators import DEFINITIONS, INDICATOR_NAMES, KELVIN_OFFSET, add_rates
+from coupling.output.summary_text import interval_decimals
+from coupling.output.tables import atomic_output
+
+INDICATOR_STYLE = {  # colour-blind-safe (Okabe-Ito), one dash pattern each
+    "temperature_rise": ("#E69F00", (0, (5, 2))),
+    "heating_rate_rise": ("#56B4E9", (0, (1, 1.5))),
+    "drying_rate_fall": ("#009E73", (0, (6, 2, 1, 2))),
+    "wall_heat_flow_fall": ("#CC79A7", (0, (3, 3))),
+}
+T_COLOR, X_COLOR, RATE_COLOR = "#B2182B", "#2166AC", "#555555"
+
+
+def time_unit(t_end_s: float) -> tuple[str, float]:
+    """The x-axis unit for a run ending at ``t_end_s``: h from 3 h on, min from 10 min on."""
+    if t_end_s >= 3 * 3600.0:
+        return "h", 3600.0
+    if t_end_s >= 600.0:
+        return "min", 60.0
+    return "s", 1.0
+
+
+def _bands(ax, t, mean, lo, hi, std, color, label):
+    ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0, label="min–max bead")
+    ax.fill_between(t, mean - std, mean + std, color=color, alpha=0.35, lw=0, label="mean ± σ")
+    ax.plot(t, mean, color=color, lw=1.8, label=label)
+
+
+def _markers(axes, scale, primary_end, drying_end, drying_ci, inds, unit):
+    """Vertical lines on every panel; returns legend handles for them."""
+    handles = []
+    if primary_end is not None:
+        for ax in axes:
+            ax.axvline(primary_end / scale, color="black", lw=1.3)
+        handles.append(Line2D([], [], color="black", lw=1.3,
+                              label=f"primary drying end {primary_end / scale:.3g} {unit}"))
+    if drying_end is not None:
+        for ax in axes:
+            ax.axvline(drying_end / scale, color="#762A83", lw=1.8)
+            if drying_ci is not None:
+                ax.axvspan(drying_ci[0] / scale, drying_ci[1] / scale, color="#762A83", alpha=0.12, lw=0)
+        d = interval_decimals(drying_ci, scale)
+        ci = "" if drying_ci is None else f" (95 % CI {drying_ci[0] / scale:.{d}f}–{drying_ci[1] / scale:.{d}f})"
+        handles.append(Line2D([], [], color="#762A83", lw=1.8,
+                              label=f"drying end {drying_end / scale:.{d}f} {unit}{ci}"))
+    else:
+        handles.append(Line2D([], [], color="#762A83", lw=1.8, alpha=0.3,
+                              label="drying end: not reached within the run"))
+    for name in INDICATOR_NAMES:
+        entry = (inds or {}).get(name) or {}
+        if entry.get("time_s") is None:
+            continue
+        color, dash = INDICATOR_STYLE[name]
+        for ax in axes:
+            ax.axvline(entry["time_s"] / scale, color=color, ls=dash, lw=1.5)
+        lag = "" if entry.get("lag_s") is None else f", lag {entry['lag_s'] / scale:+.3g} {unit}"
+        text = DEFINITIONS[name].format(thr=entry.get("threshold", float("nan")))
+        handles.append(Line2D([], [], color=color, ls=dash, lw=1.5, label=f"{text}{lag}"))
+    return handles
+
+
+def _rate_levels(rate_T, rate_X, inds, scale):
+    """Thin horizontal lines at the levels the rate indicators cross, on the rate axes."""
+    for name, ax in (("heating_rate_rise", rate_T), ("drying_rate_fall", rate_X)):
+        level = ((inds or {}).get(name) or {}).get("level")
+        if level is not None:
+            ax.axhline(level * scale, color=INDICATOR_STYLE[name][0], ls=":", lw=1.0)
+
+
+def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: float, limit: float,
+                          title: str, primary_drying_end_s: float | None = None,
+                          drying_end_s: float | None = None,
+                          drying_end_ci_s: list | None = None, note: str | None = None) -> Figure:
+    """The two-panel figure (see the module docstring); ``ts`` as INTERFACE.md, rates added
+    when absent; ``note`` (e.g. why the batch did not dry, provisional statistics) is printed
+    under the title. Returns the matplotlib ``Figure`` (axes: T, X, and their twins)."""
+    if "heating_rate_K_per_s" not in ts or "drying_rate_per_s" not in ts:
+        ts = add_rates(ts)
+    t_s = ts["time_s"].to_numpy(float)
+    unit, scale = time_unit(float(t_s[-1]) if t_s.size else 0.0)
+    t = t_s / scale
+    fig = Figure(figsize=(10.0, 8.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_T, ax_X = fig.subplots(2, 1, sharex=True)
+
+    _bands(ax_T, t, ts["T_mean_C"].to_numpy(float), ts["T_min_C"].to_numpy(float),
+           ts["T_max_C"].to_numpy(float), ts["T_std_K"].to_numpy(float), T_COLOR, "bed mean")
+    ax_T.axhline(T_sub_K - KELVIN_OFFSET, color="black", ls="--", lw=1.0,
+                 label=f"T_sub = {T_sub_K - KELVIN_OFFSET:.1f} °C")
+    ax_T.set_ylabel("bead temperature [°C]")
+    ax_T.set_title("(a) temperature", loc="left", fontsize=10)
+    rate_T = ax_T.twinx()
+    rate_T.plot(t, ts["heating_rate_K_per_s"].to_numpy(float) * scale, color=RATE_COLOR, lw=1.0,
+                alpha=0.9, label="heating rate (right)")
+    rate_T.set_ylabel(f"heating rate dT_mean/dt [K/{unit}]", color=RATE_COLOR)
+
+    _bands(ax_X, t, ts["X_mean"].to_numpy(float), ts["X_min"].to_numpy(float),
+           ts["X_max"].to_numpy(float), ts["X_std"].to_numpy(float), X_COLOR, "bed mean")
+    ax_X.axhline(limit, color="black", ls="--", lw=1.0, label=f"limit X = {limit:g}")
+    ax_X.set_ylabel("water content X [kg/kg dry]")
+    ax_X.set_xlabel(f"process time [{unit}]")
+    ax_X.set_title("(b) water content", loc="left", fontsize=10)
+    ax_X.set_ylim(bottom=0.0)
+    rate_X = ax_X.twinx()
+    drying = ts["drying_rate_per_s"].to_numpy(float) * scale
+    rate_X.plot(t, drying, color=RATE_COLOR, lw=1.0, alpha=0.9, label="drying rate (right)")
+    rate_X.set_ylabel(f"drying rate −dX_mean/dt [1/{unit}]", color=RATE_COLOR)
+    if np.isfinite(drying).any():
+        rate_X.set_ylim(bottom=min(0.0, float(np.nanmin(drying))))
+    for ax in (ax_T, ax_X):
+        ax.set_xlim(t[0] if t.size else 0.0, t[-1] if t.size else 1.0)
+        ax.grid(alpha=0.25)
+        ax.set_zorder(rate_T.get_zorder() + 1)  # bands above the rate curve
+        ax.patch.set_visible(False)
+
+    _rate_levels(rate_T, rate_X, indicators, scale)
+    markers = _markers((ax_T, ax_X), scale, primary_drying_end_s, drying_end_s, drying_end_ci_s,
+                       indicators, unit)
+    for ax, twin in ((ax_T, rate_T), (ax_X, rate_X)):
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = twin.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, loc="best", fontsize=8, framealpha=0.85)
+    if markers:
+        fig.legend(handles=markers, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
+    if note:
+        title = title + "\n" + "\n".join(textwrap.wrap(note, 120))
+    fig.suptitle(title, fontsize=12 if not note else 10.5)
+    return fig
+
+
+def plot_estimate(path: str | os.PathLike, ts: pd.DataFrame, indicators: dict | None,
+                  T_sub_K: float, limit: float, title: str, *,
+                  primary_drying_end_s: float | None = None, drying_end_s: float | None = None,
+                  drying_end_ci_s: list | None = None, note: str | None = None,
+                  dpi: int = 120) -> None:
+    """Draw :func:`build_estimate_figure` and write it to ``path`` as PNG, atomically."""
+    fig = build_estimate_figure(ts, indicators, T_sub_K, limit, title, primary_drying_end_s,
+                                drying_end_s, drying_end_ci_s, note)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
+
+
+def build_comparison_figure(runs: dict, T_sub_K: float, limit: float, title: str,
+                            ends: dict | None = None) -> Figure:
+    """Two panels (temperature, water content) overlaying several runs of one scene, e.g.
+    ``{"DEM": ts_dem, "reduced": ts_reduced}`` for ``validate --plot``: each run's mean (thick)
+    and batch min/max (thin), in its own colour and dash. ``ends`` maps a run's label to its
+    ``{"primary_drying_end_s", "drying_end_s"}`` for vertical markers (dotted, dashed)."""
+    t_last = max(float(ts["time_s"].iloc[-1]) for ts in runs.values())
+    unit, scale = time_unit(t_last)
+    fig = Figure(figsize=(10.0, 8.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_T, ax_X = fig.subplots(2, 1, sharex=True)
+    colors = ("#000000", "#D55E00", "#0072B2", "#009E73")
+    dashes = ("-", "--", "-.", ":")
+    for k, (label, ts) in enumerate(runs.items()):
+        t = ts["time_s"].to_numpy(float) / scale
+        c, ls = colors[k % len(colors)], dashes[k % len(dashes)]
+        for ax, mean, lo, hi in ((ax_T, "T_mean_C", "T_min_C", "T_max_C"), (ax_X, "X_mean", "X_min", "X_max")):
+            ax.plot(t, ts[mean].to_numpy(float), color=c, ls=ls, lw=2.0, label=f"{label}: mean")
+            ax.plot(t, ts[lo].to_numpy(float), color=c, ls=ls, lw=0.8, alpha=0.8, label=f"{label}: min / max")
+            ax.plot(t, ts[hi].to_numpy(float), color=c, ls=ls, lw=0.8, alpha=0.8)
+        for key, mark in (("primary_drying_end_s", ":"), ("drying_end_s", "--")):
+            value = ((ends or {}).get(label) or {}).get(key)
+            if value is not None:
+                for ax in (ax_T, ax_X):
+                    ax.axvline(value / scale, color=c, ls=mark, lw=1.2)
+    ax_T.axhline(T_sub_K - KELVIN_OFFSET, color="grey", lw=0.8, label="T_sub")
+    ax_X.axhline(limit, color="grey", lw=0.8, label=f"limit {limit:g}")
+    ax_T.set_ylabel("bead temperature [°C]")
+    ax_X.set_ylabel("water content X [kg/kg dry]")
+    ax_X.set_xlabel(f"process time [{unit}]  (vertical: dotted primary drying end, dashed drying end)")
+    for ax in (ax_T, ax_X):
+        ax.grid(alpha=0.25)
+        ax.legend(fontsize=8, loc="best")
+    fig.suptitle(title, fontsize=12)
+    return fig
+
+
+def plot_comparison(path: str | os.PathLike, runs: dict, T_sub_K: float, limit: float, title: str,
+                    *, ends: dict | None = None, dpi: int = 120) -> None:
+    """Draw :func:`build_comparison_figure` and write it to ``path`` as PNG, atomically."""
+    fig = build_comparison_figure(runs, T_sub_K, limit, title, ends)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)

@@ -1,0 +1,1 @@
+"""The scene: TOML with units -> validated settings -> what the models need."""

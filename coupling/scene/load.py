@@ -1,0 +1,353 @@
+"""Scene files: TOML with units -> validated, immutable `coupling.scene.settings.Scene` (SI, K).
+
+`load(path, overrides)` reads the file, applies the ``--set KEY=VALUE`` overrides to the raw
+table, reads every key with its unit (`coupling.scene.schema`), fills the defaults and checks
+what no single key can (beads that fit the drum, placements, a reachable water-content limit,
+MODEL.md §1 "Residual and limits"). Any problem raises `InputError(file, keys, reason)`, before
+any work starts (INTERFACE.md "Scene files").
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import hashlib
+import json
+import math
+import tomllib
+from collections.abc import Sequence
+from pathlib import Path
+
+from coupling.scene import settings as S
+from coupling.errors import InputError
+from coupling.scene.schema import PLACEMENT, PLACEMENTS, SCHEMA, Key, all_keys
+from reduced.sublimation import sublimation_temperature
+from coupling.scene.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
+
+RANDOM_CLOSE_PACKING = 0.64  # the densest a random bed of equal spheres gets
+_SECTIONS = ("drum", "beads", "material", "process", "effects", "dem", "reduced", "indicators")
+_ALL_KEYS = all_keys()
+
+
+def load(path: str | Path, overrides: Sequence[str] = ()) -> S.Scene:
+    """Read, override, validate and resolve the scene file ``path``.
+
+    Parameters
+    ----------
+    path
+        The TOML scene file; relative paths inside it (``reduced.statistics``) are taken
+        relative to its directory.
+    overrides
+        ``"KEY=VALUE"`` strings, applied in order to the raw table before validation; VALUE is
+        read as a TOML value, or else as a string (so ``"drum.speed=3 rpm"`` works).
+    """
+    return _resolve(Path(path), _read_toml(Path(path)), overrides)
+
+
+def loads(text: str, path: str | Path = "scene.toml", overrides: Sequence[str] = ()) -> S.Scene:
+    """As `load`, from TOML ``text``; ``path`` names it in messages and anchors relative paths."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(path, (), f"TOML syntax error: {exc}") from None
+    return _resolve(Path(path), raw, overrides)
+
+
+def _resolve(path: Path, raw: dict, overrides: Sequence[str]) -> S.Scene:
+    file = str(path)
+    overridden = set()
+    overrides = tuple(overrides or ())
+    for item in overrides:
+        key, value = parse_override(item)
+        check_key(file, key, "--set")
+        _assign(raw, key, value, file)
+        overridden.add(key)
+    values = _read_table(raw, SCHEMA, "", file, overridden)
+    _require(values, SCHEMA, "", file)
+    scene = _build(path, values, raw, overrides)
+    _check_scene(scene, file, stated_sublimation="sublimation_temperature" in values["process"]
+                 and values["process"]["sublimation_temperature"] is not None)
+    return dataclasses.replace(scene, digest=_digest(scene, raw))
+
+
+def require_statistics(scene: S.Scene) -> Path:
+    """The contact statistics file the scene names, for the commands that need one."""
+    file, stats = str(scene.path), scene.reduced.statistics
+    if stats is None:
+        raise InputError(file, "reduced.statistics", 'no statistics file given: set reduced.statistics '
+                         '(written by "lyodrum calibrate") or use [reduced.contacts] model = "constant"')
+    if not stats.is_file():
+        what = "is not a file" if stats.exists() else "does not exist"
+        raise InputError(file, "reduced.statistics", f'statistics file "{stats}" {what} '
+                         f'(make one with "lyodrum calibrate {file} --out {stats}")')
+    return stats
+
+
+def parse_override(item: str) -> tuple[str, object]:
+    """Split ``KEY=VALUE`` and read VALUE as TOML (number, bool, array, quoted string), else text."""
+    if not isinstance(item, str) or "=" not in item:
+        raise InputError("--set", (), f'expected KEY=VALUE, got "{item}"')
+    key, text = (part.strip() for part in item.split("=", 1))
+    if not key:
+        raise InputError("--set", (), f'no key before "=" in "{item}"')
+    if not text:
+        raise InputError("--set", key, f'no value after "=" in "{item}"')
+    try:
+        return key, tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, text
+
+
+def check_key(file: str, key: str, origin: str = "--set") -> None:
+    """Refuse a key path that is not a settable scene key (``origin`` names where it came from)."""
+    node = SCHEMA
+    for part in key.split("."):
+        node = node.get(part) if isinstance(node, dict) else None
+        if node is None:
+            raise InputError(file, key, f"unknown key in {origin}{_suggest(key)}")
+    if isinstance(node, dict):
+        raise InputError(file, key, f"{origin} of a whole section: set one of its keys, "
+                         f"e.g. {key}.{next(iter(node))}")
+
+
+def check_overrides(path: str | Path, overrides: Sequence[str]) -> list[tuple[str, object]]:
+    """Syntax and key checks of ``--set`` items without loading (for `sweep`'s value lists)."""
+    pairs = [parse_override(item) for item in overrides]
+    for key, _ in pairs:
+        check_key(str(path), key)
+    return pairs
+
+
+def sweep_axes(path: str | Path, items: Sequence[str]) -> list[tuple[str, tuple[str, ...]]]:
+    """The axes of a sweep grid from ``--set KEY=V1,V2,...`` items: ``[(key, (v1, v2, ...))]``.
+
+    Values split at top-level commas (not inside brackets, braces or quotes, so a TOML array is
+    one value); each point then loads ``load(path, [f"{key}={v}", ...])``. Keys are checked
+    here; values only when their point loads (a bad value fails that point alone).
+    """
+    axes: list[tuple[str, tuple[str, ...]]] = []
+    for item in items:
+        if not isinstance(item, str) or "=" not in item:
+            raise InputError("--set", (), f'expected KEY=V1,V2,..., got "{item}"')
+        key, text = (part.strip() for part in item.split("=", 1))
+        if not key:
+            raise InputError("--set", (), f'no key before "=" in "{item}"')
+        check_key(str(path), key)
+        if any(key == k for k, _ in axes):
+            raise InputError("--set", key, "the same key is swept twice")
+        values = tuple(v.strip() for v in _split_top_level(text))
+        if not values or any(not v for v in values):
+            raise InputError("--set", key, f'empty value in "{item}"')
+        axes.append((key, values))
+    return axes
+
+
+def _split_top_level(text: str) -> list[str]:
+    parts, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(text):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    parts.append(text[start:])
+    return parts
+
+
+# --- reading ------------------------------------------------------------------------------
+
+def _read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError(path, (), "no such scene file") from None
+    except IsADirectoryError:
+        raise InputError(path, (), "is a directory, not a scene file") from None
+    except PermissionError:
+        raise InputError(path, (), "cannot read the scene file: permission denied") from None
+    except UnicodeDecodeError:
+        raise InputError(path, (), "not a text (UTF-8) file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(path, (), f"TOML syntax error: {exc}") from None
+
+
+def _assign(raw: dict, key: str, value, file: str) -> None:
+    *parents, leaf = key.split(".")
+    table, where = raw, []
+    for part in parents:
+        where.append(part)
+        table = table.setdefault(part, {})
+        if not isinstance(table, dict):
+            raise InputError(file, ".".join(where), f"expected a table [{'.'.join(where)}], got {table!r}")
+    table[leaf] = value
+
+
+def _suggest(key: str, candidates: Sequence[str] = _ALL_KEYS) -> str:
+    leaf = key.rsplit(".", 1)[-1]  # a key put in the wrong section: name where it belongs
+    close = [c for c in candidates if c.rsplit(".", 1)[-1] == leaf and c != key][:1]
+    close = close or difflib.get_close_matches(key, candidates, n=1, cutoff=0.6)
+    return f' (did you mean "{close[0]}"?)' if close else ""
+
+
+def _read_table(raw: dict, schema: dict, prefix: str, file: str, overridden: set) -> dict:
+    """Read every key of ``raw`` with its reader; unknown keys and wrong shapes are errors."""
+    out = {}
+    for name, value in raw.items():
+        key = prefix + name
+        node = schema.get(name)
+        if node is None:
+            what = "section" if isinstance(value, dict) else "key"
+            candidates = all_keys(PLACEMENT, prefix) if schema is PLACEMENT else _ALL_KEYS
+            raise InputError(file, key, f"unknown {what}{_suggest(key, candidates)}")
+        if isinstance(node, dict):
+            if not isinstance(value, dict):
+                raise InputError(file, key, f"expected a table [{key}], got {value!r}")
+            out[name] = _read_table(value, node, key + ".", file, overridden)
+        elif node is PLACEMENTS:
+            out[name] = _read_placements(value, key, file, overridden)
+        else:
+            try:
+                out[name] = node.read(value)
+            except BadValue as exc:
+                note = " (from --set)" if key in overridden else ""
+                raise InputError(file, key, f"{exc}{note}") from None
+    for name, node in schema.items():  # absent sections read as empty, so defaults apply
+        if isinstance(node, dict) and name not in out:
+            out[name] = _read_table({}, node, prefix + name + ".", file, overridden)
+    return out
+
+
+def _read_placements(value, key: str, file: str, overridden: set) -> tuple[S.Placement, ...]:
+    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+        raise InputError(file, key, "expected an array of tables: [[beads.at]] with position = [x, y, z]")
+    placements = []
+    for i, entry in enumerate(value):
+        where = f"{key}[{i}]."
+        fields = _read_table(entry, PLACEMENT, where, file, overridden)
+        _require(fields, PLACEMENT, where, file)
+        placements.append(S.Placement(**fields))
+    return tuple(placements)
+
+
+def _require(values: dict, schema: dict, prefix: str, file: str) -> None:
+    missing = [prefix + n for n, k in schema.items() if isinstance(k, Key) and k.required and n not in values]
+    if missing:
+        example = "; ".join(f"{m.rsplit('.', 1)[-1]} = {schema[m.rsplit('.', 1)[-1]].example}" for m in missing)
+        raise InputError(file, missing, f"missing required key{'s' if len(missing) > 1 else ''} (e.g. {example})")
+    for name, node in schema.items():
+        if isinstance(node, dict):
+            _require(values[name], node, prefix + name + ".", file)
+
+
+# --- building and cross-checks ------------------------------------------------------------
+
+def _build(path: Path, v: dict, raw: dict, overrides: tuple[str, ...]) -> S.Scene:
+    process = dict(v["process"])
+    t_sub = process.pop("sublimation_temperature", None)
+    if t_sub is None:
+        try:
+            t_sub = sublimation_temperature(process["pressure"])
+        except ValueError as exc:
+            raise InputError(path, "process.pressure", f"{exc}; state process.sublimation_temperature") from None
+        source = f"IAPWS R14-08 at {process['pressure']:g} Pa"
+    else:
+        source = "scene"
+    reduced = dict(v["reduced"])
+    reduced.setdefault("beads", v["beads"]["count"])
+    stats = reduced.pop("statistics", None)
+    if stats is not None and not stats.strip():
+        raise InputError(path, "reduced.statistics", 'empty file name (leave the key out for "none")')
+    reduced["statistics"] = None if stats is None else path.parent / stats
+    reduced["contacts"] = S.ContactModel(**reduced["contacts"])
+    return S.Scene(
+        path=path, name=v.get("name", path.stem), description=v.get("description", ""),
+        drum=S.Drum(**v["drum"]), beads=S.Beads(**v["beads"]), material=S.Material(**v["material"]),
+        process=S.Process(**process, sublimation_temperature=t_sub, sublimation_temperature_source=source),
+        effects=S.Effects(**v["effects"]), dem=S.Dem(**v["dem"]), reduced=S.Reduced(**reduced),
+        indicators=S.Indicators(**v["indicators"]), overrides=overrides,
+    )
+
+
+def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
+    d, drum, b = sc.beads.diameter, sc.drum, sc.beads
+    for size, key in ((drum.diameter, "drum.diameter"), (drum.length, "drum.length")):
+        if d >= size:
+            raise InputError(file, ("beads.diameter", key), f"a bead of {d * 1e3:g} mm cannot fit a drum "
+                             f"{key.split('.')[1]} of {size * 1e3:g} mm")
+    beads_volume = b.count * math.pi * d**3 / 6
+    drum_volume = math.pi * drum.radius**2 * drum.length
+    if beads_volume > RANDOM_CLOSE_PACKING * drum_volume:
+        raise InputError(file, ("beads.count", "beads.diameter", "drum.diameter", "drum.length"),
+                         f"{b.count} beads of {d * 1e3:g} mm ({beads_volume * 1e6:.4g} cm3) cannot fit the drum: "
+                         f"its {drum_volume * 1e6:.4g} cm3 hold at most "
+                         f"{RANDOM_CLOSE_PACKING * drum_volume * 1e6:.4g} cm3 of beads at random close "
+                         f"packing ({RANDOM_CLOSE_PACKING})")
+    if b.at:
+        _check_placements(sc, file)
+    if sc.reduced.beads < b.count:
+        raise InputError(file, ("reduced.beads", "beads.count"),
+                         f"an ensemble of {sc.reduced.beads} beads per replicate cannot represent a "
+                         f"batch of {b.count} (reduced.beads must be at least beads.count)")
+    _check_limit(sc, file, stated_sublimation)
+
+
+def _check_placements(sc: S.Scene, file: str) -> None:
+    b, drum = sc.beads, sc.drum
+    if len(b.at) != b.count:
+        raise InputError(file, ("beads.at", "beads.count"),
+                         f"{len(b.at)} [[beads.at]] placements for beads.count = {b.count}: "
+                         "there must be one per bead")
+    r, tol = b.radius, 1e-9 * drum.diameter
+    cells: dict[tuple[int, int, int], list[int]] = {}
+    for i, p in enumerate(b.at):
+        x, y, z = p.position
+        if math.hypot(x, y) + r > drum.radius + tol or abs(z) + r > 0.5 * drum.length + tol:
+            raise InputError(file, f"beads.at[{i}].position", "the bead is not inside the drum (axis z, "
+                             f"|z| <= L/2, centre at the origin; bead radius {r * 1e3:g} mm)")
+        cell = (math.floor(x / b.diameter), math.floor(y / b.diameter), math.floor(z / b.diameter))
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for dz in (-1, 0, 1):
+                    for j in cells.get((cell[0] + dx, cell[1] + dy, cell[2] + dz), ()):
+                        gap = math.dist(p.position, b.at[j].position)
+                        if gap < b.diameter * (1 - 1e-9):
+                            raise InputError(file, (f"beads.at[{j}].position", f"beads.at[{i}].position"),
+                                             f"beads {j} and {i} overlap: centres {gap * 1e3:.4g} mm apart, "
+                                             f"less than the bead diameter {b.diameter * 1e3:g} mm")
+        cells.setdefault(cell, []).append(i)
+
+
+def _check_limit(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
+    """MODEL.md §1 "Residual and limits": refuse a limit the residual makes unreachable."""
+    m, p, t_wall = sc.material, sc.process, sc.drum.wall_temperature
+    if not sc.effects.drying or not t_wall > p.sublimation_temperature:
+        return  # nothing dries (a cold wall is not an error: the run reports "not dry")
+    t_key = "process.sublimation_temperature" if stated_sublimation else "process.pressure"
+    keys = ("process.water_content_limit", "material.desorption_threshold", "material.desorption_slope")
+    lim, x_des, c_des = p.water_content_limit, m.desorption_threshold, m.desorption_slope
+    if c_des > 0:
+        dt = t_wall - p.sublimation_temperature
+        residual = x_des - c_des * dt
+        if lim <= residual:
+            raise InputError(file, keys + ("drum.wall_temperature", t_key),
+                             f"the limit {lim:g} can never be met: it is at or below the residual "
+                             f"X_des - C_des (T_wall - T_sub) = {x_des:g} - {c_des:g}/K x {dt:.4g} K = "
+                             f"{residual:.4g}, which beads only approach")
+    elif lim < x_des:
+        raise InputError(file, keys, f"the limit {lim:g} can never be met: with desorption_slope = 0 the "
+                         f"beads keep X_des = {x_des:g} once their ice is gone")
+
+
+def _digest(sc: S.Scene, raw: dict) -> str:
+    """sha256 of the resolved physical and numerical settings (not the name, description, path)."""
+    data = {name: dataclasses.asdict(getattr(sc, name)) for name in _SECTIONS}
+    # the statistics file as written in the scene: the digest must not depend on the cwd
+    data["reduced"]["statistics"] = raw.get("reduced", {}).get("statistics")
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()

@@ -1,0 +1,259 @@
+"""The keys a scene file may hold, what each one must be, and which are required.
+
+INTERFACE.md "Scene files" is the contract; the defaults of optional keys live in the
+dataclasses of `coupling.scene.settings` (one place), except the few the loader derives
+(`name`, `reduced.beads`, `process.sublimation_temperature`). Each key's reader takes the raw
+TOML value and returns its SI value or raises `BadValue` with the reason.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from coupling.scene import units as U
+from coupling.scene.units import BadValue
+
+
+@dataclass(frozen=True)
+class Key:
+    read: Callable[[object], object]
+    required: bool = False
+    example: str = ""  # shown when a required key is missing
+
+
+def _show(value) -> str:
+    """A raw TOML value as the user wrote it (strings quoted, arrays as arrays)."""
+    if isinstance(value, (str, list, dict, bool)):
+        try:
+            return json.dumps(value, ensure_ascii=False)
+        except TypeError:  # TOML dates and times
+            pass
+    return f'"{value}"' if isinstance(value, str) else repr(value)
+
+
+def _number(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise BadValue(f"expected a plain number (no unit, not quoted), got {_show(value)}")
+    if not math.isfinite(value):
+        raise BadValue(f"expected a finite number, got {_show(value)}")
+    return float(value)
+
+
+def number(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False):
+    """A plain number in the interval ``lo .. hi`` (closed unless ``*_open``)."""
+
+    def read(value):
+        x = _number(value)
+        if x < lo or (lo_open and x == lo) or x > hi or (hi_open and x == hi):
+            raise BadValue(f"must be {_interval(lo, hi, lo_open, hi_open)}, got {_show(value)}")
+        return x
+
+    return read
+
+
+def _interval(lo, hi, lo_open, hi_open) -> str:
+    if hi == math.inf:
+        if lo == 0:
+            return "positive" if lo_open else "at least 0"
+        return f"{'above' if lo_open else 'at least'} {lo:g}"
+    return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def integer(minimum: int):
+    """A whole number >= ``minimum`` (an integral float such as 1e3 is accepted)."""
+
+    def read(value):
+        if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise BadValue(f"expected a whole number, got {_show(value)}")
+        if value < minimum:
+            raise BadValue(f"must be at least {minimum}, got {value}")
+        return value
+
+    return read
+
+
+def boolean(value) -> bool:
+    if not isinstance(value, bool):
+        raise BadValue(f"expected true or false, got {_show(value)}")
+    return value
+
+
+def text(value) -> str:
+    if not isinstance(value, str):
+        raise BadValue(f"expected a string, got {_show(value)}")
+    return value
+
+
+def choice(*options: str):
+    def read(value):
+        if value not in options:
+            listed = ", ".join(f'"{o}"' for o in options)
+            raise BadValue(f"expected one of {listed}, got {_show(value)}")
+        return value
+
+    return read
+
+
+def quantity(kind: U.Kind, positive: bool = False, nonnegative: bool = False):
+    """A string with its unit, converted to SI; optionally > 0 or >= 0."""
+
+    def read(value):
+        x = U.quantity(value, kind)
+        if positive and not x > 0:
+            raise BadValue(f"must be positive, got {_show(value)}")
+        if nonnegative and not x >= 0:
+            raise BadValue(f"must not be negative, got {_show(value)}")
+        return x
+
+    return read
+
+
+def temperature(value) -> float:
+    """An absolute temperature in K; at or below absolute zero is refused."""
+    t = U.quantity(value, U.TEMPERATURE)
+    if not t > 0:
+        raise BadValue(f"{_show(value)} is at or below absolute zero ({t:.6g} K)")
+    return t
+
+
+def auto_or_duration(value):
+    """``"auto"`` (None) or a positive duration in s."""
+    if value == "auto":
+        return None
+    if isinstance(value, str) and not U.starts_with_number(value):
+        raise BadValue(f'expected "auto" or a duration such as "1e-5 s", got {_show(value)}')
+    return quantity(U.DURATION, positive=True)(value)
+
+
+def sublimation_temperature(value):
+    """A temperature, or ``"auto"`` (None): computed from the pressure."""
+    return None if value == "auto" else temperature(value)
+
+
+def vector(kind: U.Kind):
+    def read(value):
+        if not isinstance(value, list) or len(value) != 3:
+            raise BadValue(f"expected three components [x, y, z] such as [{kind.example}, "
+                           f"{kind.example}, {kind.example}], got {_show(value)}")
+        return tuple(U.quantity(v, kind) for v in value)
+
+    return read
+
+
+MOLAR_MASS = U.Kind("a molar mass", "kg/mol", '"18.015 g/mol"')
+FRACTION = number(0.0, 1.0)
+POSITIVE_FRACTION = number(0.0, 1.0, lo_open=True)
+POISSON = number(0.0, 0.5, hi_open=True)
+NONNEGATIVE = number(0.0)
+
+# [[beads.at]] entries: the loader checks them one by one with this schema.
+PLACEMENT = {
+    "position": Key(vector(U.LENGTH), True, '["0 mm", "-40 mm", "0 mm"]'),
+    "velocity": Key(vector(U.VELOCITY)),
+}
+PLACEMENTS = object()  # marker: beads.at is an array of tables with the PLACEMENT schema
+
+SCHEMA: dict = {
+    "name": Key(text),
+    "description": Key(text),
+    "drum": {
+        "diameter": Key(quantity(U.LENGTH, positive=True), True, '"120 mm"'),
+        "length": Key(quantity(U.LENGTH, positive=True), True, '"40 mm"'),
+        "speed": Key(quantity(U.ANGULAR_SPEED), True, '"6 rpm"'),
+        "wall_temperature": Key(temperature, True, '"20 degC"'),
+        "end_caps": Key(choice("adiabatic", "heated")),
+        "youngs_modulus": Key(quantity(U.MODULUS, positive=True)),
+        "poisson_ratio": Key(POISSON),
+        "conductivity": Key(quantity(U.CONDUCTIVITY, positive=True)),
+        "emissivity": Key(POSITIVE_FRACTION),
+    },
+    "beads": {
+        "count": Key(integer(1), True, "500"),
+        "diameter": Key(quantity(U.LENGTH, positive=True), True, '"5 mm"'),
+        "dry_mass": Key(quantity(U.MASS, positive=True), True, '"63.5 mg"'),
+        "initial_temperature": Key(temperature, True, '"-40 degC"'),
+        "initial_water_content": Key(NONNEGATIVE, True, "0.33"),
+        "youngs_modulus": Key(quantity(U.MODULUS, positive=True)),
+        "poisson_ratio": Key(POISSON),
+        "restitution": Key(POSITIVE_FRACTION),  # 0 would need infinite damping
+        "friction": Key(FRACTION),
+        "rolling_friction": Key(FRACTION),
+        "seed": Key(integer(0)),
+        "at": PLACEMENTS,
+    },
+    "material": {
+        "porosity": Key(number(0.0, 1.0, hi_open=True), True, "0.34"),
+        "dry_conductivity": Key(quantity(U.CONDUCTIVITY, positive=True), True, '"0.24 W/m/K"'),
+        "dry_heat_capacity": Key(quantity(U.SPECIFIC_HEAT, positive=True), True, '"1674 J/kg/K"'),
+        "desorption_threshold": Key(NONNEGATIVE, True, "0.105"),
+        "desorption_slope": Key(quantity(U.PER_KELVIN, nonnegative=True), True, '"0.001 1/K"'),
+        "ice_conductivity": Key(quantity(U.CONDUCTIVITY, positive=True)),
+        "ice_heat_capacity": Key(quantity(U.SPECIFIC_HEAT, positive=True)),
+        "water_heat_capacity": Key(quantity(U.SPECIFIC_HEAT, positive=True)),
+        "sublimation_enthalpy": Key(quantity(U.SPECIFIC_ENTHALPY, positive=True)),
+        "vaporization_enthalpy": Key(quantity(U.SPECIFIC_ENTHALPY, positive=True)),
+        "desorption_enthalpy": Key(quantity(U.SPECIFIC_ENTHALPY, nonnegative=True)),
+        "ice_density": Key(quantity(U.DENSITY, positive=True)),
+        "emissivity": Key(POSITIVE_FRACTION),
+    },
+    "process": {
+        "pressure": Key(quantity(U.PRESSURE, positive=True), True, '"0.5 mbar"'),
+        "sublimation_temperature": Key(sublimation_temperature),
+        "duration": Key(quantity(U.DURATION, positive=True), True, '"400 h"'),
+        "water_content_limit": Key(NONNEGATIVE, True, "0.07"),
+        "gas": {  # effects.gas_conduction (reduced/gas_gap.py; scenes/README.md for sources)
+            "accommodation": Key(POSITIVE_FRACTION),
+            "roughness": Key(quantity(U.LENGTH, nonnegative=True)),
+            "conductivity": Key(quantity(U.CONDUCTIVITY, positive=True)),
+            "heat_capacity": Key(quantity(U.SPECIFIC_HEAT, positive=True)),
+            "molar_mass": Key(quantity(MOLAR_MASS, positive=True)),
+            "coverage": Key(POSITIVE_FRACTION),
+            "cutoff": Key(quantity(U.LENGTH, nonnegative=True)),
+        },
+    },
+    "effects": {
+        name: Key(boolean)
+        for name in ("gravity", "rolling_friction", "wall_conduction", "bead_conduction", "drying",
+                     "gas_conduction", "radiation", "collisional_conduction")
+    },
+    "dem": {
+        "time_step": Key(auto_or_duration),
+        "stiffness_scaling": Key(number(0.0, 1.0, lo_open=True)),
+        "thermal_time_scaling": Key(number(1.0)),
+    },
+    "reduced": {
+        "beads": Key(integer(1)),
+        "replicates": Key(integer(1)),
+        "statistics": Key(text),
+        "allow_other_mechanics": Key(boolean),
+        "time_step": Key(auto_or_duration),
+        "contacts": {
+            "model": Key(choice("statistics", "constant")),
+            "wall_conductance": Key(quantity(U.CONDUCTANCE, nonnegative=True)),
+            "wall_contact_fraction": Key(FRACTION),
+        },
+    },
+    "indicators": {
+        "temperature_rise": Key(quantity(U.TEMPERATURE_DIFFERENCE, positive=True)),
+        "heating_rate_rise": Key(POSITIVE_FRACTION),
+        "drying_rate_fall": Key(POSITIVE_FRACTION),
+        "wall_heat_flow_fall": Key(POSITIVE_FRACTION),
+    },
+}
+
+
+def all_keys(schema: dict = SCHEMA, prefix: str = "") -> list[str]:
+    """Every valid key path and section name, e.g. ``"drum"``, ``"drum.diameter"``."""
+    out = []
+    for name, node in schema.items():
+        path = prefix + name
+        out.append(path)
+        if isinstance(node, dict):
+            out.extend(all_keys(node, path + "."))
+        elif node is PLACEMENTS:
+            out.extend(all_keys(PLACEMENT, path + "."))
+    return out

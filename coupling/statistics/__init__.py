@@ -1,0 +1,1 @@
+"""Contact statistics: from DEM samples (calibration), their file, provisional statistics."""

@@ -1,0 +1,1 @@
+"""Studies over many runs: validation against DEM, comparisons, sweeps, the accuracy ladder."""

@@ -1,0 +1,233 @@
+"""Cross-validation of the reduced model against full thermal DEM (issue 5, MODEL.md §6).
+
+Honest calibration: the reduced model sees only the mechanical contact statistics of a short
+mechanics-only DEM run (`calibrate`), never the DEM's thermal results. Then both run the same
+scene at the same thermal time scaling S (like for like, MODEL.md §6):
+
+- the full thermal DEM with `n_seeds` seeds, each: random fill and settling, a warm-up of
+  `WARMUP_REVOLUTIONS` drum revolutions without heat (so that, as in the calibration window,
+  the bed is in its steady rolling flow when heat starts: t = 0), then conduction and drying
+  until its last bead is dry;
+- the reduced model with `reduced.replicates` replicates of one batch each.
+
+S is chosen to fit the wall-time budget from the DEM's measured speed and the reduced model's
+own estimate of the drying end at S = 1.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from coupling.estimate import batch as batch_mod
+from coupling.studies.compare import curve_differences, relative_error, relative_standard_error
+from coupling.dem_run.guard import run_contained
+from coupling.dem_run.stability import check_time_step
+from coupling.estimate.indicators import indicators
+from coupling.estimate.reduced_run import TS_COLUMNS, run_reduced
+from coupling.scene.settings import Scene
+
+WARMUP_REVOLUTIONS = 2.0
+DEFAULT_SEEDS = 3
+BUDGET_SHARE_DEM = 0.75  # of the budget left after calibration; the rest is slack
+DRY_MARGIN = 1.5  # the DEM may run this much beyond the reduced estimate of the drying end
+# The reduced model replays the calibration window's contacts in a scaled run and cuts the bed's
+# memory at the window's length: on the paper bed a 50 s (5 revolution) window dried 3 % early
+# with T_mean 2.8 K off, a 100 s one within 1 % and 1.3 K (benchmarks/README.md). Warm-up
+# detection keeps what is steady of it.
+CALIBRATION_REVOLUTIONS = 11.0
+
+
+def with_scaling(scene: Scene, S: float) -> Scene:
+    return dataclasses.replace(scene, dem=dataclasses.replace(scene.dem, thermal_time_scaling=S))
+
+
+@dataclass
+class DemRun:
+    ts: pd.DataFrame
+    beads: pd.DataFrame
+    summary: dict
+    wall_time_s: float
+    particle_steps_per_s: float
+
+
+def warmup_seconds(scene: Scene) -> float:
+    w = abs(scene.drum.speed)
+    return WARMUP_REVOLUTIONS * 2.0 * math.pi / w if w > 0 else 0.0
+
+
+def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float | None = None,
+                progress: bool = True) -> DemRun:
+    """One thermal DEM run of `scene` (its S) from a steady rolling bed, until every bead is dry
+    or `max_process_s` of process time."""
+    from coupling.dem_run.setup import Progress, initial_simulation, mechanics
+    from coupling.dem_run.thermal import bead_table, setup_thermal, summary, timeseries
+
+    S = float(scene.dem.thermal_time_scaling)
+    params, effects = mechanics(scene)
+    check_time_step(scene, params)  # a step above the stable one: exit 2 before the run
+    wall0 = time.perf_counter()
+    sim, _ = initial_simulation(scene, params, effects, seed)
+    # a bed that blows up or loses a bead: exit 2 naming it, never a comparison with it
+    outcome = f"DEM seed {seed} of validate, nothing written"
+    run_contained(scene, sim, sim.step + int(round(warmup_seconds(scene) / sim.dt)), [],
+                  outcome=outcome)
+    t0 = sim.time
+    sim_duration = max_process_s / S
+    run = setup_thermal(scene, sim, params, sim_duration, every=every, t0=t0)
+    state = run.coupling.state
+    end_step = sim.step + int(round(sim_duration / sim.dt))
+    bar = Progress(end_step, sim.step, sim.dt, sim.n, f"dem seed {seed}") if progress else None
+    steps0, tw = sim.step, time.perf_counter()
+    try:
+        run_contained(scene, sim, end_step, [run.sampler], on_chunk=bar, outcome=outcome,
+                      should_stop=lambda: not np.isnan(state.drying_time).any())
+    finally:
+        if bar is not None:
+            bar.close()
+    run.sampler.finish(sim)
+    rate = sim.n * (sim.step - steps0) / max(time.perf_counter() - tw, 1e-9)
+    ts = timeseries(run)
+    ts["time_s"] = ts["time_s"] - t0 * S
+    beads = bead_table(run, sim)
+    for col in ("drying_time_s", "primary_time_s"):
+        beads[col] = beads[col] - t0 * S
+    s = summary(run, scene, sim)
+    for key in ("drying_end_s", "primary_drying_end_s"):
+        if s.get(key) is not None:
+            s[key] -= t0 * S
+    return DemRun(ts, beads, s, time.perf_counter() - wall0, rate)
+
+
+def mean_curves(runs: list[pd.DataFrame]) -> pd.DataFrame:
+    """Average time series over DEM seeds on their common rows (minima and maxima averaged over
+    the batches, INTERFACE.md)."""
+    n = min(len(r) for r in runs)
+    stack = np.stack([r[list(TS_COLUMNS)].to_numpy(float)[:n] for r in runs])
+    return pd.DataFrame(stack.mean(axis=0), columns=list(TS_COLUMNS))
+
+
+def envelope_standard_errors(runs: list[pd.DataFrame], mean: pd.DataFrame,
+                             candidate: pd.DataFrame) -> dict:
+    """Largest standard error over the seeds of the DEM's batch minimum and maximum of X on the
+    rows both runs cover: the scatter the DEM's own envelopes carry (a batch extreme is noisy)."""
+    n = len(mean)
+    t = mean["time_s"].to_numpy(float)
+    inside = t <= float(candidate["time_s"].iloc[-1])
+    out = {}
+    for col in ("X_min", "X_max"):
+        if len(runs) < 2 or inside.sum() < 1:
+            out[col] = None
+            continue
+        stack = np.stack([r[col].to_numpy(float)[:n] for r in runs])
+        se = stack.std(axis=0, ddof=1) / math.sqrt(len(runs))
+        out[col] = float(se[inside].max())
+    return out
+
+
+def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: int, dt: float,
+                   rate: float, warmup_s: float, drying_end_s: float) -> float:
+    """The smallest S whose DEM runs fit the budget: wall = seeds x (warm-up + DRY_MARGIN x
+    drying end / S) / dt x N / rate."""
+    per_step = n_beads / rate
+    fixed = n_seeds * warmup_s / dt * per_step
+    left = BUDGET_SHARE_DEM * (budget_s - spent_s) - fixed
+    if left <= 0:
+        return math.inf
+    return max(1.0, n_seeds * DRY_MARGIN * drying_end_s / dt * per_step / left)
+
+
+def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_SEEDS,
+             S: float | None = None, calibration_s: float | None = None, stats=None,
+             log=None) -> dict:
+    """Calibrate, choose S, run the reduced model and the DEM seeds, compare (module docstring).
+
+    Returns the `validate --json` object of INTERFACE.md plus `tables` (not JSON): the DEM's
+    mean curves and the reduced curves."""
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    wall0 = time.perf_counter()
+    if stats is None:
+        from coupling.statistics.calibrate import calibrate
+
+        if calibration_s is None and abs(scene.drum.speed) > 0:
+            # long enough that the window holds the bed's slow memory (buried beads)
+            calibration_s = CALIBRATION_REVOLUTIONS * 2.0 * math.pi / abs(scene.drum.speed)
+        log("validate: calibrating the contact statistics on a mechanics-only DEM run")
+        stats = calibrate(scene, calibration_s)
+    rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
+    from coupling.dem_run.setup import mechanics
+
+    dt = mechanics(scene)[0].dt
+    pilot = run_reduced(scene, S=1.0, stats=stats)
+    t_dry = pilot.summary["drying_end_s"]
+    if t_dry is None:
+        raise ValueError("the reduced model finds no drying end within process.duration: "
+                         "nothing to validate")
+    if S is None:
+        S = choose_scaling(budget_s=budget_s, spent_s=time.perf_counter() - wall0,
+                           n_seeds=n_seeds, n_beads=scene.beads.count, dt=dt, rate=rate,
+                           warmup_s=warmup_seconds(scene), drying_end_s=t_dry)
+        if not math.isfinite(S):
+            raise ValueError("the budget is too small for the DEM warm-up alone")
+    scaled = with_scaling(scene, S)
+    log(f"validate: thermal time scaling S = {S:.4g} (reduced estimate of the drying end at "
+        f"S = 1: {t_dry / 3600:.3g} h)")
+    every = scene.process.duration / 1000.0
+    t = time.perf_counter()
+    red = run_reduced(scaled, S=S, stats=stats, every=every)
+    reduced_wall = time.perf_counter() - t
+    max_process = min(scene.process.duration, DRY_MARGIN * 2.0 * red.summary["drying_end_s"]
+                      if red.summary["drying_end_s"] else scene.process.duration)
+    dem_runs = []
+    for k in range(n_seeds):
+        dem_runs.append(thermal_dem(scaled, scene.beads.seed + 1000 * (k + 1), max_process,
+                                    every=every))
+    dem_wall = sum(r.wall_time_s for r in dem_runs)
+    dem_beads = pd.concat([r.beads.assign(replicate=k) for k, r in enumerate(dem_runs)],
+                          ignore_index=True)
+    ends = {c: batch_mod.batch_end(dem_beads, scene.beads.count, c)
+            for c in ("drying_time_s", "primary_time_s")}
+    dem_ts = mean_curves([r.ts for r in dem_runs])
+    envelope_se = envelope_standard_errors([r.ts for r in dem_runs], dem_ts, red.ts)
+    diff = curve_differences(dem_ts, red.ts)
+    rse = {c: relative_standard_error(e) for c, e in ends.items()}
+    T_sub = scene.process.sublimation_temperature
+    dem_primary = ends["primary_time_s"]["estimate_s"]
+    out = {
+        "scene": str(scene.path),
+        "thermal_time_scaling": S,
+        "drying_end_s": {"dem": ends["drying_time_s"]["estimate_s"],
+                         "reduced": red.summary["drying_end_s"]},
+        "primary_drying_end_s": {"dem": dem_primary,
+                                 "reduced": red.summary["primary_drying_end_s"]},
+        "drying_end_rel_error": relative_error(red.summary["drying_end_s"],
+                                               ends["drying_time_s"]["estimate_s"]),
+        "primary_drying_end_rel_error": relative_error(red.summary["primary_drying_end_s"],
+                                                       dem_primary),
+        **{k: diff[k] for k in ("max_abs_dX_mean", "max_abs_dT_mean_K", "max_abs_dX_min",
+                                "max_abs_dX_max")},
+        "compared_span_s": diff["compared_span_s"],
+        "dem_X_min_se": envelope_se["X_min"],
+        "dem_X_max_se": envelope_se["X_max"],
+        "drying_end_dem_rel_se": rse["drying_time_s"],
+        "primary_drying_end_dem_rel_se": rse["primary_time_s"],
+        "drying_end_dem_per_seed_s": ends["drying_time_s"]["per_replicate_s"],
+        "dem_seeds": n_seeds,
+        "dem_wall_time_s": dem_wall,
+        "dem_particle_steps_per_s": float(np.median([r.particle_steps_per_s for r in dem_runs])),
+        "dem_energy_closure": max(r.summary["energy_closure"] or 0.0 for r in dem_runs),
+        "reduced_wall_time_s": reduced_wall,
+        "reduced_replicates": red.summary["replicates"],
+        "reduced_solver_mode": red.summary["solver_mode"],
+        "indicators": {"dem": indicators(dem_ts, T_sub, dem_primary, scene.indicators),
+                       "reduced": red.summary["indicators"]},
+        "statistics_provenance": dict(stats.provenance),
+        "wall_time_s": time.perf_counter() - wall0,
+        "tables": {"dem": dem_ts, "reduced": red.ts},
+    }
+    return out
