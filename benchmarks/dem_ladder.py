@@ -1,0 +1,63 @@
+"""Thermal DEM runs of a thermal-time-scaling ladder, stored one per (S, seed).
+
+    .venv/bin/python benchmarks/dem_ladder.py --name gasrad --S 300,100,30 --seeds 3 \
+        --set effects.gas_conduction=true --set effects.radiation=true
+
+Question it answers: what full thermal DEM gives at each S as S falls towards 1. Only the DEM
+runs here (the expensive part, hours on 2 cores); `lyodrum validate SCENE --scaling ...
+--resume benchmarks/results/ladder/NAME` compares the reduced model with them, in either mode,
+without rerunning them. Each run starts from a steady rolling bed
+(`coupling.studies.validate.thermal_dem`: two revolutions of warm-up without heat) with the
+seeds `validate` uses (`beads.seed + 1000 k`, k = 1..N) and runs until every bead is dry.
+Finished runs are kept by `coupling.studies.dem_store` and never redone: rerunning the command
+continues the ladder. Runs go from the largest S (cheapest) down.
+
+Cost on the 2-core machine, one numba thread: ~4 s of wall time per simulated second of the
+paper bed (500 beads) when the machine is otherwise idle; simulated time = drying time / S +
+20 s of warm-up (two revolutions at 6 rpm).
+"""
+import argparse
+import math
+import time
+from pathlib import Path
+
+from coupling.scene.load import load
+from coupling.scene.units import parse_duration
+from coupling.studies.dem_store import load_run, save_run
+from coupling.studies.validate import thermal_dem, with_scaling
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--name", required=True, help="folder under benchmarks/results/ladder")
+    ap.add_argument("--scene", default=str(ROOT / "scenes" / "paper_drum.toml"))
+    ap.add_argument("--S", required=True, help="comma list of thermal time scalings")
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--every", default="1 min", help="output interval [process time]")
+    ap.add_argument("--cap", default="10 h", help="process-time cap of one run")
+    a = ap.parse_args()
+    scene = load(a.scene, a.set)
+    every = parse_duration(a.every, "--every")
+    cap = parse_duration(a.cap, "--cap")
+    root = ROOT / "benchmarks" / "results" / "ladder" / a.name
+    for S in sorted((float(s) for s in a.S.split(",")), reverse=True):
+        for k in range(1, a.seeds + 1):
+            seed = scene.beads.seed + 1000 * k
+            if load_run(root, scene, S, seed) is not None:
+                print(f"S = {S:g}, seed {seed}: done before, kept", flush=True)
+                continue
+            print(f"S = {S:g}, seed {seed}: running", flush=True)
+            t = time.perf_counter()
+            run = thermal_dem(with_scaling(scene, S), seed, cap, every=every, progress=False)
+            save_run(root, scene, S, seed, run, every)
+            de = run.summary.get("drying_end_s")
+            print(f"S = {S:g}, seed {seed}: drying end "
+                  f"{de / 3600 if de is not None else math.nan:.3f} h, "
+                  f"{time.perf_counter() - t:.0f} s wall", flush=True)
+
+
+if __name__ == "__main__":
+    main()
