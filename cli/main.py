@@ -74,7 +74,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(p)
     p.add_argument("--budget", metavar=DURATION, help="wall-time budget (default 30 min)")
     p.add_argument("--record", metavar="F.rrd", help="rerun recording")
-    p.add_argument("--plot", metavar="F.png", help="comparison plot")
+    p.add_argument("--plot", metavar="F.png", help="comparison plot (with a ladder: ends against S)")
+    p.add_argument("--scaling", metavar="S[,S...]",
+                   help="thermal time scaling S of the comparison (instead of the budget's choice); "
+                        "a comma list runs a ladder, one row per S, with the DEM's limit S -> 1")
+    p.add_argument("--seeds", metavar="N", type=_positive_int, help="DEM seeds per S (default 3)")
+    p.add_argument("--reduced-mode", metavar="MODE", default="auto",
+                   help="auto (the estimate's choice at that S), replay, renewal (the modes of an "
+                        "S = 1 estimate), or a comma list of them")
+    p.add_argument("--statistics", metavar="F.stats.json",
+                   help="use these contact statistics instead of calibrating (same mechanics)")
+    p.add_argument("--resume", metavar="DIR",
+                   help="keep each finished DEM run in DIR and reuse those already there")
 
     p = command("accuracy", "what accuracy costs in time")
     p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")

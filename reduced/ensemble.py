@@ -49,7 +49,9 @@ class EnsembleSettings:
     stop_when_dry: bool = True
     record: bool = False  # keep the contact history of replicate 0 (for the reference solver)
     hist_bins: int = 40  # water-content histogram per output row, from 0 to X0
-    force_mode: str | None = None  # "exact", "coarse" or "replay" to override the automatic choice
+    # "exact", "coarse" or "replay" to override the automatic choice; "renewal": never replay,
+    # exact or coarse by the step as at S = 1
+    force_mode: str | None = None
 
 
 @dataclass
@@ -101,7 +103,7 @@ def choose_step(law, env, st: EnsembleSettings, lam_max: float
     stride = max(1, int(math.ceil(st.every / dt * (1.0 - 1e-12))))
     dt = st.every / stride
     coarse = dt >= COARSE_CYCLES * env.shortest_cycle_s
-    if st.force_mode is not None:
+    if st.force_mode in ("exact", "coarse", "replay"):
         coarse = st.force_mode == "coarse"
     return dt, stride, coarse, thermal_step
 

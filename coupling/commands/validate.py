@@ -1,23 +1,34 @@
 """`lyodrum validate SCENE`: the reduced model against full thermal DEM (INTERFACE.md, issue 5)."""
 from __future__ import annotations
 
+import math
 import sys
 
 from coupling.errors import InputError
 from coupling.scene.settings import Scene
 from coupling.output.tables import check_output_path
 
-#: acceptance of issue 5 (drying ends: 5 % or twice the DEM mean's relative standard error)
+#: acceptance (drying ends: 5 % or twice the DEM mean's relative standard error)
 TOLERANCES = {"drying_end_rel": 0.05, "max_abs_dX_mean": 0.01, "max_abs_dT_mean_K": 2.0,
               "envelope_dX": 0.02}
+#: at low S, where users' estimates live, the drying ends must agree more closely
+LOW_S = 100.0
+LOW_S_END_REL = 0.03
+MODES = ("auto", "replay", "renewal")
+
+
+def end_tolerance(S: float) -> float:
+    return LOW_S_END_REL if S <= LOW_S else TOLERANCES["drying_end_rel"]
 
 
 def verdict(out: dict) -> dict:
-    """Which acceptance criteria of issue 5 hold (True/False, None when not computable)."""
+    """Which acceptance criteria hold (True/False, None when not computable)."""
+    tol = end_tolerance(out["thermal_time_scaling"])
+
     def end_ok(err, rse):
         if err is None:
             return None
-        return abs(err) <= max(TOLERANCES["drying_end_rel"], 2.0 * (rse or 0.0))
+        return abs(err) <= max(tol, 2.0 * (rse or 0.0))
 
     env = [out.get("max_abs_dX_min"), out.get("max_abs_dX_max")]
     se = [out.get("dem_X_min_se") or 0.0, out.get("dem_X_max_se") or 0.0]
@@ -52,17 +63,65 @@ def _line(out: dict) -> str:
             f"wall; acceptance: {', '.join(f'{k} {v}' for k, v in ok.items())}")
 
 
+def _scalings(text: str | None) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError("--scaling", (), f'"{text}" is not a comma list of numbers') from None
+    bad = [v for v in values if not (math.isfinite(v) and v >= 1.0)]
+    if bad or not values:
+        raise InputError("--scaling", (), f"each thermal time scaling S must be a finite number "
+                                          f">= 1 (S = 1 is real time), got {text}")
+    if len(set(values)) != len(values):
+        raise InputError("--scaling", (), f"an S is given twice in {text}")
+    return values
+
+
+def _modes(text: str) -> list[str]:
+    modes = [m.strip() for m in text.split(",")]
+    bad = [m for m in modes if m not in MODES]
+    if bad or len(set(modes)) != len(modes):
+        raise InputError("--reduced-mode", (), f'"{text}": each mode once, of {", ".join(MODES)}')
+    return modes
+
+
+def _statistics(scene: Scene, path: str | None):
+    if path is None:
+        return None
+    from coupling.statistics.file import check_mechanics, read_statistics
+
+    stats = read_statistics(path)
+    differ = check_mechanics(stats, scene)
+    if differ:
+        raise InputError(path, tuple(differ), "these contact statistics come from other "
+                         "mechanics than the scene's (these keys differ): calibrate this scene")
+    return stats
+
+
 def run(scene: Scene, args) -> int:
+    scalings = _scalings(getattr(args, "scaling", None))
+    modes = _modes(getattr(args, "reduced_mode", None) or "auto")
+    stats = _statistics(scene, getattr(args, "statistics", None))
+    seeds = getattr(args, "seeds", None)
+    store = getattr(args, "resume", None)
+    if scalings is None and len(modes) > 1:
+        raise InputError("--reduced-mode", (), "several modes are compared on a ladder: give "
+                         "--scaling S[,S...] as well")
+    if scalings is not None and (len(scalings) > 1 or len(modes) > 1):
+        return _run_ladder(scene, args, scalings, modes, stats, seeds, store)
     for option, path in (("--plot", args.plot), ("--record", args.record)):
         if path:
             check_output_path(path, option)
     budget = args.budget if args.budget is not None else 1800.0
     if budget <= 0:
         raise InputError("--budget", (), "the wall-time budget must be positive")
-    from coupling.studies.validate import validate
+    from coupling.studies.validate import DEFAULT_SEEDS, validate
 
     try:
-        out = validate(scene, budget_s=budget)
+        out = validate(scene, budget_s=budget, S=scalings[0] if scalings else None, stats=stats,
+                       n_seeds=seeds or DEFAULT_SEEDS, mode=modes[0], store=store)
     except ValueError as exc:
         raise InputError(scene.path, (), str(exc)) from None
     tables = out.pop("tables")
@@ -92,6 +151,44 @@ def run(scene: Scene, args) -> int:
                             T_sub_K=scene.process.sublimation_temperature,
                             limit=scene.process.water_content_limit)
     print(_line(out), file=sys.stderr)
+    if args.json:
+        from coupling.output.tables import json_text
+
+        print(json_text(out, indent=1))
+    return 0
+
+
+def _run_ladder(scene: Scene, args, scalings, modes, stats, seeds, store) -> int:
+    from coupling.studies.ladder import validate_ladder
+    from coupling.studies.validate import DEFAULT_SEEDS
+
+    for option, path in (("--plot", args.plot),):
+        if path:
+            check_output_path(path, option)
+    try:
+        out = validate_ladder(scene, scalings, modes=modes, n_seeds=seeds or DEFAULT_SEEDS,
+                              stats=stats, store=store, budget_s=args.budget)
+    except ValueError as exc:
+        raise InputError(scene.path, (), str(exc)) from None
+    out.pop("tables")
+    for row in out["ladder"]:
+        row["acceptance"] = verdict(row)
+        row["drying_end_tolerance"] = end_tolerance(row["thermal_time_scaling"])
+    out["tolerances"] = {**TOLERANCES, "drying_end_rel_at_low_S": LOW_S_END_REL, "low_S": LOW_S}
+    if args.plot:
+        from coupling.output.plots.ladder import plot_ladder
+
+        plot_ladder(args.plot, out, f"{scene.name}: drying ends against S")
+    for row in out["ladder"]:
+        print(_line(row), file=sys.stderr)
+    agree = out["estimate_vs_dem_limit"].get("drying_end_s")
+    fit = out["dem_limit"].get("drying_end_s")
+    if fit is not None and agree is not None:
+        print(f"lyodrum validate: DEM limit S -> 1 (fit of S <= 100): drying end "
+              f"{fit['at_S1_s'] / 3600:.4g} h (SE {fit['at_S1_se_s'] / 3600:.2g} h); the S = 1 "
+              f"estimate {out['estimate_S1']['drying_end_s'] / 3600:.4g} h "
+              f"({100 * agree['rel_error']:+.1f} %, within {100 * agree['tolerance']:.1f} %: "
+              f"{agree['within']})", file=sys.stderr)
     if args.json:
         from coupling.output.tables import json_text
 

@@ -142,63 +142,62 @@ def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: in
     return max(1.0, n_seeds * DRY_MARGIN * drying_end_s / dt * per_step / left)
 
 
-def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_SEEDS,
-             S: float | None = None, calibration_s: float | None = None, stats=None,
-             log=None) -> dict:
-    """Calibrate, choose S, run the reduced model and the DEM seeds, compare (module docstring).
+def reduced_force_mode(mode: str) -> str | None:
+    """`validate --reduced-mode` -> `EnsembleSettings.force_mode`: ``auto`` is the estimate's own
+    choice at that S, ``replay`` the recorded contact network, ``renewal`` the modes an S = 1
+    estimate uses (the exact walk or the coarse draws, chosen by the step as `estimate` does)."""
+    return {"auto": None, "replay": "replay", "renewal": "renewal"}[mode]
 
-    Returns the `validate --json` object of INTERFACE.md plus `tables` (not JSON): the DEM's
-    mean curves and the reduced curves."""
-    log = log or (lambda msg: print(msg, file=sys.stderr))
-    wall0 = time.perf_counter()
-    if stats is None:
-        from coupling.statistics.calibrate import calibrate
 
-        if calibration_s is None and abs(scene.drum.speed) > 0:
-            # long enough that the window holds the bed's slow memory (buried beads)
-            calibration_s = CALIBRATION_REVOLUTIONS * 2.0 * math.pi / abs(scene.drum.speed)
-        log("validate: calibrating the contact statistics on a mechanics-only DEM run")
-        stats = calibrate(scene, calibration_s)
-    rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
-    from coupling.dem_run.setup import mechanics
+def dem_runs(scene: Scene, S: float, n_seeds: int, max_process: float, every: float | None,
+             store=None, log=None) -> tuple[list, list[str]]:
+    """The `n_seeds` thermal DEM runs of `scene` at S (seeds ``beads.seed + 1000 k``); with a
+    `store` folder (`coupling.studies.dem_store`) a stored run is reused and a new one stored."""
+    from coupling.studies.dem_store import load_run, save_run
 
-    dt = mechanics(scene)[0].dt
-    pilot = run_reduced(scene, S=1.0, stats=stats)
-    t_dry = pilot.summary["drying_end_s"]
-    if t_dry is None:
-        raise ValueError("the reduced model finds no drying end within process.duration: "
-                         "nothing to validate")
-    if S is None:
-        S = choose_scaling(budget_s=budget_s, spent_s=time.perf_counter() - wall0,
-                           n_seeds=n_seeds, n_beads=scene.beads.count, dt=dt, rate=rate,
-                           warmup_s=warmup_seconds(scene), drying_end_s=t_dry)
-        if not math.isfinite(S):
-            raise ValueError("the budget is too small for the DEM warm-up alone")
-    scaled = with_scaling(scene, S)
-    log(f"validate: thermal time scaling S = {S:.4g} (reduced estimate of the drying end at "
-        f"S = 1: {t_dry / 3600:.3g} h)")
-    every = scene.process.duration / 1000.0
-    t = time.perf_counter()
-    red = run_reduced(scaled, S=S, stats=stats, every=every)
-    reduced_wall = time.perf_counter() - t
-    max_process = min(scene.process.duration, DRY_MARGIN * 2.0 * red.summary["drying_end_s"]
-                      if red.summary["drying_end_s"] else scene.process.duration)
-    dem_runs = []
+    runs, notes = [], []
     for k in range(n_seeds):
-        dem_runs.append(thermal_dem(scaled, scene.beads.seed + 1000 * (k + 1), max_process,
-                                    every=every))
-    dem_wall = sum(r.wall_time_s for r in dem_runs)
-    dem_beads = pd.concat([r.beads.assign(replicate=k) for k, r in enumerate(dem_runs)],
+        seed = scene.beads.seed + 1000 * (k + 1)
+        stored = None if store is None else load_run(store, scene, S, seed)
+        if stored is not None:
+            if log:
+                log(f"validate: S = {S:g}, DEM seed {seed}: stored run reused")
+            notes.extend(stored.notes)
+            runs.append(stored)
+            continue
+        run = thermal_dem(with_scaling(scene, S), seed, max_process, every=every)
+        if store is not None:
+            save_run(store, scene, S, seed, run, every)
+        runs.append(run)
+    return runs, notes
+
+
+def reduced_at(scene: Scene, S: float, stats, every: float | None, mode: str):
+    """(the reduced run at S in `mode`, its wall time [s])."""
+    t = time.perf_counter()
+    red = run_reduced(with_scaling(scene, S), S=S, stats=stats, every=every,
+                      force_mode=reduced_force_mode(mode))
+    return red, time.perf_counter() - t
+
+
+def compare(scene: Scene, S: float, stats, dem: list, every: float | None,
+            mode: str = "auto", reduced=None) -> dict:
+    """The reduced model at S (`mode`, see `reduced_force_mode`; `reduced` = a
+    `reduced_at` result already run) against the DEM runs `dem`: the `validate --json` object
+    of INTERFACE.md plus `tables` (not JSON)."""
+    red, reduced_wall = reduced or reduced_at(scene, S, stats, every, mode)
+    dem_wall = sum(r.wall_time_s for r in dem)
+    dem_beads = pd.concat([r.beads.assign(replicate=k) for k, r in enumerate(dem)],
                           ignore_index=True)
     ends = {c: batch_mod.batch_end(dem_beads, scene.beads.count, c)
             for c in ("drying_time_s", "primary_time_s")}
-    dem_ts = mean_curves([r.ts for r in dem_runs])
-    envelope_se = envelope_standard_errors([r.ts for r in dem_runs], dem_ts, red.ts)
+    dem_ts = mean_curves([r.ts for r in dem])
+    envelope_se = envelope_standard_errors([r.ts for r in dem], dem_ts, red.ts)
     diff = curve_differences(dem_ts, red.ts)
     rse = {c: relative_standard_error(e) for c, e in ends.items()}
     T_sub = scene.process.sublimation_temperature
     dem_primary = ends["primary_time_s"]["estimate_s"]
-    out = {
+    return {
         "scene": str(scene.path),
         "thermal_time_scaling": S,
         "drying_end_s": {"dem": ends["drying_time_s"]["estimate_s"],
@@ -217,17 +216,68 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
         "drying_end_dem_rel_se": rse["drying_time_s"],
         "primary_drying_end_dem_rel_se": rse["primary_time_s"],
         "drying_end_dem_per_seed_s": ends["drying_time_s"]["per_replicate_s"],
-        "dem_seeds": n_seeds,
+        "dem_seeds": len(dem),
         "dem_wall_time_s": dem_wall,
-        "dem_particle_steps_per_s": float(np.median([r.particle_steps_per_s for r in dem_runs])),
-        "dem_energy_closure": max(r.summary["energy_closure"] or 0.0 for r in dem_runs),
+        "dem_particle_steps_per_s": float(np.median([r.particle_steps_per_s for r in dem])),
+        "dem_energy_closure": max(r.summary["energy_closure"] or 0.0 for r in dem),
+        "reduced_mode": mode,
         "reduced_wall_time_s": reduced_wall,
         "reduced_replicates": red.summary["replicates"],
         "reduced_solver_mode": red.summary["solver_mode"],
         "indicators": {"dem": indicators(dem_ts, T_sub, dem_primary, scene.indicators),
                        "reduced": red.summary["indicators"]},
-        "statistics_provenance": dict(stats.provenance),
-        "wall_time_s": time.perf_counter() - wall0,
         "tables": {"dem": dem_ts, "reduced": red.ts},
     }
+
+
+def calibrated(scene: Scene, stats, calibration_s: float | None, log):
+    """The statistics to validate with: `stats` as given, else a mechanics-only calibration long
+    enough that its window holds the bed's slow memory (buried beads)."""
+    if stats is not None:
+        return stats
+    from coupling.statistics.calibrate import calibrate
+
+    if calibration_s is None and abs(scene.drum.speed) > 0:
+        calibration_s = CALIBRATION_REVOLUTIONS * 2.0 * math.pi / abs(scene.drum.speed)
+    log("validate: calibrating the contact statistics on a mechanics-only DEM run")
+    return calibrate(scene, calibration_s)
+
+
+def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_SEEDS,
+             S: float | None = None, calibration_s: float | None = None, stats=None,
+             log=None, mode: str = "auto", store=None) -> dict:
+    """Calibrate, choose S, run the reduced model and the DEM seeds, compare (module docstring).
+
+    Returns the `validate --json` object of INTERFACE.md plus `tables` (not JSON): the DEM's
+    mean curves and the reduced curves."""
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    wall0 = time.perf_counter()
+    stats = calibrated(scene, stats, calibration_s, log)
+    rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
+    from coupling.dem_run.setup import mechanics
+
+    dt = mechanics(scene)[0].dt
+    pilot = run_reduced(scene, S=1.0, stats=stats)
+    t_dry = pilot.summary["drying_end_s"]
+    if t_dry is None:
+        raise ValueError("the reduced model finds no drying end within process.duration: "
+                         "nothing to validate")
+    if S is None:
+        S = choose_scaling(budget_s=budget_s, spent_s=time.perf_counter() - wall0,
+                           n_seeds=n_seeds, n_beads=scene.beads.count, dt=dt, rate=rate,
+                           warmup_s=warmup_seconds(scene), drying_end_s=t_dry)
+        if not math.isfinite(S):
+            raise ValueError("the budget is too small for the DEM warm-up alone")
+    log(f"validate: thermal time scaling S = {S:.4g} (reduced estimate of the drying end at "
+        f"S = 1: {t_dry / 3600:.3g} h)")
+    every = scene.process.duration / 1000.0
+    reduced = reduced_at(scene, S, stats, every, mode)
+    t_red = reduced[0].summary["drying_end_s"]
+    max_process = min(scene.process.duration, DRY_MARGIN * 2.0 * t_red
+                      if t_red else scene.process.duration)
+    dem, notes = dem_runs(scene, S, n_seeds, max_process, every, store, log)
+    out = compare(scene, S, stats, dem, every, mode, reduced)
+    out["statistics_provenance"] = dict(stats.provenance)
+    out["notes"] = notes
+    out["wall_time_s"] = time.perf_counter() - wall0
     return out

@@ -1,0 +1,152 @@
+"""Validation as the thermal time scaling S falls towards 1 (`validate --scaling S1,S2,...`).
+
+At each S of the ladder: the DEM seeds (stored and reused with ``--resume DIR``), the reduced
+model in each requested mode at that S, the comparison of `coupling.studies.validate.compare`.
+Then the DEM's own limit S -> 1, fitted to the low-S points, against the S = 1 estimate (the
+number users get).
+
+The fit: the drying end (and the primary end) of the DEM is taken as linear in S over the
+points with S <= `FIT_MAX_S` (at least two; else the lowest two), weighted by the inverse
+variance of each point's seed mean, and evaluated at S = 1 with its standard error from the
+weighted least squares (residual-scaled when there are more points than parameters). Linear
+because at small S the delay that S adds is first order in the bed's mixing time measured in
+process time, which S multiplies; the fit's residuals are reported so that the assumption can
+be checked.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from coupling.estimate.reduced_run import run_reduced
+from coupling.studies.validate import (DRY_MARGIN, calibrated, compare, dem_runs, reduced_at,
+                                       warmup_seconds)
+
+FIT_MAX_S = 100.0
+#: output interval of a ladder's runs: this fraction of the S = 1 drying end (the curves need
+#: hundreds of rows over the drying, whatever `process.duration` is)
+EVERY_FRACTION = 1.0 / 300.0
+
+
+def ladder_cost_s(scene, scalings, n_seeds: int, t_dry: float, rate: float, dt: float) -> float:
+    """Wall seconds the DEM runs of the ladder need (none stored): seeds x (warm-up + DRY_MARGIN
+    x drying end / S) / dt x N / rate."""
+    per_step = scene.beads.count / rate
+    return sum(n_seeds * (warmup_seconds(scene) + DRY_MARGIN * t_dry / S) / dt * per_step
+               for S in scalings)
+
+
+def stored_interval(store) -> float | None:
+    """The output interval [s] of the runs already in `store` (None: none stored yet)."""
+    import json
+    from pathlib import Path
+
+    if store is None:
+        return None
+    for path in sorted(Path(store).glob("S*/seed*/summary.json")):
+        every = json.loads(path.read_text()).get("every_s")
+        if every:
+            return float(every)
+    return None
+
+
+def limit_fit(points: list[tuple[float, float, float]]) -> dict | None:
+    """Weighted linear fit t = a + b S of (S, mean, se) points, evaluated at S = 1."""
+    pts = sorted(p for p in points if p[1] is not None and math.isfinite(p[1]))
+    low = [p for p in pts if p[0] <= FIT_MAX_S]
+    if len(low) < 2:
+        low = pts[:2]
+    if len(low) < 2:
+        return None
+    S = np.array([p[0] for p in low])
+    y = np.array([p[1] for p in low])
+    se = np.array([p[2] if p[2] and math.isfinite(p[2]) and p[2] > 0 else math.nan for p in low])
+    if np.isnan(se).any():  # a point without its scatter (one seed): equal weights
+        se = np.full_like(y, np.nanmean(se) if np.isfinite(se).any() else 1.0)
+    w = 1.0 / se**2
+    A = np.stack([np.ones_like(S), S], axis=1)
+    cov = np.linalg.inv(A.T @ (A * w[:, None]))
+    a, b = cov @ (A.T @ (w * y))
+    resid = y - (a + b * S)
+    dof = len(S) - 2
+    if dof > 0:
+        scale = max(1.0, float(np.sum(w * resid**2)) / dof)
+        cov = cov * scale
+    x1 = np.array([1.0, 1.0])
+    value = float(x1 @ np.array([a, b]))
+    return {"model": "t = a + b S (weighted least squares, 1/SE^2)",
+            "points_S": S.tolist(), "a_s": float(a), "b_s": float(b),
+            "at_S1_s": value, "at_S1_se_s": float(math.sqrt(x1 @ cov @ x1)),
+            "residuals_s": resid.tolist(), "dof": dof}
+
+
+def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds: int = 3, stats=None,
+                    store=None, budget_s: float | None = None, log=None) -> dict:
+    """The ladder (module docstring): ``ladder`` (one `validate` object per S and mode),
+    ``dem_limit`` (the fits), ``estimate_S1`` (the reduced model at S = 1 as `estimate` runs
+    it), their agreement, and ``tables`` per S and mode (not JSON)."""
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    wall0 = time.perf_counter()
+    stats = calibrated(scene, stats, None, log)
+    from coupling.dem_run.setup import mechanics
+
+    dt = mechanics(scene)[0].dt
+    rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
+    estimate = run_reduced(scene, S=1.0, stats=stats)
+    t_dry = estimate.summary["drying_end_s"]
+    if t_dry is None:
+        raise ValueError("the reduced model finds no drying end within process.duration: "
+                         "nothing to validate")
+    cost = ladder_cost_s(scene, scalings, n_seeds, t_dry, rate, dt)
+    log(f"validate: ladder S = {', '.join(f'{S:g}' for S in scalings)}, {n_seeds} DEM seeds "
+        f"each: ~{cost / 3600:.2g} h of DEM on this machine if none is stored")
+    if budget_s is not None and cost > budget_s and store is None:
+        raise ValueError(f"the ladder's DEM runs need ~{cost:.0f} s, the budget is "
+                         f"{budget_s:.0f} s: give a larger --budget, fewer S or seeds, or "
+                         "--resume DIR to spread it over several runs")
+    # the DEM curves of one S are averaged row by row: every run of a store shares one interval
+    every = stored_interval(store) or EVERY_FRACTION * t_dry
+    rows, tables, notes = [], {}, []
+    for S in sorted(scalings, reverse=True):
+        reduced = {m: reduced_at(scene, S, stats, every, m) for m in modes}
+        t_red = max((r[0].summary["drying_end_s"] or 0.0) for r in reduced.values())
+        max_process = min(scene.process.duration,
+                          DRY_MARGIN * 2.0 * t_red if t_red else scene.process.duration)
+        dem, run_notes = dem_runs(scene, S, n_seeds, max_process, every, store, log)
+        notes.extend(run_notes)
+        for m in modes:
+            out = compare(scene, S, stats, dem, every, m, reduced[m])
+            tables[(S, m)] = out.pop("tables")
+            rows.append(out)
+            log(f"validate: S = {S:g} ({m}): drying end DEM "
+                f"{out['drying_end_s']['dem'] / 3600:.4g} h vs reduced "
+                f"{out['drying_end_s']['reduced'] / 3600:.4g} h "
+                f"({100 * out['drying_end_rel_error']:+.1f} %)")
+    by_S = {}
+    for out in rows:
+        by_S.setdefault(out["thermal_time_scaling"], out)
+    fits = {}
+    for key, rse_key in (("drying_end_s", "drying_end_dem_rel_se"),
+                         ("primary_drying_end_s", "primary_drying_end_dem_rel_se")):
+        pts = []
+        for S, out in sorted(by_S.items()):
+            mean, rse = out[key]["dem"], out[rse_key]
+            pts.append((S, mean, None if mean is None or rse is None else mean * rse))
+        fits[key] = limit_fit(pts)
+    est = {"drying_end_s": t_dry,
+           "primary_drying_end_s": estimate.summary["primary_drying_end_s"],
+           "solver_mode": estimate.summary["solver_mode"]}
+    agreement = {}
+    for key, fit in fits.items():
+        if fit is None or est[key] is None:
+            agreement[key] = None
+            continue
+        err = est[key] / fit["at_S1_s"] - 1.0
+        tol = max(0.03, 2.0 * fit["at_S1_se_s"] / fit["at_S1_s"])
+        agreement[key] = {"rel_error": err, "tolerance": tol, "within": abs(err) <= tol}
+    return {"scene": str(scene.path), "ladder": rows, "dem_limit": fits, "estimate_S1": est,
+            "estimate_vs_dem_limit": agreement, "statistics_provenance": dict(stats.provenance),
+            "notes": notes, "wall_time_s": time.perf_counter() - wall0, "tables": tables}

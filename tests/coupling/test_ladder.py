@@ -1,0 +1,143 @@
+"""The validation ladder: the DEM's limit S -> 1, the store of finished DEM runs, the options."""
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from coupling.scene.load import load
+from coupling.studies import validate as validate_mod
+from coupling.studies.dem_store import load_run, save_run, settings_record
+from coupling.studies.ladder import limit_fit, stored_interval
+from coupling.studies.validate import DemRun
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL = ROOT / "scenes" / "validate_small.toml"
+
+
+def test_limit_fit_recovers_a_straight_line_and_its_weighted_least_squares_error():
+    a, b = 7000.0, 3.5
+    pts = [(S, a + b * S, 50.0 + S) for S in (10.0, 30.0, 100.0)]
+    fit = limit_fit(pts + [(300.0, 1e9, 1.0)])  # S > 100 stays out of the fit
+    assert fit["points_S"] == [10.0, 30.0, 100.0]
+    assert fit["at_S1_s"] == pytest.approx(a + b, rel=1e-12)
+    assert max(abs(r) for r in fit["residuals_s"]) < 1e-6
+    # the same standard error as numpy's weighted polyfit (unscaled covariance: exact points)
+    S = np.array([10.0, 30.0, 100.0])
+    w = 1.0 / (50.0 + S) ** 2
+    A = np.stack([np.ones(3), S], axis=1)
+    cov = np.linalg.inv(A.T @ (A * w[:, None]))
+    assert fit["at_S1_se_s"] == pytest.approx(math.sqrt(cov.sum()), rel=1e-12)
+
+
+def test_limit_fit_inflates_its_error_by_the_scatter_about_the_line():
+    pts = [(10.0, 100.0, 1.0), (30.0, 130.0, 1.0), (100.0, 180.0, 1.0)]
+    fit = limit_fit(pts)
+    exact = limit_fit([(S, fit["a_s"] + fit["b_s"] * S, 1.0) for S, _, _ in pts])
+    chi2 = sum(r * r for r in fit["residuals_s"])
+    assert chi2 > 1.0
+    assert fit["at_S1_se_s"] == pytest.approx(exact["at_S1_se_s"] * math.sqrt(chi2 / 1), rel=1e-9)
+
+
+def test_limit_fit_needs_two_points():
+    assert limit_fit([(10.0, 1.0, 0.1)]) is None
+    assert limit_fit([(10.0, None, None), (30.0, 2.0, 0.1)]) is None
+
+
+def _fake_run(t_end: float) -> DemRun:
+    ts = pd.DataFrame({"time_s": [0.0, 60.0], "X_mean": [0.33, 0.2]})
+    beads = pd.DataFrame({"drying_time_s": [t_end, t_end - 1.0],
+                          "primary_time_s": [t_end / 2, t_end / 3]})
+    return DemRun(ts, beads, {"drying_end_s": t_end, "primary_drying_end_s": t_end / 2,
+                              "energy_closure": 1e-13}, 12.0, 1e6)
+
+
+def test_a_stored_run_is_reused_and_never_rerun(tmp_path, monkeypatch):
+    scene = load(SMALL)
+    seed = scene.beads.seed + 1000
+    save_run(tmp_path, scene, 300.0, seed, _fake_run(5000.0), 60.0)
+    monkeypatch.setattr(validate_mod, "thermal_dem",
+                        lambda *a, **k: pytest.fail("a stored run was run again"))
+    runs, notes = validate_mod.dem_runs(scene, 300.0, 1, 1e5, 60.0, tmp_path)
+    assert runs[0].summary["drying_end_s"] == 5000.0 and notes == []
+    assert stored_interval(tmp_path) == 60.0
+    # a second seed is not stored: it runs, and is stored for next time
+    monkeypatch.setattr(validate_mod, "thermal_dem", lambda *a, **k: _fake_run(6000.0))
+    runs, _ = validate_mod.dem_runs(scene, 300.0, 2, 1e5, 60.0, tmp_path)
+    assert [r.summary["drying_end_s"] for r in runs] == [5000.0, 6000.0]
+    assert load_run(tmp_path, scene, 300.0, seed + 1000).summary["drying_end_s"] == 6000.0
+
+
+def test_an_unfinished_run_has_no_summary_and_is_redone(tmp_path):
+    scene = load(SMALL)
+    d = tmp_path / "S300" / "seed1001"
+    d.mkdir(parents=True)
+    (d / "timeseries.csv.tmp").write_text("half written")
+    assert load_run(tmp_path, scene, 300.0, 1001) is None
+
+
+def test_a_stored_run_of_other_mechanics_is_refused_naming_the_key(tmp_path):
+    from coupling.errors import InputError
+
+    scene = load(SMALL)
+    save_run(tmp_path, scene, 300.0, 1001, _fake_run(5000.0), 60.0)
+    other = load(SMALL, ["drum.speed=6 rpm"])
+    with pytest.raises(InputError) as e:
+        load_run(tmp_path, other, 300.0, 1001)
+    assert "drum.speed" in str(e.value)
+    # settings the DEM does not read may differ
+    assert load_run(tmp_path, load(SMALL, ["reduced.replicates=3"]), 300.0, 1001) is not None
+
+
+def test_a_setting_unknown_to_a_stored_run_is_a_note_not_a_refusal(tmp_path):
+    scene = load(SMALL)
+    save_run(tmp_path, scene, 300.0, 1001, _fake_run(5000.0), 60.0)
+    path = tmp_path / "S300" / "seed1001" / "summary.json"
+    summary = json.loads(path.read_text())
+    del summary["settings"]["drum.emissivity"]
+    path.write_text(json.dumps(summary))
+    run = load_run(tmp_path, scene, 300.0, 1001)
+    assert "drum.emissivity" in run.notes[0]
+    assert set(settings_record(scene)) >= {"drum.speed", "beads.count"}
+
+
+@pytest.mark.parametrize("argv, key", [
+    (["--scaling", "0.5"], "--scaling"),
+    (["--scaling", "100,abc"], "--scaling"),
+    (["--scaling", "100,100"], "--scaling"),
+    (["--scaling", "nan"], "--scaling"),
+    (["--scaling", "100", "--reduced-mode", "fast"], "--reduced-mode"),
+    (["--reduced-mode", "replay,renewal"], "--reduced-mode"),
+])
+def test_bad_ladder_options_exit_2_naming_the_option(argv, key, capsys):
+    from cli.main import main
+
+    rc = main(["validate", str(SMALL), *argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and key in err[0], err
+
+
+def test_statistics_of_other_mechanics_are_refused_before_any_run(capsys):
+    from cli.main import main
+
+    rc = main(["validate", str(SMALL), "--scaling", "100",
+               "--statistics", str(ROOT / "scenes" / "paper_drum.stats.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "paper_drum.stats.json" in err[0], err
+    assert "drum." in err[0] and "calibrate" in err[0]
+
+
+def test_renewal_mode_never_replays_where_auto_does():
+    from coupling.estimate.reduced_run import run_reduced
+    from coupling.statistics.file import read_statistics
+    from coupling.studies.validate import with_scaling
+
+    scene = load(SMALL, ["reduced.replicates=2"])
+    stats = read_statistics(ROOT / "scenes" / "validate_small.stats.json")
+    S = 6400.0
+    auto = run_reduced(with_scaling(scene, S), S=S, stats=stats, force_mode=None)
+    renewal = run_reduced(with_scaling(scene, S), S=S, stats=stats, force_mode="renewal")
+    assert auto.summary["solver_mode"] == "replay"
+    assert renewal.summary["solver_mode"] in ("exact", "coarse")
