@@ -47,8 +47,7 @@ class Effects:
 
     @classmethod
     def from_settings(cls, effects) -> "Effects":
-        """From a `coupling.scene.settings.Effects`-like object (duck-typed); missing flags stay
-        at their defaults here."""
+        """From an `Effects`-like object (duck-typed); missing flags stay at their defaults."""
         kw = {f.name: bool(getattr(effects, f.name)) for f in fields(cls) if hasattr(effects, f.name)}
         return cls(**kw)
 
@@ -60,3 +59,8 @@ class Effects:
     def on(self) -> tuple[str, ...]:
         """Names of the effects that are switched on, in declaration order."""
         return tuple(f.name for f in fields(self) if getattr(self, f.name))
+
+    @property
+    def extra_paths(self) -> bool:
+        """Any heat path beyond the paper's contact conduction (`dem.thermal.paths`)."""
+        return self.gas_conduction or self.radiation or self.collisional_conduction

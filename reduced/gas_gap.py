@@ -30,9 +30,26 @@ interpolate instead of integrating per pair.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class GasInputs:
+    """[process.gas] and the drum pressure, SI: the gas gap's inputs for the DEM, the reduced
+    model and the penetration model alike."""
+
+    conductivity: float  # [W/(m K)] of the vapour
+    heat_capacity: float  # [J/(kg K)]
+    molar_mass: float  # [kg/mol]
+    pressure: float  # [Pa]
+    accommodation: float
+    roughness: float  # [m]
+    cutoff: float  # [m] surface gap beyond which the gas path is not counted
+    coverage: float  # phi_A: a bead's wall cell is pi R^2 / phi_A
+
 
 R_GAS = 8.314462618  # [J/(mol K)] molar gas constant (CODATA 2018)
 

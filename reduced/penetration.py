@@ -39,26 +39,9 @@ from scipy.optimize import brentq
 from scipy.special import erf
 
 from reduced import bead, gas_gap, radiation
+from reduced.gas_gap import GasInputs
+from reduced.radiation import RadiationInputs
 from reduced.law import DH_SUB, M_D, T_SUB, V_BEAD, X_DES
-
-
-@dataclass(frozen=True)
-class GasParameters:
-    conductivity: float  # [W/(m K)]
-    heat_capacity: float  # [J/(kg K)]
-    molar_mass: float  # [kg/mol]
-    pressure: float  # [Pa]
-    accommodation: float
-    roughness: float  # [m]
-    coverage: float  # phi_A
-
-
-@dataclass(frozen=True)
-class RadiationParameters:
-    eps_wall: float
-    eps_bed: float
-    free_surface_area: float  # A_s [m^2]
-    open_wall_area: float  # A_o [m^2], uncovered wall that the free surface sees
 
 
 @dataclass(frozen=True)
@@ -75,8 +58,8 @@ class BedParameters:
     coordination: float  # Z, bead-bead contacts per bead
     pair_radius: float  # mean Hertz radius of a bead-bead contact [m] (0: off)
     contact_time: float  # t_R [s]
-    gas: GasParameters | None = None
-    radiation: RadiationParameters | None = None
+    gas: GasInputs | None = None
+    radiation: RadiationInputs | None = None
 
 
 def neumann_root(Ph: float) -> float:

@@ -23,8 +23,22 @@ View-factor model (stated):
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class RadiationInputs:
+    """Emissivities and the bed's segment areas (`free_surface_areas`), SI: the radiation's
+    inputs for the DEM, the reduced model and the penetration model alike."""
+
+    eps_wall: float
+    eps_bed: float
+    coverage: float  # phi_A: a bead's wall (or free-surface) cell is pi R^2 / phi_A
+    free_surface_area: float  # A_s [m^2]
+    open_wall_area: float  # A_o [m^2]
+
 
 SIGMA = 5.670374419e-8  # [W/(m^2 K^4)] Stefan-Boltzmann constant (CODATA 2018)
 

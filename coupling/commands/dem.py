@@ -23,9 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from coupling.dem_run.flow_statistics import flow_statistics
-from coupling.dem_run.setup import (  # noqa: F401  (re-exported: calibrate, validate, sweep use them)
-    WARMUP_REVOLUTIONS, CheckpointObserver, Progress, SigintFlag, initial_simulation, mechanics,
-    revolution_s, warmup_window)
+from coupling.dem_run.setup import (CheckpointObserver, Progress, SigintFlag, initial_simulation,
+                                    warmup_window)
 from coupling.dem_run.stability import (BeadLeftDrum, check_containment, check_time_step,
                                     instability_error)
 from coupling.errors import InputError
@@ -84,7 +83,7 @@ def run(scene, args) -> int:
     S = float(scene.dem.thermal_time_scaling)
     duration = args.duration if args.duration is not None else scene.process.duration
     sim_duration = duration / S
-    params, effects = mechanics(scene)
+    params, effects = scene.resolved.mechanics
     time_step_warning = check_time_step(
         scene, params, warn=lambda text: print(f"lyodrum dem: warning: {text}", file=sys.stderr))
     dt = params.dt

@@ -185,7 +185,8 @@ def _run_ladder(scene: Scene, args, scalings, modes, stats, seeds, store) -> int
     fit = out["dem_limit"].get("drying_end_s")
     if fit is not None and agree is not None:
         print(f"lyodrum validate: DEM limit S -> 1 (fit of S <= 100): drying end "
-              f"{fit['at_S1_s'] / 3600:.4g} h (SE {fit['at_S1_se_s'] / 3600:.2g} h); the S = 1 "
+              f"{fit['at_S1_s'] / 3600:.4g} h (SE "
+              f"{'-' if fit['at_S1_se_s'] is None else format(fit['at_S1_se_s'] / 3600, '.2g')} h); the S = 1 "
               f"estimate {out['estimate_S1']['drying_end_s'] / 3600:.4g} h "
               f"({100 * agree['rel_error']:+.1f} %, within {100 * agree['tolerance']:.1f} %: "
               f"{agree['within']})", file=sys.stderr)

@@ -7,9 +7,9 @@ gap (`effects.gas_conduction`, `[process.gas]`), wall radiation (`effects.radiat
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
+
+from coupling.scene.bed import bed_half_angle
 
 
 def heat_paths(scene, sim, params, T0: float):
@@ -18,7 +18,7 @@ def heat_paths(scene, sim, params, T0: float):
     between the beads' start `T0` and the wall; the radiation's free surface is the chord of
     the bed segment of the scene's filling degree (as the penetration model's)."""
     e = scene.effects
-    if not (e.gas_conduction or e.radiation or e.collisional_conduction):
+    if not e.extra_paths:
         return None, None
     from dem.thermal.paths_setup import build_paths
 
@@ -37,25 +37,19 @@ def heat_paths(scene, sim, params, T0: float):
 def path_inputs(scene, drum_radius: float):
     """(GasInputs | None, RadiationInputs | None) of the scene's gas gap and radiation, SI
     (`dem.thermal.paths_setup`); InputError for vapour properties the formula cannot take."""
-    from coupling.errors import InputError
-    from dem.thermal.paths_setup import GasInputs, RadiationInputs
-    from reduced import gas_gap, radiation
+    from reduced import radiation
+    from reduced.gas_gap import GasInputs
+    from reduced.radiation import RadiationInputs
 
     e, d, g = scene.effects, scene.drum, scene.process.gas
     gas = rad = None
-    if e.gas_conduction:
-        if not 2.0 * g.heat_capacity > gas_gap.R_GAS / g.molar_mass:
-            raise InputError(scene.path, ("process.gas.heat_capacity", "process.gas.molar_mass"),
-                             f"the vapour heat capacity must exceed R/(2M) = "
-                             f"{gas_gap.R_GAS / (2 * g.molar_mass):.4g} J/(kg K)")
+    if e.gas_conduction:  # 2 c_p > R/M checked by the loader
         gas = GasInputs(g.conductivity, g.heat_capacity, g.molar_mass, scene.process.pressure,
-                        g.accommodation, g.roughness, g.cutoff)
+                        g.accommodation, g.roughness, g.cutoff, g.coverage)
     if e.radiation:
-        from coupling.scene.bed import PACKING, bead_volume, bed_half_angle
-
-        f = scene.beads.count * bead_volume(scene) / (PACKING * math.pi * d.radius ** 2 * d.length)
-        A_s, A_o = radiation.free_surface_areas(drum_radius, d.length,
-                                                bed_half_angle(min(f, 1.0)))
+        bed = scene.resolved.bed
+        eps = bed.half_angle if bed.filling_degree <= 1.0 else bed_half_angle(1.0)
+        A_s, A_o = radiation.free_surface_areas(drum_radius, d.length, eps)
         rad = RadiationInputs(d.emissivity, scene.material.emissivity, g.coverage, A_s, A_o)
     return gas, rad
 
@@ -68,7 +62,7 @@ def reduced_path_constants(scene):
     from reduced.heat_paths import PathConstants
 
     e = scene.effects
-    if not (e.gas_conduction or e.radiation or e.collisional_conduction):
+    if not e.extra_paths:
         return None
     R, R_drum = 0.5 * scene.beads.diameter, scene.drum.radius
     gas, rad = path_inputs(scene, R_drum)

@@ -1,7 +1,7 @@
 """The thermal DEM of a scene: set-up of the thermal update and its outputs in process units.
 
 `setup_thermal(scene, sim, params, sim_duration)` builds the bead law at the scene's thermal time
-scaling S (`coupling.scene.parameters.law_from_scene`: capacities and enthalpies / S), the thermal state
+scaling S (`Scene.resolved.law`: capacities and enthalpies / S), the thermal state
 at t = 0 (after the adiabatic flash of an off-equilibrium start, MODEL.md §1), and attaches the
 update to the simulation; it returns None (and compiles nothing) when the scene has no thermal
 effect. The DEM simulates `duration / S`; here every thermal time and heat is multiplied back by
@@ -33,7 +33,6 @@ import pandas as pd
 
 from coupling.estimate.indicators import add_rates
 from coupling.dem_run.heat_paths import heat_paths, paths_summary
-from coupling.scene.parameters import law_from_scene
 from coupling.estimate.reduced_run import TS_COLUMNS
 from reduced import bead
 from reduced.law import X_DES
@@ -78,7 +77,7 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
 
     S = float(scene.dem.thermal_time_scaling)
     e = scene.effects
-    law = law_from_scene(scene, S)
+    law = scene.resolved.law(S)
     notes = []
     T0, X0 = scene.beads.initial_temperature, scene.beads.initial_water_content
     if e.drying:
@@ -287,12 +286,12 @@ def simulate(scene, *, seed: int | None = None, duration: float | None = None,
     without thermal effects."""
     import time
 
-    from coupling.dem_run.setup import initial_simulation, mechanics
+    from coupling.dem_run.setup import initial_simulation
     from dem.observers import run_observed
 
     t0 = time.perf_counter()
     S = float(scene.dem.thermal_time_scaling)
-    params, eff = mechanics(scene)
+    params, eff = scene.resolved.mechanics
     sim, _ = initial_simulation(scene, params, eff, seed)
     sim_duration = (scene.process.duration if duration is None else duration) / S
     run = setup_thermal(scene, sim, params, sim_duration, every=every)

@@ -34,15 +34,14 @@ import pandas as pd
 from coupling.estimate.reasons import why_no_drying
 from coupling.errors import InputError
 from coupling.estimate.indicators import add_rates, indicators
-from coupling.scene.bed import bead_volume
-from coupling.scene.parameters import law_from_scene
-from reduced.penetration import (BedParameters, GasParameters, PenetrationResult,
-                                  RadiationParameters, coefficients, simulate)
-from coupling.scene.bed import PACKING, bed_half_angle
+from reduced.gas_gap import GasInputs
+from reduced.penetration import BedParameters, PenetrationResult, coefficients, simulate
+from reduced.radiation import RadiationInputs
+from coupling.scene.bed import PACKING
 from coupling.estimate.reduced_run import TS_COLUMNS
 from coupling.output.tables import json_ready
 from coupling.scene.settings import Scene
-from reduced import bead, gas_gap, radiation
+from reduced import bead, radiation
 
 NOTE = ("bed-average continuum model (Schlünder & Mollekopf penetration model): it gives no "
         "bead-to-bead dispersion; drying_end_s is when the bed MEAN reaches the limit and "
@@ -87,8 +86,8 @@ def bed_parameters(scene: Scene) -> tuple[BedParameters, dict]:
     """The penetration model's parameters of a scene, and what they came from (``info``)."""
     d, b, fx = scene.drum, scene.beads, scene.effects
     R, L, N = d.radius, d.length, b.count
-    f = N * bead_volume(scene) / (PACKING * math.pi * R * R * L)
-    eps = bed_half_angle(f)
+    bed = scene.resolved.bed
+    f, eps = bed.filling_degree, bed.half_angle
     heated = d.end_caps == "heated"
     A_W = 2.0 * eps * R * L + (2.0 * f * math.pi * R * R if heated else 0.0)
     n_rev = abs(d.speed) / (2.0 * math.pi)
@@ -128,18 +127,15 @@ def bed_parameters(scene: Scene) -> tuple[BedParameters, dict]:
     gas = rad = None
     if fx.gas_conduction:
         g = scene.process.gas
-        if not 2.0 * g.heat_capacity > gas_gap.R_GAS / g.molar_mass:
-            raise InputError(scene.path, ("process.gas.heat_capacity", "process.gas.molar_mass"),
-                             f"the vapour heat capacity must exceed R/(2M) = "
-                             f"{gas_gap.R_GAS / (2 * g.molar_mass):.4g} J/(kg K)")
-        gas = GasParameters(g.conductivity, g.heat_capacity, g.molar_mass, scene.process.pressure,
-                            g.accommodation, g.roughness, g.coverage)
+        gas = GasInputs(g.conductivity, g.heat_capacity, g.molar_mass, scene.process.pressure,
+                        g.accommodation, g.roughness, g.cutoff, g.coverage)
     if fx.radiation:
         A_s, A_o = radiation.free_surface_areas(R, L, eps)
-        rad = RadiationParameters(d.emissivity, scene.material.emissivity, A_s, A_o)
+        rad = RadiationInputs(d.emissivity, scene.material.emissivity, scene.process.gas.coverage,
+                              A_s, A_o)
         info["free_surface_area_m2"] = A_s
     info.update(contact_time_s=t_R, mixing_number=n_rev * t_R if n_rev > 0 else None)
-    par = BedParameters(law=law_from_scene(scene, 1.0), beads=N, diameter=b.diameter, packing=PACKING,
+    par = BedParameters(law=scene.resolved.law(1.0), beads=N, diameter=b.diameter, packing=PACKING,
                         wall_area=A_W, T_wall=d.wall_temperature, lam_wall=d.conductivity,
                         wall_contact_radii=radii, wall_fixed_conductance=fixed,
                         coordination=Z,

@@ -18,7 +18,7 @@ from coupling.errors import InputError
 from coupling.estimate.indicators import add_rates, indicators
 from coupling.estimate.reasons import why_no_drying
 from coupling.output.tables import json_ready
-from coupling.scene.parameters import environment_for, law_from_scene, load_environment
+from coupling.statistics.environment import environment_for, load_environment
 from coupling.scene.settings import Scene
 from reduced import bead
 from reduced.ensemble import EnsembleResult, EnsembleSettings, run_ensemble
@@ -128,7 +128,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
     t0 = time.perf_counter()
     if S == 1.0 and scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
-    law = law_from_scene(scene, S)
+    law = scene.resolved.law(S)
     if stats is None:
         env, info = load_environment(scene)
     else:

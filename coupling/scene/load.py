@@ -269,7 +269,7 @@ def _build(path: Path, v: dict, raw: dict, overrides: tuple[str, ...]) -> S.Scen
         path=path, name=v.get("name", path.stem), description=v.get("description", ""),
         drum=S.Drum(**v["drum"]), beads=S.Beads(**v["beads"]), material=S.Material(**v["material"]),
         process=S.Process(**process, sublimation_temperature=t_sub, sublimation_temperature_source=source),
-        effects=S.Effects(**v["effects"]), dem=S.Dem(**v["dem"]), reduced=S.Reduced(**reduced),
+        effects=dataclasses.replace(S.SCENE_EFFECTS, **v["effects"]), dem=S.Dem(**v["dem"]), reduced=S.Reduced(**reduced),
         indicators=S.Indicators(**v["indicators"]), overrides=overrides,
     )
 
@@ -295,6 +295,20 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
                          f"an ensemble of {sc.reduced.beads} beads per replicate cannot represent a "
                          f"batch of {b.count} (reduced.beads must be at least beads.count)")
     _check_limit(sc, file, stated_sublimation)
+    _check_gas(sc, file)
+
+
+def _check_gas(sc: S.Scene, file: str) -> None:
+    """The gas gap's modified mean free path needs 2 c_p > R/M (`reduced.gas_gap`)."""
+    if not sc.effects.gas_conduction:
+        return
+    from reduced.gas_gap import R_GAS
+
+    g = sc.process.gas
+    if not 2.0 * g.heat_capacity > R_GAS / g.molar_mass:
+        raise InputError(file, ("process.gas.heat_capacity", "process.gas.molar_mass"),
+                         f"the vapour heat capacity must exceed R/(2M) = "
+                         f"{R_GAS / (2 * g.molar_mass):.4g} J/(kg K)")
 
 
 def _check_placements(sc: S.Scene, file: str) -> None:

@@ -7,7 +7,14 @@ INTERFACE.md; units are SI: m, s, kg, K, Pa, W, J, rad/s.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
+
+from dem.effects import Effects  # the one record of switches
+
+#: a scene's switches where it says nothing: the paper's effects (contact conduction and drying)
+#: on, the heat paths beyond the paper off (the DEM's own defaults are mechanics only)
+SCENE_EFFECTS = Effects(wall_conduction=True, bead_conduction=True, drying=True)
 
 
 @dataclass(frozen=True)
@@ -99,22 +106,6 @@ class Process:
 
 
 @dataclass(frozen=True)
-class Effects:
-    gravity: bool = True
-    rolling_friction: bool = True
-    wall_conduction: bool = True
-    bead_conduction: bool = True
-    drying: bool = True
-    gas_conduction: bool = False
-    radiation: bool = False
-    collisional_conduction: bool = False
-
-    def on(self) -> tuple[str, ...]:
-        """Names of the effects that are switched on, in declaration order."""
-        return tuple(k for k, v in self.__dict__.items() if v)
-
-
-@dataclass(frozen=True)
 class Dem:
     time_step: float | None = None  # [s]; None = auto
     stiffness_scaling: float = 0.001
@@ -161,3 +152,11 @@ class Scene:
     indicators: Indicators
     digest: str = ""  # sha256 of the resolved settings (provenance, checkpoints)
     overrides: tuple[str, ...] = ()  # the --set KEY=VALUE strings applied
+
+    @cached_property
+    def resolved(self):
+        """The bead law, mechanics, heat-path inputs and bed geometry derived from this scene
+        (`coupling.scene.resolved`), each computed once."""
+        from coupling.scene.resolved import Resolved
+
+        return Resolved(self)

@@ -21,7 +21,7 @@ import numpy as np
 from coupling.statistics.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady_state_start)
 from coupling.dem_run.guard import run_contained
 from coupling.dem_run.stability import check_time_step
-from coupling.statistics.file import mechanics_of, write_statistics
+from coupling.statistics.file import mechanics_of
 from dem.observers import ContactSampler, FlowSampler, PathSampler
 
 SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval

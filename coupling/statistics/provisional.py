@@ -30,7 +30,7 @@ import numpy as np
 from scipy import stats as sps
 
 from coupling.statistics.calibration import cylinder_effective_radius, effective_modulus, hertz_radius
-from coupling.scene.bed import PACKING, bed_half_angle
+from coupling.scene.bed import PACKING
 from coupling.scene.settings import Scene
 from coupling.statistics.file import mechanics_of
 from reduced.statistics_record import ContactStatistics, EpisodeStatistics, PairStatistics
@@ -49,9 +49,8 @@ def _lognormal_quantiles(mean: float, cv: float, n: int) -> np.ndarray:
 def provisional_statistics(scene: Scene) -> ContactStatistics:
     d, b = scene.drum, scene.beads
     r, R = b.radius, d.radius
-    V = math.pi / 6.0 * b.diameter**3
-    f = b.count * V / (PACKING * math.pi * R * R * d.length)
-    eps = bed_half_angle(f)
+    bed = scene.resolved.bed
+    V, f, eps = bed.bead_volume, bed.filling_degree, bed.half_angle
     omega = max(abs(d.speed), 1e-6)
     t_pass = 2.0 * eps / omega
     area_per_bead = 2.0 * math.sqrt(3.0) * r * r

@@ -64,8 +64,9 @@ def limit_fit(points: list[tuple[float, float, float]]) -> dict | None:
     S = np.array([p[0] for p in low])
     y = np.array([p[1] for p in low])
     se = np.array([p[2] if p[2] and math.isfinite(p[2]) and p[2] > 0 else math.nan for p in low])
-    if np.isnan(se).any():  # a point without its scatter (one seed): equal weights
-        se = np.full_like(y, np.nanmean(se) if np.isfinite(se).any() else 1.0)
+    known = bool(np.isfinite(se).all())
+    if not known:  # a point without its scatter (one seed): equal weights, error from residuals
+        se = np.ones_like(y)
     w = 1.0 / se**2
     A = np.stack([np.ones_like(S), S], axis=1)
     cov = np.linalg.inv(A.T @ (A * w[:, None]))
@@ -73,13 +74,16 @@ def limit_fit(points: list[tuple[float, float, float]]) -> dict | None:
     resid = y - (a + b * S)
     dof = len(S) - 2
     if dof > 0:
-        scale = max(1.0, float(np.sum(w * resid**2)) / dof)
-        cov = cov * scale
+        chi2 = float(np.sum(w * resid**2)) / dof
+        cov = cov * (max(1.0, chi2) if known else chi2)
+    elif not known:
+        cov = cov * math.nan  # two points without their scatter: no error to state
     x1 = np.array([1.0, 1.0])
     value = float(x1 @ np.array([a, b]))
+    se1 = float(math.sqrt(x1 @ cov @ x1))
     return {"model": "t = a + b S (weighted least squares, 1/SE^2)",
             "points_S": S.tolist(), "a_s": float(a), "b_s": float(b),
-            "at_S1_s": value, "at_S1_se_s": float(math.sqrt(x1 @ cov @ x1)),
+            "at_S1_s": value, "at_S1_se_s": se1 if math.isfinite(se1) else None,
             "residuals_s": resid.tolist(), "dof": dof}
 
 
@@ -91,9 +95,7 @@ def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds: int = 3, stats
     log = log or (lambda msg: print(msg, file=sys.stderr))
     wall0 = time.perf_counter()
     stats = calibrated(scene, stats, None, log)
-    from coupling.dem_run.setup import mechanics
-
-    dt = mechanics(scene)[0].dt
+    dt = scene.resolved.mechanics[0].dt
     rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
     estimate = run_reduced(scene, S=1.0, stats=stats)
     t_dry = estimate.summary["drying_end_s"]
@@ -145,7 +147,7 @@ def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds: int = 3, stats
             agreement[key] = None
             continue
         err = est[key] / fit["at_S1_s"] - 1.0
-        tol = max(0.03, 2.0 * fit["at_S1_se_s"] / fit["at_S1_s"])
+        tol = max(0.03, 2.0 * (fit["at_S1_se_s"] or 0.0) / fit["at_S1_s"])
         agreement[key] = {"rel_error": err, "tolerance": tol, "within": abs(err) <= tol}
     return {"scene": str(scene.path), "ladder": rows, "dem_limit": fits, "estimate_S1": est,
             "estimate_vs_dem_limit": agreement, "statistics_provenance": dict(stats.provenance),

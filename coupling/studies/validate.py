@@ -65,11 +65,11 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
                 progress: bool = True) -> DemRun:
     """One thermal DEM run of `scene` (its S) from a steady rolling bed, until every bead is dry
     or `max_process_s` of process time."""
-    from coupling.dem_run.setup import Progress, initial_simulation, mechanics
+    from coupling.dem_run.setup import Progress, initial_simulation
     from coupling.dem_run.thermal import bead_table, setup_thermal, summary, timeseries
 
     S = float(scene.dem.thermal_time_scaling)
-    params, effects = mechanics(scene)
+    params, effects = scene.resolved.mechanics
     check_time_step(scene, params)  # a step above the stable one: exit 2 before the run
     wall0 = time.perf_counter()
     sim, _ = initial_simulation(scene, params, effects, seed)
@@ -254,9 +254,7 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     wall0 = time.perf_counter()
     stats = calibrated(scene, stats, calibration_s, log)
     rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
-    from coupling.dem_run.setup import mechanics
-
-    dt = mechanics(scene)[0].dt
+    dt = scene.resolved.mechanics[0].dt
     pilot = run_reduced(scene, S=1.0, stats=stats)
     t_dry = pilot.summary["drying_end_s"]
     if t_dry is None:

@@ -8,38 +8,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from reduced.gas_gap import GasInputs
 from reduced.gas_gap_table import GasGapTable, build_table
 from dem.thermal.paths import path_params
 from dem.thermal.run import ThermalPaths
 from reduced import radiation as rad
+from reduced.radiation import RadiationInputs
 
 #: skin of the gas path's near list in bead radii (benchmarks/README.md, "Heat paths beyond the
 #: paper": a wider skin rebuilds less often but checks more pairs per update)
 GAS_SKIN_RADII = 1.0
-
-
-@dataclass(frozen=True)
-class GasInputs:
-    """[process.gas] and the drum pressure, SI (`reduced.gas_gap.modified_mean_free_path`)."""
-
-    conductivity: float  # [W/(m K)]
-    heat_capacity: float  # [J/(kg K)]
-    molar_mass: float  # [kg/mol]
-    pressure: float  # [Pa]
-    accommodation: float
-    roughness: float  # [m]
-    cutoff: float  # [m]
-
-
-@dataclass(frozen=True)
-class RadiationInputs:
-    """Emissivities and the bed's segment areas (`reduced.radiation.free_surface_areas`)."""
-
-    eps_wall: float
-    eps_bed: float
-    coverage: float  # phi_A: a bead's wall (or free-surface) cell is pi R^2 / phi_A
-    free_surface_area: float  # A_s [m^2]
-    open_wall_area: float  # A_o [m^2]
 
 
 @dataclass(frozen=True)

@@ -141,3 +141,11 @@ def test_renewal_mode_never_replays_where_auto_does():
     renewal = run_reduced(with_scaling(scene, S), S=S, stats=stats, force_mode="renewal")
     assert auto.summary["solver_mode"] == "replay"
     assert renewal.summary["solver_mode"] in ("exact", "coarse")
+
+
+def test_limit_fit_of_two_points_without_their_scatter_states_no_error():
+    fit = limit_fit([(10.0, 100.0, None), (30.0, 120.0, None)])
+    assert fit["at_S1_s"] == pytest.approx(91.0)
+    assert fit["at_S1_se_s"] is None
+    three = limit_fit([(10.0, 100.0, None), (30.0, 120.0, None), (100.0, 185.0, None)])
+    assert three["at_S1_se_s"] > 0  # from the residuals about the line

@@ -79,7 +79,11 @@ def test_minimal_scene_takes_documented_defaults(tmp_path):
     assert sc.name == "mini" and sc.description == ""
     assert sc.drum == S.Drum(diameter=sc.drum.diameter, length=sc.drum.length, speed=sc.drum.speed,
                              wall_temperature=sc.drum.wall_temperature)
-    assert sc.effects == S.Effects() and sc.dem == S.Dem() and sc.indicators == S.Indicators()
+    # the paper's effects: contact conduction and drying on, the paths beyond the paper off
+    assert sc.effects == S.SCENE_EFFECTS
+    assert sc.effects.on() == ("gravity", "rolling_friction", "wall_conduction",
+                               "bead_conduction", "drying")
+    assert sc.dem == S.Dem() and sc.indicators == S.Indicators()
     assert sc.reduced.beads == sc.beads.count  # default: one batch
     assert sc.reduced.statistics is None and sc.reduced.contacts.model == "statistics"
     assert sc.material.desorption_enthalpy == 0.0 and sc.material.ice_density == 917.0

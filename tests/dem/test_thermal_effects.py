@@ -17,7 +17,9 @@ from dem.thermal.conduction import make_thermal_update, thermal_params
 from reduced.gas_gap_table import mean_free_path
 from dem.thermal.paths import (PATH_COLLISION, PATH_CONTACT, PATH_GAS, PATH_RAD_FREE,
                                PATH_RAD_WALL)
-from dem.thermal.paths_setup import GasInputs, RadiationInputs, build_paths
+from dem.thermal.paths_setup import build_paths
+from reduced.gas_gap import GasInputs
+from reduced.radiation import RadiationInputs
 from dem.thermal.run import ThermalCoupling
 from dem.thermal.state import ThermalState
 from reduced import gas_gap, radiation
@@ -31,7 +33,7 @@ T_WALL = 293.15
 SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 # [process.gas] defaults of the scene (scenes/README.md) at the paper's 50 Pa
 GAS = GasInputs(conductivity=0.016, heat_capacity=1860.0, molar_mass=0.018015, pressure=50.0,
-                accommodation=0.7, roughness=0.0, cutoff=0.5e-3)
+                accommodation=0.7, roughness=0.0, cutoff=0.5e-3, coverage=0.8)
 EPS_W, EPS_B, PHI_A = 0.85, 0.9, 0.8
 
 
@@ -400,15 +402,14 @@ def test_tumbling_bed_with_every_path_and_heated_caps_closes_its_ledger_by_path(
     assert "Sun & Chen" in s["collisional"]["model"]
 
 
-def test_vapour_heat_capacity_below_r_over_2m_is_refused_with_the_keys(settled_bed):
-    from coupling.dem_run.thermal import setup_thermal
+def test_vapour_heat_capacity_below_r_over_2m_is_refused_at_load_with_the_keys():
+    """The modified mean free path needs 2 c_p > R/M: the scene fails at load, not mid-run."""
     from coupling.errors import InputError
 
-    p, eff, st0 = settled_bed
-    scene = small_scene("effects.gas_conduction=true", "process.gas.heat_capacity=200 J/kg/K")
     with pytest.raises(InputError) as e:
-        setup_thermal(scene, Simulation.from_state(p, eff, st0), p, 0.1)
+        small_scene("effects.gas_conduction=true", "process.gas.heat_capacity=200 J/kg/K")
     assert "process.gas.heat_capacity" in e.value.keys
+    small_scene("process.gas.heat_capacity=200 J/kg/K")  # no gas gap: nothing to refuse
 
 
 def test_gas_pairs_do_not_depend_on_when_their_near_list_was_built(settled_bed):

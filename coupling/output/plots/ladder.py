@@ -45,8 +45,9 @@ def build_ladder_figure(out: dict, title: str = "") -> Figure:
         if fit is not None:
             xs = np.geomspace(1.0, max(fit["points_S"]), 50)
             ax.plot(xs, (fit["a_s"] + fit["b_s"] * xs) / 3600, color="k", lw=0.8, ls="--",
-                    label="DEM fit, limit S → 1")
-            ax.errorbar([1.0], [fit["at_S1_s"] / 3600], yerr=[2 * fit["at_S1_se_s"] / 3600],
+                    label=f"DEM fit of S = {', '.join(f'{v:g}' for v in fit['points_S'])}, "
+                          "to S = 1")
+            ax.errorbar([1.0], [fit["at_S1_s"] / 3600], yerr=[2 * (fit["at_S1_se_s"] or 0) / 3600],
                         fmt="none", ecolor="k", capsize=4)
         est = (out.get("estimate_S1") or {}).get(key)
         if est is not None:

@@ -58,13 +58,12 @@ def dem_run(scene: Scene, S: float, t_dry: float) -> Run:
 
 
 def dem_knobs(scene: Scene, study: Study, pilot: Run, n_knobs_left: int) -> None:
-    from coupling.dem_run.setup import mechanics
 
     study.omit("dem.stiffness_scaling", "softened-modulus conduction",
                "the thermal DEM always computes contact conductances from the real modulus "
                "(MODEL.md §2); it has no option for the softened one, so there is nothing to run")
     N, t_dry = scene.beads.count, pilot.drying_end_s
-    dt_auto = mechanics(scene)[0].dt
+    dt_auto = scene.resolved.mechanics[0].dt
     rate = [1.0 / _rate(scene), 1.0]  # wall seconds per particle-step; per run beside them
 
     def steps(S, dt):

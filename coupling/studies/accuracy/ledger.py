@@ -2,23 +2,13 @@
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import io
-import math
 import time
 from dataclasses import dataclass, field
 
-import numpy as np
 import pandas as pd
 
-from coupling.estimate import batch as batch_mod
 from coupling.studies.compare import curve_differences, relative_error
-from coupling.scene.parameters import law_from_scene, load_environment
-from coupling.estimate.reduced_run import bead_table, ensemble_settings, run_reduced, time_series
-from coupling.scene.settings import Scene
-from reduced import bead
-from reduced.contacts import Environment
-from reduced.ensemble import run_ensemble, thermal_time_constant
 
 ROW_KEYS = ("knob", "setting", "wall_time_s", "drying_end_s", "drying_end_rel_error",
             "max_abs_dX_mean")

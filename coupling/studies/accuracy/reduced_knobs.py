@@ -2,19 +2,15 @@
 the CVODE reference."""
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import io
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from coupling.estimate import batch as batch_mod
-from coupling.studies.compare import curve_differences, relative_error
-from coupling.scene.parameters import law_from_scene, load_environment
+from coupling.statistics.environment import load_environment
 from coupling.estimate.reduced_run import bead_table, ensemble_settings, run_reduced, time_series
 from coupling.scene.settings import Scene
 from reduced import bead
@@ -39,7 +35,7 @@ def reduced_run(scene: Scene, every=None, **over) -> Run:
 
 def run_with_environment(scene: Scene, env: Environment, **over) -> Run:
     """The reduced model on an explicit environment (the mean-field one), as `run_reduced`."""
-    law = law_from_scene(scene, 1.0)
+    law = scene.resolved.law(1.0)
     st = ensemble_settings(scene, 1.0, None, **over)
     # one output row first, so that compiling this kernel variant is not counted
     run_ensemble(law, env, dataclasses.replace(st, duration=st.every))
@@ -60,7 +56,7 @@ def mean_field(env: Environment) -> Environment:
 
 def wall_time_constant(scene: Scene) -> float:
     """m_d c_dry / K of a bead under the mean wall conductance [s] (the step's scale)."""
-    law = law_from_scene(scene, 1.0)
+    law = scene.resolved.law(1.0)
     env, _ = load_environment(scene, warn=lambda msg: None)
     return thermal_time_constant(law, env, bead.conductivity(law, scene.beads.initial_water_content))
 
@@ -147,7 +143,7 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: flo
         study.omit(knob, "all", "no drying end within process.duration (no numbers)")
         return
     t = time.perf_counter()
-    law = law_from_scene(scene, 1.0)
+    law = scene.resolved.law(1.0)
     ref = solve_reference(law, h, np.full(N, scene.beads.initial_temperature),
                           np.full(N, scene.beads.initial_water_content),
                           scene.drum.wall_temperature, h.t_edges,

@@ -1,34 +1,13 @@
-"""Scene -> the SI parameter records the solvers take (bead law, reduced-model environment)."""
+"""The reduced model's contact environment of a scene: from its statistics file (checked against
+the scene's mechanics and heat paths) or the constant contact model."""
 from __future__ import annotations
 
 import math
 import sys
 
 from coupling.errors import InputError
-from coupling.scene.bed import bead_volume
 from coupling.scene.settings import Scene
 from reduced.contacts import Environment, constant_environment, environment_from_statistics
-from reduced.law import make_law, residual_water_content
-
-
-def law_from_scene(scene: Scene, S: float | None = None):
-    """The packed bead law (reduced.law) of a scene, at thermal time scaling S (default: the
-    scene's `dem.thermal_time_scaling`; the reduced estimate always passes S = 1)."""
-    m, b, pr = scene.material, scene.beads, scene.process
-    return make_law(
-        T_sub=pr.sublimation_temperature, X_des=m.desorption_threshold, C_des=m.desorption_slope,
-        c_dry=m.dry_heat_capacity, c_ice=m.ice_heat_capacity, c_w=m.water_heat_capacity,
-        dh_sub=m.sublimation_enthalpy, dh_vap=m.vaporization_enthalpy, dh_des=m.desorption_enthalpy,
-        m_d=b.dry_mass, lam_dry=m.dry_conductivity, lam_ice=m.ice_conductivity,
-        eps_dry=m.porosity, V_bead=bead_volume(scene), rho_ice=m.ice_density,
-        X_ini=b.initial_water_content, drying=scene.effects.drying,
-        S=scene.dem.thermal_time_scaling if S is None else S)
-
-
-def residual(scene: Scene) -> float:
-    m = scene.material
-    return residual_water_content(m.desorption_threshold, m.desorption_slope,
-                                  scene.process.sublimation_temperature, scene.drum.wall_temperature)
 
 
 def load_environment(scene: Scene, warn=None) -> tuple[Environment, dict]:
