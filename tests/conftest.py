@@ -1,11 +1,26 @@
-"""Suite-wide settings.
+"""Suite-wide settings and fixtures.
 
 Hypothesis runs derandomized (a fixed seed per test), so CI sees the same examples as the last
 local run; `HYPOTHESIS_PROFILE=explore` draws fresh random examples to hunt for new cases."""
 import os
 
+import pytest
 from hypothesis import settings
+
+from tests.common import small_scene
 
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture(scope="module")
+def settled_bed():
+    """The small bed filled and settled (mechanics only): (scene, params, effects, state) to
+    start thermal runs from with `Simulation.from_state`."""
+    from coupling.dem_run.setup import initial_simulation, mechanics
+
+    scene = small_scene()
+    p, eff = mechanics(scene)
+    sim, _ = initial_simulation(scene, p, eff)
+    return scene, p, eff, sim.get_state()

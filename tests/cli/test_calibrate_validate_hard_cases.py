@@ -7,17 +7,16 @@ Scenes: the paper scene on a 40 x 20 mm drum; the mid-run failures use three pla
 (no settling, which has its own check) with the step refusal bypassed, as in
 tests/cli/test_dem_hard_cases.py.
 """
-from pathlib import Path
-
 import pytest
 
 from tests.cli.test_dem_hard_cases import (PAPER, SMALL, assert_bad_input, lyodrum,
                                            scene_with_placements)
+from tests.common import ROOT
 
 THREE = [((0, -10, 0), None), ((6, -10, 0), None), ((-6, -10, 0), None)]
 # the shipped statistics are of the paper drum: the reduced model may use them here
 OTHER_MECHANICS = ["--set", "reduced.allow_other_mechanics=true"]
-SHIPPED_STATS = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.stats.json"
+SHIPPED_STATS = ROOT / "scenes" / "paper_drum.stats.json"
 
 
 # ---------------------------------------------------------------- calibrate

@@ -16,8 +16,8 @@ from cli.main import build_parser, main
 from coupling import run as run_module
 from coupling.errors import InputError
 from coupling.scene.settings import Scene
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "scenes" / "paper_drum.toml")
 
 

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
 SMALL = ["--set", "drum.diameter=40 mm", "--set", "drum.length=20 mm"]
 MECH = ["--set", "effects.wall_conduction=false", "--set", "effects.bead_conduction=false",

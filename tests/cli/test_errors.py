@@ -14,8 +14,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER_TEXT = (ROOT / "scenes" / "paper_drum.toml").read_text()
 SCENE = "{scene}"  # placeholder for the case's scene path in argv and in the expected file
 ESTIMATE = ("estimate", SCENE)

@@ -3,12 +3,11 @@ import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import pandas as pd
 import pytest
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 SCENE = str(ROOT / "scenes" / "paper_drum.toml")
 
 TS_COLUMNS = ["time_s", "T_mean_C", "T_min_C", "T_max_C", "T_std_K", "X_mean", "X_min", "X_max",

@@ -6,11 +6,10 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pandas as pd
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
 
 

@@ -10,12 +10,11 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pandas as pd
 import pytest
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
 DURATION_S = 400 * 3600.0  # process.duration of the paper scene
 

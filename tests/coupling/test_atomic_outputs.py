@@ -4,11 +4,11 @@ file whole and no temporary file behind. The tables, plots and recordings have t
 tests (test_tables.py, test_plots.py, test_recording*.py)."""
 import os
 import pickle
-from pathlib import Path
 
 import pytest
+from tests.common import ROOT
 
-SHIPPED = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.stats.json"
+SHIPPED = ROOT / "scenes" / "paper_drum.stats.json"
 
 
 def failing_fsync(fd):

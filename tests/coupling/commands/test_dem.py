@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
-SMALL = ["--set", "beads.count=40", "--set", "drum.diameter=50 mm", "--set", "drum.length=15 mm",
-         "--set", "drum.speed=30 rpm"]
+from tests.common import PAPER, SMALL_BED, set_options
+
+SCENE = PAPER
+SMALL = set_options(SMALL_BED)
 # mechanics only (the interruption tests keep the paper's thermal effects on)
 MECH = ["--set", "effects.wall_conduction=false", "--set", "effects.bead_conduction=false",
         "--set", "effects.drying=false"]

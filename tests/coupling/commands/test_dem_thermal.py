@@ -3,17 +3,16 @@ units, the trajectory's T and X, and a recording coloured by water content with 
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from coupling.estimate.reduced_run import TS_COLUMNS
+from tests.common import PAPER, SMALL_BED, set_options
 
-SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
-SMALL = ["--set", "beads.count=40", "--set", "drum.diameter=50 mm", "--set", "drum.length=15 mm",
-         "--set", "drum.speed=30 rpm", "--set", "dem.thermal_time_scaling=3e5"]
+SCENE = PAPER
+SMALL = set_options([*SMALL_BED, "dem.thermal_time_scaling=3e5"])
 
 
 @pytest.fixture(scope="module")

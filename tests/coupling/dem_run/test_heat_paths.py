@@ -3,7 +3,6 @@ against reduced.gas_gap computed independently, radiation against sigma eps A (T
 with the stated view factors, the energy ledger, and switched-off effects leaving every result
 bit for bit as a scene without them."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,13 +21,13 @@ from dem.thermal.run import ThermalCoupling
 from dem.thermal.state import ThermalState
 from reduced import gas_gap, radiation
 from reduced.law import C_DRY, C_ICE, make_law
+from tests.common import small_scene
 
 R = 2.5e-3
 M_DRY = 63.5e-6
 X_INI = 0.33
 T_SUB = 246.45
 T_WALL = 293.15
-SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 # [process.gas] defaults of the scene (scenes/README.md) at the paper's 50 Pa
 GAS = GasInputs(conductivity=0.016, heat_capacity=1860.0, molar_mass=0.018015, pressure=50.0,
                 accommodation=0.7, roughness=0.0, cutoff=0.5e-3)
@@ -305,31 +304,11 @@ def test_a_bead_hitting_the_wall_takes_the_impact_heat_of_an_isothermal_wall():
 
 
 # ------------------------------------------------------------------ a tumbling bed, scene set-up
-SMALL = ("beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm")
-
-
-def small_scene(*extra, S=3e5):
-    from coupling.scene.load import load
-
-    return load(SCENE, [*SMALL, f"dem.thermal_time_scaling={S:g}", "process.duration=120000 s",
-                        *extra])
-
-
-@pytest.fixture(scope="module")
-def settled_bed():
-    from coupling.dem_run.setup import initial_simulation, mechanics
-
-    scene = small_scene()
-    p, eff = mechanics(scene)
-    sim, _ = initial_simulation(scene, p, eff)
-    return p, eff, sim.get_state()
-
-
 def tumble(settled_bed, *extra, sim_s=0.15):
     from coupling.dem_run.thermal import setup_thermal
     from dem.observers import run_observed
 
-    p, eff, st0 = settled_bed
+    _, p, eff, st0 = settled_bed
     scene = small_scene(*extra)
     sim = Simulation.from_state(p, eff, st0)
     run = setup_thermal(scene, sim, p, sim_s)
@@ -404,7 +383,7 @@ def test_vapour_heat_capacity_below_r_over_2m_is_refused_with_the_keys(settled_b
     from coupling.dem_run.thermal import setup_thermal
     from coupling.errors import InputError
 
-    p, eff, st0 = settled_bed
+    _, p, eff, st0 = settled_bed
     scene = small_scene("effects.gas_conduction=true", "process.gas.heat_capacity=200 J/kg/K")
     with pytest.raises(InputError) as e:
         setup_thermal(scene, Simulation.from_state(p, eff, st0), p, 0.1)
@@ -419,7 +398,7 @@ def test_gas_pairs_do_not_depend_on_when_their_near_list_was_built(settled_bed):
     from coupling.dem_run.thermal import setup_thermal
     from dem.thermal.paths import PP_SKIN
 
-    p, eff, st0 = settled_bed
+    _, p, eff, st0 = settled_bed
     scene = small_scene("effects.gas_conduction=true", "dem.thermal_time_scaling=1e3")
     runs = []
     for mode in ("default", "rebuild_every_update", "forget_halfway"):
@@ -451,7 +430,7 @@ def test_checkpoint_with_every_path_continues_bit_for_bit(settled_bed):
     from coupling.dem_run.thermal import setup_thermal
     from dem.observers import run_observed
 
-    p, eff, st0 = settled_bed
+    _, p, eff, st0 = settled_bed
     every = ("effects.gas_conduction=true", "effects.radiation=true", "drum.end_caps=heated",
              "effects.collisional_conduction=true")  # the ledger test's variant
     scene = small_scene(*every)
@@ -480,7 +459,7 @@ def test_path_geometry_for_samplers_is_what_the_update_radiates_to(settled_bed):
     from dem.thermal.path_geometry import (FREE_SURFACE, INTERIOR, WALL_LAYER, near_pair_gaps,
                                            path_states)
 
-    p, eff, st0 = settled_bed
+    _, p, eff, st0 = settled_bed
     sim = Simulation.from_state(p, eff, st0)
     n = sim.n
     gap, state = np.empty(n), np.empty(n, np.int8)

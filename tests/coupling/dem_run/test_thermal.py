@@ -3,7 +3,6 @@ ledger of a tumbling bed, effect switches, mass feedback and bit-for-bit continu
 import math
 import pickle
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,12 +16,12 @@ from dem.thermal.conduction import make_thermal_update, thermal_params
 from dem.thermal.run import ThermalCoupling
 from dem.thermal.state import ThermalState
 from reduced.law import C_DRY, C_ICE, M_D, make_law
+from tests.common import small_scene
 
 R = 2.5e-3
 M_DRY = 63.5e-6
 X_INI = 0.33
 T_SUB = 246.45
-SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 
 
 def law(S=1.0, drying=True):
@@ -186,26 +185,6 @@ def test_mass_feedback_lighter_bead_lower_conductance_by_the_size_factor():
 
 
 # ------------------------------------------------------------------ a tumbling bed
-SMALL = ("beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm")
-
-
-def small_scene(*extra, S=3e5):
-    from coupling.scene.load import load
-
-    return load(SCENE, [*SMALL, f"dem.thermal_time_scaling={S:g}", "process.duration=120000 s",
-                        *extra])
-
-
-@pytest.fixture(scope="module")
-def settled_bed():
-    from coupling.dem_run.setup import initial_simulation, mechanics
-
-    scene = small_scene()
-    p, eff = mechanics(scene)
-    sim, _ = initial_simulation(scene, p, eff)
-    return scene, p, eff, sim.get_state()
-
-
 def thermal_bed(settled_bed, *extra, sim_s=0.4, state=None, resume=None):
     from coupling.dem_run.thermal import setup_thermal
     from dem.observers import run_observed

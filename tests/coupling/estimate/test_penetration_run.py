@@ -5,7 +5,6 @@ import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,8 @@ from reduced.penetration import coefficients, neumann_root
 from coupling.estimate.penetration_run import TS_COLUMNS, bed_parameters, contact_time, run_penetration
 from coupling.scene.bed import PACKING, bed_half_angle
 from coupling.scene.load import load
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "scenes" / "paper_drum.toml")
 GAS, RAD = "effects.gas_conduction=true", "effects.radiation=true"
 

@@ -6,7 +6,6 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,8 @@ import pytest
 from coupling.estimate.reduced_run import run_reduced
 from coupling.scene.load import load
 from coupling.statistics.file import read_statistics, write_statistics
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "scenes" / "validate_small.toml"
 GAS, RAD = "effects.gas_conduction=true", "effects.radiation=true"
 

@@ -13,8 +13,8 @@ from coupling.scene import settings as S
 from coupling.errors import InputError
 from coupling.scene.load import load, parse_duration, require_statistics
 from reduced.sublimation import sublimation_pressure, sublimation_temperature
+from tests.common import PAPER
 
-PAPER = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
 PAPER_TEXT = PAPER.read_text()
 
 MINIMAL = """

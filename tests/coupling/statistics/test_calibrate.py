@@ -1,6 +1,5 @@
 """`lyodrum calibrate`: statistics of two seeds agree within their reported sampling errors."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,9 +7,10 @@ import pytest
 from coupling.statistics.calibrate import calibrate
 from coupling.scene.load import load
 from coupling.statistics.file import check_mechanics, read_statistics, write_statistics
+from tests.common import PAPER, SMALL_BED
 
-SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.toml"
-SMALL = ["beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm"]
+SCENE = PAPER
+SMALL = list(SMALL_BED)
 
 # the statistics the reduced model is parameterised by, and how to read each from a record
 CORE = {

@@ -24,8 +24,8 @@ import pytest
 from cli.main import main
 from coupling.studies import sweep as sw
 from coupling.output.tables import read_table
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 SCENE = str(ROOT / "scenes" / "paper_drum.toml")
 FAST = ["--set", "reduced.replicates=2", "--set", "reduced.contacts.model=constant",
         "--set", "beads.count=50"]

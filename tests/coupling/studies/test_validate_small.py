@@ -10,7 +10,6 @@ shipped statistics (55 s calibration): drying end -2.5 %, primary +2.8 %, max |d
 max |dT_mean| 0.44 K, X_min/X_max envelopes 0.010/0.027 (the DEM seeds' own SE of X_max 0.014).
 Wall times are not asserted here (a cold numba cache is part of the reduced run's wall time in
 CI); they are in the README and benchmarks/README.md."""
-from pathlib import Path
 
 import pytest
 
@@ -18,8 +17,8 @@ from coupling.commands.validate import TOLERANCES, verdict
 from coupling.scene.load import load
 from coupling.statistics.file import read_statistics
 from coupling.studies.validate import validate
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow

@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -24,8 +23,8 @@ from coupling.studies.accuracy.ledger import ROW_KEYS
 from coupling.studies.accuracy.reduced_knobs import REPLICATES, STEP_FRACTIONS
 from coupling.studies.accuracy.study import study
 from coupling.scene.load import load
+from tests.common import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 SCENE = ROOT / "scenes" / "paper_drum.toml"
 TINY = ["beads.count=40", "reduced.replicates=2"]
 STOCHASTIC = TINY + ["process.duration=150 h", "reduced.allow_other_mechanics=true"]
