@@ -5,8 +5,10 @@ before the restructuring of issue 14, by running this module as a script on a ch
 commit:
 
     git worktree add /tmp/base 674eb5c
-    cd /tmp/base && /path/to/lyodrum/.venv/bin/python /path/to/lyodrum/tests/cli/test_regression_values.py \\
-        --root /tmp/base --write /path/to/lyodrum/tests/cli/regression_values.json
+    cd /tmp/base && $REPO/.venv/bin/python $REPO/tests/cli/test_regression_values.py \\
+        --root /tmp/base --write $REPO/tests/cli/regression_values.json
+
+(`$REPO` this checkout; `--only CASE...` recomputes some cases and keeps the others.)
 
 Each case runs in a subprocess whose working directory is the checkout under test (so its
 packages are the ones imported, which `measure` checks) with `NUMBA_NUM_THREADS=1`. At a fixed
@@ -51,10 +53,10 @@ CONSTANT = ["reduced.contacts.model=constant", "reduced.replicates=2"]
 #: keys (at any depth) whose values depend on the machine or the moment, not on the physics
 VOLATILE = {"wall_time_s", "solver_wall_time_s", "particle_steps_per_s", "dem_wall_time_s",
             "reduced_wall_time_s", "dem_particle_steps_per_s", "scene", "path", "date",
-            "created", "commit", "version", "lyodrum_version", "host", "machine", "statistics",
-            "out", "output", "files", "speedup", "estimated_wall_time_s", "budget_s", "notes",
-            "progress", "wall_s", "python", "numba", "numpy", "code_version", "timeseries", "beads_table",
-            "trajectory", "checkpoint"}
+            "created", "commit", "version", "lyodrum_version", "code_version", "host",
+            "machine", "statistics", "out", "output", "files", "speedup",
+            "estimated_wall_time_s", "budget_s", "notes", "progress", "wall_s", "python",
+            "numba", "numpy", "timeseries", "beads_table", "trajectory", "checkpoint"}
 
 
 def _sets(items):
@@ -109,8 +111,9 @@ def cases(tmp: Path) -> dict:
     """name -> (argv, files whose tables are compared); argv prints one JSON object."""
     return {
         "estimate": (_cli("estimate", PAPER, *_sets(["reduced.replicates=2"]),
-                          "--timeseries", str(tmp / "ts.parquet"), "--beads-out", str(tmp / "beads.parquet"),
-                          "--json"), [tmp / "ts.parquet", tmp / "beads.parquet"]),
+                          "--timeseries", str(tmp / "ts.parquet"),
+                          "--beads-out", str(tmp / "beads.parquet"), "--json"),
+                     [tmp / "ts.parquet", tmp / "beads.parquet"]),
         "estimate_penetration": (_cli("estimate", PAPER, "--model", "penetration",
                                       "--timeseries", str(tmp / "pen.parquet"), "--json"),
                                  [tmp / "pen.parquet"]),
