@@ -175,7 +175,7 @@ def cmd_liggghts(args) -> dict:
 
 def cmd_cost(args) -> dict:
     """Mechanics alone vs mechanics + the paper's thermal effects, same start, interleaved."""
-    from coupling.scene.parameters import law_from_scene
+    from coupling.scene.resolved import law_from_scene
     from coupling.scene.load import load
 
     scene = load(Path(__file__).resolve().parents[1] / "scenes" / "paper_drum.toml")

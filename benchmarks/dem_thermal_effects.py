@@ -66,7 +66,7 @@ def bed(data: Path):
 def thermal(scene, sim, p, mode: str):
     """A ThermalCoupling of `mode` attached to `sim` (None for mechanics alone)."""
     from coupling.dem_run.thermal import heat_paths
-    from coupling.scene.parameters import law_from_scene
+    from coupling.scene.resolved import law_from_scene
     from dataclasses import replace
 
     from dem.thermal.conduction import thermal_params

@@ -30,7 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from coupling.scene.parameters import law_from_scene  # noqa: E402
+from coupling.scene.resolved import law_from_scene  # noqa: E402
 from coupling.statistics.provisional import provisional_statistics  # noqa: E402
 from coupling.estimate.reduced_run import ensemble_settings, time_series  # noqa: E402
 from coupling.scene.load import load  # noqa: E402

@@ -91,7 +91,7 @@ def against_scene(n: int) -> dict:
     from dataclasses import replace
     from pathlib import Path
 
-    from coupling.scene.parameters import law_from_scene
+    from coupling.scene.resolved import law_from_scene
     from coupling.statistics.provisional import provisional_statistics
     from coupling.estimate.reduced_run import ensemble_settings
     from coupling.scene.load import load
