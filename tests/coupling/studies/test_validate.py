@@ -29,8 +29,8 @@ def test_mean_curves_average_seeds_on_their_common_rows():
     assert len(m) == 4 and np.all(m.to_numpy() == 2.0)
 
 
-def result(err=0.01, rse=0.01, dX=0.005, dT=1.0, env=0.01):
-    return {"drying_end_rel_error": err, "drying_end_dem_rel_se": rse,
+def result(err=0.01, rse=0.01, dX=0.005, dT=1.0, env=0.01, S=1e4):
+    return {"thermal_time_scaling": S, "drying_end_rel_error": err, "drying_end_dem_rel_se": rse,
             "primary_drying_end_rel_error": err, "primary_drying_end_dem_rel_se": rse,
             "max_abs_dX_mean": dX, "max_abs_dT_mean_K": dT, "max_abs_dX_min": env,
             "max_abs_dX_max": env}
@@ -45,3 +45,10 @@ def test_acceptance_rule_of_issue_5():
     assert verdict(result(dT=2.1))["T_mean"] is False
     assert verdict(result(env=TOLERANCES["envelope_dX"] + 1e-3))["X_envelopes"] is False
     assert verdict(result(err=None))["drying_end"] is None
+
+
+def test_acceptance_at_low_S_holds_the_drying_ends_to_3_percent():
+    assert verdict(result(err=0.04, S=1e4))["drying_end"] is True
+    assert verdict(result(err=0.04, S=100.0))["drying_end"] is False
+    assert verdict(result(err=0.029, S=10.0))["primary_drying_end"] is True
+    assert verdict(result(err=0.04, rse=0.025, S=30.0))["drying_end"] is True  # 2 SE = 5 %

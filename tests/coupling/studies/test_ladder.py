@@ -13,7 +13,7 @@ from coupling.studies.dem_store import load_run, save_run, settings_record
 from coupling.studies.ladder import limit_fit, stored_interval
 from coupling.studies.validate import DemRun
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SMALL = ROOT / "scenes" / "validate_small.toml"
 
 
