@@ -1,4 +1,4 @@
-"""`lyodrum` command line: argument parsing and printing only (INTERFACE.md "Commands").
+"""`lyodrum` command line: argument parsing and printing only (docs/commands.md).
 
 Everything else happens in `coupling.run.dispatch`, imported only once the arguments are
 parsed, so that ``lyodrum --help`` and bad command lines answer at once. Exit status: 0 done,

@@ -1,4 +1,4 @@
-"""The two kinds of failure the command line distinguishes (INTERFACE.md "Exit status").
+"""The two kinds of failure the command line distinguishes (docs/outputs.md §1).
 
 `InputError` is bad input — a scene file, a command-line option, a missing or incompatible
 file: the CLI prints its one-line message and exits 2. `InternalError` is a failure of the

@@ -2,7 +2,7 @@
 
 `dispatch(command, args)` first does everything that can fail on bad input without any physics
 — durations on the command line, the scene with its ``--set`` overrides, files the command needs
-— so that bad input exits 2 before any work (INTERFACE.md). Then it imports
+— so that bad input exits 2 before any work (docs/outputs.md §1). Then it imports
 `coupling.commands.<command>` (lazily: numba and friends load only now) and calls its
 ``run(scene, args) -> int``; `replay` takes no scene: ``run(None, args)``.
 

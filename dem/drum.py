@@ -1,5 +1,5 @@
 """The drum: an analytic rotating cylinder of inner radius R_drum about the z axis, closed by
-two flat end caps at z = -L/2 and z = +L/2 that turn with it (INTERFACE.md frame).
+two flat end caps at z = -L/2 and z = +L/2 that turn with it (docs/scene-reference.md, frame).
 
 Contact geometry of a bead of radius R centred at (x, y, z), rho = sqrt(x^2 + y^2):
 
@@ -14,7 +14,7 @@ in solid-body rotation with the drum has no slip; u enters the tangential force
 
 Effective radius of the cylinder contact. The contact of a sphere with the concave cylinder
 is slightly elliptical: radius R along the axis, R' = (1/R - 1/R_drum)^-1 around it; the
-equivalent radius is R* = sqrt(R R') (MODEL.md §2). The mechanics use it by default
+equivalent radius is R* = sqrt(R R') (docs/model.md §2). The mechanics use it by default
 (`MechParams.cylinder_radius = "concave"`), so that force, overlap and contact radius of a
 wall contact come from one geometry, the same one conduction uses; `"bead"` gives R* = R as
 LIGGGHTS uses for any wall (2 % smaller R* for 5 mm beads in the 120 mm drum, i.e. 1 % less

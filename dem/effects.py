@@ -1,4 +1,4 @@
-"""Which sub-models a DEM run compiles in: ints and bools only (ARCHITECTURE.md).
+"""Which sub-models a DEM run compiles in: ints and bools only.
 
 `dem.step.make_step(effects)` captures the *mechanical* flags as compile-time constants, so
 numba removes the code of a switched-off effect; coefficients (mu_r, g, ...) stay run-time
@@ -20,7 +20,7 @@ MECHANICAL = ("gravity", "rolling_friction")
 
 @dataclass(frozen=True)
 class Effects:
-    """Switches of the DEM (INTERFACE.md `[effects]`).
+    """Switches of the DEM (docs/scene-reference.md `[effects]`).
 
     Attributes
     ----------

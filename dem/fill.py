@@ -6,7 +6,7 @@ drum *at rest* until the mean kinetic energy per bead (translation + rotation) i
 `ke_tol * m g R` (default 1e-4: speeds of ~2 mm/s for 5 mm beads), after at least `t_min`
 and at most `t_max` simulated seconds. The settled state (positions, velocities, contact
 histories) is what the run starts from at t = 0, when the drum starts to turn. Heat transfer
-is not part of this (INTERFACE.md: the DEM fills and settles before t = 0).
+is not part of this (docs/outputs.md §1: the DEM fills and settles before t = 0).
 
 `place` is the explicit `[[beads.at]]` placement: t = 0 is the placement itself.
 """

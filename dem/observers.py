@@ -6,7 +6,7 @@ the simulation in whole steps between trigger times. Observers keep numpy data o
 state is a plain dict so that a checkpoint can store it and a resumed run reports exactly what
 an uninterrupted one would.
 
-Flow statistics (INTERFACE.md, the LIGGGHTS anchor's `analyze_stats.py`):
+Flow statistics (docs/outputs.md §3, as the LIGGGHTS reference case's `analyze_stats.py` takes them):
 - coordination number: bead-bead contacts with overlap > 0, `2 n_pairs / N`, per frame;
 - wall-contact fraction: beads with overlap > 0 on the peripheral cylinder, per frame;
 - dynamic angle of repose: straight-line fit to the column tops of the bed across the central
@@ -103,7 +103,7 @@ def concat_samples(parts: list[ContactSamples]) -> ContactSamples:
 
 
 def repose_angle_deg(x: np.ndarray, y: np.ndarray, R: float) -> float:
-    """Dynamic angle of repose of one frame [deg] (INTERFACE.md; anchor `analyze_stats.py`).
+    """Dynamic angle of repose of one frame [deg] (docs/outputs.md §3; as `analyze_stats.py` of the LIGGGHTS reference case).
 
     Seen along the drum axis (x horizontal, y up): the bed's width is the 2nd-98th percentile
     range of the bead centres' `x`; over its central 60 % the beads are binned in columns one

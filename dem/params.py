@@ -5,10 +5,10 @@ sub-models are compiled in is decided separately by `dem.effects.Effects`; chang
 here never recompiles anything (the kernel receives them packed in a float array, see
 `MechParams.kernel_array`).
 
-Frame (INTERFACE.md): drum axis = z, the drum spans z in [-L/2, L/2], centre at the origin,
+Frame (docs/scene-reference.md): drum axis = z, the drum spans z in [-L/2, L/2], centre at the origin,
 gravity along -y, a positive `drum_speed` turns the drum counter-clockwise seen from +z.
 
-Contact law (MODEL.md §2, issue 3; the LIGGGHTS `model hertz tangential history
+Contact law (docs/model.md §2, issue 3; the LIGGGHTS `model hertz tangential history
 rolling_friction cdt` with its EDEM-style damping):
 
     1/Y* = (1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j
@@ -16,7 +16,7 @@ rolling_friction cdt` with its EDEM-style damping):
     beta = ln e / sqrt(ln^2 e + pi^2)
 
 The mechanics use the *used* (softened) bead modulus `E * stiffness_scaling`; walls keep
-their own modulus. The real moduli stay available for conduction (MODEL.md §2).
+their own modulus. The real moduli stay available for conduction (docs/model.md §2).
 """
 from __future__ import annotations
 
@@ -52,7 +52,7 @@ K_SIZE = 18
 
 
 def effective_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
-    """Hertz effective modulus Y* [Pa]: 1/Y* = (1-nu1^2)/E1 + (1-nu2^2)/E2 (MODEL.md §2)."""
+    """Hertz effective modulus Y* [Pa]: 1/Y* = (1-nu1^2)/E1 + (1-nu2^2)/E2 (docs/model.md §2)."""
     return 1.0 / ((1.0 - nu1 * nu1) / E1 + (1.0 - nu2 * nu2) / E2)
 
 
@@ -175,7 +175,7 @@ class MechParams:
     # ---- derived quantities ---------------------------------------------------------------
     @property
     def bead_mass(self) -> float:
-        """m = m_d (1 + X) [kg] (MODEL.md §1)."""
+        """m = m_d (1 + X) [kg] (docs/model.md §1)."""
         return self.dry_mass * (1.0 + self.water_content)
 
     @property
@@ -217,13 +217,13 @@ class MechParams:
 
     @property
     def Y_eff_real_bead_bead(self) -> float:
-        """Real-modulus Y* of a bead-bead contact [Pa] (for conduction, MODEL.md §2)."""
+        """Real-modulus Y* of a bead-bead contact [Pa] (for conduction, docs/model.md §2)."""
         E, nu = self.youngs_modulus, self.poisson_ratio
         return effective_modulus(E, nu, E, nu)
 
     @property
     def Y_eff_real_bead_wall(self) -> float:
-        """Real-modulus Y* of a bead-wall contact [Pa] (for conduction, MODEL.md §2)."""
+        """Real-modulus Y* of a bead-wall contact [Pa] (for conduction, docs/model.md §2)."""
         return effective_modulus(self.youngs_modulus, self.poisson_ratio,
                                  self.wall_youngs_modulus, self.wall_poisson_ratio)
 

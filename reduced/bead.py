@@ -1,4 +1,4 @@
-"""The bead law of MODEL.md §1-2, compiled with numba: one implementation for the reduced model
+"""The bead law of docs/model.md §1-2, compiled with numba: one implementation for the reduced model
 and the DEM.
 
 A bead's state is `(T, X)`; its stored heat per kg of dry matter is the state function
@@ -30,7 +30,7 @@ from reduced.law import (
     V_BEAD, X_DES, X_INI,
 )
 
-HEATING = 1  # ice present, below T_sub (or ice-free... see stage codes in MODEL.md §1)
+HEATING = 1  # ice present, below T_sub (or ice-free... see stage codes in docs/model.md §1)
 SUBLIMATION = 2
 DESORPTION = 3
 SENSIBLE = 4
@@ -83,7 +83,7 @@ def apparent_capacity(p, X):
 
 @njit(cache=True)
 def stored_heat(p, T, X):
-    """Stored heat h(T, X) per kg of dry matter [J/kg], relative to (T_sub, X_des) (MODEL.md §1).
+    """Stored heat h(T, X) per kg of dry matter [J/kg], relative to (T_sub, X_des) (docs/model.md §1).
 
     ice present:  h = dh_sub (X_des - X) + (c_dry + X c_ice) s
     no ice:       h = A s_eq - B s_eq^2/2 + (c_dry + X c_w)(s - s_eq),   s = T - T_sub
@@ -102,7 +102,7 @@ def stored_heat(p, T, X):
 
 @njit(cache=True)
 def stage(p, T, X):
-    """Stage code of MODEL.md §1 from the state: 1 heating, 2 sublimation, 3 desorption,
+    """Stage code of docs/model.md §1 from the state: 1 heating, 2 sublimation, 3 desorption,
     4 ice-free sensible. A bead exactly on a boundary is counted on it."""
     if X > p[X_DES]:
         if T >= p[T_SUB]:
@@ -117,7 +117,7 @@ def stage(p, T, X):
 @njit(cache=True)
 def conductivity(p, X):
     """Bead conductivity lam = (1 - eps) lam_dry + phi lam_ice, phi = min(eps, X m_d/(rho_ice V))
-    [W/(m K)] (MODEL.md §2; bound water keeps the ice conductivity)."""
+    [W/(m K)] (docs/model.md §2; bound water keeps the ice conductivity)."""
     phi = X * p[M_D] / (p[RHO_ICE] * p[V_BEAD])
     if phi > p[EPS_DRY]:
         phi = p[EPS_DRY]
@@ -126,13 +126,13 @@ def conductivity(p, X):
 
 @njit(cache=True)
 def size_factor(p, X):
-    """Contact-size factor of a lighter bead ((1 + X)/(1 + X_ini))^(1/3) (MODEL.md §6)."""
+    """Contact-size factor of a lighter bead ((1 + X)/(1 + X_ini))^(1/3) (docs/model.md §6)."""
     return np.cbrt((1.0 + X) / (1.0 + p[X_INI]))
 
 
 @njit(cache=True)
 def harmonic_mean(a, b):
-    """2ab/(a + b), the pair conductivity of MODEL.md §2."""
+    """2ab/(a + b), the pair conductivity of docs/model.md §2."""
     return 2.0 * a * b / (a + b)
 
 
@@ -152,7 +152,7 @@ def _isobar_s_after(p, s, q):
 def absorb(p, T, X, q):
     """Move a bead by the heat q >= 0 [J/kg dry] along its heating path; returns (T, X).
 
-    The path is sensible -> plateau at T_sub -> isobar (MODEL.md §1), each piece in closed form.
+    The path is sensible -> plateau at T_sub -> isobar (docs/model.md §1), each piece in closed form.
     """
     T_sub = p[T_SUB]
     if X > p[X_DES]:
@@ -204,7 +204,7 @@ def absorb_sensible(p, T, X, q):
 
 @njit(cache=True)
 def flash(p, T, X):
-    """Move an off-equilibrium initial state adiabatically onto its boundary (MODEL.md §1).
+    """Move an off-equilibrium initial state adiabatically onto its boundary (docs/model.md §1).
 
     Ice above T_sub: the sensible heat above T_sub goes into sublimation (and on along the isobar
     if it exhausts the ice); ice-free above the isobar: onto the isobar. Stored heat conserved.
@@ -262,7 +262,7 @@ def _isobar_exchange(p, s, D, tau):
 def exchange_fixed(p, T, X, K, T_s, dt):
     """Exchange with a source at fixed temperature T_s through conductance K [W/K] for dt [s].
 
-    Piecewise exact (MODEL.md §1): exponential approach in a sensible piece, constant power
+    Piecewise exact (docs/model.md §1): exponential approach in a sensible piece, constant power
     K (T_s - T_sub) on the plateau, the isobar's own ODE after it; the step is split where a
     piece ends. Returns (T, X, heat) with heat [J per bead] = m_d (h_new - h_old)."""
     if K <= 0.0 or dt <= 0.0 or T_s == T:

@@ -1,6 +1,6 @@
 """The stochastic contact environment of the reduced model, built from ContactStatistics.
 
-Wall contact of a bead is an alternating renewal process (MODEL.md §6): episodes whose length and
+Wall contact of a bead is an alternating renewal process (docs/model.md §6): episodes whose length and
 time-mean contact radius are drawn *jointly* from the DEM's episodes, separated by gaps drawn from
 the DEM's gaps. Two corrections keep the wall heat `phi_w <K_w>` of the DEM, whatever bridging
 rule or window censoring shaped the samples:
@@ -194,5 +194,5 @@ def environment_from_statistics(stats: ContactStatistics, heated_caps: bool,
 
 
 def constant_environment(wall_conductance: float, wall_contact_fraction: float) -> Environment:
-    """The constant model of INTERFACE.md: every bead's wall heat flow is f K (T_wall - T)."""
+    """The constant model (`reduced.contacts.model = "constant"`, docs/scene-reference.md): every bead's wall heat flow is f K (T_wall - T)."""
     return Environment((), None, fixed_K=wall_conductance * wall_contact_fraction)

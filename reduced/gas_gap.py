@@ -1,5 +1,5 @@
 """Heat conduction through the rarefied vapour in the gap between a bead and the wall or another
-bead (MODEL.md §5, physics-notes §4.1): pure functions of SI floats.
+bead (docs/model.md §5, docs/sources.md §4.1): pure functions of SI floats.
 
 The gas between two smooth surfaces a local distance `s` apart conducts, per unit area,
 
@@ -7,7 +7,7 @@ The gas between two smooth surfaces a local distance `s` apart conducts, per uni
 
 with `l` the *modified mean free path* (the two Smoluchowski temperature-jump distances, the
 free-molecular limit included) and `delta` the surface roughness (Schlünder 1984, Chem. Eng.
-Process. 18:31; physics-notes §4.1 [M]):
+Process. 18:31; docs/sources.md §4.1 [M]):
 
     l = 2 (2 - gamma)/gamma * sqrt(2 pi R T / M) * lam_g / (p (2 c_p - R/M))
 
@@ -39,7 +39,7 @@ R_GAS = 8.314462618  # [J/(mol K)] molar gas constant (CODATA 2018)
 
 def modified_mean_free_path(conductivity: float, heat_capacity: float, molar_mass: float,
                             pressure: float, temperature: float, accommodation: float) -> float:
-    """Modified mean free path ``l`` of the gas [m] (Schlünder 1984; physics-notes §4.1).
+    """Modified mean free path ``l`` of the gas [m] (Schlünder 1984; docs/sources.md §4.1).
 
     ``l = 2 (2 - gamma)/gamma * sqrt(2 pi R T / M) * lam_g / (p (2 c_p - R/M))``
 
@@ -67,7 +67,7 @@ def modified_mean_free_path(conductivity: float, heat_capacity: float, molar_mas
 
 def schlunder_coefficient(conductivity: float, diameter: float, mean_free_path: float,
                           roughness: float = 0.0) -> float:
-    """Schlünder's wall-to-particle coefficient alpha_WP* [W/(m^2 K)] (physics-notes §4.1).
+    """Schlünder's wall-to-particle coefficient alpha_WP* [W/(m^2 K)] (docs/sources.md §4.1).
 
     ``alpha_WP* = (4 lam_g/d) [(1 + 2 L/d) ln(1 + d/(2 L)) - 1]``, ``L = l + delta``: the gap flux
     ``lam_g / (s + L)`` integrated over the projected disc ``pi d^2/4`` of a sphere touching a

@@ -1,5 +1,5 @@
 """Gas-gap conductances for the thermal DEM and the reduced model, tabulated from
-`reduced.gas_gap` (MODEL.md §5, physics-notes §4.1).
+`reduced.gas_gap` (docs/model.md §5, docs/sources.md §4.1).
 
 The gap-lens integral of `reduced.gas_gap.lens_conductance`,
 
@@ -56,7 +56,7 @@ def build_table(*, conductivity: float, heat_capacity: float, molar_mass: float,
                 nodes: int = NODES) -> GasGapTable:
     """The table for one run: every gap up to ``cutoff`` at every gas temperature in
     ``[T_low, T_high]`` (a bead's temperature stays between the starting and the wall
-    temperatures, MODEL.md §1; the range is padded by 1 % either side)."""
+    temperatures, docs/model.md §1; the range is padded by 1 % either side)."""
     if not (0.0 < T_low <= T_high):
         raise ValueError("need 0 < T_low <= T_high")
     T_ref = T_high

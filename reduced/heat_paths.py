@@ -1,4 +1,4 @@
-"""The gas gap and wall radiation in the reduced model (MODEL.md §5; issue 9): the scene's
+"""The gas gap and wall radiation in the reduced model (docs/model.md §5; issue 9): the scene's
 constants packed for the kernels, and every bead's exposures from the calibration window's
 recorded geometry (the path fields of `reduced.network.ContactNetwork`).
 
@@ -276,7 +276,7 @@ def pair_gas(G, pk, h, T_gas):
 @njit(cache=True)
 def inverse_effusivity(rho_c, k):
     """1/b = 1/sqrt(rho c k) of a bead [m^2 K s^(1/2) / J]; rho_c its REAL volumetric heat
-    capacity (not divided by the thermal time scaling: physics-notes §3, condition 3)."""
+    capacity (not divided by the thermal time scaling: docs/sources.md §3, condition 3)."""
     return 1.0 / math.sqrt(rho_c * k)
 
 

@@ -10,7 +10,7 @@ is constant:
   `K = lam_iw(X_i) * s_i(X_i) * g_wall[k, i]`, where `g_wall = 2 * a` is twice the time-mean Hertz
   contact radius over the step (zero off the wall) at the beads' initial mass, `lam_iw` is the
   harmonic mean of the bead's and the wall's conductivity and `s_i = ((1 + X_i)/(1 + X_ini))^(1/3)`
-  the contact-size factor of a lighter bead (MODEL.md §2, §6). With `wall_mode == FIXED`,
+  the contact-size factor of a lighter bead (docs/model.md §2, §6). With `wall_mode == FIXED`,
   `g_wall[k, i]` already is the conductance [W/K] (the constant contact model).
 - bead-bead: the pairs active in step `k` are `pair_i[p], pair_j[p]` for `p` in
   `pair_ptr[k] .. pair_ptr[k+1]`, each with geometric factor `pair_g[p] = 2 * a` [m]; the

@@ -1,4 +1,4 @@
-"""The compiled ensemble step of the reduced model (MODEL.md §1, §6).
+"""The compiled ensemble step of the reduced model (docs/model.md §1, §6).
 
 `make_advance(wall, pairs, drying, coarse, record)` returns a kernel compiled for exactly that
 combination: a switched-off path is a constant-false branch that numba removes. Contacts are drawn
@@ -43,7 +43,7 @@ def row_stats(p, T, X, wall_heat, batch, out):
     """Fill one output row (`out`, length N_OUT) from one replicate's beads.
 
     Sums run over all beads; minima and maxima are taken within each batch of `batch` beads and
-    summed over the batches (the caller divides by the number of batches), INTERFACE.md."""
+    summed over the batches (the caller divides by the number of batches), docs/outputs.md §8."""
     n = T.shape[0]
     out[:] = 0.0
     n_batches = max(1, n // batch)

@@ -1,4 +1,4 @@
-"""The compiled ensemble step of the reduced model on a replayed contact network (MODEL.md §6).
+"""The compiled ensemble step of the reduced model on a replayed contact network (docs/model.md §6).
 
 Each replicate's beads play the roles of the calibration window's beads
 (`reduced.network.ContactNetwork`) in blocks of `n_rec` beads (the last block may be partial:

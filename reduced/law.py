@@ -1,8 +1,8 @@
-"""The parameter record of the bead law (MODEL.md §1-2), packed for numba kernels.
+"""The parameter record of the bead law (docs/model.md §1-2), packed for numba kernels.
 
 A float64 array indexed by the constants below, so that kernels take one array argument and the
 disk cache keeps one entry. Heat capacities and enthalpies are already divided by the thermal time
-scaling `S` (MODEL.md §6); `S` is stored for reporting only.
+scaling `S` (docs/model.md §6); `S` is stored for reporting only.
 """
 from __future__ import annotations
 
@@ -72,7 +72,7 @@ def make_law(
 
 
 def residual_water_content(X_des: float, C_des: float, T_sub: float, T_wall_max: float) -> float:
-    """Lowest reachable water content X_res = X_eq(T_wall,max) (MODEL.md §1).
+    """Lowest reachable water content X_res = X_eq(T_wall,max) (docs/model.md §1).
 
     With the wall not above T_sub nothing sublimates and the residual is not defined: returns nan.
     """

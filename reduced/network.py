@@ -1,4 +1,4 @@
-"""The recorded contact network of a calibration window (MODEL.md §6: geometry, not conductance).
+"""The recorded contact network of a calibration window (docs/model.md §6: geometry, not conductance).
 
 Why: the renewal process of `reduced.contacts` treats every bead as exchangeable and every
 pair partner as random. In a deep rolling bed neither holds: a bead buried in the bed's core

@@ -1,7 +1,7 @@
 """The penetration model of Schlünder and Mollekopf (1984) for vacuum contact drying of an agitated
-bed: the bed-average continuum estimate industry uses (issue 9 item 4; physics-notes §4).
+bed: the bed-average continuum estimate industry uses (docs/model.md §7; docs/sources.md §4).
 
-The bed is one well-mixed state ``(T, X)`` that follows the bead law of MODEL.md §1 (heating,
+The bed is one well-mixed state ``(T, X)`` that follows the bead law of docs/model.md §1 (heating,
 sublimation at T_sub, then the hygroscopic period along the desorption isobar, Tsotsas and
 Schlünder). Heat reaches it through the covered wall ``A_W`` with the coefficient
 
@@ -9,7 +9,7 @@ Schlünder). Heat reaches it through the covered wall ``A_W`` with the coefficie
 
 * wall to first particle layer ``alpha_WP = alpha_contact + phi_A alpha_WP* + alpha_rad`` with the
   paths the scene switches on: the static Hertz contacts of the beads on the wall
-  (``alpha_contact = sum_wall 2 lam_ij a / A_W``, MODEL.md §2), Schlünder's gas-gap coefficient
+  (``alpha_contact = sum_wall 2 lam_ij a / A_W``, docs/model.md §2), Schlünder's gas-gap coefficient
   (`reduced.gas_gap`) and the linearised radiation ``4 C_WS T_m^3`` (`reduced.radiation`);
 * the bed: a packed bed at rest for the contact time ``t_R``, then perfectly mixed. Without a
   phase change ``alpha_bed = (2/sqrt(pi)) sqrt((rho c lam)_bed / t_R)``; while ice sublimates,

@@ -1,4 +1,4 @@
-"""Thermal radiation from the hot drum wall to the beads (MODEL.md §5, physics-notes §4.1 and
+"""Thermal radiation from the hot drum wall to the beads (docs/model.md §5, docs/sources.md §4.1 and
 §9): grey, diffuse surfaces; pure functions of SI floats (temperatures in K).
 
 View-factor model (stated):
@@ -42,7 +42,7 @@ def parallel_plate_emissivity(eps_wall: float, eps_bed: float) -> float:
 
 
 def exchange_coefficient(eps_wall: float, eps_bed: float) -> float:
-    """``C_WS = sigma / (1/eps_W + 1/eps_bed - 1)`` [W/(m^2 K^4)] (physics-notes §4.1)."""
+    """``C_WS = sigma / (1/eps_W + 1/eps_bed - 1)`` [W/(m^2 K^4)] (docs/sources.md §4.1)."""
     return SIGMA * parallel_plate_emissivity(eps_wall, eps_bed)
 
 

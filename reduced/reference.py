@@ -1,5 +1,5 @@
 """Reference solver of one reduced-model realisation: scikit-sundae CVODE on a recorded
-`ContactHistory` (MODEL.md §1-2, issue 2 item 5).
+`ContactHistory` (docs/model.md §1-2, issue 2 item 5).
 
 An implementation independent of the fast path-map integrator (`reduced.bead`,
 `reduced.ensemble`), so that comparing the two is a test. Each bead carries `(T, X)` and a
@@ -8,7 +8,7 @@ every stage switch is a root of a switch function (`reference_kernels.stage_swit
 At a root the switching beads are moved exactly onto their boundary (`T = T_sub`, `X = X_des`
 or `T = T_iso(X)`), their flags change and CVODE restarts there (`reference_switching`). At
 every history step boundary the coefficients change, CVODE restarts, and beads on a boundary
-are re-classified by the sign of the heat they now receive (MODEL.md §1 "Heat loss", "Below the
+are re-classified by the sign of the heat they now receive (docs/model.md §1 "Heat loss", "Below the
 isobar"). The temperature state is `s = T - T_sub`, so that the absolute tolerance governs the
 small deviations near the plateau where the switches are decided; a bead that begins to cool
 on its boundary is started up to 10 atol (1e-7 K by default) inside its cooling stage, so that
@@ -49,7 +49,7 @@ class ReferenceResult:
     t_out: np.ndarray  # (n_out,) [s]
     T: np.ndarray  # (n_out, n_beads) [K]
     X: np.ndarray  # (n_out, n_beads) [kg/kg]
-    stage: np.ndarray  # (n_out, n_beads) int8, MODEL.md §1 codes 1-4 (drying off: 1 with ice, 4)
+    stage: np.ndarray  # (n_out, n_beads) int8, docs/model.md §1 codes 1-4 (drying off: 1 with ice, 4)
     wall_heat_J: np.ndarray  # (n_out,) cumulative heat from the wall [scaled J]
     stored_heat_J: np.ndarray  # (n_out,) heat stored by all beads [scaled J]
     energy_closure: float  # relative ledger error
@@ -87,7 +87,7 @@ def solve_reference(
     law : packed bead law (`reduced.law.make_law`).
     history : the contact environment (`reduced.history.ContactHistory`), constant per step.
     T0, X0 : (n_beads,) initial temperatures [K] and water contents; off-equilibrium states are
-        flashed onto their boundary first (MODEL.md §1), see `ReferenceResult.flashed`.
+        flashed onto their boundary first (docs/model.md §1), see `ReferenceResult.flashed`.
     T_wall : wall temperature [K] (cylinder and any heated caps alike).
     t_out : nondecreasing output times within `history.t_edges[0] .. t_edges[-1]` [s].
     rtol, atol : CVODE tolerances; `atol` a scalar or an array over `[T - T_sub (n), X (n), W]`

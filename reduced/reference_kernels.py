@@ -1,5 +1,5 @@
 """Numba kernels of the reference solver: contact heat flows, stage-wise rates, switch functions
-and a column-grouped difference-quotient Jacobian (MODEL.md §1-2, `reduced.history`).
+and a column-grouped difference-quotient Jacobian (docs/model.md §1-2, `reduced.history`).
 
 State vector of `n` beads: `y = [s_0..s_{n-1}, X_0..X_{n-1}, W]` with `s = T - T_sub` [K] (so
 that the tolerances act on the small deviations near the plateau), `W` the cumulative heat the
@@ -43,7 +43,7 @@ def _harmonic_mean(a, b):
 @njit(cache=True)
 def contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, Q, K_wall,
                         K_sum, lam, size):
-    """`Q_i = Σ_j K_ij (T_j - T_i) + K_w,i (T_wall - T_i)` [W] (MODEL.md §1-2).
+    """`Q_i = Σ_j K_ij (T_j - T_i) + K_w,i (T_wall - T_i)` [W] (docs/model.md §1-2).
 
     Bead conductivity `λ_i = (1 - ε) λ_dry + φ_i λ_ice`, `φ_i = min(ε, X_i m_d/(ρ_ice V))`;
     contact-size factor `s_i = ((1 + X_i)/(1 + X_ini))^(1/3)`; wall `K = λ_iw s_i g` (GEOMETRY)
@@ -76,7 +76,7 @@ def contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, 
 
 @njit(cache=True)
 def bead_rates(y, yp, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, work):
-    """Right-hand side `dy/dt` for frozen stages (MODEL.md §1 table).
+    """Right-hand side `dy/dt` for frozen stages (docs/model.md §1 table).
 
     1: `m_d (c_dry + X c_ice) dT/dt = Q`, `dX/dt = 0`;  2: `dT/dt = 0`, `-m_d Δh_sub dX/dt = Q`;
     3: `m_d c_app dT/dt = Q`, `dX/dt = -C_des dT/dt`;   4: `m_d (c_dry + X c_w) dT/dt = Q`.

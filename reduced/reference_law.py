@@ -1,10 +1,10 @@
 """The bead law's state function and boundaries, written independently for the reference solver.
 
 Deliberately not shared with `reduced.bead` (the fast solver's path map): the reference solver
-and its energy ledger are meant to check that code, so they re-derive everything from MODEL.md §1
+and its energy ledger are meant to check that code, so they re-derive everything from docs/model.md §1
 and use only the packed parameter record of `reduced.law`.
 
-Stage codes (MODEL.md §1): 1 heating, 2 sublimation, 3 desorption, 4 ice-free sensible.
+Stage codes (docs/model.md §1): 1 heating, 2 sublimation, 3 desorption, 4 ice-free sensible.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ SENSIBLE = 4
 
 
 def isobar_constants(law: np.ndarray) -> tuple[float, float]:
-    """`A = c_dry + X_des c_w + C_des Δh_tot` and `B = C_des c_w` (MODEL.md §1).
+    """`A = c_dry + X_des c_w + C_des Δh_tot` and `B = C_des c_w` (docs/model.md §1).
 
     On the isobar the apparent capacity is `c_app = A - B s` with `s = T - T_sub`.
     """
@@ -31,7 +31,7 @@ def isobar_constants(law: np.ndarray) -> tuple[float, float]:
 def isobar_excess(law: np.ndarray, X: np.ndarray) -> np.ndarray:
     """`s_eq(X) = (X_des - X) / C_des`, the isobar temperature of an ice-free bead above T_sub.
 
-    0 when `C_des = 0` (MODEL.md §1: the isobar is then vertical at `X_des`).
+    0 when `C_des = 0` (docs/model.md §1: the isobar is then vertical at `X_des`).
     """
     X = np.asarray(X, dtype=float)
     if law[C_DES] == 0.0:
@@ -40,7 +40,7 @@ def isobar_excess(law: np.ndarray, X: np.ndarray) -> np.ndarray:
 
 
 def stored_heat(law: np.ndarray, T: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Stored heat per kg of dry matter, `h(T, X)` [J/kg, ÷ S like the law] (MODEL.md §1).
+    """Stored heat per kg of dry matter, `h(T, X)` [J/kg, ÷ S like the law] (docs/model.md §1).
 
     With `s = T - T_sub`::
 
@@ -92,7 +92,7 @@ def isobar_state_of_heat(law: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np
 def flash_to_equilibrium(
     law: np.ndarray, T: np.ndarray, X: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Move off-equilibrium initial states adiabatically onto the boundary (MODEL.md §1).
+    """Move off-equilibrium initial states adiabatically onto the boundary (docs/model.md §1).
 
     A bead with ice above `T_sub`, or ice-free above its isobar, keeps its stored heat `h(T, X)`
     and ends at `T_sub` with less ice, or on the isobar. With drying off nothing flashes.

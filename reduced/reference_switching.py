@@ -1,4 +1,4 @@
-"""Stage switching of the reference solver (MODEL.md §1): what a bead on a boundary does.
+"""Stage switching of the reference solver (docs/model.md §1): what a bead on a boundary does.
 
 Used by `reduced.reference` at CVODE roots and at history step starts. States are `y = [s, X, W]`
 with `s = T - T_sub` (see `reduced.reference_kernels`). `inflow(y)` returns each bead's heat
@@ -74,7 +74,7 @@ def _start_heating_on_boundary(law, y, stage, i):
     gone) or desorption on its isobar, projected exactly onto it.
 
     A bead that arrives on its isobar a little above it (the hysteresis margin, up to ~5e-8 K)
-    is first flashed back onto it with its stored heat kept (MODEL.md §1), so that the margin
+    is first flashed back onto it with its stored heat kept (docs/model.md §1), so that the margin
     costs no heat from the ledger; the projection then only removes rounding. On the plateau
     the margin is 1e-10 K, and moving the bead back at fixed X costs m_d c 1e-10 K (~4e-13 of
     its latent budget) but keeps X exactly where it was (a wall at T_sub dries nothing).

@@ -1,7 +1,7 @@
 """Synthetic contact histories for the reference solver's tests and cost benchmark.
 
 Not a model of the drum (that is `reduced.ensemble`, driven by DEM statistics): a plain random
-environment with the right orders of magnitude (MODEL.md §2, §5), so that every stage, switch and
+environment with the right orders of magnitude (docs/model.md §2, §5), so that every stage, switch and
 conductance rule of the bead law gets exercised on a known history.
 """
 from __future__ import annotations
@@ -42,7 +42,7 @@ def random_history(
     Each step every bead touches the wall with probability `wall_fraction` (`g = 2a`, `a`
     log-normal around `a_wall_m` with log-spread `spread`) and the step has
     `coordination * n / 2` bead-bead pairs between random distinct partners (`g = 2a`, `a`
-    around `a_pair_m`). The default radii are those of a softened-modulus DEM (MODEL.md §5,
+    around `a_pair_m`). The default radii are those of a softened-modulus DEM (docs/model.md §5,
     50-110 µm), so that 1 h of process time shows heating, sublimation and desorption.
     """
     rng = np.random.default_rng(seed)
@@ -69,7 +69,7 @@ def random_history(
 
 
 def paper_law_kwargs(S: float = 1.0) -> dict:
-    """The paper's bead (MODEL.md §3) with its documented defaults, for `reduced.law.make_law`."""
+    """The paper's bead (docs/model.md §3) with its documented defaults, for `reduced.law.make_law`."""
     d = 5e-3
     return dict(
         T_sub=273.15 - 26.7, X_des=0.105, C_des=0.001, c_dry=1674.0, c_ice=1950.0, c_w=4180.0,

@@ -1,4 +1,4 @@
-"""ContactStatistics: the record the reduced model is parameterised by (MODEL.md §6).
+"""ContactStatistics: the record the reduced model is parameterised by (docs/model.md §6).
 
 Geometry, not conductance: everything here comes from the DEM's mechanics alone. Contact radii
 are Hertz radii `a = (3 F_n R* / (4 E*))^(1/3)` computed from the elastic normal force (clipped at

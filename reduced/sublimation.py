@@ -1,7 +1,7 @@
 """The ice/vapour equilibrium: IAPWS R14-08 sublimation pressure of ice Ih and its inverse.
 
 Used by the scene loader to compute `T_sub` from the drum pressure when a scene does not state
-it (MODEL.md §1, §3; reference/physics-notes.md §7).
+it (docs/model.md §1, §3; docs/sources.md §7).
 
 Wagner, Riethmann, Feistel, Harvey, "New equations for the sublimation pressure and melting
 pressure of H2O ice Ih", J. Phys. Chem. Ref. Data 40 (2011) 043103 (IAPWS R14-08(2011)):

@@ -1,4 +1,4 @@
-"""`lyodrum accuracy SCENE`: what accuracy costs in time (INTERFACE.md, issue 6).
+"""`lyodrum accuracy SCENE`: what accuracy costs in time (docs/outputs.md §6).
 
 The table goes to stderr; `--json` prints one object on stdout (`rows`, `reference`, `omitted`,
 plus `budget_s`, `wall_time_s`, `pilot`, `hybrid` when the DEM ran); `--plot F.png` the

@@ -1,4 +1,4 @@
-"""`lyodrum dem SCENE --out DIR`: a full DEM run with flow statistics (INTERFACE.md).
+"""`lyodrum dem SCENE --out DIR`: a full DEM run with flow statistics (docs/outputs.md §3).
 
 The run fills and settles the bed (t = 0 at the end of the settling, or at the `[[beads.at]]`
 placement), then turns the drum for `--duration / S` simulated seconds (S =
@@ -10,7 +10,7 @@ longer than that, and the summary says so), the trajectory, the recording frames
 `--checkpoint-every`, and always after Ctrl-C), all written atomically.
 
 The mechanics' own figures (time step, particle-steps per second, episode lengths, warm-up)
-are in simulated seconds and say so (MODEL.md §6).
+are in simulated seconds and say so (docs/model.md §6).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""`lyodrum estimate SCENE`: when is every bead dry? (INTERFACE.md, issue 2)."""
+"""`lyodrum estimate SCENE`: when is every bead dry? (docs/outputs.md §2)."""
 from __future__ import annotations
 
 import sys

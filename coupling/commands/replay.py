@@ -1,4 +1,4 @@
-"""`lyodrum replay F.rrd [--web]`: open a recording in the rerun viewer (INTERFACE.md).
+"""`lyodrum replay F.rrd [--web]`: open a recording in the rerun viewer (docs/outputs.md §10).
 
 The file is checked first (rerun's file magic and `rerun rrd verify`: a file that is not a readable recording is bad
 input, exit 2). Then this process *becomes* the viewer (`os.execv` of the rerun binary that the

@@ -1,4 +1,4 @@
-"""`lyodrum validate SCENE`: the reduced model against full thermal DEM (INTERFACE.md, issue 5)."""
+"""`lyodrum validate SCENE`: the reduced model against full thermal DEM (docs/outputs.md §5)."""
 from __future__ import annotations
 
 import sys

@@ -1,4 +1,4 @@
-"""The thermal DEM's heat paths beyond the paper from a scene (MODEL.md §5; issue 9): the gas
+"""The thermal DEM's heat paths beyond the paper from a scene (docs/model.md §5; issue 9): the gas
 gap (`effects.gas_conduction`, `[process.gas]`), wall radiation (`effects.radiation`,
 `drum.emissivity`, `material.emissivity`) and collisional conduction
 (`effects.collisional_conduction`, the real and the used moduli), set up for
@@ -14,7 +14,7 @@ import numpy as np
 
 def heat_paths(scene, sim, params, T0: float):
     """(ThermalPaths, PathsInfo) of the scene's gas gap, radiation and collisional conduction,
-    (None, None) when all are off (MODEL.md §5; `dem.thermal.paths`). The gas-gap table covers every temperature
+    (None, None) when all are off (docs/model.md §5; `dem.thermal.paths`). The gas-gap table covers every temperature
     between the beads' start `T0` and the wall; the radiation's free surface is the chord of
     the bed segment of the scene's filling degree (as the penetration model's)."""
     e = scene.effects

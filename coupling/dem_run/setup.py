@@ -2,7 +2,7 @@
 
 The scene's mechanics (`mechanics`), the bed at t = 0 (`initial_simulation`: the settled random
 fill or the `[[beads.at]]` placement), the warm-up before flow statistics (`warmup_window`,
-INTERFACE.md: two drum revolutions after filling, none at 0 rpm), Ctrl-C as a flag checked
+docs/outputs.md §3: two drum revolutions after filling, none at 0 rpm), Ctrl-C as a flag checked
 between compiled chunks (`SigintFlag`), the progress bar (`Progress`) and the periodic
 checkpoint observer (`CheckpointObserver`).
 """
@@ -18,7 +18,7 @@ from coupling.errors import InputError
 from dem.checkpoint import save_checkpoint
 from dem.observers import Observer
 
-#: revolutions of warm-up after filling before the flow statistics (INTERFACE.md)
+#: revolutions of warm-up after filling before the flow statistics (docs/outputs.md §3)
 WARMUP_REVOLUTIONS = 2.0
 
 

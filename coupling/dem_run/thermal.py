@@ -2,16 +2,16 @@
 
 `setup_thermal(scene, sim, params, sim_duration)` builds the bead law at the scene's thermal time
 scaling S (`coupling.scene.parameters.law_from_scene`: capacities and enthalpies / S), the thermal state
-at t = 0 (after the adiabatic flash of an off-equilibrium start, MODEL.md §1), and attaches the
+at t = 0 (after the adiabatic flash of an off-equilibrium start, docs/model.md §1), and attaches the
 update to the simulation; it returns None (and compiles nothing) when the scene has no thermal
 effect. The DEM simulates `duration / S`; here every thermal time and heat is multiplied back by
 S, rates divided by S (they are formed on the process-time series), heat flows and conductances
-unchanged (MODEL.md §6). The tables have the INTERFACE.md columns of the reduced model
+unchanged (docs/model.md §6). The tables have the columns of docs/outputs.md §8 of the reduced model
 (`coupling.estimate.reduced_run.TS_COLUMNS`); the DEM bed is one batch, so its minima and maxima are the
 bed's. Rows come every `every` of process time (default: 1/1000 of the run, i.e.
 process.duration / 1000 unless --duration shortens it), on whole mechanical steps.
 
-The heat paths beyond the paper (MODEL.md §5), `effects.gas_conduction`, `effects.radiation`
+The heat paths beyond the paper (docs/model.md §5), `effects.gas_conduction`, `effects.radiation`
 and `effects.collisional_conduction`, are set up by `coupling.dem_run.heat_paths.heat_paths` from
 `[process.gas]`, `drum.emissivity`, `material.emissivity`, the bed's segment and the moduli
 (`dem.thermal.paths`); the summary splits the wall heat over the paths
@@ -21,7 +21,7 @@ When S is valid (benchmarks/README.md, "What the thermal time scaling S changes"
 scaled time constant `m_d c / (K S)` (~1e4 s / S for the paper's beads) must stay long against
 its contact episodes and gaps (~0.1-5 s), or each bead stops averaging over its contacts and the
 bead-to-bead spread, and with it the batch's drying end, grows faster than sqrt(S). A scaled run
-is always a like-for-like reference for the reduced model at the same S (MODEL.md §6).
+is always a like-for-like reference for the reduced model at the same S (docs/model.md §6).
 """
 from __future__ import annotations
 
@@ -109,7 +109,7 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
 
 
 def timeseries(run: ThermalRun) -> pd.DataFrame:
-    """INTERFACE.md time series of the DEM bed in process units."""
+    """Time series (docs/outputs.md §8) of the DEM bed in process units."""
     r = run.sampler.table()
     S = run.S
     n = run.coupling.state.n
@@ -132,7 +132,7 @@ def timeseries(run: ThermalRun) -> pd.DataFrame:
 
 
 def bead_table(run: ThermalRun, sim) -> pd.DataFrame:
-    """INTERFACE.md per-bead state at the end (process units), with positions."""
+    """Per-bead state (docs/outputs.md §9) at the end (process units), with positions."""
     st = run.coupling.state
     S = run.S
     return pd.DataFrame({
@@ -144,7 +144,7 @@ def bead_table(run: ThermalRun, sim) -> pd.DataFrame:
 
 
 def _max_or_none(times: np.ndarray):
-    """The batch's end: the last bead's time, None when one never got there (MODEL.md §6)."""
+    """The batch's end: the last bead's time, None when one never got there (docs/model.md §6)."""
     if times.size == 0 or np.isnan(times).any():
         return None
     return float(times.max())
@@ -195,7 +195,7 @@ def summary(run: ThermalRun, scene, sim) -> dict:
         "thermal_updates": st.updates,
         "thermal_wall_time_s": run.coupling.wall_time_s,
         "conduction": "static Hertz, K = 2 lam_ij a, a from the elastic force with the real "
-                      "modulus (MODEL.md §2)",
+                      "modulus (docs/model.md §2)",
         **paths_summary(run),
         "thermal_notes": list(run.notes),
         "T_mean_end_C": float(st.T.mean()) - 273.15 if st.n else None,
@@ -271,7 +271,7 @@ def finish(run: ThermalRun, scene, sim, summary_in: dict, out, write_table, reco
 
 @dataclass
 class DemThermalOutcome:
-    ts: pd.DataFrame  # INTERFACE.md time series (process units)
+    ts: pd.DataFrame  # Time series (docs/outputs.md §8) (process units)
     beads: pd.DataFrame  # per-bead state at the end
     summary: dict  # `summary()` keys plus simulated_s, wall_time_s, seed
     run: ThermalRun

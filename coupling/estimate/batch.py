@@ -1,4 +1,4 @@
-"""The batch's drying end as an extreme value (MODEL.md §6, INTERFACE.md ``drying_end_s``).
+"""The batch's drying end as an extreme value (docs/model.md §6, docs/outputs.md §2).
 
 A batch of ``N`` beads is dry when its slowest bead is. Two routes estimate that time from the
 per-bead times of ``R`` replicates of ``M`` beads each:
@@ -36,7 +36,7 @@ CONFIDENCE = 0.95
 def expected_maximum(times_s: np.ndarray, n: int) -> float:
     """Expected maximum of ``n`` i.i.d. draws from the empirical distribution of ``times_s``.
 
-    ``E[max] = sum_k t_(k) [(k/M)^n - ((k-1)/M)^n]`` (MODEL.md §6); ``n = 1`` gives the mean.
+    ``E[max] = sum_k t_(k) [(k/M)^n - ((k-1)/M)^n]`` (docs/model.md §6); ``n = 1`` gives the mean.
     ``NaN`` in ``times_s`` (a bead never dry) gives ``NaN``.
     """
     t = np.sort(np.asarray(times_s, dtype=float))
@@ -73,7 +73,7 @@ def _replicate_groups(beads: pd.DataFrame, column: str):
 
 
 def batch_end(beads: pd.DataFrame, batch_size: int, column: str = "drying_time_s") -> dict:
-    """The batch's end time from per-bead times (MODEL.md §6), with its 95 % interval.
+    """The batch's end time from per-bead times (docs/model.md §6), with its 95 % interval.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Monitoring indicators of the end of primary drying (MODEL.md §4, INTERFACE.md ``indicators``).
+"""Monitoring indicators of the end of primary drying (docs/model.md §4, docs/outputs.md §2).
 
 A process engineer cannot see the last bead lose its ice; she sees bed averages. Four signals
 that a plant can measure are tested here as markers of the end of primary drying, and each is
@@ -155,7 +155,7 @@ def indicators(ts: pd.DataFrame, T_sub_K: float, primary_drying_end_s: float | N
     Parameters
     ----------
     ts
-        Time series with the INTERFACE.md columns (``time_s, T_mean_C, X_mean, frac_sublimating,
+        Time series with the columns of docs/outputs.md §8 (``time_s, T_mean_C, X_mean, frac_sublimating,
         wall_heat_flow_W``; the rates are added by :func:`add_rates` when absent).
     T_sub_K
         Sublimation temperature [K].

@@ -1,6 +1,6 @@
 """`lyodrum estimate --model penetration`: the penetration model (reduced.penetration) for a
 scene, with its parameters from the scene and the contact statistics, and its outputs in the
-shape of `coupling.estimate.reduced_run` (INTERFACE.md time-series columns, `estimate --json` keys).
+shape of `coupling.estimate.reduced_run` (the time-series columns of docs/outputs.md §8, the `estimate --json` keys of §2).
 
 Parameters from the scene and the statistics (nothing is fitted to results):
 
@@ -12,10 +12,10 @@ Parameters from the scene and the statistics (nothing is fitted to results):
   penetration heat per episode is ``prop. sqrt(tau)`` and the time-mean coefficient over the
   episode-length distribution is that of ``t_R = (E[tau] / E[sqrt(tau)])^2`` (= tau for equal
   episodes); ``N_mix = n t_R``, ``n`` the drum's revolutions per second. The constant contact
-  model has no episodes: then ``t_R = 2 eps / omega`` (the passive layer's pass, physics-notes §6).
+  model has no episodes: then ``t_R = 2 eps / omega`` (the passive layer's pass, docs/sources.md §6).
 * **Wall contacts** (effects.wall_conduction): ``N phi_w`` beads on the wall with the statistics'
   time-mean Hertz radius ``<a>`` (real modulus), ``alpha_contact = N phi_w 2 lam_ij <a>/A_W`` with
-  the bed's current conductivity and size factor (MODEL.md §2, §6); the constant model gives
+  the bed's current conductivity and size factor (docs/model.md §2, §6); the constant model gives
   ``N f K / A_W``.
 * **Bead-bead contacts** (effects.bead_conduction): coordination ``Z`` and mean pair radius of
   the statistics, for the bed conductivity.
@@ -148,7 +148,7 @@ def bed_parameters(scene: Scene) -> tuple[BedParameters, dict]:
 
 
 def time_series(res: PenetrationResult) -> pd.DataFrame:
-    """INTERFACE.md columns for the bed mean (min = max = mean, std 0; fractions 0 or 1)."""
+    """columns of docs/outputs.md §8 for the bed mean (min = max = mean, std 0; fractions 0 or 1)."""
     T_C = res.T - 273.15
     st = res.stage
     ts = pd.DataFrame({
@@ -184,7 +184,7 @@ def _why_not(scene: Scene, res: PenetrationResult, par: BedParameters) -> str | 
 
 
 def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutcome:
-    """The penetration model for `scene` (always at thermal time scaling 1, MODEL.md §6)."""
+    """The penetration model for `scene` (always at thermal time scaling 1, docs/model.md §6)."""
     t0 = time.perf_counter()
     if scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
@@ -201,7 +201,7 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
     plateau = _plateau_coefficients(par, scene, res.X0)
     if plateau["penetration_depth"] and plateau["penetration_depth"] < scene.beads.diameter:
         notes.append(f"penetration depth {plateau['penetration_depth'] * 1e3:.3g} mm in t_R is below "
-                     f"the bead diameter: the continuum bed side is at its limit (physics-notes §4.2)")
+                     f"the bead diameter: the continuum bed side is at its limit (docs/sources.md §4.2)")
     if not par.wall_contact_radii and not par.wall_fixed_conductance and not (par.gas or par.radiation):
         notes.append("no wall heat path is on")
     if scene.effects.collisional_conduction:

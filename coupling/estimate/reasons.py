@@ -1,4 +1,4 @@
-"""Why a scene cannot dry at all, whatever the model (MODEL.md §1 "Residual and limits")."""
+"""Why a scene cannot dry at all, whatever the model (docs/model.md §1 "Residual and limits")."""
 from __future__ import annotations
 
 from coupling.scene.settings import Scene

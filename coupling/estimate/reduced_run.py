@@ -1,9 +1,9 @@
 """Run the reduced model for a scene and turn its raw rows into the tables and the summary of
-INTERFACE.md (time series, per-bead state, the `estimate --json` object).
+docs/outputs.md §8, §9, §2 (time series, per-bead state, the `estimate --json` object).
 
 Process units: the reduced model integrates simulated time at the scene's thermal time scaling S
 (1 for an estimate); thermal times and heats are multiplied back by S, rates divided by S, heat
-flows unchanged (MODEL.md §6).
+flows unchanged (docs/model.md §6).
 """
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
 
 
 def time_series(res: EnsembleResult, S: float, batch: int) -> pd.DataFrame:
-    """INTERFACE.md time-series columns from the kernel's per-replicate row sums."""
+    """time-series columns (docs/outputs.md §8) from the kernel's per-replicate row sums."""
     rows = res.rows
     R, n, _ = rows.shape
     M = res.T.shape[1]

@@ -1,6 +1,6 @@
 """The short human-readable summary of an estimate, printed to stderr (issue 2, item 6).
 
-It reads the estimate's result dictionary (the ``estimate --json`` object, INTERFACE.md) and
+It reads the estimate's result dictionary (the ``estimate --json`` object, docs/outputs.md §2) and
 nothing else. Keys used: ``drying_end_s``, ``drying_end_ci_s``, ``primary_drying_end_s``,
 ``water_content_limit``, ``beads``, ``batch_beads``, ``replicates``, ``model``,
 ``drying_time_quantiles_s``, ``indicators``, ``energy_closure``, ``wall_time_s``, ``reason``,

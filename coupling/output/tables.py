@@ -1,4 +1,4 @@
-"""Atomic output files: tables (CSV or Parquet by suffix), text and bytes (INTERFACE.md
+"""Atomic output files: tables (CSV or Parquet by suffix), text and bytes (docs/outputs.md §1
 "Output files": "Tables are written as CSV or Parquet by the file's suffix, always atomically").
 
 Every writer goes through :func:`atomic_output`: the content is written to a temporary file in
@@ -181,7 +181,7 @@ def json_text(obj, indent: int | None = 2) -> str:
 
 
 def flatten_fields(obj: Mapping, prefix: str = "") -> dict:
-    """One row of scalars from a nested result (INTERFACE.md ``sweep``): nested fields joined
+    """One row of scalars from a nested result (docs/outputs.md §7): nested fields joined
     with dots (``indicators.temperature_rise.lag_s``), a two-element list as ``.low`` and
     ``.high`` (also a ``None`` interval, ``*_ci_s``, so every row has the same columns); other
     lists are kept as JSON text."""

@@ -3,8 +3,8 @@
 `load(path, overrides)` reads the file, applies the ``--set KEY=VALUE`` overrides to the raw
 table, reads every key with its unit (`coupling.scene.schema`), fills the defaults and checks
 what no single key can (beads that fit the drum, placements, a reachable water-content limit,
-MODEL.md §1 "Residual and limits"). Any problem raises `InputError(file, keys, reason)`, before
-any work starts (INTERFACE.md "Scene files").
+docs/model.md §1 "Residual and limits"). Any problem raises `InputError(file, keys, reason)`, before
+any work starts (docs/scene-reference.md.
 """
 from __future__ import annotations
 
@@ -324,7 +324,7 @@ def _check_placements(sc: S.Scene, file: str) -> None:
 
 
 def _check_limit(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
-    """MODEL.md §1 "Residual and limits": refuse a limit the residual makes unreachable."""
+    """docs/model.md §1 "Residual and limits": refuse a limit the residual makes unreachable."""
     m, p, t_wall = sc.material, sc.process, sc.drum.wall_temperature
     if not sc.effects.drying or not t_wall > p.sublimation_temperature:
         return  # nothing dries (a cold wall is not an error: the run reports "not dry")

@@ -155,7 +155,7 @@ MEANING: dict[str, tuple[str, str]] = {
                                "wall heat flow is f K (T_wall - T)", ""),
     "reduced.contacts.wall_conductance": ("K of the constant model", ""),
     "reduced.contacts.wall_contact_fraction": ("f of the constant model", ""),
-    "indicators": ("thresholds of the monitoring signals (docs/outputs.md \"estimate --json\")", ""),
+    "indicators": ("thresholds of the monitoring signals (docs/outputs.md §2)", ""),
     "indicators.temperature_rise": ("T_mean above T_sub + this, after the plateau", ""),
     "indicators.heating_rate_rise": ("fraction of the heating-rate peak during initial heating", ""),
     "indicators.drying_rate_fall": ("fraction of the maximum drying rate", ""),

@@ -1,7 +1,7 @@
 """The keys a scene file may hold, what each one must be, and which are required.
 
-INTERFACE.md "Scene files" is the contract; the defaults of optional keys live in the
-dataclasses of `coupling.scene.settings` (one place), except the few the loader derives
+docs/scene-reference.md, generated from this schema (`coupling.scene.reference`), documents
+every key; the defaults of optional keys live in the dataclasses of `coupling.scene.settings` (one place), except the few the loader derives
 (`name`, `reduced.beads`, `process.sublimation_temperature`). Each key's reader takes the raw
 TOML value and returns its SI value or raises `BadValue` with the reason.
 """

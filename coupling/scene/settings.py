@@ -2,7 +2,7 @@
 
 `coupling.scene.load.load()` builds these from a TOML file; every other part of the project reads
 them (or the smaller parameter records derived from them). Field names are the scene keys of
-INTERFACE.md; units are SI: m, s, kg, K, Pa, W, J, rad/s.
+docs/scene-reference.md; units are SI: m, s, kg, K, Pa, W, J, rad/s.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ class Drum:
     youngs_modulus: float = 200e9  # [Pa]
     poisson_ratio: float = 0.3
     conductivity: float = 16.0  # [W/(m K)]
-    emissivity: float = 0.85  # wall, for effects.radiation (physics-notes §4.1)
+    emissivity: float = 0.85  # wall, for effects.radiation (docs/sources.md §4.1)
 
     @property
     def radius(self) -> float:

@@ -1,6 +1,6 @@
 """Quantities with units at the edge of the program: text such as ``"120 mm"`` -> SI floats.
 
-The only module (with `coupling.scene.load`, which uses it) that knows pint (ARCHITECTURE.md). Every
+The only module (with `coupling.scene.load`, which uses it) that knows pint. Every
 function here raises `BadValue` with a one-line reason; the scene loader turns it into an
 `InputError` that names the file and the key, the command line into one that names the option.
 """

@@ -1,4 +1,4 @@
-"""DEM contact samples -> `ContactStatistics` (MODEL.md §2 and §6: geometry, not conductance).
+"""DEM contact samples -> `ContactStatistics` (docs/model.md §2 and §6: geometry, not conductance).
 
 Definitions (the same as the LIGGGHTS anchor's `analyze_stats.py`, so both codes compare like
 for like):
@@ -46,7 +46,7 @@ MAX_PAIR_RADIUS_SAMPLES = 20000
 
 # ------------------------------------------------------------------ Hertz geometry (§2)
 def effective_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
-    """`E* = 1 / ((1-nu1^2)/E1 + (1-nu2^2)/E2)` [Pa] (MODEL.md §2)."""
+    """`E* = 1 / ((1-nu1^2)/E1 + (1-nu2^2)/E2)` [Pa] (docs/model.md §2)."""
     return 1.0 / ((1.0 - nu1**2) / E1 + (1.0 - nu2**2) / E2)
 
 
@@ -211,7 +211,7 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
                        bridging_s: float = DEFAULT_BRIDGING_S, warmup_s: float = 0.0,
                        n_batches: int = DEFAULT_BATCHES, mechanics: dict | None = None,
                        provenance: dict | None = None, paths=None) -> ContactStatistics:
-    """Reduce contact samples to the record the reduced model reads (MODEL.md §6).
+    """Reduce contact samples to the record the reduced model reads (docs/model.md §6).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The versioned JSON file of a `ContactStatistics` record (MODEL.md §6, INTERFACE.md).
+"""The versioned JSON file of a `ContactStatistics` record (docs/model.md §6, docs/outputs.md §4).
 
 A statistics file is what `lyodrum calibrate` writes and the reduced model reads. It records the
 mechanical settings it came from (`mechanics`: scene keys -> SI values); `check_mechanics` names
@@ -29,7 +29,7 @@ from reduced.statistics_record import (
     PairStatistics,
 )
 
-#: Scene keys that fix the contact mechanics, hence the statistics (INTERFACE.md
+#: Scene keys that fix the contact mechanics, hence the statistics (docs/outputs.md §1
 #: "Statistics files"). Values are SI (m, kg, rad/s, Pa) or dimensionless; effects are bools.
 MECHANICS_KEYS = (
     "beads.count",

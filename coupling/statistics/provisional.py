@@ -1,7 +1,7 @@
 """Provisional contact statistics from a geometric estimate of the rolling bed.
 
 Used until `lyodrum calibrate` has measured the scene with the DEM; the record says
-`provisional: true` and the estimate output warns about it. The estimate (physics-notes §6):
+`provisional: true` and the estimate output warns about it. The estimate (docs/sources.md §6):
 
 - filling degree f = N V_bead / (packing * pi R^2 L), packing 0.6 (the LIGGGHTS anchor's);
   the bed's half central angle eps from f = (eps - sin eps cos eps)/pi;

@@ -1,4 +1,4 @@
-"""Differences between two runs of the same scene (INTERFACE.md ``validate --json``).
+"""Differences between two runs of the same scene (docs/outputs.md §5).
 
 The reference run (the DEM) is compared with a candidate (the reduced model) on the
 reference's output times inside the span both runs cover; the candidate's curves are

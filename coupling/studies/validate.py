@@ -1,8 +1,8 @@
-"""Cross-validation of the reduced model against full thermal DEM (issue 5, MODEL.md §6).
+"""Cross-validation of the reduced model against full thermal DEM (issue 5, docs/model.md §6).
 
 Honest calibration: the reduced model sees only the mechanical contact statistics of a short
 mechanics-only DEM run (`calibrate`), never the DEM's thermal results. Then both run the same
-scene at the same thermal time scaling S (like for like, MODEL.md §6):
+scene at the same thermal time scaling S (like for like, docs/model.md §6):
 
 - the full thermal DEM with `n_seeds` seeds, each: random fill and settling, a warm-up of
   `WARMUP_REVOLUTIONS` drum revolutions without heat (so that, as in the calibration window,
@@ -106,7 +106,7 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
 
 def mean_curves(runs: list[pd.DataFrame]) -> pd.DataFrame:
     """Average time series over DEM seeds on their common rows (minima and maxima averaged over
-    the batches, INTERFACE.md)."""
+    the batches, docs/outputs.md §8)."""
     n = min(len(r) for r in runs)
     stack = np.stack([r[list(TS_COLUMNS)].to_numpy(float)[:n] for r in runs])
     return pd.DataFrame(stack.mean(axis=0), columns=list(TS_COLUMNS))
@@ -147,7 +147,7 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
              log=None) -> dict:
     """Calibrate, choose S, run the reduced model and the DEM seeds, compare (module docstring).
 
-    Returns the `validate --json` object of INTERFACE.md plus `tables` (not JSON): the DEM's
+    Returns the `validate --json` object of docs/outputs.md §5 plus `tables` (not JSON): the DEM's
     mean curves and the reduced curves."""
     log = log or (lambda msg: print(msg, file=sys.stderr))
     wall0 = time.perf_counter()

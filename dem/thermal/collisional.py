@@ -1,5 +1,5 @@
 """Collisional conduction in the thermal DEM: the heat of a short impact with the real modulus,
-whatever modulus the mechanics used (MODEL.md §5; physics-notes §1.3 and §2).
+whatever modulus the mechanics used (docs/model.md §5; docs/sources.md §1.3 and §2).
 
 Sun & Chen (1988): an impact between bodies i and j at normal approach speed v_0 conducts
 
@@ -11,10 +11,10 @@ contact radius and duration
 
     a_max = (15 m* R*^2 v_0^2 / (16 E*))^(1/5),   t_c = 2.87 (m*^2 / (R* E*^2 v_0))^(1/5).
 
-(physics-notes §1.3 prints a_max with R* instead of R*^2, which is not a length; the form here
+(docs/sources.md §1.3 prints a_max with R* instead of R*^2, which is not a length; the form here
 is Hertz's: a_max^2 = R* delta_max, delta_max = (15 m* v_0^2 / (16 E* sqrt(R*)))^(2/5).)
 
-Softened modulus (physics-notes §2). An impact is velocity-controlled: at the same v_0 a
+Softened modulus (docs/sources.md §2). An impact is velocity-controlled: at the same v_0 a
 softened contact lasts longer (t_c ∝ E*^(-2/5)) and presses harder than the real one, and the
 static Hertz conductance of its force with the real modulus over-counts the real impact's heat
 by (E*_real / E*_soft)^(4/15) (~6x at 1000x softening). So H is evaluated with E*_real from the

@@ -1,4 +1,4 @@
-"""Static Hertz contact conductance, always with the real modulus (MODEL.md §2).
+"""Static Hertz contact conductance, always with the real modulus (docs/model.md §2).
 
 Batchelor and O'Brien: a static solid-solid contact of radius a between bodies of conductivities
 lam_i, lam_j carries
@@ -12,7 +12,7 @@ modulus, walls at theirs), whatever softened modulus the mechanics used. The sof
 force is used as it is: a lasting contact's force is set by the load (weight, the bed above),
 not by the stiffness, so only the radius formula needs the real modulus. With the softened
 modulus the same force would give a radius larger by (E*_real/E*_soft)^(1/3) (~10x at 1000x
-softening): the inflation MODEL.md §2 and §5 warn about.
+softening): the inflation docs/model.md §2 and §5 warn about.
 
 Effective radii R*:
 - bead-bead: R_i R_j / (R_i + R_j) (R/2 for equal beads);
@@ -40,7 +40,7 @@ def contact_radius(F_n, R_eff, Y_real):
 
 @njit(cache=True)
 def hertz_conductance(lam_ij, F_n, R_eff, Y_real):
-    """K = 2 lam_ij a(F_n) [W/K] (MODEL.md §2); lam_ij is the pair's harmonic-mean conductivity."""
+    """K = 2 lam_ij a(F_n) [W/K] (docs/model.md §2); lam_ij is the pair's harmonic-mean conductivity."""
     return 2.0 * lam_ij * contact_radius(F_n, R_eff, Y_real)
 
 
@@ -50,7 +50,7 @@ def pair_radius(R_i: float, R_j: float) -> float:
 
 
 def cylinder_radius(R: float, R_drum: float) -> float:
-    """R* = sqrt(R R') of a bead on the inside of the drum cylinder [m] (MODEL.md §2)."""
+    """R* = sqrt(R R') of a bead on the inside of the drum cylinder [m] (docs/model.md §2)."""
     return concave_equivalent_radius(R, R_drum)
 
 

@@ -1,4 +1,4 @@
-"""The DEM's thermal update: contact conduction and each bead's drying (MODEL.md §1-2).
+"""The DEM's thermal update: contact conduction and each bead's drying (docs/model.md §1-2).
 
 Operator splitting. The mechanics run `n_th` steps; then `update` moves every bead's heat and
 water over that interval `dt_th = n_th dt` with the contacts of that moment held fixed (the
@@ -149,7 +149,7 @@ def record_crossings(law, limit, x_start, X, drying_time, primary_time, t_start,
 
 @njit(cache=True)
 def stages(law, T, X, out):
-    """Stage code (MODEL.md §1) of every bead into `out` (int8)."""
+    """Stage code (docs/model.md §1) of every bead into `out` (int8)."""
     for i in range(T.shape[0]):
         out[i] = bead.stage(law, T[i], X[i])
 

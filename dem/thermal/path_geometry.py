@@ -1,6 +1,6 @@
 """Where each bead is with respect to the heat paths beyond the paper, from positions alone:
 the geometry `dem.thermal.paths` acts on, for samplers (e.g. a calibration that hands the
-reduced model near-wall and free-surface residence statistics; MODEL.md §6 "geometry, not
+reduced model near-wall and free-surface residence statistics; docs/model.md §6 "geometry, not
 conductance").
 
 Definitions (the same as the update's, `dem.thermal.paths` and `dem.thermal.radiation_view`):

@@ -1,5 +1,5 @@
 """The thermal DEM update with the heat paths beyond the paper: gas-gap conduction, wall
-radiation and collisional conduction (MODEL.md §5), beside the static Hertz contacts of
+radiation and collisional conduction (docs/model.md §5), beside the static Hertz contacts of
 `dem.thermal.conduction`.
 
 Used only when a scene switches on `gas_conduction`, `radiation` or `collisional_conduction`;

@@ -1,5 +1,5 @@
 """Which beads the hot wall radiates to in the thermal DEM, and with what exchange factor
-(MODEL.md §5; the grey-body formulas are `reduced.radiation`'s).
+(docs/model.md §5; the grey-body formulas are `reduced.radiation`'s).
 
 View-factor model (stated; two kinds of bead receive radiation, every other bead none):
 

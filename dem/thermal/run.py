@@ -13,14 +13,14 @@ the callback steps and whenever the sampler takes a row, so rows are exact in ti
 at absolute step numbers, so a run resumed from a checkpoint (the sampler's state holds the
 thermal state) repeats the same intervals and ends bit for bit where the uninterrupted one does.
 
-Mass feedback (MODEL.md §1-2): with drying on, each update sets every bead's mechanical mass to
+Mass feedback (docs/model.md §1-2): with drying on, each update sets every bead's mechanical mass to
 m_d (1 + X_i) (`Simulation.set_mass`, inertia 2/5 m R^2 follows), so a drying bead presses less on
 the wall and its neighbours and its contact conductances fall as F^(1/3) by themselves; the
 reduced model's explicit `bead.size_factor` is not applied here (it would count that twice).
 
 Everything here is in simulated units: the law's capacities and enthalpies are divided by the
 thermal time scaling S, times are simulated seconds; `coupling.dem_run.thermal` converts to process
-units (MODEL.md §6).
+units (docs/model.md §6).
 """
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ def interval_steps(dt: float, target_s: float = 1e-3, max_s: float | None = None
 
 @dataclass(frozen=True)
 class ThermalPaths:
-    """The heat paths beyond the paper for `dem.thermal.paths` (MODEL.md §5): which are on,
+    """The heat paths beyond the paper for `dem.thermal.paths` (docs/model.md §5): which are on,
     their packed parameters `pp` (`dem.thermal.paths.path_params`) and the gas-gap table
     `table` (`reduced.gas_gap_table.GasGapTable.G`; zeros (3, 2) without gas)."""
 
@@ -161,7 +161,7 @@ class ThermalCoupling:
         return now - start
 
     def energy_closure(self) -> float:
-        """|sum stored - sum wall heat| / max(|sum wall heat|, sum |stored_i|) (MODEL.md §1).
+        """|sum stored - sum wall heat| / max(|sum wall heat|, sum |stored_i|) (docs/model.md §1).
 
         The denominator is the wall heat whenever the wall delivered any; with bead-bead
         conduction alone it is the heat the beads moved, whose sum must vanish."""

@@ -1,4 +1,4 @@
-"""Structure-of-arrays thermal state of the DEM's beads (MODEL.md §1).
+"""Structure-of-arrays thermal state of the DEM's beads (docs/model.md §1).
 
 Per bead: temperature T [K], dry-basis water content X [kg/kg], the heat its wall contacts
 delivered so far `wall_heat` [J, simulated units: the law's capacities are divided by S], and

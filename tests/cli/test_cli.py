@@ -1,4 +1,4 @@
-"""The command line's own behaviour: options of every command (INTERFACE.md table), dispatch
+"""The command line's own behaviour: options of every command (docs/commands.md table), dispatch
 to `coupling.commands.<cmd>.run(scene, args)` after the scene is loaded, exit statuses and
 the streams (one-line errors, internal-error report, Ctrl-C), and a start-up free of numba."""
 from __future__ import annotations

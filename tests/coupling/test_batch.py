@@ -1,4 +1,4 @@
-"""The batch end as an extreme value: the two routes of MODEL.md §6 against closed forms."""
+"""The batch end as an extreme value: the two routes of docs/model.md §6 against closed forms."""
 import itertools
 import math
 

@@ -1,4 +1,4 @@
-"""`lyodrum dem` with thermal effects: the INTERFACE.md tables and summary keys in process
+"""`lyodrum dem` with thermal effects: the tables and summary keys of docs/outputs.md §3, §8, §9 in process
 units, the trajectory's T and X, and a recording coloured by water content with the series."""
 import json
 import subprocess

@@ -87,7 +87,7 @@ def test_coefficient_algebra_at_the_plateau(runs):
     z = neumann_root(Ph)
     assert math.sqrt(math.pi) * z * math.exp(z * z) * math.erf(z) == pytest.approx(1 / Ph, rel=1e-10)
     assert c["erf_zeta"] == pytest.approx(math.erf(z), rel=1e-10)
-    # 5 mm beads: the wall-to-particle resistance controls (physics-notes §4.2)
+    # 5 mm beads: the wall-to-particle resistance controls (docs/sources.md §4.2)
     assert c["alpha"] > 0.9 * c["alpha_WP"]
 
 

@@ -1,4 +1,4 @@
-"""The estimate recording, read back with rerun's own reader (stack-notes: RrdReader)."""
+"""The estimate recording, read back with rerun's own reader (RrdReader)."""
 import os
 import shutil
 import subprocess

@@ -1,4 +1,4 @@
-"""A DEM recording read back with rerun's own API (stack-notes: rerun.chunk.RrdReader)."""
+"""A DEM recording read back with rerun's own API (rerun.chunk.RrdReader)."""
 import subprocess
 import sys
 from pathlib import Path

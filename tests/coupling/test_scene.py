@@ -1,5 +1,5 @@
 """Scene loading: SI values of the paper scene, defaults, overrides, immutability, digest, the
-residual-limit rule (MODEL.md §1) and T_sub from IAPWS R14-08 (physics-notes §7)."""
+residual-limit rule (docs/model.md §1) and T_sub from IAPWS R14-08 (docs/sources.md §7)."""
 from __future__ import annotations
 
 import dataclasses
@@ -83,7 +83,7 @@ def test_minimal_scene_takes_documented_defaults(tmp_path):
     assert sc.reduced.beads == sc.beads.count  # default: one batch
     assert sc.reduced.statistics is None and sc.reduced.contacts.model == "statistics"
     assert sc.material.desorption_enthalpy == 0.0 and sc.material.ice_density == 917.0
-    # T_sub from IAPWS R14-08 at 50 Pa: -27.34 degC (physics-notes §7)
+    # T_sub from IAPWS R14-08 at 50 Pa: -27.34 degC (docs/sources.md §7)
     assert sc.process.sublimation_temperature == pytest.approx(245.81, abs=0.01)
     assert sc.process.sublimation_temperature_source == "IAPWS R14-08 at 50 Pa"
     with pytest.raises(InputError, match="no statistics file given"):
@@ -184,7 +184,7 @@ position = ["5 mm", "-50 mm", "0 mm"]
 
 @pytest.mark.parametrize("limit, ok", [(0.0584, True), (0.0583, False), (0.02, False)])
 def test_residual_limit_with_desorption(limit, ok):
-    # residual 0.105 - 0.001 (293.15 - 246.45) = 0.0583 (MODEL.md §3)
+    # residual 0.105 - 0.001 (293.15 - 246.45) = 0.0583 (docs/model.md §3)
     call = lambda: load(PAPER, [f"process.water_content_limit={limit}"])  # noqa: E731
     if ok:
         assert call().process.water_content_limit == limit
@@ -203,7 +203,7 @@ def test_residual_limit_without_desorption():
 
 
 def test_cold_wall_is_not_an_error():
-    # nothing sublimates; the run reports "not dry" later (INTERFACE.md "Residual")
+    # nothing sublimates; the run reports "not dry" later (docs/outputs.md §1)
     sc = load(PAPER, ["drum.wall_temperature=-30 degC", "process.water_content_limit=0.01"])
     assert sc.drum.wall_temperature < sc.process.sublimation_temperature
 

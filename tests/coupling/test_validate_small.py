@@ -4,7 +4,7 @@ through `validate`'s calibration of `scenes/validate_small.toml`), against full 
 the same scene at the same thermal time scaling S, three DEM seeds, with the tolerances of
 issue 5. S = 6400 is what `validate --budget 10min` chose for this scene on this machine
 (2 cores): the DEM's 5 mm beads then see only ~13 drum revolutions of contacts before they are
-dry, the hard regime for a reduced model (MODEL.md §6), which the reduced model meets by replaying
+dry, the hard regime for a reduced model (docs/model.md §6), which the reduced model meets by replaying
 the calibration window's recorded contacts (`reduced.network`). Measured 2026-12-15 with the
 shipped statistics (55 s calibration): drying end -2.5 %, primary +2.8 %, max |dX_mean| 0.0010,
 max |dT_mean| 0.44 K, X_min/X_max envelopes 0.010/0.027 (the DEM seeds' own SE of X_max 0.014).

@@ -1,4 +1,4 @@
-"""Static Hertz contact conductance with the real modulus (MODEL.md §2), against hand formulas."""
+"""Static Hertz contact conductance with the real modulus (docs/model.md §2), against hand formulas."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""The thermal DEM (MODEL.md §1-2, §6): contact conduction against closed forms, the energy
+"""The thermal DEM (docs/model.md §1-2, §6): contact conduction against closed forms, the energy
 ledger of a tumbling bed, effect switches, mass feedback and bit-for-bit continuation."""
 import math
 import pickle

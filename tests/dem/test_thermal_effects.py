@@ -1,4 +1,4 @@
-"""Heat paths beyond the paper in the thermal DEM (MODEL.md §5; dem.thermal.paths): the gas gap
+"""Heat paths beyond the paper in the thermal DEM (docs/model.md §5; dem.thermal.paths): the gas gap
 against reduced.gas_gap computed independently, radiation against sigma eps A (T_w^4 - T^4)
 with the stated view factors, the energy ledger, and switched-off effects leaving every result
 bit for bit as a scene without them."""
@@ -115,7 +115,7 @@ def test_gas_gap_of_a_bead_at_rest_on_the_cylinder_is_the_lens_integral_of_reduc
     l_m = mean_free_path_at(0.5 * (T_WALL + T_SUB))
     K_ref = gas_gap.lens_conductance(GAS.conductivity, l_m, R, -1.0 / p.drum_radius, 0.0, 0.0)
     assert abs(K / K_ref - 1.0) <= info.table.error
-    assert 3e-4 < K_ref < 4.5e-4  # ~30x the Hertz contact (MODEL.md §5)
+    assert 3e-4 < K_ref < 4.5e-4  # ~30x the Hertz contact (docs/model.md §5)
     assert st.path_heat[PATH_GAS] + st.path_heat[PATH_CONTACT] == pytest.approx(
         st.wall_heat.sum(), rel=1e-14)
     assert c.energy_closure() < 1e-9
@@ -231,7 +231,7 @@ def test_radiation_view_free_surface_bead_sees_the_enclosure_and_a_covered_one_n
 
 # ------------------------------------------------------------------ collisional conduction
 def sun_chen_heat(v0, m_eff, R_eff, Y, inv_b):
-    """Sun & Chen's heat per kelvin of a Hertz impact (physics-notes §1.3, with a_max^2 =
+    """Sun & Chen's heat per kelvin of a Hertz impact (docs/sources.md §1.3, with a_max^2 =
     R* delta_max), written out here independently of dem.thermal.collisional."""
     delta_max = (15.0 * m_eff * v0 ** 2 / (16.0 * Y * math.sqrt(R_eff))) ** 0.4
     t_c = 2.87 * (m_eff ** 2 / (R_eff * Y ** 2 * v0)) ** 0.2
@@ -269,7 +269,7 @@ def test_a_new_pair_contact_exchanges_sun_and_chens_heat_with_the_real_modulus(d
     assert (w > 1.0) == (dt > 1e-3)  # both sides of the sampling weight
     C = M_DRY * (c.law[C_DRY] + X_INI * c.law[C_ICE])
     assert st.T[1] - st.T[0] == pytest.approx(10.0 * math.exp(-2.0 * H * w / C), rel=1e-12)
-    assert 1e-9 < H < 1e-7  # ~1e-8 J/K: a small path (physics-notes §1.3)
+    assert 1e-9 < H < 1e-7  # ~1e-8 J/K: a small path (docs/sources.md §1.3)
     assert st.touch_keys.tolist() == [0 * 2 + 1]
     gap = st.T[1] - st.T[0]
     c.update(sim, dt, dt)  # held: the same contact, now static Hertz
@@ -388,7 +388,7 @@ def test_tumbling_bed_with_every_path_and_heated_caps_closes_its_ledger_by_path(
     assert run.coupling.energy_closure() < 1e-9
     assert float(st.path_heat.sum()) == pytest.approx(float(st.wall_heat.sum()), rel=1e-12)
     assert np.all(st.path_heat > 0.0)  # every path delivered heat (impacts on the wall too)
-    # the gas gap carries far more than the Hertz contacts at 50 Pa (MODEL.md §5: ~30x)
+    # the gas gap carries far more than the Hertz contacts at 50 Pa (docs/model.md §5: ~30x)
     assert st.path_heat[PATH_GAS] > 10.0 * st.path_heat[PATH_CONTACT]
     assert st.wall_heat.sum() > 20.0 * st.path_heat[PATH_CONTACT]
     ice = st.X > 0.105

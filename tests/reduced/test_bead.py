@@ -22,7 +22,7 @@ def law(C_des=0.001, drying=True, **kw):
 
 
 def stage_times(p, K, T0=233.15, X0=0.33, T_w=T_W):
-    """Closed-form durations of heating and sublimation for one bead on a wall (MODEL.md §1)."""
+    """Closed-form durations of heating and sublimation for one bead on a wall (docs/model.md §1)."""
     c1 = p[3] + X0 * p[4]
     t1 = M_D * c1 / K * math.log((T_w - T0) / (T_w - T_SUB))
     t2 = M_D * p[6] * (X0 - p[1]) / (K * (T_w - T_SUB))

@@ -9,7 +9,7 @@ import numpy as np
 from reduced.gas_gap import (lens_conductance, lens_table, modified_mean_free_path,
                              pair_gap_conductance, schlunder_coefficient)
 
-# physics-notes §4.1 example: water vapour at 250 K and 50 Pa, gamma 0.7, d 5 mm, smooth
+# docs/sources.md §4.1 example: water vapour at 250 K and 50 Pa, gamma 0.7, d 5 mm, smooth
 LAM, CP, M, GAMMA, D = 0.016, 1860.0, 0.018015, 0.7, 5e-3
 R_GAS = 8.314462618
 

@@ -62,7 +62,7 @@ def test_linearised_coefficient():
     a_exact = net_flow(parallel_plate_emissivity(eps_w, eps_b), 1.0, T_W, T_B) / (T_W - T_B)
     assert a_lin == pytest.approx(4 * C * (0.5 * (T_W + T_B)) ** 3, rel=1e-14)
     assert abs(a_lin / a_exact - 1) < 0.01
-    assert 3.0 < a_lin < 4.0  # physics-notes §4.1: "3-4 W/(m2 K)"
+    assert 3.0 < a_lin < 4.0  # docs/sources.md §4.1: "3-4 W/(m2 K)"
 
 
 def test_bed_radiative_conductivity_and_checks():

@@ -1,5 +1,5 @@
 """Tests of the scikit-sundae reference solver (`reduced.reference`) against closed forms of the
-bead law (MODEL.md §1), its energy ledger, and its switching rules and invariants."""
+bead law (docs/model.md §1), its energy ledger, and its switching rules and invariants."""
 from __future__ import annotations
 
 import numpy as np
@@ -26,7 +26,7 @@ def law_of(**over):
 
 
 def one_bead_closed_form(law, K, T0, X0, T_w):
-    """Times and states of one bead on a wall of constant conductance K (MODEL.md §1 stages).
+    """Times and states of one bead on a wall of constant conductance K (docs/model.md §1 stages).
 
     heating:     T = T_w - (T_w - T0) exp(-K t / (m c1)),  t1 = (m c1/K) ln((T_w-T0)/(T_w-T_sub))
     sublimation: X = X0 - K (T_w - T_sub) (t - t1) / (m Δh_sub),  t2 = m Δh_sub (X0-X_des)/(K D)

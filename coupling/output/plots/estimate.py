@@ -1,4 +1,4 @@
-"""The paper's two figures for an estimate (MODEL.md §4; ``--plot F.png``).
+"""The paper's two figures for an estimate (docs/model.md §4; ``--plot F.png``).
 
 (a) Bed temperature: mean, the coldest/hottest-bead envelope, mean ± one standard deviation and
 the ``T_sub`` line, with the heating rate ``dT_mean/dt`` on a twin axis. (b) Water content (dry
@@ -94,7 +94,7 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
                           title: str, primary_drying_end_s: float | None = None,
                           drying_end_s: float | None = None,
                           drying_end_ci_s: list | None = None, note: str | None = None) -> Figure:
-    """The two-panel figure (see the module docstring); ``ts`` as INTERFACE.md, rates added
+    """The two-panel figure (see the module docstring); ``ts`` with the columns of docs/outputs.md §8, rates added
     when absent; ``note`` (e.g. why the batch did not dry, provisional statistics) is printed
     under the title. Returns the matplotlib ``Figure`` (axes: T, X, and their twins)."""
     if "heating_rate_K_per_s" not in ts or "drying_rate_per_s" not in ts:

@@ -3,7 +3,7 @@
 - bead colours by temperature or water content (`--color T|X`): `bead_values` gives the values
   and a fixed colour range (T: from the beads' start to the wall temperature [°C]; X: 0 to the
   starting water content), so colours compare across frames;
-- the INTERFACE.md time series beside the 3D view, on the ``process_time`` timeline, with the
+- the time series (docs/outputs.md §8) beside the 3D view, on the ``process_time`` timeline, with the
   curves of `coupling.output.recording.estimate` (temperature and water-content bands, rates, wall heat
   flow, stage fractions) and a blueprint that puts the 3D view and the plots side by side.
 """
@@ -42,7 +42,7 @@ def blueprint():
 
 def log_thermal_series(recording, ts, *, T_sub_K: float | None = None,
                        limit: float | None = None) -> None:
-    """Log the time series `ts` (INTERFACE.md columns, process time) into the recording."""
+    """Log the time series `ts` (columns of docs/outputs.md §8, process time) into the recording."""
     rec = recording.rec
     t = ts["time_s"].to_numpy(float)
     col = lambda name: ts[name].to_numpy(float)  # noqa: E731

@@ -1,4 +1,4 @@
-"""Rerun recording of an estimate (INTERFACE.md ``--record F.rrd``; issue 2, item 6).
+"""Rerun recording of an estimate (docs/outputs.md §10; issue 2, item 6).
 
 Entities, all on the ``process_time`` timeline (seconds of process time):
 
@@ -141,7 +141,7 @@ def record_estimate(path: str | os.PathLike, ts: pd.DataFrame, X_hist_counts: np
     Parameters
     ----------
     ts
-        Time series with the INTERFACE.md columns (rates added when absent).
+        Time series with the columns of docs/outputs.md §8 (rates added when absent).
     X_hist_counts, X_bin_edges
         Bead counts per water-content bin, ``(n_times, n_bins)``, and the ``n_bins + 1`` edges
         (see :func:`water_content_histograms`); ``None`` for no histogram.

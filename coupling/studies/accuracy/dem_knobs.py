@@ -1,12 +1,12 @@
 """The DEM's knobs of the accuracy study and the hybrid-vs-full-DEM comparison (issue 6).
 
 - `dem.thermal_time_scaling` S: from the largest S (cheapest) down; the reference is the
-  smallest S that fitted the budget (MODEL.md §6: a scaled DEM is exact only as S -> 1).
+  smallest S that fitted the budget (docs/model.md §6: a scaled DEM is exact only as S -> 1).
 - `dem.time_step`: the automatic step (0.2 Rayleigh times) and halvings of it, at the largest S
   that ran; the reference is the finest step that ran.
 - `dem.stiffness_scaling` (conduction from the softened vs the real modulus) is omitted: the
   thermal DEM always takes the contact radius from the real modulus and has no option for the
-  softened one (`coupling.dem_run.thermal`, MODEL.md §2).
+  softened one (`coupling.dem_run.thermal`, docs/model.md §2).
 - hybrid vs full DEM: the reduced model at the reference S against the DEM there; its speed-up
   is reported at that accuracy (`hybrid` in the JSON).
 
@@ -62,7 +62,7 @@ def dem_knobs(scene: Scene, study: Study, pilot: Run, n_knobs_left: int) -> None
 
     study.omit("dem.stiffness_scaling", "softened-modulus conduction",
                "the thermal DEM always computes contact conductances from the real modulus "
-               "(MODEL.md §2); it has no option for the softened one, so there is nothing to run")
+               "(docs/model.md §2); it has no option for the softened one, so there is nothing to run")
     N, t_dry = scene.beads.count, pilot.drying_end_s
     dt_auto = mechanics(scene)[0].dt
     rate = [1.0 / _rate(scene), 1.0]  # wall seconds per particle-step; per run beside them

@@ -26,7 +26,7 @@ ROW_KEYS = ("knob", "setting", "wall_time_s", "drying_end_s", "drying_end_rel_er
 
 @dataclass
 class Run:
-    """One setting's outcome: curves (INTERFACE.md time-series columns) and the drying end."""
+    """One setting's outcome: curves (the time-series columns of docs/outputs.md §8) and the drying end."""
 
     ts: pd.DataFrame
     drying_end_s: float | None
