@@ -1,0 +1,96 @@
+"""Every documentation path that code, scenes, tests, README, benchmarks and docs name exists in
+the repository, every cited section of docs/ exists, and nothing points outside the repository."""
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SKIP = {".git", ".venv", "__pycache__", "results", "node_modules"}
+SUFFIXES = {".py", ".md", ".toml", ".txt", ".cfg"}
+
+MD_PATH = re.compile(r"(?<![\w./-])((?:\.\.?/)?(?:[\w.-]+/)*[\w-]+\.md)\b")
+SECTION = re.compile(r"(docs/[\w-]+\.md)`? §(\d+(?:\.\d+)?)(?:[-–](\d+))?(?:,? (?:and )?§(\d+(?:\.\d+)?))?")
+OUTSIDE = re.compile(r"\.\./shared|/work/|/tmp/hdocs|reference/physics-notes|stack-notes|ARCHITECTURE\.md"
+                     r"|\bMODEL\.md|\bINTERFACE\.md")
+
+
+def _files():
+    for p in sorted(ROOT.rglob("*")):
+        if (p.is_file() and p.suffix in SUFFIXES and p.name != "test_docs.py"
+                and not SKIP.intersection(p.relative_to(ROOT).parts)):
+            yield p
+
+
+def _exists(ref: str, where: Path) -> bool:
+    """A path from the repository's root or from the naming file's folder; a bare file name
+    anywhere in the repository."""
+    if "/" not in ref:
+        return any(True for _ in ROOT.rglob(ref))
+    return (ROOT / ref).is_file() or (where.parent / ref).resolve().is_file()
+
+
+def sections(doc: Path) -> set[str]:
+    """Section numbers of a document's headings: '## §2 ...', '## 4. ...', '### 4.1 ...'."""
+    out = set()
+    for line in doc.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"#+\s+§?(\d+(?:\.\d+)?)[.\s]", line)
+        if m:
+            out.add(m.group(1))
+    return out
+
+
+def missing_documents():
+    bad = []
+    for p in _files():
+        text = p.read_text(encoding="utf-8")
+        for m in MD_PATH.finditer(text):
+            if not _exists(m.group(1), p):
+                bad.append(f"{p.relative_to(ROOT)}: {m.group(1)}")
+    return bad
+
+
+def missing_sections():
+    bad, cache = [], {}
+    for p in _files():
+        for m in SECTION.finditer(p.read_text(encoding="utf-8")):
+            doc = ROOT / m.group(1)
+            if not doc.is_file():
+                continue  # reported by missing_documents
+            have = cache.setdefault(doc, sections(doc))
+            wanted = [m.group(2)] + ([m.group(3)] if m.group(3) else []) + ([m.group(4)] if m.group(4) else [])
+            bad += [f"{p.relative_to(ROOT)}: {m.group(1)} §{w}" for w in wanted if w not in have]
+    return bad
+
+
+def outside_references():
+    bad = []
+    for p in _files():
+        for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
+            if OUTSIDE.search(line):
+                bad.append(f"{p.relative_to(ROOT)}:{i}: {line.strip()[:100]}")
+    return bad
+
+
+def test_every_named_document_exists():
+    assert missing_documents() == []
+
+
+def test_every_cited_section_exists():
+    assert missing_sections() == []
+
+
+def test_nothing_points_outside_the_repository():
+    assert outside_references() == []
+
+
+def test_the_checks_can_fail(tmp_path, monkeypatch):
+    doc = tmp_path / "docs" / "model.md"
+    doc.parent.mkdir()
+    doc.write_text("# Model\n\n## §1 The law\n\n### 4.1 Gas\n")
+    (tmp_path / "a.py").write_text('"""See docs/model.md §1, docs/model.md §2, docs/gone.md, '
+                                   '../shared/MODEL.md."""\n')
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    assert sections(doc) == {"1", "4.1"}
+    assert missing_documents() == ["a.py: docs/gone.md", "a.py: ../shared/MODEL.md"]
+    assert missing_sections() == ["a.py: docs/model.md §2"]
+    assert len(outside_references()) == 1
