@@ -1,11 +1,12 @@
-"""Issue 6 on the paper scene: `lyodrum accuracy` with a stated budget, its table and plot
-written into the accuracy section of benchmarks/README.md (with date and machine).
+"""What does accuracy cost in time on the paper scene? `lyodrum accuracy` with a stated budget,
+its table and plot written into the accuracy section of benchmarks/README.md (with date and
+machine).
 
-    /work/venv/bin/python benchmarks/accuracy_paper.py [--budget "20 min"] [--no-readme]
+    .venv/bin/python benchmarks/accuracy_paper.py [--budget "20 min"] [--no-readme]
 
 Runs the real CLI (`python -m cli accuracy scenes/paper_drum.toml --budget B --json --plot
 benchmarks/results/accuracy_paper.png --out benchmarks/results/accuracy_paper.csv`), keeps its
-JSON in benchmarks/results/accuracy_paper.json, and replaces the text between the two markers
+JSON (with its provenance, `bench_record`) in benchmarks/results/accuracy_paper.json, and replaces the text between the two markers
 of the section in benchmarks/README.md by the table, the omitted settings and the plot's path.
 """
 import argparse
@@ -17,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import bench_record
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 BEGIN, END = "<!-- accuracy_paper:begin -->", "<!-- accuracy_paper:end -->"
@@ -24,7 +27,7 @@ BEGIN, END = "<!-- accuracy_paper:begin -->", "<!-- accuracy_paper:end -->"
 
 def markdown(out: dict, budget: str, command: str, started: str, load: str) -> str:
     lines = [f"Measured {started} on {platform.node() or 'this machine'} "
-             f"({os.cpu_count()} cores shared with 5-6 other agents' jobs; load average at the "
+             f"({os.cpu_count()} cores shared with other jobs; load average at the "
              f"start {load}: wall times are upper bounds), budget {budget}, "
              f"study wall time {out['wall_time_s']:.0f} s:", "", "```sh", command, "```", "",
              "| knob | setting | wall [s] | drying end [h] | rel. error | max abs dX_mean | "
@@ -78,8 +81,8 @@ def main():
     if p.returncode != 0:
         sys.exit(p.returncode)
     out = json.loads(p.stdout)
-    (RESULTS / "accuracy_paper.json").write_text(json.dumps(out, indent=1) + "\n")
-    command = (f"/work/venv/bin/python -m cli accuracy {a.scene} --budget '{a.budget}' --json "
+    (RESULTS / "accuracy_paper.json").write_text(json.dumps(bench_record.stamp(out), indent=1) + "\n")
+    command = (f".venv/bin/python -m cli accuracy {a.scene} --budget '{a.budget}' --json "
                "--plot benchmarks/results/accuracy_paper.png --out "
                "benchmarks/results/accuracy_paper.csv")
     text = markdown(out, a.budget, command, started, load)

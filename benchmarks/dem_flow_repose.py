@@ -1,6 +1,6 @@
 """Why lyodrum's repose angle read 2-3 deg below LIGGGHTS': the fit depends on the x direction.
 
-    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_flow_repose.py --seeds 1 2 \
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/dem_flow_repose.py --seeds 1 2 \
         --liggghts /tmp/ligA/post/stats_E25e6_cf0.5_atoms.txt [more atom dumps] [--save DIR]
 
 The anchor's column-top fit (`analyze_stats.py`, `dem.observers.repose_angle_deg`) lays
@@ -33,9 +33,9 @@ import os
 import sys
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
@@ -160,13 +160,16 @@ def main() -> int:
     a = ap.parse_args()
     beds = [(f"liggghts {p}", lambda p=p: liggghts_frames(p)) for p in a.liggghts]
     beds += [(f"lyodrum seed {s}", lambda s=s: lyodrum_frames(s)) for s in a.seeds]
+    measured = []
     for name, get in beds:
         frames = get()
         if a.save:
             Path(a.save).mkdir(parents=True, exist_ok=True)
             np.savez(Path(a.save) / (name.replace(" ", "_").replace("/", "_") + ".npz"),
                      x=frames)
-        print(json.dumps(measure(name, frames)), flush=True)
+        measured.append(measure(name, frames))
+        print(json.dumps(measured[-1]), flush=True)
+    bench_record.write("dem_flow_repose", measured)
     return 0
 
 

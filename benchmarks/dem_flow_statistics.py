@@ -1,6 +1,6 @@
 """Flow statistics of the paper drum, lyodrum DEM side by side with the LIGGGHTS anchor.
 
-Same protocol as the anchor (shared/anchors/liggghts, section 2): E = 25 MPa (the scene's
+Same protocol as the anchor (the LIGGGHTS 3.8 reference case's README, section 2): E = 25 MPa (the scene's
 stiffness scaling 1e-3), fill + settle at rest, 2 revolutions of warm-up, statistics over the
 3rd revolution (t = 20-30 s), contacts sampled every 0.02 s. Two seeds for the run-to-run
 scatter. Each run is `lyodrum dem scenes/paper_drum.toml --duration 30s --set beads.seed=N`.
@@ -18,9 +18,11 @@ import sys
 import time
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 
-# LIGGGHTS 3.8.0, case A (as specified), shared/anchors/liggghts/README.md section 2.
+# LIGGGHTS 3.8.0, case A (as specified), the reference case's README, section 2.
 # angle_of_repose_deg is the anchor's column-top fit with its rising wall at low x; the same
 # LIGGGHTS frames read 22.3 deg with the rising wall at high x, as lyodrum's observer has it,
 # and 23.2 deg with centred columns (benchmarks/README.md, "Repose angle: the cause").
@@ -81,6 +83,10 @@ def main() -> int:
         unit = " (mN)" if scale == 1e3 else ""
         fmt = lambda v: "n/a" if v is None else f"{v * scale:.3g}"  # noqa: E731
         print(f"| {k}{unit} | {fmt(ref)} | " + " | ".join(fmt(v) for v in vals) + " |")
+    bench_record.write("dem_flow_statistics", {
+        "liggghts_anchor": ANCHOR,
+        "lyodrum": {f"seed {seed}": {k: get(s, k) for k in ANCHOR} for s, seed in zip(runs, a.seeds)},
+        "runs": runs})
     for s, seed in zip(runs, a.seeds):
         se = s.get("sampling_errors", {})
         print(f"\nseed {seed}: {s['steps']} steps of {s['time_step_s']:.4g} s, "

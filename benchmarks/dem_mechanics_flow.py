@@ -1,6 +1,6 @@
 """Flow statistics of the bare mechanics (dem.simulate) on the anchor's protocol.
 
-    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_mechanics_flow.py SEED [concave|bead|liggghts|facets]
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/dem_mechanics_flow.py SEED [concave|bead|liggghts|facets]
 
 E = 25 MPa, dt = 2.0055e-5 s (benchmarks/dem_speed.py's scene), fill + 0.5 s settling,
 20 s (2 revolutions) of rotation, then 10 s observed every 0.02 s. Prints one JSON line:
@@ -16,9 +16,9 @@ import os
 import sys
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
@@ -63,12 +63,14 @@ def main() -> int:
     def q(a):
         return [1e3 * float(v) for v in (np.mean(a), *np.percentile(a, [10, 50, 90]))]
 
-    print(json.dumps({"seed": seed, "mode": mode, "coordination": float(np.mean(coord)),
+    row = {"seed": seed, "mode": mode, "coordination": float(np.mean(coord)),
                       "wall_fraction": float(np.mean(wallf)), "cap_fraction": float(np.mean(capf)),
                       "repose_median_deg": float(np.nanmedian(rep)),
                       "wall_force_mean_p10_p50_p90_mN": q(Fw), "pair_force_mN": q(Fp),
                       "wall_beads_above_60deg_mean": float(np.mean(high)),
-                      "particle_steps_per_s": sim.particle_steps_per_s}))
+                      "particle_steps_per_s": sim.particle_steps_per_s}
+    print(json.dumps(row))
+    bench_record.write(f"dem_mechanics_flow_{mode}_seed{seed}", row)
     return 0
 
 

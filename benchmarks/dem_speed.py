@@ -1,9 +1,9 @@
 """DEM speed: lyodrum against LIGGGHTS 3.8 on the paper drum, one core, interleaved.
 
-    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_speed.py [--repeats 3]
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/dem_speed.py [--repeats 3]
         [--liggghts /tmp/lig] [--no-liggghts] [--scaling 500,2000,5000,20000] [--json F]
 
-Scene: the anchor's (shared/anchors/liggghts): 500 beads, 5 mm, 84.5 mg, nu 0.4, e 0.5,
+Scene: the anchor's (the LIGGGHTS 3.8 reference case): 500 beads, 5 mm, 84.5 mg, nu 0.4, e 0.5,
 mu 0.5, mu_r 0.01 (bead-bead and bead-wall, caps included), steel wall 200 GPa / 0.3,
 drum 120 mm x 40 mm at 6 rpm, gravity. Cases (a) E = 25 MPa, dt = 2.0055e-5 s and
 (b) E = 25 GPa, dt = 6.342e-7 s.
@@ -34,8 +34,9 @@ import tempfile
 import time
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
@@ -103,12 +104,12 @@ def liggghts_run(case: str, folder: Path) -> float:
 
 def compile_times() -> dict:
     """Seconds from a fresh interpreter to the first step: cold (empty cache) and cached."""
-    code = ("import time; t=time.perf_counter(); import sys; sys.path.insert(0, %r); "
+    code = ("import time; t=time.perf_counter(); "
             "from dem.params import MechParams; from dem.effects import Effects; "
             "from dem.fill import place; from dem.simulate import Simulation; "
             "p=MechParams(bead_radius=2.5e-3, dry_mass=84.5e-6, stiffness_scaling=1e-3, drum_speed=0.6); "
             "s=Simulation(p, Effects(), place(p, [[0, -0.05, 0]])); s.advance(1); "
-            "print(time.perf_counter()-t)") % str(Path(__file__).resolve().parents[1])
+            "print(time.perf_counter()-t)")
     with tempfile.TemporaryDirectory() as d:
         env = {**os.environ, "NUMBA_CACHE_DIR": d}
         cold = float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
@@ -145,10 +146,10 @@ def main() -> int:
     ap.add_argument("--liggghts", type=Path, default=Path("/tmp/lig"))
     ap.add_argument("--no-liggghts", action="store_true")
     ap.add_argument("--scaling", default="500,2000,5000,20000")
-    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--json", type=Path, default=None, help="default benchmarks/results/dem_speed.json")
     a = ap.parse_args()
 
-    out: dict = {"machine": f"{os.cpu_count()} cores, shared with other agents (load average "
+    out: dict = {"machine": f"{os.cpu_count()} cores, shared with other jobs (load average "
                             f"at start {os.getloadavg()[0]:.1f})", "runs": []}
     state = soft_bed()
     lyodrum_run("a", state, n_timed=1000)  # warm-up: compile / load cache
@@ -177,8 +178,7 @@ def main() -> int:
     out["scaling"] = scaling(sizes) if sizes else []
     out["load_at_end"] = os.getloadavg()[0]
     print(json.dumps({k: out[k] for k in ("median", "rolling_friction_cost", "compile")}, indent=1))
-    if a.json:
-        a.json.write_text(json.dumps(out, indent=1))
+    bench_record.write("dem_speed", out, a.json)
     return 0
 
 

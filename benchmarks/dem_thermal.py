@@ -1,10 +1,10 @@
 """Thermal DEM benchmarks: LIGGGHTS side by side, cost of the thermal update, what S changes.
 
-    /work/venv/bin/python benchmarks/dem_thermal.py liggghts [--data F] [--seconds 5]
-    /work/venv/bin/python benchmarks/dem_thermal.py cost [--data F] [--seconds 1] [--repeats 3]
-    /work/venv/bin/python benchmarks/dem_thermal.py scaling [--S 1e4,1e5]
+    .venv/bin/python benchmarks/dem_thermal.py liggghts [--data F] [--seconds 5]
+    .venv/bin/python benchmarks/dem_thermal.py cost [--data F] [--seconds 1] [--repeats 3]
+    .venv/bin/python benchmarks/dem_thermal.py scaling [--S 1e4,1e5]
 
-`liggghts`: the LIGGGHTS anchor's 5-s heat run (shared/anchors/liggghts/in.heat: 0.356 W into
+`liggghts`: the LIGGGHTS anchor's 5-s heat run (the reference case's in.heat: 0.356 W into
 the bed with `area_correction yes`, 3.40 W without) on the same bed: the anchor's state after
 fill + settle + one revolution (`post/rot_E25e6_cf0.5.data`, written by the anchor's `in.fill`;
 `--data`), mapped to our frame (LIGGGHTS x, y, z -> ours -x, z, y - L/2: axis along z, gravity
@@ -34,7 +34,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 
 import numpy as np  # noqa: E402
 
@@ -260,10 +261,8 @@ def main():
         s.add_argument("--json")
     args = ap.parse_args()
     res = {"liggghts": cmd_liggghts, "cost": cmd_cost, "scaling": cmd_scaling}[args.cmd](args)
-    text = json.dumps(res, indent=1)
-    print(text)
-    if args.json:
-        Path(args.json).write_text(text + "\n")
+    print(json.dumps(res, indent=1))
+    bench_record.write(f"dem_thermal_{args.cmd}", res, args.json)
 
 
 if __name__ == "__main__":

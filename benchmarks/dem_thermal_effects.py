@@ -2,9 +2,9 @@
 update with the paper's effects (Hertz contacts, drying), + gas gap, + radiation,
 + collisional conduction, + all three.
 
-    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_thermal_effects.py \
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/dem_thermal_effects.py \
         [--data F] [--seconds 0.5] [--repeats 3] [--json OUT]
-    NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/dem_thermal_effects.py --drying \
+    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/dem_thermal_effects.py --drying \
         [--cases gas:300,radiation:2000,gas+radiation:300] [--seed 1] [--json OUT]
 
 `--drying` dries the paper scene in the thermal DEM for each case (heat paths) at its own
@@ -31,7 +31,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 
 import numpy as np  # noqa: E402
 
@@ -206,12 +207,10 @@ def main():
     ap.add_argument("--warmup", type=float, default=2.0, help="revolutions without heat")
     ap.add_argument("--max-hours", type=float, default=40.0, help="process time at most")
     args = ap.parse_args()
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     res = drying(args) if args.drying else run(args)
-    text = json.dumps(res, indent=1)
-    print(text)
-    if args.json:
-        Path(args.json).write_text(text + "\n")
+    print(json.dumps(res, indent=1))
+    bench_record.write("dem_thermal_effects_drying" if args.drying else "dem_thermal_effects_cost",
+                       res, args.json)
 
 
 if __name__ == "__main__":

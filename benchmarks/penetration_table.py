@@ -2,7 +2,7 @@
 contact only, + gas gap, + radiation, + both (and optional sensitivity rows), beside the paper's
 ~2500 s. A few seconds of CPU.
 
-    cd /work/main && /work/venv/bin/python benchmarks/penetration_table.py [SCENE] [--sensitivity] [--json F]
+    .venv/bin/python benchmarks/penetration_table.py [SCENE] [--sensitivity] [--json F]
 """
 from __future__ import annotations
 
@@ -11,8 +11,9 @@ import json
 import sys
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.estimate.penetration_run import run_penetration  # noqa: E402
 from coupling.scene.load import load  # noqa: E402
@@ -58,8 +59,7 @@ def main(argv=None) -> int:
         ratio = "-" if r["ratio_to_paper"] is None else f"{r['ratio_to_paper']:.1f}"
         print(f"{r['case']:<36} {fmt(d):>22} {fmt(p):>22} {ratio:>8} {r['alpha_WP']:6.2f} {r['alpha']:6.2f}")
     print(f"paper: ~{PAPER_S:.0f} s")
-    if a.json:
-        Path(a.json).write_text(json.dumps(rows, indent=1))
+    bench_record.write("penetration_table", rows, a.json)
     return 0
 
 

@@ -19,10 +19,11 @@ import sys
 import time
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.estimate.reduced_run import run_reduced  # noqa: E402
 from coupling.scene.load import load  # noqa: E402
@@ -70,8 +71,7 @@ def main():
                   f"{r['primary_drying_end_h']:8.3f} h  bead mean {r['bead_mean_end_h']:8.3f} h"
                   f"  {r['solver_mode']:6s} {r['wall_s']:6.1f} s (solver {r['solver_wall_s']:.1f} s)",
                   flush=True)
-    Path(a.out).write_text(json.dumps({"machine": "2-core VM, shared", "rows": rows}, indent=1)
-                           + "\n")
+    Path(a.out).write_text(json.dumps(bench_record.stamp({"rows": rows}), indent=1) + "\n")
 
 
 if __name__ == "__main__":

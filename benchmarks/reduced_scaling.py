@@ -15,10 +15,11 @@ import sys
 import time
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.estimate.reduced_run import run_reduced  # noqa: E402
 from coupling.scene.load import load  # noqa: E402
@@ -32,6 +33,7 @@ def main():
     ap.add_argument("--modes", nargs="+", default=["replay", "exact", "coarse"])
     a = ap.parse_args()
     scene = load(a.scene)
+    rows = []
     for S in a.S:
         sc = with_scaling(scene, S) if S != 1.0 else scene
         for mode in a.modes:
@@ -41,14 +43,15 @@ def main():
             out = run_reduced(sc, S=S, every=scene.process.duration / 1000.0, force_mode=mode)
             s = out.summary
             d = out.beads["drying_time_s"].to_numpy(float) / 3600.0
-            print(json.dumps({
+            rows.append({
                 "S": S, "mode": s["solver_mode"],
                 "drying_end_h": s["drying_end_s"] / 3600.0 if s["drying_end_s"] else None,
                 "primary_drying_end_h": (s["primary_drying_end_s"] / 3600.0
                                          if s["primary_drying_end_s"] else None),
                 "per_bead_p50_h": float(np.nanmedian(d)), "per_bead_p99_h":
-                    float(np.nanpercentile(d, 99)), "wall_s": round(time.perf_counter() - t, 2)}),
-                flush=True)
+                    float(np.nanpercentile(d, 99)), "wall_s": round(time.perf_counter() - t, 2)})
+            print(json.dumps(rows[-1]), flush=True)
+    bench_record.write("reduced_scaling", rows)
 
 
 if __name__ == "__main__":

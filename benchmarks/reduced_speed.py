@@ -25,10 +25,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.scene.parameters import law_from_scene  # noqa: E402
 from coupling.statistics.provisional import provisional_statistics  # noqa: E402
@@ -70,6 +71,10 @@ def main():
     med, walls, res = timed(law, env, st, a.repeats)
     R, M = res.T.shape
     dried = not np.isnan(res.drying_time).any()
+    fig = {"large": {"beads": M, "replicates": R, "wall_s": med, "walls_s": walls, "cpu_s": timed.cpu,
+                     "step_s": res.dt, "mode": res.mode, "steps": res.n_steps,
+                     "bead_steps_per_s": res.n_steps * R * M / med, "all_dry": dried,
+                     "drying_end_h": float(np.nanmax(res.drying_time, axis=1).mean() / 3600)}}
     print("\n## 1. 10,000 beads x 8 replicates, soft beads (25 MPa real), 24 h duration")
     print(f"load average before: {os.getloadavg()[0]:.1f}; CPU {timed.cpu:.2f} s of all threads "
           f"(wall on 2 idle cores >= CPU / 2 = {timed.cpu / 2:.2f} s)")
@@ -86,6 +91,10 @@ def main():
     ts_c, ts_f = time_series(coarse, 1.0, 500), time_series(fine, 1.0, 500)
     end_c = np.nanmax(coarse.drying_time, axis=1).mean()
     end_f = np.nanmax(fine.drying_time, axis=1).mean()
+    fig["step_accuracy"] = {"step_s": coarse.dt, "fine_step_s": fine.dt, "drying_end_h": end_c / 3600,
+                            "fine_drying_end_h": end_f / 3600,
+                            "max_abs_dX_mean": float(np.max(np.abs(ts_c.X_mean - ts_f.X_mean))),
+                            "max_abs_dX_max": float(np.max(np.abs(ts_c.X_max - ts_f.X_max)))}
     print(f"step {coarse.dt:.1f} s ({coarse.mode}) vs {fine.dt:.2f} s ({fine.mode}): drying end "
           f"{end_c / 3600:.4f} vs {end_f / 3600:.4f} h (rel. diff {abs(end_c - end_f) / end_f:.2%}), "
           f"max |dX_mean| {np.max(np.abs(ts_c.X_mean - ts_f.X_mean)):.4f}, "
@@ -95,11 +104,14 @@ def main():
     print("| beads per replicate | replicates | wall s | CPU s | bead-steps/s (wall) | bead-steps per CPU-s |")
     print("|---|---|---|---|---|---|")
     sizes = [1_000, 10_000] + ([] if a.quick else [100_000])
+    fig["cost"] = []
     for n in sizes:
         reps = 8 if n < 100_000 else 2
         sc3, env3, law3, st3 = soft_case(n, reps)
         m3, _, r3 = timed(law3, env3, st3, 1 if n >= 100_000 else a.repeats)
         bs = r3.n_steps * reps * n
+        fig["cost"].append({"beads": n, "replicates": reps, "wall_s": m3, "cpu_s": timed.cpu,
+                            "bead_steps_per_s": bs / m3, "bead_steps_per_cpu_s": bs / timed.cpu})
         print(f"| {n} | {reps} | {m3:.2f} | {timed.cpu:.2f} | {bs / m3:.3g} | {bs / timed.cpu:.3g} |")
 
     print("\n## 4. lyodrum estimate scenes/paper_drum.toml (subprocess, end to end)")
@@ -110,12 +122,15 @@ def main():
             env_cold = dict(os.environ, NUMBA_CACHE_DIR=cache)
             t = time.perf_counter()
             subprocess.run(cmd, env=env_cold, capture_output=True, check=True)
-            print(f"cold (empty numba cache): {time.perf_counter() - t:.1f} s")
+            fig["estimate_cold_s"] = time.perf_counter() - t
+            print(f"cold (empty numba cache): {fig['estimate_cold_s']:.1f} s")
     for _ in range(a.repeats):
         t = time.perf_counter()
         subprocess.run(cmd, capture_output=True, check=True)
         runs.append(time.perf_counter() - t)
     print(f"cached: median {statistics.median(runs):.2f} s ({', '.join(f'{w:.2f}' for w in runs)})")
+    fig["estimate_cached_s"] = runs
+    bench_record.write("reduced_speed", fig)
 
 
 if __name__ == "__main__":

@@ -12,9 +12,9 @@ Two kinds of contact history:
 
 Run (from the repository root; 1000 beads take a few minutes):
 
-    /work/venv/bin/python benchmarks/reference_cost.py                 # both, 10/100/1000 beads
-    /work/venv/bin/python benchmarks/reference_cost.py --beads 10 100 --kind synthetic
-    /work/venv/bin/python benchmarks/reference_cost.py --beads 100 1000 --kind scene
+    .venv/bin/python benchmarks/reference_cost.py                 # both, 10/100/1000 beads
+    .venv/bin/python benchmarks/reference_cost.py --beads 10 100 --kind synthetic
+    .venv/bin/python benchmarks/reference_cost.py --beads 100 1000 --kind scene
 
 - `scene`: the issue's performance scene (paper scene, 25 MPa real modulus, geometric contact
   statistics, 24 h; see `benchmarks/reduced_speed.py`), one recorded replicate.
@@ -26,6 +26,8 @@ import json
 import time
 
 import numpy as np
+
+import bench_record  # a sibling: scripts run as benchmarks/X.py
 
 from reduced.law import make_law
 from reduced.reference import solve_reference
@@ -132,7 +134,7 @@ def main() -> None:
                     help="scene: the issue's 24 h stochastic scene (not part of 'both')")
     ap.add_argument("--hours", type=float, default=1.0, help="synthetic process time [h]")
     ap.add_argument("--fast-hours", type=float, default=6.0, help="fast-history duration [h]")
-    ap.add_argument("--json", help="also write the rows to this file")
+    ap.add_argument("--json", help="write the rows here instead of benchmarks/results/reference_cost.json")
     args = ap.parse_args()
     # compile the reference's kernels (both linear-solver paths) outside the timings
     law = make_law(**paper_law_kwargs(S=10.0))
@@ -150,9 +152,7 @@ def main() -> None:
         if args.kind == "scene":
             rows.append(against_scene(n))
             print(json.dumps(rows[-1]), flush=True)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(rows, f, indent=1)
+    bench_record.write("reference_cost", rows, args.json)
 
 
 if __name__ == "__main__":

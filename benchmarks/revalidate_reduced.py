@@ -11,10 +11,11 @@ import json
 import sys
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.commands.validate import verdict  # noqa: E402
 from coupling.studies.compare import curve_differences, relative_error  # noqa: E402
@@ -50,6 +51,8 @@ def main():
                                      "max_abs_dX_max")})
     out["reduced_solver_mode"] = red.summary["solver_mode"]
     out["acceptance"] = verdict(out)
+    out["meta"] = bench_record.provenance()  # the reduced side's; the DEM's is the old file's
+    out["dem_meta"] = old.get("meta")
     Path(a.out or a.json).write_text(json_text(out, indent=1) + "\n")
     red.ts.to_csv(Path(a.out or a.json).with_suffix(".reduced.csv"), index=False)
     print(json.dumps({k: out[k] for k in ("drying_end_s", "primary_drying_end_s",

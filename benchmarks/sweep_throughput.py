@@ -1,6 +1,6 @@
 """Throughput of `lyodrum sweep` on 1 and 2 local Dask workers, and the scheduler's overhead.
 
-    /work/venv/bin/python benchmarks/sweep_throughput.py [--repeat 1] [--json]
+    .venv/bin/python benchmarks/sweep_throughput.py [--repeat 1] [--json]
 
 The paper scene with ``reduced.beads = 2000`` (8 replicates: 16 000 beads a point), a 4 x 2
 grid of ``drum.wall_temperature`` x ``beads.seed`` (mechanics unchanged, so every point runs on
@@ -36,6 +36,8 @@ import tempfile
 import time
 from argparse import Namespace
 from pathlib import Path
+
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes" / "paper_drum.toml"
@@ -140,6 +142,7 @@ def main() -> int:
           file=sys.stderr)
     if a.json:
         print(json.dumps(summary, indent=1))
+    bench_record.write("sweep_throughput", summary)
     return 0
 
 

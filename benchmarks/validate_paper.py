@@ -18,8 +18,9 @@ import json
 import sys
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.commands.validate import TOLERANCES, verdict  # noqa: E402
 from coupling.studies.compare import curve_differences, relative_error  # noqa: E402
@@ -43,7 +44,7 @@ def main():
     out = validate(scene, S=a.S, stats=stats, n_seeds=a.seeds)
     tables = out.pop("tables")
     out["acceptance"] = verdict(out)
-    # the previous design on the same DEM curves
+    # the renewal process (exact walk, independent wall cycles) on the same DEM curves
     old = run_reduced(with_scaling(scene, a.S), S=a.S, stats=stats,
                       every=scene.process.duration / 1000.0, force_mode="exact")
     diff = curve_differences(tables["dem"], old.ts)
@@ -60,7 +61,7 @@ def main():
     }
     out["tolerances"] = dict(TOLERANCES)
     p = Path(a.out)
-    p.write_text(json_text(out, indent=1) + "\n")
+    p.write_text(json_text(bench_record.stamp(out), indent=1) + "\n")
     tables["dem"].to_csv(p.with_suffix(".dem.csv"), index=False)
     tables["reduced"].to_csv(p.with_suffix(".reduced.csv"), index=False)
     print(json.dumps({k: out[k] for k in ("drying_end_s", "primary_drying_end_s",

@@ -1,0 +1,119 @@
+"""Regenerate the tables and the index of benchmarks/README.md from benchmarks/results/.
+
+    .venv/bin/python benchmarks/make_readme.py          # rewrite the README in place
+    .venv/bin/python benchmarks/make_readme.py --check  # exit 1 when the README is stale
+
+A table in the README sits between `<!-- table: results/F.json#K -->` and `<!-- /table -->` and
+is rendered from table K of F (`{"columns": [...], "rows": [[...], ...]}` under "tables"); the
+index between `<!-- index:begin -->` and `<!-- index:end -->` from `INDEX` below. Everything
+else in the README is prose and is left as it is. (`accuracy_paper.py` writes its own section
+from `results/accuracy_paper.json`.)
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+README = HERE / "README.md"
+
+#: script -> (the question it answers, how long it runs on the shared 2-core machine)
+INDEX = {
+    "dem_speed.py": ("How fast is the DEM against LIGGGHTS 3.8 on the paper drum, and how does it scale to 20,000 beads?",
+                     "~3 min LIGGGHTS fill once, then tens of minutes (3 interleaved repeats of 55,000 steps per case and code)"),
+    "penetration_table.py": ("What does the bed-average penetration model give with each heat path?",
+                             "a few seconds"),
+    "dem_thermal.py": ("Does the thermal DEM match LIGGGHTS' heat run, what does the thermal update cost, what does S change?",
+                       "~3 min LIGGGHTS fill once; `scaling` dries a small scene per S (tens of minutes)"),
+    "dem_flow_statistics.py": ("Do `lyodrum dem` and `calibrate` reproduce the LIGGGHTS flow statistics of the paper drum?",
+                               "3-6 min per seed"),
+    "dem_mechanics_flow.py": ("Do the bare mechanics reproduce the LIGGGHTS flow statistics, under which wall conventions?",
+                              "5-8 min per seed and mode"),
+    "dem_flow_repose.py": ("Why did the repose angle read 2-3 deg below LIGGGHTS'?",
+                           "2.5-3.5 min per lyodrum seed; LIGGGHTS atom dumps ~3 + 9 min"),
+    "reference_cost.py": ("What does the stiff reference solver (CVODE) cost against the fast one?",
+                          "~6 min"),
+    "sweep_throughput.py": ("How fast does `lyodrum sweep` run on 1 and 2 Dask workers, and what is the overhead?",
+                            "a few minutes (8 points per worker count)"),
+    "reduced_speed.py": ("How fast and how accurate is the reduced model's fast solver, from 1e3 to 1e5 beads?",
+                         "~2 min on an idle machine (`--quick` less)"),
+    "reduced_scaling.py": ("How does the reduced model's answer depend on S, per contact mode (replay, exact, coarse)?",
+                           "~7 min at load 3-5"),
+    "accuracy_paper.py": ("What does accuracy cost in time on the paper scene (`lyodrum accuracy`)?",
+                          "its `--budget` (30-45 min)"),
+    "dem_thermal_effects.py": ("What do the heat paths beyond the paper cost per DEM step, what do they carry, and when does the paper scene dry with each?",
+                               "minutes for the cost; `--drying` hours per case"),
+    "reduced_heat_paths.py": ("What does the reduced model give with each heat path, at S = 1 and at the DEM's S?",
+                              "a few minutes (2-4 s per estimate, median of 3)"),
+    "validate_paper.py": ("Does the reduced model reproduce the full thermal DEM on the paper scene (and with each heat path)?",
+                          "0.5-1.5 h (3 thermal DEM seeds)"),
+    "revalidate_reduced.py": ("Does today's reduced model still match DEM runs already made (a `validate_paper.py` JSON)?",
+                              "about a minute (the reduced side only)"),
+}
+#: result files of a script beyond its own name's
+MORE_RESULTS = {"validate_paper.py": ("validate_soft*.json",)}
+#: helpers, not benchmarks
+TOOLS = {"bench_record.py": "writes a script's figures to results/ with commit, machine, load and date",
+         "make_readme.py": "this generator"}
+
+TABLE = re.compile(r"<!-- table: (results/[\w.-]+\.json)#(\w+) -->\n.*?<!-- /table -->", re.S)
+INDEX_BLOCK = re.compile(r"<!-- index:begin -->\n.*?<!-- index:end -->", re.S)
+
+
+def _cell(value) -> str:
+    return "" if value is None else str(value).replace("\n", " ")
+
+
+def render_table(spec: dict) -> str:
+    cols = spec["columns"]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in spec["rows"]]
+    return "\n".join(lines)
+
+
+def render_index() -> str:
+    lines = ["| script | question it answers | runs for | results |", "|---|---|---|---|"]
+    claimed = set()
+    for script, (question, runtime) in INDEX.items():
+        found = sorted({p.name for pattern in (f"{script[:-3]}*.json", *MORE_RESULTS.get(script, ()))
+                        for p in (HERE / "results").glob(pattern)})
+        claimed.update(found)
+        res = ", ".join(f"[`{n}`](results/{n})" for n in found) or "—"
+        lines.append(f"| `{script}` | {question} | {runtime} | {res} |")
+    other = sorted(p.name for p in (HERE / "results").glob("*.json") if p.name not in claimed)
+    if other:
+        lines += ["", "Figures of the commands themselves (no script): "
+                  + ", ".join(f"[`{n}`](results/{n})" for n in other) + "."]
+    lines += ["", "Helpers: " + "; ".join(f"`{k}` {v}" for k, v in TOOLS.items()) + "."]
+    return "<!-- index:begin -->\n" + "\n".join(lines) + "\n<!-- index:end -->"
+
+
+def render(text: str) -> str:
+    def table(m):
+        spec = json.loads((HERE / m.group(1)).read_text(encoding="utf-8"))["tables"][m.group(2)]
+        return f"<!-- table: {m.group(1)}#{m.group(2)} -->\n{render_table(spec)}\n<!-- /table -->"
+
+    return INDEX_BLOCK.sub(lambda m: render_index(), TABLE.sub(table, text))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="exit 1 when the README is stale")
+    a = ap.parse_args(argv)
+    text = README.read_text(encoding="utf-8")
+    new = render(text)
+    if a.check:
+        if new != text:
+            print("benchmarks/README.md is stale: run .venv/bin/python benchmarks/make_readme.py",
+                  file=sys.stderr)
+            return 1
+        return 0
+    README.write_text(new, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
