@@ -4,7 +4,8 @@
     .venv/bin/python benchmarks/make_readme.py --check  # exit 1 when the README is stale
 
 A table in the README sits between `<!-- table: results/F.json#K -->` and `<!-- /table -->` and
-is rendered from table K of F (`{"columns": [...], "rows": [[...], ...]}` under "tables"); the
+is rendered from table K of F (`{"columns": [...], "rows": [[...], ...]}` under "tables"), or,
+with K = `figures`, from the script's own figures by its formatter in `FROM_FIGURES`; the
 index between `<!-- index:begin -->` and `<!-- index:end -->` from `INDEX` below. Everything
 else in the README is prose and is left as it is. (`accuracy_paper.py` writes its own section
 from `results/accuracy_paper.json`.)
@@ -59,6 +60,22 @@ MORE_RESULTS = {"validate_paper.py": ("validate_soft*.json",)}
 TOOLS = {"bench_record.py": "writes a script's figures to results/ with commit, machine, load and date",
          "make_readme.py": "this generator"}
 
+def _hours(t) -> str:
+    return "—" if t is None else f"{t:,.0f} s ({t / 3600:.2f} h)"
+
+
+def penetration_rows(figures) -> dict:
+    """`penetration_table.py`'s rows as the README's table."""
+    return {"columns": ["case", "drying end (bed mean X <= 0.07)", "primary drying end (bed mean ice-free)",
+                        "x paper (2500 s)", "alpha_WP / alpha at the plateau [W/(m^2 K)]"],
+            "rows": [[r["case"], _hours(r["drying_end_s"]), _hours(r["primary_drying_end_s"]),
+                      "—" if r["ratio_to_paper"] is None else f"{r['ratio_to_paper']:.1f}",
+                      f"{r['alpha_WP']:.2f} / {r['alpha']:.2f}"] for r in figures]}
+
+
+#: tables rendered from a script's own figures (`<!-- table: results/F.json#figures -->`)
+FROM_FIGURES = {"results/penetration_table.json": penetration_rows}
+
 TABLE = re.compile(r"<!-- table: (results/[\w.-]+\.json)#(\w+) -->\n.*?<!-- /table -->", re.S)
 INDEX_BLOCK = re.compile(r"<!-- index:begin -->\n.*?<!-- index:end -->", re.S)
 
@@ -93,7 +110,11 @@ def render_index() -> str:
 
 def render(text: str) -> str:
     def table(m):
-        spec = json.loads((HERE / m.group(1)).read_text(encoding="utf-8"))["tables"][m.group(2)]
+        data = json.loads((HERE / m.group(1)).read_text(encoding="utf-8"))
+        if m.group(2) == "figures":
+            spec = FROM_FIGURES[m.group(1)](data["figures"])
+        else:
+            spec = data["tables"][m.group(2)]
         return f"<!-- table: {m.group(1)}#{m.group(2)} -->\n{render_table(spec)}\n<!-- /table -->"
 
     return INDEX_BLOCK.sub(lambda m: render_index(), TABLE.sub(table, text))
