@@ -1,4 +1,4 @@
-"""Cost per DEM step of each heat path (issue 9): mechanics alone against mechanics + the thermal
+"""Cost per DEM step of each heat path: mechanics alone against mechanics + the thermal
 update with the paper's effects (Hertz contacts, drying), + gas gap, + radiation,
 + collisional conduction, + all three.
 

@@ -1,4 +1,4 @@
-"""Issue 9 item 5, penetration-model column: drying end and primary drying end of a scene with
+"""What does the penetration model give with each heat path? Drying end and primary drying end of a scene with
 contact only, + gas gap, + radiation, + both (and optional sensitivity rows), beside the paper's
 ~2500 s. A few seconds of CPU.
 

@@ -1,4 +1,4 @@
-"""Issue 9's finding from the reduced model: the paper scene with contact only, + collisional,
+"""What does the reduced model give with each heat path? The paper scene with contact only, + collisional,
 + gas gap, + radiation, + both, at S = 1 (a user's estimate: the renewal modes) and at the S of
 the DEM comparison (the replay of the recorded window), with each run's wall time.
 

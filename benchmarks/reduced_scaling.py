@@ -3,8 +3,8 @@
     .venv/bin/python benchmarks/reduced_scaling.py [--scene scenes/paper_drum.toml] [--S 1 100 1000 10000]
 
 For each S the reduced model runs (shipped statistics, the scene's replicates) with the
-replayed contact network (`replay`, the default of a scaled run), the renewal walk of the
-previous design (`exact`) and the renewal process' central-limit draws (`coarse`, the default
+replayed contact network (`replay`, the default of a scaled run), the renewal walk of
+independent wall cycles (`exact`) and the renewal process' central-limit draws (`coarse`, the default
 at S = 1); modes a setting cannot use are skipped (coarse needs steps spanning several wall
 cycles). Prints one JSON line per run: S, mode, drying end and primary drying end (process
 hours), the spread of the per-bead drying time, wall seconds.

@@ -1,4 +1,4 @@
-"""Benchmark of the reduced model's fast solver (issue 2, "Performance").
+"""Benchmark of the reduced model's fast solver: how fast, how accurate.
 
     .venv/bin/python benchmarks/reduced_speed.py [--repeats 3] [--quick]
 

@@ -22,7 +22,7 @@ when ``--repeat`` > 1, so both see the same machine load):
 The scheduler's bare overhead: ``--trivial`` (default 200) no-op tasks submitted at once to the
 2-worker cluster, wall time per task.
 
-The machine is shared (2 cores, several agents): the load average is printed with the figures;
+The machine is shared (2 cores, several other jobs): the load average is printed with the figures;
 compare the ratios of one run, not absolute figures across runs.
 """
 from __future__ import annotations

@@ -1,17 +1,16 @@
-"""Issue 5 on the paper scene itself: reduced model vs full thermal DEM at one S.
+"""Does the reduced model reproduce the full thermal DEM on the paper scene? Reduced model vs full thermal DEM at one S.
 
     .venv/bin/python benchmarks/validate_paper.py [--S 1e4] [--seeds 3] [--scene F.toml] [--set KEY=VALUE ...] [--out benchmarks/results/validate_paper.json]
 
-(`--set effects.gas_conduction=true` etc.: the heat paths beyond the paper, issue 9.)
+(`--set effects.gas_conduction=true` etc.: the heat paths beyond the paper.)
 
 Uses the shipped calibrated statistics (scenes/paper_drum.stats.json, from `lyodrum calibrate`),
 so the reduced model sees only mechanics; the DEM runs `--seeds` seeds from a steady rolling bed
 (two revolutions of warm-up without heat) until every bead is dry. Writes the validate JSON
-(with the acceptance of issue 5) and the two runs' curves next to it (.dem.csv, .reduced.csv).
+(with the acceptance criteria of `validate`) and the two runs' curves next to it (.dem.csv, .reduced.csv).
 
-Before/after: the JSON's `renewal` block compares the same DEM with the reduced model's
-previous design (the renewal process of `reduced.contacts`, `force_mode="exact"`) instead of
-the replay of the recorded contact network (`reduced.network`, the default for scaled runs).
+Replay against renewal: the JSON's `renewal` block compares the same DEM with the reduced
+model's renewal process (`reduced.contacts`, `force_mode="exact"`) instead of the replay of the recorded contact network (`reduced.network`, the default for scaled runs).
 """
 import argparse
 import json

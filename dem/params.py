@@ -8,7 +8,7 @@ here never recompiles anything (the kernel receives them packed in a float array
 Frame (docs/scene-reference.md): drum axis = z, the drum spans z in [-L/2, L/2], centre at the origin,
 gravity along -y, a positive `drum_speed` turns the drum counter-clockwise seen from +z.
 
-Contact law (docs/model.md §2, issue 3; the LIGGGHTS `model hertz tangential history
+Contact law (docs/model.md §2; the LIGGGHTS `model hertz tangential history
 rolling_friction cdt` with its EDEM-style damping):
 
     1/Y* = (1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j

@@ -30,7 +30,7 @@ from reduced.law import (
     V_BEAD, X_DES, X_INI,
 )
 
-HEATING = 1  # ice present, below T_sub (or ice-free... see stage codes in docs/model.md §1)
+HEATING = 1  # ice present, below T_sub (the stage codes of docs/model.md §1)
 SUBLIMATION = 2
 DESORPTION = 3
 SENSIBLE = 4

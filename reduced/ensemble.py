@@ -21,7 +21,7 @@ from reduced.heat_paths import N_EXPOSURES, PHI_NODES, PK_SIZE
 from reduced.history import FIXED, GEOMETRY, ContactHistory
 from reduced.kernel import N_OUT, histogram, make_advance, row_stats
 from reduced.kernel_replay import initial_roles, make_replay
-from reduced.law import C_DRY, M_D
+from reduced.law import C_DRY, M_D, T_SUB, X_DES
 from reduced.rng import spawn_states
 
 COARSE_CYCLES = 4.0  # a step spanning at least this many wall cycles draws its exposure at once
@@ -216,7 +216,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     primary_time = np.full((R, M), np.nan)
     if X0 <= st.limit:
         drying_time[:] = 0.0
-    if X0 <= law[1]:
+    if X0 <= law[X_DES]:
         primary_time[:] = 0.0
     flat = env.flat()
     n_w = len(env.walls)
@@ -266,7 +266,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     start = time.perf_counter()
     done_rows = 0
     interrupted = False
-    never_dries = st.T_wall <= law[0] or not st.drying
+    never_dries = st.T_wall <= law[T_SUB] or not st.drying
     state = [T, X, wall_heat, drying_time, primary_time, phase, remain, gcur, partner, pg, rng]
     if replay:
         state += [frame, role, actor]

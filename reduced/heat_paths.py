@@ -1,4 +1,4 @@
-"""The gas gap and wall radiation in the reduced model (docs/model.md §5; issue 9): the scene's
+"""The gas gap and wall radiation in the reduced model (docs/model.md §5): the scene's
 constants packed for the kernels, and every bead's exposures from the calibration window's
 recorded geometry (the path fields of `reduced.network.ContactNetwork`).
 

@@ -16,7 +16,7 @@ in the thermal DEM; 2. every bead-bead contact of the frame by the two-body path
 (`bead.pair_exchange`), conductance from the states at the start of the step, then (gas) every
 near pair of the frame through its gas gap; 3. first crossings, interpolated within the step.
 Switched-off paths are constant-false branches numba removes: without gas and radiation the
-kernel computes exactly what it did before they existed.
+kernel computes exactly the paper's contact paths.
 """
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Reference solver of one reduced-model realisation: scikit-sundae CVODE on a recorded
-`ContactHistory` (docs/model.md §1-2, issue 2 item 5).
+`ContactHistory` (docs/model.md §1-2).
 
 An implementation independent of the fast path-map integrator (`reduced.bead`,
 `reduced.ensemble`), so that comparing the two is a test. Each bead carries `(T, X)` and a

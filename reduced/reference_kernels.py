@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from reduced.history import FIXED
+from reduced.reference_law import DESORPTION, HEATING, SUBLIMATION
 from reduced.law import (
     C_DES, C_DRY, C_ICE, C_W, DH_SUB, DH_TOT, DRYING, EPS_DRY, LAM_DRY, LAM_ICE, M_D, RHO_ICE,
     V_BEAD, X_DES, X_INI,
@@ -101,11 +102,11 @@ def bead_rates(y, yp, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, p
                 dT = Q[i] / (m * (law[C_DRY] + X[i] * law[C_ICE]))
             else:
                 dT = Q[i] / (m * (law[C_DRY] + X[i] * law[C_W]))
-        elif st == 1:
+        elif st == HEATING:
             dT = Q[i] / (m * (law[C_DRY] + X[i] * law[C_ICE]))
-        elif st == 2:
+        elif st == SUBLIMATION:
             dX = -Q[i] / (m * law[DH_SUB])
-        elif st == 3:
+        elif st == DESORPTION:
             c_app = law[C_DRY] + X[i] * law[C_W] + law[C_DES] * law[DH_TOT]
             dT = Q[i] / (m * c_app)
             dX = -law[C_DES] * dT
@@ -144,12 +145,12 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
         e[2 * i + 1] = 1.0
         st = stage[i]
         isolated = K_sum[i] == 0.0
-        if st == 1:
+        if st == HEATING:
             e[2 * i] = ENTRY_MARGIN_T - T[i]
-        elif st == 2:
+        elif st == SUBLIMATION:
             e[2 * i] = 1.0 if isolated else Q[i]
             e[2 * i + 1] = X[i] - law[X_DES]
-        elif st == 3:
+        elif st == DESORPTION:
             e[2 * i] = 1.0 if isolated else Q[i]
             if law[C_DES] > 0.0:
                 e[2 * i + 1] = X[i]  # the isobar's dry end
@@ -267,11 +268,11 @@ def heat_coupling(y, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg
                 ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_ICE]))
             else:
                 ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_W]))
-        elif st == 1:
+        elif st == HEATING:
             ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_ICE]))
-        elif st == 2:
+        elif st == SUBLIMATION:
             fx = -1.0 / (m * law[DH_SUB])
-        elif st == 3:
+        elif st == DESORPTION:
             ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_W] + law[C_DES] * law[DH_TOT]))
             fx = -law[C_DES] * ft
         else:

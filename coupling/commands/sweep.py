@@ -1,4 +1,4 @@
-"""`lyodrum sweep SCENE --set KEY=V1,V2,... --out F`: a design-space sweep on Dask (issue 8).
+"""`lyodrum sweep SCENE --set KEY=V1,V2,... --out F`: a design-space sweep on Dask.
 
 The grid and the table are `coupling.studies.sweep`'s; this module runs the points on Dask
 distributed: an in-process `LocalCluster` (``--workers N`` processes, default 2, one thread

@@ -7,13 +7,13 @@ from coupling.errors import InputError
 from coupling.scene.settings import Scene
 from coupling.output.tables import check_output_path
 
-#: acceptance of issue 5 (drying ends: 5 % or twice the DEM mean's relative standard error)
+#: the validation's acceptance criteria (drying ends: 5 % or twice the DEM mean's relative standard error)
 TOLERANCES = {"drying_end_rel": 0.05, "max_abs_dX_mean": 0.01, "max_abs_dT_mean_K": 2.0,
               "envelope_dX": 0.02}
 
 
 def verdict(out: dict) -> dict:
-    """Which acceptance criteria of issue 5 hold (True/False, None when not computable)."""
+    """Which acceptance criteria (`TOLERANCES`) hold (True/False, None when not computable)."""
     def end_ok(err, rse):
         if err is None:
             return None

@@ -1,4 +1,4 @@
-"""A DEM run that stops with a clear error when its bed becomes unstable (issue 7, item 2).
+"""A DEM run that stops with a clear error when its bed becomes unstable.
 
 `lyodrum dem` checks containment itself (it keeps a partial summary); `calibrate` and the
 DEM seeds of `validate` run through `run_contained`: the containment check of

@@ -1,4 +1,4 @@
-"""The thermal DEM's heat paths beyond the paper from a scene (docs/model.md §5; issue 9): the gas
+"""The thermal DEM's heat paths beyond the paper from a scene (docs/model.md §5): the gas
 gap (`effects.gas_conduction`, `[process.gas]`), wall radiation (`effects.radiation`,
 `drum.emissivity`, `material.emissivity`) and collisional conduction
 (`effects.collisional_conduction`, the real and the used moduli), set up for

@@ -1,5 +1,5 @@
 """Hard cases of a DEM run: the stable time step, impacts too fast for the contacts, beads
-that leave the drum (issue 7; used by `lyodrum dem` through `coupling.dem_run.setup`).
+that leave the drum (used by `lyodrum dem` through `coupling.dem_run.setup`).
 
 - `check_time_step` before the run: a step above the stable one (min of the Rayleigh time and
   half the Hertz contact time, five automatic steps) is refused, exit 2 naming dem.time_step

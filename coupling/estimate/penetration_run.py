@@ -43,6 +43,7 @@ from coupling.estimate.reduced_run import TS_COLUMNS
 from coupling.output.tables import json_ready
 from coupling.scene.settings import Scene
 from reduced import bead, gas_gap, radiation
+from reduced.law import X_DES
 
 NOTE = ("bed-average continuum model (Schlünder & Mollekopf penetration model): it gives no "
         "bead-to-bead dispersion; drying_end_s is when the bed MEAN reaches the limit and "
@@ -165,7 +166,7 @@ def time_series(res: PenetrationResult) -> pd.DataFrame:
 
 def _plateau_coefficients(par: BedParameters, scene: Scene, X0: float) -> dict:
     """The coefficients at the start of the sublimation period (T_sub, X0), for the report."""
-    c = coefficients(par, scene.process.sublimation_temperature, max(X0, par.law[1]))
+    c = coefficients(par, scene.process.sublimation_temperature, max(X0, par.law[X_DES]))
     return {k: c[k] for k in ("alpha_contact", "alpha_gas", "alpha_rad", "alpha_WP", "lam_bed",
                               "alpha_bed", "erf_zeta", "alpha_SB", "alpha", "Q_wall", "Q_free",
                               "penetration_depth")}

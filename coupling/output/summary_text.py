@@ -1,4 +1,4 @@
-"""The short human-readable summary of an estimate, printed to stderr (issue 2, item 6).
+"""The short human-readable summary of an estimate, printed to stderr.
 
 It reads the estimate's result dictionary (the ``estimate --json`` object, docs/outputs.md §2) and
 nothing else. Keys used: ``drying_end_s``, ``drying_end_ci_s``, ``primary_drying_end_s``,

@@ -1,4 +1,4 @@
-"""Contact statistics from a short, mechanics-only DEM run (`lyodrum calibrate`) (docs/model.md §6, issue 4 item 5).
+"""Contact statistics from a short, mechanics-only DEM run (`lyodrum calibrate`) (docs/model.md §6).
 
 The run compiles the scene's mechanical effects only (gravity, rolling friction; no thermal
 effect), fills and settles the bed, turns the drum for D simulated seconds (default

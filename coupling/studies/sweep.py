@@ -1,4 +1,4 @@
-"""Design-space sweeps (issue 8): the grid, one task per point, the table that resumes.
+"""Design-space sweeps: the grid, one task per point, the table that resumes.
 
 A sweep is the Cartesian product of ``--set KEY=V1,V2,...`` axes over a base scene. Each point
 is the base scene loaded with the point's overrides and run with the reduced model; it becomes

@@ -1,4 +1,4 @@
-"""Cross-validation of the reduced model against full thermal DEM (issue 5, docs/model.md §6).
+"""Cross-validation of the reduced model against full thermal DEM (docs/model.md §6).
 
 Honest calibration: the reduced model sees only the mechanical contact statistics of a short
 mechanics-only DEM run (`calibrate`), never the DEM's thermal results. Then both run the same

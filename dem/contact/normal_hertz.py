@@ -1,7 +1,7 @@
 """Hertz normal force with restitution-based viscous damping (LIGGGHTS `model hertz`, EDEM).
 
 For a contact of overlap delta > 0, normal relative velocity v_n (< 0 approaching), effective
-radius R*, effective used modulus Y* and effective mass m* (docs/model.md §2, issue 3):
+radius R*, effective used modulus Y* and effective mass m* (docs/model.md §2):
 
     S_n     = 2 Y* sqrt(R* delta)
     k_n     = 4/3 Y* sqrt(R* delta)

@@ -2,7 +2,7 @@
 
 Per contact the spring displacement xi is kept across steps (dem.state). Each step, with the
 tangential relative velocity of the contact points v_t, the unit normal n, the total normal
-force F_n and (issue 3, LIGGGHTS/EDEM)
+force F_n and (LIGGGHTS/EDEM)
 
     k_t     = 8 G* sqrt(R* delta)
     gamma_t = -2 sqrt(5/6) beta sqrt(k_t m*)

@@ -4,7 +4,7 @@ radiation and collisional conduction (docs/model.md §5), beside the static Hert
 
 Used only when a scene switches on `gas_conduction`, `radiation` or `collisional_conduction`;
 otherwise the run keeps `dem.thermal.conduction.make_thermal_update`'s kernel, so a scene
-without them compiles and computes exactly what it did before. `make_paths_update` captures the seven switches as
+without them compiles and computes exactly the paper's kernel. `make_paths_update` captures the seven switches as
 compile-time constants (a switched-off path is removed by numba; one symbol name per variant).
 Operator splitting and the held contacts are those of `dem.thermal.conduction`; per interval:
 

@@ -32,6 +32,7 @@ import numpy as np
 from dem.observers import Observer, SnapshotSampler
 from dem.thermal.conduction import make_thermal_update, stages, stored_heats
 from dem.thermal.state import ThermalState
+from reduced import bead
 from reduced.law import M_D
 
 #: columns of a sampler row (simulated units)
@@ -183,8 +184,9 @@ class ThermalCoupling:
         s = self.stage_codes()
         return (float(st.t_last), float(st.T.mean()), float(st.T.min()), float(st.T.max()),
                 float(st.T.std()), float(st.X.mean()), float(st.X.min()), float(st.X.max()),
-                float(st.X.std()), int(np.count_nonzero((s == 1) | (s == 4))),
-                int(np.count_nonzero(s == 2)), int(np.count_nonzero(s == 3)),
+                float(st.X.std()), int(np.count_nonzero((s == bead.HEATING) | (s == bead.SENSIBLE))),
+                int(np.count_nonzero(s == bead.SUBLIMATION)),
+                int(np.count_nonzero(s == bead.DESORPTION)),
                 float(st.wall_heat.sum()))
 
 

@@ -1,4 +1,4 @@
-"""DEM hard cases in `lyodrum calibrate` and `lyodrum validate` (issue 7, item 2): a step too
+"""DEM hard cases in `lyodrum calibrate` and `lyodrum validate`: a step too
 large for the stiffness is refused before the run, and a bed that blows up during the run
 stops it with one line naming the bead, the time and the stable step (exit 2), never a
 traceback (exit 1) and never statistics or a comparison computed from a broken bed.

@@ -1,4 +1,4 @@
-"""DEM hard cases through the command line (issue 7, item 2): each ends in a clear outcome.
+"""DEM hard cases through the command line: each ends in a clear outcome.
 
 Overlapping placements, a bead driven through the wall, a step too large for the stiffness,
 a bed that becomes unstable during the run, a very fast drum (Froude > 1: cataracting and

@@ -1,4 +1,4 @@
-"""Bad-input battery (issue 7 item 3, docs/scene-reference.md: malformed scenes and command
+"""Bad-input battery (docs/scene-reference.md: malformed scenes and command
 lines through the real command line. Each must exit 2 with exactly one line on stderr that names
 the file (or option), the key(s) and the reason; nothing on stdout; no traceback anywhere.
 

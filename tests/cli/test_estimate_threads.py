@@ -1,4 +1,4 @@
-"""`lyodrum estimate` gives the same numbers at any thread count (issue 7 item 1, "identical
+"""`lyodrum estimate` gives the same numbers at any thread count ("identical
 results for identical seeds"; the kernel runs replicates in parallel with their own random
 streams): one and two numba threads, the paper scene with 1000 beads per replicate, every table
 and every JSON field equal except wall times and the output names."""

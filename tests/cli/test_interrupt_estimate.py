@@ -1,4 +1,4 @@
-"""Ctrl-C during a long `lyodrum estimate` (issue 7, item 4): the outputs hold what was computed
+"""Ctrl-C during a long `lyodrum estimate`: the outputs hold what was computed
 so far, the command says where they are and that they are partial, and exits 130.
 
 The paper scene with 20,000 beads per replicate (8 replicates) integrates for tens of seconds;

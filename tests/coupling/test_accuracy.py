@@ -1,4 +1,4 @@
-"""The accuracy study's ladder machinery (issue 6) on tiny scenes: errors shrink as a setting is
+"""The accuracy study's ladder machinery on tiny scenes: errors shrink as a setting is
 refined, the rows have their columns and run from the cheapest setting to the finest, the
 budget is honoured and `--json` gives one object through the real CLI.
 

@@ -1,4 +1,4 @@
-"""Atomic writes of the statistics file and the DEM checkpoint (issue 7, item 4): a writer that
+"""Atomic writes of the statistics file and the DEM checkpoint: a writer that
 dies mid-write (here: the disk fails at fsync, after the bytes went out) leaves the previous
 file whole and no temporary file behind. The tables, plots and recordings have their own
 tests (test_tables.py, test_plots.py, test_recording*.py)."""

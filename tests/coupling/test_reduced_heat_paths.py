@@ -1,5 +1,5 @@
-"""The reduced model with the gas gap and radiation on a calibrated scene (issue 9): switched
-off it computes what it did before they existed; switched on, the ledger closes and the
+"""The reduced model with the gas gap and radiation on a calibrated scene: switched
+off it computes exactly the paper's paths; switched on, the ledger closes and the
 invariants hold in every mode, the walk and the gamma draw agree at S = 1; statistics without
 the paths' geometry, or recorded at another cut-off, are refused with a clear line."""
 import json

@@ -243,7 +243,7 @@ def test_input_error_message_is_one_line():
 
 
 # --- robustness: whatever a --set puts into whatever key, the loader answers with a Scene or an
-# InputError, never another exception (issue 7: no traceback on any input).
+# InputError, never another exception (no traceback on any input).
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 

@@ -1,4 +1,4 @@
-"""`lyodrum sweep` (issue 8): a real Dask scheduler and worker on loopback against the local
+"""`lyodrum sweep`: a real Dask scheduler and worker on loopback against the local
 cluster, a bad point failing alone, resume after a lost row and after a killed sweep,
 calibration once per distinct mechanics, the plot.
 

@@ -1,8 +1,8 @@
-"""Issue 5 in CI: the reduced model, parameterised only by the contact statistics of a
+"""The validation in CI: the reduced model, parameterised only by the contact statistics of a
 mechanics-only DEM run (`scenes/validate_small.stats.json`, written by `lyodrum calibrate`
 through `validate`'s calibration of `scenes/validate_small.toml`), against full thermal DEM of
 the same scene at the same thermal time scaling S, three DEM seeds, with the tolerances of
-issue 5. S = 6400 is what `validate --budget 10min` chose for this scene on this machine
+`validate`. S = 6400 is what `validate --budget 10min` chose for this scene on this machine
 (2 cores): the DEM's 5 mm beads then see only ~13 drum revolutions of contacts before they are
 dry, the hard regime for a reduced model (docs/model.md §6), which the reduced model meets by replaying
 the calibration window's recorded contacts (`reduced.network`). Measured 2026-12-15 with the

@@ -1,4 +1,4 @@
-"""DEM hard cases below the command line (issue 7, item 2): overlapping beads come apart without
+"""DEM hard cases below the command line: overlapping beads come apart without
 an explosion, the containment check names a bead that left the drum, the stable step (the
 refusal threshold of `lyodrum dem`) is where a bed really blows up, and a bead too fast for soft
 contacts really passes the wall. The command-line outcomes: tests/cli/test_dem_hard_cases.py.

@@ -1,5 +1,5 @@
 """`dem.observers.PathSampler`: the geometry the gas gap and radiation act on, and the impacts
-with their sampling weights (issue 9)."""
+with their sampling weights."""
 import math
 from types import SimpleNamespace
 

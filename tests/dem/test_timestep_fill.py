@@ -48,7 +48,7 @@ def test_random_positions_refuse_an_impossible_fill():
 
 
 def test_mech_params_from_scene_settings():
-    """From the lead's frozen settings (coupling.scene.settings), duck-typed by dem."""
+    """From the frozen scene settings (coupling.scene.settings), duck-typed by dem."""
     from types import SimpleNamespace
 
     from coupling.scene.settings import Beads, Dem, Drum

@@ -1,5 +1,4 @@
-"""The fast ensemble integrator against the scikit-sundae reference on the same contact history
-(issue 2 item 5).
+"""The fast ensemble integrator against the scikit-sundae reference on the same contact history.
 
 The fast solver records the contact history it drew (`EnsembleSettings.record`); the reference
 integrates exactly that history as a coupled ODE system with located stage switches. The fast

@@ -1,4 +1,4 @@
-"""The gas gap and wall radiation in the reduced model (issue 9, `reduced.heat_paths`): each path
+"""The gas gap and wall radiation in the reduced model (`reduced.heat_paths`): each path
 against its closed form or an independent integration of its formula, in the replay and in the
 renewal modes; ledger and invariants with every path on; switched off, the results of before."""
 import math

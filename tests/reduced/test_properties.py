@@ -1,4 +1,4 @@
-"""Property-based tests of the bead law (issue 7, item 1): random materials, conductances over 12
+"""Property-based tests of the bead law: random materials, conductances over 12
 orders of magnitude, steps from tiny to far beyond the thermal time constant, initial states on
 every side of every stage boundary. Invariants: finite; T within the range of what touches the
 bead; X never increases and never falls below the residual; no stage overshoot; ledger closed."""

@@ -400,9 +400,9 @@ def test_desorbing_bead_that_loses_heat_leaves_its_isobar_and_returns():
 
 
 def test_no_refreezing_when_the_plateau_is_reached_as_the_heat_flow_turns():
-    """Regression: a bead reaching T_sub just as its heat flow turns negative used to be kept
-    sublimating with Q < 0, i.e. re-freezing vapour (X rose by ~4e-8 over seconds). Watched
-    second by second over the stretch where it happened."""
+    """A bead reaching T_sub just as its heat flow turns negative must not keep sublimating
+    with Q < 0 (re-freezing vapour would raise X, here by ~4e-8 over seconds). Watched second
+    by second over a stretch where this history does it."""
     law = make_law(**paper_law_kwargs(S=10.0))
     h = random_history(10, 320.0, 10.0, seed=8)
     t = np.concatenate([[0.0], np.arange(200.0, 320.0, 1.0)])

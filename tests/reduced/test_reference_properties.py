@@ -1,5 +1,5 @@
-"""Property-based tests of the scikit-sundae reference solver (`reduced.reference`, issue 7
-item 1): random bead laws (those of tests/reduced/test_properties.py), conductances over 12
+"""Property-based tests of the scikit-sundae reference solver (`reduced.reference`):
+random bead laws (those of tests/reduced/test_properties.py), conductances over 12
 decades (1e-9 .. 1e3 W/K), output spans from 1e-6 s to 1e7 s (far beyond the thermal time
 constant), initial states on every side of every stage boundary.
 
@@ -189,8 +189,8 @@ def test_constant_model_fast_solver_agrees_with_the_reference(log_K, T0, X0, T_w
 def test_a_wall_at_T_sub_does_not_make_the_switching_chatter(dT_wall):
     """The paper bead on a 0.1 W/K wall exactly at T_sub (or 1e-9 K below): it warms to the
     wall and stays there with X unchanged (the exact path map), with one switch at most and
-    the ledger closed. Measured before the fix (reduced/reference_switching.py): the bead,
-    nudged 1e-7 K below T_sub each time its heat flow read negative, heated back and crossed
+    the ledger closed. The failure it guards against (reduced/reference_switching.py): a bead
+    nudged 1e-7 K below T_sub each time its heat flow reads negative heats back and crosses
     again every ~4 s, "stage switches chatter" at t = 4317 s (4499 s 1e-9 K below); not 1e-6 K
     below or 1e-9 K above."""
     from reduced.law import make_law
@@ -230,9 +230,9 @@ def test_a_bead_equilibrated_on_its_isobar_does_not_make_the_switching_chatter()
 def test_a_bead_on_its_isobar_next_to_an_identical_cooling_bead_never_readsorbs():
     """Two identical ice-free beads on their isobar 37.9 K above T_sub, in contact (2e-3 m), the
     second on a 1e-3 W/K wall at T_sub: the first loses heat through the pair, so it must leave
-    its isobar with X fixed (stage 4). Measured before the fix (the stages were decided with the
-    heat flows from before the beads were projected onto their isobars): it stayed in stage 3
-    and X rose by 1.1e-3 in 1e-4 s (S = 1e3 law); with the paper law the same set-up passed."""
+    its isobar with X fixed (stage 4). The failure it guards against: stages decided with the
+    heat flows from before the beads are projected onto their isobars keep it in stage 3, and
+    X rises by 1.1e-3 in 1e-4 s (S = 1e3 law; the paper law does not show it)."""
     law = np.array([262.5618298697424, 0.17996823269230086, 0.001, 1.7565169138911316,
                     1.543669441966142, 4.18, 2722.539103532352, 2450.0, 1.192092896e-07,
                     1.101540492975922, 2.4, 0.3694088524637147, 6.544984694978737e-08, 917.0,

@@ -1,4 +1,4 @@
-"""`accuracy --plot F.png`: the error/cost Pareto plot of the accuracy study (issue 6).
+"""`accuracy --plot F.png`: the error/cost Pareto plot of the accuracy study.
 
 Wall time (log) against the absolute relative error of the drying end, one series per knob, its
 settings joined from the cheapest to the finest and labelled. A knob's reference has zero error

@@ -1,7 +1,7 @@
 """Rerun recordings (rerun-sdk 0.41); the only package of lyodrum that imports rerun.
 
 ``estimate`` records the time series and the water-content histogram of a reduced-model run;
-``dem`` (agent DEM-RUN) the beads and the drum of a DEM run. Both write on the process-time
+``dem`` the beads and the drum of a DEM run. Both write on the process-time
 timeline ``PROCESS_TIME`` where thermal figures are concerned, without a viewer and without the
 automatic wall-clock timeline or recording properties (so a file holds only what was logged).
 Files are written under a temporary name beside the target and moved into place when complete.

@@ -1,4 +1,4 @@
-"""Rerun recording of an estimate (docs/outputs.md §10; issue 2, item 6).
+"""Rerun recording of an estimate (docs/outputs.md §10).
 
 Entities, all on the ``process_time`` timeline (seconds of process time):
 

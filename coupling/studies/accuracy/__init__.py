@@ -1,4 +1,4 @@
-"""What accuracy costs in time (issue 6, docs/outputs.md §6): a ladder of settings
+"""What accuracy costs in time (docs/outputs.md §6): a ladder of settings
 per knob, each compared with that knob's reference, within one wall-time budget.
 
 A knob's settings run from the cheapest to the finest. Its reference is its finest setting that

@@ -1,4 +1,4 @@
-"""The DEM's knobs of the accuracy study and the hybrid-vs-full-DEM comparison (issue 6).
+"""The DEM's knobs of the accuracy study and the hybrid-vs-full-DEM comparison.
 
 - `dem.thermal_time_scaling` S: from the largest S (cheapest) down; the reference is the
   smallest S that fitted the budget (docs/model.md §6: a scaled DEM is exact only as S -> 1).
