@@ -11,7 +11,7 @@ contact radius and duration
 
     a_max = (15 m* R*^2 v_0^2 / (16 E*))^(1/5),   t_c = 2.87 (m*^2 / (R* E*^2 v_0))^(1/5).
 
-(docs/sources.md §1.3 prints a_max with R* instead of R*^2, which is not a length; the form here
+(a form with R* in place of R*^2 is not a length; the form here
 is Hertz's: a_max^2 = R* delta_max, delta_max = (15 m* v_0^2 / (16 E* sqrt(R*)))^(2/5).)
 
 Softened modulus (docs/sources.md §2). An impact is velocity-controlled: at the same v_0 a

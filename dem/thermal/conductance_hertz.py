@@ -75,6 +75,6 @@ def geometric_area_factor() -> float:
 
     LIGGGHTS takes h = 2 lam sqrt(A) with the geometric overlap area A, which for small overlaps
     is twice the Hertz area pi a^2 (sphere-wall: A = 2 pi R delta against pi R delta; sphere-
-    sphere: pi R delta against pi R delta / 2), so h = 2 lam sqrt(2 pi) a_Hertz (anchor README §3).
+    sphere: pi R delta against pi R delta / 2), so h = 2 lam sqrt(2 pi) a_Hertz.
     """
     return math.sqrt(2.0 * math.pi)

@@ -179,7 +179,7 @@ def test_ctrl_c_during_a_real_estimate_has_no_traceback():
     proc = _interruptible([sys.executable, "-m", "cli", "estimate", PAPER, "--json"])
     # interrupt once the progress bar has moved past 0: the kernels are compiled and the run
     # integrates (a Ctrl-C inside numba's compiler lands in llvmlite's C callback, which prints
-    # its own "Exception ignored" report: a known limit, README)
+    # its own "Exception ignored" report: a known limit, docs/findings.md §3)
     seen, deadline = "", time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         seen += proc.stderr.read(1)

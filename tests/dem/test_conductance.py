@@ -52,7 +52,7 @@ def test_softening_the_modulus_in_the_radius_would_inflate_k_by_the_cube_root():
     real = hertz_conductance(1.0, F, Rc, p.Y_eff_real_bead_wall)
     assert soft / real == pytest.approx(conductance_ratio_softened(p.Y_eff_real_bead_wall,
                                                                    p.Y_eff_bead_wall), rel=1e-12)
-    # LIGGGHTS anchor README §3: (Y*_soft / Y*_orig)^(1/3) = 0.1043 for bead-steel
+    # the LIGGGHTS reference case's figure (benchmarks/README.md): (Y*_soft / Y*_orig)^(1/3) = 0.1043
     assert real / soft == pytest.approx(0.1043, abs=5e-4)
 
 
