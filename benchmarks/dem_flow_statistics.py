@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # LIGGGHTS 3.8.0, case A (as specified), the reference case's README, section 2.
 # angle_of_repose_deg is the anchor's column-top fit with its rising wall at low x; the same
 # LIGGGHTS frames read 22.3 deg with the rising wall at high x, as lyodrum's observer has it,
-# and 23.2 deg with centred columns (benchmarks/README.md, "Repose angle: the cause").
+# and 23.2 deg with centred columns (benchmarks/README.md, "Why did the repose angle read lower than LIGGGHTS'?").
 ANCHOR = {
     "angle_of_repose_deg": 24.8, "angle_of_repose_centroid_deg": 28.6, "coordination_number": 2.95, "wall_contact_fraction": 0.260,
     "cap_contact_fraction": 0.106, "mean_speed_m_per_s": 0.027,

@@ -11,7 +11,8 @@ side in one run (the machine is shared: compare the ratios, not the seconds).
 Uses the shipped statistics (scenes/paper_drum.stats.json: `lyodrum calibrate --duration 110s`,
 mechanics only, with the path geometry and the impacts). The DEM figures to set beside these
 are `benchmarks/validate_paper.py --set ...` (3 seeds) and `benchmarks/dem_thermal_effects.py
---drying` (1 seed); benchmarks/README.md, "Heat paths beyond the paper".
+--drying` (1 seed); benchmarks/README.md, "What do the heat paths give in the
+reduced model, and does it match the DEM?".
 """
 import argparse
 import json

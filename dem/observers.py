@@ -115,7 +115,8 @@ def repose_angle_deg(x: np.ndarray, y: np.ndarray, R: float) -> float:
     image (the drum turning the other way) give the same angle. The anchor's script lays them
     from the low-x end and drops the remainder at the high-x end; on the S-shaped surface of
     a rolling bed that reads ~2 deg steeper when the rising wall is at low x (LIGGGHTS' drum)
-    than at high x (lyodrum's): benchmarks/README.md, "Repose angle: the cause".
+    than at high x (lyodrum's): benchmarks/README.md,
+    "Why did the repose angle read lower than LIGGGHTS'?".
     """
     lo, hi = np.percentile(x, 2), np.percentile(x, 98)
     mid, half = 0.5 * (lo + hi), 0.3 * (hi - lo)

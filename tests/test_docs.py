@@ -75,6 +75,33 @@ def missing_sections():
     return bad
 
 
+QUOTED = re.compile(r'([\w/-]+\.md)`?\)?,?\s+"([^"]{8,}?)"', re.S)
+
+
+def _plain(text: str) -> str:
+    """Whitespace and comment markers of wrapped lines collapsed: 'a\n#: b' -> 'a b'."""
+    return " ".join(re.sub(r"(?m)^\s*#:?", " ", text).split())
+
+
+def missing_quoted_sections():
+    """Sections cited by title (`benchmarks/README.md, "Title"`) that no heading begins with."""
+    bad, cache = [], {}
+    for p in _files():
+        for m in QUOTED.finditer(p.read_text(encoding="utf-8")):
+            ref, title = m.group(1), _plain(m.group(2))
+            doc = ROOT / ref if (ROOT / ref).is_file() else (p.parent / ref).resolve()
+            if not doc.is_file():
+                continue
+            heads = cache.setdefault(doc, [_plain(re.sub(r"^#+\s*(§\d+\s*)?", "", h))
+                                           for h in doc.read_text(encoding="utf-8").splitlines()
+                                           if h.startswith("#")] + [
+                _plain(line) for line in doc.read_text(encoding="utf-8").splitlines()
+                if line.startswith("- **")])
+            if not any(h.startswith(title) or title in h for h in heads):
+                bad.append(f"{p.relative_to(ROOT)}: {ref} \"{title}\"")
+    return bad
+
+
 def outside_references():
     bad = []
     for p in _files():
@@ -92,6 +119,10 @@ def test_every_cited_section_exists():
     assert missing_sections() == []
 
 
+def test_every_section_cited_by_title_exists():
+    assert missing_quoted_sections() == []
+
+
 def test_nothing_points_outside_the_repository():
     assert outside_references() == []
 
@@ -107,3 +138,6 @@ def test_the_checks_can_fail(tmp_path, monkeypatch):
     assert missing_documents() == [f"a.py: {gone}", f"a.py: {outside}"]
     assert missing_sections() == ["a.py: docs/model.md §2"]
     assert len(outside_references()) == 1
+    assert missing_quoted_sections() == []
+    (tmp_path / "b.py").write_text('# docs/model.md, "The law" holds; docs/model.md, "No such part"\n')
+    assert missing_quoted_sections() == ['b.py: docs/model.md "No such part"']

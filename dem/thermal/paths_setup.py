@@ -13,8 +13,8 @@ from dem.thermal.paths import path_params
 from dem.thermal.run import ThermalPaths
 from reduced import radiation as rad
 
-#: skin of the gas path's near list in bead radii (benchmarks/README.md, "Heat paths beyond the
-#: paper": a wider skin rebuilds less often but checks more pairs per update)
+#: skin of the gas path's near list in bead radii (benchmarks/README.md, "What do the heat
+#: paths beyond the paper cost and carry in the thermal DEM?": a wider skin rebuilds less often but checks more pairs per update)
 GAS_SKIN_RADII = 1.0
 
 

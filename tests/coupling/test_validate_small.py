@@ -9,7 +9,7 @@ the calibration window's recorded contacts (`reduced.network`). Measured 2026-12
 shipped statistics (55 s calibration): drying end -2.5 %, primary +2.8 %, max |dX_mean| 0.0010,
 max |dT_mean| 0.44 K, X_min/X_max envelopes 0.010/0.027 (the DEM seeds' own SE of X_max 0.014).
 Wall times are not asserted here (a cold numba cache is part of the reduced run's wall time in
-CI); they are in the README and benchmarks/README.md."""
+CI); they are in docs/validation.md and benchmarks/README.md."""
 from pathlib import Path
 
 import pytest

@@ -32,8 +32,8 @@ def test_repose_angle_sign_free_and_nan_when_too_few_columns():
 
 def s_shaped_bed(seed, n_cols=34):
     """Columns of 6 beads under a surface that steepens from 22 deg to 45 deg towards +x, as
-    a rolling bed's does towards the rising wall (benchmarks/README.md, "Repose angle: the
-    cause": the measured profile)."""
+    a rolling bed's does towards the rising wall (benchmarks/README.md, "Why did the repose angle read lower
+    than LIGGGHTS'?": the measured profile)."""
     rng = np.random.default_rng(seed)
     xs, ys = [], []
     for k in range(n_cols):
