@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from reduced import bead
+from reduced import law as L
 from reduced.contacts import constant_environment
 from reduced.ensemble import EnsembleSettings, run_ensemble
 from reduced.kernel import O_X_MAX, O_X_SUM
@@ -53,11 +54,11 @@ def test_same_seed_same_output_other_seed_other_realisation(law, env):
 
 
 def closed_form_drying_time(law, K, limit=0.07):
-    c1 = law[3] + 0.33 * law[4]
+    c1 = law[L.C_DRY] + 0.33 * law[L.C_ICE]
     t1 = M_D * c1 / K * math.log((T_W - 233.15) / (T_W - T_SUB))
-    t2 = M_D * law[6] * (0.33 - 0.105) / (K * (T_W - T_SUB))
-    A = law[3] + 0.105 * law[5] + 0.001 * law[7]
-    B = 0.001 * law[5]
+    t2 = M_D * law[L.DH_SUB] * (0.33 - 0.105) / (K * (T_W - T_SUB))
+    A = law[L.C_DRY] + 0.105 * law[L.C_W] + 0.001 * law[L.DH_TOT]
+    B = 0.001 * law[L.C_W]
     D = T_W - T_SUB
     s = (0.105 - limit) / 0.001
     t3 = M_D / K * (B * s - (A - B * D) * math.log((D - s) / D))

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reduced import bead
+from reduced import law as L
 from reduced.law import make_law
 
 V = math.pi / 6 * 0.005**3
@@ -141,14 +142,14 @@ def test_fast_solver_invariants(log_a, log_dt, T0, X0, T_w, pairs, mode, seed):
     assert np.all(res.T >= lo - 1e-7) and np.all(res.T <= hi + 1e-7)
     assert np.all(res.X <= X_start + 1e-15)
     assert np.all(res.X >= min(residual(law, hi), X_start) - 1e-12)
-    ice = res.X > law[1]
-    assert np.all(res.T[ice] <= law[0] + 1e-12)
+    ice = res.X > law[L.X_DES]
+    assert np.all(res.T[ice] <= law[L.T_SUB] + 1e-12)
     x_max = res.rows[:, :, 7]  # kernel.O_X_MAX per replicate
     assert np.all(np.diff(x_max, axis=1) <= 1e-15)
     delivered = float(res.wall_heat.sum())
-    stored = sum(law[8] * (bead.stored_heat(law, t, x) - bead.stored_heat(law, T0, X0))
+    stored = sum(law[L.M_D] * (bead.stored_heat(law, t, x) - bead.stored_heat(law, T0, X0))
                  for t, x in zip(res.T.ravel(), res.X.ravel()))
-    rounding = 1e-12 * law[8] * res.T.size * max(abs(bead.stored_heat(law, T0, X0)), 1e4)
+    rounding = 1e-12 * law[L.M_D] * res.T.size * max(abs(bead.stored_heat(law, T0, X0)), 1e4)
     assert abs(stored - delivered) <= 1e-9 * abs(delivered) + rounding
     again = run_ensemble(law, env, stg)
     assert np.array_equal(again.T, res.T) and np.array_equal(again.X, res.X)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from reduced import bead
+from reduced import law as L
 from reduced.contacts import Environment
 from reduced.ensemble import EnsembleSettings, run_ensemble
 from reduced.network import (ContactNetwork, check_network, network_from_radii,
@@ -203,7 +204,7 @@ def test_a_block_plays_every_role_of_every_frame_once_per_window(law):
     res = run_ensemble(law, replay_env(net), st)
     assert res.n_steps == net.n_frames
     K_per_g = bead.harmonic_mean(bead.conductivity(law, 0.33), 16.0) * bead.size_factor(law, 0.33)
-    c = law[3] + 0.33 * law[4]
+    c = law[L.C_DRY] + 0.33 * law[L.C_ICE]
     exposure = -np.log((T_W - res.T) / (T_W - 233.15)) * M_D * c / K_per_g  # (R, M) [m s]
     window = net.wall_frames(False).sum() * net.frame_dt
     for r in range(3):
