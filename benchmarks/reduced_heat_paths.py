@@ -1,4 +1,4 @@
-"""Issue 9's finding from the reduced model: the paper scene with contact only, + collisional,
+"""What does the reduced model give with each heat path? The paper scene with contact only, + collisional,
 + gas gap, + radiation, + both, at S = 1 (a user's estimate: the renewal modes) and at the S of
 the DEM comparison (the replay of the recorded window), with each run's wall time.
 
@@ -11,7 +11,8 @@ side in one run (the machine is shared: compare the ratios, not the seconds).
 Uses the shipped statistics (scenes/paper_drum.stats.json: `lyodrum calibrate --duration 110s`,
 mechanics only, with the path geometry and the impacts). The DEM figures to set beside these
 are `benchmarks/validate_paper.py --set ...` (3 seeds) and `benchmarks/dem_thermal_effects.py
---drying` (1 seed); benchmarks/README.md, "Heat paths beyond the paper".
+--drying` (1 seed); benchmarks/README.md, "What do the heat paths give in the
+reduced model, and does it match the DEM?".
 """
 import argparse
 import json
@@ -19,10 +20,11 @@ import sys
 import time
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.estimate.reduced_run import run_reduced  # noqa: E402
 from coupling.scene.load import load  # noqa: E402
@@ -70,8 +72,7 @@ def main():
                   f"{r['primary_drying_end_h']:8.3f} h  bead mean {r['bead_mean_end_h']:8.3f} h"
                   f"  {r['solver_mode']:6s} {r['wall_s']:6.1f} s (solver {r['solver_wall_s']:.1f} s)",
                   flush=True)
-    Path(a.out).write_text(json.dumps({"machine": "2-core VM, shared", "rows": rows}, indent=1)
-                           + "\n")
+    Path(a.out).write_text(json.dumps(bench_record.stamp({"rows": rows}), indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -1,25 +1,25 @@
-"""Issue 5 on the paper scene itself: reduced model vs full thermal DEM at one S.
+"""Does the reduced model reproduce the full thermal DEM on the paper scene? Reduced model vs full thermal DEM at one S.
 
     .venv/bin/python benchmarks/validate_paper.py [--S 1e4] [--seeds 3] [--scene F.toml] [--set KEY=VALUE ...] [--out benchmarks/results/validate_paper.json]
 
-(`--set effects.gas_conduction=true` etc.: the heat paths beyond the paper, issue 9.)
+(`--set effects.gas_conduction=true` etc.: the heat paths beyond the paper.)
 
 Uses the shipped calibrated statistics (scenes/paper_drum.stats.json, from `lyodrum calibrate`),
 so the reduced model sees only mechanics; the DEM runs `--seeds` seeds from a steady rolling bed
 (two revolutions of warm-up without heat) until every bead is dry. Writes the validate JSON
-(with the acceptance of issue 5) and the two runs' curves next to it (.dem.csv, .reduced.csv).
+(with the acceptance criteria of `validate`) and the two runs' curves next to it (.dem.csv, .reduced.csv).
 
-Before/after: the JSON's `renewal` block compares the same DEM with the reduced model's
-previous design (the renewal process of `reduced.contacts`, `force_mode="exact"`) instead of
-the replay of the recorded contact network (`reduced.network`, the default for scaled runs).
+Replay against renewal: the JSON's `renewal` block compares the same DEM with the reduced
+model's renewal process (`reduced.contacts`, `force_mode="exact"`) instead of the replay of the recorded contact network (`reduced.network`, the default for scaled runs).
 """
 import argparse
 import json
 import sys
 from pathlib import Path
 
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 from coupling.commands.validate import TOLERANCES, verdict  # noqa: E402
 from coupling.studies.compare import curve_differences, relative_error  # noqa: E402
@@ -43,7 +43,7 @@ def main():
     out = validate(scene, S=a.S, stats=stats, n_seeds=a.seeds)
     tables = out.pop("tables")
     out["acceptance"] = verdict(out)
-    # the previous design on the same DEM curves
+    # the renewal process (exact walk, independent wall cycles) on the same DEM curves
     old = run_reduced(with_scaling(scene, a.S), S=a.S, stats=stats,
                       every=scene.process.duration / 1000.0, force_mode="exact")
     diff = curve_differences(tables["dem"], old.ts)
@@ -60,7 +60,7 @@ def main():
     }
     out["tolerances"] = dict(TOLERANCES)
     p = Path(a.out)
-    p.write_text(json_text(out, indent=1) + "\n")
+    p.write_text(json_text(bench_record.stamp(out), indent=1) + "\n")
     tables["dem"].to_csv(p.with_suffix(".dem.csv"), index=False)
     tables["reduced"].to_csv(p.with_suffix(".reduced.csv"), index=False)
     print(json.dumps({k: out[k] for k in ("drying_end_s", "primary_drying_end_s",

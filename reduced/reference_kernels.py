@@ -1,5 +1,5 @@
 """Numba kernels of the reference solver: contact heat flows, stage-wise rates, switch functions
-and a column-grouped difference-quotient Jacobian (MODEL.md §1-2, `reduced.history`).
+and a column-grouped difference-quotient Jacobian (docs/model.md §1-2, `reduced.history`).
 
 State vector of `n` beads: `y = [s_0..s_{n-1}, X_0..X_{n-1}, W]` with `s = T - T_sub` [K] (so
 that the tolerances act on the small deviations near the plateau), `W` the cumulative heat the
@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from reduced.history import FIXED
+from reduced.reference_law import DESORPTION, HEATING, SUBLIMATION
 from reduced.law import (
     C_DES, C_DRY, C_ICE, C_W, DH_SUB, DH_TOT, DRYING, EPS_DRY, LAM_DRY, LAM_ICE, M_D, RHO_ICE,
     V_BEAD, X_DES, X_INI,
@@ -43,7 +44,7 @@ def _harmonic_mean(a, b):
 @njit(cache=True)
 def contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, Q, K_wall,
                         K_sum, lam, size):
-    """`Q_i = Σ_j K_ij (T_j - T_i) + K_w,i (T_wall - T_i)` [W] (MODEL.md §1-2).
+    """`Q_i = Σ_j K_ij (T_j - T_i) + K_w,i (T_wall - T_i)` [W] (docs/model.md §1-2).
 
     Bead conductivity `λ_i = (1 - ε) λ_dry + φ_i λ_ice`, `φ_i = min(ε, X_i m_d/(ρ_ice V))`;
     contact-size factor `s_i = ((1 + X_i)/(1 + X_ini))^(1/3)`; wall `K = λ_iw s_i g` (GEOMETRY)
@@ -76,7 +77,7 @@ def contact_heat_inflow(law, T, X, g_wall, wall_mode, lam_wall, T_wall, pi, pj, 
 
 @njit(cache=True)
 def bead_rates(y, yp, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg, work):
-    """Right-hand side `dy/dt` for frozen stages (MODEL.md §1 table).
+    """Right-hand side `dy/dt` for frozen stages (docs/model.md §1 table).
 
     1: `m_d (c_dry + X c_ice) dT/dt = Q`, `dX/dt = 0`;  2: `dT/dt = 0`, `-m_d Δh_sub dX/dt = Q`;
     3: `m_d c_app dT/dt = Q`, `dX/dt = -C_des dT/dt`;   4: `m_d (c_dry + X c_w) dT/dt = Q`.
@@ -101,11 +102,11 @@ def bead_rates(y, yp, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, p
                 dT = Q[i] / (m * (law[C_DRY] + X[i] * law[C_ICE]))
             else:
                 dT = Q[i] / (m * (law[C_DRY] + X[i] * law[C_W]))
-        elif st == 1:
+        elif st == HEATING:
             dT = Q[i] / (m * (law[C_DRY] + X[i] * law[C_ICE]))
-        elif st == 2:
+        elif st == SUBLIMATION:
             dX = -Q[i] / (m * law[DH_SUB])
-        elif st == 3:
+        elif st == DESORPTION:
             c_app = law[C_DRY] + X[i] * law[C_W] + law[C_DES] * law[DH_TOT]
             dT = Q[i] / (m * c_app)
             dX = -law[C_DES] * dT
@@ -144,12 +145,12 @@ def stage_switch_functions(y, e, stage, law, g_wall, wall_mode, lam_wall, T_wall
         e[2 * i + 1] = 1.0
         st = stage[i]
         isolated = K_sum[i] == 0.0
-        if st == 1:
+        if st == HEATING:
             e[2 * i] = ENTRY_MARGIN_T - T[i]
-        elif st == 2:
+        elif st == SUBLIMATION:
             e[2 * i] = 1.0 if isolated else Q[i]
             e[2 * i + 1] = X[i] - law[X_DES]
-        elif st == 3:
+        elif st == DESORPTION:
             e[2 * i] = 1.0 if isolated else Q[i]
             if law[C_DES] > 0.0:
                 e[2 * i + 1] = X[i]  # the isobar's dry end
@@ -267,11 +268,11 @@ def heat_coupling(y, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg
                 ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_ICE]))
             else:
                 ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_W]))
-        elif st == 1:
+        elif st == HEATING:
             ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_ICE]))
-        elif st == 2:
+        elif st == SUBLIMATION:
             fx = -1.0 / (m * law[DH_SUB])
-        elif st == 3:
+        elif st == DESORPTION:
             ft = 1.0 / (m * (law[C_DRY] + X[i] * law[C_W] + law[C_DES] * law[DH_TOT]))
             fx = -law[C_DES] * ft
         else:

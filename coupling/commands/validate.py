@@ -1,4 +1,4 @@
-"""`lyodrum validate SCENE`: the reduced model against full thermal DEM (INTERFACE.md, issue 5)."""
+"""`lyodrum validate SCENE`: the reduced model against full thermal DEM (docs/outputs.md §5)."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ from coupling.errors import InputError
 from coupling.scene.settings import Scene
 from coupling.output.tables import check_output_path
 
-#: acceptance (drying ends: 5 % or twice the DEM mean's relative standard error)
+#: the validation's acceptance criteria (drying ends: 5 % or twice the DEM mean's relative standard error)
 TOLERANCES = {"drying_end_rel": 0.05, "max_abs_dX_mean": 0.01, "max_abs_dT_mean_K": 2.0,
               "envelope_dX": 0.02}
 #: at low S, where users' estimates live, the drying ends must agree more closely
@@ -22,7 +22,7 @@ def end_tolerance(S: float) -> float:
 
 
 def verdict(out: dict) -> dict:
-    """Which acceptance criteria hold (True/False, None when not computable)."""
+    """Which acceptance criteria (`TOLERANCES`) hold (True/False, None when not computable)."""
     tol = end_tolerance(out["thermal_time_scaling"])
 
     def end_ok(err, rse):

@@ -1,5 +1,5 @@
 """Tests of the scikit-sundae reference solver (`reduced.reference`) against closed forms of the
-bead law (MODEL.md §1), its energy ledger, and its switching rules and invariants."""
+bead law (docs/model.md §1), its energy ledger, and its switching rules and invariants."""
 from __future__ import annotations
 
 import numpy as np
@@ -26,7 +26,7 @@ def law_of(**over):
 
 
 def one_bead_closed_form(law, K, T0, X0, T_w):
-    """Times and states of one bead on a wall of constant conductance K (MODEL.md §1 stages).
+    """Times and states of one bead on a wall of constant conductance K (docs/model.md §1 stages).
 
     heating:     T = T_w - (T_w - T0) exp(-K t / (m c1)),  t1 = (m c1/K) ln((T_w-T0)/(T_w-T_sub))
     sublimation: X = X0 - K (T_w - T_sub) (t - t1) / (m Δh_sub),  t2 = m Δh_sub (X0-X_des)/(K D)
@@ -400,9 +400,9 @@ def test_desorbing_bead_that_loses_heat_leaves_its_isobar_and_returns():
 
 
 def test_no_refreezing_when_the_plateau_is_reached_as_the_heat_flow_turns():
-    """Regression: a bead reaching T_sub just as its heat flow turns negative used to be kept
-    sublimating with Q < 0, i.e. re-freezing vapour (X rose by ~4e-8 over seconds). Watched
-    second by second over the stretch where it happened."""
+    """A bead reaching T_sub just as its heat flow turns negative must not keep sublimating
+    with Q < 0 (re-freezing vapour would raise X, here by ~4e-8 over seconds). Watched second
+    by second over a stretch where this history does it."""
     law = make_law(**paper_law_kwargs(S=10.0))
     h = random_history(10, 320.0, 10.0, seed=8)
     t = np.concatenate([[0.0], np.arange(200.0, 320.0, 1.0)])
