@@ -73,8 +73,18 @@ def penetration_rows(figures) -> dict:
                       f"{r['alpha_WP']:.2f} / {r['alpha']:.2f}"] for r in figures]}
 
 
+def reduced_heat_paths_rows(figures) -> dict:
+    """`reduced_heat_paths.py`'s rows (S = 1 and the DEM comparison's S per case)."""
+    return {"columns": ["paths", "S", "drying end", "primary", "bead mean", "mode", "wall (solver)"],
+            "rows": [[r["paths"], f"{r['S']:g}", f"{r['drying_end_h']:.3f} h",
+                      f"{r['primary_drying_end_h']:.3f} h", f"{r['bead_mean_end_h']:.3f} h",
+                      r["solver_mode"], f"{r['wall_s']:.1f} s ({r['solver_wall_s']:.1f} s)"]
+                     for r in figures["rows"]]}
+
+
 #: tables rendered from a script's own figures (`<!-- table: results/F.json#figures -->`)
-FROM_FIGURES = {"results/penetration_table.json": penetration_rows}
+FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
+                "results/reduced_heat_paths.json": reduced_heat_paths_rows}
 
 TABLE = re.compile(r"<!-- table: (results/[\w.-]+\.json)#(\w+) -->\n.*?<!-- /table -->", re.S)
 INDEX_BLOCK = re.compile(r"<!-- index:begin -->\n.*?<!-- index:end -->", re.S)
@@ -112,7 +122,7 @@ def render(text: str) -> str:
     def table(m):
         data = json.loads((HERE / m.group(1)).read_text(encoding="utf-8"))
         if m.group(2) == "figures":
-            spec = FROM_FIGURES[m.group(1)](data["figures"])
+            spec = FROM_FIGURES[m.group(1)](data.get("figures", data))
         else:
             spec = data["tables"][m.group(2)]
         return f"<!-- table: {m.group(1)}#{m.group(2)} -->\n{render_table(spec)}\n<!-- /table -->"
