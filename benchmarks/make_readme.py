@@ -5,7 +5,8 @@
 
 A table in the README sits between `<!-- table: results/F.json#K -->` and `<!-- /table -->` and
 is rendered from table K of F (`{"columns": [...], "rows": [[...], ...]}` under "tables"), or,
-with K = `figures`, from the script's own figures by its formatter in `FROM_FIGURES`; the
+with K = `figures`, from the script's own figures by its formatter in `FROM_FIGURES`, or from
+several result files by a formatter in `FROM_RESULTS`; the
 index between `<!-- index:begin -->` and `<!-- index:end -->` from `INDEX` below. Everything
 else in the README is prose and is left as it is. (`accuracy_paper.py` writes its own section
 from `results/accuracy_paper.json`.)
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 from pathlib import Path
@@ -82,6 +84,57 @@ def reduced_heat_paths_rows(figures) -> dict:
                      for r in figures["rows"]]}
 
 
+#: the validation runs of `validate_paper.py`, one per heat-path case
+VALIDATION_RUNS = [("validate_paper.json", "static Hertz contacts (the paper's)"),
+                   ("validate_paper_coll.json", "+ collisional"),
+                   ("validate_paper_gas.json", "+ gas gap"),
+                   ("validate_paper_rad.json", "+ radiation"),
+                   ("validate_paper_gasrad.json", "+ gas gap + radiation")]
+
+
+def _S(S) -> str:
+    e = math.log10(S)
+    return f"1e{int(e)}" if S >= 1e4 and e == int(e) else f"{S:g}"
+
+
+def _h(seconds) -> str:
+    x = seconds / 3600
+    return f"{x:.1f} h" if x >= 10 else f"{x:.2f} h"
+
+
+def _pc(x) -> str:
+    return f"{100 * x:+.1f} %"
+
+
+def _end(d, key) -> str:
+    rse = d["drying_end_dem_rel_se" if key == "drying_end_s" else "primary_drying_end_dem_rel_se"]
+    err = d["drying_end_rel_error" if key == "drying_end_s" else "primary_drying_end_rel_error"]
+    return f"{_h(d[key]['dem'])} ({100 * rse:.1f} %) / {_h(d[key]['reduced'])}: **{_pc(err)}**"
+
+
+def validation_rows(load) -> dict:
+    """`validate_paper.py`'s runs per heat path as one table (`load(name)` reads a result file)."""
+    out = []
+    for name, label in VALIDATION_RUNS:
+        d = load(name)
+        ren = d["renewal"]
+        out.append([f"{label} ({_S(d['thermal_time_scaling'])})",
+                    _end(d, "drying_end_s"), _end(d, "primary_drying_end_s"),
+                    f"{d['max_abs_dX_mean']:.4f} / {d['max_abs_dT_mean_K']:.2f} K",
+                    f"{d['max_abs_dX_min']:.3f} / {d['max_abs_dX_max']:.3f} "
+                    f"({d['dem_X_min_se']:.3f} / {d['dem_X_max_se']:.3f})",
+                    f"{_pc(ren['drying_end_rel_error'])} / {_pc(ren['primary_drying_end_rel_error'])}",
+                    f"{d['dem_wall_time_s']:.0f} s / {d['reduced_wall_time_s']:.0f} s"])
+    return {"columns": ["paths (S)", "drying end DEM (rel. SE) / reduced",
+                        "primary end DEM (rel. SE) / reduced", "max abs dX_mean / dT_mean",
+                        "X_min / X_max envelope (DEM SE)", "renewal walk instead",
+                        "wall DEM / reduced"], "rows": out}
+
+
+#: tables rendered from several result files (`<!-- table: results/F.json#KEY -->`, KEY not a
+#: table of F): the function gets a reader of result files by name
+FROM_RESULTS = {("results/validate_paper.json", "heat_paths"): validation_rows}
+
 #: tables rendered from a script's own figures (`<!-- table: results/F.json#figures -->`)
 FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
                 "results/reduced_heat_paths.json": reduced_heat_paths_rows}
@@ -121,7 +174,10 @@ def render_index() -> str:
 def render(text: str) -> str:
     def table(m):
         data = json.loads((HERE / m.group(1)).read_text(encoding="utf-8"))
-        if m.group(2) == "figures":
+        if (m.group(1), m.group(2)) in FROM_RESULTS:
+            spec = FROM_RESULTS[m.group(1), m.group(2)](
+                lambda name: json.loads((HERE / "results" / name).read_text(encoding="utf-8")))
+        elif m.group(2) == "figures":
             spec = FROM_FIGURES[m.group(1)](data.get("figures", data))
         else:
             spec = data["tables"][m.group(2)]
