@@ -25,6 +25,8 @@ README = HERE / "README.md"
 
 #: script -> (the question it answers, how long it runs on the shared 2-core machine)
 INDEX = {
+    "dem_ladder.py": ("What does full thermal DEM give as the thermal time scaling S falls towards 1 (the runs `validate --scaling ... --resume` compares the reduced model with)?",
+                      "hours: ~4 s of wall time per simulated second of the paper bed, idle; S = 300 ~4 min per seed, S = 10 ~1 h, S = 3 ~3.5 h (gas gap + radiation)"),
     "dem_speed.py": ("How fast is the DEM against LIGGGHTS 3.8 on the paper drum, and how does it scale to 20,000 beads?",
                      "~3 min LIGGGHTS fill once, then tens of minutes (3 interleaved repeats of 55,000 steps per case and code)"),
     "penetration_table.py": ("What does the bed-average penetration model give with each heat path?",

@@ -25,7 +25,6 @@ def test_readme_is_current():
 def test_every_script_is_in_the_index():
     gen = _generator()
     scripts = {p.name for p in BENCH.glob("*.py")} - set(gen.TOOLS)
-    scripts.discard("dem_ladder.py")  # written elsewhere at the same time; indexed when it lands
     assert scripts - set(gen.INDEX) == set()
     assert {s for s in gen.INDEX if not (BENCH / s).is_file()} == set()
 
