@@ -22,3 +22,27 @@ def small_scene(*extra, S=3e5):
 
     return load(PAPER, [*SMALL_BED, f"dem.thermal_time_scaling={S:g}",
                         "process.duration=120000 s", *extra])
+
+
+def continued_thermal_run(scene, settled, sim_s: float, cut_s: float):
+    """A thermal run of the settled bed to `sim_s` simulated seconds, stopped 7 steps after
+    `cut_s` (off any thermal update or output step), its simulation and sampler pickled, both
+    rebuilt from the pickles and run on to the end: the (simulation, run) at the end, to compare
+    with the uninterrupted run bit for bit."""
+    import pickle
+
+    from coupling.dem_run.thermal import setup_thermal
+    from dem.observers import run_observed
+    from dem.simulate import Simulation
+
+    _, p, eff, st0 = settled
+    sim = Simulation.from_state(p, eff, st0)
+    run = setup_thermal(scene, sim, p, sim_s)
+    run_observed(sim, int(round(cut_s / sim.dt)) + 7, [run.sampler])
+    saved = pickle.dumps(sim.get_state()), pickle.dumps(run.sampler.get_state())
+    sim2 = Simulation.from_state(p, eff, pickle.loads(saved[0]))
+    run2 = setup_thermal(scene, sim2, p, sim_s)
+    run2.sampler.set_state(pickle.loads(saved[1]))
+    run_observed(sim2, int(round(sim_s / sim2.dt)), [run2.sampler])
+    run2.sampler.finish(sim2)
+    return sim2, run2

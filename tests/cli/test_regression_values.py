@@ -26,7 +26,11 @@ they cover:
 - `calibrate`: the same bed, 2 s; the statistics file (arrays as length and exact sum);
 - `validate`: `scenes/validate_small.toml` with its shipped statistics, 30 beads at 60 rpm,
   S = 1e6, one DEM seed. The command chooses S from its wall-time budget (not reproducible),
-  so the study it runs, `coupling.studies.validate.validate`, is called with S given;
+  so the study it runs, `coupling.studies.validate.validate`, is called with S given. These
+  30 beads are not the 100 of the recorded network, so the reduced model runs the renewal
+  process; `validate_reduced_replay` runs validate's reduced half on the shipped scene at the
+  S = 6400 of `tests/coupling/studies/test_validate_small.py`, where it replays the recorded
+  contacts (`reduced.network`);
 - `accuracy`: the reduced model's ladders on 40 beads of the paper scene, constant contact
   model over 2 h, with an unbounded budget (the budget decides which rows run; with no bound
   every row runs) and without the DEM knobs (the DEM is covered by `dem` and `validate`);
@@ -92,6 +96,28 @@ out["tables"] = {k: {c: [float(v.sum()), len(v)] for c, v in t.items()} for k, t
 print(json.dumps(out, default=float))
 """
 
+REPLAY_CODE = """
+import json
+try:
+    from coupling.scene.load import load
+    from coupling.statistics.file import read_statistics
+    from coupling.studies.validate import with_scaling
+    from coupling.estimate.reduced_run import run_reduced
+except ImportError:
+    from coupling.scene import load
+    from coupling.statistics_file import read_statistics
+    from coupling.validate import with_scaling
+    from coupling.reduced_run import run_reduced
+scene = load("scenes/validate_small.toml", ["reduced.replicates=2"])
+stats = read_statistics("scenes/validate_small.stats.json")
+S = 6400.0
+red = run_reduced(with_scaling(scene, S), S=S, stats=stats, every=scene.process.duration / 1000)
+out = dict(red.summary)
+out["tables"] = {name: {c: [float(v.sum()), len(v)] for c, v in t.items()}
+                 for name, t in (("ts", red.ts), ("beads", red.beads))}
+print(json.dumps(out, default=float))
+"""
+
 ACCURACY_CODE = """
 import json
 try:
@@ -123,6 +149,7 @@ def cases(tmp: Path) -> dict:
         "calibrate": (_cli("calibrate", PAPER, *_sets(SMALL_BED), "--duration", "2 s",
                            "--out", str(tmp / "c.stats.json")), [tmp / "c.stats.json"]),
         "validate": (_python(VALIDATE_CODE), []),
+        "validate_reduced_replay": (_python(REPLAY_CODE), []),
         "accuracy": (_python(ACCURACY_CODE), []),
         "sweep": (_cli("sweep", PAPER, *_sets(CONSTANT + ["beads.count=50",
                                                           "drum.wall_temperature=10 degC,30 degC"]),

@@ -21,7 +21,7 @@ from dem.thermal.run import ThermalCoupling
 from dem.thermal.state import ThermalState
 from reduced import gas_gap, radiation
 from reduced.law import C_DRY, C_ICE, make_law
-from tests.common import small_scene
+from tests.common import continued_thermal_run, small_scene
 
 R = 2.5e-3
 M_DRY = 63.5e-6
@@ -425,25 +425,10 @@ def test_checkpoint_with_every_path_continues_bit_for_bit(settled_bed):
     """Run 0.1 s; or 0.05 s (+7 steps), pickle the simulation's and the sampler's states,
     rebuild both (the gas near list is rebuilt, not restored; the previous update's contacts
     for collisional conduction are restored) and run on: the same bits, path heats included."""
-    import pickle
-
-    from coupling.dem_run.thermal import setup_thermal
-    from dem.observers import run_observed
-
-    _, p, eff, st0 = settled_bed
     every = ("effects.gas_conduction=true", "effects.radiation=true", "drum.end_caps=heated",
              "effects.collisional_conduction=true")  # the ledger test's variant
-    scene = small_scene(*every)
     _, full_sim, full = tumble(settled_bed, *every, sim_s=0.1)
-    sim = Simulation.from_state(p, eff, st0)
-    run = setup_thermal(scene, sim, p, 0.1)
-    run_observed(sim, int(round(0.05 / sim.dt)) + 7, [run.sampler])
-    saved = pickle.dumps(sim.get_state()), pickle.dumps(run.sampler.get_state())
-    sim2 = Simulation.from_state(p, eff, pickle.loads(saved[0]))
-    run2 = setup_thermal(scene, sim2, p, 0.1)
-    run2.sampler.set_state(pickle.loads(saved[1]))
-    run_observed(sim2, int(round(0.1 / sim2.dt)), [run2.sampler])
-    run2.sampler.finish(sim2)
+    sim2, run2 = continued_thermal_run(small_scene(*every), settled_bed, 0.1, 0.05)
     assert np.all(run2.coupling.state.path_heat > 0.0)
     assert same(full.coupling.state, run2.coupling.state)
     assert np.array_equal(full.coupling.state.touch_keys, run2.coupling.state.touch_keys)

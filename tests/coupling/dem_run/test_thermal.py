@@ -2,7 +2,6 @@
 ledger of a tumbling bed, effect switches, mass feedback and bit-for-bit continuation."""
 import math
 import pickle
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,8 +14,8 @@ from dem.simulate import Simulation
 from dem.thermal.conduction import make_thermal_update, thermal_params
 from dem.thermal.run import ThermalCoupling
 from dem.thermal.state import ThermalState
-from reduced.law import C_DRY, C_ICE, M_D, make_law
-from tests.common import small_scene
+from reduced.law import C_DRY, C_ICE, make_law
+from tests.common import continued_thermal_run, small_scene
 
 R = 2.5e-3
 M_DRY = 63.5e-6
@@ -256,22 +255,8 @@ def test_drying_off_heats_without_losing_water(settled_bed):
 def test_checkpoint_of_the_thermal_state_continues_bit_for_bit(settled_bed):
     """Run 0.2 s; or run 0.1 s, pickle the simulation's and the sampler's states, rebuild both
     and run on: the same temperatures, water contents, positions and rows."""
-    from coupling.dem_run.thermal import setup_thermal
-    from dem.observers import run_observed
-
     _, full_sim, full = thermal_bed(settled_bed, sim_s=0.2)
-    scene0, p, eff, st0 = settled_bed
-    scene = small_scene()
-    sim = Simulation.from_state(p, eff, st0)
-    run = setup_thermal(scene, sim, p, 0.2)
-    cut = int(round(0.1 / sim.dt)) + 7  # not on an update or output step
-    run_observed(sim, cut, [run.sampler])
-    saved = pickle.dumps(sim.get_state()), pickle.dumps(run.sampler.get_state())
-    sim2 = Simulation.from_state(p, eff, pickle.loads(saved[0]))
-    run2 = setup_thermal(scene, sim2, p, 0.2)
-    run2.sampler.set_state(pickle.loads(saved[1]))
-    run_observed(sim2, int(round(0.2 / sim2.dt)), [run2.sampler])
-    run2.sampler.finish(sim2)
+    sim2, run2 = continued_thermal_run(small_scene(), settled_bed, 0.2, 0.1)
     a, b = full.coupling.state, run2.coupling.state
     for k in ("T", "X", "wall_heat", "drying_time", "primary_time"):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
