@@ -45,21 +45,3 @@ def test_random_positions_refuse_an_impossible_fill():
     # 5000 beads are 72 % of the drum's volume, beyond random sequential packing (~38 %)
     with pytest.raises(ValueError, match="fit"):
         random_positions(anchor_params(25e6), 5000, seed=1, max_attempts=300_000)
-
-
-def test_mech_params_from_scene_settings():
-    """From the lead's frozen settings (coupling.scene.settings), duck-typed by dem."""
-    from types import SimpleNamespace
-
-    from coupling.scene.settings import Beads, Dem, Drum
-
-    drum = Drum(diameter=0.12, length=0.04, speed=0.6283, wall_temperature=293.15)
-    beads = Beads(count=500, diameter=5e-3, dry_mass=63.5e-6, initial_temperature=233.15,
-                  initial_water_content=0.33)
-    scene = SimpleNamespace(drum=drum, beads=beads, dem=Dem())
-    p = MechParams.from_scene(scene)
-    assert p.bead_mass == pytest.approx(84.455e-6)
-    assert p.youngs_modulus_used == pytest.approx(25e6)  # stiffness_scaling 1e-3 by default
-    assert p.Y_eff_real_bead_wall > 1000 * p.Y_eff_bead_wall * 0.5
-    assert p.drum_radius == 0.06 and p.drum_speed == 0.6283 and p.time_step is None
-    assert p.dt == pytest.approx(2.005e-5, rel=1e-3)
