@@ -118,7 +118,9 @@ def save_run(root: Path, scene, S: float, seed: int, run, every: float | None) -
                "primary_drying_end_s": run.summary.get("primary_drying_end_s"),
                "energy_closure": run.summary.get("energy_closure"),
                "wall_time_s": run.wall_time_s, "particle_steps_per_s": run.particle_steps_per_s,
-               "scene_digest": scene.digest, "settings": settings_record(scene), **provenance()}
+               "scene_digest": scene.digest,
+               "settings": {k: v for k, v in settings_record(scene).items()
+                            if not k.startswith(NOT_DEM)}, **provenance()}
     for name, table in (("timeseries.csv", run.ts), ("beads.csv", run.beads)):
         tmp = d / (name + ".tmp")
         table.to_csv(tmp, index=False)
