@@ -63,11 +63,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-every", metavar=DURATION, help="keep checkpoints in DIR at this interval")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in DIR")
 
-    p = command("calibrate", "short DEM run -> contact statistics for the reduced model")
+    p = sub.add_parser("calibrate", help="short DEM run -> contact statistics for the reduced model",
+                       description="short DEM run -> contact statistics for the reduced model",
+                       allow_abbrev=False, add_help=False, epilog=CALIBRATE_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("-h", "--help", action=_CalibrateHelp, nargs=0,
+                   help="show this help (after SCENE: with that scene's default duration and "
+                        "expected wall time) and exit")
     p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
     _add_common(p)
     p.add_argument("--out", metavar="F.stats.json", required=True, help="contact statistics file to write")
-    p.add_argument("--duration", metavar=DURATION, help="simulated time of the DEM run")
+    p.add_argument("--duration", metavar=DURATION,
+                   help="simulated time of the DEM run (default 3 drum revolutions: a detected "
+                        "warm-up of ~0.1-0.3 revolutions and a window of >= 2; 2 s at 0 rpm)")
+    p.add_argument("--allow-short", action="store_true",
+                   help="run a --duration under 2 drum revolutions (refused otherwise); the "
+                        "statistics are flagged short and every estimate on them says so")
 
     p = command("validate", "reduced model against full thermal DEM on the same scene")
     p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
@@ -99,6 +110,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--web", action="store_true", help="serve the web viewer instead of the native one")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=argparse.SUPPRESS)
     return parser
+
+
+CALIBRATE_EPILOG = """\
+Cost: the wall time is about beads x (duration / DEM step) x 162 ns (one thread of a 2-core
+AMD EPYC VM; a loaded machine takes 2-3x; the first run adds ~10-25 s of numba compilation).
+`lyodrum calibrate SCENE --help` prints the figures for SCENE. The paper scene (500 beads,
+6 rpm, 30 s by default): ~1.5e6 steps, ~2 min.
+The file is also kept in the calibration cache ($LYODRUM_CACHE_DIR, default
+~/.cache/lyodrum/calibrations), where estimate, sweep and validate find it for any scene of the
+same mechanics."""
+
+
+class _CalibrateHelp(argparse.Action):
+    """--help that adds the scene's default duration and expected wall time when SCENE came
+    before it."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.print_help()
+        scene_path = getattr(namespace, "scene", None)
+        if scene_path:
+            try:
+                from coupling.commands.calibrate import cost_text
+                from coupling.scene import load
+
+                print("\n" + cost_text(load(scene_path, getattr(namespace, "set", None) or ())))
+            except Exception as exc:  # a help text never fails: say why the figures are missing
+                print(f"\n(no figures for {scene_path}: {' '.join(str(exc).split())})")
+        parser.exit()
 
 
 def _positive_int(text: str) -> int:

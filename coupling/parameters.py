@@ -49,8 +49,38 @@ def load_environment(scene: Scene, warn=None) -> tuple[Environment, dict]:
         env = constant_environment(cm.wall_conductance, cm.wall_contact_fraction)
         return env, {"model": "constant", "statistics": None, "provisional": False,
                      "provenance": {}}
+    cached = _from_cache(scene)
+    if cached is not None:
+        (path, stats), note = cached
+        env, info = environment_for(scene, stats, path, warn)
+        info["notes"] = [note] + info["notes"]
+        return env, info
     path = require_statistics(scene)
     return environment_for(scene, read_statistics(path), path, warn)
+
+
+def _from_cache(scene):
+    """((path, record), note) of a cached calibration of the scene's mechanics when the scene's
+    own statistics file is missing or of other mechanics (coupling.calibration_cache); else
+    None."""
+    from coupling import calibration_cache
+    from coupling.statistics_file import check_mechanics, read_statistics
+
+    own = scene.reduced.statistics
+    if own is not None and own.is_file():
+        try:
+            differ = check_mechanics(read_statistics(own), scene)
+        except InputError:
+            return None  # the scene's file is broken: say so (require_statistics, read)
+        if not differ:
+            return None
+        why = f"{own} has other mechanics ({', '.join(differ)})"
+    else:
+        why = "the scene names none" if own is None else f"{own} does not exist"
+    hit = calibration_cache.lookup(scene)
+    if hit is None:
+        return None
+    return hit, f"contact statistics from the calibration cache: {hit[0]} ({why})"
 
 
 def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, dict]:
@@ -83,4 +113,16 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
     except ValueError as e:
         raise InputError(path, ("reduced.statistics",), str(e)) from None
     return env, {"model": "statistics", "statistics": str(path), "provisional": stats.provisional,
-                 "provenance": dict(stats.provenance)}
+                 "provenance": dict(stats.provenance), "notes": short_window_notes(stats, path)}
+
+
+def short_window_notes(stats, path) -> list[str]:
+    """The note an estimate carries when its calibration window was short (provenance
+    `short_window`, written by `lyodrum calibrate`)."""
+    p = stats.provenance or {}
+    if not p.get("short_window"):
+        return []
+    rev = p.get("window_revolutions")
+    return [f"short calibration: the statistics window of {path} is "
+            f"{'?' if rev is None else f'{rev:.2g}'} drum revolutions (< 2): the bed's slow "
+            "mixing is cut short; recalibrate with the default --duration"]

@@ -171,7 +171,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "effects": list(scene.effects.on()),
         "process_time_simulated_s": float(ts["time_s"].iloc[-1]),
         "interrupted": res.interrupted,
-        "notes": list(res.notes),
+        "notes": list(res.notes) + list(info.get("notes", ())),
     }
     return ReducedOutcome(ts, beads, json_ready(summary), res, S)
 

@@ -44,7 +44,11 @@ def dispatch(command: str, args) -> int:
         scene = scene_module.load(args.scene, args.set)
         if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
             if scene.reduced.contacts.model == "statistics":
-                scene_module.require_statistics(scene)
+                from coupling.calibration_cache import lookup
+
+                stats = scene.reduced.statistics
+                if stats is not None and stats.is_file() or lookup(scene) is None:
+                    scene_module.require_statistics(scene)
     module = _command_module(command)
     if module is None:
         print(f"lyodrum {command}: not available in this version", file=sys.stderr)

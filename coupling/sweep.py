@@ -151,11 +151,23 @@ def run_point(scene_text: str, scene_path: str, values, extra: Sequence[str] = (
 
         out = run_reduced(scene, S=1.0)
     except Exception as exc:  # a bad point (InputError or other) fails alone, in its row
-        return failed_row(values, short_error(exc))
+        return failed_row(values, short_error(exc) + _calibrate_hint(exc, calibration))
     row = dict(values)
     row.update({"status": STATUS_OK, "error": None})
     row.update(flatten_fields(estimate_fields(scene, out.summary)))
     return row
+
+
+def _calibrate_hint(exc: BaseException, calibration) -> str:
+    """What to do about a point refused for its mechanics: run the sweep with --calibrate."""
+    from coupling.errors import InputError
+    from coupling.statistics_file import MECHANICS_KEYS
+
+    if (calibration is None and isinstance(exc, InputError)
+            and set(exc.keys) & set(MECHANICS_KEYS) and "other mechanics" in exc.reason):
+        return ("; a sweep over mechanical keys needs a calibration per mechanics: rerun with "
+                "--calibrate (once per distinct mechanics, cached)")
+    return ""
 
 
 def calibrate_point(scene_text: str, scene_path: str, overrides: Sequence[str], out_file: str,
@@ -177,6 +189,9 @@ def calibrate_point(scene_text: str, scene_path: str, overrides: Sequence[str], 
         _one_numba_thread()
         stats = calibrate(scene, duration, progress=False)
         write_statistics(stats, out_file)
+        from coupling import calibration_cache
+
+        calibration_cache.store(stats, scene)
     except Exception as exc:
         return {"status": STATUS_FAILED, "error": short_error(exc)}
     return {"status": STATUS_OK, "file": out_file, "wall_time_s": time.perf_counter() - t0,

@@ -142,6 +142,26 @@ def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: in
     return max(1.0, n_seeds * DRY_MARGIN * drying_end_s / dt * per_step / left)
 
 
+def reusable_statistics(scene: Scene, min_simulated_s: float):
+    """(path, record) of a DEM calibration of the scene's mechanics at least `min_simulated_s`
+    long: the scene's own statistics file, else the calibration cache; None when neither."""
+    from coupling import calibration_cache
+    from coupling.errors import InputError
+    from coupling.statistics_file import read_statistics
+
+    own = scene.reduced.statistics
+    if scene.reduced.contacts.model == "statistics" and own is not None and own.is_file():
+        try:
+            stats = read_statistics(own)
+        except InputError:
+            stats = None
+        if (stats is not None and calibration_cache.matches(stats, scene)
+                and calibration_cache.simulated_s(stats) >= min_simulated_s
+                * (1.0 - calibration_cache.TOLERANCE)):
+            return own, stats
+    return calibration_cache.lookup(scene, min_simulated_s)
+
+
 def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_SEEDS,
              S: float | None = None, calibration_s: float | None = None, stats=None,
              log=None) -> dict:
@@ -152,13 +172,21 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     log = log or (lambda msg: print(msg, file=sys.stderr))
     wall0 = time.perf_counter()
     if stats is None:
+        from coupling import calibration_cache
         from coupling.commands.calibrate import calibrate
 
         if calibration_s is None and abs(scene.drum.speed) > 0:
             # long enough that the window holds the bed's slow memory (buried beads)
             calibration_s = CALIBRATION_REVOLUTIONS * 2.0 * math.pi / abs(scene.drum.speed)
-        log("validate: calibrating the contact statistics on a mechanics-only DEM run")
-        stats = calibrate(scene, calibration_s)
+        found = reusable_statistics(scene, calibration_s or 0.0)
+        if found is not None:
+            log(f"validate: contact statistics {found[0]} (same mechanics, a DEM run of "
+                f"{calibration_cache.simulated_s(found[1]):.4g} s): no calibration needed")
+            stats = found[1]
+        else:
+            log("validate: calibrating the contact statistics on a mechanics-only DEM run")
+            stats = calibrate(scene, calibration_s)
+            calibration_cache.store(stats, scene, warn=log)
     rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
     from coupling.commands.dem import mechanics
 

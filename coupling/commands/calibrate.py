@@ -21,12 +21,14 @@ import numpy as np
 
 from coupling.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady_state_start)
 from coupling.dem_guard import run_contained
+from coupling.errors import InputError
 from coupling.dem_stability import check_time_step
 from coupling.statistics_file import mechanics_of, write_statistics
 from dem.observers import ContactSampler, FlowSampler, PathSampler
 
 SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval
-DEFAULT_REVOLUTIONS = 1.5  # default run: warm-up (detected, ~0.1-0.3 rev) + >= 1 rev window
+DEFAULT_REVOLUTIONS = 3.0  # default run: warm-up (detected, ~0.1-0.3 rev) + >= 2 rev window
+MIN_REVOLUTIONS = 2.0  # a shorter run is refused unless --allow-short; a shorter window flagged
 STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
 BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
@@ -36,6 +38,47 @@ def default_duration(scene) -> float:
     """Simulated seconds of the default calibration run."""
     w = abs(scene.drum.speed)
     return DEFAULT_REVOLUTIONS * 2.0 * math.pi / w if w > 0 else STILL_DURATION_S
+
+
+def revolutions(scene, seconds: float) -> float:
+    """Drum revolutions in `seconds` of simulated time (inf at 0 rpm: a bed at rest)."""
+    w = abs(scene.drum.speed)
+    return seconds * w / (2.0 * math.pi) if w > 0 else math.inf
+
+
+#: Wall cost of a calibration per bead and DEM step, with its samplers: the shipped
+#: scenes/paper_drum.stats.json (500 beads, 5,486,338 steps, 443.6 s wall; 2026-12-15, one
+#: thread of a 2-core AMD EPYC virtual machine shared with other jobs).
+NS_PER_BEAD_STEP = 162.0
+COST_BASIS = ("162 ns per bead-step, measured by the shipped paper_drum calibration on one "
+              "thread of a 2-core AMD EPYC VM; a loaded machine takes 2-3x, the first run adds "
+              "~10-25 s of numba compilation")
+
+
+def expected_cost(scene, duration: float | None = None) -> dict:
+    """The default (or given) duration of a scene's calibration and its expected wall time."""
+    import dataclasses
+
+    from coupling.dem_setup import mechanics
+
+    duration = default_duration(scene) if duration is None else float(duration)
+    mech_effects = dataclasses.replace(
+        scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
+                          if f.name not in ("gravity", "rolling_friction")})
+    dt = mechanics(scene, mech_effects)[0].dt
+    steps = duration / dt
+    return {"duration_s": duration, "revolutions": revolutions(scene, duration),
+            "time_step_s": dt, "steps": steps, "beads": scene.beads.count,
+            "wall_s": steps * scene.beads.count * NS_PER_BEAD_STEP * 1e-9, "basis": COST_BASIS}
+
+
+def cost_text(scene) -> str:
+    """The `calibrate SCENE --help` paragraph of a scene."""
+    c = expected_cost(scene)
+    rev = "" if not math.isfinite(c["revolutions"]) else f" ({c['revolutions']:g} revolutions)"
+    return (f"For {scene.path}: default --duration {c['duration_s']:.3g} s{rev}; "
+            f"{c['beads']} beads x {c['steps']:.3g} steps of {c['time_step_s']:.3g} s -> expected "
+            f"wall time ~{c['wall_s']:.0f} s ({c['wall_s'] / 60:.1f} min) at {c['basis']}.")
 
 
 def detect_warmup(samples, flow: dict, scene) -> tuple[int, bool, int]:
@@ -107,6 +150,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     start, steady, block = detect_warmup(samples, flow.table(), scene)
     window = samples.frames(start, samples.n_frames)
     warmup_s = window.t0 - samples.t0
+    window_rev = revolutions(scene, window.window_s)
     rate = bar.steps_per_s() if bar is not None else math.nan
     provenance = {
         "scene": str(scene.path), "scene_digest": scene.digest,
@@ -114,6 +158,11 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
         "code_version": _code_version(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "provisional": False,
+        # a window under MIN_REVOLUTIONS: the bed's slow memory (buried beads) is cut short;
+        # carried into every estimate's notes (coupling.parameters.environment_for)
+        "short_window": bool(window_rev < MIN_REVOLUTIONS),
+        "window_revolutions": window_rev if math.isfinite(window_rev) else None,
+        "requested_s": duration,
         "method": ("lyodrum calibrate: mechanics-only DEM (effects "
                    f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
                    f"{SAMPLE_S:g} s; Hertz radii from the elastic normal force with the real "
@@ -150,14 +199,36 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
     return stats
 
 
+def check_duration(scene, duration: float | None, allow_short: bool) -> None:
+    """Refuse a run shorter than MIN_REVOLUTIONS unless asked for (InputError, exit 2)."""
+    if duration is None or allow_short:
+        return
+    rev = revolutions(scene, float(duration))
+    if rev < MIN_REVOLUTIONS:
+        raise InputError("--duration", (), f"{duration:g} s is {rev:.2g} drum revolutions at "
+                         f"{scene.drum.speed * 60 / (2 * math.pi):g} rpm: a calibration window "
+                         f"needs at least {MIN_REVOLUTIONS:g} ({MIN_REVOLUTIONS * 2 * math.pi / abs(scene.drum.speed):.3g} s; "
+                         f"default {default_duration(scene):.3g} s); --allow-short runs it anyway "
+                         "and flags the statistics as short")
+
+
 def run(scene, args) -> int:
-    """`lyodrum calibrate`: writes the statistics file; returns 0."""
+    """`lyodrum calibrate`: writes the statistics file (and keeps it in the calibration cache);
+    returns 0."""
+    from coupling import calibration_cache
     from coupling.tables import check_output_path
 
     check_output_path(args.out, "--out")
+    check_duration(scene, args.duration, getattr(args, "allow_short", False))
     stats = calibrate(scene, args.duration)
     path = write_statistics(stats, args.out)
+    calibration_cache.store(stats, scene, warn=lambda m: print(f"lyodrum calibrate: {m}",
+                                                                file=sys.stderr))
     p = stats.provenance
+    if p.get("short_window"):
+        print(f"lyodrum calibrate: warning: the statistics window is "
+              f"{p['window_revolutions']:.2g} drum revolutions (< {MIN_REVOLUTIONS:g}): flagged "
+              "short in the file; every estimate on it says so", file=sys.stderr)
     if not p["warmup"]["steady_state_found"]:
         print("lyodrum calibrate: warning: no statistically steady state found; the first half "
               "of the run was discarded (a longer --duration helps)", file=sys.stderr)

@@ -9,7 +9,8 @@ or loads them once, at its first point, not per task.
 ``--calibrate``: a point whose mechanics differ from its statistics file's
 (`coupling.statistics_file.check_mechanics`) runs on a calibration of its own mechanics, made
 once per distinct mechanics by a Dask task and cached in ``F.calibration/`` next to the output
-(a later sweep reuses the files). Each calibration runs `lyodrum calibrate`'s default duration,
+(a later sweep reuses the files) and in the calibration cache (`coupling.calibration_cache`),
+which also serves points of mechanics calibrated before by `lyodrum calibrate`. Each calibration runs `lyodrum calibrate`'s default duration,
 or ``args.calibrate_duration`` when the parser provides ``--calibrate-duration``. The workers
 write the files, so a remote cluster needs the output's directory on a shared file system
 (as it needs the scene and its statistics file).
@@ -166,6 +167,7 @@ def run(scene: Scene, args) -> int:
     scene_path = Path(args.scene).resolve()
     scene_text = scene_path.read_text(encoding="utf-8")
     duration = calibration_duration(args)
+    _mechanical_keys_warning(axes, args)
     cal_of, cal_first, load_errors = ({}, {}, {})
     if args.calibrate:
         cal_of, cal_first, load_errors = plan_calibrations(scene_path, axes, duration)
@@ -243,6 +245,11 @@ def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal
             cal_futures[key] = {"status": sw.STATUS_OK, "file": str(file), "cached": True}
             cached += 1
             continue
+        hit = _user_cached(scene_path, cal_first[key], duration)
+        if hit is not None:  # `lyodrum calibrate` or another sweep made it (calibration_cache)
+            cal_futures[key] = {"status": sw.STATUS_OK, "file": str(hit), "cached": True}
+            cached += 1
+            continue
         cal_futures[key] = client.submit(
             sw.calibrate_point, scene_text, str(scene_path), cal_first[key], str(file), duration,
             key=f"lyodrum-calibrate-{key}", pure=False)
@@ -262,6 +269,32 @@ def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal
         table.maybe_write()
         bar.update(1)
     return {"run": len(cal_futures) - cached, "cached": cached}
+
+
+def _user_cached(scene_path, overrides, duration):
+    """The calibration cache's file for a point's mechanics at least as long as this sweep's
+    calibrations would be, or None."""
+    from coupling import calibration_cache
+    from coupling.commands.calibrate import default_duration
+    from coupling.scene import load
+
+    try:
+        point_scene = load(scene_path, overrides)
+    except InputError:
+        return None
+    need = default_duration(point_scene) if duration is None else float(duration)
+    hit = calibration_cache.lookup(point_scene, need)
+    return None if hit is None else hit[0]
+
+
+def _mechanical_keys_warning(axes, args) -> None:
+    from coupling.statistics_file import MECHANICS_KEYS
+
+    keys = [k for k, v in axes if k in MECHANICS_KEYS and len(v) > 1]
+    if keys and not args.calibrate:
+        print(f"lyodrum sweep: note: {', '.join(keys)} change the contact mechanics: a point "
+              "with no calibration of its mechanics (the scene's file, the calibration cache) "
+              "fails; --calibrate makes one per distinct mechanics", file=sys.stderr)
 
 
 def _close(client, cluster) -> None:
