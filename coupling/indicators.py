@@ -52,6 +52,12 @@ DEFAULT_THRESHOLDS = {
     "drying_rate_fall": 0.5,  # fraction of the maximum drying rate
     "wall_heat_flow_fall": 0.5,  # fraction of the plateau wall heat flow
 }
+#: SI unit of each indicator's `level` and `threshold` (the JSON's `level_unit`, `threshold_unit`)
+LEVEL_UNITS = {"temperature_rise": "K", "heating_rate_rise": "K/s", "drying_rate_fall": "1/s",
+               "wall_heat_flow_fall": "W"}
+THRESHOLD_UNITS = {"temperature_rise": "K", "heating_rate_rise": "1 (fraction of the peak)",
+                   "drying_rate_fall": "1 (fraction of the maximum)",
+                   "wall_heat_flow_fall": "1 (fraction of the plateau)"}
 # Short human-readable definitions (summary text, plot legends).
 DEFINITIONS = {
     "temperature_rise": "T_mean > T_sub + {thr:g} K",
@@ -170,8 +176,8 @@ def indicators(ts: pd.DataFrame, T_sub_K: float, primary_drying_end_s: float | N
     dict
         ``{name: {"time_s", "lag_s", "threshold", "level"}}`` for the four names in
         ``INDICATOR_NAMES``; ``lag_s = time_s - primary_drying_end_s``; ``level`` is the
-        absolute level crossed in the signal's SI unit (K, K/s, 1/s, W). ``None`` where not
-        reached.
+        absolute level crossed in the signal's SI unit (K, K/s, 1/s, W), named by
+        ``level_unit`` (``threshold_unit`` likewise). ``None`` where not reached.
     """
     thr = _threshold_values(thresholds)
     if "heating_rate_K_per_s" not in ts or "drying_rate_per_s" not in ts:
@@ -219,4 +225,7 @@ def indicators(ts: pd.DataFrame, T_sub_K: float, primary_drying_end_s: float | N
             level_w = thr["wall_heat_flow_fall"] * plateau
             t_w = _crossing(t, wall, level_w, _first_index(period), rising=False)
     out["wall_heat_flow_fall"] = _entry(t_w, end, thr["wall_heat_flow_fall"], level_w)
+    for name, entry in out.items():
+        entry["level_unit"] = LEVEL_UNITS[name]
+        entry["threshold_unit"] = THRESHOLD_UNITS[name]
     return out

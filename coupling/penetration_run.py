@@ -184,6 +184,8 @@ def _why_not(scene: Scene, res: PenetrationResult, par: BedParameters) -> str | 
 
 def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutcome:
     """The penetration model for `scene` (always at thermal time scaling 1, MODEL.md §6)."""
+    from coupling.engineering import process_quantities
+
     t0 = time.perf_counter()
     if scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
@@ -231,5 +233,6 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
         "contact_statistics": {"provisional": info.get("provisional", False),
                                "method": info.get("statistics_method"), "file": info.get("statistics")},
         "note": NOTE, "notes": notes, "interrupted": False,
+        "process_quantities": process_quantities(scene, ts, res.drying_end_s),
     }
     return PenetrationOutcome(ts, json_ready(summary), res, par)

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from coupling import batch as batch_mod
+from coupling.engineering import process_quantities
 from coupling.errors import InputError
 from coupling.indicators import add_rates, indicators
 from coupling.reasons import why_no_drying
@@ -172,6 +173,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "process_time_simulated_s": float(ts["time_s"].iloc[-1]),
         "interrupted": res.interrupted,
         "notes": list(res.notes) + list(info.get("notes", ())),
+        "process_quantities": process_quantities(scene, ts, end["estimate_s"]),
     }
     return ReducedOutcome(ts, beads, json_ready(summary), res, S)
 

@@ -93,6 +93,8 @@ def _indicator_lines(inds: dict) -> list[str]:
             tail = f"at {_short(e['time_s'])}"
             if e.get("lag_s") is not None:
                 tail += f", lag {format_duration(e['lag_s'], signed=True)}"
+            if _finite(e.get("level")) and e.get("level_unit"):
+                tail += f"; level {e['level']:.4g} {e['level_unit']}"
         lines.append(f"  {name:<20} {what:<38} {tail}")
     return lines
 
@@ -126,6 +128,9 @@ def estimate_summary(result: dict) -> str:
         lines.append("per-bead drying time: " + ", ".join(parts))
     if r.get("indicators"):
         lines += _indicator_lines(r["indicators"])
+    from coupling.engineering import summary_lines
+
+    lines += summary_lines(r.get("process_quantities"))
     tail = []
     if _finite(r.get("energy_closure")):
         tail.append(f"energy closure {r['energy_closure']:.2e} (relative)")

@@ -1,0 +1,104 @@
+"""The engineer's quantities of an estimate (issue 18 item 6) against hand computations."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.optimize import brentq
+
+from coupling.engineering import R_WATER_VAPOUR, process_quantities, summary_lines, wetted_wall_area
+from coupling.indicators import INDICATOR_NAMES
+from coupling.scene import load
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL = ROOT / "scenes" / "validate_small.toml"
+
+
+def hand_area(scene, caps=False):
+    """2 eps R L: eps from (eps - sin eps cos eps)/pi = N V / (0.6 pi R^2 L), solved here
+    by a bracketing root finder independent of coupling.provisional's bisection."""
+    R, L = scene.drum.diameter / 2, scene.drum.length
+    f = scene.beads.count * math.pi / 6 * scene.beads.diameter**3 / (0.6 * math.pi * R * R * L)
+    eps = brentq(lambda e: (e - math.sin(e) * math.cos(e)) / math.pi - f, 1e-9, math.pi - 1e-9,
+                 xtol=1e-14)
+    return 2 * eps * R * L + (2 * R * R * (eps - math.sin(eps) * math.cos(eps)) if caps else 0.0)
+
+
+def synthetic(scene, t_end=1000.0, n=101, k=2e-4, W=0.5, T_bed_C=-26.7):
+    """Linear drying X = X0 - k t, a constant wall heat flow W, a bed at T_bed throughout a
+    sublimation period that covers every row."""
+    t = np.linspace(0.0, t_end, n)
+    X0 = scene.beads.initial_water_content
+    return pd.DataFrame({
+        "time_s": t, "X_mean": X0 - k * t, "drying_rate_per_s": np.full(n, k),
+        "wall_heat_flow_W": np.full(n, W), "wall_heat_J": W * t * 8,  # 8 batches summed
+        "frac_sublimating": np.ones(n), "T_mean_C": np.full(n, T_bed_C)})
+
+
+def test_hand_computed_quantities_of_a_linear_run():
+    scene = load(SMALL)
+    ts = synthetic(scene)
+    t_dry = 750.0
+    pq = process_quantities(scene, ts, t_dry)
+    M = 100 * 63.5e-6  # beads.count x dry mass
+    assert pq["batch_dry_mass_kg"] == pytest.approx(M, rel=1e-12)
+    X_end = 0.33 - 2e-4 * t_dry
+    assert pq["water_content_end"] == pytest.approx(X_end, rel=1e-12)
+    assert pq["water_removed_kg"] == pytest.approx(M * (0.33 - X_end), rel=1e-12)
+    assert pq["vapour_flow_peak_kg_per_h"] == pytest.approx(M * 2e-4 * 3600, rel=1e-12)
+    # mean = water removed / time to the drying end = the constant rate here
+    assert pq["vapour_flow_mean_kg_per_h"] == pytest.approx(M * 2e-4 * 3600, rel=1e-12)
+    # ideal gas at 0.5 mbar and T_sub = -26.7 degC
+    v = M * 2e-4 * 3600 * R_WATER_VAPOUR * (273.15 - 26.7) / 50.0
+    assert pq["vapour_volume_flow_peak_m3_per_h"] == pytest.approx(v, rel=1e-9)
+    A = hand_area(scene)
+    assert pq["wetted_wall_area_m2"] == pytest.approx(A, rel=1e-9)
+    for key in ("wall_heat_flow_peak_W", "wall_heat_flow_plateau_W", "wall_heat_flow_mean_W"):
+        assert pq[key] == pytest.approx(0.5, rel=1e-12), key  # per batch, not the 8 summed
+    assert pq["wall_heat_flux_plateau_W_per_m2"] == pytest.approx(0.5 / A, rel=1e-9)
+    # h = q / (A (T_wall - T_bed)) = 0.5 / (A x 46.7 K)
+    assert pq["wall_heat_transfer_coefficient_W_per_m2_K"] == pytest.approx(
+        0.5 / (A * 46.7), rel=1e-9)
+    assert pq["basis"] == "to the drying end"
+    assert all(k.endswith(("_kg", "_kg_per_h", "_m3_per_h", "_W", "_m2", "_W_per_m2",
+                           "_W_per_m2_K")) or k in ("basis", "water_content_end") for k in pq)
+
+
+def test_not_dry_uses_the_last_row_and_heated_caps_add_their_segments():
+    scene = load(SMALL)
+    pq = process_quantities(scene, synthetic(scene), None)
+    assert pq["water_content_end"] == pytest.approx(0.33 - 2e-4 * 1000.0)
+    assert "not dry" in pq["basis"]
+    heated = load(SMALL, ["drum.end_caps=heated"])
+    assert wetted_wall_area(heated) == pytest.approx(hand_area(heated, caps=True), rel=1e-9)
+    assert wetted_wall_area(heated) > wetted_wall_area(scene)
+
+
+def test_a_bed_hotter_than_the_wall_has_no_coefficient():
+    scene = load(SMALL)
+    pq = process_quantities(scene, synthetic(scene, T_bed_C=25.0), 500.0)
+    assert pq["wall_heat_transfer_coefficient_W_per_m2_K"] is None
+    assert "effective wall heat-transfer coefficient -" in summary_lines(pq)[2]
+
+
+def test_the_estimate_carries_them_with_units():
+    """A short reduced run: the JSON object and the summary lines, units in every line, and the
+    water removed is the dry mass x (X_ini - X_mean at the last row) of the run's own table."""
+    from coupling.reduced_run import estimate_fields, run_reduced
+    from coupling.summary_text import estimate_summary
+
+    scene = load(SMALL, ["reduced.replicates=2", "process.duration=5 h"])
+    out = run_reduced(scene)
+    pq = out.summary["process_quantities"]
+    assert out.summary["drying_end_s"] is None  # 5 h: not dry, the basis is the run's end
+    X_last = float(out.ts["X_mean"].iloc[-1])
+    assert pq["water_removed_kg"] == pytest.approx(100 * 63.5e-6 * (0.33 - X_last), rel=1e-9)
+    assert pq["water_removed_kg"] > 0
+    text = estimate_summary(estimate_fields(scene, out.summary))
+    for unit in ("kg/h", "m3/h", "W/m2", "W/(m2 K)", " kg,"):
+        assert unit in text, unit
+    for name in INDICATOR_NAMES:
+        e = out.summary["indicators"][name]
+        assert e["level_unit"] in ("K", "K/s", "1/s", "W") and e["threshold_unit"]
+    assert out.summary["indicators"]["wall_heat_flow_fall"]["level_unit"] == "W"
