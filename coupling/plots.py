@@ -1,10 +1,14 @@
-"""The paper's two figures for an estimate (MODEL.md §4; ``--plot F.png``).
+"""The paper's two figures for an estimate (MODEL.md §4; ``--plot F.png|F.pdf|F.svg``), and the
+wall heat flow below them.
 
 (a) Bed temperature: mean, the coldest/hottest-bead envelope, mean ± one standard deviation and
 the ``T_sub`` line, with the heating rate ``dT_mean/dt`` on a twin axis. (b) Water content (dry
 basis): the same bands and the limit line, with the drying rate ``-dX_mean/dt`` on a twin axis.
 Both panels carry vertical markers for the primary drying end (last bead ice-free), the drying
-end (with its confidence band) and the four monitoring indicators. Temperatures are drawn in °C
+end (with its confidence band) and the four monitoring indicators; the levels the indicators
+cross are labelled horizontal lines. (c) The wall heat flow of one batch [W], its flux over the
+wetted wall [W/m²] on the right axis. The x-range holds the drying end and its interval with a
+margin, so no marker sits on the frame. Temperatures are drawn in °C
 (an edge of the program); the x axis is in s, min or h, and the rates per that unit.
 
 Drawn with matplotlib's object API on an Agg canvas (no pyplot state, safe in threads and
@@ -23,7 +27,7 @@ from matplotlib.lines import Line2D
 
 from coupling.indicators import DEFINITIONS, INDICATOR_NAMES, KELVIN_OFFSET, add_rates
 from coupling.summary_text import interval_decimals
-from coupling.tables import atomic_output
+from coupling.figure_files import save_figure
 
 INDICATOR_STYLE = {  # colour-blind-safe (Okabe-Ito), one dash pattern each
     "temperature_rise": ("#E69F00", (0, (5, 2))),
@@ -31,7 +35,7 @@ INDICATOR_STYLE = {  # colour-blind-safe (Okabe-Ito), one dash pattern each
     "drying_rate_fall": ("#009E73", (0, (6, 2, 1, 2))),
     "wall_heat_flow_fall": ("#CC79A7", (0, (3, 3))),
 }
-T_COLOR, X_COLOR, RATE_COLOR = "#B2182B", "#2166AC", "#555555"
+T_COLOR, X_COLOR, RATE_COLOR, WALL_COLOR = "#B2182B", "#2166AC", "#555555", "#D55E00"
 
 
 def time_unit(t_end_s: float) -> tuple[str, float]:
@@ -82,34 +86,67 @@ def _markers(axes, scale, primary_end, drying_end, drying_ci, inds, unit):
     return handles
 
 
+def _label_line(ax, y, text, color, left=False):
+    """A horizontal line's label written on it, at the frame's right (or left) end."""
+    ax.annotate(text, xy=(0.0 if left else 1.0, y), xycoords=("axes fraction", "data"),
+                xytext=(4 if left else -4, 2), textcoords="offset points",
+                ha="left" if left else "right", va="bottom", fontsize=7.5, color=color)
+
+
 def _rate_levels(rate_T, rate_X, inds, scale):
-    """Thin horizontal lines at the levels the rate indicators cross, on the rate axes."""
-    for name, ax in (("heating_rate_rise", rate_T), ("drying_rate_fall", rate_X)):
-        level = ((inds or {}).get(name) or {}).get("level")
+    """Thin horizontal lines, labelled, at the levels the rate indicators cross (rate axes)."""
+    for name, ax, what in (("heating_rate_rise", rate_T, "x initial peak heating rate"),
+                           ("drying_rate_fall", rate_X, "x max drying rate")):
+        entry = (inds or {}).get(name) or {}
+        level = entry.get("level")
         if level is not None:
-            ax.axhline(level * scale, color=INDICATOR_STYLE[name][0], ls=":", lw=1.0)
+            color = INDICATOR_STYLE[name][0]
+            ax.axhline(level * scale, color=color, ls=":", lw=1.0)
+            _label_line(ax, level * scale, f"{entry.get('threshold', float('nan')):g} {what}",
+                        color, left=True)
+
+
+def x_range(t_s: np.ndarray, *ends) -> tuple[float, float]:
+    """[s] the x-range: the run and every marked end (the drying end, its interval) with a
+    margin of 4 % of the span on the right, so that no marker sits on the frame."""
+    lo = float(t_s[0]) if t_s.size else 0.0
+    hi = max([float(t_s[-1]) if t_s.size else 1.0] + [float(e) for e in ends if e is not None])
+    return lo, hi + 0.04 * max(hi - lo, 1e-9)
 
 
 def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: float, limit: float,
                           title: str, primary_drying_end_s: float | None = None,
                           drying_end_s: float | None = None,
-                          drying_end_ci_s: list | None = None, note: str | None = None) -> Figure:
-    """The two-panel figure (see the module docstring); ``ts`` as INTERFACE.md, rates added
-    when absent; ``note`` (e.g. why the batch did not dry, provisional statistics) is printed
-    under the title. Returns the matplotlib ``Figure`` (axes: T, X, and their twins)."""
+                          drying_end_ci_s: list | None = None, note: str | None = None,
+                          wall_area_m2: float | None = None) -> Figure:
+    """The figure (see the module docstring): (a) temperature, (b) water content, (c) the wall
+    heat flow of one batch in W, with the flux in W/m² over ``wall_area_m2`` (the wetted wall,
+    `coupling.engineering.wetted_wall_area`) on its right axis. ``ts`` as INTERFACE.md, rates
+    added when absent; ``note`` (e.g. why the batch did not dry, provisional statistics) is
+    printed under the title. Returns the matplotlib ``Figure``."""
     if "heating_rate_K_per_s" not in ts or "drying_rate_per_s" not in ts:
         ts = add_rates(ts)
     t_s = ts["time_s"].to_numpy(float)
-    unit, scale = time_unit(float(t_s[-1]) if t_s.size else 0.0)
+    ci_hi = drying_end_ci_s[1] if drying_end_ci_s else None
+    lo_s, hi_s = x_range(t_s, drying_end_s, ci_hi, primary_drying_end_s)
+    unit, scale = time_unit(hi_s)
     t = t_s / scale
-    fig = Figure(figsize=(10.0, 8.5), layout="constrained")
+    fig = Figure(figsize=(10.0, 11.0), layout="constrained")
     FigureCanvasAgg(fig)
-    ax_T, ax_X = fig.subplots(2, 1, sharex=True)
+    ax_T, ax_X, ax_W = fig.subplots(3, 1, sharex=True, height_ratios=(1.0, 1.0, 0.7))
+    inds = indicators or {}
 
     _bands(ax_T, t, ts["T_mean_C"].to_numpy(float), ts["T_min_C"].to_numpy(float),
            ts["T_max_C"].to_numpy(float), ts["T_std_K"].to_numpy(float), T_COLOR, "bed mean")
-    ax_T.axhline(T_sub_K - KELVIN_OFFSET, color="black", ls="--", lw=1.0,
-                 label=f"T_sub = {T_sub_K - KELVIN_OFFSET:.1f} °C")
+    T_sub_C = T_sub_K - KELVIN_OFFSET
+    ax_T.axhline(T_sub_C, color="black", ls="--", lw=1.0)
+    _label_line(ax_T, T_sub_C, f"T_sub = {T_sub_C:.1f} °C", "black")
+    rise = (inds.get("temperature_rise") or {}).get("level")
+    if rise is not None:
+        color = INDICATOR_STYLE["temperature_rise"][0]
+        ax_T.axhline(rise - KELVIN_OFFSET, color=color, ls=":", lw=1.0)
+        _label_line(ax_T, rise - KELVIN_OFFSET, f"T_sub + {inds['temperature_rise']['threshold']:g} K",
+                    color, left=True)
     ax_T.set_ylabel("bead temperature [°C]")
     ax_T.set_title("(a) temperature", loc="left", fontsize=10)
     rate_T = ax_T.twinx()
@@ -119,9 +156,9 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
 
     _bands(ax_X, t, ts["X_mean"].to_numpy(float), ts["X_min"].to_numpy(float),
            ts["X_max"].to_numpy(float), ts["X_std"].to_numpy(float), X_COLOR, "bed mean")
-    ax_X.axhline(limit, color="black", ls="--", lw=1.0, label=f"limit X = {limit:g}")
+    ax_X.axhline(limit, color="black", ls="--", lw=1.0)
+    _label_line(ax_X, limit, f"limit X = {limit:g}", "black")
     ax_X.set_ylabel("water content X [kg/kg dry]")
-    ax_X.set_xlabel(f"process time [{unit}]")
     ax_X.set_title("(b) water content", loc="left", fontsize=10)
     ax_X.set_ylim(bottom=0.0)
     rate_X = ax_X.twinx()
@@ -130,19 +167,41 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
     rate_X.set_ylabel(f"drying rate −dX_mean/dt [1/{unit}]", color=RATE_COLOR)
     if np.isfinite(drying).any():
         rate_X.set_ylim(bottom=min(0.0, float(np.nanmin(drying))))
-    for ax in (ax_T, ax_X):
-        ax.set_xlim(t[0] if t.size else 0.0, t[-1] if t.size else 1.0)
+
+    wall = ts["wall_heat_flow_W"].to_numpy(float)
+    area = f" (wetted wall {wall_area_m2 * 1e4:.3g} cm²)" if wall_area_m2 else ""
+    ax_W.plot(t, wall, color=WALL_COLOR, lw=1.5, label=f"wall heat flow, one batch{area}")
+    wentry = inds.get("wall_heat_flow_fall") or {}
+    if wentry.get("level") is not None:
+        color = INDICATOR_STYLE["wall_heat_flow_fall"][0]
+        ax_W.axhline(wentry["level"], color=color, ls=":", lw=1.0)
+        _label_line(ax_W, wentry["level"], f"{wentry['threshold']:g} x plateau", color)
+    ax_W.set_ylabel("wall heat flow [W]")
+    ax_W.set_title("(c) wall heat flow", loc="left", fontsize=10)
+    if np.isfinite(wall).any():
+        ax_W.set_ylim(bottom=min(0.0, float(np.nanmin(wall))))
+    if wall_area_m2:
+        flux = ax_W.secondary_yaxis("right", functions=(lambda w: w / wall_area_m2,
+                                                        lambda q: q * wall_area_m2))
+        flux.set_ylabel("wall heat flux [W/m²]")
+    ax_W.set_xlabel(f"process time [{unit}]")
+
+    for ax in (ax_T, ax_X, ax_W):
+        ax.set_xlim(lo_s / scale, hi_s / scale)
         ax.grid(alpha=0.25)
+    for ax in (ax_T, ax_X):
         ax.set_zorder(rate_T.get_zorder() + 1)  # bands above the rate curve
         ax.patch.set_visible(False)
 
     _rate_levels(rate_T, rate_X, indicators, scale)
-    markers = _markers((ax_T, ax_X), scale, primary_drying_end_s, drying_end_s, drying_end_ci_s,
-                       indicators, unit)
-    for ax, twin in ((ax_T, rate_T), (ax_X, rate_X)):
+    markers = _markers((ax_T, ax_X, ax_W), scale, primary_drying_end_s, drying_end_s,
+                       drying_end_ci_s, indicators, unit)
+    # where each panel's curves leave room: the heating's start (a), the dried end (b, c)
+    for ax, twin, loc in ((ax_T, rate_T, "upper left"), (ax_X, rate_X, "upper right"),
+                          (ax_W, None, "upper right")):
         h1, l1 = ax.get_legend_handles_labels()
-        h2, l2 = twin.get_legend_handles_labels()
-        ax.legend(h1 + h2, l1 + l2, loc="best", fontsize=8, framealpha=0.85)
+        h2, l2 = twin.get_legend_handles_labels() if twin is not None else ([], [])
+        ax.legend(h1 + h2, l1 + l2, loc=loc, fontsize=8, framealpha=0.85)
     if markers:
         fig.legend(handles=markers, loc="outside lower center", ncol=2, fontsize=8, frameon=False)
     if note:
@@ -155,12 +214,11 @@ def plot_estimate(path: str | os.PathLike, ts: pd.DataFrame, indicators: dict | 
                   T_sub_K: float, limit: float, title: str, *,
                   primary_drying_end_s: float | None = None, drying_end_s: float | None = None,
                   drying_end_ci_s: list | None = None, note: str | None = None,
-                  dpi: int = 120) -> None:
-    """Draw :func:`build_estimate_figure` and write it to ``path`` as PNG, atomically."""
+                  wall_area_m2: float | None = None, dpi: int = 120) -> None:
+    """Draw :func:`build_estimate_figure` and write it to ``path`` (PNG, PDF or SVG by its suffix), atomically."""
     fig = build_estimate_figure(ts, indicators, T_sub_K, limit, title, primary_drying_end_s,
-                                drying_end_s, drying_end_ci_s, note)
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
+                                drying_end_s, drying_end_ci_s, note, wall_area_m2)
+    save_figure(fig, path, dpi)
 
 
 def build_comparison_figure(runs: dict, T_sub_K: float, limit: float, title: str,
@@ -188,21 +246,28 @@ def build_comparison_figure(runs: dict, T_sub_K: float, limit: float, title: str
             if value is not None:
                 for ax in (ax_T, ax_X):
                     ax.axvline(value / scale, color=c, ls=mark, lw=1.2)
-    ax_T.axhline(T_sub_K - KELVIN_OFFSET, color="grey", lw=0.8, label="T_sub")
-    ax_X.axhline(limit, color="grey", lw=0.8, label=f"limit {limit:g}")
+    T_sub_C = T_sub_K - KELVIN_OFFSET
+    ax_T.axhline(T_sub_C, color="grey", lw=0.8)
+    _label_line(ax_T, T_sub_C, f"T_sub = {T_sub_C:.1f} °C", "0.3", left=True)
+    ax_X.axhline(limit, color="grey", lw=0.8)
+    _label_line(ax_X, limit, f"limit X = {limit:g}", "0.3", left=True)
     ax_T.set_ylabel("bead temperature [°C]")
     ax_X.set_ylabel("water content X [kg/kg dry]")
     ax_X.set_xlabel(f"process time [{unit}]  (vertical: dotted primary drying end, dashed drying end)")
+    marked = [v for e in (ends or {}).values() for v in (e or {}).values() if v is not None]
+    lo_s, hi_s = x_range(np.array([0.0, t_last * 1.0]), *marked)
     for ax in (ax_T, ax_X):
         ax.grid(alpha=0.25)
-        ax.legend(fontsize=8, loc="best")
+        ax.set_xlim(lo_s / scale, hi_s / scale)
+    # one legend for both panels, under them: inside, it hid the envelopes
+    fig.legend(*ax_T.get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=8,
+               frameon=False)
     fig.suptitle(title, fontsize=12)
     return fig
 
 
 def plot_comparison(path: str | os.PathLike, runs: dict, T_sub_K: float, limit: float, title: str,
                     *, ends: dict | None = None, dpi: int = 120) -> None:
-    """Draw :func:`build_comparison_figure` and write it to ``path`` as PNG, atomically."""
+    """Draw :func:`build_comparison_figure` and write it to ``path`` (PNG, PDF or SVG by its suffix), atomically."""
     fig = build_comparison_figure(runs, T_sub_K, limit, title, ends)
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
+    save_figure(fig, path, dpi)

@@ -1,5 +1,6 @@
 """`sweep --plot F.png`: the drying end over one swept key (a line with the confidence interval
-as error bars) or two (a heat map), from the sweep's table (`coupling.sweep.SweepTable.frame`).
+as error bars) or two (a heat map on the swept values, its colours on a log scale when the range
+is wide), from the sweep's table (`coupling.sweep.SweepTable.frame`).
 
 Values of a swept key are placed on a numeric axis when they are all numbers with one and the
 same unit (``"3 rpm"``, ``"6 rpm"``), else as categories in grid order. A point that failed or
@@ -17,7 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from coupling.plots import time_unit
-from coupling.tables import atomic_output
+from coupling.figure_files import save_figure
 
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
@@ -89,12 +90,49 @@ def _line(ax, df, key, end, low, high, ok, unit) -> None:
         ax.set_xlabel(key)
     else:
         ax.set_xlabel(f"{key} [{x_unit}]" if x_unit else key)
-    ax.set_ylabel(f"drying end [{unit}]")
-    ax.grid(alpha=0.3)
+    finite = end[np.isfinite(end) & (end > 0)]
+    if finite.size and finite.max() / finite.min() > LOG_COLOUR_RATIO:
+        ax.set_yscale("log")
+        ax.set_ylabel(f"drying end [{unit}] (log scale)")
+    else:
+        ax.set_ylabel(f"drying end [{unit}]")
+    ax.grid(alpha=0.3, which="both")
     ax.legend(loc="best", fontsize=8)
 
 
+#: a colour range wider than this factor is drawn on a log scale (so a 40x range keeps its detail)
+LOG_COLOUR_RATIO = 10.0
+
+
+def _edges(pos: np.ndarray) -> np.ndarray:
+    """Cell edges around sorted centres: midpoints, the ends mirrored."""
+    if pos.size == 1:
+        return np.array([pos[0] - 0.5, pos[0] + 0.5])
+    mid = 0.5 * (pos[1:] + pos[:-1])
+    return np.concatenate([[2 * pos[0] - mid[0]], mid, [2 * pos[-1] - mid[-1]]])
+
+
+def _axis_positions(labels):
+    """(positions in grid order, sorted order, unit or None for categories) of one key."""
+    mags, unit = numeric_axis(labels)
+    if mags is None or len(set(mags)) != len(mags):
+        return np.arange(len(labels), dtype=float), np.arange(len(labels)), None
+    return mags, np.argsort(mags, kind="stable"), unit
+
+
+def colour_norm(values: np.ndarray):
+    """LogNorm when the finite positive range spans more than LOG_COLOUR_RATIO, else linear."""
+    from matplotlib.colors import LogNorm, Normalize
+
+    v = values[np.isfinite(values)]
+    if v.size and v.min() > 0 and v.max() / v.min() > LOG_COLOUR_RATIO:
+        return LogNorm(vmin=v.min(), vmax=v.max())
+    return Normalize(vmin=v.min() if v.size else 0.0, vmax=v.max() if v.size else 1.0)
+
+
 def _heat_map(fig, ax, df, keys, end, ok, unit) -> None:
+    """Cells at the swept values on numeric axes (uneven spacing shown as it is), or in grid
+    order for values that are not numbers of one unit; a log colour scale over a wide range."""
     rows, cols = _ordered_unique(df[keys[0]]), _ordered_unique(df[keys[1]])
     grid = np.full((len(rows), len(cols)), np.nan)
     state = np.full((len(rows), len(cols)), "", dtype=object)
@@ -102,23 +140,38 @@ def _heat_map(fig, ax, df, keys, end, ok, unit) -> None:
         i, j = rows.index(str(r_val)), cols.index(str(c_val))
         grid[i, j] = e
         state[i, j] = "" if math.isfinite(e) else ("failed" if not fine else "not dry")
-    masked = np.ma.masked_invalid(grid)
-    image = ax.imshow(masked, origin="lower", aspect="auto", cmap="viridis")
-    fig.colorbar(image, ax=ax, label=f"drying end [{unit}]")
-    for i in range(len(rows)):
-        for j in range(len(cols)):
-            text = f"{grid[i, j]:.3g}" if math.isfinite(grid[i, j]) else (state[i, j] or "-")
-            ax.text(j, i, text, ha="center", va="center", fontsize=8,
-                    color="white" if math.isfinite(grid[i, j]) else "tab:red")
-    ax.set_xticks(range(len(cols)), cols)
-    ax.set_yticks(range(len(rows)), rows)
-    ax.set_xlabel(keys[1])
-    ax.set_ylabel(keys[0])
+    y_pos, y_order, y_unit = _axis_positions(rows)
+    x_pos, x_order, x_unit = _axis_positions(cols)
+    grid, state = grid[np.ix_(y_order, x_order)], state[np.ix_(y_order, x_order)]
+    ys, xs = y_pos[y_order], x_pos[x_order]
+    norm = colour_norm(grid)
+    image = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(grid), cmap="viridis",
+                          norm=norm, shading="flat")
+    log = type(norm).__name__ == "LogNorm"
+    fig.colorbar(image, ax=ax, label=f"drying end [{unit}]" + (" (log scale)" if log else ""))
+    for i in range(len(ys)):
+        for j in range(len(xs)):
+            v = grid[i, j]
+            text = f"{v:.3g}" if math.isfinite(v) else (state[i, j] or "-")
+            if math.isfinite(v):  # dark text on the light end of the map, white on the dark
+                r, g, b, _ = image.cmap(norm(v))
+                color = "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.55 else "white"
+            else:
+                color = "tab:red"
+            ax.text(xs[j], ys[i], text, ha="center", va="center", fontsize=8, color=color)
+    for set_ticks, set_label, pos, labels, order, key, u in (
+            (ax.set_xticks, ax.set_xlabel, xs, cols, x_order, keys[1], x_unit),
+            (ax.set_yticks, ax.set_ylabel, ys, rows, y_order, keys[0], y_unit)):
+        if u is None:
+            set_ticks(pos, [labels[k] for k in order])
+            set_label(key)
+        else:
+            set_ticks(pos, [f"{p:g}" for p in pos])
+            set_label(f"{key} [{u}]" if u else key)
 
 
 def plot_sweep(path: str | os.PathLike, df: pd.DataFrame, keys, title: str = "",
                dpi: int = 120) -> None:
-    """Draw :func:`build_sweep_figure` and write it to ``path`` as PNG, atomically."""
+    """Draw :func:`build_sweep_figure` and write it to ``path`` (PNG, PDF or SVG by its suffix), atomically."""
     fig = build_sweep_figure(df, keys, title)
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
+    save_figure(fig, path, dpi)

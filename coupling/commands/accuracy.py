@@ -31,7 +31,9 @@ def table_text(rows: list[dict]) -> str:
 
 def run(scene: Scene, args) -> int:
     if args.plot:
-        check_output_path(args.plot, "--plot")
+        from coupling.figure_files import check_figure_path
+
+        check_figure_path(args.plot, "--plot")
     if args.out:
         check_output_path(args.out, "--out", table=True)
     budget = args.budget if args.budget is not None else DEFAULT_BUDGET_S

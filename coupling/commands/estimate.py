@@ -27,6 +27,10 @@ def _check_outputs(args) -> None:
                                 ("--record", args.record, False), ("--plot", args.plot, False)):
         if path:
             check_output_path(path, option, table=table)
+    if args.plot:
+        from coupling.figure_files import figure_format
+
+        figure_format(args.plot, "--plot")
 
 
 def run(scene: Scene, args) -> int:
@@ -86,10 +90,12 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
 
         plot_estimate(args.plot, out.ts, summary["indicators"],
                       scene.process.sublimation_temperature, scene.process.water_content_limit,
-                      f"{scene.name}: reduced model, {summary['beads']} beads",
+                      f"{scene.name}: reduced model, batch of {scene.beads.count} beads "
+                      f"(mean over {summary['replicates']} replicates)",
                       primary_drying_end_s=summary["primary_drying_end_s"],
                       drying_end_s=summary["drying_end_s"],
-                      drying_end_ci_s=summary["drying_end_ci_s"], note=_plot_note(summary))
+                      drying_end_ci_s=summary["drying_end_ci_s"], note=_plot_note(summary),
+                      wall_area_m2=summary["process_quantities"]["wetted_wall_area_m2"])
         written.append(args.plot)
     if args.record:
         from coupling.recording.estimate import record_estimate
@@ -128,9 +134,11 @@ def _run_penetration(scene: Scene, args) -> int:
         from coupling.plots import plot_estimate
 
         plot_estimate(args.plot, out.ts, summary["indicators"], scene.process.sublimation_temperature,
-                      scene.process.water_content_limit, f"{scene.name}: penetration model (bed mean)",
+                      scene.process.water_content_limit,
+                      f"{scene.name}: penetration model (bed mean), batch of {scene.beads.count} beads",
                       primary_drying_end_s=summary["primary_drying_end_s"],
                       drying_end_s=summary["drying_end_s"],
+                      wall_area_m2=summary["process_quantities"]["wetted_wall_area_m2"],
                       note=_plot_note(summary) or "bed-average model: no bead-to-bead dispersion")
         written.append(args.plot)
     if args.record:

@@ -44,7 +44,9 @@ def _check_args(args, axes) -> None:
 
     check_output_path(args.out, "--out", table=True)
     if args.plot:
-        check_output_path(args.plot, "--plot")
+        from coupling.figure_files import check_figure_path
+
+        check_figure_path(args.plot, "--plot")
         if len(plot_keys(axes)) not in (1, 2):
             raise InputError("--plot", (), "draws the drying end over one or two swept keys with "
                              f"several values; this sweep has {len(plot_keys(axes))}")

@@ -56,6 +56,10 @@ def run(scene: Scene, args) -> int:
     for option, path in (("--plot", args.plot), ("--record", args.record)):
         if path:
             check_output_path(path, option)
+    if args.plot:
+        from coupling.figure_files import figure_format
+
+        figure_format(args.plot, "--plot")
     budget = args.budget if args.budget is not None else 1800.0
     if budget <= 0:
         raise InputError("--budget", (), "the wall-time budget must be positive")

@@ -3,7 +3,8 @@ large for the stiffness is refused before the run, and a bed that blows up durin
 stops it with one line naming the bead, the time and the stable step (exit 2), never a
 traceback (exit 1) and never statistics or a comparison computed from a broken bed.
 
-Scenes: the paper scene on a 40 x 20 mm drum; the mid-run failures use three placed beads
+Scenes: the paper scene on a 40 x 20 mm drum, runs of a fraction of a revolution
+(`--allow-short`: the failures come long before a window would matter); the mid-run failures use three placed beads
 (no settling, which has its own check) with the step refusal bypassed, as in
 tests/cli/test_dem_hard_cases.py.
 """
@@ -24,7 +25,7 @@ SHIPPED_STATS = Path(__file__).resolve().parents[2] / "scenes" / "paper_drum.sta
 def test_calibrate_refuses_a_time_step_above_the_stable_step(tmp_path):
     stats = tmp_path / "s.stats.json"
     rc, out, err = lyodrum("calibrate", PAPER, "--out", stats, *SMALL, "--set", "beads.count=30",
-                           "--set", "dem.time_step=2e-4 s", "--duration", "0.3 s")
+                           "--set", "dem.time_step=2e-4 s", "--duration", "0.3 s", "--allow-short")
     assert_bad_input(rc, err, str(PAPER), "dem.time_step", "0.0002 s",
                      "too large for the contact stiffness", "stable step is ~0.0001 s",
                      "automatic step is 2e-05 s")
@@ -38,7 +39,7 @@ def test_calibrate_warns_of_a_step_between_auto_and_stable_and_records_it(tmp_pa
     stats = tmp_path / "s.stats.json"
     scene = scene_with_placements(tmp_path, THREE)
     rc, out, err = lyodrum("calibrate", scene, "--out", stats, *SMALL,
-                           "--set", "dem.time_step=6e-5 s", "--duration", "0.3 s")
+                           "--set", "dem.time_step=6e-5 s", "--duration", "0.3 s", "--allow-short")
     assert rc == 0, err
     assert "lyodrum calibrate: warning:" in err and "above the automatic step" in err
     p = read_statistics(stats).provenance["dem"]
@@ -54,7 +55,7 @@ def test_calibrate_stops_a_bed_blowing_up_mid_run_naming_bead_time_and_stable_st
     scene = scene_with_placements(tmp_path, THREE)
     stats = tmp_path / "s.stats.json"
     rc = main(["calibrate", str(scene), "--out", str(stats), *SMALL,
-               "--set", "dem.time_step=3e-4 s", "--duration", "0.5 s"])
+               "--set", "dem.time_step=3e-4 s", "--duration", "0.5 s", "--allow-short"])
     err = capsys.readouterr().err
     line = assert_bad_input(rc, err, str(scene), "dem.time_step", "bead 0",
                             "non-finite position at t = ", "stable step ~0.0001 s",
@@ -74,7 +75,7 @@ def test_a_random_fill_blowing_up_while_it_settles_is_one_line_naming_the_stable
     monkeypatch.setattr(calibrate_command, "check_time_step", lambda *a, **k: None)
     stats = tmp_path / "s.stats.json"
     rc = main(["calibrate", str(PAPER), "--out", str(stats), *SMALL, "--set", "beads.count=30",
-               "--set", "dem.time_step=2e-4 s", "--duration", "0.3 s"])
+               "--set", "dem.time_step=2e-4 s", "--duration", "0.3 s", "--allow-short"])
     err = capsys.readouterr().err
     assert_bad_input(rc, err, str(PAPER), "dem.time_step", "dem.stiffness_scaling",
                      "the bed became unstable while settling before t = 0",

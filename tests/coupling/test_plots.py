@@ -49,23 +49,35 @@ def _vlines(ax):
     return sorted(xs)
 
 
+def _hline_label(ax, y):
+    """The text written on the horizontal line of ``ax`` at ``y`` (None when there is no such
+    line or no text at its height)."""
+    ys = [float(ln.get_ydata()[0]) for ln in ax.get_lines()
+          if tuple(np.asarray(ln.get_xdata(), float)) == (0.0, 1.0)]
+    if not any(v == pytest.approx(y, rel=1e-12) for v in ys):
+        return None
+    found = [t.get_text() for t in ax.texts if t.xy[1] == pytest.approx(y, rel=1e-12)]
+    return found[0] if len(found) == 1 else found or None
+
+
 def test_figure_content_in_hours():
     t_end = 100 * 3600.0
     ts = _ts(t_end)
     fig = build_estimate_figure(ts, _inds(t_end), T_SUB_K, 0.07, "title", primary_drying_end_s=60 * 3600.0,
                                 drying_end_s=90 * 3600.0, drying_end_ci_s=[85 * 3600.0, 95 * 3600.0])
-    ax_T, ax_X, rate_T, rate_X = fig.axes
-    assert ax_X.get_xlabel() == "process time [h]"
+    ax_T, ax_X, ax_W, rate_T, rate_X = fig.axes[:5]
+    assert ax_W.get_xlabel() == "process time [h]"
     mean_T = [ln for ln in ax_T.get_lines() if ln.get_label() == "bed mean"][0]
     np.testing.assert_allclose(mean_T.get_xdata(), ts.time_s / 3600.0)
     np.testing.assert_allclose(mean_T.get_ydata(), ts.T_mean_C)
     mean_X = [ln for ln in ax_X.get_lines() if ln.get_label() == "bed mean"][0]
     np.testing.assert_allclose(mean_X.get_ydata(), ts.X_mean)
-    # horizontal reference lines: T_sub in degC and the limit
-    t_sub = [ln for ln in ax_T.get_lines() if ln.get_label().startswith("T_sub")][0]
-    assert t_sub.get_ydata()[0] == pytest.approx(T_SUB_K - KELVIN_OFFSET)
-    limit = [ln for ln in ax_X.get_lines() if ln.get_label().startswith("limit")][0]
-    assert limit.get_ydata()[0] == 0.07
+    # horizontal reference lines, labelled on the line: T_sub in degC, T_sub + 1 K, the limit
+    assert _hline_label(ax_T, T_SUB_K - KELVIN_OFFSET) == "T_sub = -26.7 °C"
+    assert _hline_label(ax_T, 247.45 - KELVIN_OFFSET) == "T_sub + 1 K"
+    assert _hline_label(ax_X, 0.07) == "limit X = 0.07"
+    assert _hline_label(rate_X, 1e-6 * 3600) == "0.5 x max drying rate"
+    assert _hline_label(ax_W, 0.5) == "0.5 x plateau"
     # heating rate in K/h: d(-40 + 60 u^2)/dt = 120 u / t_end [K/s] -> * 3600
     rate = rate_T.get_lines()[0].get_ydata()
     u = ts.time_s.to_numpy() / t_end
@@ -93,7 +105,7 @@ def test_a_narrow_interval_is_resolved_in_the_legend():
 
 def test_short_run_in_seconds_and_no_markers():
     fig = build_estimate_figure(_ts(300.0), None, T_SUB_K, 0.07, "short", note="not dry: 3 beads wet")
-    assert fig.axes[1].get_xlabel() == "process time [s]"
+    assert fig.axes[2].get_xlabel() == "process time [s]"
     assert fig._suptitle.get_text() == "short\nnot dry: 3 beads wet"
     assert _vlines(fig.axes[0]) == []
     assert [t.get_text() for t in fig.legends[0].get_texts()] == ["drying end: not reached within the run"]
@@ -107,7 +119,7 @@ def test_png_is_written_atomically(tmp_path):
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     width, height = struct.unpack(">II", data[16:24])
-    assert (width, height) == (500, 425)  # 10 x 8.5 in at 50 dpi
+    assert (width, height) == (500, 550)  # 10 x 11 in at 50 dpi
     assert os.listdir(tmp_path) == ["estimate.png"]
 
 
@@ -125,6 +137,144 @@ def test_comparison_figure_overlays_each_run(tmp_path):
     np.testing.assert_allclose(means["reduced: mean"].get_xdata(), runs["reduced"].time_s / 3600.0)
     np.testing.assert_allclose(means["DEM: mean"].get_ydata(), runs["DEM"].X_mean)
     assert _vlines(ax_T) == pytest.approx([5.0, 7.2, 9.0])
+    lo, hi = ax_T.get_xlim()
+    assert lo == 0.0 and hi == pytest.approx(10.0 * 1.04)  # the longest run and 4 % margin
+    assert _hline_label(ax_X, 0.07) == "limit X = 0.07"
     path = tmp_path / "validate.png"
     plot_comparison(path, runs, T_SUB_K, 0.07, "validate", ends=ends, dpi=40)
     assert path.read_bytes()[:4] == b"\x89PNG" and os.listdir(tmp_path) == ["validate.png"]
+
+
+# ------------------------------------------------------------------ issue 18 item 5
+MAGIC = {".png": b"\x89PNG\r\n\x1a\n", ".pdf": b"%PDF-", ".svg": b"<?xml"}
+
+
+@pytest.mark.parametrize("suffix", [".png", ".pdf", ".svg", ".PDF"])
+def test_the_file_type_follows_the_suffix(tmp_path, suffix):
+    t_end = 5 * 3600.0
+    path = tmp_path / f"estimate{suffix}"
+    plot_estimate(path, _ts(t_end), _inds(t_end), T_SUB_K, 0.07, "t", dpi=40,
+                  wall_area_m2=0.004)
+    data = path.read_bytes()
+    assert data.startswith(MAGIC[suffix.lower()]), data[:20]
+    if suffix.lower() == ".svg":
+        assert b"<svg" in data[:2000]
+
+
+def test_an_unknown_figure_suffix_is_refused(tmp_path):
+    from coupling.errors import InputError
+    from coupling.figure_files import check_figure_path
+
+    for name in ("f.jpg", "f.xlsx", "f"):
+        with pytest.raises(InputError, match=r"unknown figure format.*\.png, \.pdf or \.svg"):
+            check_figure_path(tmp_path / name, "--plot")
+        with pytest.raises(InputError):
+            plot_estimate(tmp_path / name, _ts(100.0), None, T_SUB_K, 0.07, "t")
+    assert os.listdir(tmp_path) == []
+
+
+def test_the_drying_end_is_inside_the_frame():
+    """A run that stops at its drying end (the default: every bead dry): the drying end and the
+    upper end of its interval lie inside the x-range, with a margin to the right border."""
+    t_end = 100 * 3600.0
+    fig = build_estimate_figure(_ts(t_end), _inds(t_end), T_SUB_K, 0.07, "t",
+                                drying_end_s=t_end, drying_end_ci_s=[99 * 3600.0, 101 * 3600.0])
+    for ax in fig.axes[:3]:
+        lo, hi = ax.get_xlim()
+        assert lo == 0.0 and 101.0 < hi and hi - 101.0 >= 0.03 * 101.0
+
+
+def test_the_wall_heat_flow_panel_in_W_and_W_per_m2():
+    t_end = 10 * 3600.0
+    ts = _ts(t_end)
+    fig = build_estimate_figure(ts, _inds(t_end), T_SUB_K, 0.07, "t", wall_area_m2=0.004)
+    ax_W = fig.axes[2]
+    assert ax_W.get_ylabel() == "wall heat flow [W]"
+    line = [ln for ln in ax_W.get_lines() if ln.get_label().startswith("wall heat flow, one batch")]
+    assert len(line) == 1 and "40 cm²" in line[0].get_label()
+    np.testing.assert_allclose(line[0].get_ydata(), ts.wall_heat_flow_W)
+    flux = [c for c in ax_W.child_axes if c.get_ylabel() == "wall heat flux [W/m²]"]
+    assert len(flux) == 1
+    # the secondary axis is the heat flow over the area: 1 W on 0.004 m2 -> 250 W/m2
+    fig.canvas.draw()  # a secondary axis takes its limits when drawn
+    lo, hi = ax_W.get_ylim()
+    flo, fhi = flux[0].get_ylim()
+    assert (flo, fhi) == pytest.approx((lo / 0.004, hi / 0.004))
+
+
+def test_the_estimate_title_names_the_batch_not_the_replicate_total(tmp_path):
+    """`estimate --plot`: 8 replicates of a 100-bead batch: the title says the batch of 100."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    path = tmp_path / "f.svg"
+    p = subprocess.run([sys.executable, "-m", "cli", "estimate",
+                        str(root / "scenes" / "validate_small.toml"), "--plot", str(path),
+                        "--json", "--set", "process.duration=3 h"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["beads"] == 800
+    text = path.read_text()
+    assert "reduced model, batch of 100 beads" in text and "reduced model, 800" not in text
+    assert "mean over 8 replicates" in text
+    p = subprocess.run([sys.executable, "-m", "cli", "estimate",
+                        str(root / "scenes" / "validate_small.toml"), "--plot",
+                        str(tmp_path / "f.jpg")], capture_output=True, text=True)
+    assert p.returncode == 2 and "unknown figure format" in p.stderr
+    assert p.stderr.count("\n") == 1
+
+
+def test_sweep_axes_are_numeric_and_a_wide_range_is_on_a_log_scale():
+    from coupling.plots_sweep import build_sweep_figure
+
+    T = ["10 degC", "20 degC", "40 degC"]
+    rows = [{"drum.wall_temperature": t, "drum.speed": w, "status": "ok",
+             "drying_end_s": 3600.0 * e * f}
+            for t, e in zip(T, (100.0, 25.0, 2.5)) for w, f in (("3 rpm", 1.0), ("12 rpm", 0.8))]
+    df = pd.DataFrame(rows)
+    fig = build_sweep_figure(df, ["drum.wall_temperature", "drum.speed"])
+    ax = fig.axes[0]
+    # numeric: the cells centred on 10, 20, 40 (not 0, 1, 2), so 10 -> 20 is half of 20 -> 40
+    assert [float(t) for t in ax.get_yticks()] == [10.0, 20.0, 40.0]
+    assert ax.get_ylabel() == "drum.wall_temperature [degC]"
+    assert [float(t) for t in ax.get_xticks()] == [3.0, 12.0]
+    mesh = ax.collections[0]
+    assert type(mesh.norm).__name__ == "LogNorm"  # 100 h / 2 h: a 50x range
+    assert "log scale" in fig.axes[1].get_ylabel()
+    # a narrow range stays linear
+    narrow = df.assign(**{"drying_end_s": 3600.0 * (100 + np.arange(len(df)))})
+    mesh = build_sweep_figure(narrow, ["drum.wall_temperature", "drum.speed"]).axes[0].collections[0]
+    assert type(mesh.norm).__name__ == "Normalize"
+    # one key: a numeric x axis, log y for the wide range
+    one = df[df["drum.speed"] == "3 rpm"]
+    ax = build_sweep_figure(one, ["drum.wall_temperature"]).axes[0]
+    assert ax.get_yscale() == "log" and ax.get_xlabel() == "drum.wall_temperature [degC]"
+    line = ax.get_lines()[0]
+    np.testing.assert_allclose(line.get_xdata(), [10.0, 20.0, 40.0])
+
+
+def test_accuracy_plot_keeps_every_reference_label_apart():
+    """References share the floor line: their labels must not start at the same place, and
+    the legend sits outside the axes (it hid points)."""
+    from coupling.plots_accuracy import build_accuracy_figure
+
+    rows = [{"knob": k, "setting": s, "wall_time_s": w, "drying_end_rel_error": e}
+            for k, s, w, e in (("a", "ref a", 10.0, 0.0), ("a", "coarse", 5.0, 0.01),
+                               ("b", "ref b", 10.5, 0.0), ("b", "coarse", 3.0, 0.02),
+                               ("c", "ref c", 11.0, 0.0), ("c", "x", 2.0, 0.005))]
+    fig = build_accuracy_figure(rows, "t")
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    refs = [t for t in ax.texts if t.get_text().startswith("ref ")]
+    assert len(refs) == 3
+    from matplotlib.text import Text
+
+    boxes = [Text.get_window_extent(t) for t in refs]  # the text alone, not its leader line
+    for i in range(3):
+        for j in range(i + 1, 3):
+            assert not boxes[i].overlaps(boxes[j]), (refs[i].get_text(), refs[j].get_text())
+    legend = ax.get_legend().get_window_extent()
+    assert legend.x0 >= ax.get_window_extent().x1

@@ -252,7 +252,7 @@ def test_a_row_for_any_failure_and_the_plot(tmp_path, monkeypatch):
     assert fig.axes[0].get_ylabel() == "drying end [min]"
     df2 = pd.DataFrame({"a": ["x", "x", "y", "y"], "b": ["1", "2", "1", "2"],
                         "status": ["ok"] * 3 + ["failed"], "drying_end_s": [3600.0, 7200, 10800, None]})
-    image = build_sweep_figure(df2, ["a", "b"]).axes[0].images[0].get_array()
+    image = build_sweep_figure(df2, ["a", "b"]).axes[0].collections[0].get_array()  # the mesh
     assert image[1, 0] == 3.0 and image.mask[1, 1] and not image.mask[0, 1]
     plot_sweep(tmp_path / "p.png", df, ["k"])
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
