@@ -58,6 +58,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", required=True, help="output directory")
     p.add_argument("--duration", metavar=DURATION, help="process time to simulate (default process.duration)")
     p.add_argument("--trajectory-every", metavar=DURATION, help="write DIR/trajectory.parquet at this interval")
+    p.add_argument("--vtk", metavar="VDIR",
+                   help="also write the trajectory as VTK files for ParaView: VDIR/trajectory.pvd "
+                        "(open it) and one beads_NNNNN.vtp per frame, VDIR/drum.vtp the wall "
+                        "(frames at --trajectory-every, else at the recording's interval)")
     p.add_argument("--record", metavar="F.rrd", help="rerun recording")
     p.add_argument("--color", choices=("T", "X"), default="T", help="colour beads by temperature or water content")
     p.add_argument("--checkpoint-every", metavar=DURATION, help="keep checkpoints in DIR at this interval")

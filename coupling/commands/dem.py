@@ -7,7 +7,9 @@ triggers (`dem.observers`) sample the flow statistics every `SAMPLE_S` after the
 (two drum revolutions; at 0 rpm none beyond the settling; half the run when the run is not
 longer than that, and the summary says so), the trajectory, the recording frames and the checkpoints. Outputs in DIR:
 `summary.json`, `trajectory.parquet` (with `--trajectory-every`), `checkpoint.pkl` (with
-`--checkpoint-every`, and always after Ctrl-C), all written atomically.
+`--checkpoint-every`, and always after Ctrl-C), all written atomically; with `--vtk VDIR` the
+trajectory also as VTK files for ParaView (`coupling.vtk_output`: one `.vtp` per frame and a
+`trajectory.pvd` time index; frames at `--trajectory-every`, else at the recording's interval).
 
 The mechanics' own figures (time step, particle-steps per second, episode lengths, warm-up)
 are in simulated seconds and say so (MODEL.md §6).
@@ -48,7 +50,8 @@ def _key(scene, args, sim_duration, dt) -> dict:
     return {"scene_digest": scene.digest, "overrides": list(scene.overrides),
             "duration_s": sim_duration, "time_step_s": dt,
             "trajectory_every": args.trajectory_every, "checkpoint_every": args.checkpoint_every,
-            "record": str(Path(args.record).resolve()) if args.record else None}
+            "record": str(Path(args.record).resolve()) if args.record else None,
+            **({"vtk": True} if getattr(args, "vtk", None) else {})}
 
 
 def _trajectory_table(snap: SnapshotSampler, S: float):
@@ -71,6 +74,21 @@ def _trajectory_table(snap: SnapshotSampler, S: float):
         "T_C": np.full(n * n_frames, np.nan), "X": np.full(n * n_frames, np.nan)})
 
 
+def _write_trajectory(table, args, out, scene, S, params) -> None:
+    """trajectory.parquet (with --trajectory-every) and the VTK files (with --vtk DIR)."""
+    from coupling.tables import write_table
+
+    if args.trajectory_every:
+        write_table(table, out / "trajectory.parquet",
+                    metadata={"scene_digest": scene.digest, "time": "process time [s]",
+                              "thermal_time_scaling": S})
+    if getattr(args, "vtk", None):
+        from coupling.vtk_output import write_vtk
+
+        write_vtk(args.vtk, table, R_bead=params.bead_radius, R_drum=params.drum_radius,
+                  L=params.drum_length)
+
+
 def run(scene, args) -> int:
     """`lyodrum dem`: returns the exit status (0, or 130 after Ctrl-C)."""
     from coupling.tables import atomic_write_text, check_output_path, write_table
@@ -79,6 +97,9 @@ def run(scene, args) -> int:
     if out.exists() and not out.is_dir():
         raise InputError(out, "--out", "is not a directory")
     out.mkdir(parents=True, exist_ok=True)
+    vtk = getattr(args, "vtk", None)
+    if vtk and Path(vtk).exists() and not Path(vtk).is_dir():
+        raise InputError(vtk, "--vtk", "is not a directory")
     if args.record:
         check_output_path(args.record, "--record")
     S = float(scene.dem.thermal_time_scaling)
@@ -125,9 +146,13 @@ def run(scene, args) -> int:
     contacts = ContactSampler(SAMPLE_S, start=warmup, max_count=MAX_STATISTICS_FRAMES)
     observers = [flow, contacts] if thermal is None else [thermal.sampler, flow, contacts]
     traj = None
-    if args.trajectory_every:
-        traj = (SnapshotSampler(args.trajectory_every / S) if thermal is None
-                else dem_thermal.snapshot_sampler(thermal, args.trajectory_every / S))
+    vtk_dir = getattr(args, "vtk", None)
+    if args.trajectory_every or vtk_dir:
+        # --vtk without --trajectory-every: the frames at the recording's interval
+        every = (args.trajectory_every / S if args.trajectory_every
+                 else max(RECORD_S, sim_duration / MAX_RECORD_FRAMES))
+        traj = (SnapshotSampler(every) if thermal is None
+                else dem_thermal.snapshot_sampler(thermal, every))
         traj.name = "trajectory"
         observers.append(traj)
     recording, rec_obs = None, None
@@ -200,9 +225,7 @@ def run(scene, args) -> int:
         if thermal is not None:
             summary["thermal_note"] = "thermal tables not written: the run became unstable"
         if traj is not None:
-            write_table(_trajectory_table(traj, S), out / "trajectory.parquet",
-                        metadata={"scene_digest": scene.digest, "time": "process time [s]",
-                                  "thermal_time_scaling": S})
+            _write_trajectory(_trajectory_table(traj, S), args, out, scene, S, params)
         if recording is not None:
             recording.close()
         atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1) + "\n")
@@ -227,10 +250,10 @@ def run(scene, args) -> int:
         summary.update(dem_thermal.finish(thermal, scene, sim, summary, out, write_table,
                                           recording))
     if traj is not None:
-        write_table(dem_thermal.with_thermal(_trajectory_table(traj, S), traj),
-                    out / "trajectory.parquet",
-                    metadata={"scene_digest": scene.digest, "time": "process time [s]",
-                              "thermal_time_scaling": S})
+        _write_trajectory(dem_thermal.with_thermal(_trajectory_table(traj, S), traj), args, out,
+                          scene, S, params)
+        if vtk_dir:
+            summary["vtk"] = str(Path(vtk_dir) / "trajectory.pvd")
     if recording is not None:
         recording.close()
     atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1) + "\n")
