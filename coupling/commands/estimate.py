@@ -106,7 +106,10 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
                         limit=scene.process.water_content_limit,
                         indicators=summary["indicators"],
                         primary_drying_end_s=summary["primary_drying_end_s"],
-                        drying_end_s=summary["drying_end_s"])
+                        drying_end_s=summary["drying_end_s"],
+                        bed={"n": scene.beads.count, "r": scene.beads.radius,
+                             "R": scene.drum.radius, "L": scene.drum.length,
+                             "X0": scene.beads.initial_water_content})
         written.append(args.record)
     return written
 

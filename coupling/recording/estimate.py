@@ -14,7 +14,10 @@ Entities, all on the ``process_time`` timeline (seconds of process time):
     a ``BarChart`` per histogram time: bead counts per water-content bin over all simulated
     beads (the bin centres and widths are logged with the first row and hold for the rest);
 ``events``
-    a ``TextLog`` line at the primary drying end, the drying end and each indicator reached.
+    a ``TextLog`` line at the primary drying end, the drying end and each indicator reached;
+``bed/{beads, drum, about}``
+    with ``bed``: the 3-D bed view, beads coloured by water content (illustrative positions,
+    `coupling.recording.bed_view` says what is shown).
 
 A default blueprint arranges them in plots. Scalars go in with ``send_columns`` (one chunk per
 curve); rerun 0.41 has no batched tensors, so the histogram is one ``log`` per time (~0.7 ms).
@@ -111,7 +114,7 @@ def _log_events(rec, indicators, primary_drying_end_s, drying_end_s):
     return len(events)
 
 
-def _blueprint(with_histogram: bool):
+def _blueprint(with_histogram: bool, with_bed: bool = False):
     plots = [
         rrb.TimeSeriesView(origin="/timeseries/temperature", name="temperature [°C]"),
         rrb.TimeSeriesView(origin="/timeseries/water_content", name="water content [kg/kg]"),
@@ -127,6 +130,9 @@ def _blueprint(with_histogram: bool):
     side = [rrb.TextLogView(origin="/events", name="events")]
     if with_histogram:
         side.insert(0, rrb.BarChartView(origin="/histogram/water_content", name="bead water content"))
+    if with_bed:
+        side.insert(0, rrb.Spatial3DView(origin="/bed", name="bed, coloured by water content "
+                                         "(illustrative positions: see bed/about)"))
     return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*plots), rrb.Vertical(*side), column_shares=[3, 2]),
                          collapse_panels=True)
 
@@ -135,7 +141,8 @@ def record_estimate(path: str | os.PathLike, ts: pd.DataFrame, X_hist_counts: np
                     X_bin_edges: np.ndarray | None = None, *, hist_times_s: np.ndarray | None = None,
                     T_sub_K: float | None = None, limit: float | None = None,
                     indicators: dict | None = None, primary_drying_end_s: float | None = None,
-                    drying_end_s: float | None = None, recording_id: str | None = None) -> Path:
+                    drying_end_s: float | None = None, recording_id: str | None = None,
+                    bed: dict | None = None) -> Path:
     """Write the estimate's rerun recording to ``path`` (atomically) and return the path.
 
     Parameters
@@ -152,6 +159,10 @@ def record_estimate(path: str | os.PathLike, ts: pd.DataFrame, X_hist_counts: np
         Reference lines (sublimation temperature [K], water-content limit), drawn when given.
     indicators, primary_drying_end_s, drying_end_s
         Marker times for the ``events`` log.
+    bed
+        ``{"n", "r", "R", "L", "X0"}`` (batch size, bead and drum radius, drum length [m],
+        initial water content) for the 3-D bed view coloured by the histograms
+        (`coupling.recording.bed_view`); needs the histogram.
     """
     if "heating_rate_K_per_s" not in ts or "drying_rate_per_s" not in ts:
         ts = add_rates(ts)
@@ -167,7 +178,8 @@ def record_estimate(path: str | os.PathLike, ts: pd.DataFrame, X_hist_counts: np
     rec = new_stream(recording_id)
     with atomic_output(path) as tmp:
         try:
-            rec.save(tmp, default_blueprint=_blueprint(counts is not None))
+            rec.save(tmp, default_blueprint=_blueprint(counts is not None,
+                                                       bed is not None and counts is not None))
             col = lambda name: ts[name].to_numpy(float)  # noqa: E731
             _band_series(rec, "timeseries/temperature", t, col("T_mean_C"), col("T_min_C"),
                          col("T_max_C"), col("T_std_K"), T_RGB, "°C")
@@ -185,6 +197,10 @@ def record_estimate(path: str | os.PathLike, ts: pd.DataFrame, X_hist_counts: np
                 _series(rec, f"timeseries/stage_fraction/{stage}", t, col(f"frac_{stage}"), stage, rgb, 1.5)
             if counts is not None:
                 _log_histogram(rec, times, counts, edges)
+                if bed is not None:
+                    from coupling.recording.bed_view import log_bed
+
+                    log_bed(rec, times, counts, edges, **bed)
             _log_events(rec, indicators, primary_drying_end_s, drying_end_s)
         finally:
             close_stream(rec)
