@@ -39,48 +39,46 @@ def load_environment(scene: Scene, warn=None) -> tuple[Environment, dict]:
 
     Returns (environment, info) with info keys `model`, `statistics` (path or None),
     `provisional` (bool), `provenance` (dict). A statistics file whose mechanics differ from the
-    scene is refused (InputError naming the keys) unless `reduced.allow_other_mechanics`."""
-    from coupling.scene import require_statistics
-    from coupling.statistics_file import check_mechanics, read_statistics
-
+    scene is refused (InputError naming the keys) unless `reduced.allow_other_mechanics`; a
+    cached calibration of the scene's mechanics (`coupling.calibration_cache`) stands in for a
+    missing file or one of other mechanics, with a note in `notes`."""
     warn = warn or (lambda msg: print(msg, file=sys.stderr))
     cm = scene.reduced.contacts
     if cm.model == "constant":
         env = constant_environment(cm.wall_conductance, cm.wall_contact_fraction)
         return env, {"model": "constant", "statistics": None, "provisional": False,
                      "provenance": {}}
-    cached = _from_cache(scene)
-    if cached is not None:
-        (path, stats), note = cached
-        env, info = environment_for(scene, stats, path, warn)
+    path, stats, note = _statistics_or_cached(scene)
+    env, info = environment_for(scene, stats, path, warn)
+    if note:
         info["notes"] = [note] + info["notes"]
-        return env, info
-    path = require_statistics(scene)
-    return environment_for(scene, read_statistics(path), path, warn)
+    return env, info
 
 
-def _from_cache(scene):
-    """((path, record), note) of a cached calibration of the scene's mechanics when the scene's
-    own statistics file is missing or of other mechanics (coupling.calibration_cache); else
-    None."""
+def _statistics_or_cached(scene):
+    """(path, record, note): the scene's statistics file, or a cached calibration of the
+    scene's mechanics (coupling.calibration_cache) when that file is missing or of other
+    mechanics; `note` says which (None for the scene's own file)."""
     from coupling import calibration_cache
+    from coupling.scene import require_statistics
     from coupling.statistics_file import check_mechanics, read_statistics
 
     own = scene.reduced.statistics
     if own is not None and own.is_file():
-        try:
-            differ = check_mechanics(read_statistics(own), scene)
-        except InputError:
-            return None  # the scene's file is broken: say so (require_statistics, read)
+        stats = read_statistics(own)  # a broken file: exit 2 naming it, not a silent swap
+        differ = check_mechanics(stats, scene)
         if not differ:
-            return None
+            return own, stats, None
         why = f"{own} has other mechanics ({', '.join(differ)})"
     else:
+        stats = None
         why = "the scene names none" if own is None else f"{own} does not exist"
     hit = calibration_cache.lookup(scene)
-    if hit is None:
-        return None
-    return hit, f"contact statistics from the calibration cache: {hit[0]} ({why})"
+    if hit is not None:
+        return hit[0], hit[1], f"contact statistics from the calibration cache: {hit[0]} ({why})"
+    if stats is None:
+        require_statistics(scene)  # raises: no file, and what to do
+    return own, stats, None
 
 
 def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, dict]:
