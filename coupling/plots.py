@@ -48,8 +48,11 @@ def time_unit(t_end_s: float) -> tuple[str, float]:
 
 
 def _bands(ax, t, mean, lo, hi, std, color, label):
-    ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0, label="min–max bead")
-    ax.fill_between(t, mean - std, mean + std, color=color, alpha=0.35, lw=0, label="mean ± σ")
+    # a bed-average model has no spread: no empty bands in the legend
+    if np.nanmax(np.abs(hi - lo), initial=0.0) > 0.0:
+        ax.fill_between(t, lo, hi, color=color, alpha=0.15, lw=0, label="min–max bead")
+    if np.nanmax(np.abs(std), initial=0.0) > 0.0:
+        ax.fill_between(t, mean - std, mean + std, color=color, alpha=0.35, lw=0, label="mean ± σ")
     ax.plot(t, mean, color=color, lw=1.8, label=label)
 
 

@@ -278,3 +278,13 @@ def test_accuracy_plot_keeps_every_reference_label_apart():
             assert not boxes[i].overlaps(boxes[j]), (refs[i].get_text(), refs[j].get_text())
     legend = ax.get_legend().get_window_extent()
     assert legend.x0 >= ax.get_window_extent().x1
+
+
+def test_a_bed_average_has_no_empty_bands_in_the_legend():
+    """The penetration model's min = max = mean and sigma = 0: no band entries for it."""
+    ts = _ts(3600.0)
+    ts["T_min_C"] = ts["T_max_C"] = ts["T_mean_C"]
+    ts["T_std_K"] = 0.0
+    fig = build_estimate_figure(ts, None, T_SUB_K, 0.07, "t")
+    assert fig.axes[0].get_legend_handles_labels()[1] == ["bed mean"]
+    assert fig.axes[1].get_legend_handles_labels()[1] == ["min–max bead", "mean ± σ", "bed mean"]
