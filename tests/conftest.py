@@ -24,3 +24,15 @@ def settled_bed():
     p, eff = mechanics(scene)
     sim, _ = initial_simulation(scene, p, eff)
     return scene, p, eff, sim.get_state()
+# The calibration cache (coupling.statistics.cache) must never be the user's: a folder of the
+# session for processes started once (Dask workers of module fixtures), one per test otherwise.
+import tempfile  # noqa: E402
+
+import pytest  # noqa: E402
+
+os.environ["LYODRUM_CACHE_DIR"] = tempfile.mkdtemp(prefix="lyodrum-test-cache-")
+
+
+@pytest.fixture(autouse=True)
+def _calibration_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("LYODRUM_CACHE_DIR", str(tmp_path_factory.mktemp("calibration-cache")))

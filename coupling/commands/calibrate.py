@@ -1,22 +1,31 @@
-"""`lyodrum calibrate SCENE --out F.stats.json [--duration D]`: writes the contact statistics
-of a short, mechanics-only DEM run (`coupling.statistics.calibrate`)."""
+"""`lyodrum calibrate SCENE --out F.stats.json [--duration D] [--allow-short]`: writes the contact
+statistics of a short, mechanics-only DEM run (`coupling.statistics.calibrate`)."""
 from __future__ import annotations
 
 import math
 import sys
 
-from coupling.statistics.calibrate import calibrate
+from coupling.statistics.calibrate import MIN_REVOLUTIONS, calibrate, check_duration
 from coupling.statistics.file import write_statistics
 
 
 def run(scene, args) -> int:
-    """`lyodrum calibrate`: writes the statistics file; returns 0."""
+    """`lyodrum calibrate`: writes the statistics file (and keeps it in the calibration cache);
+    returns 0."""
+    from coupling.statistics import cache as calibration_cache
     from coupling.output.tables import check_output_path
 
     check_output_path(args.out, "--out")
+    check_duration(scene, args.duration, getattr(args, "allow_short", False))
     stats = calibrate(scene, args.duration)
     path = write_statistics(stats, args.out)
+    calibration_cache.store(stats, scene, warn=lambda m: print(f"lyodrum calibrate: {m}",
+                                                                file=sys.stderr))
     p = stats.provenance
+    if p.get("short_window"):
+        print(f"lyodrum calibrate: warning: the statistics window is "
+              f"{p['window_revolutions']:.2g} drum revolutions (< {MIN_REVOLUTIONS:g}): flagged "
+              "short in the file; every estimate on it says so", file=sys.stderr)
     if not p["warmup"]["steady_state_found"]:
         print("lyodrum calibrate: warning: no statistically steady state found; the first half "
               "of the run was discarded (a longer --duration helps)", file=sys.stderr)

@@ -27,6 +27,10 @@ def _check_outputs(args) -> None:
                                 ("--record", args.record, False), ("--plot", args.plot, False)):
         if path:
             check_output_path(path, option, table=table)
+    if args.plot:
+        from coupling.output.figures import figure_format
+
+        figure_format(args.plot, "--plot")
 
 
 def run(scene: Scene, args) -> int:
@@ -86,10 +90,12 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
 
         plot_estimate(args.plot, out.ts, summary["indicators"],
                       scene.process.sublimation_temperature, scene.process.water_content_limit,
-                      f"{scene.name}: reduced model, {summary['beads']} beads",
+                      f"{scene.name}: reduced model, batch of {scene.beads.count} beads "
+                      f"(mean over {summary['replicates']} replicates)",
                       primary_drying_end_s=summary["primary_drying_end_s"],
                       drying_end_s=summary["drying_end_s"],
-                      drying_end_ci_s=summary["drying_end_ci_s"], note=_plot_note(summary))
+                      drying_end_ci_s=summary["drying_end_ci_s"], note=_plot_note(summary),
+                      wall_area_m2=summary["process_quantities"]["wetted_wall_area_m2"])
         written.append(args.plot)
     if args.record:
         from coupling.output.recording.estimate import record_estimate
@@ -100,7 +106,10 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
                         limit=scene.process.water_content_limit,
                         indicators=summary["indicators"],
                         primary_drying_end_s=summary["primary_drying_end_s"],
-                        drying_end_s=summary["drying_end_s"])
+                        drying_end_s=summary["drying_end_s"],
+                        bed={"n": scene.beads.count, "r": scene.beads.radius,
+                             "R": scene.drum.radius, "L": scene.drum.length,
+                             "X0": scene.beads.initial_water_content})
         written.append(args.record)
     return written
 
@@ -128,9 +137,11 @@ def _run_penetration(scene: Scene, args) -> int:
         from coupling.output.plots.estimate import plot_estimate
 
         plot_estimate(args.plot, out.ts, summary["indicators"], scene.process.sublimation_temperature,
-                      scene.process.water_content_limit, f"{scene.name}: penetration model (bed mean)",
+                      scene.process.water_content_limit,
+                      f"{scene.name}: penetration model (bed mean), batch of {scene.beads.count} beads",
                       primary_drying_end_s=summary["primary_drying_end_s"],
                       drying_end_s=summary["drying_end_s"],
+                      wall_area_m2=summary["process_quantities"]["wetted_wall_area_m2"],
                       note=_plot_note(summary) or "bed-average model: no bead-to-bead dispersion")
         written.append(args.plot)
     if args.record:

@@ -90,7 +90,7 @@ def bed_parameters(scene: Scene) -> tuple[BedParameters, dict]:
     bed = scene.resolved.bed
     f, eps = bed.filling_degree, bed.half_angle
     heated = d.end_caps == "heated"
-    A_W = 2.0 * eps * R * L + (2.0 * f * math.pi * R * R if heated else 0.0)
+    A_W = scene.resolved.covered_wall_area
     n_rev = abs(d.speed) / (2.0 * math.pi)
     info = {"filling_degree": f, "bed_half_angle_deg": math.degrees(eps), "covered_wall_area_m2": A_W,
             "notes": []}
@@ -182,6 +182,8 @@ def _why_not(scene: Scene, res: PenetrationResult, par: BedParameters) -> str | 
 
 def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutcome:
     """The penetration model for `scene` (always at thermal time scaling 1, docs/model.md §6)."""
+    from coupling.estimate.engineering import process_quantities
+
     t0 = time.perf_counter()
     if scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
@@ -229,5 +231,6 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
         "contact_statistics": {"provisional": info.get("provisional", False),
                                "method": info.get("statistics_method"), "file": info.get("statistics")},
         "note": NOTE, "notes": notes, "interrupted": False,
+        "process_quantities": process_quantities(scene, ts, res.drying_end_s),
     }
     return PenetrationOutcome(ts, json_ready(summary), res, par)

@@ -230,6 +230,8 @@ def default(path: str, si: str) -> str:
     if path in DERIVED:
         return DERIVED[path]
     section, _, leaf = path.rpartition(".")
+    if section == "effects":  # a scene's switches default to the paper's, not the DEM's own
+        return _show(getattr(S.SCENE_EFFECTS, leaf), si)
     cls = SECTIONS.get(section)
     if cls is None:
         return ""

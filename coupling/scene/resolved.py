@@ -70,6 +70,17 @@ class Resolved:
         return bed_geometry(self.scene)
 
     @property
+    def covered_wall_area(self) -> float:
+        """[m^2] the heated wall under the bed: the cylinder's ``2 eps R L`` and, with heated
+        end caps, both caps' segments ``2 f pi R^2`` (f capped at a full drum)."""
+        d, bed = self.scene.drum, self.bed
+        R, L = d.radius, d.length
+        f = min(bed.filling_degree, 1.0)
+        eps = bed.half_angle if bed.filling_degree <= 1.0 else bed_half_angle(1.0)
+        heated = d.end_caps == "heated"
+        return 2.0 * eps * R * L + (2.0 * f * math.pi * R * R if heated else 0.0)
+
+    @property
     def extra_heat_paths(self) -> bool:
         """Any of the gas gap, radiation and collisional conduction on."""
         return self.scene.effects.extra_paths

@@ -142,6 +142,26 @@ def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: in
     return max(1.0, n_seeds * DRY_MARGIN * drying_end_s / dt * per_step / left)
 
 
+def reusable_statistics(scene: Scene, min_simulated_s: float):
+    """(path, record) of a DEM calibration of the scene's mechanics at least `min_simulated_s`
+    long: the scene's own statistics file, else the calibration cache; None when neither."""
+    from coupling.statistics import cache as calibration_cache
+    from coupling.errors import InputError
+    from coupling.statistics.file import read_statistics
+
+    own = scene.reduced.statistics
+    if scene.reduced.contacts.model == "statistics" and own is not None and own.is_file():
+        try:
+            stats = read_statistics(own)
+        except InputError:
+            stats = None
+        if (stats is not None and calibration_cache.matches(stats, scene)
+                and calibration_cache.simulated_s(stats) >= min_simulated_s
+                * (1.0 - calibration_cache.TOLERANCE)):
+            return own, stats
+    return calibration_cache.lookup(scene, min_simulated_s)
+
+
 def reduced_force_mode(mode: str) -> str | None:
     """`validate --reduced-mode` -> `EnsembleSettings.force_mode`: ``auto`` is the estimate's own
     choice at that S, ``replay`` the recorded contact network, ``renewal`` the modes an S = 1
@@ -235,12 +255,20 @@ def calibrated(scene: Scene, stats, calibration_s: float | None, log):
     enough that its window holds the bed's slow memory (buried beads)."""
     if stats is not None:
         return stats
+    from coupling.statistics import cache as calibration_cache
     from coupling.statistics.calibrate import calibrate
 
     if calibration_s is None and abs(scene.drum.speed) > 0:
         calibration_s = CALIBRATION_REVOLUTIONS * 2.0 * math.pi / abs(scene.drum.speed)
+    found = reusable_statistics(scene, calibration_s or 0.0)
+    if found is not None:
+        log(f"validate: contact statistics {found[0]} (same mechanics, a DEM run of "
+            f"{calibration_cache.simulated_s(found[1]):.4g} s): no calibration needed")
+        return found[1]
     log("validate: calibrating the contact statistics on a mechanics-only DEM run")
-    return calibrate(scene, calibration_s)
+    stats = calibrate(scene, calibration_s)
+    calibration_cache.store(stats, scene, warn=log)
+    return stats
 
 
 def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_SEEDS,
