@@ -15,14 +15,16 @@ packages are the ones imported, which `measure` checks) with `NUMBA_NUM_THREADS=
 thread count every case is deterministic (fixed seeds, fixed step sizes, no wall-clock
 decisions), so the comparison is exact float equality: a change of the last bit of any stored
 number fails. Excluded are only what depends on the machine or the moment (wall times,
-particle-steps per second, paths, dates, commits, the package version).
+particle-steps per second, paths, dates, commits, the package version). The values hold for the
+numpy, numba and CPU they were computed with (no fastmath anywhere); on another machine the last
+bits of a reduction may differ, and the values are recomputed there from 674eb5c as above.
 
-The cases are tiny (tens of beads, seconds of simulated time) so that they run in seconds; what
-they cover:
+The cases are tiny (tens of beads, seconds of simulated time): with a warm numba cache each
+takes seconds to a minute on a loaded 2-core machine (`accuracy` the longest). What they cover:
 - `estimate`: the paper scene with its shipped statistics (reduced model, 2 replicates of the
   500 beads), its JSON and both tables; the penetration model (`--model penetration`) too;
 - `dem`: 40 beads in a 50 x 15 mm drum at 30 rpm, with the paper's thermal effects at S = 3e5,
-  1 s of simulated time after the settling; its JSON summary and time series;
+  1 s of simulated time after the settling; its JSON summary, time series and bead table;
 - `calibrate`: the same bed, 2 s; the statistics file (arrays as length and exact sum);
 - `validate`: `scenes/validate_small.toml` with its shipped statistics, 30 beads at 60 rpm,
   S = 1e6, one DEM seed. The command chooses S from its wall-time budget (not reproducible),
