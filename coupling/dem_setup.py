@@ -126,8 +126,11 @@ class Progress:
     def __init__(self, end_step: int, start_step: int, dt: float, n_beads: int, label: str):
         from tqdm import tqdm
 
+        # one rate: the postfix's, which leaves out the first chunk (numba compilation)
         self.bar = tqdm(total=end_step, initial=start_step, unit="step", file=sys.stderr,
-                        desc=label, dynamic_ncols=True, mininterval=0.5, leave=False)
+                        desc=label, dynamic_ncols=True, mininterval=0.5, leave=False,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
+                                   "steps [{elapsed}]{postfix}")
         self.dt, self.n = dt, n_beads
         self.first = None  # (wall time, step) after the first chunk: excludes compilation
         self.last = None
@@ -149,7 +152,17 @@ class Progress:
             return math.nan
         return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
 
-    def close(self):
+    def close(self, sim=None, why: str | None = None):
+        """End the bar at the run's actual stop (`sim`'s step: the end, or earlier when the run
+        stopped, e.g. every bead dry) and keep that line."""
+        if sim is not None:
+            self(sim)
+            self.bar.total = max(self.bar.total if sim.step >= self.bar.total else sim.step, 1)
+            if why:
+                self.bar.set_postfix_str(f"{self.bar.postfix}, {why}" if self.bar.postfix
+                                         else why, refresh=False)
+            self.bar.leave = True
+            self.bar.refresh()
         self.bar.close()
 
 

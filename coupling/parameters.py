@@ -83,4 +83,4 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
     except ValueError as e:
         raise InputError(path, ("reduced.statistics",), str(e)) from None
     return env, {"model": "statistics", "statistics": str(path), "provisional": stats.provisional,
-                 "provenance": dict(stats.provenance)}
+                 "provenance": dict(stats.provenance), "record": stats}

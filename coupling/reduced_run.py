@@ -16,12 +16,14 @@ import pandas as pd
 from coupling import batch as batch_mod
 from coupling.errors import InputError
 from coupling.indicators import add_rates, indicators
+from coupling.error_budget import error_budget
 from coupling.reasons import why_no_drying
 from coupling.tables import json_ready
 from coupling.parameters import environment_for, law_from_scene, load_environment
 from coupling.settings import Scene
 from reduced import bead
-from reduced.ensemble import EnsembleResult, EnsembleSettings, run_ensemble
+from reduced.ensemble import (EnsembleResult, EnsembleSettings, run_ensemble,
+                              thermal_time_constant)
 from reduced.kernel import (O_N_DES, O_N_HEAT, O_N_SUB, O_T_MAX, O_T_MIN, O_T_SQ, O_T_SUM,
                             O_WALL_HEAT, O_X_MAX, O_X_MIN, O_X_SQ, O_X_SUM)
 
@@ -38,11 +40,19 @@ class ReducedOutcome:
     summary: dict
     result: EnsembleResult
     S: float
+    hist: np.ndarray | None = None  # (rows of ts, bins) water-content histogram, all replicates
+
+
+#: the solver resolves the drying with at least this many steps (and rows, `reduced.ensemble`)
+MIN_ROWS = 500
+#: rows written without --every: the solver's rows thinned to about this many up to the stop
+OUTPUT_ROWS = 1000
 
 
 def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
                       ) -> EnsembleSettings:
-    """The ensemble settings of a scene (simulated time at scaling S)."""
+    """The ensemble settings of a scene (simulated time at scaling S). The step resolves the
+    drying itself (`min_rows`); `every` is kept for callers that set `min_rows = 0`."""
     duration = scene.process.duration / S
     every_sim = (every if every is not None else scene.process.duration / 1000.0) / S
     st = EnsembleSettings(
@@ -53,13 +63,32 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
         X0=scene.beads.initial_water_content, seed=scene.beads.seed,
         wall=scene.effects.wall_conduction, pairs=scene.effects.bead_conduction,
         drying=scene.effects.drying,
-        time_step=None if scene.reduced.time_step is None else scene.reduced.time_step / S)
+        time_step=None if scene.reduced.time_step is None else scene.reduced.time_step / S,
+        min_rows=MIN_ROWS)
     return replace(st, **over) if over else st
 
 
-def time_series(res: EnsembleResult, S: float, batch: int) -> pd.DataFrame:
-    """INTERFACE.md time-series columns from the kernel's per-replicate row sums."""
-    rows = res.rows
+def output_rows(n_rows: int, row_dt: float, every: float | None = None) -> np.ndarray:
+    """Which of the solver's `n_rows` rows (`row_dt` apart, the first at 0) go out: every k-th
+    with k the nearest whole number of rows to `every`, or, without it, k such that about
+    OUTPUT_ROWS remain (at least OUTPUT_ROWS when the solver has them); the last row (the
+    run's stop) always."""
+    if every is None:
+        k = max(1, (n_rows - 1) // OUTPUT_ROWS)
+    else:
+        k = max(1, int(round(every / row_dt)))
+    idx = np.arange(0, n_rows, k)
+    if idx[-1] != n_rows - 1:
+        idx = np.append(idx, n_rows - 1)
+    return idx
+
+
+def time_series(res: EnsembleResult, S: float, batch: int, index: np.ndarray | None = None
+                ) -> pd.DataFrame:
+    """INTERFACE.md time-series columns from the kernel's per-replicate row sums (the rows
+    `index` of them, default all)."""
+    rows = res.rows if index is None else res.rows[:, index]
+    t_rows = res.t_rows if index is None else res.t_rows[index]
     R, n, _ = rows.shape
     M = res.T.shape[1]
     B = R * M
@@ -69,7 +98,7 @@ def time_series(res: EnsembleResult, S: float, batch: int) -> pd.DataFrame:
     X_mean = tot[:, O_X_SUM] / B
     T_var = np.maximum(tot[:, O_T_SQ] / B - T_mean**2, 0.0)
     X_var = np.maximum(tot[:, O_X_SQ] / B - X_mean**2, 0.0)
-    t = res.t_rows * S
+    t = t_rows * S
     heat = tot[:, O_WALL_HEAT] * S  # process J, all simulated beads
     flow = np.zeros(n)
     if n > 1:
@@ -121,6 +150,31 @@ def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
             f"{end['wet_beads']} beads still above the limit")
 
 
+def _why_not_primary(scene: Scene, primary: dict, end: dict, res: EnsembleResult,
+                     stopped_by: str) -> str | None:
+    """Why the last bead did not lose its ice within the run, in words that are true."""
+    if primary["estimate_s"] is not None:
+        return None
+    reason = why_no_drying(scene)
+    if reason is not None:
+        return reason
+    if res.interrupted:
+        return "interrupted before every bead was ice-free"
+    X_des = scene.material.desorption_threshold
+    if stopped_by == "dry":
+        return (f"the run stops once every bead is below process.water_content_limit = "
+                f"{scene.process.water_content_limit:g}, which is above the ice-free water "
+                f"content (material.desorption_threshold = {X_des:g}): beads still held ice")
+    return (f"not reached within process.duration = {scene.process.duration / 3600:.4g} h: "
+            f"{primary['wet_beads']} beads still held ice")
+
+
+def _span(t_s: float) -> str:
+    from coupling.summary_text import format_duration
+
+    return format_duration(t_s).split(" (")[0]
+
+
 def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, progress=None,
                 stats=None, **over) -> ReducedOutcome:
     """The reduced model for `scene` at thermal time scaling S (1: a user's estimate), with the
@@ -135,12 +189,26 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         env, info = environment_for(scene, stats, "<in memory>")
     st = ensemble_settings(scene, S, every, **over)
     res = run_ensemble(law, env, st, progress=progress)
-    ts = time_series(res, S, scene.beads.count)
+    # the indicators from every row the solver kept, the table from the rows that go out
+    dense = time_series(res, S, scene.beads.count)
+    row_dt = (res.t_rows[1] - res.t_rows[0]) * S if res.t_rows.size > 1 else res.dt * S
+    index = output_rows(res.t_rows.size, row_dt, every)
+    ts = time_series(res, S, scene.beads.count, index)
     beads = bead_table(law, res, S)
     end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
     primary = batch_mod.batch_end(beads, scene.beads.count, "primary_time_s")
     T_sub = scene.process.sublimation_temperature
-    inds = indicators(ts, T_sub, primary["estimate_s"], scene.indicators)
+    inds = indicators(dense, T_sub, primary["estimate_s"], scene.indicators)
+    stopped_by = ("interrupted" if res.interrupted
+                  else "dry" if end["estimate_s"] is not None else "duration")
+    notes = list(res.notes)
+    interval = float(ts["time_s"].iloc[1] - ts["time_s"].iloc[0]) if len(ts) > 1 else 0.0
+    if every is not None and len(ts) > 1 and abs(interval - every) > 1e-6 * every:
+        notes.append(f"rows every {_span(interval)}: the nearest whole number of the solver's "
+                     f"rows ({_span(row_dt)} apart) to --every {_span(every)}; the solver's "
+                     "step is set by accuracy, not by --every")
+    tau = thermal_time_constant(law, env, bead.conductivity(law, st.X0))
+    budget = error_budget(scene, S, res, end, info.get("record"), tau)
     summary = {
         "scene": str(scene.path),
         "model": "reduced",
@@ -149,6 +217,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "primary_drying_end_s": primary["estimate_s"],
         "primary_drying_end_ci_s": primary["ci_s"],
         "reason": _why_not(scene, end, res),
+        "primary_drying_end_reason": _why_not_primary(scene, primary, end, res, stopped_by),
         "method": end["method"],
         "water_content_limit": scene.process.water_content_limit,
         "beads": int(beads.shape[0]),
@@ -158,9 +227,15 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "drying_time_quantiles_s": batch_mod.drying_time_quantiles(beads, "drying_time_s"),
         "indicators": inds,
         "energy_closure": res.energy_closure,
+        "heat_delivered_J": float(res.wall_heat.sum()) * S,
         "wall_time_s": time.perf_counter() - t0,
         "solver_wall_time_s": res.wall_time_s,
         "time_step_s": res.dt * S,
+        "output_interval_s": interval if len(ts) > 1 else None,
+        "solver_rows": int(res.t_rows.size),
+        "stopped_by": stopped_by,
+        "numerical_error_s": budget["total_s"],
+        "error_budget": budget,
         "solver_mode": res.mode,
         "thermal_time_scaling": S,
         "sublimation_temperature_C": T_sub - 273.15,
@@ -171,9 +246,10 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "effects": list(scene.effects.on()),
         "process_time_simulated_s": float(ts["time_s"].iloc[-1]),
         "interrupted": res.interrupted,
-        "notes": list(res.notes),
+        "notes": notes,
     }
-    return ReducedOutcome(ts, beads, json_ready(summary), res, S)
+    return ReducedOutcome(ts, beads, json_ready(summary), res, S,
+                          res.hist[:, index].sum(axis=0))
 
 
 def estimate_fields(scene: Scene, summary: dict) -> dict:

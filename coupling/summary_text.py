@@ -68,6 +68,44 @@ def _end(t_s, ci, replicates) -> str:
     return format_duration(t_s, decimals=d) + _ci(ci, replicates, t_s)
 
 
+def significant_decimals(u: float, scale: float) -> int:
+    """Decimals in a unit of `scale` that show the first significant digit of `u` (0..4)."""
+    if not _finite(u) or u <= 0:
+        return 1
+    return int(min(4, max(0, -math.floor(math.log10(u / scale)))))
+
+
+def _rounded_end(t_s, ci, replicates, total_s) -> str:
+    """The value to the digits its numerical error leaves meaningful, its error, and the
+    stochastic interval resolved as far as it is narrow."""
+    unit = _unit(t_s)
+    d = significant_decimals(total_s, unit[1])
+    text = f"{_short(t_s, d, unit)} +/- {_short(total_s, d, unit)} numerical"
+    if ci and all(_finite(v) for v in ci):
+        dc = max(d, interval_decimals(ci, unit[1]))
+        text += f", stochastic 95 % CI {_short(ci[0], dc, unit)} .. {_short(ci[1], dc, unit)}"
+    elif replicates == 1:
+        text += ", no stochastic interval (one replicate)"
+    return text
+
+
+def _budget_lines(b: dict, t_s: float) -> list[str]:
+    covers = b.get("covers") or {}
+    unit = _unit(t_s)
+    lines = [f"  stochastic 95 % CI: {covers.get('stochastic', '')}"]
+    for key, name in (("time_step", "time step"), ("calibration_window", "calibration window")):
+        e = b.get(key) or {}
+        if _finite(e.get("s")):
+            d = significant_decimals(e["s"], unit[1]) if e["s"] > 0 else 1
+            caveat = "; a lower bound (the bed's memory outlasts a sub-window)" if (
+                "lower bound" in (e.get("source") or "")) else ""
+            lines.append(f"  {name}: +/- {_short(e['s'], d, unit)}, {covers.get(key, '')}"
+                         + caveat)
+        else:
+            lines.append(f"  {name}: {e.get('source') or 'not estimated'}")
+    return lines
+
+
 def _header(r: dict) -> str:
     name = r.get("name")
     model = r.get("model", "reduced")
@@ -80,8 +118,19 @@ def _header(r: dict) -> str:
     return f"lyodrum estimate{': ' + name if name else ''} ({model} model{size})"
 
 
+def _lag_words(lag_s: float) -> str:
+    """A lag in words: a negative lag is a signal that comes before the true end."""
+    side = "before" if lag_s < 0 else "after"
+    return f"{_short(abs(lag_s))} {side} the true end (lag {_signed_s(lag_s)})"
+
+
+def _signed_s(t_s: float) -> str:
+    return f"{'+' if t_s >= 0 else '-'}{abs(t_s):,.0f} s"
+
+
 def _indicator_lines(inds: dict) -> list[str]:
-    lines = ["indicators of the end of primary drying (lag behind the true end):"]
+    lines = ["indicators of the end of primary drying (when each signal crosses its level, "
+             "against the true end: the last bead ice-free):"]
     for name in INDICATOR_NAMES:
         e = inds.get(name)
         if e is None:
@@ -92,7 +141,7 @@ def _indicator_lines(inds: dict) -> list[str]:
         else:
             tail = f"at {_short(e['time_s'])}"
             if e.get("lag_s") is not None:
-                tail += f", lag {format_duration(e['lag_s'], signed=True)}"
+                tail += ", " + _lag_words(e["lag_s"])
         lines.append(f"  {name:<20} {what:<38} {tail}")
     return lines
 
@@ -104,10 +153,19 @@ def estimate_summary(result: dict) -> str:
     limit = r.get("water_content_limit")
     lines = [_header(r)]
     what = f"drying end (every bead X <= {limit:g})" if _finite(limit) else "drying end"
-    if _finite(r.get("drying_end_s")):
+    budget = r.get("error_budget") or {}
+    if _finite(r.get("drying_end_s")) and _finite(budget.get("total_s")) and budget["total_s"] > 0:
+        lines.append(f"{what}: " + _rounded_end(r["drying_end_s"], r.get("drying_end_ci_s"),
+                                                r.get("replicates"), budget["total_s"]))
+        if r.get("method"):
+            lines.append(f"  method: {r['method']}")
+        lines += _budget_lines(budget, r["drying_end_s"])
+    elif _finite(r.get("drying_end_s")):
         lines.append(f"{what}: {_end(r['drying_end_s'], r.get('drying_end_ci_s'), r.get('replicates'))}")
         if r.get("method"):
             lines.append(f"  method: {r['method']}")
+        if budget:
+            lines += _budget_lines(budget, r["drying_end_s"])
     else:
         reason = r.get("reason") or "not reached within the duration"
         wet = f" ({r['wet_beads']} beads still wet)" if r.get("wet_beads") else ""
@@ -126,8 +184,15 @@ def estimate_summary(result: dict) -> str:
         lines.append("per-bead drying time: " + ", ".join(parts))
     if r.get("indicators"):
         lines += _indicator_lines(r["indicators"])
+    stop = r.get("process_time_simulated_s")
+    if r.get("stopped_by") == "dry" and _finite(stop):
+        lines.append(f"run stopped at {_short(stop)}: every bead dry (process.duration is a cap)")
+    elif r.get("stopped_by") == "duration" and _finite(stop):
+        lines.append(f"run stopped at {_short(stop)}: the cap process.duration")
     tail = []
-    if _finite(r.get("energy_closure")):
+    if r.get("heat_delivered_J") == 0.0:
+        tail.append("energy closure: no heat reached the beads (nothing to close)")
+    elif _finite(r.get("energy_closure")):
         tail.append(f"energy closure {r['energy_closure']:.2e} (relative)")
     if _finite(r.get("wall_time_s")):
         tail.append(f"wall time {r['wall_time_s']:.1f} s")

@@ -89,7 +89,8 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
                       should_stop=lambda: not np.isnan(state.drying_time).any())
     finally:
         if bar is not None:
-            bar.close()
+            dry = not np.isnan(state.drying_time).any()
+            bar.close(sim, "every bead dry" if dry else None)
     run.sampler.finish(sim)
     rate = sim.n * (sim.step - steps0) / max(time.perf_counter() - tw, 1e-9)
     ts = timeseries(run)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from reduced.rng import spawn_states
 
 COARSE_CYCLES = 4.0  # a step spanning at least this many wall cycles draws its exposure at once
 STEP_FRACTION = 0.05  # default macro step: this fraction of the shortest thermal time constant
+PILOT_REPLICATES = 2  # replicates of the pilot run that finds the drying time (min_rows > 0)
+ROWS_MARGIN = 1.1  # the step resolves the pilot's drying time with this many more than min_rows
+MAX_ROWS = 50_000  # rows kept up to the duration cap: a finer step is recorded every k steps
 
 
 @dataclass(frozen=True)
@@ -33,8 +36,8 @@ class EnsembleSettings:
     replicates: int
     beads: int  # per replicate
     batch: int  # beads.count: the batch size for min/max
-    duration: float  # [s] simulated (process time / S)
-    every: float  # [s] simulated output interval
+    duration: float  # [s] simulated (process time / S): a cap, the run stops when all are dry
+    every: float  # [s] simulated output interval when min_rows = 0 (the step divides it)
     limit: float  # water-content limit
     T_wall: float  # [K]
     lam_wall: float  # [W/(m K)]
@@ -50,6 +53,10 @@ class EnsembleSettings:
     record: bool = False  # keep the contact history of replicate 0 (for the reference solver)
     hist_bins: int = 40  # water-content histogram per output row, from 0 to X0
     force_mode: str | None = None  # "exact", "coarse" or "replay" to override the automatic choice
+    # > 0: the step is the thermal one, refined so that the drying (its time from a pilot run of
+    # PILOT_REPLICATES replicates) spans at least this many steps; a row every step (`every` sets
+    # neither: the caller thins the rows). 0: a row every `every`, which also caps the step.
+    min_rows: int = 0
 
 
 @dataclass
@@ -72,6 +79,9 @@ class EnsembleResult:
     interrupted: bool = False
     history: ContactHistory | None = None
     notes: list[str] = field(default_factory=list)
+    # min_rows > 0 without a fixed step: the pilot run at the thermal step (`time_step_s`
+    # simulated) and its beads' drying and primary times (replicates 0..r-1 of the same seed)
+    pilot: dict | None = None
 
 
 def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> float:
@@ -104,6 +114,34 @@ def choose_step(law, env, st: EnsembleSettings, lam_max: float
     if st.force_mode is not None:
         coarse = st.force_mode == "coarse"
     return dt, stride, coarse, thermal_step
+
+
+def thermal_step_of(law, env, st: EnsembleSettings, lam_max: float) -> float:
+    """A bead's thermal step: `st.time_step`, else `st.step_fraction` of its time constant."""
+    if st.time_step is not None:
+        return st.time_step
+    return st.step_fraction * thermal_time_constant(law, env, lam_max)
+
+
+def resolved_step(law, env, st: EnsembleSettings, thermal_step: float
+                  ) -> tuple[float, EnsembleResult | None]:
+    """The step of a run that resolves its own drying (`st.min_rows > 0`): a fixed
+    `st.time_step` as it is; else the thermal step, refined so that the drying time of a pilot
+    run at that step spans `ROWS_MARGIN * st.min_rows` steps. The pilot (or None) comes back
+    with it; a scene that cannot dry needs none (it runs to the cap)."""
+    if st.time_step is not None or st.min_rows <= 0:
+        return thermal_step, None
+    if st.T_wall <= law[0] or not st.drying:
+        return min(thermal_step, st.duration / (ROWS_MARGIN * st.min_rows)), None
+    k = max(1, int(math.ceil(st.duration / thermal_step / MAX_ROWS)))
+    pst = replace(st, replicates=min(st.replicates, PILOT_REPLICATES), min_rows=0,
+                  time_step=thermal_step, every=min(k * thermal_step, st.duration), record=False)
+    pilot = run_ensemble(law, env, pst)
+    if pilot.interrupted:
+        return thermal_step, pilot
+    done = np.isfinite(pilot.drying_time).all()
+    t_end = float(np.max(pilot.drying_time)) if done else st.duration
+    return min(thermal_step, max(t_end, thermal_step) / (ROWS_MARGIN * st.min_rows)), pilot
 
 
 def use_replay(env: Environment, st: EnsembleSettings, thermal_step: float) -> bool:
@@ -202,10 +240,23 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     dt, stride, coarse, thermal_step = choose_step(law, env, st, lam_max)
     replay = use_replay(env, st, thermal_step)
     every = st.every
+    pilot = None
     if replay:
         # one step per recorded frame; output rows on whole frames
         dt = env.network.frame_dt
         stride = max(1, int(round(st.every / dt)))
+    elif st.min_rows > 0:
+        dt, pilot = resolved_step(law, env, st, thermal_step)
+        if pilot is not None and pilot.interrupted:
+            pilot.notes.append("interrupted during the pilot run that sets the step: the "
+                               f"outputs hold its {pilot.T.shape[0]} replicate(s)")
+            return pilot
+        coarse = dt >= COARSE_CYCLES * env.shortest_cycle_s
+        if st.force_mode is not None:
+            coarse = st.force_mode == "coarse"
+    if st.min_rows > 0:  # a row every step, or every k steps when the cap holds too many
+        stride = max(1, int(math.ceil(st.duration / dt / MAX_ROWS - 1e-9)))
+    if replay or st.min_rows > 0:
         every = stride * dt
     n_rows_total = int(math.ceil(st.duration / every - 1e-9))
     T0, X0, flashed = bead.flash(law, st.T0, st.X0) if st.drying else (st.T0, st.X0, False)
@@ -246,9 +297,12 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     else:
         advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse,
                                fixed, st.record, gas, radiation, collisional)
-    rows = np.zeros((R, n_rows_total + 1, N_OUT))
+    # rows up to the cap when the caller fixed them; else grown as the run goes (it stops when
+    # every bead is dry, usually long before the cap)
+    capacity = n_rows_total if st.min_rows <= 0 else min(n_rows_total, 4 * st.min_rows)
+    rows = np.zeros((R, capacity + 1, N_OUT))
     edges = np.linspace(0.0, max(st.X0, 1e-6), st.hist_bins + 1)
-    hist = np.zeros((R, n_rows_total + 1, st.hist_bins))
+    hist = np.zeros((R, capacity + 1, st.hist_bins))
     for r in range(R):
         row_stats(law, T[r], X[r], wall_heat[r], st.batch, rows[r, 0])
         histogram(X[r], edges, hist[r, 0])
@@ -273,7 +327,16 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     elif env.paths is not None:
         state += list(path_renewal[WALK_STATE])
 
+    def grow(n_rows):
+        nonlocal rows, hist
+        if rows.shape[1] < n_rows + 1:
+            size = min(n_rows_total, max(n_rows, 2 * (rows.shape[1] - 1))) + 1
+            rows = np.concatenate([rows, np.zeros((R, size - rows.shape[1], N_OUT))], axis=1)
+            hist = np.concatenate([hist, np.zeros((R, size - hist.shape[1], st.hist_bins))],
+                                  axis=1)
+
     def call(row0, n):
+        grow(row0 + n)
         s0 = row0 * stride
         if replay:
             advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
@@ -341,6 +404,9 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
                          "replay" if replay else "coarse" if coarse else "exact",
                          done_rows * stride, wall_time, flashed,
                          interrupted, history)
+    if pilot is not None:
+        res.pilot = {"time_step_s": thermal_step, "drying_time": pilot.drying_time,
+                     "primary_time": pilot.primary_time, "wall_time_s": pilot.wall_time_s}
     if (not replay and thermal_step < COARSE_CYCLES * env.shortest_cycle_s
             and env.network is not None and not st.record and st.force_mode is None):
         res.notes.append(

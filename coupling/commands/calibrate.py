@@ -102,7 +102,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                       outcome="no statistics file written")
     finally:
         if bar is not None:
-            bar.close()
+            bar.close(sim)
     samples = sampler.samples()
     start, steady, block = detect_warmup(samples, flow.table(), scene)
     window = samples.frames(start, samples.n_frames)

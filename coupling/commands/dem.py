@@ -187,7 +187,7 @@ def run(scene, args) -> int:
             if recording is not None:
                 recording.abort()
             raise
-    progress.close()
+    progress.close(sim, "interrupted" if stop.hit else None)
     where = None
     if failure is not None:
         # an unstable bed: keep what was computed (summary, trajectory, recording up to here)

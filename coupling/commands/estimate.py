@@ -2,23 +2,42 @@
 from __future__ import annotations
 
 import sys
+import time
 
 from coupling.errors import InputError
 from coupling.settings import Scene
 from coupling.tables import check_output_path
 
 
-def _progress_bar(total_s: float):
-    from tqdm import tqdm
+class _ProcessBar:
+    """Process hours on stderr (shown once a run takes more than a few seconds), with one rate;
+    `finish` ends it at the run's actual stop: every bead dry, or the cap process.duration."""
 
-    # shown only when the run takes more than a few seconds
-    bar = tqdm(total=total_s / 3600.0, unit="h", delay=3.0, file=sys.stderr, leave=False,
-               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} h process time [{elapsed}]")
+    def __init__(self, total_s: float):
+        from tqdm import tqdm
 
-    def update(done_s, _total_s):
-        bar.update(done_s / 3600.0 - bar.n)
+        self.bar = tqdm(total=total_s / 3600.0, unit="h", delay=3.0, file=sys.stderr,
+                        leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} h process "
+                        "time [{elapsed}, {rate_fmt}]{postfix}")
 
-    return bar, update
+    def update(self, done_s, _total_s):
+        self.bar.update(done_s / 3600.0 - self.bar.n)
+
+    def finish(self, stop_s: float, why: str) -> None:
+        """The run stopped at `stop_s` (process s) because `why`: the bar's end is there."""
+        self.bar.total = max(stop_s / 3600.0, 1e-12)
+        self.bar.n = stop_s / 3600.0
+        self.bar.set_postfix_str(why, refresh=False)
+        if time.time() - self.bar.start_t >= self.bar.delay:  # the bar was shown: keep its end
+            self.bar.leave = True
+            self.bar.refresh()
+
+    def close(self):
+        self.bar.close()
+
+
+_STOPS = {"dry": "every bead dry", "duration": "cap process.duration reached",
+          "interrupted": "interrupted"}
 
 
 def _check_outputs(args) -> None:
@@ -37,9 +56,10 @@ def run(scene: Scene, args) -> int:
         raise InputError("--every", (), "the output interval must be positive")
     from coupling.reduced_run import estimate_fields, run_reduced
 
-    bar, update = _progress_bar(scene.process.duration)
+    bar = _ProcessBar(scene.process.duration)
     try:
-        out = run_reduced(scene, S=1.0, every=args.every, progress=update)
+        out = run_reduced(scene, S=1.0, every=args.every, progress=bar.update)
+        bar.finish(out.summary["process_time_simulated_s"], _STOPS[out.summary["stopped_by"]])
     finally:
         bar.close()
     summary = estimate_fields(scene, out.summary)
@@ -48,15 +68,23 @@ def run(scene: Scene, args) -> int:
         summary["notes"] = summary["notes"] + [f"wrote {w}" for w in written]
     from coupling.summary_text import estimate_summary
 
-    print(estimate_summary(summary), file=sys.stderr)
-    if args.json:
-        from coupling.tables import json_text
-
-        print(json_text(summary, indent=1))
+    _print_results(estimate_summary(summary), summary, args.json)
     if out.result.interrupted:
         print("interrupted: the outputs above hold what was computed so far", file=sys.stderr)
         return 130
     return 0
+
+
+def _print_results(text: str, summary: dict, as_json: bool) -> None:
+    """With --json the one JSON object on stdout and the summary on stderr; without it the
+    summary on stdout (so that `> result.txt` keeps it)."""
+    if as_json:
+        from coupling.tables import json_text
+
+        print(text, file=sys.stderr)
+        print(json_text(summary, indent=1))
+    else:
+        print(text)
 
 
 def _plot_note(summary) -> str | None:
@@ -95,7 +123,7 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
         from coupling.recording.estimate import record_estimate
 
         res = out.result
-        record_estimate(args.record, out.ts, res.hist.sum(axis=0), res.hist_edges,
+        record_estimate(args.record, out.ts, out.hist, res.hist_edges,
                         T_sub_K=scene.process.sublimation_temperature,
                         limit=scene.process.water_content_limit,
                         indicators=summary["indicators"],
@@ -115,7 +143,7 @@ def _run_penetration(scene: Scene, args) -> int:
         raise InputError("--every", (), "the output interval must be positive")
     from coupling.penetration_run import run_penetration
     from coupling.summary_text import estimate_summary
-    from coupling.tables import json_text, write_table
+    from coupling.tables import write_table
 
     out = run_penetration(scene, every=args.every)
     summary, written = dict(out.summary), []
@@ -145,7 +173,5 @@ def _run_penetration(scene: Scene, args) -> int:
     text = estimate_summary(summary)  # its wording is per bead: say what a bed average means
     text = text.replace("(every bead X <=", "(bed mean X <=")
     text = text.replace("(last bead ice-free)", "(bed mean ice-free)")
-    print(text, file=sys.stderr)
-    if args.json:
-        print(json_text(summary, indent=1))
+    _print_results(text, summary, args.json)
     return 0

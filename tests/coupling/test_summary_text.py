@@ -39,9 +39,11 @@ def test_summary_shows_the_figures():
     assert lines[3] == "primary drying end (last bead ice-free): 107.9 h (388,609 s)"
     assert lines[4] == "per-bead drying time: p50 60.0 h, p90 90.0 h, p99 130.0 h, max 155.9 h"
     ind = {ln.split()[0]: ln for ln in lines[6:10]}
-    assert ind["temperature_rise"].endswith("at 25.3 h, lag -82.6 h (-297,421 s)")
+    # a negative lag in words: the signal comes before the true end
+    assert ind["temperature_rise"].endswith("at 25.3 h, 82.6 h before the true end "
+                                            "(lag -297,421 s)")
     assert ind["heating_rate_rise"].endswith("not reached")
-    assert ind["drying_rate_fall"].endswith("lag +3.2 h (+11,391 s)")
+    assert ind["drying_rate_fall"].endswith("3.2 h after the true end (lag +11,391 s)")
     assert "T_mean > T_sub + 1 K" in ind["temperature_rise"]
     assert lines[10] == "energy closure 3.20e-13 (relative), wall time 2.3 s"
     assert len(lines) == 11  # no notes
