@@ -77,9 +77,27 @@ def require_statistics(scene: S.Scene) -> Path:
                          '(written by "lyodrum calibrate") or use [reduced.contacts] model = "constant"')
     if not stats.is_file():
         what = "is not a file" if stats.exists() else "does not exist"
+        shipped = shipped_statistics(stats)
+        if shipped is not None:
+            raise InputError(file, "reduced.statistics", f'statistics file "{stats}" {what} '
+                             f'beside the scene; the shipped "{shipped}" has that name: copy it '
+                             f'there or set reduced.statistics = "{shipped}"')
         raise InputError(file, "reduced.statistics", f'statistics file "{stats}" {what} '
                          f'(make one with "lyodrum calibrate {file} --out {stats}")')
     return stats
+
+
+#: the scenes that come with lyodrum, and their statistics files
+SHIPPED_SCENES = Path(__file__).resolve().parents[1] / "scenes"
+
+
+def shipped_statistics(stats: Path) -> Path | None:
+    """The shipped statistics file of the same name as `stats` (a copied scene that took its
+    relative file name along), or None."""
+    candidate = SHIPPED_SCENES / stats.name
+    if candidate.is_file() and candidate.resolve() != Path(stats).resolve():
+        return candidate
+    return None
 
 
 def parse_override(item: str) -> tuple[str, object]:

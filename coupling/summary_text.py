@@ -121,7 +121,8 @@ def _header(r: dict) -> str:
 def _lag_words(lag_s: float) -> str:
     """A lag in words: a negative lag is a signal that comes before the true end."""
     side = "before" if lag_s < 0 else "after"
-    return f"{_short(abs(lag_s))} {side} the true end (lag {_signed_s(lag_s)})"
+    words = f"{_short(abs(lag_s))} {side} the true end"
+    return words if _unit(lag_s)[0] == "s" else f"{words} (lag {_signed_s(lag_s)})"
 
 
 def _signed_s(t_s: float) -> str:

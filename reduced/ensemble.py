@@ -254,8 +254,11 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         coarse = dt >= COARSE_CYCLES * env.shortest_cycle_s
         if st.force_mode is not None:
             coarse = st.force_mode == "coarse"
-    if st.min_rows > 0:  # a row every step, or every k steps when the cap holds too many
-        stride = max(1, int(math.ceil(st.duration / dt / MAX_ROWS - 1e-9)))
+    if st.min_rows > 0:
+        # a row every step when the pilot found the drying (the run stops there, long before a
+        # far cap); else every k steps when the cap would hold too many
+        dries = pilot is not None and np.isfinite(pilot.drying_time).all()
+        stride = 1 if dries else max(1, int(math.ceil(st.duration / dt / MAX_ROWS - 1e-9)))
     if replay or st.min_rows > 0:
         every = stride * dt
     n_rows_total = int(math.ceil(st.duration / every - 1e-9))

@@ -26,15 +26,22 @@ def scene(*sets, replicates=2):
 
 
 # Provenance: commit 0b84df0 (before the reduced model had these paths), the shipped
-# scenes/validate_small.stats.json of then, 2 replicates; the drying ends [s] it printed
-BEFORE = {(1.0, None): 359993.09450937517, (100.0, "exact"): 363921.07358665916,
-          (100.0, "replay"): 365283.32315819035, (100.0, "coarse"): 363722.4213949678}
+# scenes/validate_small.stats.json of then, 2 replicates; the drying ends [s] it printed. The
+# renewal modes (S = 1, exact, coarse) are those of issue 18's step (by accuracy, no longer
+# capped by the output interval; were 359993.09450937517, 363921.07358665916,
+# 363722.4213949678 with the step capped at process.duration / 1000), printed by
+# `run_reduced(scene(), S=S, force_mode=mode).summary["drying_end_s"]` on branch h18.
+BEFORE = {(1.0, None): 360469.2437088316, (100.0, "exact"): 365504.83940539206,
+          (100.0, "replay"): 365283.32315819035, (100.0, "coarse"): 362417.4206007287}
 
 
 @pytest.mark.parametrize("S, mode", list(BEFORE))
 def test_switched_off_the_results_are_those_of_before(S, mode):
     out = run_reduced(scene(), S=S, **({} if mode is None else {"force_mode": mode}))
-    assert out.summary["drying_end_s"] == BEFORE[(S, mode)]
+    # the replay's step is the recorded frame, unchanged; its crossing times are formed from
+    # (row * stride + k) dt with another row stride now, which rounds in the last bit
+    rel = 1e-12 if mode == "replay" else 0.0
+    assert out.summary["drying_end_s"] == pytest.approx(BEFORE[(S, mode)], rel=rel, abs=0.0)
 
 
 @pytest.mark.parametrize("mode", ["replay", "exact", "coarse"])
