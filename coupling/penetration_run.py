@@ -216,7 +216,8 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
         "heating_end_s": res.heating_end_s,
         "primary_drying_end_reason": (
             "the bed mean reached the limit (above X_des) while ice remained; the run stops there"
-            if res.primary_drying_end_s is None and res.drying_end_s is not None else None),
+            if res.primary_drying_end_s is None and res.drying_end_s is not None
+            else _why_not(scene, res, par) if res.primary_drying_end_s is None else None),
         "reason": _why_not(scene, res, par),
         "method": "bed-mean penetration model (no batch extreme: one bed-average state)",
         "water_content_limit": pr.water_content_limit,

@@ -75,9 +75,10 @@ def test_every_sets_the_rows_only_and_says_when_it_is_rounded(runs):
         assert abs(gap[0] - every) <= 0.5 * dt  # the nearest whole number of solver rows
         assert s["output_interval_s"] == pytest.approx(gap[0])
         assert ts["time_s"].iloc[-1] == outs[None].ts["time_s"].iloc[-1]  # the stop is kept
-    # 1 min is finer than the solver's step: the rows are the solver's, and a note says why
+    # 1 min: the nearest whole number of solver steps, at least one (the paper's step is
+    # 14 min: its rows are the solver's), and a note says why the interval is not 1 min
     s = outs[60.0].summary
-    assert s["output_interval_s"] == pytest.approx(dt)
+    assert s["output_interval_s"] == pytest.approx(max(1, round(60.0 / dt)) * dt)
     assert any("not by --every" in n for n in s["notes"])
 
 
