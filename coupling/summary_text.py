@@ -95,8 +95,8 @@ def _budget_lines(b: dict, t_s: float) -> list[str]:
     lines = [f"  stochastic 95 % CI: {covers.get('stochastic', '')}"]
     for key, name in (("time_step", "time step"), ("calibration_window", "calibration window")):
         e = b.get(key) or {}
-        if _finite(e.get("s")):
-            d = significant_decimals(e["s"], unit[1]) if e["s"] > 0 else 1
+        if _finite(e.get("s")) and e["s"] > 0:
+            d = significant_decimals(e["s"], unit[1])
             caveat = "; a lower bound (the bed's memory outlasts a sub-window)" if (
                 "lower bound" in (e.get("source") or "")) else ""
             lines.append(f"  {name}: +/- {_short(e['s'], d, unit)}, {covers.get(key, '')}"

@@ -60,20 +60,16 @@ def test_ctrl_c_landing_in_the_progress_bar_still_keeps_the_partial_outputs(tmp_
     import coupling.commands.estimate as estimate_command
     from cli.main import main
 
-    real = estimate_command._progress_bar
+    class BarInterruptedAtItsFirstUpdate(estimate_command._ProcessBar):
+        calls = 0
 
-    def bar_interrupted_at_its_first_update(total_s):
-        bar, update = real(total_s)
-        calls = []
-
-        def interrupted(done_s, total):
-            calls.append(done_s)
-            if len(calls) == 1:
+        def update(self, done_s, total):
+            type(self).calls += 1
+            if self.calls == 1:
                 raise KeyboardInterrupt
-            update(done_s, total)
-        return bar, interrupted
+            super().update(done_s, total)
 
-    monkeypatch.setattr(estimate_command, "_progress_bar", bar_interrupted_at_its_first_update)
+    monkeypatch.setattr(estimate_command, "_ProcessBar", BarInterruptedAtItsFirstUpdate)
     ts = tmp_path / "ts.parquet"
     rc = main(["estimate", str(PAPER), "--timeseries", str(ts)])
     err = capsys.readouterr().err

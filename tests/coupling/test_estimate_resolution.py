@@ -95,10 +95,11 @@ def test_error_budget_keys_figures_and_what_each_covers(runs):
         error_budget.STEP_SLOPE * step["step_fraction"] * s["drying_end_s"])
     assert step["s"] == max(abs(step["study_bias_s"]), abs(step["per_run_bias_s"]))
     # the pilot ran at the thermal step, coarser than the run's: its bias estimate has the
-    # study's sign, and agrees with the study's law within three of its noise
+    # study's sign (a coarser step dries earlier). Its size is the scene's own: the study's
+    # law is the contact-only paper scene's (measured, 2 replicates: paper -430 s against the
+    # law's -474 s; gas gap -34 s against -11 s, which the larger figure then counts)
     assert step["pilot_step_s"] > s["time_step_s"]
-    assert step["per_run_bias_s"] < 0
-    assert abs(step["per_run_bias_s"] - step["study_bias_s"]) <= 3 * step["per_run_noise_s"]
+    assert step["per_run_bias_s"] < 0 and step["per_run_noise_s"] > 0
     # the window's: 1.96 x the relative SE of phi <a> of the heated wall, from the file
     stats = json.loads(sc.reduced.statistics.read_text())
     se, wall = stats["sampling_errors"], stats["wall"]
