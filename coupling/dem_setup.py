@@ -152,12 +152,14 @@ class Progress:
             return math.nan
         return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
 
-    def close(self, sim=None, why: str | None = None):
+    def close(self, sim=None, why: str | None = None, complete: bool = True):
         """End the bar at the run's actual stop (`sim`'s step: the end, or earlier when the run
-        stopped, e.g. every bead dry) and keep that line."""
+        was complete before it, e.g. every bead dry) and keep that line; an incomplete run
+        (interrupted) keeps its total."""
         if sim is not None:
             self(sim)
-            self.bar.total = max(self.bar.total if sim.step >= self.bar.total else sim.step, 1)
+            if complete:
+                self.bar.total = max(min(self.bar.total, sim.step), 1)
             if why:
                 self.bar.set_postfix_str(f"{self.bar.postfix}, {why}" if self.bar.postfix
                                          else why, refresh=False)

@@ -187,7 +187,8 @@ def run(scene, args) -> int:
             if recording is not None:
                 recording.abort()
             raise
-    progress.close(sim, "interrupted" if stop.hit else None)
+    progress.close(sim, "interrupted" if stop.hit else "failed" if failure else None,
+                   complete=bool(done))
     where = None
     if failure is not None:
         # an unstable bed: keep what was computed (summary, trajectory, recording up to here)

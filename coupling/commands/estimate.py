@@ -23,14 +23,17 @@ class _ProcessBar:
     def update(self, done_s, _total_s):
         self.bar.update(done_s / 3600.0 - self.bar.n)
 
-    def finish(self, stop_s: float, why: str) -> None:
-        """The run stopped at `stop_s` (process s) because `why`: the bar's end is there."""
-        self.bar.total = max(stop_s / 3600.0, 1e-12)
+    def finish(self, stop_s: float, why: str, complete: bool = True) -> None:
+        """The run stopped at `stop_s` (process s) because `why`: the bar's end is there when
+        the run was complete (dry, or the cap); an interrupted run keeps the cap as its total."""
+        if complete:
+            self.bar.total = max(stop_s / 3600.0, 1e-12)
         self.bar.n = stop_s / 3600.0
         self.bar.set_postfix_str(why, refresh=False)
         if time.time() - self.bar.start_t >= self.bar.delay:  # the bar was shown: keep its end
             self.bar.leave = True
             self.bar.refresh()
+            self.bar.last_print_t = time.time()  # so that closing ends the line
 
     def close(self):
         self.bar.close()
@@ -59,7 +62,9 @@ def run(scene: Scene, args) -> int:
     bar = _ProcessBar(scene.process.duration)
     try:
         out = run_reduced(scene, S=1.0, every=args.every, progress=bar.update)
-        bar.finish(out.summary["process_time_simulated_s"], _STOPS[out.summary["stopped_by"]])
+        stop = out.summary["stopped_by"]
+        bar.finish(out.summary["process_time_simulated_s"], _STOPS[stop],
+                   complete=stop != "interrupted")
     finally:
         bar.close()
     summary = estimate_fields(scene, out.summary)

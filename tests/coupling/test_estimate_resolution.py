@@ -96,8 +96,9 @@ def test_error_budget_keys_figures_and_what_each_covers(runs):
     assert step["s"] == max(abs(step["study_bias_s"]), abs(step["per_run_bias_s"]))
     # the pilot ran at the thermal step, coarser than the run's: its bias estimate has the
     # study's sign (a coarser step dries earlier). Its size is the scene's own: the study's
-    # law is the contact-only paper scene's (measured, 2 replicates: paper -430 s against the
-    # law's -474 s; gas gap -34 s against -11 s, which the larger figure then counts)
+    # law is the contact-only paper scene's (measured: paper, 8 replicates, -430 +/- 154 s
+    # against the law's -474 s; gas gap, 2 replicates, -34 s against -11 s, which the larger
+    # figure then counts)
     assert step["pilot_step_s"] > s["time_step_s"]
     assert step["per_run_bias_s"] < 0 and step["per_run_noise_s"] > 0
     # the window's: 1.96 x the relative SE of phi <a> of the heated wall, from the file

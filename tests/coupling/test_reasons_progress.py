@@ -80,6 +80,19 @@ def test_the_estimate_bar_ends_at_the_stop_with_one_rate(capsys):
     assert len(re.findall(r"h/s|s/h", last)) == 1
 
 
+def test_an_interrupted_estimate_bar_keeps_its_cap_and_ends_its_line(capsys):
+    from coupling.commands.estimate import _ProcessBar
+
+    bar = _ProcessBar(400 * 3600.0)
+    bar.bar.start_t -= 10.0
+    bar.finish(116.6 * 3600.0, "interrupted", complete=False)
+    bar.close()
+    err = capsys.readouterr().err
+    assert err.endswith("\n")  # what follows starts on its own line
+    last = err.replace("\r", "\n").strip().splitlines()[-1]
+    assert "116.6/400.0 h process time" in last and "interrupted" in last
+
+
 def test_the_dem_bar_ends_at_the_stop_with_one_rate(capsys):
     from coupling.dem_setup import Progress
 
