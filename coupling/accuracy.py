@@ -165,9 +165,14 @@ def add_rows(study: Study, knob: str, done: list, reference_text: str,
         })
 
 
+#: the study's runs keep the grid it is designed on: rows every output interval, which the
+#: step divides (`reduced.ensemble`, min_rows = 0), so that curves compare row by row
+STUDY_GRID = {"min_rows": 0}
+
+
 def reduced_run(scene: Scene, every=None, **over) -> Run:
     t = time.perf_counter()
-    out = run_reduced(scene, S=1.0, every=every, **over)
+    out = run_reduced(scene, S=1.0, every=every, **{**STUDY_GRID, **over})
     return Run(out.ts, out.summary["drying_end_s"], time.perf_counter() - t,
                out.summary["solver_wall_time_s"])
 
@@ -175,7 +180,7 @@ def reduced_run(scene: Scene, every=None, **over) -> Run:
 def run_with_environment(scene: Scene, env: Environment, **over) -> Run:
     """The reduced model on an explicit environment (the mean-field one), as `run_reduced`."""
     law = law_from_scene(scene, 1.0)
-    st = ensemble_settings(scene, 1.0, None, **over)
+    st = ensemble_settings(scene, 1.0, None, **{**STUDY_GRID, **over})
     # one output row first, so that compiling this kernel variant is not counted
     run_ensemble(law, env, dataclasses.replace(st, duration=st.every))
     t = time.perf_counter()
@@ -274,7 +279,7 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: flo
     t = time.perf_counter()
     with study.notes_once():
         out = run_reduced(scene, S=1.0, replicates=1, beads=N, record=True,
-                          stop_when_dry=False,
+                          stop_when_dry=False, **STUDY_GRID,
                           duration=min(scene.process.duration, HISTORY_MARGIN * t_dry))
     fast = Run(out.ts, out.summary["drying_end_s"], time.perf_counter() - t)
     h = out.result.history
