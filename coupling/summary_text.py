@@ -6,8 +6,9 @@ nothing else. Keys used: ``drying_end_s``, ``drying_end_ci_s``, ``primary_drying
 ``drying_time_quantiles_s``, ``indicators``, ``energy_closure``, ``wall_time_s``, ``reason``,
 ``note``; and, when present, ``name`` (scene name), ``method`` (how the batch end was
 estimated), ``primary_drying_end_ci_s``, ``primary_drying_end_reason``, ``wet_beads``,
-``contact_statistics`` (``{"provisional": bool, "method": str, "file": str}``) and ``notes``
-(a list of further one-line notes). ASCII only, so any terminal encoding prints it.
+``contact_statistics`` (``{"provisional": bool, "method": str, "file": str}``), ``notes``
+(a list of further one-line notes), ``error_budget`` (`coupling.error_budget`), ``stopped_by``
+with ``process_time_simulated_s``, and ``heat_delivered_J``. ASCII only, so any terminal encoding prints it.
 """
 from __future__ import annotations
 
