@@ -11,8 +11,9 @@ Each figure says what it covers (`COVERS`, printed with the summary):
     order in the step: relative error ``STEP_SLOPE * dt / tau`` (``tau = m_d c_dry / K_wall``,
     the wall time constant the step is a fraction of). And per run, when the step was refined
     below the thermal one, a pilot ran at the thermal step (`reduced.ensemble.resolved_step`):
-    its replicates' batch ends minus those of the same replicates of the run give the same
-    law's slope for this scene, with the scatter of that difference as its noise. The larger in
+    its replicates' batch ends minus those of as many of the run's give the same law's slope
+    for this scene, with the scatter of that difference (both runs' replicate scatter) as its
+    noise. The larger in
     magnitude counts. Not estimated for a replay (its step is the recorded frame).
 ``calibration_window``
     the contact statistics are time averages over a DEM window of finite length: the standard

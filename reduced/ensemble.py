@@ -80,7 +80,8 @@ class EnsembleResult:
     history: ContactHistory | None = None
     notes: list[str] = field(default_factory=list)
     # min_rows > 0 without a fixed step: the pilot run at the thermal step (`time_step_s`
-    # simulated) and its beads' drying and primary times (replicates 0..r-1 of the same seed)
+    # simulated) and its beads' drying and primary times (PILOT_REPLICATES replicates, drawn
+    # independently of the run's: the comparison counts both scatters)
     pilot: dict | None = None
 
 
