@@ -9,6 +9,8 @@ TOPICS = {  # file -> what it tests
     "coupling/commands/test_dem_thermal.py": "`lyodrum dem` with the thermal effects",
     "coupling/studies/test_validate_small.py": "the validation acceptance on validate_small",
     "coupling/test_atomic_outputs.py": "atomic writes of every output file",
+    "coupling/estimate/test_reasons_progress.py": "every reason string and progress bar of an estimate",
+    "coupling/estimate/test_resolution.py": "the estimate's outputs do not depend on --every",
     "dem/test_bed.py": "settled beds and rolling beads",
     "dem/test_conservation.py": "energy and momentum conservation of the DEM",
     "dem/test_impacts.py": "single impacts against contact mechanics",

@@ -211,7 +211,8 @@ def run(scene, args) -> int:
             if recording is not None:
                 recording.abort()
             raise
-    progress.close()
+    progress.close(sim, "interrupted" if stop.hit else "failed" if failure else None,
+                   complete=bool(done))
     where = None
     if failure is not None:
         # an unstable bed: keep what was computed (summary, trajectory, recording up to here)

@@ -87,7 +87,8 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
     except ValueError as e:
         raise InputError(path, ("reduced.statistics",), str(e)) from None
     return env, {"model": "statistics", "statistics": str(path), "provisional": stats.provisional,
-                 "provenance": dict(stats.provenance), "notes": short_window_notes(stats, path)}
+                 "provenance": dict(stats.provenance), "notes": short_window_notes(stats, path),
+                 "record": stats}
 
 
 def short_window_notes(stats, path) -> list[str]:

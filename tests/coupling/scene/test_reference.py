@@ -7,7 +7,7 @@ from coupling.scene import reference as R
 from coupling.scene.schema import SCHEMA, Key, all_keys, number, quantity
 from coupling.scene import units as U
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_committed_reference_is_current():
