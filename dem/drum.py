@@ -20,13 +20,14 @@ wall contact come from one geometry, the same one conduction uses; `"bead"` give
 LIGGGHTS uses for any wall (2 % smaller R* for 5 mm beads in the 120 mm drum, i.e. 1 % less
 force at a given overlap). On a flat end cap R* = R.
 
-The compiled step (dem.step) evaluates this geometry inline, per bead, next to the forces.
+The compiled step (dem.step) evaluates this geometry per bead, next to the forces, with the
+radii of `dem.contact.geometry`.
 `MechParams.cylinder_facets = n` replaces the cylinder by a regular n-gon prism turning with
 the drum (an experiment that mimics the anchor's triangle mesh; see dem.params).
 """
 from __future__ import annotations
 
-import math
+from dem.contact.geometry import cylinder_radius
 
 
 
@@ -34,7 +35,7 @@ def concave_equivalent_radius(R: float, R_drum: float) -> float:
     """R* = sqrt(R R'), R' = (1/R - 1/R_drum)^-1, of a bead on the inside of the cylinder [m]."""
     if not R_drum > R > 0.0:
         raise ValueError("need R_drum > R > 0")
-    return R * math.sqrt(R_drum / (R_drum - R))
+    return cylinder_radius(R, R_drum)
 
 
 def wall_radius(kind: int, R: float, R_drum: float, concave: bool = True) -> float:

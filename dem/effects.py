@@ -6,9 +6,8 @@ numbers in `MechParams`. The thermal flags select the separate thermal update
 (`dem.thermal.conduction.make_thermal_update`, attached by `coupling.dem_thermal`), compiled for
 exactly the thermal terms a scene asks for; they do not enter the mechanical step's key, so
 switching them does not recompile the mechanics. `gas_conduction`, `radiation` and
-`collisional_conduction` select `dem.thermal.paths`' update instead (compiled per combination;
-with all three off the run keeps the paper's kernel, so nothing of them is compiled or
-computed).
+`collisional_conduction` switch on the paths of `dem.thermal.paths` in the same update (with
+all three off their branches are compiled out, so nothing of them is computed).
 """
 from __future__ import annotations
 

@@ -25,6 +25,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from dem.contact.geometry import effective_modulus  # noqa: F401 (dem.params.effective_modulus)
+
 #: cylinder contact radius model: the concave equivalent radius sqrt(R R') (default) or the
 #: bead radius R (what LIGGGHTS uses for any wall, kept for like-for-like comparisons)
 CYLINDER_RADIUS_MODELS = ("concave", "bead")
@@ -49,11 +51,6 @@ K_FACETS = 15  # 0: smooth cylinder; n > 0: n flat facets turning with the drum 
 K_T0 = 16  # time at step 0 [s] (drum angle of the facets)
 K_STEP0 = 17  # steps done before this kernel call (set by Simulation before each call)
 K_SIZE = 18
-
-
-def effective_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:
-    """Hertz effective modulus Y* [Pa]: 1/Y* = (1-nu1^2)/E1 + (1-nu2^2)/E2 (MODEL.md §2)."""
-    return 1.0 / ((1.0 - nu1 * nu1) / E1 + (1.0 - nu2 * nu2) / E2)
 
 
 def effective_shear_modulus(E1: float, nu1: float, E2: float, nu2: float) -> float:

@@ -150,9 +150,9 @@ class Simulation:
         self._p[K_T0] = self.t0
         self._p[K_STEP0] = float(self.step)
         (c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta, c.builds) = self._run(
-            n, b.x, b.v, b.omega, b.force, b.torque, b.radius, b.mass, b.inertia,
-            c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta,
-            c.wall_xi, c.wall_F_n, c.wall_delta, c.x_ref, self._p, c.builds)
+            n, (b.x, b.v, b.omega, b.force, b.torque, b.radius, b.mass, b.inertia),
+            (c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta),
+            (c.wall_xi, c.wall_F_n, c.wall_delta), c.x_ref, self._p, c.builds)
 
     # ---- what observers read -------------------------------------------------------------
     @property

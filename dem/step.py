@@ -29,6 +29,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from dem.contact.geometry import cylinder_radius
 from dem.contact.normal_hertz import SQRT_5_6, hertz_normal
 from dem.contact.rolling_cdt import cdt_rolling_torque
 from dem.contact.tangential_mindlin import mindlin_tangential
@@ -37,18 +38,21 @@ from dem.neighbors import build_pairs, index_pairs, transfer_history
 from dem.params import (K_BETA, K_CYL_CONCAVE, K_DT, K_G, K_G_BB, K_G_BW, K_HALF_L, K_MU,
                         K_MU_R, K_OMEGA, K_OMEGA_ROLL, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW,
                         K_FACETS, K_T0, K_STEP0)
+from reduced.compiled import compiled_variant
 
 
 @njit(cache=True)
-def contact_force(delta, n1, n2, n3, vc1, vc2, vc3, Y_eff, G_eff, R_eff, m_eff, beta, mu,
-                  xi1, xi2, xi3, dt):
+def contact_force(delta, n, vc, Y_eff, G_eff, R_eff, m_eff, beta, mu, xi, dt):
     """Normal + tangential force on this bead for one contact.
 
-    vc : velocity of this bead's contact point minus the other body's [m/s]; n : unit normal
-    from the other body to this bead; xi : tangential history. dt = 0 evaluates the force
-    without advancing the history (set-up of a run).
+    vc : (3,) tuple, velocity of this bead's contact point minus the other body's [m/s];
+    n : (3,) tuple, unit normal from the other body to this bead; xi : (3,) tuple, tangential
+    history. dt = 0 evaluates the force without advancing the history (set-up of a run).
 
     Returns (Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3)."""
+    n1, n2, n3 = n
+    vc1, vc2, vc3 = vc
+    xi1, xi2, xi3 = xi
     v_n = vc1 * n1 + vc2 * n2 + vc3 * n3
     F_n, F_el, sqrt_Rd, gamma_n = hertz_normal(delta, v_n, Y_eff, R_eff, m_eff, beta)
     vt1 = vc1 - v_n * n1
@@ -64,10 +68,12 @@ def contact_force(delta, n1, n2, n3, vc1, vc2, vc3, Y_eff, G_eff, R_eff, m_eff, 
 def make_step(effects: Effects):
     """The compiled chunk runner for these effects (memoised on `effects.mechanical_key`).
 
-    Returns `run_chunk(n_steps, x, v, omega, F, T, radius, mass, inertia, pair_i, pair_j,
-    pair_xi, pair_F_n, pair_delta, wall_xi, wall_F_n, wall_delta, x_ref, p, builds)` ->
-    `(pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds)`. Bead and wall arrays are
-    updated in place; the pair arrays are returned (new ones after a rebuild). `n_steps = 0`
+    Returns `run_chunk(n_steps, beads, pairs, walls, x_ref, p, builds)` with the plain tuples
+    `beads = (x, v, omega, F, T, radius, mass, inertia)`, `pairs = (pair_i, pair_j, pair_xi,
+    pair_F_n, pair_delta)` and `walls = (wall_xi, wall_F_n, wall_delta)` (numba types plain
+    tuples as fast as separate arguments) -> `(pair_i, pair_j, pair_xi, pair_F_n, pair_delta,
+    builds)`. Bead and wall arrays are updated in place; the pair arrays are returned (new ones
+    after a rebuild). `n_steps = 0`
     is the set-up: build the list if `x_ref` is stale and evaluate the forces at the current
     positions without advancing any history.
     """
@@ -78,8 +84,10 @@ def make_step(effects: Effects):
 def _make_step(key):
     GRAVITY, ROLLING = key
 
-    def run_chunk(n_steps, x, v, w, F, T, radius, mass, inertia, pair_i, pair_j, pair_xi,
-                  pair_F_n, pair_delta, wall_xi, wall_F_n, wall_delta, x_ref, p, builds):
+    def run_chunk(n_steps, beads, pairs, walls, x_ref, p, builds):
+        x, v, w, F, T, radius, mass, inertia = beads
+        pair_i, pair_j, pair_xi, pair_F_n, pair_delta = pairs
+        wall_xi, wall_F_n, wall_delta = walls
         n = x.shape[0]
         dt = p[K_DT]
         half_dt = 0.5 * dt
@@ -107,7 +115,7 @@ def _make_step(key):
         R_cyl = radius.copy()  # effective radius of the cylinder contact
         if p[K_CYL_CONCAVE] != 0.0:
             for b in range(n):
-                R_cyl[b] = radius[b] * math.sqrt(R_drum / (R_drum - radius[b]))
+                R_cyl[b] = cylinder_radius(radius[b], R_drum)
         istart, jstart, jlist = index_pairs(pair_i, pair_j, n)
         P = pair_i.shape[0]
         pF = np.empty((P, 3))
@@ -190,8 +198,8 @@ def _make_step(key):
                 R_eff = Ri * Rj / r_sum
                 m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
                 Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                    delta, n1, n2, n3, vc1, vc2, vc3, Y_bb, G_bb, R_eff, m_eff, beta, mu,
-                    pair_xi[k, 0], pair_xi[k, 1], pair_xi[k, 2], hist_dt)
+                    delta, (n1, n2, n3), (vc1, vc2, vc3), Y_bb, G_bb, R_eff, m_eff, beta, mu,
+                    (pair_xi[k, 0], pair_xi[k, 1], pair_xi[k, 2]), hist_dt)
                 pair_xi[k, 0] = xi1
                 pair_xi[k, 1] = xi2
                 pair_xi[k, 2] = xi3
@@ -299,8 +307,8 @@ def _make_step(key):
                     vc2 = v[b, 1] - cr * c2 - u2
                     vc3 = v[b, 2] - cr * c3
                     Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                        delta, n1, n2, 0.0, vc1, vc2, vc3, Y_bw, G_bw, R_c, mass[b], beta,
-                        mu, wall_xi[b, 0, 0], wall_xi[b, 0, 1], wall_xi[b, 0, 2], hist_dt)
+                        delta, (n1, n2, 0.0), (vc1, vc2, vc3), Y_bw, G_bw, R_c, mass[b], beta,
+                        mu, (wall_xi[b, 0, 0], wall_xi[b, 0, 1], wall_xi[b, 0, 2]), hist_dt)
                     wall_xi[b, 0, 0] = xi1
                     wall_xi[b, 0, 1] = xi2
                     wall_xi[b, 0, 2] = xi3
@@ -342,8 +350,8 @@ def _make_step(key):
                     vc2 = v[b, 1] - cr * c2 - u2
                     vc3 = v[b, 2]
                     Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                        delta, 0.0, 0.0, n3, vc1, vc2, vc3, Y_bw, G_bw, R, mass[b], beta, mu,
-                        wall_xi[b, 1, 0], wall_xi[b, 1, 1], wall_xi[b, 1, 2], hist_dt)
+                        delta, (0.0, 0.0, n3), (vc1, vc2, vc3), Y_bw, G_bw, R, mass[b], beta, mu,
+                        (wall_xi[b, 1, 0], wall_xi[b, 1, 1], wall_xi[b, 1, 2]), hist_dt)
                     wall_xi[b, 1, 0] = xi1
                     wall_xi[b, 1, 1] = xi2
                     wall_xi[b, 1, 2] = xi3
@@ -381,10 +389,4 @@ def _make_step(key):
                     w[b, 2] += half_dt * tz * inv_I[b]
         return pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds
 
-    # One name per variant: numba names the compiled symbols and their environment (which
-    # boxes the returned arrays) after the qualname, and variants cached by different
-    # processes under one name collide when a process loads both ("'descr' is NULL").
-    name = "run_chunk_" + "_".join(f"{f}{int(v)}" for f, v in zip(("g", "r"), key))
-    run_chunk.__name__ = name
-    run_chunk.__qualname__ = name
-    return njit(cache=True)(run_chunk)
+    return compiled_variant(run_chunk, "run_chunk", zip(("g", "r"), key))

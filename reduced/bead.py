@@ -26,8 +26,8 @@ import numpy as np
 from numba import njit
 
 from reduced.law import (
-    C_DES, C_DRY, C_ICE, C_W, DH_SUB, DH_TOT, EPS_DRY, LAM_DRY, LAM_ICE, M_D, RHO_ICE, T_SUB,
-    V_BEAD, X_DES, X_INI,
+    C_DES, C_DRY, C_ICE, C_W, DH_SUB, DH_TOT, EPS_DRY, LAM_DRY, LAM_ICE, M_D, RHO_ICE, SCALING,
+    T_SUB, V_BEAD, X_DES, X_INI,
 )
 
 HEATING = 1  # ice present, below T_sub (or ice-free... see stage codes in MODEL.md §1)
@@ -437,3 +437,54 @@ def pair_exchange_sensible(p, T_i, X_i, T_j, X_j, K, dt):
     kappa = 1.0 / C_i + 1.0 / C_j
     q = (T_j - T_i) * (-math.expm1(-K * dt * kappa)) / kappa
     return T_i + q / C_i, X_i, T_j - q / C_j, X_j, q
+
+
+# The two exchange helpers are inlined into each kernel at numba's IR level (a call per bead
+# or pair costs ~15 % of the DEM's thermal update), so a kernel's constant `drying` removes
+# the other branch as if it were written out in the kernel.
+@njit(cache=True, inline="always")
+def exchange_with_wall(p, T, X, K, T_wall, dt, drying):
+    """A bead (T, X) and a wall held at T_wall through K [W/K] over dt by the path map:
+    `exchange_fixed`, or `exchange_fixed_sensible` without drying; returns (T, X, q [J])."""
+    if drying:
+        return exchange_fixed(p, T, X, K, T_wall, dt)
+    return exchange_fixed_sensible(p, T, X, K, T_wall, dt)
+
+
+@njit(cache=True, inline="always")
+def exchange_between(p, T_i, X_i, T_j, X_j, K, dt, drying):
+    """Beads i and j through K [W/K] over dt by the two-body path map: `pair_exchange`, or
+    `pair_exchange_sensible` without drying; returns (T_i, X_i, T_j, X_j, q j->i [J])."""
+    if drying:
+        return pair_exchange(p, T_i, X_i, T_j, X_j, K, dt)
+    return pair_exchange_sensible(p, T_i, X_i, T_j, X_j, K, dt)
+
+
+@njit(cache=True)
+def first_crossings(x_start, X, limit, X_des, t_start, dt, drying_time, primary_time):
+    """First crossings of the water-content limit and of X_des (ice gone) within a step from
+    `t_start` to `t_start + dt`, linearly interpolated in X from `x_start` to `X`; NaN marks a
+    bead not yet past (the reduced kernels and the thermal DEM, one rule)."""
+    for i in range(X.shape[0]):
+        x0 = x_start[i]
+        x1 = X[i]
+        if math.isnan(drying_time[i]) and x1 <= limit:
+            drying_time[i] = t_start + dt * (x0 - limit) / (x0 - x1)
+        if math.isnan(primary_time[i]) and x1 <= X_des:
+            primary_time[i] = t_start + dt * (x0 - X_des) / (x0 - x1)
+
+
+@njit(cache=True)
+def inverse_effusivity(rho_c, k):
+    """1/b = 1/sqrt(rho c k) of a bead [m^2 K s^(1/2) / J]; rho_c its REAL volumetric heat
+    capacity (not divided by the thermal time scaling: physics-notes §3, condition 3)."""
+    return 1.0 / math.sqrt(rho_c * k)
+
+
+@njit(cache=True)
+def bead_inverse_effusivity(law, X, lam):
+    """1/b of a bead at water content X with conductivity lam [W/(m K)]: rho c from the bead
+    law's sensible capacity times S (the real one) over the bead volume (one implementation for
+    the DEM's and the reduced model's collisional conduction)."""
+    rho_c = law[SCALING] * law[M_D] * sensible_capacity(law, X) / law[V_BEAD]
+    return inverse_effusivity(rho_c, lam)

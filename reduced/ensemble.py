@@ -19,8 +19,10 @@ from reduced import bead
 from reduced.contacts import Environment
 from reduced.heat_paths import N_EXPOSURES, PHI_NODES, PK_SIZE
 from reduced.history import FIXED, GEOMETRY, ContactHistory
-from reduced.kernel import N_OUT, histogram, make_advance, row_stats
-from reduced.kernel_replay import initial_roles, make_replay
+from reduced.kernel import (N_OUT, WALK_STATE, Beads, Recording, Rows, Run, Slots, WalkPaths,
+                            Walls, histogram, make_advance, row_stats)
+from reduced.kernel_replay import (Frames, ImpactFrames, NearFrames, ReplayPaths,
+                                   initial_roles, make_replay)
 from reduced.law import C_DRY, M_D
 from reduced.rng import spawn_states
 
@@ -141,11 +143,6 @@ def _initial_renewal(env: Environment, R: int, M: int, seed: int):
     return phase, remain, gcur
 
 
-#: the entries of the renewal path arguments that a run advances (srole, spos, near partners
-#: and their conductances): part of the state a chunk is redone from
-WALK_STATE = slice(7, 11)
-
-
 def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay: bool):
     """The kernels' path arguments (renewal, replay; the other None): the scene's gas gap,
     radiation and impacts (`reduced.heat_paths`), or, when it asks for none of them, arrays of
@@ -153,25 +150,28 @@ def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay:
     pe = env.paths
     u8 = np.zeros((1, 1), np.uint8)
     i64 = np.zeros(2, np.int64)
+    no_near = NearFrames(i64, i64[:0], i64[:0], np.zeros(0), np.zeros(0))
+    no_impacts = ImpactFrames(i64, i64[:0], np.zeros(0), i64, i64[:0], i64[:0], np.zeros(0))
     if pe is None:
-        renewal = (np.zeros(PK_SIZE), np.ones(PHI_NODES), np.ones(PHI_NODES),
-                   np.zeros(N_EXPOSURES), np.zeros((N_EXPOSURES, N_EXPOSURES)),
-                   np.zeros((2, 1, N_EXPOSURES)), 1.0, np.zeros((R, M), np.int64),
-                   np.zeros((R, M)), np.full((R, 0, M), -1, np.int64), np.zeros((R, 0, M)),
-                   np.zeros(1), 0.0, 0.0)
-        replayed = (np.zeros(PK_SIZE), np.zeros((3, 2)), u8, u8, u8, i64, i64[:0], i64[:0],
-                    np.zeros(0), np.zeros(0), i64, i64[:0], np.zeros(0), i64, i64[:0],
-                    i64[:0], np.zeros(0))
+        renewal = WalkPaths(np.zeros(PK_SIZE), np.ones(PHI_NODES), np.ones(PHI_NODES),
+                            np.zeros(N_EXPOSURES), np.zeros((N_EXPOSURES, N_EXPOSURES)),
+                            np.zeros((2, 1, N_EXPOSURES)), 1.0, np.zeros((R, M), np.int64),
+                            np.zeros((R, M)), np.full((R, 0, M), -1, np.int64),
+                            np.zeros((R, 0, M)), np.zeros(1), 0.0, 0.0)
+        replayed = (ReplayPaths(np.zeros(PK_SIZE), np.zeros((3, 2)), u8, u8, u8), no_near,
+                    no_impacts)
         return renewal, replayed
     net = env.network
     if replay:
-        near = net.near_frames() if pe.constants.gas else (i64, i64[:0], i64[:0], np.zeros(0),
-                                                            np.zeros(0))
+        near = NearFrames(*net.near_frames()) if pe.constants.gas else no_near
         if pe.constants.collisional:
-            impacts = net.wall_impact_frames(env.heated_caps) + net.pair_impact_frames()
+            impacts = ImpactFrames(*net.wall_impact_frames(env.heated_caps),
+                                   *net.pair_impact_frames())
         else:
-            impacts = (i64, i64[:0], np.zeros(0), i64, i64[:0], i64[:0], np.zeros(0))
-        return None, (pe.pk, pe.G, net.cyl_code, net.cap_code, net.layer, *near, *impacts)
+            impacts = no_impacts
+        pf = net.paths
+        return None, (ReplayPaths(pe.pk, pe.G, pf.cyl_code, pf.cap_code, pf.layer), near,
+                      impacts)
     # every bead plays a random recorded bead's series from a random frame (reduced.heat_paths)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 11]))
     srole = rng.integers(0, net.n_beads, size=(R, M)).astype(np.int64)
@@ -180,9 +180,9 @@ def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay:
     p_break = 1.0 - math.exp(-dt / pe.near_lifetime_s) if n_gs else 0.0
     # the bead-bead impacts' rate per bead, spread over the contact slots
     zeta = pe.pair_impact_rate / env.pairs.n_slots if env.pairs is not None else 0.0
-    renewal = (pe.pk, pe.phi_wall, pe.phi_pair, pe.mu, pe.sigma, pe.cumulative, pe.frame_dt,
-               srole, spos, np.full((R, n_gs, M), -1, np.int64), np.zeros((R, n_gs, M)),
-               pe.near_samples, p_break, zeta)
+    renewal = WalkPaths(pe.pk, pe.phi_wall, pe.phi_pair, pe.mu, pe.sigma, pe.cumulative,
+                        pe.frame_dt, srole, spos, np.full((R, n_gs, M), -1, np.int64),
+                        np.zeros((R, n_gs, M)), pe.near_samples, p_break, zeta)
     return renewal, None
 
 
@@ -271,25 +271,27 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     if replay:
         state += [frame, role, actor]
     elif env.paths is not None:
-        state += list(path_renewal[WALK_STATE])
+        state += [getattr(path_renewal, k) for k in WALK_STATE]
+
+    beads = Beads(T, X, wall_heat, drying_time, primary_time, rng)
+    if replay:
+        frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo)
+    else:
+        walls = Walls(phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
+                      flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K)
+        slots = Slots(partner, pg, g_samples, p_break)
 
     def call(row0, n):
         s0 = row0 * stride
+        run = Run(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
+                  st.batch)
+        out = Rows(rows[:, row0 + 1:], edges, hist[:, row0 + 1:])
         if replay:
-            advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
-                    st.batch, T, X, wall_heat, drying_time, primary_time, frame, role, actor,
-                    wall_g, pptr, pi, pj, pgeo, rng, rows[:, row0 + 1:], edges,
-                    hist[:, row0 + 1:], *path_replay)
+            advance(run, beads, out, frames, *path_replay)
             return
-        advance(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
-                st.batch, T, X, wall_heat, drying_time, primary_time,
-                phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
-                flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
-                partner, pg, g_samples, p_break, rng, rows[:, row0 + 1:], edges,
-                hist[:, row0 + 1:],
-                rec_g[s0:] if st.record else rec_g,
-                rec_partner[s0:] if st.record else rec_partner,
-                rec_pg[s0:] if st.record else rec_pg, *path_renewal)
+        recording = (Recording(rec_g[s0:], rec_partner[s0:], rec_pg[s0:]) if st.record
+                     else Recording(rec_g, rec_partner, rec_pg))
+        advance(run, beads, out, walls, slots, recording, path_renewal)
 
     def all_dry():
         return st.stop_when_dry and not never_dries and not np.isnan(drying_time).any()

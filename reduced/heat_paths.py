@@ -44,10 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from reduced import bead
 from reduced.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, GasGapTable,
                                    mean_free_path, table_conductance)
-from reduced.law import M_D, SCALING, V_BEAD
 from reduced.network import ContactNetwork
 
 # layout of the packed constants `pk`
@@ -162,7 +160,8 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
     near = (0, np.zeros(1), 1.0, 0.0)
     if c.gas:
         cut = c.table.cutoff
-        parts = [(net.cyl_code, ROW_CYLINDER)] + ([(net.cap_code, ROW_CAP)] if heated_caps else [])
+        parts = ([(net.paths.cyl_code, ROW_CYLINDER)]
+                 + ([(net.paths.cap_code, ROW_CAP)] if heated_caps else []))
         counts = []
         for codes, row in parts:
             inside = codes != GAP_CODE_BEYOND
@@ -177,7 +176,7 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
         near = _near_pairs(net, G, pk, c.table.T_ref, T_nodes)
         phi_pair = near[4]
     if c.radiation:
-        lay = net.layer
+        lay = net.paths.layer
         wl = (lay & LAYER_CYLINDER) != 0
         if heated_caps:
             wl |= (lay & LAYER_CAP) != 0
@@ -186,10 +185,10 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
     dt = net.frame_dt
     pair_rate = 0.0
     if c.collisional:
-        keep = np.ones(net.imp_frame.size, bool) if heated_caps else net.imp_kind == 0
-        np.add.at(E[:, :, E_IMPACT], (net.imp_frame[keep], net.imp_bead[keep]),
-                  net.imp_g[keep].astype(float) / dt)
-        pair_rate = 2.0 * float(net.pimp_g.astype(float).sum()) / (net.window_s * nb)
+        w = net.wall_impacts
+        keep = np.ones(w.frame.size, bool) if heated_caps else w.kind == 0
+        np.add.at(E[:, :, E_IMPACT], (w.frame[keep], w.bead[keep]), w.g[keep].astype(float) / dt)
+        pair_rate = 2.0 * float(net.pair_impacts.g.astype(float).sum()) / (net.window_s * nb)
     mu = E.mean(axis=(0, 1))
     C = np.zeros((nf + 1, nb, N_EXPOSURES))
     np.cumsum(E * dt, axis=0, out=C[1:])
@@ -211,11 +210,12 @@ def _covariance_rate(C, dt, lag_fraction=1.0 / 3.0):
 
 def _near_pairs(net, G, pk, T_ref, T_nodes):
     """(slots, samples, lifetime, Z_g, phi_pair) of the bead-bead gas (module docstring)."""
-    length = (net.near_f1 - net.near_f0).astype(float)
-    weight = net.near_w * length  # frames inside the cut-off
+    near = net.paths.near
+    length = (near.f1 - near.f0).astype(float)
+    weight = near.w * length  # frames inside the cut-off
     if weight.sum() <= 0.0:
         return 0, np.zeros(1), 1.0, 0.0, np.ones(T_nodes.size)
-    h = net.near_h.astype(float)
+    h = near.h.astype(float)
     g_ref = _gas(G, ROW_PAIR, pk, h, T_ref)
     Z = 2.0 * weight.sum() / (net.n_frames * net.n_beads)
     slots = max(1, int(math.ceil(Z - 1e-9)))
@@ -271,19 +271,3 @@ def wall_gas(G, pk, code, row, T_gas):
 def pair_gas(G, pk, h, T_gas):
     """The gas conductance [W/K] of a bead pair a gap h [m] apart."""
     return gas_conductance(G, ROW_PAIR, pk, h, T_gas)
-
-
-@njit(cache=True)
-def inverse_effusivity(rho_c, k):
-    """1/b = 1/sqrt(rho c k) of a bead [m^2 K s^(1/2) / J]; rho_c its REAL volumetric heat
-    capacity (not divided by the thermal time scaling: physics-notes §3, condition 3)."""
-    return 1.0 / math.sqrt(rho_c * k)
-
-
-@njit(cache=True)
-def bead_inverse_effusivity(law, X, lam):
-    """1/b of a bead at water content X with conductivity lam [W/(m K)]: rho c from the bead
-    law's sensible capacity times S (the real one) over the bead volume (one implementation for
-    the DEM's and the reduced model's collisional conduction)."""
-    rho_c = law[SCALING] * law[M_D] * bead.sensible_capacity(law, X) / law[V_BEAD]
-    return inverse_effusivity(rho_c, lam)

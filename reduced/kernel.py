@@ -19,18 +19,103 @@ Output rows hold per-replicate sums for the time series and a water-content hist
 """
 from __future__ import annotations
 
-import math
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 from reduced import bead
+from reduced.bead import bead_inverse_effusivity, first_crossings
+from reduced.compiled import compiled_variant
 from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_IMPACT, E_WALL_LAYER,
-                                N_EXPOSURES, PK_RAD_FREE, PK_RAD_WALL, bead_inverse_effusivity,
-                                phi_at, radiation_factor)
+                                N_EXPOSURES, PK_RAD_FREE, PK_RAD_WALL, phi_at, radiation_factor)
 from reduced.law import X_DES
 from reduced.rng import gamma, randint, uniform
+
+
+class Run(NamedTuple):
+    """The numbers of one kernel call (simulated units)."""
+    law: np.ndarray  # the packed bead law (`reduced.law`)
+    T_wall: float  # [K]
+    lam_wall: float  # [W/(m K)]
+    dt: float  # [s] macro step
+    t0: float  # [s] time at the call's first step
+    n_steps: int
+    out_every: int  # steps per output row
+    limit: float  # water-content limit
+    batch: int  # beads per batch (min/max columns)
+
+
+class Beads(NamedTuple):
+    """Every replicate's beads (R, M) and random streams, advanced in place."""
+    T: np.ndarray
+    X: np.ndarray
+    wall_heat: np.ndarray  # [J] delivered by the wall
+    drying_time: np.ndarray  # [s] first crossing of the limit, NaN before
+    primary_time: np.ndarray  # [s] first crossing of X_des, NaN before
+    rng: np.ndarray  # (R, ...) one stream per replicate (`reduced.rng`)
+
+
+class Rows(NamedTuple):
+    """Output rows the call fills, one per `out_every` steps."""
+    out: np.ndarray  # (R, n_rows, N_OUT)
+    hist_edges: np.ndarray
+    hist: np.ndarray  # (R, n_rows, n_bins)
+
+
+class Walls(NamedTuple):
+    """The renewal process of each wall (`reduced.contacts`): every bead's phase, the sampled
+    episodes and gaps as CSR per wall, the rate and variance of the exposure, or a fixed K."""
+    phase: np.ndarray  # (R, n_walls, M) int8: 1 on the wall
+    remain: np.ndarray  # (R, n_walls, M) [s] left in the current episode or gap
+    gcur: np.ndarray  # (R, n_walls, M) [m] 2a of the current episode
+    ep_s: np.ndarray
+    ep_g: np.ndarray
+    ep_ptr: np.ndarray
+    gap_s: np.ndarray
+    gap_ptr: np.ndarray
+    rate_g: np.ndarray  # (n_walls,) [m] mean 2a per second
+    var_g: np.ndarray  # (n_walls,) its variance rate
+    fixed_K: float  # [W/K] the constant model's conductance
+
+
+class Slots(NamedTuple):
+    """Bead-bead matching slots: partners, their geometry, the samples drawn from."""
+    partner: np.ndarray  # (R, n_slots, M) int64, -1 free
+    pg: np.ndarray  # (R, n_slots, M) [m] 2a of the pair
+    g_samples: np.ndarray
+    p_break: float  # per step
+
+
+class Recording(NamedTuple):
+    """Replicate 0's contact history (record variants; otherwise never written)."""
+    g: np.ndarray  # (n_steps, M) wall K or 2a per step
+    partner: np.ndarray  # (n_steps, n_slots, M)
+    pg: np.ndarray
+
+
+class WalkPaths(NamedTuple):
+    """The heat paths beyond the paper on the renewal process (`reduced.heat_paths`)."""
+    pk: np.ndarray  # packed constants (PK_*)
+    phi_wall: np.ndarray  # gas-gap factor at the wall, per temperature node
+    phi_pair: np.ndarray
+    mu: np.ndarray  # (N_EXPOSURES,) exposure rates
+    sigma: np.ndarray  # (N_EXPOSURES, N_EXPOSURES) their covariance rates
+    cumulative: np.ndarray  # (n_frames + 1, n_roles, N_EXPOSURES) recorded series
+    frame_dt: float  # [s]
+    srole: np.ndarray  # (R, M) the recorded bead each bead plays
+    spos: np.ndarray  # (R, M) its position in that series [frames]
+    gpartner: np.ndarray  # (R, n_gas_slots, M) near-pair partners
+    gpg: np.ndarray  # their gas conductance without temperature factor
+    g_gas_samples: np.ndarray
+    p_break_gas: float
+    zeta: float  # bead-bead impacts per slot
+
+
+#: the fields of `WalkPaths` a run advances (part of the state a chunk is redone from)
+WALK_STATE = ("srole", "spos", "gpartner", "gpg")
+
 
 # columns of the per-replicate output row
 O_T_SUM, O_T_SQ, O_T_MIN, O_T_MAX, O_X_SUM, O_X_SQ, O_X_MIN, O_X_MAX = range(8)
@@ -105,44 +190,13 @@ def freeze_coefficients(p, X, x_start, lam, size):
 
 
 @njit(cache=True)
-def first_crossings(x_start, X, limit, X_des, t_start, dt, drying_time, primary_time):
-    """First crossings of the water-content limit and of X_des (ice gone) within a step from
-    `t_start` to `t_start + dt`, linearly interpolated in X; NaN marks a bead not yet past."""
-    for i in range(X.shape[0]):
-        x0 = x_start[i]
-        x1 = X[i]
-        if math.isnan(drying_time[i]) and x1 <= limit:
-            drying_time[i] = t_start + dt * (x0 - limit) / (x0 - x1)
-        if math.isnan(primary_time[i]) and x1 <= X_des:
-            primary_time[i] = t_start + dt * (x0 - X_des) / (x0 - x1)
-
-
-@njit(cache=True)
-def exchange_pair(p, T, X, i, j, g, lam, size, dt):
+def exchange_pair(p, T, X, i, j, g, lam, size, dt, drying):
     """Beads i and j of one replicate (`T`, `X` its rows) through `K = lam_ij s_ij g` by the
-    two-body path map with drying (`bead.pair_exchange`): heat cancels exactly. The conductance
-    is from the states at the start of the step (`lam`, `size`), as the history (and the
-    reference solver) defines it."""
+    two-body path map (`bead.exchange_between`): heat cancels exactly. The conductance is from
+    the states at the start of the step (`lam`, `size`), as the history (and the reference
+    solver) defines it."""
     K = bead.harmonic_mean(lam[i], lam[j]) * 0.5 * (size[i] + size[j]) * g
-    T[i], X[i], T[j], X[j], _ = bead.pair_exchange(p, T[i], X[i], T[j], X[j], K, dt)
-
-
-@njit(cache=True)
-def exchange_pair_sensible(p, T, X, i, j, g, lam, size, dt):
-    """`exchange_pair` without drying (`bead.pair_exchange_sensible`)."""
-    K = bead.harmonic_mean(lam[i], lam[j]) * 0.5 * (size[i] + size[j]) * g
-    T[i], X[i], T[j], X[j], _ = bead.pair_exchange_sensible(p, T[i], X[i], T[j], X[j], K, dt)
-
-
-@njit(cache=True)
-def exchange_pair_with(p, T, X, i, j, K, dt, drying):
-    """Beads i and j through a given conductance K [W/K] (the gas gap: no bead conductivity in
-    it) by the two-body path map, with or without drying."""
-    if drying:
-        T[i], X[i], T[j], X[j], _ = bead.pair_exchange(p, T[i], X[i], T[j], X[j], K, dt)
-    else:
-        T[i], X[i], T[j], X[j], _ = bead.pair_exchange_sensible(p, T[i], X[i], T[j], X[j], K,
-                                                                dt)
+    T[i], X[i], T[j], X[j], _ = bead.exchange_between(p, T[i], X[i], T[j], X[j], K, dt, drying)
 
 
 @njit(cache=True)
@@ -283,13 +337,24 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     COLL = collisional
     PATHS = gas or radiation or collisional
 
-    def advance(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
-                T, X, wall_heat, drying_time, primary_time,
-                phase, remain, gcur, ep_s, ep_g, ep_ptr, gap_s, gap_ptr, rate_g, var_g, fixed_K,
-                partner, pg, g_samples, p_break, rng, out, hist_edges, hist,
-                rec_g, rec_partner, rec_pg,
-                pk, phi_wall, phi_pair, mu, sigma, C, frame_dt, srole, spos,
-                gpartner, gpg, g_gas_samples, p_break_gas, zeta):
+    def advance(run, beads, rows, walls, slots, recording, paths):
+        p, T_wall, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        t0, n_steps, out_every, limit, batch = (run.t0, run.n_steps, run.out_every, run.limit,
+                                                run.batch)
+        T, X, wall_heat = beads.T, beads.X, beads.wall_heat
+        drying_time, primary_time, rng = beads.drying_time, beads.primary_time, beads.rng
+        out, hist_edges, hist = rows.out, rows.hist_edges, rows.hist
+        phase, remain, gcur = walls.phase, walls.remain, walls.gcur
+        ep_s, ep_g, ep_ptr = walls.ep_s, walls.ep_g, walls.ep_ptr
+        gap_s, gap_ptr, rate_g, var_g = walls.gap_s, walls.gap_ptr, walls.rate_g, walls.var_g
+        fixed_K = walls.fixed_K
+        partner, pg, g_samples, p_break = slots.partner, slots.pg, slots.g_samples, slots.p_break
+        rec_g, rec_partner, rec_pg = recording.g, recording.partner, recording.pg
+        pk, phi_wall, phi_pair = paths.pk, paths.phi_wall, paths.phi_pair
+        mu, sigma, C, frame_dt = paths.mu, paths.sigma, paths.cumulative, paths.frame_dt
+        srole, spos = paths.srole, paths.spos
+        gpartner, gpg = paths.gpartner, paths.gpg
+        g_gas_samples, p_break_gas, zeta = paths.g_gas_samples, paths.p_break_gas, paths.zeta
         R, M = T.shape
         n_walls = rate_g.shape[0]
         n_slots = partner.shape[1]
@@ -323,13 +388,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                             E = paths_exposure_walk(s, c, C, srole[r], spos[r], i, dt / frame_dt)
                         K = E / dt
                         if K > 0.0:
-                            if DRYING:
-                                Tn, Xn, q = bead.exchange_fixed(p, Ti, X[r, i], K, T_wall, dt)
-                            else:
-                                Tn, Xn, q = bead.exchange_fixed_sensible(p, Ti, X[r, i], K,
-                                                                         T_wall, dt)
-                            T[r, i] = Tn
-                            X[r, i] = Xn
+                            T[r, i], X[r, i], q = bead.exchange_with_wall(p, Ti, X[r, i], K,
+                                                                          T_wall, dt, DRYING)
                             wall_heat[r, i] += q
                         continue
                     G = 0.0
@@ -346,14 +406,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                     if RECORD:
                         rec_g[step, i] = K if FIXED else G / dt
                     if WALL:
-                        x_old = X[r, i]
-                        if DRYING:
-                            Tn, Xn, q = bead.exchange_fixed(p, T[r, i], x_old, K, T_wall, dt)
-                        else:
-                            Tn, Xn, q = bead.exchange_fixed_sensible(p, T[r, i], x_old, K,
-                                                                     T_wall, dt)
-                        T[r, i] = Tn
-                        X[r, i] = Xn
+                        T[r, i], X[r, i], q = bead.exchange_with_wall(p, T[r, i], X[r, i], K,
+                                                                      T_wall, dt, DRYING)
                         wall_heat[r, i] += q
                 # 2. bead-bead pairs
                 for sl in range(n_slots):
@@ -365,19 +419,16 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         for i in range(M):
                             j = partner[r, sl, i]
                             if j > i:
-                                if DRYING:
-                                    exchange_pair(p, T[r], X[r], i, j, pg[r, sl, i], lam, size,
-                                                  dt)
-                                else:
-                                    exchange_pair_sensible(p, T[r], X[r], i, j, pg[r, sl, i],
-                                                           lam, size, dt)
+                                exchange_pair(p, T[r], X[r], i, j, pg[r, sl, i], lam, size, dt,
+                                              DRYING)
                     if COLL:  # the bead-bead impacts' mean rate, per slot
                         for i in range(M):
                             j = partner[r, sl, i]
                             if j > i:
                                 K = zeta / (bead_inverse_effusivity(p, X[r, i], lam[i])
                                             + bead_inverse_effusivity(p, X[r, j], lam[j]))
-                                exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
+                                T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
+                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
                 if GAS:  # near pairs: their own slots, conductance without bead conductivity
                     for sl in range(gpartner.shape[1]):
                         repair_slot(s, gpartner[r, sl], gpg[r, sl], g_gas_samples, p_break_gas,
@@ -387,7 +438,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                             if j > i:
                                 K = gpg[r, sl, i] * phi_at(phi_pair, pk,
                                                            0.5 * (T[r, i] + T[r, j]))
-                                exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
+                                T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
+                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
                 # 3. first crossings, interpolated within the step
                 if DRYING:
                     first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],
@@ -397,13 +449,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                     histogram(X[r], hist_edges, hist[r, row])
                     row += 1
 
-    # one compiled name per variant: numba names cached symbols after the qualname, and
-    # variants cached by different processes under one name can collide (see dem.step)
     flags = list(zip(("w", "p", "d", "c", "f", "r"),
                      (wall, pairs, drying, coarse, fixed_wall, record)))
     if PATHS:  # the paper's variants keep their names (and cache entries)
         flags += [("g", gas), ("rad", radiation), ("k", collisional)]
-    name = "advance_" + "_".join(f"{k}{int(v)}" for k, v in flags)
-    advance.__name__ = name
-    advance.__qualname__ = name
-    return njit(cache=True, parallel=True)(advance)
+    return compiled_variant(advance, "advance", flags, parallel=True)

@@ -21,18 +21,61 @@ kernel computes exactly what it did before they existed.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 from reduced import bead
 from reduced.gas_gap_table import ROW_CAP, ROW_CYLINDER
+from reduced.bead import bead_inverse_effusivity, first_crossings
+from reduced.compiled import compiled_variant
 from reduced.heat_paths import (LAYER_CAP, LAYER_CYLINDER, LAYER_FREE, PK_RAD_FREE, PK_RAD_WALL,
-                                bead_inverse_effusivity, pair_gas, radiation_factor, wall_gas)
-from reduced.kernel import (exchange_pair, exchange_pair_sensible, exchange_pair_with,
-                            first_crossings, freeze_coefficients, histogram, row_stats)
+                                pair_gas, radiation_factor, wall_gas)
+from reduced.kernel import exchange_pair, freeze_coefficients, histogram, row_stats
 from reduced.law import X_DES
 from reduced.rng import randint
+
+
+class Frames(NamedTuple):
+    """The replayed window (`reduced.network`) and where every block of beads is in it."""
+    frame: np.ndarray  # (R, n_blocks) int64: each block's current frame
+    role: np.ndarray  # (R, M) int64: the recorded bead each bead plays
+    actor: np.ndarray  # (R, n_blocks, n_rec) int64: the bead playing each role, -1 none
+    wall_g: np.ndarray  # (n_frames, n_rec) [m] 2a on the heated walls
+    pptr: np.ndarray  # (n_frames + 1,) CSR of the bead-bead contacts per frame
+    pi: np.ndarray
+    pj: np.ndarray
+    pg: np.ndarray  # [m] 2a of each contact
+
+
+class ReplayPaths(NamedTuple):
+    """The gas gap's and radiation's per-frame geometry (`reduced.heat_paths`)."""
+    pk: np.ndarray  # packed constants (PK_*)
+    G: np.ndarray  # gas-gap table (`reduced.gas_gap_table`)
+    cyl_code: np.ndarray  # (n_frames, n_rec) uint8 gap code to the cylinder
+    cap_code: np.ndarray  # the same to the nearer cap
+    layer: np.ndarray  # (n_frames, n_rec) uint8 LAYER_* flags
+
+
+class NearFrames(NamedTuple):
+    """Near pairs (surfaces inside the gas cut-off) per frame, CSR."""
+    ptr: np.ndarray
+    i: np.ndarray
+    j: np.ndarray
+    w: np.ndarray  # weight (duty inside the cut-off)
+    h: np.ndarray  # [m] mean surface gap
+
+
+class ImpactFrames(NamedTuple):
+    """Recorded impacts per frame, CSR: on the heated walls and between beads [m^2 s^(1/2)]."""
+    wall_ptr: np.ndarray
+    wall_bead: np.ndarray
+    wall_g: np.ndarray
+    pair_ptr: np.ndarray
+    pair_i: np.ndarray
+    pair_j: np.ndarray
+    pair_g: np.ndarray
 
 
 @njit(cache=True)
@@ -71,11 +114,20 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
     COLL = collisional
     PATHS = gas or radiation or collisional
 
-    def replay(p, T_wall, lam_wall, dt, t0, n_steps, out_every, limit, batch,
-               T, X, wall_heat, drying_time, primary_time,
-               frame, role, actor, wall_g, pptr, pi, pj, pg, rng, out, hist_edges, hist,
-               pk, G, cyl_code, cap_code, layer, nptr, ni, nj, nw, nh,
-               iptr, ibead, ig, qptr, qi, qj, qg):
+    def replay(run, beads, rows, frames, paths, near, impacts):
+        p, T_wall, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        t0, n_steps, out_every, limit, batch = (run.t0, run.n_steps, run.out_every, run.limit,
+                                                run.batch)
+        T, X, wall_heat = beads.T, beads.X, beads.wall_heat
+        drying_time, primary_time, rng = beads.drying_time, beads.primary_time, beads.rng
+        out, hist_edges, hist = rows.out, rows.hist_edges, rows.hist
+        frame, role, actor = frames.frame, frames.role, frames.actor
+        wall_g, pptr, pi, pj, pg = frames.wall_g, frames.pptr, frames.pi, frames.pj, frames.pg
+        pk, G, cyl_code, cap_code, layer = (paths.pk, paths.G, paths.cyl_code, paths.cap_code,
+                                            paths.layer)
+        nptr, ni, nj, nw, nh = near.ptr, near.i, near.j, near.w, near.h
+        iptr, ibead, ig = impacts.wall_ptr, impacts.wall_bead, impacts.wall_g
+        qptr, qi, qj, qg = impacts.pair_ptr, impacts.pair_i, impacts.pair_j, impacts.pair_g
         R, M = T.shape
         n_blocks = frame.shape[1]
         n_frames, n_rec = wall_g.shape
@@ -125,14 +177,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                                 K += kimp[i] / (bead_inverse_effusivity(p, X[r, i], lam[i]) * dt)
                                 kimp[i] = 0.0
                             if K > 0.0:
-                                if DRYING:
-                                    Tn, Xn, q = bead.exchange_fixed(p, T[r, i], X[r, i], K,
-                                                                    T_wall, dt)
-                                else:
-                                    Tn, Xn, q = bead.exchange_fixed_sensible(
-                                        p, T[r, i], X[r, i], K, T_wall, dt)
-                                T[r, i] = Tn
-                                X[r, i] = Xn
+                                T[r, i], X[r, i], q = bead.exchange_with_wall(
+                                    p, T[r, i], X[r, i], K, T_wall, dt, DRYING)
                                 wall_heat[r, i] += q
                     # 2. bead-bead contacts of the frame
                     if PAIRS:
@@ -141,11 +187,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             j = actor[r, k, pj[e]]
                             if i < 0 or j < 0:
                                 continue
-                            if DRYING:
-                                exchange_pair(p, T[r], X[r], i, j, pg[e], lam, size, dt)
-                            else:
-                                exchange_pair_sensible(p, T[r], X[r], i, j, pg[e], lam, size,
-                                                       dt)
+                            exchange_pair(p, T[r], X[r], i, j, pg[e], lam, size, dt, DRYING)
                     if GAS:
                         for e in range(nptr[f], nptr[f + 1]):
                             i = actor[r, k, ni[e]]
@@ -153,7 +195,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             if i < 0 or j < 0:
                                 continue
                             K = nw[e] * pair_gas(G, pk, nh[e], 0.5 * (T[r, i] + T[r, j]))
-                            exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
+                            T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
+                                p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
                     if COLL:
                         for e in range(qptr[f], qptr[f + 1]):
                             i = actor[r, k, qi[e]]
@@ -162,7 +205,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                                 continue
                             K = qg[e] / ((bead_inverse_effusivity(p, X[r, i], lam[i])
                                           + bead_inverse_effusivity(p, X[r, j], lam[j])) * dt)
-                            exchange_pair_with(p, T[r], X[r], i, j, K, dt, DRYING)
+                            T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
+                                p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
                     f += 1
                     if f >= n_frames:  # the window's end: wrap, new roles
                         f = 0
@@ -180,10 +224,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
     flags = [("w", wall), ("p", pairs), ("d", drying)]
     if PATHS:  # the paper's variants keep their names (and cache entries)
         flags += [("g", gas), ("r", radiation), ("c", caps), ("k", collisional)]
-    name = "replay_" + "_".join(f"{k}{int(v)}" for k, v in flags)
-    replay.__name__ = name
-    replay.__qualname__ = name
-    return njit(cache=True, parallel=True)(replay)
+    return compiled_variant(replay, "replay", flags, parallel=True)
 
 
 def initial_roles(n_rec: int, n_frames: int, R: int, M: int, rng_states) -> tuple:

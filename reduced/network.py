@@ -26,78 +26,112 @@ import numpy as np
 
 
 @dataclass(frozen=True)
+class WallRuns:
+    """Runs of beads on one wall (the cylinder, or both end caps summed)."""
+    bead: np.ndarray  # (nw,) int32
+    f0: np.ndarray  # (nw,) int32: first frame
+    f1: np.ndarray  # (nw,) int32: one past the last frame
+    g: np.ndarray  # (nw,) float32: time-mean 2a over the run [m]
+
+
+@dataclass(frozen=True)
+class PairRuns:
+    """Runs of bead-bead contacts."""
+    i: np.ndarray  # (np,) int32, i < j
+    j: np.ndarray
+    f0: np.ndarray
+    f1: np.ndarray
+    g: np.ndarray  # (np,) float32: time-mean 2a of the contact [m]
+
+
+@dataclass(frozen=True)
+class NearRuns:
+    """Runs of near pairs (surfaces < the gas cut-off apart), with the fraction `w` of their
+    frames inside the cut-off (bridged frames are outside) and their mean gap `h` there."""
+    i: np.ndarray  # (nn,) int32, i < j
+    j: np.ndarray
+    f0: np.ndarray
+    f1: np.ndarray
+    w: np.ndarray  # (nn,) float32 in (0, 1]
+    h: np.ndarray  # (nn,) float32 [m]
+
+
+@dataclass(frozen=True)
+class PathFrames:
+    """The geometry of the gas gap and radiation (`dem.observers.PathSamples`): per frame and
+    bead the gap codes to the cylinder and the nearer cap (`dem.thermal.path_geometry.gap_code`
+    at `cutoff`) and the layer flags, and the near pairs."""
+    cutoff: float  # [m]
+    cyl_code: np.ndarray  # (n_frames, n_beads) uint8
+    cap_code: np.ndarray
+    layer: np.ndarray
+    near: NearRuns
+
+
+@dataclass(frozen=True)
+class WallImpacts:
+    """Impacts on the walls (new contacts per frame) with Sun & Chen's heat times 1/b,
+    sampling weight included [m^2 s^(1/2)] (collisional conduction)."""
+    frame: np.ndarray  # (ni,) int32
+    bead: np.ndarray
+    kind: np.ndarray  # uint8: 0 cylinder, 1 end cap
+    g: np.ndarray  # float32
+
+
+@dataclass(frozen=True)
+class PairImpacts:
+    """Bead-bead impacts, as `WallImpacts`."""
+    frame: np.ndarray
+    i: np.ndarray
+    j: np.ndarray
+    g: np.ndarray
+
+
+@dataclass(frozen=True)
 class ContactNetwork:
     frame_dt: float  # [s simulated] sampling interval
     n_frames: int
     n_beads: int
-    wall_bead: np.ndarray  # (nw,) int32: bead of each cylinder-wall run
-    wall_f0: np.ndarray  # (nw,) int32: first frame
-    wall_f1: np.ndarray  # (nw,) int32: one past the last frame
-    wall_g: np.ndarray  # (nw,) float32: time-mean 2a over the run [m]
-    cap_bead: np.ndarray  # the same for the end caps (both caps summed)
-    cap_f0: np.ndarray
-    cap_f1: np.ndarray
-    cap_g: np.ndarray
-    pair_i: np.ndarray  # (np,) int32, i < j
-    pair_j: np.ndarray
-    pair_f0: np.ndarray
-    pair_f1: np.ndarray
-    pair_g: np.ndarray  # (np,) float32: time-mean 2a of the bead-bead contact [m]
-    # the geometry of the gas gap and radiation (`dem.observers.PathSamples`; None in files
-    # made before it was recorded): per frame and bead the gap codes to the cylinder and the
-    # nearer cap (`dem.thermal.path_geometry.gap_code` at `gas_cutoff`) and the layer flags;
-    # the near pairs (surfaces < gas_cutoff apart) as runs with the fraction `near_w` of their
-    # frames inside the cut-off (bridged frames are outside) and their mean gap there
-    gas_cutoff: float | None = None  # [m]
-    cyl_code: np.ndarray | None = None  # (n_frames, n_beads) uint8
-    cap_code: np.ndarray | None = None
-    layer: np.ndarray | None = None
-    near_i: np.ndarray | None = None  # (nn,) int32, i < j
-    near_j: np.ndarray | None = None
-    near_f0: np.ndarray | None = None
-    near_f1: np.ndarray | None = None
-    near_w: np.ndarray | None = None  # (nn,) float32 in (0, 1]
-    near_h: np.ndarray | None = None  # (nn,) float32 [m]
-    # impacts (collisional conduction; `dem.observers.PathSamples`): new contacts per frame
-    # with Sun & Chen's heat times 1/b, sampling weight included [m^2 s^(1/2)]; None: not
-    # recorded
-    imp_frame: np.ndarray | None = None  # (ni,) int32
-    imp_bead: np.ndarray | None = None
-    imp_kind: np.ndarray | None = None  # uint8: 0 cylinder, 1 end cap
-    imp_g: np.ndarray | None = None  # float32
-    pimp_frame: np.ndarray | None = None
-    pimp_i: np.ndarray | None = None
-    pimp_j: np.ndarray | None = None
-    pimp_g: np.ndarray | None = None
+    wall: WallRuns  # the cylinder
+    cap: WallRuns  # the end caps
+    pairs: PairRuns
+    paths: PathFrames | None = None  # None: not recorded (files made before it was)
+    wall_impacts: WallImpacts | None = None  # None: impacts not recorded
+    pair_impacts: PairImpacts | None = None
 
     @property
     def has_paths(self) -> bool:
-        return self.gas_cutoff is not None
+        return self.paths is not None
 
     @property
     def has_impacts(self) -> bool:
-        return self.imp_frame is not None
+        return self.wall_impacts is not None
+
+    @property
+    def gas_cutoff(self) -> float | None:
+        return self.paths.cutoff if self.paths is not None else None
 
     def wall_impact_frames(self, caps: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Wall impacts per frame as CSR: (ptr, bead, geometry), the caps' only when heated."""
-        keep = np.ones(self.imp_frame.size, bool) if caps else self.imp_kind == 0
-        f = self.imp_frame[keep]
+        w = self.wall_impacts
+        keep = np.ones(w.frame.size, bool) if caps else w.kind == 0
+        f = w.frame[keep]
         ptr, src = _csr(f, f + 1, self.n_frames)  # an impact is a run of one frame
-        return (ptr, self.imp_bead[keep][src].astype(np.int64),
-                self.imp_g[keep][src].astype(np.float64))
+        return (ptr, w.bead[keep][src].astype(np.int64), w.g[keep][src].astype(np.float64))
 
     def pair_impact_frames(self) -> tuple[np.ndarray, ...]:
         """Bead-bead impacts per frame as CSR: (ptr, i, j, geometry)."""
-        f = self.pimp_frame
-        ptr, src = _csr(f, f + 1, self.n_frames)
-        return (ptr, self.pimp_i[src].astype(np.int64), self.pimp_j[src].astype(np.int64),
-                self.pimp_g[src].astype(np.float64))
+        p = self.pair_impacts
+        ptr, src = _csr(p.frame, p.frame + 1, self.n_frames)
+        return (ptr, p.i[src].astype(np.int64), p.j[src].astype(np.int64),
+                p.g[src].astype(np.float64))
 
     def near_frames(self) -> tuple[np.ndarray, ...]:
         """The near pairs per frame as CSR: (ptr (n_frames+1,), i, j, w, h [m])."""
-        ptr, src = _csr(self.near_f0, self.near_f1, self.n_frames)
-        return (ptr, self.near_i[src].astype(np.int64), self.near_j[src].astype(np.int64),
-                self.near_w[src].astype(np.float64), self.near_h[src].astype(np.float64))
+        r = self.paths.near
+        ptr, src = _csr(r.f0, r.f1, self.n_frames)
+        return (ptr, r.i[src].astype(np.int64), r.j[src].astype(np.int64),
+                r.w[src].astype(np.float64), r.h[src].astype(np.float64))
 
     @property
     def window_s(self) -> float:
@@ -108,19 +142,17 @@ class ContactNetwork:
         cylinder, plus the end caps when they are heated (both share the wall's temperature
         and conductivity)."""
         g = np.zeros((self.n_frames, self.n_beads))
-        parts = [(self.wall_bead, self.wall_f0, self.wall_f1, self.wall_g)]
-        if caps:
-            parts.append((self.cap_bead, self.cap_f0, self.cap_f1, self.cap_g))
-        for b, f0, f1, gg in parts:
-            for k in range(b.size):
-                g[f0[k]:f1[k], b[k]] += gg[k]
+        for r in (self.wall, self.cap) if caps else (self.wall,):
+            for k in range(r.bead.size):
+                g[r.f0[k]:r.f1[k], r.bead[k]] += r.g[k]
         return g
 
     def pair_frames(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Bead-bead contacts per frame as CSR: (ptr (n_frames+1,), i, j, 2a [m])."""
-        ptr, src = _csr(self.pair_f0, self.pair_f1, self.n_frames)
-        return (ptr, self.pair_i[src].astype(np.int64), self.pair_j[src].astype(np.int64),
-                self.pair_g[src].astype(np.float64))
+        r = self.pairs
+        ptr, src = _csr(r.f0, r.f1, self.n_frames)
+        return (ptr, r.i[src].astype(np.int64), r.j[src].astype(np.int64),
+                r.g[src].astype(np.float64))
 
 
 def _csr(f0, f1, n_frames):
@@ -143,6 +175,39 @@ _PATH_FIELDS = ("cyl_code", "cap_code", "layer", "near_i", "near_j", "near_f0", 
 _BYTES = ("cyl_code", "cap_code", "layer", "imp_kind")
 _IMPACT_FIELDS = ("imp_frame", "imp_bead", "imp_kind", "imp_g", "pimp_frame", "pimp_i",
                   "pimp_j", "pimp_g")
+#: the record holding each array of the file, by the array's name there
+_RECORD = {"wall": "wall", "cap": "cap", "pair": "pairs", "near": "paths.near",
+           "imp": "wall_impacts", "pimp": "pair_impacts"}
+
+
+def _array(net: ContactNetwork, name: str) -> np.ndarray:
+    """The array of `net` that the file names `name` (e.g. ``pair_f0``: ``net.pairs.f0``)."""
+    if name in ("cyl_code", "cap_code", "layer"):
+        return getattr(net.paths, name)
+    pre, field_ = name.split("_", 1)
+    obj = net
+    for part in _RECORD[pre].split("."):
+        obj = getattr(obj, part)
+    return getattr(obj, field_)
+
+
+def _network(frame_dt: float, n_frames: int, n_beads: int, a: dict, cutoff=None
+             ) -> ContactNetwork:
+    """The network of the file's arrays `a` (by name) and, with paths, their cut-off."""
+    def rec(cls, pre, fields):
+        return cls(*(a[f"{pre}_{k}"] for k in fields))
+
+    extra = {}
+    if cutoff is not None:
+        extra["paths"] = PathFrames(cutoff, a["cyl_code"], a["cap_code"], a["layer"],
+                                    rec(NearRuns, "near", ("i", "j", "f0", "f1", "w", "h")))
+    if "imp_frame" in a:
+        extra["wall_impacts"] = rec(WallImpacts, "imp", ("frame", "bead", "kind", "g"))
+        extra["pair_impacts"] = rec(PairImpacts, "pimp", ("frame", "i", "j", "g"))
+    return ContactNetwork(frame_dt, n_frames, n_beads,
+                          rec(WallRuns, "wall", ("bead", "f0", "f1", "g")),
+                          rec(WallRuns, "cap", ("bead", "f0", "f1", "g")),
+                          rec(PairRuns, "pair", ("i", "j", "f0", "f1", "g")), **extra)
 
 
 def _merge(new: np.ndarray, key: np.ndarray, f: np.ndarray, nbridge: int) -> np.ndarray:
@@ -231,19 +296,19 @@ def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: fl
     if paths is not None:
         if paths.cyl_code.shape != (n_frames, n_beads):
             raise ValueError("the path samples are not of the contact samples' frames")
-        ni, nj, nf0, nf1, nw, nh = near_runs(paths.near_frame, paths.near_i, paths.near_j,
-                                            paths.near_h, n_beads, nbridge)
-        extra = dict(gas_cutoff=float(paths.cutoff), cyl_code=paths.cyl_code.astype(np.uint8),
-                     cap_code=paths.cap_code.astype(np.uint8),
-                     layer=paths.flags.astype(np.uint8), near_i=ni, near_j=nj, near_f0=nf0,
-                     near_f1=nf1, near_w=nw, near_h=nh)
+        near = NearRuns(*near_runs(paths.near_frame, paths.near_i, paths.near_j, paths.near_h,
+                                   n_beads, nbridge))
+        extra["paths"] = PathFrames(float(paths.cutoff), paths.cyl_code.astype(np.uint8),
+                                    paths.cap_code.astype(np.uint8),
+                                    paths.flags.astype(np.uint8), near)
         if paths.wall_impacts is not None:
             w_, p_ = paths.wall_impacts, paths.pair_impacts
-            extra.update(imp_frame=w_[0].astype(np.int32), imp_bead=w_[1].astype(np.int32),
-                         imp_kind=w_[2].astype(np.uint8), imp_g=w_[3].astype(np.float32),
-                         pimp_frame=p_[0].astype(np.int32), pimp_i=p_[1].astype(np.int32),
-                         pimp_j=p_[2].astype(np.int32), pimp_g=p_[3].astype(np.float32))
-    return ContactNetwork(float(dt), int(n_frames), int(n_beads), *w, *c, *p, **extra)
+            extra["wall_impacts"] = WallImpacts(w_[0].astype(np.int32), w_[1].astype(np.int32),
+                                                w_[2].astype(np.uint8), w_[3].astype(np.float32))
+            extra["pair_impacts"] = PairImpacts(p_[0].astype(np.int32), p_[1].astype(np.int32),
+                                                p_[2].astype(np.int32), p_[3].astype(np.float32))
+    return ContactNetwork(float(dt), int(n_frames), int(n_beads), WallRuns(*w), WallRuns(*c),
+                          PairRuns(*p), **extra)
 
 
 def _compact(name: str, x: np.ndarray, net: ContactNetwork) -> np.ndarray:
@@ -259,7 +324,7 @@ def network_to_text(net: ContactNetwork) -> dict:
     buf = io.BytesIO()
     names = (_FIELDS + (_PATH_FIELDS if net.has_paths else ())
              + (_IMPACT_FIELDS if net.has_impacts else ()))
-    np.savez_compressed(buf, **{k: _compact(k, getattr(net, k), net) for k in names})
+    np.savez_compressed(buf, **{k: _compact(k, _array(net, k), net) for k in names})
     out = {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
            "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
     if net.has_paths:
@@ -282,10 +347,8 @@ def network_from_text(obj: dict) -> ContactNetwork:
             arrays = {k: z[k].astype(np.int32) if (z[k].dtype.kind == "u"
                                                     and k not in _BYTES) else z[k]
                       for k in names}
-        if paths:
-            arrays["gas_cutoff"] = float(obj["gas_cutoff_m"])
-        net = ContactNetwork(float(obj["frame_dt_s"]), int(obj["n_frames"]),
-                             int(obj["n_beads"]), **arrays)
+        net = _network(float(obj["frame_dt_s"]), int(obj["n_frames"]), int(obj["n_beads"]),
+                       arrays, float(obj["gas_cutoff_m"]) if paths else None)
     except (KeyError, TypeError, ValueError, OSError, zipfile.BadZipFile) as e:
         raise ValueError(f"cannot decode the contact network ({e})") from None
     check_network(net)
@@ -296,9 +359,9 @@ def check_network(net: ContactNetwork) -> None:
     """ValueError naming what is inconsistent (indices out of range, empty runs, bad g)."""
     if not (net.frame_dt > 0 and net.n_frames > 0 and net.n_beads > 0):
         raise ValueError("frame_dt_s, n_frames and n_beads must be positive")
-    for pre, beads in (("wall", (net.wall_bead,)), ("cap", (net.cap_bead,)),
-                       ("pair", (net.pair_i, net.pair_j))):
-        f0, f1, g = (getattr(net, f"{pre}_{k}") for k in ("f0", "f1", "g"))
+    for pre, beads in (("wall", (net.wall.bead,)), ("cap", (net.cap.bead,)),
+                       ("pair", (net.pairs.i, net.pairs.j))):
+        f0, f1, g = (_array(net, f"{pre}_{k}") for k in ("f0", "f1", "g"))
         sizes = {a.size for a in (*beads, f0, f1, g)}
         if len(sizes) != 1:
             raise ValueError(f"the {pre} arrays differ in length")
@@ -316,26 +379,25 @@ def check_network(net: ContactNetwork) -> None:
     if not net.gas_cutoff >= 0.0:
         raise ValueError("gas_cutoff_m must be >= 0")
     for k in ("cyl_code", "cap_code", "layer"):
-        a = getattr(net, k)
+        a = getattr(net.paths, k)
         if a.shape != (net.n_frames, net.n_beads) or a.dtype != np.uint8:
             raise ValueError(f"{k} is not one byte per frame and bead")
-    n = net.near_i.size
-    if any(getattr(net, f"near_{k}").size != n for k in ("j", "f0", "f1", "w", "h")):
+    near = net.paths.near
+    n = near.i.size
+    if any(getattr(near, k).size != n for k in ("j", "f0", "f1", "w", "h")):
         raise ValueError("the near-pair arrays differ in length")
     if n:
-        if net.near_f0.min() < 0 or net.near_f1.max() > net.n_frames or (
-                net.near_f1 <= net.near_f0).any():
+        if near.f0.min() < 0 or near.f1.max() > net.n_frames or (near.f1 <= near.f0).any():
             raise ValueError("near-pair runs outside the window or empty")
-        if min(net.near_i.min(), net.near_j.min()) < 0 or max(
-                net.near_i.max(), net.near_j.max()) >= net.n_beads:
+        if min(near.i.min(), near.j.min()) < 0 or max(near.i.max(), near.j.max()) >= net.n_beads:
             raise ValueError("near-pair bead index out of range")
-        if not (np.all(net.near_w > 0) and np.all(net.near_w <= 1) and np.all(net.near_h >= 0)
-                and np.all(np.isfinite(net.near_h))):
+        if not (np.all(near.w > 0) and np.all(near.w <= 1) and np.all(near.h >= 0)
+                and np.all(np.isfinite(near.h))):
             raise ValueError("near-pair duty not in (0, 1] or gap not finite and >= 0")
     if not net.has_impacts:
         return
     for pre, beads in (("imp", ("bead",)), ("pimp", ("i", "j"))):
-        arrays = [getattr(net, f"{pre}_{k}") for k in ("frame", *beads, "g")]
+        arrays = [_array(net, f"{pre}_{k}") for k in ("frame", *beads, "g")]
         if len({a.size for a in arrays}) != 1:
             raise ValueError(f"the {pre} arrays differ in length")
         f, g = arrays[0], arrays[-1]

@@ -122,7 +122,7 @@ def make_solver(law, step, stage, wall_mode, lam_wall, s_wall, rtol, atol, dense
         def dq_jacobian(y, yp, out):
             counters.jac += 1
             counters.rhs_jac += 2 * n_groups
-            grouped_dq_jacobian(y, yp, *args, work_j, step.group_ptr, step.group_beads,
+            grouped_dq_jacobian(y, yp, args, work_j, step.group_ptr, step.group_beads,
                                 pat.indptr, pat.indices, out, y_tmp, f_tmp)
 
         cols = np.repeat(np.arange(2 * n + 1), np.diff(pat.indptr))

@@ -199,13 +199,16 @@ def distance2_colouring(n, adj_ptr, adj):
 
 
 @njit(cache=True)
-def grouped_dq_jacobian(y, f0, stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg,
-                        work, group_ptr, group_beads, indptr, indices, data, y_tmp, f_tmp):
+def grouped_dq_jacobian(y, f0, system, work, group_ptr, group_beads, indptr, indices, data,
+                        y_tmp, f_tmp):
     """Difference-quotient Jacobian on the CSC pattern `indptr, indices`, filling `data`.
 
     Columns `T_j` then `X_j`, perturbed a colour group at a time with the very rates of
     `bead_rates`; the row of `W` (which feeds back into nothing) keeps only its zero diagonal.
+    `system = (stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg)`: `bead_rates`'s
+    arguments after the state, one plain tuple.
     """
+    stage, law, g_wall, wall_mode, lam_wall, T_wall, pi, pj, pg = system
     n = stage.size
     srur = np.sqrt(np.finfo(np.float64).eps)
     inc = np.empty(n)

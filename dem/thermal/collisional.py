@@ -37,9 +37,10 @@ import math
 
 from numba import njit
 
+from dem.contact.geometry import cylinder_radius, pair_radius
 from dem.thermal.conductance_hertz import hertz_conductance
 from reduced import bead
-from reduced.heat_paths import bead_inverse_effusivity, inverse_effusivity  # noqa: F401
+from reduced.bead import bead_inverse_effusivity
 
 #: Sun & Chen's constant
 C_SUN_CHEN = 0.87
@@ -93,7 +94,7 @@ def pair_impact_kinematics(x, v, mass, radius, i, j, Y_soft):
     d2 = x[i, 2] - x[j, 2]
     r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     v_n = ((v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2) / r
-    R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+    R_eff = pair_radius(radius[i], radius[j])
     m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
     return impact_speed(v_n, radius[i] + radius[j] - r, Y_soft, R_eff, m_eff), m_eff, R_eff
 
@@ -107,7 +108,7 @@ def wall_impact_kinematics(x, v, mass, radius, i, kind, R_drum, half_L, Y_soft):
         rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
         v_n = (v[i, 0] * x[i, 0] + v[i, 1] * x[i, 1]) / rho
         delta = rho + R - R_drum
-        R_eff = R * math.sqrt(R_drum / (R_drum - R))
+        R_eff = cylinder_radius(R, R_drum)
     else:
         v_n = v[i, 2]
         delta = R - (half_L - abs(x[i, 2]))
@@ -135,11 +136,15 @@ def wall_impact_conductance(law, X, lam, x, v, mass, radius, i, kind, R_drum, ha
 
 
 @njit(cache=True)
-def touching_pair_conductance(law, X, lam, x, v, mass, radius, i, j, F, Y_real, Y_soft,
-                              touch_keys, prev, new_keys, n_new, dt, pairs, collisional):
+def touching_pair_conductance(law, X, lam, bed, i, j, F, Y_real, Y_soft, keys, n_new, dt,
+                              pairs, collisional):
     """Contact conductance of the touching pair (i, j) [W/K]: Sun & Chen's sampled impact when
     collisional and the pair did not touch at the previous update, else static Hertz (when
-    pairs); records its key i n + j in new_keys[n_new] (collisional)."""
+    pairs); `bed = (radius, x, v, mass)`, `keys = (touch_keys, prev, new_keys)`: the previous
+    update's sorted keys, the pointer into them (prev[0]) and the new keys, where it records
+    its key i n + j at `n_new` (collisional)."""
+    radius, x, v, mass = bed
+    touch_keys, prev, new_keys = keys
     if collisional:
         key = i * lam.shape[0] + j
         t = prev[0]
@@ -151,7 +156,7 @@ def touching_pair_conductance(law, X, lam, x, v, mass, radius, i, j, F, Y_real, 
             return pair_impact_conductance(law, X, lam, x, v, mass, radius, i, j, Y_real,
                                            Y_soft, dt)
     if pairs:
-        R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
+        R_eff = pair_radius(radius[i], radius[j])
         return hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, Y_real)
     return 0.0
 

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-from dem.drum import concave_equivalent_radius
+from dem.contact.geometry import cylinder_radius, pair_radius  # noqa: F401 (the radii of §2)
 
 
 @njit(cache=True)
@@ -42,16 +42,6 @@ def contact_radius(F_n, R_eff, Y_real):
 def hertz_conductance(lam_ij, F_n, R_eff, Y_real):
     """K = 2 lam_ij a(F_n) [W/K] (MODEL.md §2); lam_ij is the pair's harmonic-mean conductivity."""
     return 2.0 * lam_ij * contact_radius(F_n, R_eff, Y_real)
-
-
-def pair_radius(R_i: float, R_j: float) -> float:
-    """R* = R_i R_j / (R_i + R_j) of a bead-bead contact [m]."""
-    return R_i * R_j / (R_i + R_j)
-
-
-def cylinder_radius(R: float, R_drum: float) -> float:
-    """R* = sqrt(R R') of a bead on the inside of the drum cylinder [m] (MODEL.md §2)."""
-    return concave_equivalent_radius(R, R_drum)
 
 
 def cap_radius(R: float) -> float:

@@ -17,9 +17,12 @@ conductivities) frozen at the start of the interval, as in the reduced model's k
 3. first crossings of the water-content limit and of X_des (ice gone), interpolated linearly
    in X within the interval (as `reduced.kernel`).
 
-With `drying` off the `_sensible` variants are used (X stays, no plateau). `make_thermal_update`
-captures the four switches as compile-time constants: a switched-off path is removed by numba,
-one disk-cache entry (and one symbol name) per combination.
+With `drying` off the `_sensible` variants are used (X stays, no plateau). The heat paths
+beyond the paper (gas gap, radiation, impacts; `dem.thermal.paths` describes them and packs
+their numbers) are added in the same wall exchange and pair exchange. `make_thermal_update`
+captures the seven switches as compile-time constants: a switched-off path is removed by
+numba, so the paper's variant computes only the Hertz contacts; one disk-cache entry (and one
+symbol name) per combination.
 
 The held-contact approximation needs `dt_th` short against the contact episodes that carry the
 heat (lasting contacts: 10 ms - s) and against no thermal time, since each piece is exact.
@@ -34,9 +37,20 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from dem.contact.geometry import cylinder_radius, pair_radius
+from dem.neighbors import build_pairs
+from dem.thermal.collisional import touching_pair_conductance, wall_impact_conductance
 from dem.thermal.conductance_hertz import hertz_conductance
+from dem.thermal.path_geometry import pair_surface_gap, surface_gaps
+from dem.thermal.paths import (PATH_COLLISION, PATH_CONTACT, PATH_GAS, PATH_RAD_FREE,
+                               PATH_RAD_WALL, PP_CUTOFF, PP_D_LN_L, PP_HALF_L, PP_L_REF,
+                               PP_LN_L0, PP_RAD_FREE, PP_RAD_NEAR, PP_RAD_WALL, PP_ROUGH,
+                               PP_SKIN, PP_T_REF, PP_Y_SOFT_BB, PP_Y_SOFT_BW)
+from dem.thermal.radiation_view import free_surface_beads, radiative_conductance
 from reduced import bead
-from reduced.kernel import first_crossings
+from reduced.compiled import compiled_variant
+from reduced.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, mean_free_path,
+                                   table_conductance)
 from reduced.law import M_D, X_DES
 
 # layout of the thermal parameter array `tp`
@@ -63,21 +77,44 @@ def thermal_params(*, T_wall: float, lam_wall: float, Y_real_bead_bead: float,
 
 
 @lru_cache(maxsize=None)
-def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool):
-    """Compile the thermal update for this combination of effects (module docstring).
+def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool,
+                        gas: bool = False, radiation: bool = False, collisional: bool = False):
+    """Compile the thermal update for this combination of effects (module docstring); the
+    paper's paths are the variant with `gas`, `radiation` and `collisional` off, whose extra
+    branches numba removes.
 
-    Returns `update(law, tp, T, X, wall_heat, drying_time, primary_time, pair_i, pair_j,
-    pair_F_n, wall_F_n, radius, t_start, dt)`: arrays updated in place; `law` is the packed
-    bead law (`reduced.law`, capacities / S), `tp` from `thermal_params`, `wall_F_n` (N, 2) the
-    elastic normal forces on cylinder and cap, `t_start` the interval's start and `dt` its
-    length [s simulated]."""
+    Returns `update(law, tp, pp, G, state, contacts, bed, lists, t_start, dt)` ->
+    `(near_i, near_j, touch_keys)`, the arrays updated in place; the arguments grouped in
+    plain tuples (numba types them as fast as separate arguments, unlike named tuples):
+    - `law` the packed bead law (`reduced.law`, capacities / S), `tp` from `thermal_params`,
+      `pp` from `dem.thermal.paths.path_params`, `G` the gas table
+      (`reduced.gas_gap_table.GasGapTable.G`); a path that is off never reads its numbers;
+    - `state = (T, X, wall_heat, path_heat, drying_time, primary_time)`;
+    - `contacts = (pair_i, pair_j, pair_F_n, wall_F_n)`: the mechanics' pairs and the elastic
+      normal forces, `wall_F_n` (N, 2) on cylinder and cap;
+    - `bed = (radius, x, v, mass)`: `x`, `v` (N, 3) positions [m] and velocities [m/s];
+    - `lists = (near_i, near_j, near_ref, touch_keys, touch_wall)`: the gas list and the
+      positions it was built at (NaN: build it now; returned anew after a rebuild, `near_ref`
+      updated in place), the previous update's touching pairs (sorted keys i n + j) and wall
+      contacts (N, 2; 1 = touching; collisional: a contact not among them is new), the keys
+      returned for the next update;
+    - `t_start` the interval's start and `dt` its length [s simulated]."""
     WALL = bool(wall)
     PAIRS = bool(pairs)
     DRYING = bool(drying)
-    CAPS = bool(heated_caps) and WALL
+    GAS = bool(gas)
+    RAD = bool(radiation)
+    COLL = bool(collisional)
+    PATHS = GAS or RAD or COLL
+    # a heated cap matters to the Hertz contact only with wall conduction, to the other paths
+    # by itself: the paper's variants with caps and without wall conduction are one kernel
+    CAPS = bool(heated_caps) and (WALL or PATHS)
 
-    def update(law, tp, T, X, wall_heat, drying_time, primary_time, pair_i, pair_j, pair_F_n,
-               wall_F_n, radius, t_start, dt):
+    def update(law, tp, pp, G, state, contacts, bed, lists, t_start, dt):
+        T, X, wall_heat, path_heat, drying_time, primary_time = state
+        pair_i, pair_j, pair_F_n, wall_F_n = contacts
+        radius, x, v, mass = bed
+        near_i, near_j, near_ref, touch_keys, touch_wall = lists
         n = T.shape[0]
         T_wall = tp[TP_T_WALL]
         lam_wall = tp[TP_LAM_WALL]
@@ -85,66 +122,163 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
         Y_bw = tp[TP_Y_BW]
         R_drum = tp[TP_R_DRUM]
         limit = tp[TP_LIMIT]
+        half_L = pp[PP_HALF_L]
+        cutoff = pp[PP_CUTOFF]
+        l_ref = pp[PP_L_REF]
+        T_ref = pp[PP_T_REF]
+        rough = pp[PP_ROUGH]
+        ln_L0 = pp[PP_LN_L0]
+        d_ln_L = pp[PP_D_LN_L]
         x_start = np.empty(n)
         lam = np.empty(n)  # conductivities frozen over the interval
         for i in range(n):
             x_start[i] = X[i]
             lam[i] = bead.conductivity(law, X[i])
-        if WALL:
+        surface = np.zeros(n if RAD else 0, np.int64)
+        if RAD:
+            free_surface_beads(x, radius, R_drum, half_L, surface)
+        # ---- wall: Hertz + gas gap + radiation + impacts, one exchange per bead -----------
+        if WALL or PATHS:
             for i in range(n):
                 R = radius[i]
-                lam_iw = bead.harmonic_mean(lam[i], lam_wall)
-                K = 0.0
-                F = wall_F_n[i, 0]
-                if F > 0.0:
-                    K += hertz_conductance(lam_iw, F, R * math.sqrt(R_drum / (R_drum - R)), Y_bw)
-                if CAPS:
-                    F = wall_F_n[i, 1]
+                if GAS or RAD:
+                    h_cyl, h_cap = surface_gaps(x, i, R, R_drum, half_L)
+                else:
+                    h_cyl = h_cap = 0.0
+                K_c = 0.0
+                K_g = 0.0
+                K_rw = 0.0
+                K_rf = 0.0
+                K_k = 0.0
+                if WALL or COLL:
+                    lam_iw = bead.harmonic_mean(lam[i], lam_wall)
+                    # a new contact (collisional) is an impact; else the static Hertz contact
+                    F = wall_F_n[i, 0]
                     if F > 0.0:
-                        K += hertz_conductance(lam_iw, F, R, Y_bw)
+                        if COLL and touch_wall[i, 0] == 0:
+                            K_k += wall_impact_conductance(law, X, lam[i], x, v, mass, radius,
+                                                           i, 0, R_drum, half_L, Y_bw,
+                                                           pp[PP_Y_SOFT_BW], dt)
+                        elif WALL:
+                            K_c += hertz_conductance(lam_iw, F, cylinder_radius(R, R_drum), Y_bw)
+                    if CAPS:
+                        F = wall_F_n[i, 1]
+                        if F > 0.0:
+                            if COLL and touch_wall[i, 1] == 0:
+                                K_k += wall_impact_conductance(law, X, lam[i], x, v, mass,
+                                                               radius, i, 1, R_drum, half_L,
+                                                               Y_bw, pp[PP_Y_SOFT_BW], dt)
+                            elif WALL:
+                                K_c += hertz_conductance(lam_iw, F, R, Y_bw)
+                    if COLL:
+                        touch_wall[i, 0] = 1 if wall_F_n[i, 0] > 0.0 else 0
+                        touch_wall[i, 1] = 1 if wall_F_n[i, 1] > 0.0 else 0
+                if GAS:
+                    l_m = mean_free_path(l_ref, T_ref, 0.5 * (T[i] + T_wall))
+                    if h_cyl < cutoff:
+                        K_g += table_conductance(G, ROW_CYLINDER, ln_L0, d_ln_L,
+                                                 max(h_cyl, 0.0) + l_m + rough)
+                    if CAPS and h_cap < cutoff:
+                        K_g += table_conductance(G, ROW_CAP, ln_L0, d_ln_L,
+                                                 max(h_cap, 0.0) + l_m + rough)
+                if RAD:
+                    near = h_cyl < pp[PP_RAD_NEAR] or (CAPS and h_cap < pp[PP_RAD_NEAR])
+                    if near:
+                        K_rw = radiative_conductance(pp[PP_RAD_WALL], T_wall, T[i])
+                    elif surface[i] == 1:
+                        K_rf = radiative_conductance(pp[PP_RAD_FREE], T_wall, T[i])
+                # (adding the off paths' zeros leaves K_c bit for bit)
+                K = K_c + K_g + K_rw + K_rf + K_k
                 if K > 0.0:
-                    if DRYING:
-                        Tn, Xn, q = bead.exchange_fixed(law, T[i], X[i], K, T_wall, dt)
-                    else:
-                        Tn, Xn, q = bead.exchange_fixed_sensible(law, T[i], X[i], K, T_wall, dt)
+                    Tn, Xn, q = bead.exchange_with_wall(law, T[i], X[i], K, T_wall, dt, DRYING)
                     T[i] = Tn
                     X[i] = Xn
                     wall_heat[i] += q
-        if PAIRS:
+                    if PATHS:
+                        path_heat[PATH_CONTACT] += q * (K_c / K)
+                        path_heat[PATH_GAS] += q * (K_g / K)
+                        path_heat[PATH_RAD_WALL] += q * (K_rw / K)
+                        path_heat[PATH_RAD_FREE] += q * (K_rf / K)
+                        path_heat[PATH_COLLISION] += q * (K_k / K)
+        # ---- bead-bead ------------------------------------------------------------------
+        # touching pairs come in (i, j) order: one pointer into the previous update's keys
+        prev = np.zeros(1, np.int64)  # prev[0]: that pointer
+        new_keys = np.empty(pair_i.shape[0] if COLL else 0, np.int64)
+        n_new = 0
+        if GAS:
+            # the gas list holds every pair closer than the cut-off while no two beads have
+            # together moved more than its skin since it was built (a NaN reference: never)
+            d_max = 0.0
+            for i in range(n):
+                e0 = x[i, 0] - near_ref[i, 0]
+                e1 = x[i, 1] - near_ref[i, 1]
+                e2 = x[i, 2] - near_ref[i, 2]
+                d = e0 * e0 + e1 * e1 + e2 * e2
+                if not d <= d_max:
+                    d_max = d
+            if not 2.0 * math.sqrt(d_max) < pp[PP_SKIN]:
+                lo = np.array([-R_drum, -R_drum, -half_L])
+                hi = np.array([R_drum, R_drum, half_L])
+                near_i, near_j = build_pairs(x, radius, cutoff + pp[PP_SKIN], lo, hi)
+                near_ref[:, :] = x
+            m = 0
+            P = pair_i.shape[0]
+            for k in range(near_i.shape[0]):
+                i = near_i[k]
+                j = near_j[k]
+                h = pair_surface_gap(x, radius, i, j)
+                if not h < cutoff:
+                    continue
+                K = table_conductance(G, ROW_PAIR, ln_L0, d_ln_L,
+                                      max(h, 0.0)
+                                      + mean_free_path(l_ref, T_ref, 0.5 * (T[i] + T[j]))
+                                      + rough)
+                if PAIRS or COLL:
+                    while m < P and (pair_i[m] < i or (pair_i[m] == i and pair_j[m] < j)):
+                        m += 1
+                    if m < P and pair_i[m] == i and pair_j[m] == j and pair_F_n[m] > 0.0:
+                        K += touching_pair_conductance(
+                            law, X, lam, bed, i, j, pair_F_n[m], Y_bb, pp[PP_Y_SOFT_BB],
+                            (touch_keys, prev, new_keys), n_new, dt, PAIRS, COLL)
+                        n_new += 1
+                T[i], X[i], T[j], X[j], _ = bead.exchange_between(
+                    law, T[i], X[i], T[j], X[j], K, dt, DRYING)
+        elif PAIRS or COLL:
             for k in range(pair_i.shape[0]):
                 F = pair_F_n[k]
                 if F <= 0.0:
                     continue
                 i = pair_i[k]
                 j = pair_j[k]
-                R_eff = radius[i] * radius[j] / (radius[i] + radius[j])
-                K = hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F, R_eff, Y_bb)
-                if DRYING:
-                    a, b_, c, d, q = bead.pair_exchange(law, T[i], X[i], T[j], X[j], K, dt)
+                if COLL:
+                    K = touching_pair_conductance(
+                        law, X, lam, bed, i, j, F, Y_bb, pp[PP_Y_SOFT_BB],
+                        (touch_keys, prev, new_keys), n_new, dt, PAIRS, COLL)
+                    n_new += 1
                 else:
-                    a, b_, c, d, q = bead.pair_exchange_sensible(law, T[i], X[i], T[j], X[j],
-                                                                 K, dt)
-                T[i] = a
-                X[i] = b_
-                T[j] = c
-                X[j] = d
+                    K = hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F,
+                                          pair_radius(radius[i], radius[j]), Y_bb)
+                if K > 0.0:
+                    T[i], X[i], T[j], X[j], _ = bead.exchange_between(
+                        law, T[i], X[i], T[j], X[j], K, dt, DRYING)
         if DRYING:
             record_crossings(law, limit, x_start, X, drying_time, primary_time, t_start, dt)
+        if COLL:
+            return near_i, near_j, new_keys[:n_new].copy()
+        return near_i, near_j, touch_keys
 
-    # one symbol name per variant (numba names cached symbols after the qualname; see dem.step)
-    name = "thermal_update_" + "_".join(
-        f"{f}{int(v)}" for f, v in zip(("w", "p", "d", "c"), (WALL, PAIRS, DRYING, CAPS)))
-    update.__name__ = name
-    update.__qualname__ = name
-    return njit(cache=True)(update)
+    flags = [("w", WALL), ("p", PAIRS), ("d", DRYING), ("c", CAPS)]
+    if PATHS:
+        flags += [("g", GAS), ("r", RAD), ("k", COLL)]
+    return compiled_variant(update, "thermal_update", flags)
 
 
 @njit(cache=True)
 def record_crossings(law, limit, x_start, X, drying_time, primary_time, t_start, dt):
     """First crossings of the water-content limit and of X_des (ice gone) within the interval
     [t_start, t_start + dt], interpolated linearly in X from `x_start` to `X` (as
-    `reduced.kernel.first_crossings`, the same rule); times stay NaN until then."""
-    first_crossings(x_start, X, limit, law[X_DES], t_start, dt, drying_time, primary_time)
+    `reduced.bead.first_crossings`, the rule of the reduced kernels); times stay NaN until then."""
+    bead.first_crossings(x_start, X, limit, law[X_DES], t_start, dt, drying_time, primary_time)
 
 
 @njit(cache=True)

@@ -31,6 +31,7 @@ import numpy as np
 
 from dem.observers import Observer, SnapshotSampler
 from dem.thermal.conduction import make_thermal_update, stages, stored_heats
+from dem.thermal.paths import path_params
 from dem.thermal.state import ThermalState
 from reduced.law import M_D
 
@@ -49,7 +50,7 @@ def interval_steps(dt: float, target_s: float = 1e-3, max_s: float | None = None
 
 @dataclass(frozen=True)
 class ThermalPaths:
-    """The heat paths beyond the paper for `dem.thermal.paths` (MODEL.md §5): which are on,
+    """The heat paths beyond the paper (`dem.thermal.paths`, MODEL.md §5): which are on,
     their packed parameters `pp` (`dem.thermal.paths.path_params`) and the gas-gap table
     `table` (`reduced.gas_gap_table.GasGapTable.G`; zeros (3, 2) without gas)."""
 
@@ -76,13 +77,12 @@ class ThermalCoupling:
         # result) is exactly the one without them
         self.paths = (paths if paths is not None
                       and (paths.gas or paths.radiation or paths.collisional) else None)
-        if self.paths is None:
-            self.kernel = make_thermal_update(*self.switches)
-        else:
-            from dem.thermal.paths import make_paths_update
-
-            self.kernel = make_paths_update(*self.switches, self.paths.gas, self.paths.radiation,
-                                            self.paths.collisional)
+        pa = self.paths
+        self.kernel = make_thermal_update(*self.switches, *(
+            (pa.gas, pa.radiation, pa.collisional) if pa is not None else ()))
+        # the numbers of the paths beyond the paper (never read by the paper's variant)
+        self.pp = pa.pp if pa is not None else path_params(half_length=0.0)
+        self.table = pa.table if pa is not None else np.zeros((3, 2))
         # the gas path's near list (dem.thermal.paths): built at the first update; not part of
         # the state, since the pairs it yields do not depend on when it was built
         self.near_i = np.zeros(0, np.int64)
@@ -115,22 +115,18 @@ class ThermalCoupling:
     def update(self, sim, t_start: float, dt: float) -> None:
         """One thermal update over [t_start, t_start + dt] with `sim`'s contacts and positions
         as they are now (the compiled kernel; `advance_to` does the bookkeeping)."""
-        st, c = self.state, sim.contacts
-        if self.paths is None:
-            self.kernel(self.law, self.tp, st.T, st.X, st.wall_heat, st.drying_time,
-                        st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
-                        sim.beads.radius, t_start, dt)
-            return
+        st, c, b = self.state, sim.contacts, sim.beads
         pa = self.paths
         if self.near_ref.shape[0] != sim.n:
             self.near_ref = np.full((sim.n, 3), np.nan)
-        if pa.collisional and st.touch_wall.shape[0] != sim.n:
+        if pa is not None and pa.collisional and st.touch_wall.shape[0] != sim.n:
             self.set_touching(sim)
         self.near_i, self.near_j, st.touch_keys = self.kernel(
-            self.law, self.tp, pa.pp, pa.table, st.T, st.X, st.wall_heat, st.path_heat,
-            st.drying_time, st.primary_time, c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n,
-            sim.beads.radius, sim.beads.x, sim.beads.v, sim.beads.mass, self.near_i,
-            self.near_j, self.near_ref, st.touch_keys, st.touch_wall, t_start, dt)
+            self.law, self.tp, self.pp, self.table,
+            (st.T, st.X, st.wall_heat, st.path_heat, st.drying_time, st.primary_time),
+            (c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n), (b.radius, b.x, b.v, b.mass),
+            (self.near_i, self.near_j, self.near_ref, st.touch_keys, st.touch_wall),
+            t_start, dt)
 
     def set_masses(self, sim) -> None:
         sim.set_mass(self.law[M_D] * (1.0 + self.state.X))

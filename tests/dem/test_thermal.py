@@ -62,11 +62,8 @@ def two_pressed_beads(delta=2e-6):
 
 def hold(c, sim, n_updates, dt):
     """Run the thermal update n times over a contact state that is held (no mechanics)."""
-    st = c.state
     for k in range(n_updates):
-        c.kernel(c.law, c.tp, st.T, st.X, st.wall_heat, st.drying_time, st.primary_time,
-                 sim.contacts.pair_i, sim.contacts.pair_j, sim.contacts.pair_F_n,
-                 sim.contacts.wall_F_n, sim.beads.radius, k * dt, dt)
+        c.update(sim, k * dt, dt)
 
 
 # ------------------------------------------------------------------ two beads in contact

@@ -16,7 +16,9 @@ from reduced.gas_gap_table import build_table
 from reduced.heat_paths import (GAP_CODE_BEYOND, GAP_CODE_MAX, LAYER_CAP, LAYER_CYLINDER,
                                 LAYER_FREE, PathConstants)
 from reduced.law import C_DRY, C_ICE
-from reduced.network import ContactNetwork, check_network, network_from_text, network_to_text
+from reduced.network import (ContactNetwork, NearRuns, PairImpacts, PairRuns, PathFrames,
+                             WallImpacts, WallRuns, check_network, network_from_text,
+                             network_to_text)
 
 from .conftest import M_D, T_SUB, T_W, small_environment
 
@@ -48,14 +50,15 @@ def path_network(n_beads, n_frames, cyl=GAP_CODE_BEYOND, cap=GAP_CODE_BEYOND, la
     wb = np.arange(n_beads, dtype=np.int32) if g_wall > 0 else z
     ni = np.array([p[0] for p in near], np.int32)
     nj = np.array([p[1] for p in near], np.int32)
+    near_runs = NearRuns(ni, nj, np.zeros(ni.size, np.int32), np.full(ni.size, n_frames, np.int32),
+                         np.array([p[3] for p in near], np.float32),
+                         np.array([p[2] for p in near], np.float32))
     return ContactNetwork(
-        0.02, n_frames, n_beads, wb, np.zeros(wb.size, np.int32),
-        np.full(wb.size, n_frames, np.int32), np.full(wb.size, g_wall, np.float32),
-        z, z, z, zf, z, z, z, z, zf, gas_cutoff=CUTOFF, cyl_code=full(cyl), cap_code=full(cap),
-        layer=full(layer), near_i=ni, near_j=nj, near_f0=np.zeros(ni.size, np.int32),
-        near_f1=np.full(ni.size, n_frames, np.int32),
-        near_w=np.array([p[3] for p in near], np.float32),
-        near_h=np.array([p[2] for p in near], np.float32))
+        0.02, n_frames, n_beads,
+        WallRuns(wb, np.zeros(wb.size, np.int32), np.full(wb.size, n_frames, np.int32),
+                 np.full(wb.size, g_wall, np.float32)),
+        WallRuns(z, z, z, zf), PairRuns(z, z, z, z, zf),
+        paths=PathFrames(CUTOFF, full(cyl), full(cap), full(layer), near_runs))
 
 
 def env_for(net, c, caps=False, wall=True):
@@ -143,17 +146,33 @@ def test_radiation_to_a_bead_on_the_plateau_is_sigma_eps_A_times_Tw4_minus_T4(la
 
 
 _I64 = np.zeros(2, np.int64)
-_NO_IMPACTS = (_I64, _I64[:0], np.zeros(0), _I64, _I64[:0], _I64[:0], np.zeros(0))
 
+
+def _replay_records(law, net, pe, n, T, X, heat, roles, near, impacts):
+    """The replay kernel's records for one pass through `net` with the recorded roles `roles`
+    (beads and roles alike), no bead-bead contacts and output rows of one row."""
+    from reduced.kernel import N_OUT, Beads, Rows, Run
+    from reduced.kernel_replay import Frames, ReplayPaths
+    from reduced.rng import spawn_states
+
+    nb = net.n_beads
+    nan = np.full((1, nb), np.nan)
+    run = Run(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, nb)
+    beads = Beads(T, X, heat, nan.copy(), nan.copy(), spawn_states(1, 1))
+    rows = Rows(np.zeros((1, 1, N_OUT)), np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)))
+    frames = Frames(np.zeros((1, 1), np.int64), roles[None, :], roles[None, None, :],
+                    np.zeros((net.n_frames, nb)), np.zeros(net.n_frames + 1, np.int64),
+                    _I64[:0], _I64[:0], np.zeros(0))
+    pf = net.paths
+    paths = ReplayPaths(pe.pk, pe.G, pf.cyl_code, pf.cap_code, pf.layer)
+    return run, beads, rows, frames, paths, near, impacts
 
 def test_gas_between_beads_is_the_sphere_sphere_lens_and_conserves_heat(law):
     """Bead 0 on the cylinder through the gas, bead 1 only a near neighbour of it (gap h,
     inside the cut-off 60 % of the frames): the two-bead system integrated from the formulas.
     The replay kernel is called on one pass through the window with the recorded roles (the
     ensemble would give the two beads new roles at the window's end)."""
-    from reduced.kernel import N_OUT
-    from reduced.kernel_replay import make_replay
-    from reduced.rng import spawn_states
+    from reduced.kernel_replay import ImpactFrames, NearFrames, make_replay
 
     h, w, n = 1.5e-4, 0.6, 45000
     net = path_network(2, n + 1, cyl=np.array([0, GAP_CODE_BEYOND], np.uint8),
@@ -163,14 +182,10 @@ def test_gas_between_beads_is_the_sphere_sphere_lens_and_conserves_heat(law):
     T = np.full((1, 2), T0)
     X = np.full((1, 2), 0.33)
     heat = np.zeros((1, 2))
-    nan = np.full((1, 2), np.nan)
-    nptr, ni, nj, nw, nh = net.near_frames()
-    replay(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, 2, T, X, heat, nan.copy(), nan.copy(),
-           np.zeros((1, 1), np.int64), np.array([[0, 1]]), np.array([[[0, 1]]]),
-           np.zeros((n + 1, 2)), np.zeros(n + 2, np.int64), np.zeros(0, np.int64),
-           np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1), np.zeros((1, 1, N_OUT)),
-           np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G, net.cyl_code,
-           net.cap_code, net.layer, nptr, ni, nj, nw, nh, *_NO_IMPACTS)
+    no_impacts = ImpactFrames(_I64, _I64[:0], np.zeros(0), _I64, _I64[:0], _I64[:0],
+                              np.zeros(0))
+    replay(*_replay_records(law, net, pe, n, T, X, heat, np.array([0, 1]),
+                            NearFrames(*net.near_frames()), no_impacts))
     m_c = M_D * (law[C_DRY] + 0.33 * law[C_ICE])
 
     def rhs(t, T):
@@ -223,39 +238,34 @@ def test_network_path_fields_round_trip_and_malformed_ones_are_refused():
     check_network(net)
     back = network_from_text(network_to_text(net))
     assert back.gas_cutoff == CUTOFF
-    for k in ("cyl_code", "cap_code", "layer", "near_i", "near_j", "near_f0", "near_f1",
-              "near_w", "near_h"):
-        assert np.array_equal(getattr(net, k), getattr(back, k)), k
-    assert back.cyl_code.dtype == np.uint8
+    for k in ("cyl_code", "cap_code", "layer"):
+        assert np.array_equal(getattr(net.paths, k), getattr(back.paths, k)), k
+    for k in ("i", "j", "f0", "f1", "w", "h"):
+        assert np.array_equal(getattr(net.paths.near, k), getattr(back.paths.near, k)), k
+    assert back.paths.cyl_code.dtype == np.uint8
+    pf = net.paths
     with pytest.raises(ValueError, match="duty"):
-        check_network(replace(net, near_w=np.array([0.5, 1.5], np.float32)))
+        check_network(replace(net, paths=replace(pf, near=replace(
+            pf.near, w=np.array([0.5, 1.5], np.float32)))))
     with pytest.raises(ValueError, match="one byte per frame"):
-        check_network(replace(net, layer=net.layer[:-1]))
+        check_network(replace(net, paths=replace(pf, layer=pf.layer[:-1])))
     with pytest.raises(ValueError, match="no gas-gap or radiation geometry"):
-        heat_paths.build(replace(net, gas_cutoff=None), constants(), False, True)
+        heat_paths.build(replace(net, paths=None), constants(), False, True)
 
 
 def _replay_once(law, net, pe, n, T_start, coll=True):
     """One pass of the replay kernel through `net` with the recorded roles (no wrap), from
     the bead temperatures T_start; returns (T, X, wall heat) of the beads."""
-    from reduced.kernel import N_OUT
-    from reduced.kernel_replay import make_replay
-    from reduced.rng import spawn_states
+    from reduced.kernel_replay import ImpactFrames, NearFrames, make_replay
 
     nb = net.n_beads
     replay = make_replay(False, False, False, False, False, False, coll)
     T = np.array([T_start], float)
     X = np.full((1, nb), 0.33)
     heat = np.zeros((1, nb))
-    nan = np.full((1, nb), np.nan)
-    i64 = np.zeros(2, np.int64)
-    replay(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, nb, T, X, heat, nan.copy(), nan.copy(),
-           np.zeros((1, 1), np.int64), np.arange(nb)[None, :], np.arange(nb)[None, None, :],
-           np.zeros((net.n_frames, nb)), np.zeros(net.n_frames + 1, np.int64),
-           np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), spawn_states(1, 1),
-           np.zeros((1, 1, N_OUT)), np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)), pe.pk, pe.G,
-           net.cyl_code, net.cap_code, net.layer, i64, i64[:0], i64[:0], np.zeros(0),
-           np.zeros(0), *net.wall_impact_frames(False), *net.pair_impact_frames())
+    no_near = NearFrames(_I64, _I64[:0], _I64[:0], np.zeros(0), np.zeros(0))
+    impacts = ImpactFrames(*net.wall_impact_frames(False), *net.pair_impact_frames())
+    replay(*_replay_records(law, net, pe, n, T, X, heat, np.arange(nb), no_near, impacts))
     return T[0], X[0], heat[0]
 
 
@@ -270,11 +280,11 @@ def test_a_recorded_impact_delivers_sun_and_chen_s_heat_with_the_bead_s_effusivi
     (g_p): the wall impact is one exact exchange with H = g_w b_0, the pair impact one exact
     two-body exchange with H = g_p / (1/b_0 + 1/b_1); nothing else moves heat."""
     g_w, g_p = 4e-8, 3e-8
-    net = replace(path_network(2, 10), imp_frame=np.array([2], np.int32),
-                  imp_bead=np.array([0], np.int32), imp_kind=np.array([0], np.uint8),
-                  imp_g=np.array([g_w], np.float32), pimp_frame=np.array([5], np.int32),
-                  pimp_i=np.array([0], np.int32), pimp_j=np.array([1], np.int32),
-                  pimp_g=np.array([g_p], np.float32))
+    net = replace(path_network(2, 10),
+                  wall_impacts=WallImpacts(np.array([2], np.int32), np.array([0], np.int32),
+                                           np.array([0], np.uint8), np.array([g_w], np.float32)),
+                  pair_impacts=PairImpacts(np.array([5], np.int32), np.array([0], np.int32),
+                                           np.array([1], np.int32), np.array([g_p], np.float32)))
     check_network(net)
     c = replace(constants(gas=False), collisional=True)
     pe = heat_paths.build(net, c, False, False)
@@ -308,10 +318,11 @@ def test_renewal_impact_rates_are_the_recorded_ones():
     nf, nb, n = 300, 10, 500
     g = rng.uniform(1e-9, 5e-8, n).astype(np.float32)
     kind = rng.integers(0, 2, n).astype(np.uint8)
-    net = replace(path_network(nb, nf), imp_frame=rng.integers(0, nf, n).astype(np.int32),
-                  imp_bead=rng.integers(0, nb, n).astype(np.int32), imp_kind=kind, imp_g=g,
-                  pimp_frame=np.arange(n, dtype=np.int32) % nf,
-                  pimp_i=np.zeros(n, np.int32), pimp_j=np.ones(n, np.int32), pimp_g=g)
+    net = replace(path_network(nb, nf),
+                  wall_impacts=WallImpacts(rng.integers(0, nf, n).astype(np.int32),
+                                           rng.integers(0, nb, n).astype(np.int32), kind, g),
+                  pair_impacts=PairImpacts(np.arange(n, dtype=np.int32) % nf,
+                                           np.zeros(n, np.int32), np.ones(n, np.int32), g))
     c = replace(constants(gas=False), collisional=True)
     window = nf * 0.02
     for caps in (False, True):

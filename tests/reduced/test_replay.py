@@ -9,7 +9,7 @@ import pytest
 from reduced import bead
 from reduced.contacts import Environment
 from reduced.ensemble import EnsembleSettings, run_ensemble
-from reduced.network import (ContactNetwork, check_network, network_from_radii,
+from reduced.network import (ContactNetwork, PairRuns, WallRuns, check_network, network_from_radii,
                              network_from_text, network_to_text)
 
 from .conftest import M_D, T_SUB, T_W, V, paper_law, small_environment
@@ -59,8 +59,8 @@ def test_bridging_merges_flicker_and_keeps_every_integral():
     raw = network_from_radii(a_wall, a_cap, frame, i, j, a, 0.02)
     net = network_from_radii(a_wall, a_cap, frame, i, j, a, 0.02, nbridge=5)
     check_network(net)
-    assert net.wall_bead.size < 0.5 * raw.wall_bead.size
-    assert net.pair_i.size < raw.pair_i.size
+    assert net.wall.bead.size < 0.5 * raw.wall.bead.size
+    assert net.pairs.i.size < raw.pairs.i.size
     g = net.wall_frames(caps=False)
     assert np.allclose(g.sum(axis=0), 2.0 * a_wall.sum(axis=0), rtol=1e-6)
     # per pair: the integral of 2a over the window is kept
@@ -68,23 +68,25 @@ def test_bridging_merges_flicker_and_keeps_every_integral():
     for f_, x, y, aa in zip(frame, i, j, a):
         raw_sum[(x, y)] = raw_sum.get((x, y), 0.0) + 2.0 * aa
     got = {}
-    for x, y, f0, f1, gg in zip(net.pair_i, net.pair_j, net.pair_f0, net.pair_f1, net.pair_g):
+    for x, y, f0, f1, gg in zip(net.pairs.i, net.pairs.j, net.pairs.f0, net.pairs.f1, net.pairs.g):
         got[(x, y)] = got.get((x, y), 0.0) + float(gg) * (f1 - f0)
     assert got.keys() == raw_sum.keys()
     assert all(got[k] == pytest.approx(raw_sum[k], rel=1e-6) for k in got)
     # runs of one pair never overlap
-    order = np.lexsort((net.pair_f0, net.pair_j, net.pair_i))
-    same = (np.diff(net.pair_i[order]) == 0) & (np.diff(net.pair_j[order]) == 0)
-    assert np.all(net.pair_f0[order][1:][same] >= net.pair_f1[order][:-1][same])
+    r = net.pairs
+    order = np.lexsort((r.f0, r.j, r.i))
+    same = (np.diff(r.i[order]) == 0) & (np.diff(r.j[order]) == 0)
+    assert np.all(r.f0[order][1:][same] >= r.f1[order][:-1][same])
 
 
 def test_text_round_trip_is_exact_and_malformed_networks_are_refused():
     net = network_from_radii(*random_radii(), 0.02)
     back = network_from_text(network_to_text(net))
-    for k in ("wall_bead", "wall_f0", "wall_f1", "wall_g", "pair_i", "pair_j", "pair_g"):
-        assert np.array_equal(getattr(net, k), getattr(back, k))
+    for rec, k in (("wall", "bead"), ("wall", "f0"), ("wall", "f1"), ("wall", "g"),
+                   ("pairs", "i"), ("pairs", "j"), ("pairs", "g")):
+        assert np.array_equal(getattr(getattr(net, rec), k), getattr(getattr(back, rec), k))
     assert (back.frame_dt, back.n_frames, back.n_beads) == (0.02, 400, 30)
-    bad = replace(net, pair_j=net.pair_j + 30)
+    bad = replace(net, pairs=replace(net.pairs, j=net.pairs.j + 30))
     with pytest.raises(ValueError, match="pair bead index"):
         check_network(bad)
     text = network_to_text(net)
@@ -105,9 +107,11 @@ def constant_network(n_beads, n_frames, g_wall, pairs=()):
     pg = np.array([p[2] for p in pairs], np.float32)
     full0 = lambda n: np.zeros(n, np.int32)  # noqa: E731
     full1 = lambda n: np.full(n, n_frames, np.int32)  # noqa: E731
-    return ContactNetwork(0.02, n_frames, n_beads, b, full0(b.size), full1(b.size),
-                          g_wall[keep].astype(np.float32), z, z, z, np.zeros(0, np.float32),
-                          pi, pj, full0(pi.size), full1(pi.size), pg)
+    return ContactNetwork(0.02, n_frames, n_beads,
+                          WallRuns(b, full0(b.size), full1(b.size),
+                                   g_wall[keep].astype(np.float32)),
+                          WallRuns(z, z, z, np.zeros(0, np.float32)),
+                          PairRuns(pi, pj, full0(pi.size), full1(pi.size), pg))
 
 
 def settings(**kw):
