@@ -50,11 +50,13 @@ def hertz_max_overlap(m_eff: float, R_eff: float, Y_eff: float, v: float) -> flo
     return (15.0 * m_eff * v * v / (16.0 * Y_eff * math.sqrt(R_eff))) ** 0.4
 
 
-def hertz_contact_time(m_eff: float, R_eff: float, Y_eff: float, v: float) -> float:
+@njit(cache=True)
+def hertz_contact_time(m_eff, R_eff, Y_eff, v):
     """Undamped Hertz collision duration t_c = 2.868 (m*^2 / (R* Y*^2 v))^(1/5) [s].
 
     Prefactor 2 (15/16)^(2/5) sqrt(pi) Gamma(7/5) / Gamma(9/10) = 2.8683 (Johnson, Contact
-    Mechanics §11.4; Chung & Ooi 2011 test 1 quote 2.87).
+    Mechanics §11.4; Chung & Ooi 2011 test 1 quote 2.87). Compiled: the time step and the
+    impacts' heat (`dem.thermal.collisional`) take it alike.
     """
     return HERTZ_TC_PREFACTOR * (m_eff * m_eff / (R_eff * Y_eff * Y_eff * v)) ** 0.2
 

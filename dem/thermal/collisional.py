@@ -9,7 +9,9 @@ with C = 0.87 (valid for a contact Fourier number k t_c / (rho c a_max^2) << 1: 
 paper's beads at 0.1 m/s), the effusivities b = sqrt(rho c k), and the Hertz impact's largest
 contact radius and duration
 
-    a_max = (15 m* R*^2 v_0^2 / (16 E*))^(1/5),   t_c = 2.87 (m*^2 / (R* E*^2 v_0))^(1/5).
+    a_max = (15 m* R*^2 v_0^2 / (16 E*))^(1/5),   t_c = 2.8683 (m*^2 / (R* E*^2 v_0))^(1/5)
+
+(the prefactor `dem.contact.normal_hertz.HERTZ_TC_PREFACTOR`, exact; 2.87 is its rounding).
 
 (physics-notes §1.3 prints a_max with R* instead of R*^2, which is not a length; the form here
 is Hertz's: a_max^2 = R* delta_max, delta_max = (15 m* v_0^2 / (16 E* sqrt(R*)))^(2/5).)
@@ -38,6 +40,7 @@ import math
 from numba import njit
 
 from dem.contact.geometry import cylinder_radius, pair_radius
+from dem.contact.normal_hertz import hertz_contact_time
 from dem.thermal.conductance_hertz import hertz_conductance
 from reduced import bead
 from reduced.bead import bead_inverse_effusivity
@@ -56,8 +59,8 @@ def impact_speed(v_n, delta, Y_soft, R_eff, m_eff):
 
 @njit(cache=True)
 def impact_duration(v0, m_eff, R_eff, Y):
-    """Hertz impact duration t_c = 2.87 (m*^2 / (R* Y*^2 v_0))^(1/5) [s]."""
-    return 2.87 * (m_eff * m_eff / (R_eff * Y * Y * v0)) ** 0.2
+    """Hertz impact duration t_c [s] (`dem.contact.normal_hertz.hertz_contact_time`)."""
+    return hertz_contact_time(m_eff, R_eff, Y, v0)
 
 
 @njit(cache=True)
