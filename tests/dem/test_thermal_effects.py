@@ -234,7 +234,9 @@ def sun_chen_heat(v0, m_eff, R_eff, Y, inv_b):
     """Sun & Chen's heat per kelvin of a Hertz impact (physics-notes §1.3, with a_max^2 =
     R* delta_max), written out here independently of dem.thermal.collisional."""
     delta_max = (15.0 * m_eff * v0 ** 2 / (16.0 * Y * math.sqrt(R_eff))) ** 0.4
-    t_c = 2.87 * (m_eff ** 2 / (R_eff * Y ** 2 * v0)) ** 0.2
+    # Hertz impact duration, Johnson §11.4: 2 (15/16)^(2/5) sqrt(pi) Gamma(7/5)/Gamma(9/10)
+    prefactor = 2.0 * (15.0 / 16.0) ** 0.4 * math.sqrt(math.pi) * math.gamma(1.4) / math.gamma(0.9)
+    t_c = prefactor * (m_eff ** 2 / (R_eff * Y ** 2 * v0)) ** 0.2
     return 0.87 * math.pi * R_eff * delta_max * math.sqrt(t_c) / inv_b, t_c
 
 
