@@ -10,9 +10,23 @@ from collections.abc import Sequence
 from os import PathLike
 
 
+#: characters that steer a terminal or reorder text: C0 and C1 controls, DEL, and the
+#: Unicode bidirectional overrides and isolates
+_STEERING = {c: f"\\x{c:02x}" for c in (*range(0x00, 0x20), *range(0x7f, 0xa0))}
+_STEERING.update({c: f"\\u{c:04x}" for c in (0x061c, 0x200e, 0x200f, *range(0x202a, 0x202f),
+                                               *range(0x2066, 0x206a))})
+
+
+def printable(text) -> str:
+    """``text`` with every terminal control character escaped (``"\\x1b"``, ``"\\u202e"``):
+    scene names, keys and values are the user's text and reach the terminal only so."""
+    return str(text).translate(_STEERING)
+
+
 def _one_line(text: str) -> str:
-    """Collapse whitespace runs (newlines included) so a message never spans lines."""
-    return " ".join(str(text).split())
+    """Collapse whitespace runs (newlines included) so a message never spans lines, and escape
+    what would steer the terminal (`printable`)."""
+    return printable(" ".join(str(text).split()))
 
 
 class InputError(Exception):

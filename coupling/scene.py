@@ -19,11 +19,21 @@ from pathlib import Path
 
 from coupling import settings as S
 from coupling.errors import InputError
+from coupling.sizes import check_grid
 from coupling.scene_schema import PLACEMENT, PLACEMENTS, SCHEMA, Key, all_keys
 from coupling.sublimation import sublimation_temperature
 from coupling.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
 
 RANDOM_CLOSE_PACKING = 0.64  # the densest a random bed of equal spheres gets
+#: dry bead densities a scene may state [kg/m3]: freeze-dried beads of cellulose, sugars or
+#: proteins are a few hundred to ~1500 kg/m3 (the paper's 970)
+DRY_DENSITY_RANGE = (200.0, 3000.0)
+#: liquid water [kg/m3]: a bead saturated with water and then frozen holds at most its pore
+#: volume of liquid; its ice is ~9 % more voluminous (the paper's 0.33 kg/kg fills 1.03 x the
+#: pores as ice, 0.94 x as water)
+WATER_DENSITY = 1000.0
+#: a stated sublimation temperature further than this from the pressure's equilibrium warns [K]
+SUBLIMATION_TOLERANCE_K = 0.5
 _SECTIONS = ("drum", "beads", "material", "process", "effects", "dem", "reduced", "indicators")
 _ALL_KEYS = all_keys()
 
@@ -49,7 +59,12 @@ def loads(text: str, path: str | Path = "scene.toml", overrides: Sequence[str] =
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(path, (), f"TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise InputError(path, (), _TOO_DEEP) from None
     return _resolve(Path(path), raw, overrides)
+
+
+_TOO_DEEP = "TOML nested too deep (arrays or tables inside each other hundreds of levels deep)"
 
 
 def _resolve(path: Path, raw: dict, overrides: Sequence[str]) -> S.Scene:
@@ -64,9 +79,11 @@ def _resolve(path: Path, raw: dict, overrides: Sequence[str]) -> S.Scene:
     values = _read_table(raw, SCHEMA, "", file, overridden)
     _require(values, SCHEMA, "", file)
     scene = _build(path, values, raw, overrides)
-    _check_scene(scene, file, stated_sublimation="sublimation_temperature" in values["process"]
-                 and values["process"]["sublimation_temperature"] is not None)
-    return dataclasses.replace(scene, digest=_digest(scene, raw))
+    stated = ("sublimation_temperature" in values["process"]
+              and values["process"]["sublimation_temperature"] is not None)
+    _check_scene(scene, file, stated_sublimation=stated)
+    notes = tuple(n for n in [_sublimation_note(scene)] if n) if stated else ()
+    return dataclasses.replace(scene, digest=_digest(scene, raw), notes=notes)
 
 
 def require_statistics(scene: S.Scene) -> Path:
@@ -95,6 +112,8 @@ def parse_override(item: str) -> tuple[str, object]:
         return key, tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return key, text
+    except RecursionError:
+        raise InputError("--set", key, _TOO_DEEP) from None
 
 
 def check_key(file: str, key: str, origin: str = "--set") -> None:
@@ -138,6 +157,7 @@ def sweep_axes(path: str | Path, items: Sequence[str]) -> list[tuple[str, tuple[
         if not values or any(not v for v in values):
             raise InputError("--set", key, f'empty value in "{item}"')
         axes.append((key, values))
+    check_grid(axes)  # before anything builds the grid
     return axes
 
 
@@ -175,6 +195,10 @@ def _read_toml(path: Path) -> dict:
         raise InputError(path, (), "not a text (UTF-8) file") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(path, (), f"TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise InputError(path, (), _TOO_DEEP) from None
+    except OSError as exc:
+        raise InputError(path, (), f"cannot read the scene file: {exc.strerror or exc}") from None
 
 
 def _assign(raw: dict, key: str, value, file: str) -> None:
@@ -280,14 +304,16 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
         if d >= size:
             raise InputError(file, ("beads.diameter", key), f"a bead of {d * 1e3:g} mm cannot fit a drum "
                              f"{key.split('.')[1]} of {size * 1e3:g} mm")
-    beads_volume = b.count * math.pi * d**3 / 6
-    drum_volume = math.pi * drum.radius**2 * drum.length
+    # products, not powers: a float power raises OverflowError where a product gives inf
+    beads_volume = b.count * math.pi * d * d * d / 6
+    drum_volume = math.pi * drum.radius * drum.radius * drum.length
     if beads_volume > RANDOM_CLOSE_PACKING * drum_volume:
         raise InputError(file, ("beads.count", "beads.diameter", "drum.diameter", "drum.length"),
                          f"{b.count} beads of {d * 1e3:g} mm ({beads_volume * 1e6:.4g} cm3) cannot fit the drum: "
                          f"its {drum_volume * 1e6:.4g} cm3 hold at most "
                          f"{RANDOM_CLOSE_PACKING * drum_volume * 1e6:.4g} cm3 of beads at random close "
                          f"packing ({RANDOM_CLOSE_PACKING})")
+    _check_bead_matter(sc, file)
     if b.at:
         _check_placements(sc, file)
     if sc.reduced.beads < b.count:
@@ -295,6 +321,52 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
                          f"an ensemble of {sc.reduced.beads} beads per replicate cannot represent a "
                          f"batch of {b.count} (reduced.beads must be at least beads.count)")
     _check_limit(sc, file, stated_sublimation)
+
+
+def _check_bead_matter(sc: S.Scene, file: str) -> None:
+    """A bead that can exist: a dry density in `DRY_DENSITY_RANGE`, and water that fits its
+    pores (as liquid: see `WATER_DENSITY`)."""
+    b, m = sc.beads, sc.material
+    volume = math.pi * b.diameter * b.diameter * b.diameter / 6
+    density = b.dry_mass / volume
+    lo, hi = DRY_DENSITY_RANGE
+    if not lo <= density <= hi:
+        raise InputError(file, ("beads.dry_mass", "beads.diameter"),
+                         f"{_mass(b.dry_mass)} in a bead of {b.diameter * 1e3:.4g} mm is a dry "
+                         f"density of {density:.4g} kg/m3, outside {lo:g}-{hi:g} kg/m3 (check the "
+                         "mass unit: the paper's 63.5 mg in 5 mm is 970 kg/m3)")
+    water = b.dry_mass * b.initial_water_content
+    pores = m.porosity * volume
+    if water / WATER_DENSITY > pores:
+        raise InputError(file, ("beads.initial_water_content", "beads.dry_mass", "beads.diameter",
+                                "material.porosity"),
+                         f"the beads' water ({b.initial_water_content:g} x {_mass(b.dry_mass)} "
+                         f"= {_mass(water)}: {water / WATER_DENSITY * 1e9:.4g} mm3 as liquid, "
+                         f"{water / m.ice_density * 1e9:.4g} mm3 as ice) does not fit their pores "
+                         f"({m.porosity:g} x {volume * 1e9:.4g} mm3 = {pores * 1e9:.4g} mm3): at most "
+                         f"{pores * WATER_DENSITY / b.dry_mass:.4g} kg/kg")
+
+
+def _mass(kg: float) -> str:
+    return f"{kg * 1e6:.4g} mg" if kg < 1e-3 else f"{kg:.4g} kg"
+
+
+def _sublimation_note(sc: S.Scene) -> str | None:
+    """A pinned T_sub away from the equilibrium at the scene's pressure: the pressure then
+    changes nothing (issue 18), which the user should hear of."""
+    p, t = sc.process.pressure, sc.process.sublimation_temperature
+    try:
+        eq = sublimation_temperature(p)
+    except ValueError:
+        return (f"process.sublimation_temperature = {t - 273.15:.2f} degC is stated while "
+                f"process.pressure = {p:g} Pa has no sublimation equilibrium (IAPWS R14-08): the "
+                "pressure does not change the run")
+    if abs(t - eq) <= SUBLIMATION_TOLERANCE_K:
+        return None
+    return (f"process.sublimation_temperature = {t - 273.15:.2f} degC is pinned {abs(t - eq):.2g} K "
+            f"from the equilibrium at process.pressure = {p:g} Pa ({eq - 273.15:.2f} degC, "
+            "IAPWS R14-08): the pressure does not change the run (remove the key, or set it to "
+            '"auto", to follow the pressure)')
 
 
 def _check_placements(sc: S.Scene, file: str) -> None:

@@ -4,6 +4,11 @@ INTERFACE.md "Scene files" is the contract; the defaults of optional keys live i
 dataclasses of `coupling.settings` (one place), except the few the loader derives
 (`name`, `reduced.beads`, `process.sublimation_temperature`). Each key's reader takes the raw
 TOML value and returns its SI value or raises `BadValue` with the reason.
+
+Every reader also carries `bad` (`bad_values`): for each of the categories `BAD_CATEGORIES` a
+value it refuses, as TOML text for ``--set KEY=VALUE`` (a non-finite number, a value out of
+range, a value with the wrong unit or of the wrong kind), so that the test suite's bad-input
+battery covers every key of `SCHEMA`, also one added later, without a test of its own.
 """
 from __future__ import annotations
 
@@ -13,7 +18,14 @@ from dataclasses import dataclass
 from typing import Callable
 
 from coupling import units as U
+from coupling.sublimation import TRIPLE_POINT_TEMPERATURE
 from coupling.units import BadValue
+
+
+#: the kinds of bad value every reader names one of (`bad_values`)
+BAD_CATEGORIES = ("non-finite", "out-of-range", "wrong-unit")
+#: the longest value shown in a message
+SHOW_MAX = 80
 
 
 @dataclass(frozen=True)
@@ -22,15 +34,31 @@ class Key:
     required: bool = False
     example: str = ""  # shown when a required key is missing
 
+    def bad_values(self) -> dict[str, str]:
+        """``{category: TOML text}`` of values this key refuses (`BAD_CATEGORIES`)."""
+        return dict(getattr(self.read, "bad", {}))
+
+
+def _with_bad(read, non_finite: str, out_of_range: str, wrong_unit: str):
+    read.bad = dict(zip(BAD_CATEGORIES, (non_finite, out_of_range, wrong_unit)))
+    return read
+
 
 def _show(value) -> str:
-    """A raw TOML value as the user wrote it (strings quoted, arrays as arrays)."""
+    """A raw TOML value as the user wrote it (strings quoted, arrays as arrays), at most
+    `SHOW_MAX` characters (a value may be a huge or deeply nested array)."""
+    text = None
     if isinstance(value, (str, list, dict, bool)):
         try:
-            return json.dumps(value, ensure_ascii=False)
-        except TypeError:  # TOML dates and times
-            pass
-    return f'"{value}"' if isinstance(value, str) else repr(value)
+            text = json.dumps(value, ensure_ascii=False)
+        except (TypeError, ValueError, RecursionError):  # TOML dates; nesting too deep
+            text = None
+    if text is None:
+        try:
+            text = f'"{value}"' if isinstance(value, str) else repr(value)
+        except RecursionError:
+            text = f"a {type(value).__name__} nested too deep to show"
+    return text if len(text) <= SHOW_MAX else text[:SHOW_MAX - 3] + "..."
 
 
 def _number(value) -> float:
@@ -50,7 +78,8 @@ def number(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, h
             raise BadValue(f"must be {_interval(lo, hi, lo_open, hi_open)}, got {_show(value)}")
         return x
 
-    return read
+    outside = repr(float(lo - 1.0)) if math.isfinite(lo) else repr(float(hi + 1.0))
+    return _with_bad(read, "nan", outside, '"0.5 mm"')
 
 
 def _interval(lo, hi, lo_open, hi_open) -> str:
@@ -61,8 +90,12 @@ def _interval(lo, hi, lo_open, hi_open) -> str:
     return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
 
 
-def integer(minimum: int):
-    """A whole number >= ``minimum`` (an integral float such as 1e3 is accepted)."""
+#: the largest whole number a key holds (the kernels' 64-bit integers)
+INT_MAX = 2**63 - 1
+
+
+def integer(minimum: int, maximum: int = INT_MAX):
+    """A whole number in ``minimum .. maximum`` (an integral float such as 1e3 is accepted)."""
 
     def read(value):
         if isinstance(value, float) and math.isfinite(value) and value.is_integer():
@@ -71,35 +104,59 @@ def integer(minimum: int):
             raise BadValue(f"expected a whole number, got {_show(value)}")
         if value < minimum:
             raise BadValue(f"must be at least {minimum}, got {value}")
+        if value > maximum:
+            raise BadValue(f"must be at most {maximum}, got {_show(value)}")
         return value
 
-    return read
+    return _with_bad(read, "inf", str(minimum - 1), '"5 mm"')
 
 
-def boolean(value) -> bool:
+def _boolean(value) -> bool:
     if not isinstance(value, bool):
         raise BadValue(f"expected true or false, got {_show(value)}")
     return value
 
 
-def text(value) -> str:
-    if not isinstance(value, str):
-        raise BadValue(f"expected a string, got {_show(value)}")
-    return value
+boolean = _with_bad(_boolean, "nan", "2", '"true K"')
+
+
+def text(max_length: int):
+    """A string of at most ``max_length`` characters (printed escaped, `coupling.errors`)."""
+
+    def read(value) -> str:
+        if not isinstance(value, str):
+            raise BadValue(f"expected a string, got {_show(value)}")
+        if len(value) > max_length:
+            raise BadValue(f"at most {max_length} characters, got {len(value)}")
+        return value
+
+    return _with_bad(read, "nan", '"' + "x" * (max_length + 1) + '"', "5")
 
 
 def choice(*options: str):
     def read(value):
-        if value not in options:
+        if not isinstance(value, str) or value not in options:
             listed = ", ".join(f'"{o}"' for o in options)
             raise BadValue(f"expected one of {listed}, got {_show(value)}")
         return value
 
-    return read
+    return _with_bad(read, "nan", '"none of these"', f'"{options[0]} mm"')
 
 
-def quantity(kind: U.Kind, positive: bool = False, nonnegative: bool = False):
-    """A string with its unit, converted to SI; optionally > 0 or >= 0."""
+def _unit_of(kind: U.Kind) -> str:
+    """The unit of a kind's example ('"5 mm"' -> "mm")."""
+    return kind.example.strip('"').split(None, 1)[1]
+
+
+def _other_unit(kind: U.Kind) -> str:
+    """A unit of another dimension than ``kind``'s, for a wrong-unit value."""
+    return "kg" if kind.si == "m" else "m"
+
+
+def quantity(kind: U.Kind, positive: bool = False, nonnegative: bool = False,
+             max_abs: float | None = None, max_text: str = ""):
+    """A string with its unit, converted to SI; optionally > 0 or >= 0, and at most
+    ``max_abs`` in magnitude (SI; ``max_text`` says it in the message, e.g. "1000 rpm")."""
 
     def read(value):
         x = U.quantity(value, kind)
@@ -107,12 +164,24 @@ def quantity(kind: U.Kind, positive: bool = False, nonnegative: bool = False):
             raise BadValue(f"must be positive, got {_show(value)}")
         if nonnegative and not x >= 0:
             raise BadValue(f"must not be negative, got {_show(value)}")
+        if max_abs is not None and abs(x) > max_abs:
+            raise BadValue(f"must be at most {max_text} in magnitude, got {_show(value)}")
         return x
 
-    return read
+    unit = _unit_of(kind)
+    outside = f'"-1 {unit}"' if positive or nonnegative else _beyond(max_text)
+    return _with_bad(read, f'"1e999 {unit}"', outside, f'"1 {_other_unit(kind)}"')
 
 
-def temperature(value) -> float:
+def _beyond(max_text: str) -> str:
+    """Ten times a bound such as "1000 rpm", as TOML text ("" when there is no bound)."""
+    if not max_text:
+        return ""
+    number, unit = max_text.split(None, 1)
+    return f'"{10 * float(number):g} {unit}"'
+
+
+def _temperature(value) -> float:
     """An absolute temperature in K; at or below absolute zero is refused."""
     t = U.quantity(value, U.TEMPERATURE)
     if not t > 0:
@@ -120,7 +189,10 @@ def temperature(value) -> float:
     return t
 
 
-def auto_or_duration(value):
+temperature = _with_bad(_temperature, '"1e999 degC"', '"-300 degC"', '"20 mm"')
+
+
+def _auto_or_duration(value):
     """``"auto"`` (None) or a positive duration in s."""
     if value == "auto":
         return None
@@ -129,19 +201,40 @@ def auto_or_duration(value):
     return quantity(U.DURATION, positive=True)(value)
 
 
-def sublimation_temperature(value):
-    """A temperature, or ``"auto"`` (None): computed from the pressure."""
-    return None if value == "auto" else temperature(value)
+auto_or_duration = _with_bad(_auto_or_duration, '"inf s"', '"-1 s"', '"1 m"')
+
+def _sublimation_temperature(value):
+    """A temperature below water's triple point, or ``"auto"`` (None): computed from the
+    pressure."""
+    if value == "auto":
+        return None
+    t = temperature(value)
+    if t > TRIPLE_POINT_TEMPERATURE:
+        raise BadValue(f"{_show(value)} is above water's triple point (0.01 degC): ice does not "
+                       "sublimate there, it melts")
+    return t
 
 
-def vector(kind: U.Kind):
+sublimation_temperature = _with_bad(_sublimation_temperature, '"nan degC"', '"20 degC"',
+                                    '"0.5 mbar"')
+
+
+def vector(kind: U.Kind, max_abs: float | None = None, max_text: str = ""):
+    """Three components [x, y, z] of ``kind``, each at most ``max_abs`` in magnitude."""
+    component = quantity(kind, max_abs=max_abs, max_text=max_text)
+
     def read(value):
         if not isinstance(value, list) or len(value) != 3:
             raise BadValue(f"expected three components [x, y, z] such as [{kind.example}, "
                            f"{kind.example}, {kind.example}], got {_show(value)}")
-        return tuple(U.quantity(v, kind) for v in value)
+        return tuple(component(v) for v in value)
 
-    return read
+    unit, zero = _unit_of(kind), f'"0 {_unit_of(kind)}"'
+    # without a bound, a component out of range puts the bead outside the drum (the loader's
+    # placement check refuses it)
+    far = _beyond(max_text) if max_abs else f'"1e3 {unit}"'
+    return _with_bad(read, f'["nan {unit}", {zero}, {zero}]', f"[{far}, {zero}, {zero}]",
+                     f'["1 {_other_unit(kind)}", {zero}, {zero}]')
 
 
 MOLAR_MASS = U.Kind("a molar mass", "kg/mol", '"18.015 g/mol"')
@@ -153,17 +246,18 @@ NONNEGATIVE = number(0.0)
 # [[beads.at]] entries: the loader checks them one by one with this schema.
 PLACEMENT = {
     "position": Key(vector(U.LENGTH), True, '["0 mm", "-40 mm", "0 mm"]'),
-    "velocity": Key(vector(U.VELOCITY)),
+    "velocity": Key(vector(U.VELOCITY, 100.0, "100 m/s")),
 }
 PLACEMENTS = object()  # marker: beads.at is an array of tables with the PLACEMENT schema
 
 SCHEMA: dict = {
-    "name": Key(text),
-    "description": Key(text),
+    "name": Key(text(200)),
+    "description": Key(text(10000)),
     "drum": {
         "diameter": Key(quantity(U.LENGTH, positive=True), True, '"120 mm"'),
         "length": Key(quantity(U.LENGTH, positive=True), True, '"40 mm"'),
-        "speed": Key(quantity(U.ANGULAR_SPEED), True, '"6 rpm"'),
+        "speed": Key(quantity(U.ANGULAR_SPEED, max_abs=1000 * math.pi / 30, max_text="1000 rpm"),
+                     True, '"6 rpm"'),
         "wall_temperature": Key(temperature, True, '"20 degC"'),
         "end_caps": Key(choice("adiabatic", "heated")),
         "youngs_modulus": Key(quantity(U.MODULUS, positive=True)),
@@ -228,7 +322,7 @@ SCHEMA: dict = {
     "reduced": {
         "beads": Key(integer(1)),
         "replicates": Key(integer(1)),
-        "statistics": Key(text),
+        "statistics": Key(text(4096)),
         "allow_other_mechanics": Key(boolean),
         "time_step": Key(auto_or_duration),
         "contacts": {

@@ -161,3 +161,4 @@ class Scene:
     indicators: Indicators
     digest: str = ""  # sha256 of the resolved settings (provenance, checkpoints)
     overrides: tuple[str, ...] = ()  # the --set KEY=VALUE strings applied
+    notes: tuple[str, ...] = ()  # the loader's warnings (one line each), for stderr and JSON

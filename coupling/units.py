@@ -51,6 +51,17 @@ UREG = _registry()
 
 # A quantity must start with its number: pint would read a bare "mm" as 1 mm.
 _NUMBER_FIRST = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+# A value is one number literal and a unit expression, read separately: the number by Python's
+# float (no arithmetic), the unit by pint's unit parser only after `_check_unit_text` has
+# allowed its tokens. pint evaluates a whole expression exactly, so "9**9**9 mm" would hang it.
+_VALUE = re.compile(r"^\s*(?P<number>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(?P<unit>.*?)\s*$",
+                    re.DOTALL)
+_UNIT_TOKEN = re.compile(r"\s+|\*\*|\^|\*|/|\(|\)|[^\W\d][\w]*|°[^\W\d]*|[-+]?\d+|.", re.UNICODE)
+#: the longest value text read (a quantity is a number and a unit, not a document)
+MAX_TEXT = 200
+#: the largest power a unit may carry ("m^3", "s**-2"): powers are small whole numbers
+MAX_POWER = 12
+_NUMBER_EXAMPLE = 'write the number as one literal (e.g. "1e6 mm")'
 
 
 class BadValue(ValueError):
@@ -92,27 +103,41 @@ def _quoted(value) -> str:
 def quantity(value, kind: Kind) -> float:
     """Read ``value`` (a string with its unit) as ``kind``, in SI units.
 
-    Temperatures with offset units (degC, degF) become kelvin; a temperature difference accepts
-    only multiplicative units (K, delta_degC). An angular speed needs an angle in its unit
-    (rpm, rad/s, turn/min): "1 Hz" is refused as ambiguous between rad/s and turns per second.
+    The number is one literal (no arithmetic: ``"9**9**9 mm"`` is refused, not evaluated) and
+    the unit an expression of unit names, ``*``, ``/`` and small whole-number powers.
+    Temperatures with offset units (degC, degF) become kelvin; inside a compound unit an offset
+    unit is a temperature *step* (``"16 W/m/degC"`` is 16 W/(m K): kelvin and Celsius steps are
+    equal); a temperature difference accepts only multiplicative units (K, delta_degC), and an
+    absolute temperature refuses a difference (``"-40 delta_degC"``). An angular speed needs an
+    angle in its unit (rpm, rad/s, turn/min): "1 Hz" is refused as ambiguous between rad/s and
+    turns per second.
     """
     if isinstance(value, bool) or not isinstance(value, (str, int, float)):
         raise BadValue(f"expected {kind.name} as a string with its unit (e.g. {kind.example}), "
                        f"got {_quoted(value)}")
     if not isinstance(value, str):
         raise BadValue(f"missing unit: expected {kind.name} such as {kind.example}, got {_quoted(value)}")
+    if len(value) > MAX_TEXT:
+        raise BadValue(f"expected {kind.name} such as {kind.example}, got a text of {len(value)} "
+                       f"characters")
     if not starts_with_number(value):
         raise BadValue(f"expected {kind.name}: a number and its unit such as {kind.example}, "
                        f"got {_quoted(value)}")
+    match = _VALUE.match(value)
+    number, unit_text = match.group("number"), match.group("unit")
+    if not unit_text:
+        raise BadValue(f"missing unit: expected {kind.name} such as {kind.example}, got {_quoted(value)}")
+    _check_unit_text(unit_text, value, kind)
     try:
-        q = UREG.Quantity(value)
+        units = UREG.parse_units("1" + unit_text if unit_text.startswith("/") else unit_text)
     except pint.errors.UndefinedUnitError as exc:
         names = ", ".join(f'"{n}"' for n in getattr(exc, "unit_names", ()) or ())
         raise BadValue(f"unknown unit {names} in {_quoted(value)}: expected {kind.name} "
                        f"such as {kind.example}") from None
     except Exception:  # pint raises several kinds on malformed expressions
         raise BadValue(f"cannot read {_quoted(value)} as {kind.name} such as {kind.example}") from None
-    if not isinstance(q, UREG.Quantity) or q.unitless:
+    q = UREG.Quantity(float(number), units)
+    if q.unitless:
         raise BadValue(f"missing unit: expected {kind.name} such as {kind.example}, got {_quoted(value)}")
     if not q.is_compatible_with(kind.si):
         raise BadValue(f"expected {kind.name} such as {kind.example}, got {_quoted(value)} "
@@ -120,13 +145,47 @@ def quantity(value, kind: Kind) -> float:
     if kind is TEMPERATURE_DIFFERENCE and _has_offset(q):
         raise BadValue(f"{_quoted(value)} is a temperature, not a difference: write it in K or "
                        f'delta_degC (e.g. "1 K")')
+    if kind is TEMPERATURE and _is_difference(units):
+        raise BadValue(f"{_quoted(value)} is a temperature difference, not a temperature: write "
+                       f'it in degC or K (e.g. {kind.example})')
     if kind is ANGULAR_SPEED and "radian" not in dict(q.to_base_units().unit_items()):
         raise BadValue(f'{_quoted(value)} has no angle in its unit: write it as "6 rpm", "0.63 rad/s" '
                        f'or "0.1 turn/s"')
-    si = float(q.to(kind.si).magnitude)
+    try:
+        si = float(q.to(kind.si).magnitude)
+    except (OverflowError, ArithmeticError):
+        si = math.inf
     if not math.isfinite(si):
         raise BadValue(f"expected a finite value, got {_quoted(value)}")
     return si
+
+
+def _check_unit_text(unit_text: str, value: str, kind: Kind) -> None:
+    """Allow unit names, ``*``, ``/``, brackets and powers of at most `MAX_POWER` (after ``^``
+    or ``**``), and a leading ``1/``; refuse anything else before pint evaluates it."""
+    tokens = [t for t in _UNIT_TOKEN.findall(unit_text) if not t.isspace()]
+    previous = None
+    for k, tok in enumerate(tokens):
+        if tok in ("**", "^"):
+            # after a name or a bracket only: "m^3", "(m/s)^2", never a power of a power
+            if previous is None or previous in ("*", "/", "**", "^", "(") or (
+                    previous.lstrip("+-").isdigit()):
+                raise BadValue(f"cannot read {_quoted(value)}: exponent expressions are not read, "
+                               f"{_NUMBER_EXAMPLE}")
+        elif tok.lstrip("+-").isdigit():
+            power = previous in ("**", "^")
+            if power and len(tok.lstrip("+-")) <= 2 and abs(int(tok)) <= MAX_POWER:
+                pass
+            elif k == 0 and tok == "1" and len(tokens) > 1 and tokens[1] == "/":
+                pass  # "1/K"
+            else:
+                raise BadValue(f"cannot read {_quoted(value)} as {kind.name}: one number, then a "
+                               f"unit of names and whole powers up to {MAX_POWER} (e.g. "
+                               f"{kind.example})")
+        elif tok not in ("*", "/", "(", ")") and not (tok[0].isalpha() or tok[0] in "°_"):
+            raise BadValue(f"cannot read {_quoted(value)} as {kind.name} such as {kind.example}: "
+                           f"unexpected {tok!r} in the unit")
+        previous = tok
 
 
 def starts_with_number(text: str) -> bool:
@@ -139,6 +198,11 @@ def _has_offset(q) -> bool:
     one = UREG.Quantity(1.0, q.units).to("K").magnitude
     two = UREG.Quantity(2.0, q.units).to("K").magnitude
     return not math.isclose(two, 2.0 * one, rel_tol=1e-12)
+
+
+def _is_difference(units) -> bool:
+    """True for a unit holding a temperature difference (delta_degC, delta_degF)."""
+    return any(name.startswith("delta_") for name in dict(units._units))
 
 
 def _dimension_text(q) -> str:
