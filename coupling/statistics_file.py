@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from coupling.errors import InputError
-from reduced.network import network_from_text, network_to_text
+from reduced.network import NetworkError, network_from_text, network_to_text
 from reduced.statistics_record import (
     SCHEMA_VERSION,
     ContactStatistics,
@@ -125,12 +125,6 @@ def _clean(x):
     return x
 
 
-def _optional_float(obj, key):
-    """An optional number (files of schema 1 written before it existed lack it)."""
-    v = obj.get(key) if isinstance(obj, dict) else None
-    return None if v is None else float(v)
-
-
 def _episodes_to_dict(e: EpisodeStatistics) -> dict:
     return {
         "episode_s": e.episode_s,
@@ -169,11 +163,18 @@ def statistics_to_dict(stats: ContactStatistics) -> dict:
     })
 
 
+#: the most bead-bead contacts per bead a file may state (the kissing number of equal spheres
+#: is 12; a soft bed's overlaps allow a few more)
+MAX_COORDINATION = 20.0
+
+
 class _Reader:
-    """Field access with an InputError naming the file and the key on anything malformed."""
+    """Field access that validates every value on read (type, finiteness, sign, range, shape)
+    and raises InputError naming the file and the key on anything malformed."""
 
     def __init__(self, path):
         self.path = path
+        self.bead_radius = None  # [m] from the mechanics, bounds every contact radius
 
     def fail(self, key, reason):
         raise InputError(self.path, key, reason)
@@ -184,28 +185,66 @@ class _Reader:
             self.fail(full, "missing")
         value = obj[key]
         if kind is float:
-            if value is None:
-                return float("nan")
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                self.fail(full, f"expected a number, got {value!r:.40}")
-            return float(value)
+            return self.number(obj, key, prefix, nullable=True)
         if kind is np.ndarray:
-            if not isinstance(value, list):
-                self.fail(full, "expected a list of numbers")
-            try:
-                arr = np.array([np.nan if v is None else v for v in value], dtype=float)
-            except (TypeError, ValueError):
-                self.fail(full, "expected a list of numbers")
-            if arr.ndim != 1:
-                self.fail(full, "expected a flat list of numbers")
-            return arr
+            return self.array(obj, key, prefix)
         if not isinstance(value, kind):
             self.fail(full, f"expected {kind.__name__}, got {type(value).__name__}")
         return value
 
-    def floats(self, obj, key, prefix):
+    def number(self, obj, key, prefix, *, lo=-math.inf, lo_open=False, hi=math.inf,
+               nullable=False, optional=False) -> float | None:
+        """A finite number in [lo, hi] (lo excluded when `lo_open`); null is NaN when
+        `nullable`; a missing key is None when `optional`."""
+        full = f"{prefix}{key}"
+        if not isinstance(obj, dict) or key not in obj:
+            if optional:
+                return None
+            self.fail(full, "missing")
+        value = obj[key]
+        if value is None:
+            if optional:
+                return None
+            if nullable:
+                return math.nan
+            self.fail(full, "expected a number, got null")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(full, f"expected a number, got {_shown(value)}")
+        x = float(value)
+        if not math.isfinite(x):
+            self.fail(full, f"expected a finite number, got {_shown(value)}")
+        if x < lo or (lo_open and x == lo) or x > hi:
+            self.fail(full, f"{x:g} is out of range: {_range_text(lo, lo_open, hi)}")
+        return x
+
+    def array(self, obj, key, prefix, *, lo=-math.inf, lo_open=False, hi=math.inf) -> np.ndarray:
+        """A flat list of finite numbers, each in [lo, hi] (lo excluded when `lo_open`)."""
+        full = f"{prefix}{key}"
+        if not isinstance(obj, dict) or key not in obj:
+            self.fail(full, "missing")
+        value = obj[key]
+        if not isinstance(value, list) or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            self.fail(full, "expected a flat list of numbers")
+        arr = np.array(value, dtype=float)
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            self.fail(full, f"entry {int(np.argmax(bad))} is not a finite number")
+        out = (arr < lo) | (arr <= lo if lo_open else False) | (arr > hi)
+        if np.any(out):
+            k = int(np.argmax(out))
+            self.fail(full, f"entry {k} = {arr[k]:g} is out of range: {_range_text(lo, lo_open, hi)}")
+        return arr
+
+    def floats(self, obj, key, prefix, lo=-math.inf):
+        """An object of numbers (null: NaN), each at least `lo`."""
         d = self.get(obj, key, prefix, dict)
-        return {str(k): self.get(d, k, f"{prefix}{key}.", float) for k in d}
+        return {str(k): self.number(d, k, f"{prefix}{key}.", lo=lo, nullable=True) for k in d}
+
+    def radius(self, obj, key, prefix, nullable=False):
+        """A contact radius: >= 0 and below the bead radius."""
+        return self.number(obj, key, prefix, lo=0.0, hi=self.bead_radius or math.inf,
+                           nullable=nullable)
 
     def network(self, obj):
         """The optional recorded contact network (files written before it existed lack it)."""
@@ -215,57 +254,130 @@ class _Reader:
             self.fail("network", "expected an object")
         try:
             return network_from_text(obj)
+        except NetworkError as e:
+            self.fail(f"network.{e.field}" if e.field else "network", e.reason)
         except ValueError as e:
             self.fail("network", str(e))
 
     def episodes(self, obj, prefix) -> EpisodeStatistics:
+        radius_hi = self.bead_radius or math.inf
+        fraction = self.number(obj, "contact_fraction", prefix, lo=0.0, hi=1.0)
         e = EpisodeStatistics(
-            episode_s=self.get(obj, "episode_s", prefix, np.ndarray),
-            episode_a_m=self.get(obj, "episode_a_m", prefix, np.ndarray),
-            gap_s=self.get(obj, "gap_s", prefix, np.ndarray),
-            contact_fraction=self.get(obj, "contact_fraction", prefix, float),
-            mean_a_m=self.get(obj, "mean_a_m", prefix, float),
-            force_percentiles_N=self.floats(obj, "force_percentiles_N", prefix),
-            exposure_variance_rate=_optional_float(obj, "exposure_variance_rate"),
-            exposure_lag_s=_optional_float(obj, "exposure_lag_s"),
+            episode_s=self.array(obj, "episode_s", prefix, lo=0.0, lo_open=True),
+            episode_a_m=self.array(obj, "episode_a_m", prefix, lo=0.0, hi=radius_hi),
+            gap_s=self.array(obj, "gap_s", prefix, lo=0.0, lo_open=True),
+            contact_fraction=fraction,
+            # no contact at all: no mean radius (null)
+            mean_a_m=self.radius(obj, "mean_a_m", prefix, nullable=fraction == 0.0),
+            force_percentiles_N=self.floats(obj, "force_percentiles_N", prefix, lo=0.0),
+            exposure_variance_rate=self.number(obj, "exposure_variance_rate", prefix, lo=0.0,
+                                               optional=True),
+            exposure_lag_s=self.number(obj, "exposure_lag_s", prefix, lo=0.0, lo_open=True,
+                                       optional=True),
         )
         if e.episode_s.shape != e.episode_a_m.shape:
             self.fail((f"{prefix}episode_s", f"{prefix}episode_a_m"),
                       f"lengths differ ({e.episode_s.size} vs {e.episode_a_m.size})")
         return e
 
+    def mechanics(self, obj) -> dict:
+        """The mechanics it came from: known keys hold true/false or a finite number."""
+        m = self.get(obj, "mechanics", "", dict)
+        for key, value in m.items():
+            if not isinstance(key, str):
+                self.fail("mechanics", "keys must be scene keys")
+            if key.startswith("effects."):
+                if not isinstance(value, bool):
+                    self.fail(f"mechanics.{key}", f"expected true or false, got {_shown(value)}")
+            elif key in MECHANICS_KEYS:
+                lo_open = key not in ("beads.initial_water_content", "beads.friction",
+                                      "beads.rolling_friction", "beads.poisson_ratio",
+                                      "drum.poisson_ratio", "drum.speed")
+                self.number(m, key, "mechanics.", lo=-math.inf if key == "drum.speed" else 0.0,
+                            lo_open=lo_open)
+        d = m.get("beads.diameter")
+        if isinstance(d, (int, float)) and not isinstance(d, bool):
+            self.bead_radius = 0.5 * float(d)
+        return m
+
+    def provenance(self, obj) -> dict:
+        p = self.get(obj, "provenance", "", dict)
+        if "provisional" in p and not isinstance(p["provisional"], bool):
+            self.fail("provenance.provisional", f"expected true or false, got {_shown(p['provisional'])}")
+        dem = p.get("dem")
+        if dem is not None:
+            if not isinstance(dem, dict):
+                self.fail("provenance.dem", "expected an object")
+            self.number(dem, "particle_steps_per_s", "provenance.dem.", lo=0.0, lo_open=True,
+                        optional=True)
+        self.number(p, "wall_time_s", "provenance.", lo=0.0, optional=True)
+        return p
+
+
+def _shown(value) -> str:
+    text = json.dumps(value) if isinstance(value, (str, bool)) or value is None else repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _range_text(lo, lo_open, hi) -> str:
+    if hi == math.inf:
+        return f"must be {'above' if lo_open else 'at least'} {lo:g}"
+    if lo == -math.inf:
+        return f"must be at most {hi:g}"
+    return f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+
 
 def statistics_from_dict(obj, path="") -> ContactStatistics:
-    """Rebuild a record from its JSON object; InputError(path, key, reason) when malformed."""
+    """Rebuild a record from its JSON object, validating every field; InputError(path, key,
+    reason) when anything is malformed or out of range."""
     r = _Reader(path)
     if not isinstance(obj, dict):
         r.fail((), "expected a JSON object")
     version = obj.get("schema_version")
-    if version != SCHEMA_VERSION:
-        r.fail("schema_version", f"is {version!r}, this lyodrum reads version {SCHEMA_VERSION}"
+    if version != SCHEMA_VERSION or isinstance(version, bool):
+        r.fail("schema_version", f"is {_shown(version)}, this lyodrum reads version {SCHEMA_VERSION}"
                " (recalibrate with `lyodrum calibrate`)")
+    mechanics = r.mechanics(obj)  # first: the bead radius bounds the contact radii
     caps = obj.get("caps", None)
     pairs = r.get(obj, "pairs", "")
-    return ContactStatistics(
+    coordination = r.number(pairs, "coordination_number", "pairs.", lo=0.0, hi=MAX_COORDINATION)
+    stats = ContactStatistics(
         wall=r.episodes(r.get(obj, "wall", ""), "wall."),
         caps=None if caps is None else r.episodes(r.get(obj, "caps", ""), "caps."),
         pairs=PairStatistics(
-            coordination_number=r.get(pairs, "coordination_number", "pairs.", float),
-            mean_a_m=r.get(pairs, "mean_a_m", "pairs.", float),
-            a_m=r.get(pairs, "a_m", "pairs.", np.ndarray),
-            lifetime_s=r.get(pairs, "lifetime_s", "pairs.", np.ndarray),
-            force_percentiles_N=r.floats(pairs, "force_percentiles_N", "pairs."),
+            coordination_number=coordination,
+            mean_a_m=r.radius(pairs, "mean_a_m", "pairs.", nullable=coordination == 0.0),
+            a_m=r.array(pairs, "a_m", "pairs.", lo=0.0, hi=r.bead_radius or math.inf),
+            lifetime_s=r.array(pairs, "lifetime_s", "pairs.", lo=0.0, lo_open=True),
+            force_percentiles_N=r.floats(pairs, "force_percentiles_N", "pairs.", lo=0.0),
         ),
-        bridging_s=r.get(obj, "bridging_s", "", float),
-        sampling_interval_s=r.get(obj, "sampling_interval_s", "", float),
-        window_s=r.get(obj, "window_s", "", float),
-        warmup_s=r.get(obj, "warmup_s", "", float),
-        mechanics=r.get(obj, "mechanics", "", dict),
-        provenance=r.get(obj, "provenance", "", dict),
-        sampling_errors=r.floats(obj, "sampling_errors", ""),
+        bridging_s=r.number(obj, "bridging_s", "", lo=0.0),
+        sampling_interval_s=r.number(obj, "sampling_interval_s", "", lo=0.0, lo_open=True),
+        window_s=r.number(obj, "window_s", "", lo=0.0, lo_open=True),
+        warmup_s=r.number(obj, "warmup_s", "", lo=0.0),
+        mechanics=mechanics,
+        provenance=r.provenance(obj),
+        sampling_errors=r.floats(obj, "sampling_errors", "", lo=0.0),
         schema_version=SCHEMA_VERSION,
         network=r.network(obj.get("network")),
     )
+    _check_network_consistency(r, stats)
+    return stats
+
+
+def _check_network_consistency(r: _Reader, stats: ContactStatistics) -> None:
+    """The recorded network is of the window the record describes: its sampling interval and
+    (when the mechanics state it) its bead count."""
+    net = stats.network
+    if net is None:
+        return
+    if not math.isclose(net.frame_dt, stats.sampling_interval_s, rel_tol=1e-9):
+        r.fail(("network.frame_dt_s", "sampling_interval_s"),
+               f"{net.frame_dt:g} s differs from the sampling interval {stats.sampling_interval_s:g} s")
+    count = stats.mechanics.get("beads.count")
+    if isinstance(count, (int, float)) and not isinstance(count, bool) and net.n_beads != count:
+        r.fail(("network.n_beads", "mechanics.beads.count"),
+               f"{net.n_beads} beads recorded, the mechanics state {count:g}")
 
 
 def atomic_write_text(path, text: str) -> None:
@@ -314,4 +426,6 @@ def read_statistics(path) -> ContactStatistics:
         obj = json.loads(text)
     except json.JSONDecodeError as e:
         raise InputError(path, (), f"not a valid JSON statistics file ({e})") from None
+    except RecursionError:
+        raise InputError(path, (), "not a statistics file: JSON nested too deep") from None
     return statistics_from_dict(obj, path)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import base64
 import io
-import zipfile
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -269,80 +269,144 @@ def network_to_text(net: ContactNetwork) -> dict:
     return out
 
 
+class NetworkError(ValueError):
+    """A malformed network; `field` names the member (e.g. ``"wall_f0"``, ``""`` for the
+    whole), `reason` says what is wrong."""
+
+    def __init__(self, field: str, reason: str):
+        self.field, self.reason = field, reason
+        super().__init__(f"{field}: {reason}" if field else reason)
+
+
+#: the most frames x beads a network may span: the replay expands the wall contacts to a dense
+#: (n_frames, n_beads) table of float64 (the paper's window: 5451 x 500)
+MAX_FRAME_BEADS = 2e8
+_INDEX_FIELDS = ("wall_bead", "wall_f0", "wall_f1", "cap_bead", "cap_f0", "cap_f1", "pair_i",
+                 "pair_j", "pair_f0", "pair_f1", "near_i", "near_j", "near_f0", "near_f1",
+                 "imp_frame", "imp_bead", "imp_kind", "pimp_frame", "pimp_i", "pimp_j")
+
+
+def _count(obj: dict, key: str, top: float) -> int:
+    v = obj.get(key)
+    if isinstance(v, bool) or not isinstance(v, int) or not 0 < v <= top:
+        raise NetworkError(key, f"expected a whole number in 1..{top:.3g}, got {v!r:.40}")
+    return v
+
+
 def network_from_text(obj: dict) -> ContactNetwork:
-    """Inverse of `network_to_text`; ValueError (with the reason) when malformed."""
+    """Inverse of `network_to_text`; NetworkError (a ValueError naming the member) when
+    malformed: an encoding, a member that is not a plain numeric array, a corrupt stream."""
     if obj.get("encoding") != "npz+base64":
-        raise ValueError(f"unknown encoding {obj.get('encoding')!r}")
+        raise NetworkError("encoding", f"unknown encoding {obj.get('encoding')!r:.40}")
+    dt = obj.get("frame_dt_s")
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (
+            math.isfinite(dt) and dt > 0):
+        raise NetworkError("frame_dt_s", f"expected a positive number, got {dt!r:.40}")
+    n_frames = _count(obj, "n_frames", MAX_FRAME_BEADS)
+    n_beads = _count(obj, "n_beads", MAX_FRAME_BEADS)
+    if n_frames * n_beads > MAX_FRAME_BEADS:
+        raise NetworkError("n_frames", f"{n_frames} frames x {n_beads} beads is more than the "
+                           f"{MAX_FRAME_BEADS:.3g} a network may span")
+    paths = "gas_cutoff_m" in obj
+    names = (_FIELDS + (_PATH_FIELDS if paths else ())
+             + (_IMPACT_FIELDS if obj.get("impacts") else ()))
+    text = obj.get("arrays")
+    if not isinstance(text, str):
+        raise NetworkError("arrays", "expected the arrays as base64 text")
+    arrays = {}
     try:
-        raw = base64.b64decode(obj["arrays"], validate=True)
-        paths = "gas_cutoff_m" in obj
-        names = (_FIELDS + (_PATH_FIELDS if paths else ())
-                 + (_IMPACT_FIELDS if obj.get("impacts") else ()))
+        raw = base64.b64decode(text, validate=True)
         with np.load(io.BytesIO(raw), allow_pickle=False) as z:
-            arrays = {k: z[k].astype(np.int32) if (z[k].dtype.kind == "u"
-                                                    and k not in _BYTES) else z[k]
-                      for k in names}
-        if paths:
-            arrays["gas_cutoff"] = float(obj["gas_cutoff_m"])
-        net = ContactNetwork(float(obj["frame_dt_s"]), int(obj["n_frames"]),
-                             int(obj["n_beads"]), **arrays)
-    except (KeyError, TypeError, ValueError, OSError, zipfile.BadZipFile) as e:
-        raise ValueError(f"cannot decode the contact network ({e})") from None
+            members = set(z.files)
+            for k in names:
+                if k not in members:
+                    raise NetworkError(k, "missing from the arrays")
+                try:
+                    arrays[k] = z[k]
+                except Exception as e:  # a corrupt deflate stream, a pickled object, not .npy
+                    raise NetworkError(k, f"cannot decode this member ({type(e).__name__}: "
+                                          f"{' '.join(str(e).split())[:80]})") from None
+    except NetworkError:
+        raise
+    except Exception as e:  # base64, zip structure
+        raise NetworkError("arrays", f"cannot decode the contact network ({type(e).__name__}: "
+                                     f"{' '.join(str(e).split())[:80]})") from None
+    for k, a in arrays.items():
+        if not isinstance(a, np.ndarray) or a.dtype.kind not in "biuf":
+            raise NetworkError(k, f"expected a numeric array, got {getattr(a, 'dtype', type(a))}")
+        want = 2 if k in ("cyl_code", "cap_code", "layer") else 1
+        if a.ndim != want:
+            raise NetworkError(k, f"expected a {want}-D array, got shape {a.shape}")
+        if k in _INDEX_FIELDS and a.dtype.kind not in "iu":
+            raise NetworkError(k, f"expected whole numbers, got {a.dtype}")
+        if k in _BYTES and a.dtype != np.uint8:
+            raise NetworkError(k, f"expected bytes (uint8), got {a.dtype}")
+        if a.dtype.kind == "u" and k not in _BYTES:
+            arrays[k] = a.astype(np.int32) if a.dtype.itemsize < 4 else a.astype(np.int64)
+    if paths:
+        cut = obj["gas_cutoff_m"]
+        if isinstance(cut, bool) or not isinstance(cut, (int, float)) or not (
+                math.isfinite(cut) and cut >= 0):
+            raise NetworkError("gas_cutoff_m", f"expected a number >= 0, got {cut!r:.40}")
+        arrays["gas_cutoff"] = float(cut)
+    net = ContactNetwork(float(dt), n_frames, n_beads, **arrays)
     check_network(net)
     return net
 
 
 def check_network(net: ContactNetwork) -> None:
-    """ValueError naming what is inconsistent (indices out of range, empty runs, bad g)."""
+    """NetworkError naming what is inconsistent (indices out of range, empty runs, bad g)."""
     if not (net.frame_dt > 0 and net.n_frames > 0 and net.n_beads > 0):
-        raise ValueError("frame_dt_s, n_frames and n_beads must be positive")
-    for pre, beads in (("wall", (net.wall_bead,)), ("cap", (net.cap_bead,)),
-                       ("pair", (net.pair_i, net.pair_j))):
+        raise NetworkError("", "frame_dt_s, n_frames and n_beads must be positive")
+    for pre, beads in (("wall", ("bead",)), ("cap", ("bead",)), ("pair", ("i", "j"))):
         f0, f1, g = (getattr(net, f"{pre}_{k}") for k in ("f0", "f1", "g"))
-        sizes = {a.size for a in (*beads, f0, f1, g)}
+        idx = [getattr(net, f"{pre}_{b}") for b in beads]
+        sizes = {a.size for a in (*idx, f0, f1, g)}
         if len(sizes) != 1:
-            raise ValueError(f"the {pre} arrays differ in length")
+            raise NetworkError(f"{pre}_f0", f"the {pre} arrays differ in length")
         if f0.size == 0:
             continue
         if f0.min() < 0 or f1.max() > net.n_frames or (f1 <= f0).any():
-            raise ValueError(f"{pre} runs outside the window or empty")
-        for b in beads:
+            raise NetworkError(f"{pre}_f0", f"{pre} runs outside the window or empty")
+        for name, b in zip(beads, idx):
             if b.min() < 0 or b.max() >= net.n_beads:
-                raise ValueError(f"{pre} bead index out of range")
+                raise NetworkError(f"{pre}_{name}", f"{pre} bead index out of range")
         if not np.isfinite(g).all() or (g < 0).any():
-            raise ValueError(f"{pre} geometry not finite and >= 0")
+            raise NetworkError(f"{pre}_g", f"{pre} geometry not finite and >= 0")
     if not net.has_paths:
         return
     if not net.gas_cutoff >= 0.0:
-        raise ValueError("gas_cutoff_m must be >= 0")
+        raise NetworkError("gas_cutoff_m", "gas_cutoff_m must be >= 0")
     for k in ("cyl_code", "cap_code", "layer"):
         a = getattr(net, k)
         if a.shape != (net.n_frames, net.n_beads) or a.dtype != np.uint8:
-            raise ValueError(f"{k} is not one byte per frame and bead")
+            raise NetworkError(k, f"{k} is not one byte per frame and bead")
     n = net.near_i.size
     if any(getattr(net, f"near_{k}").size != n for k in ("j", "f0", "f1", "w", "h")):
-        raise ValueError("the near-pair arrays differ in length")
+        raise NetworkError("near_i", "the near-pair arrays differ in length")
     if n:
         if net.near_f0.min() < 0 or net.near_f1.max() > net.n_frames or (
                 net.near_f1 <= net.near_f0).any():
-            raise ValueError("near-pair runs outside the window or empty")
+            raise NetworkError("near_f0", "near-pair runs outside the window or empty")
         if min(net.near_i.min(), net.near_j.min()) < 0 or max(
                 net.near_i.max(), net.near_j.max()) >= net.n_beads:
-            raise ValueError("near-pair bead index out of range")
+            raise NetworkError("near_i", "near-pair bead index out of range")
         if not (np.all(net.near_w > 0) and np.all(net.near_w <= 1) and np.all(net.near_h >= 0)
                 and np.all(np.isfinite(net.near_h))):
-            raise ValueError("near-pair duty not in (0, 1] or gap not finite and >= 0")
+            raise NetworkError("near_w", "near-pair duty not in (0, 1] or gap not finite and >= 0")
     if not net.has_impacts:
         return
     for pre, beads in (("imp", ("bead",)), ("pimp", ("i", "j"))):
         arrays = [getattr(net, f"{pre}_{k}") for k in ("frame", *beads, "g")]
         if len({a.size for a in arrays}) != 1:
-            raise ValueError(f"the {pre} arrays differ in length")
+            raise NetworkError(f"{pre}_frame", f"the {pre} arrays differ in length")
         f, g = arrays[0], arrays[-1]
         if f.size and (f.min() < 0 or f.max() >= net.n_frames):
-            raise ValueError(f"{pre} impacts outside the window")
-        for a in arrays[1:-1]:
+            raise NetworkError(f"{pre}_frame", f"{pre} impacts outside the window")
+        for name, a in zip(beads, arrays[1:-1]):
             if a.size and (a.min() < 0 or a.max() >= net.n_beads):
-                raise ValueError(f"{pre} bead index out of range")
+                raise NetworkError(f"{pre}_{name}", f"{pre} bead index out of range")
         if not (np.all(np.isfinite(g)) and np.all(g >= 0)):
-            raise ValueError(f"{pre} impact geometry not finite and >= 0")
+            raise NetworkError(f"{pre}_g", f"{pre} impact geometry not finite and >= 0")
+    if net.imp_kind.size and net.imp_kind.max() > 1:
+        raise NetworkError("imp_kind", "impact kind must be 0 (cylinder) or 1 (end cap)")

@@ -153,4 +153,4 @@ def test_a_malformed_network_names_the_key(tmp_path, edit):
     p.write_text(json.dumps(obj))
     with pytest.raises(InputError) as e:
         read_statistics(p)
-    assert e.value.keys == ("network",)
+    assert len(e.value.keys) == 1 and e.value.keys[0].startswith("network")
