@@ -123,3 +123,44 @@ def from_dict(d) -> tuple[BeadState, ContactState]:
         else:
             c[f.name] = np.ascontiguousarray(np.array(v, dtype=np.float64))
     return BeadState(**b), ContactState(**c)
+
+
+#: the shape of every field of a state dict (`as_dict`), N beads and P pairs
+_SHAPES = {"beads.x": ("N", 3), "beads.v": ("N", 3), "beads.omega": ("N", 3),
+           "beads.radius": ("N",), "beads.mass": ("N",), "beads.inertia": ("N",),
+           "beads.force": ("N", 3), "beads.torque": ("N", 3),
+           "contacts.pair_i": ("P",), "contacts.pair_j": ("P",), "contacts.pair_xi": ("P", 3),
+           "contacts.pair_F_n": ("P",), "contacts.pair_delta": ("P",),
+           "contacts.wall_xi": ("N", 2, 3), "contacts.wall_F_n": ("N", 2),
+           "contacts.wall_delta": ("N", 2), "contacts.x_ref": ("N", 3)}
+
+
+def check_dict(d: dict, n_beads: int) -> None:
+    """ValueError unless `d` is a state of `n_beads` beads as `as_dict` makes it: every field
+    present with its shape and dtype (float64; int64 pair indices, 0 <= i < j < N), positions
+    and masses finite (x_ref may be NaN: a list still to build)."""
+    missing = [k for k in (*_SHAPES, "contacts.builds") if k not in d]
+    if missing:
+        raise ValueError(f"the state lacks {', '.join(missing)}")
+    n_pairs = np.shape(d["contacts.pair_i"])[0] if np.ndim(d["contacts.pair_i"]) == 1 else -1
+    for k, shape in _SHAPES.items():
+        a = d[k]
+        want = tuple({"N": n_beads, "P": n_pairs}.get(s, s) for s in shape)
+        dtype = np.int64 if k in ("contacts.pair_i", "contacts.pair_j") else np.float64
+        if not isinstance(a, np.ndarray) or a.shape != want or a.dtype != dtype:
+            raise ValueError(f"{k} is {getattr(a, 'dtype', type(a).__name__)} of shape "
+                             f"{np.shape(a)}, expected {np.dtype(dtype)} of shape {want}")
+        if k != "contacts.x_ref" and not np.isfinite(a).all():
+            raise ValueError(f"{k} holds non-finite values")
+    i, j = d["contacts.pair_i"], d["contacts.pair_j"]
+    if i.size and (i.min() < 0 or j.max() >= n_beads or np.any(i >= j)):
+        raise ValueError("contacts.pair_i/pair_j are not bead pairs i < j")
+    if not (np.all(d["beads.radius"] > 0) and np.all(d["beads.mass"] > 0)):
+        raise ValueError("beads.radius and beads.mass must be positive")
+    for k in ("contacts.builds", "step", "version"):
+        v = d.get(k)
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise ValueError(f"{k} is not a count")
+    t0 = d.get("t0")
+    if isinstance(t0, bool) or not isinstance(t0, (float, int, np.floating)) or not np.isfinite(t0):
+        raise ValueError("t0 is not a finite time")

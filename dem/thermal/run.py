@@ -222,8 +222,17 @@ class ThermalSampler(Observer):
                 "state": self.coupling.state.as_dict(), "wall_time_s": self.coupling.wall_time_s}
 
     def set_state(self, state: dict) -> None:
+        restored = ThermalState.from_dict(state["state"])
+        now = self.coupling.state
+        for k in ("T", "X", "wall_heat", "drying_time", "primary_time", "T0", "X0",
+                  "path_heat"):
+            if getattr(restored, k).shape != getattr(now, k).shape:  # the kernels index them
+                raise ValueError(f"thermal.{k} has shape {getattr(restored, k).shape}, the run "
+                                 f"{getattr(now, k).shape}")
+        if restored.touch_wall.shape not in ((0, 2), (now.n, 2)) or restored.touch_keys.ndim != 1:
+            raise ValueError("thermal.touch_wall or thermal.touch_keys has another shape")
         self.count, self.rows = int(state["count"]), list(state["rows"])
-        self.coupling.state = ThermalState.from_dict(state["state"])
+        self.coupling.state = restored
         self.coupling.wall_time_s = float(state.get("wall_time_s", 0.0))
         if self.coupling.sim is not None and self.coupling.drying:
             self.coupling.set_masses(self.coupling.sim)  # the same m_d (1 + X) the run had

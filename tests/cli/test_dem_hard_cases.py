@@ -141,7 +141,7 @@ def test_a_bed_becoming_unstable_during_the_run_stops_with_the_bead_the_time_and
     assert summary["complete"] is False
     assert summary["failure"] in line
     assert 0 < summary["steps"] < round(0.5 / 3e-4)
-    assert not (out / "checkpoint.pkl").exists()  # a broken state is not kept to resume from
+    assert not (out / "checkpoint.npz").exists()  # a broken state is not kept to resume from
     frames = pd.read_parquet(out / "trajectory.parquet")
     assert frames.time_s.max() <= t_fail  # the frames before the failure, all of them finite
     assert np.isfinite(frames[["x_m", "y_m", "z_m"]].to_numpy()).all()

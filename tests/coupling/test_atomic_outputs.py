@@ -3,7 +3,6 @@ dies mid-write (here: the disk fails at fsync, after the bytes went out) leaves 
 file whole and no temporary file behind. The tables, plots and recordings have their own
 tests (test_tables.py, test_plots.py, test_recording*.py)."""
 import os
-import pickle
 from pathlib import Path
 
 import pytest
@@ -41,6 +40,5 @@ def test_a_checkpoint_written_over_stays_whole_when_the_write_fails(tmp_path, mo
         checkpoint.save_checkpoint(tmp_path, key=key, step=20, state={"x": [3.0, 4.0]},
                                    observers={})
     assert os.listdir(tmp_path) == [path.name]
-    with open(path, "rb") as f:
-        payload = pickle.load(f)
+    payload = checkpoint.read_checkpoint(path)
     assert payload["step"] == 10 and payload["state"] == {"x": [1.0, 2.0]}

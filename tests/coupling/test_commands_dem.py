@@ -1,6 +1,5 @@
 """`lyodrum dem` end to end on a small drum: checkpoints, --resume, Ctrl-C, --json, recording."""
 import json
-import pickle
 import signal
 import subprocess
 import sys
@@ -30,8 +29,9 @@ def run_ok(*args):
 
 
 def final_state(directory):
-    with open(Path(directory) / "checkpoint.pkl", "rb") as f:
-        return pickle.load(f)
+    from dem.checkpoint import read_checkpoint
+
+    return read_checkpoint(Path(directory) / "checkpoint.npz")
 
 
 def assert_same_state(a, b):
@@ -62,7 +62,7 @@ def interrupt_and_resume(tmp_path, sig, ref, extra=()):
     cut = tmp_path / "cut"
     p = lyodrum(*common, "--out", str(cut))
     deadline = time.time() + 120
-    while not (cut / "checkpoint.pkl").exists() and p.poll() is None and time.time() < deadline:
+    while not (cut / "checkpoint.npz").exists() and p.poll() is None and time.time() < deadline:
         time.sleep(0.02)
     assert p.poll() is None, "the run ended before it could be interrupted"
     time.sleep(0.2)
@@ -121,6 +121,17 @@ def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, ref
     assert_same_state(final_state(ref), final_state(cut))
     # the resumed run's recording holds every frame of the run (0 to 2 s every 0.04 s)
     assert recorded_frames(rrd)["/world/beads"] == 51
+
+
+def test_sigterm_is_ctrl_c_partial_summary_checkpoint_and_resume(tmp_path, reference_run):
+    """A batch scheduler's SIGTERM ends the run as Ctrl-C does (issue 21 item 4)."""
+    common, ref, cut, rc, err = interrupt_and_resume(tmp_path, signal.SIGTERM, reference_run)
+    assert rc == 130, err
+    assert "interrupted (SIGTERM)" in err and "--resume" in err
+    assert json.loads((cut / "summary.json").read_text())["complete"] is False
+    rc, out, err = run_ok(*common, "--out", str(cut), "--resume")
+    assert rc == 0, err
+    assert_same_state(final_state(ref), final_state(cut))
 
 
 def test_resume_refuses_other_settings_and_starts_afresh_without_checkpoint(tmp_path):
