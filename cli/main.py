@@ -17,7 +17,9 @@ class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line naming the option and the reason."""
 
     def error(self, message: str):
-        text = " ".join(message.split())
+        from coupling.errors import printable
+
+        text = printable(" ".join(message.split()))
         self.exit(2, f"{self.prog}: {text} (see {self.prog} --help)\n")
 
 
@@ -123,6 +125,10 @@ def _version() -> str:
 def main(argv: list[str] | None = None) -> int:
     """Parse ``argv``, run the command, and map every outcome to its exit status."""
     try:
+        from coupling import interrupts
+
+        interrupts.install()  # SIGINT and SIGTERM alike (coupling.interrupts)
+        _one_line_warnings()
         args = build_parser().parse_args(argv)
         from coupling.run import dispatch
 
@@ -133,19 +139,51 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse (--help, errors) and commands that exit on purpose
         if exc.code is None or isinstance(exc.code, int):
             return exc.code or 0
-        print(" ".join(str(exc.code).split()), file=sys.stderr)  # sys.exit("message")
+        from coupling.errors import printable
+
+        print(printable(" ".join(str(exc.code).split())), file=sys.stderr)  # sys.exit("message")
         return 1
     except BrokenPipeError:  # e.g. piped into `head`: not an error of ours, say nothing more
         _silence_stdout()
         return 1
     except Exception as exc:
         from coupling.errors import InputError
+        from coupling.interrupts import is_interrupt
 
         if isinstance(exc, InputError):
             print(str(exc), file=sys.stderr)
             return 2
+        if is_interrupt(exc):  # Ctrl-C that reached a compiled call (numba's SystemError)
+            print("interrupted", file=sys.stderr)
+            return 130
         print(_internal_error(exc), file=sys.stderr)
         return 1
+
+
+_WARNED: set = set()
+
+
+def _one_line_warnings() -> None:
+    """A library's warning (numpy's "Mean of empty slice", an overflow) reaches the user as one
+    line, once, without source lines: ``lyodrum: warning (numpy): Mean of empty slice``."""
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        path = str(filename).replace("\\", "/")
+        where = (path.split("/site-packages/")[-1].split("/")[0].removesuffix(".py")
+                 if "/site-packages/" in path else "lyodrum")
+        if (where, text) in _WARNED:
+            return
+        _WARNED.add((where, text))
+        from coupling.errors import printable
+
+        try:
+            print(printable(f"lyodrum: warning ({where}): {text}"), file=file or sys.stderr)
+        except (OSError, ValueError):
+            pass
+
+    warnings.showwarning = show
 
 
 def _internal_error(exc: BaseException) -> str:
@@ -153,7 +191,9 @@ def _internal_error(exc: BaseException) -> str:
     import tempfile
     import traceback
 
-    message = " ".join(f"{type(exc).__name__}: {exc}".split())
+    from coupling.errors import printable
+
+    message = printable(" ".join(f"{type(exc).__name__}: {exc}".split()))
     if len(message) > 200:
         message = message[:197] + "..."
     try:

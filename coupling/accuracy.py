@@ -28,13 +28,15 @@ import numpy as np
 import pandas as pd
 
 from coupling import batch as batch_mod
+from coupling import interrupts
 from coupling.compare import curve_differences, relative_error
 from coupling.parameters import law_from_scene, load_environment
-from coupling.reduced_run import bead_table, ensemble_settings, run_reduced, time_series
+from coupling.reduced_run import (bead_table, ensemble_settings, integrate, run_reduced,
+                                  time_series)
 from coupling.settings import Scene
 from reduced import bead
 from reduced.contacts import Environment
-from reduced.ensemble import run_ensemble, thermal_time_constant
+from reduced.ensemble import thermal_time_constant
 
 ROW_KEYS = ("knob", "setting", "wall_time_s", "drying_end_s", "drying_end_rel_error",
             "max_abs_dX_mean")
@@ -92,7 +94,7 @@ class Study:
     def result(self) -> dict:
         return {"rows": self.rows, "reference": self.reference, "omitted": self.omitted,
                 "budget_s": self.budget_s, "wall_time_s": time.perf_counter() - self.start,
-                **self.extra}
+                "interrupted": False, **self.extra}
 
 
 def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, share: float,
@@ -107,6 +109,19 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
     appended to the study by `add_rows`."""
     spent0 = time.perf_counter()
     done = []
+    try:
+        _climb(study, knob, settings, work, execute, rate, share, spent0, done)
+    except KeyboardInterrupt:  # keep the rows of the settings that ran, then stop the study
+        if reference_text is not None and len(done) > 1:
+            add_rows(study, knob, done, reference_text)
+        raise
+    if reference_text is not None:
+        add_rows(study, knob, done, reference_text)
+    return done
+
+
+def _climb(study, knob, settings, work, execute, rate, share, spent0, done) -> None:
+    """The settings of `ladder`, cheapest first, into `done`."""
     for label, value in settings:
         used = time.perf_counter() - spent0
         est = rate[0] * work(value) + rate[1]
@@ -118,6 +133,7 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
         study.log(f"accuracy: {knob} = {label} (estimated {est:.3g} s)")
         with study.notes_once():
             run = execute(value)
+        interrupts.check()  # an interrupted run is partial: no row of it
         if run.drying_end_s is None:
             study.omit(knob, label, "no drying end within process.duration (no numbers)")
             continue
@@ -128,9 +144,6 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
             if run.solver_wall_time_s is not None:
                 rate[1] = max(run.wall_time_s - run.solver_wall_time_s, 0.0)
         done.append((label, run))
-    if reference_text is not None:
-        add_rows(study, knob, done, reference_text)
-    return done
 
 
 def _keep_comparable(study: Study, knob: str, done: list) -> bool:
@@ -177,9 +190,9 @@ def run_with_environment(scene: Scene, env: Environment, **over) -> Run:
     law = law_from_scene(scene, 1.0)
     st = ensemble_settings(scene, 1.0, None, **over)
     # one output row first, so that compiling this kernel variant is not counted
-    run_ensemble(law, env, dataclasses.replace(st, duration=st.every))
+    integrate(law, env, dataclasses.replace(st, duration=st.every))
     t = time.perf_counter()
-    res = run_ensemble(law, env, st)
+    res = integrate(law, env, st)
     beads = bead_table(law, res, 1.0)
     end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
     return Run(time_series(res, 1.0, scene.beads.count), end["estimate_s"],
@@ -276,6 +289,7 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: flo
         out = run_reduced(scene, S=1.0, replicates=1, beads=N, record=True,
                           stop_when_dry=False,
                           duration=min(scene.process.duration, HISTORY_MARGIN * t_dry))
+    interrupts.check()
     fast = Run(out.ts, out.summary["drying_end_s"], time.perf_counter() - t)
     h = out.result.history
     if fast.drying_end_s is None or h is None:
@@ -307,18 +321,29 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: flo
 
 
 def study(scene: Scene, budget_s: float, log=print, dem: bool = True) -> dict:
-    """The whole study (module docstring): the pilot, the reduced knobs, then the DEM knobs."""
+    """The whole study (module docstring): the pilot, the reduced knobs, then the DEM knobs.
+
+    SIGINT or SIGTERM stop it after the current run: the result holds the rows finished so
+    far and ``interrupted: true``."""
     st = Study(budget_s, log)
+    try:
+        _study(scene, st, log, dem)
+    except KeyboardInterrupt:
+        st.extra["interrupted"] = True
+    return st.result()
+
+
+def _study(scene: Scene, st: Study, log, dem: bool) -> None:
     log("accuracy: pilot (the scene's default estimate)")
     with st.notes_once():
         pilot = reduced_run(scene)
+    interrupts.check()
     st.extra["pilot"] = {"wall_time_s": pilot.wall_time_s, "drying_end_s": pilot.drying_end_s}
     if pilot.drying_end_s is None:
         st.omit("all", "all", "the scene's estimate does not dry within process.duration")
-        return st.result()
+        return
     from coupling.accuracy_dem import DEM_KNOBS, dem_knobs
 
     left = reduced_knobs(scene, st, pilot, 5 + (DEM_KNOBS if dem else 0))
     if dem:
         dem_knobs(scene, st, pilot, left)
-    return st.result()

@@ -9,6 +9,7 @@ traceback and never statistics of a broken bed.
 """
 from __future__ import annotations
 
+from coupling import interrupts
 from coupling.dem_stability import (BeadLeftDrum, _stability_keys, _stable_step_text,
                                     check_containment)
 from coupling.errors import InputError
@@ -33,14 +34,22 @@ def run_contained(scene, sim, end_step: int, observers, *, outcome: str, on_chun
     """`dem.observers.run_observed` with the containment check after every chunk.
 
     Raises InputError (`unstable_run_error`) when a bead's position becomes non-finite or its
-    centre leaves the drum; otherwise returns what `run_observed` returns.
+    centre leaves the drum, and KeyboardInterrupt after SIGINT or SIGTERM (at the end of a
+    chunk: the observers hold what was sampled up to there); otherwise returns what
+    `run_observed` returns.
     """
     def chunk(s):
         if on_chunk is not None:
             on_chunk(s)
         check_containment(s)
 
+    def stop():
+        return interrupts.requested() or (should_stop is not None and bool(should_stop()))
+
     try:
-        return run_observed(sim, end_step, observers, on_chunk=chunk, should_stop=should_stop)
+        with interrupts.deferred():  # SIGINT, SIGTERM: stop between chunks (the state whole)
+            done = run_observed(sim, end_step, observers, on_chunk=chunk, should_stop=stop)
     except (FloatingPointError, BeadLeftDrum) as exc:
         raise unstable_run_error(scene, sim, exc, outcome) from None
+    interrupts.check()  # stopped by a signal: KeyboardInterrupt, the observers keep their data
+    return done

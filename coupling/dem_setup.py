@@ -2,14 +2,13 @@
 
 The scene's mechanics (`mechanics`), the bed at t = 0 (`initial_simulation`: the settled random
 fill or the `[[beads.at]]` placement), the warm-up before flow statistics (`warmup_window`,
-INTERFACE.md: two drum revolutions after filling, none at 0 rpm), Ctrl-C as a flag checked
-between compiled chunks (`SigintFlag`), the progress bar (`Progress`) and the periodic
-checkpoint observer (`CheckpointObserver`).
+INTERFACE.md: two drum revolutions after filling, none at 0 rpm), the progress bar (`Progress`)
+and the periodic checkpoint observer (`CheckpointObserver`). Ctrl-C and SIGTERM are flags
+checked between compiled chunks (`coupling.interrupts`).
 """
 from __future__ import annotations
 
 import math
-import signal
 import sys
 import time
 
@@ -96,28 +95,6 @@ def warmup_window(scene, sim_duration: float) -> tuple[float, str]:
     return 0.5 * sim_duration, (f"first half of the run: the run is not longer than the default "
                                 f"warm-up ({WARMUP_REVOLUTIONS:g} revolutions = {w:g} s); the "
                                 "bed may not have reached its steady flow")
-
-
-class SigintFlag:
-    """Turns Ctrl-C into a flag checked between compiled chunks (the state stays whole)."""
-
-    def __init__(self):
-        self.hit = False
-        self._old = None
-
-    def __enter__(self):
-        self._old = signal.signal(signal.SIGINT, self._handle)
-        return self
-
-    def _handle(self, signum, frame):
-        if self.hit:  # a second Ctrl-C: give up at once
-            raise KeyboardInterrupt
-        self.hit = True
-        print("\nlyodrum: interrupted, writing what was computed so far ...", file=sys.stderr)
-
-    def __exit__(self, *exc):
-        signal.signal(signal.SIGINT, self._old)
-        return False
 
 
 class Progress:

@@ -70,16 +70,16 @@ def flow_statistics(samples: ContactSamples, flow: dict, *, n_batches: int = DEF
     raw = extract_episodes(touch.astype(float), dt, 0)
     bridged = extract_episodes(touch.astype(float), dt, nb)
     wall_force = samples.wall_F[touch]
-    with np.errstate(all="ignore"):
-        errors = {
-            "coordination_number": batch_se([coord[a:b].mean() for a, b in zip(edges[:-1], edges[1:])]),
-            "wall_contact_fraction": batch_se([frac[a:b].mean() for a, b in zip(edges[:-1], edges[1:])]),
-            "angle_of_repose_deg": batch_se([np.nanmedian(rep[a:b]) for a, b in
-                                             zip(rep_edges[:-1], rep_edges[1:]) if b > a]),
-            "wall_force_mean_N": batch_se([samples.wall_F[a:b][touch[a:b]].mean()
-                                           for a, b in zip(edges[:-1], edges[1:])]),
-        }
-        finite = rep[np.isfinite(rep)]
+    # a short run has empty batches: NaN for them, no numpy warning (batch_se skips NaN)
+    errors = {
+        "coordination_number": batch_se([_mean(coord[a:b]) for a, b in zip(edges[:-1], edges[1:])]),
+        "wall_contact_fraction": batch_se([_mean(frac[a:b]) for a, b in zip(edges[:-1], edges[1:])]),
+        "angle_of_repose_deg": batch_se([_median(rep[a:b]) for a, b in
+                                         zip(rep_edges[:-1], rep_edges[1:]) if b > a]),
+        "wall_force_mean_N": batch_se([_mean(samples.wall_F[a:b][touch[a:b]])
+                                       for a, b in zip(edges[:-1], edges[1:])]),
+    }
+    finite = rep[np.isfinite(rep)]
     return {
         "coordination_number": float(coord.mean()),
         "wall_contact_fraction": float(frac.mean()),
@@ -103,3 +103,14 @@ def flow_statistics(samples: ContactSamples, flow: dict, *, n_batches: int = DEF
         "beads_high_on_rising_wall": distribution(flow.get("high_on_wall", np.zeros(0))),
         "sampling_errors": errors,
     }
+
+
+def _mean(x) -> float:
+    return float(np.mean(x)) if np.size(x) else math.nan
+
+
+def _median(x) -> float:
+    """Median of the finite values (NaN when there are none)."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(np.median(x)) if x.size else math.nan

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 import sys
 
-from coupling.errors import InputError
+from coupling.errors import InputError, printable
 from coupling.settings import Scene
 from reduced.contacts import Environment, constant_environment, environment_from_statistics
 from reduced.law import make_law, residual_water_content
@@ -43,7 +43,7 @@ def load_environment(scene: Scene, warn=None) -> tuple[Environment, dict]:
     from coupling.scene import require_statistics
     from coupling.statistics_file import check_mechanics, read_statistics
 
-    warn = warn or (lambda msg: print(msg, file=sys.stderr))
+    warn = warn or (lambda msg: print(printable(msg), file=sys.stderr))
     cm = scene.reduced.contacts
     if cm.model == "constant":
         env = constant_environment(cm.wall_conductance, cm.wall_contact_fraction)
@@ -58,7 +58,7 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
     e.g. by `validate`), after the same mechanics check as `load_environment`."""
     from coupling.statistics_file import check_mechanics
 
-    warn = warn or (lambda msg: print(msg, file=sys.stderr))
+    warn = warn or (lambda msg: print(printable(msg), file=sys.stderr))
     differ = check_mechanics(stats, scene)
     if differ:
         msg = (f"the contact statistics {path} come from other mechanics "

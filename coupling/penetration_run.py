@@ -193,7 +193,7 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
     res = simulate(par, scene.beads.initial_temperature, scene.beads.initial_water_content,
                    pr.water_content_limit, pr.duration, min(step, pr.duration), scene.effects.drying)
     ts = time_series(res)
-    notes = list(info.pop("notes"))
+    notes = list(scene.notes) + list(info.pop("notes"))
     if res.flashed:
         notes.append(f"the initial state is off equilibrium: flashed to T = {res.T0 - 273.15:.3f} degC, "
                      f"X = {res.X0:.4g}")

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from coupling import batch as batch_mod
+from coupling import interrupts, sizes
 from coupling.errors import InputError
 from coupling.indicators import add_rates, indicators
 from coupling.reasons import why_no_drying
@@ -21,7 +22,7 @@ from coupling.tables import json_ready
 from coupling.parameters import environment_for, law_from_scene, load_environment
 from coupling.settings import Scene
 from reduced import bead
-from reduced.ensemble import EnsembleResult, EnsembleSettings, run_ensemble
+from reduced.ensemble import EnsembleResult, EnsembleSettings, run_ensemble, run_plan
 from reduced.kernel import (O_N_DES, O_N_HEAT, O_N_SUB, O_T_MAX, O_T_MIN, O_T_SQ, O_T_SUM,
                             O_WALL_HEAT, O_X_MAX, O_X_MIN, O_X_SQ, O_X_SUM)
 
@@ -55,6 +56,13 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
         drying=scene.effects.drying,
         time_step=None if scene.reduced.time_step is None else scene.reduced.time_step / S)
     return replace(st, **over) if over else st
+
+
+def integrate(law, env, st: EnsembleSettings, progress=None) -> EnsembleResult:
+    """`reduced.ensemble.run_ensemble` with SIGINT and SIGTERM deferred to its chunk ends
+    (`coupling.interrupts`): an interrupted run returns what it computed (`interrupted`)."""
+    with interrupts.deferred():
+        return run_ensemble(law, env, st, progress=progress, should_stop=interrupts.requested)
 
 
 def time_series(res: EnsembleResult, S: float, batch: int) -> pd.DataFrame:
@@ -122,9 +130,13 @@ def _why_not(scene: Scene, end: dict, res: EnsembleResult) -> str | None:
 
 
 def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, progress=None,
-                stats=None, **over) -> ReducedOutcome:
+                stats=None, every_option: str | None = None, **over) -> ReducedOutcome:
     """The reduced model for `scene` at thermal time scaling S (1: a user's estimate), with the
-    scene's statistics file or the ContactStatistics record `stats`."""
+    scene's statistics file or the ContactStatistics record `stats`.
+
+    A run whose rows or arrays cannot fit the memory, or that needs more bead-steps than
+    `coupling.sizes.MAX_BEAD_STEPS`, is refused before it allocates (InputError naming the keys,
+    or `every_option`, the command-line option that set `every`)."""
     t0 = time.perf_counter()
     if S == 1.0 and scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
@@ -134,7 +146,9 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
     else:
         env, info = environment_for(scene, stats, "<in memory>")
     st = ensemble_settings(scene, S, every, **over)
-    res = run_ensemble(law, env, st, progress=progress)
+    sizes.check_reduced(scene, st, run_plan(law, env, st), every_option,
+                        warn=sizes.stderr_warning("lyodrum"))
+    res = integrate(law, env, st, progress)
     ts = time_series(res, S, scene.beads.count)
     beads = bead_table(law, res, S)
     end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
@@ -171,7 +185,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "effects": list(scene.effects.on()),
         "process_time_simulated_s": float(ts["time_s"].iloc[-1]),
         "interrupted": res.interrupted,
-        "notes": list(res.notes),
+        "notes": list(scene.notes) + list(res.notes),
     }
     return ReducedOutcome(ts, beads, json_ready(summary), res, S)
 

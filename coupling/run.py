@@ -17,7 +17,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from coupling.errors import InputError
+from coupling.errors import InputError, printable
 
 DURATION_OPTIONS = ("duration", "every", "trajectory_every", "checkpoint_every", "budget")
 COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "replay")
@@ -45,11 +45,18 @@ def dispatch(command: str, args) -> int:
         if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
             if scene.reduced.contacts.model == "statistics":
                 scene_module.require_statistics(scene)
+    if scene is not None:
+        _check_paths(command, args, scene)
     module = _command_module(command)
     if module is None:
         print(f"lyodrum {command}: not available in this version", file=sys.stderr)
         return 2
-    return int(module.run(scene, args) or 0)
+    rc = int(module.run(scene, args) or 0)
+    if scene is not None and command != "estimate":
+        # after the run, so that bad input stays one line; estimate's summary lists them
+        for note in scene.notes:
+            print(printable(f"lyodrum {command}: warning: {note}"), file=sys.stderr)
+    return rc
 
 
 def _convert_durations(args) -> None:
@@ -59,6 +66,50 @@ def _convert_durations(args) -> None:
         value = getattr(args, name, None)
         if isinstance(value, str):
             setattr(args, name, parse_duration(value, "--" + name.replace("_", "-")))
+
+
+#: the files `lyodrum dem` writes in its --out directory
+DEM_OUTPUTS = ("summary.json", "trajectory.parquet", "checkpoint.npz", "timeseries.parquet",
+               "beads.parquet")
+
+
+def _check_paths(command: str, args, scene) -> None:
+    """No output over an input or over another output (`coupling.tables.check_distinct_paths`,
+    through symlinks): the scene, the statistics file a command reads, every output file."""
+    from pathlib import Path
+
+    from coupling.tables import check_distinct_paths
+
+    inputs = [("the scene", scene.path)]
+    reads_statistics = (command in ("estimate", "accuracy", "sweep")
+                        and scene.reduced.contacts.model == "statistics"
+                        and getattr(args, "model", "reduced") == "reduced")
+    if reads_statistics:
+        inputs.append(("the statistics file (reduced.statistics)", scene.reduced.statistics))
+    get = lambda name: getattr(args, name, None)  # noqa: E731
+    outputs = []
+    if command == "estimate":
+        outputs = [("--timeseries", get("timeseries")), ("--beads-out", get("beads_out")),
+                   ("--record", get("record")), ("--plot", get("plot"))]
+    elif command == "dem":
+        outputs = [("--record", get("record"))] + [
+            (f"--out ({name})", Path(args.out) / name) for name in DEM_OUTPUTS]
+    elif command == "calibrate":
+        from coupling.commands.calibrate import partial_path
+
+        outputs = [("--out", args.out), ("--out (if interrupted)", partial_path(args.out))]
+    elif command == "validate":
+        record = get("record")
+        if record:
+            p = Path(record)
+            outputs = [(f"--record ({name})", p.with_name(f"{p.stem}.{name}{p.suffix}"))
+                       for name in ("dem", "reduced")]
+        outputs.append(("--plot", get("plot")))
+    elif command == "accuracy":
+        outputs = [("--plot", get("plot")), ("--out", get("out"))]
+    elif command == "sweep":
+        outputs = [("--out", get("out")), ("--plot", get("plot"))]
+    check_distinct_paths(inputs, outputs)
 
 
 def _require_file(path: str, what: str) -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from coupling.errors import printable
 from coupling.indicators import DEFINITIONS, INDICATOR_NAMES
 
 
@@ -140,4 +141,6 @@ def estimate_summary(result: dict) -> str:
         lines.append(f"note: contact statistics are PROVISIONAL{src}: {how}")
     for note in ([r["note"]] if r.get("note") else []) + list(r.get("notes") or []):
         lines.append(f"note: {note}")
-    return "\n".join(lines)
+    # the scene's name, file names and notes are the user's text: no terminal control reaches
+    # the terminal (coupling.errors.printable)
+    return "\n".join(printable(line) for line in lines)

@@ -53,8 +53,10 @@ def table_format(path: str | os.PathLike, option: str = "") -> str:
 
 
 def check_output_path(path: str | os.PathLike, option: str = "", table: bool = False) -> Path:
-    """Check before any work that ``path`` can be written: its directory exists and is
-    writable, and (for a table) its suffix is known. Returns the path; raises ``InputError``."""
+    """Check before any work that ``path`` can be written: its directory exists and takes a new
+    file (one is created there and removed again: permissions alone miss read-only and virtual
+    file systems, and root passes every permission check), and (for a table) its suffix is
+    known. Returns the path; raises ``InputError``."""
     p = Path(path)
     if table:
         table_format(p, option)
@@ -65,7 +67,50 @@ def check_output_path(path: str | os.PathLike, option: str = "", table: bool = F
         raise InputError(path, option, f"the directory {str(parent)!r} is not writable")
     if p.is_dir():
         raise InputError(path, option, "is a directory")
+    probe_writable(p, option)
     return p
+
+
+def probe_writable(path: str | os.PathLike, option: str = "") -> None:
+    """Create and remove a temporary file beside ``path`` (where `atomic_output` will write);
+    ``InputError`` naming the option when that fails."""
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise InputError(path, option, f"cannot be written: a file in {str(parent)!r} cannot be "
+                         f"created ({exc.strerror or exc})") from None
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    """The same file, through symlinks (resolved paths) or hard links (an existing inode)."""
+    if a.resolve() == b.resolve():
+        return True
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def check_distinct_paths(inputs: list[tuple[str, object]], outputs: list[tuple[str, object]]
+                         ) -> None:
+    """Refuse an output that is an input (it would be overwritten) or another output (only one
+    would be kept). ``inputs`` and ``outputs`` are ``(what, path)`` pairs (``what``: an option
+    such as ``--plot``, or ``"the scene"``); None paths are skipped. Raises ``InputError``."""
+    ins = [(w, Path(p)) for w, p in inputs if p is not None]
+    outs = [(w, Path(p)) for w, p in outputs if p is not None]
+    for k, (what, path) in enumerate(outs):
+        for in_what, in_path in ins:
+            if _same_file(path, in_path):
+                raise InputError(path, what, f"is {in_what} ({in_path}) that this command reads: "
+                                 "writing it would overwrite it")
+        for other_what, other in outs[:k]:
+            if _same_file(path, other):
+                raise InputError(path, (other_what, what), "the same file for two outputs: only "
+                                 "one of them would be kept")
 
 
 def _fsync_dir(directory: Path) -> None:
@@ -175,9 +220,17 @@ def json_ready(obj):
     return obj
 
 
+#: characters JSON may leave raw that steer a terminal (C1 controls, DEL, bidirectional
+#: overrides): written as \u escapes, which read back as the same characters
+_JSON_STEERING = {c: f"\\u{c:04x}" for c in (*range(0x7f, 0xa0), 0x061c, 0x200e, 0x200f,
+                                            *range(0x202a, 0x202f), *range(0x2066, 0x206a))}
+
+
 def json_text(obj, indent: int | None = 2) -> str:
-    """Strict JSON text of ``obj`` (via :func:`json_ready`; never ``NaN`` or ``Infinity``)."""
-    return json.dumps(json_ready(obj), indent=indent, allow_nan=False, ensure_ascii=False)
+    """Strict JSON text of ``obj`` (via :func:`json_ready`; never ``NaN`` or ``Infinity``); no
+    raw character in it steers a terminal (a scene's name is the user's text)."""
+    text = json.dumps(json_ready(obj), indent=indent, allow_nan=False, ensure_ascii=False)
+    return text.translate(_JSON_STEERING)
 
 
 def flatten_fields(obj: Mapping, prefix: str = "") -> dict:

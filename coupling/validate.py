@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from coupling import batch as batch_mod
+from coupling import interrupts
 from coupling.compare import curve_differences, relative_error, relative_standard_error
 from coupling.dem_guard import run_contained
 from coupling.dem_stability import check_time_step
@@ -130,6 +131,44 @@ def envelope_standard_errors(runs: list[pd.DataFrame], mean: pd.DataFrame,
     return out
 
 
+#: the fastest the DEM runs here [particle-steps per wall second] (benchmarks/README.md:
+#: 2-6e6 on one core), for a lower bound of what a validation costs
+FASTEST_DEM_RATE = 6e6
+
+
+def minimum_wall_time(scene: Scene, n_seeds: int = DEFAULT_SEEDS) -> tuple[float, str]:
+    """A lower bound of a validation's wall time [s] before any of its DEM runs, and what it
+    counts: the calibration (`CALIBRATION_REVOLUTIONS`) and every seed's warm-up, at the scene's
+    measured DEM rate (its statistics file) or `FASTEST_DEM_RATE`, whichever is faster."""
+    from coupling.commands.calibrate import default_duration
+    from coupling.dem_setup import mechanics
+
+    dt = mechanics(scene)[0].dt
+    w = abs(scene.drum.speed)
+    calibration_s = (CALIBRATION_REVOLUTIONS * 2.0 * math.pi / w if w > 0
+                     else default_duration(scene))
+    rate = max(FASTEST_DEM_RATE, _measured_rate(scene))
+    n = scene.beads.count
+    steps = (calibration_s + n_seeds * warmup_seconds(scene)) / dt
+    what = (f"the calibration ({calibration_s:.3g} s simulated) and {n_seeds} DEM warm-ups of "
+            f"{warmup_seconds(scene):.3g} s, {steps:.3g} steps of {n} beads at most "
+            f"{rate:.2g} particle-steps/s")
+    return steps * n / rate, what
+
+
+def _measured_rate(scene: Scene) -> float:
+    """The particle-steps per second the scene's statistics file measured (0: none)."""
+    import json
+
+    path = scene.reduced.statistics
+    try:
+        with open(path, encoding="utf-8") as f:
+            rate = json.load(f)["provenance"]["dem"]["particle_steps_per_s"]
+        return float(rate) if isinstance(rate, (int, float)) and 0 < rate < 1e12 else 0.0
+    except Exception:  # no file, or not one of ours: the default bound
+        return 0.0
+
+
 def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: int, dt: float,
                    rate: float, warmup_s: float, drying_end_s: float) -> float:
     """The smallest S whose DEM runs fit the budget: wall = seeds x (warm-up + DRY_MARGIN x
@@ -163,7 +202,9 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     from coupling.commands.dem import mechanics
 
     dt = mechanics(scene)[0].dt
+    log("validate: the reduced model's estimate at S = 1 (to choose S)")
     pilot = run_reduced(scene, S=1.0, stats=stats)
+    interrupts.check()  # an interrupted run is partial: stop here
     t_dry = pilot.summary["drying_end_s"]
     if t_dry is None:
         raise ValueError("the reduced model finds no drying end within process.duration: "
@@ -180,11 +221,13 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     every = scene.process.duration / 1000.0
     t = time.perf_counter()
     red = run_reduced(scaled, S=S, stats=stats, every=every)
+    interrupts.check()
     reduced_wall = time.perf_counter() - t
     max_process = min(scene.process.duration, DRY_MARGIN * 2.0 * red.summary["drying_end_s"]
                       if red.summary["drying_end_s"] else scene.process.duration)
     dem_runs = []
     for k in range(n_seeds):
+        log(f"validate: DEM seed {k + 1} of {n_seeds}")
         dem_runs.append(thermal_dem(scaled, scene.beads.seed + 1000 * (k + 1), max_process,
                                     every=every))
     dem_wall = sum(r.wall_time_s for r in dem_runs)

@@ -186,20 +186,31 @@ def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay:
     return renewal, None
 
 
-def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progress=None
-                 ) -> EnsembleResult:
-    """Integrate R replicates of M beads from (T0, X0) for `st.duration` (simulated seconds).
+@dataclass(frozen=True)
+class RunPlan:
+    """What a run will do and hold, known before it allocates anything (`run_plan`)."""
 
-    `progress(t_done, t_total)` is called after each chunk. Ctrl-C stops at the end of the
-    current chunk and returns what was computed (`interrupted = True`)."""
+    dt: float  # [s simulated] macro step
+    stride: int  # steps per output row
+    coarse: bool
+    thermal_step: float  # [s] a bead's thermal step before the cap by the output interval
+    replay: bool
+    every: float  # [s simulated] output interval
+    rows: int  # output rows after the first
+    bead_steps: float  # replicates x beads x steps, over the whole duration (the most it runs)
+    bytes: float  # the arrays it allocates [bytes]
+
+
+def run_plan(law: np.ndarray, env: Environment, st: EnsembleSettings) -> RunPlan:
+    """The step, stride, output rows, bead-steps and memory of `run_ensemble(law, env, st)`,
+    in floats (a huge duration or a tiny step must not overflow here: the caller refuses it)."""
     R, M = st.replicates, st.beads
-    if st.record and R != 1:
-        raise ValueError("recording a contact history needs exactly one replicate")
-    if st.record and env.paths is not None:
-        raise ValueError("the reference solver replays contact histories of the paper's paths "
-                         "only (no gas gap, radiation or impacts)")
     lam_max = bead.conductivity(law, st.X0)
-    dt, stride, coarse, thermal_step = choose_step(law, env, st, lam_max)
+    try:
+        dt, stride, coarse, thermal_step = choose_step(law, env, st, lam_max)
+    except (OverflowError, ValueError):  # an output interval of ~inf steps
+        inf = math.inf
+        return RunPlan(st.every, 2**62, False, st.every, False, st.every, 1, inf, inf)
     replay = use_replay(env, st, thermal_step)
     every = st.every
     if replay:
@@ -207,7 +218,36 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         dt = env.network.frame_dt
         stride = max(1, int(round(st.every / dt)))
         every = stride * dt
-    n_rows_total = int(math.ceil(st.duration / every - 1e-9))
+    rows = math.ceil(st.duration / every - 1e-9)
+    n_slots = env.pairs.n_slots if env.pairs is not None else 0
+    n_w = max(1, len(env.walls))
+    # per bead: T, X, heats and times (~12 float64), renewal (3 per wall), slots (2 each), the
+    # bead table and histogram bookkeeping afterwards (~10)
+    per_bead = 8.0 * (22 + 3 * n_w + 2 * n_slots)
+    per_row = 8.0 * R * (N_OUT + st.hist_bins)
+    steps = float(rows) * stride
+    record = steps * M * 8.0 * (1 + 2 * n_slots) if st.record else 0.0
+    return RunPlan(dt, stride, coarse, thermal_step, replay, every, rows, R * M * steps,
+                   R * M * per_bead + (rows + 1.0) * per_row + record)
+
+
+def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progress=None,
+                 should_stop=None) -> EnsembleResult:
+    """Integrate R replicates of M beads from (T0, X0) for `st.duration` (simulated seconds).
+
+    `progress(t_done, t_total)` is called after each chunk. Ctrl-C (KeyboardInterrupt), or
+    `should_stop()` turning true (checked after each chunk: a signal handler's flag), stops at
+    the end of the current chunk and returns what was computed (`interrupted = True`)."""
+    R, M = st.replicates, st.beads
+    if st.record and R != 1:
+        raise ValueError("recording a contact history needs exactly one replicate")
+    if st.record and env.paths is not None:
+        raise ValueError("the reference solver replays contact histories of the paper's paths "
+                         "only (no gas gap, radiation or impacts)")
+    plan = run_plan(law, env, st)
+    dt, stride, coarse, thermal_step, replay, every = (
+        plan.dt, plan.stride, plan.coarse, plan.thermal_step, plan.replay, plan.every)
+    n_rows_total = plan.rows
     T0, X0, flashed = bead.flash(law, st.T0, st.X0) if st.drying else (st.T0, st.X0, False)
     T = np.full((R, M), T0)
     X = np.full((R, M), X0)
@@ -324,6 +364,9 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
                 interrupted = True
                 break
         if all_dry():
+            break
+        if should_stop is not None and should_stop():
+            interrupted = True
             break
     wall_time = time.perf_counter() - start
     rows = rows[:, : done_rows + 1]

@@ -50,7 +50,8 @@ def run(scene: Scene, args) -> int:
               file=sys.stderr)
     print(f"lyodrum accuracy: {len(out['rows'])} rows, {len(out['omitted'])} omitted, "
           f"{out['wall_time_s']:.1f} s wall of a {budget:.0f} s budget", file=sys.stderr)
-    if args.plot:
+    written = [p for p in (args.out, args.plot if out["rows"] else None) if p]
+    if args.plot and out["rows"]:
         from coupling.plots_accuracy import plot_accuracy
 
         plot_accuracy(args.plot, out["rows"], f"{scene.name}: accuracy against cost "
@@ -66,4 +67,8 @@ def run(scene: Scene, args) -> int:
         from coupling.tables import json_text
 
         print(json_text(out, indent=1))
+    if out["interrupted"]:
+        print(f"interrupted: the {len(out['rows'])} rows above are the settings finished so far"
+              + (f" (also in {', '.join(written)})" if written else ""), file=sys.stderr)
+        return 130
     return 0

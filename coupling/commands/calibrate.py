@@ -16,10 +16,13 @@ import math
 import sys
 import time
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 
+from coupling import sizes
 from coupling.calibration import (DEFAULT_BRIDGING_S, contact_statistics, steady_state_start)
+from coupling.errors import InputError
 from coupling.dem_guard import run_contained
 from coupling.dem_stability import check_time_step
 from coupling.statistics_file import mechanics_of, write_statistics
@@ -70,8 +73,26 @@ def _code_version() -> str:
         return "unknown"
 
 
-def calibrate(scene, duration: float | None = None, *, progress: bool = True):
-    """Run the mechanics-only DEM of `scene` and reduce it to `ContactStatistics`."""
+#: an interrupted calibration keeps its window only when it sampled at least this many frames
+MIN_PARTIAL_FRAMES = 10
+
+
+def partial_path(out) -> Path:
+    """Where an interrupted calibration keeps its statistics: beside --out, never over it
+    (``x.stats.json`` -> ``x.stats.partial.json``)."""
+    out = Path(out)
+    stem = out.name[:-len(".json")] if out.name.endswith(".json") else out.name
+    return out.with_name(stem + ".partial.json")
+
+
+def calibrate(scene, duration: float | None = None, *, progress: bool = True,
+              keep_partial: bool = False):
+    """Run the mechanics-only DEM of `scene` and reduce it to `ContactStatistics`.
+
+    SIGINT or SIGTERM stop the run at the end of a chunk: KeyboardInterrupt, or, with
+    `keep_partial`, the statistics of the frames sampled so far, with
+    ``provenance["interrupted"]`` saying how far it got (KeyboardInterrupt still when fewer
+    than `MIN_PARTIAL_FRAMES` were sampled)."""
     import dataclasses
 
     from coupling.dem_setup import Progress, initial_simulation, mechanics
@@ -81,6 +102,14 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
         scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
                           if f.name not in ("gravity", "rolling_friction")})
     params, effects = mechanics(scene, mech_effects)
+    if duration < MIN_PARTIAL_FRAMES * SAMPLE_S:
+        raise InputError("--duration", (), f"{duration:g} s: the contacts are sampled every "
+                         f"{SAMPLE_S:g} s; a calibration needs at least "
+                         f"{MIN_PARTIAL_FRAMES * SAMPLE_S:g} s")
+    # the samples kept: forces, gap codes and flags per bead, ~3 pairs per bead with 4 numbers
+    sizes.check_dem(scene, params, duration, option="--duration",
+                    frames={"--duration": (duration / SAMPLE_S, scene.beads.count * 64.0)},
+                    warn=sizes.stderr_warning("lyodrum calibrate"))
     # a step above the stable one, or an impact too fast for the stiffness: exit 2 before the run
     time_step_warning = check_time_step(
         scene, params, warn=lambda text: print(f"lyodrum calibrate: warning: {text}",
@@ -96,14 +125,20 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
         params.Y_eff_bead_wall))
     end_step = int(round(duration / sim.dt))
     bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
+    interrupted = None
     try:
         # a bed that blows up or loses a bead: exit 2 naming it, never statistics of it
         run_contained(scene, sim, end_step, [sampler, flow, path_sampler], on_chunk=bar,
                       outcome="no statistics file written")
+    except KeyboardInterrupt:
+        if not keep_partial or len(sampler.wall) < MIN_PARTIAL_FRAMES:
+            raise
+        interrupted = {"at_s": sim.time, "of_s": duration,
+                       "note": "interrupted: the window is what was sampled up to here"}
     finally:
         if bar is not None:
             bar.close()
-    samples = sampler.samples()
+    samples = sampler.samples()  # (the three samplers fire together: the same frames)
     start, steady, block = detect_warmup(samples, flow.table(), scene)
     window = samples.frames(start, samples.n_frames)
     warmup_s = window.t0 - samples.t0
@@ -137,6 +172,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True):
                            "differences of the later block means) of the later blocks' mean"
                            if steady else "no steady state found: the first half discarded"},
         "wall_time_s": time.perf_counter() - wall0,
+        "interrupted": interrupted,
         "sampling_errors": "batch means over 8 sub-windows of the statistics window: the error "
                            "of this run's time averages (0 for a bed at rest, whose fill alone "
                            "sets them)",
@@ -155,9 +191,10 @@ def run(scene, args) -> int:
     from coupling.tables import check_output_path
 
     check_output_path(args.out, "--out")
-    stats = calibrate(scene, args.duration)
-    path = write_statistics(stats, args.out)
+    stats = calibrate(scene, args.duration, keep_partial=True)
     p = stats.provenance
+    cut = p.get("interrupted")
+    path = write_statistics(stats, partial_path(args.out) if cut else args.out)
     if not p["warmup"]["steady_state_found"]:
         print("lyodrum calibrate: warning: no statistically steady state found; the first half "
               "of the run was discarded (a longer --duration helps)", file=sys.stderr)
@@ -169,4 +206,9 @@ def run(scene, args) -> int:
           f"{stats.wall.episode_s.size} wall episodes; warm-up {stats.warmup_s:.2f} s, "
           f"window {stats.window_s:.2f} s simulated; {p['wall_time_s']:.0f} s wall",
           file=sys.stderr)
+    if cut:
+        print(f"interrupted at {cut['at_s']:.3g} s of {cut['of_s']:.3g} s simulated: the "
+              f"statistics of the window sampled so far are in {path}; {args.out} was not "
+              "written (rerun to calibrate the whole duration)", file=sys.stderr)
+        return 130
     return 0

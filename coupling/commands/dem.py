@@ -6,7 +6,7 @@ placement), then turns the drum for `--duration / S` simulated seconds (S =
 triggers (`dem.observers`) sample the flow statistics every `SAMPLE_S` after the warm-up
 (two drum revolutions; at 0 rpm none beyond the settling; half the run when the run is not
 longer than that, and the summary says so), the trajectory, the recording frames and the checkpoints. Outputs in DIR:
-`summary.json`, `trajectory.parquet` (with `--trajectory-every`), `checkpoint.pkl` (with
+`summary.json`, `trajectory.parquet` (with `--trajectory-every`), `checkpoint.npz` (with
 `--checkpoint-every`, and always after Ctrl-C), all written atomically.
 
 The mechanics' own figures (time step, particle-steps per second, episode lengths, warm-up)
@@ -22,14 +22,17 @@ from pathlib import Path
 
 import numpy as np
 
+from coupling import interrupts
 from coupling.flow_statistics import flow_statistics
 from coupling.dem_setup import (  # noqa: F401  (re-exported: calibrate, validate, sweep use them)
-    WARMUP_REVOLUTIONS, CheckpointObserver, Progress, SigintFlag, initial_simulation, mechanics,
+    WARMUP_REVOLUTIONS, CheckpointObserver, Progress, initial_simulation, mechanics,
     revolution_s, warmup_window)
 from coupling.dem_stability import (BeadLeftDrum, check_containment, check_time_step,
                                     instability_error)
 from coupling.errors import InputError
-from dem.checkpoint import CheckpointMismatch, checkpoint_path, load_checkpoint, save_checkpoint
+from dem.checkpoint import (CheckpointInvalid, CheckpointMismatch, checkpoint_path,
+                             load_checkpoint, save_checkpoint)
+from dem.state import check_dict
 from dem.observers import ContactSampler, FlowSampler, SnapshotSampler, run_observed
 
 #: interval of the flow-statistics samples [s simulated] (the anchor's 0.02 s)
@@ -71,6 +74,36 @@ def _trajectory_table(snap: SnapshotSampler, S: float):
         "T_C": np.full(n * n_frames, np.nan), "X": np.full(n * n_frames, np.nan)})
 
 
+def check_dem_size(scene, params, sim_duration: float, args, S: float) -> None:
+    """Refuse, before any work, a run whose steps, cells or kept frames cannot fit
+    (`coupling.sizes.check_dem`), and intervals shorter than the time step."""
+    from coupling import sizes
+
+    dt, n = params.dt, scene.beads.count
+    for option, every in (("--trajectory-every", args.trajectory_every),
+                          ("--checkpoint-every", args.checkpoint_every)):
+        if every is not None and every / S < dt:
+            raise InputError(option, (), f"{every:g} s (process time) is shorter than one time "
+                             f"step ({dt * S:.3g} s of process time): at most one per step")
+    frames = {}
+    if args.trajectory_every:  # positions, velocities, T and X per bead and frame
+        frames["--trajectory-every"] = (sim_duration / (args.trajectory_every / S), n * 64.0)
+    sizes.check_dem(scene, params, sim_duration, frames=frames, option="--duration",
+                    warn=sizes.stderr_warning("lyodrum dem"))
+
+
+def check_output_dir(out: Path, option: str) -> None:
+    """Make the output directory and check, by creating and removing a file in it, that it
+    can be written (before the run, not after it)."""
+    from coupling.tables import probe_writable
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(out, option, f"cannot make the directory: {exc.strerror or exc}") from None
+    probe_writable(out / "summary.json", option)
+
+
 def run(scene, args) -> int:
     """`lyodrum dem`: returns the exit status (0, or 130 after Ctrl-C)."""
     from coupling.tables import atomic_write_text, check_output_path, write_table
@@ -78,17 +111,18 @@ def run(scene, args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(out, "--out", "is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
     if args.record:
         check_output_path(args.record, "--record")
     S = float(scene.dem.thermal_time_scaling)
     duration = args.duration if args.duration is not None else scene.process.duration
     sim_duration = duration / S
     params, effects = mechanics(scene)
+    check_dem_size(scene, params, sim_duration, args, S)
     time_step_warning = check_time_step(
         scene, params, warn=lambda text: print(f"lyodrum dem: warning: {text}", file=sys.stderr))
     dt = params.dt
     end_step = int(round(sim_duration / dt))
+    check_output_dir(out, "--out")
     key = _key(scene, args, sim_duration, dt)
     wall0 = time.perf_counter()
 
@@ -96,6 +130,9 @@ def run(scene, args) -> int:
     if args.resume:
         try:
             payload = load_checkpoint(out, key)
+        except CheckpointInvalid as exc:
+            raise InputError(exc.path, (), f"{exc.reason}; delete it, or rerun without --resume "
+                             "to start afresh") from None
         except CheckpointMismatch as exc:
             raise InputError(exc.path, exc.keys, "the checkpoint in --out was made with another "
                              "scene or other options; rerun with the same command line, or "
@@ -110,7 +147,12 @@ def run(scene, args) -> int:
         sim, fill_info = initial_simulation(scene, params, effects)
         resumed_from = None
     else:
-        sim = Simulation.from_state(params, effects, payload["state"])
+        try:
+            check_dict(payload["state"], scene.beads.count)
+            sim = Simulation.from_state(params, effects, payload["state"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(checkpoint_path(out), (), f"not a checkpoint of this run ({exc}); "
+                             "delete it, or rerun without --resume to start afresh") from None
         fill_info = payload["extra"].get("fill", {})
         resumed_from = sim.step
         print(f"lyodrum dem: resuming from {checkpoint_path(out)} at t = {sim.time:g} s "
@@ -155,8 +197,13 @@ def run(scene, args) -> int:
         observers.append(rec_obs)
     ck_every = args.checkpoint_every / S if args.checkpoint_every else None
     if payload is not None:
-        for o in observers:
-            o.set_state(payload["observers"][o.name])
+        try:
+            for o in observers:
+                o.set_state(payload["observers"][o.name])
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise InputError(checkpoint_path(out), (), f"not a checkpoint of this run (observer "
+                             f"state: {exc}); delete it, or rerun without --resume to start "
+                             "afresh") from None
         if rec_obs is not None:
             rec_obs.replay()  # the new recording starts with the frames before the resume
 
@@ -176,10 +223,10 @@ def run(scene, args) -> int:
         check_containment(s)  # a bead that left the drum stops the run here (BeadLeftDrum)
 
     failure = None
-    with SigintFlag() as stop:
+    with interrupts.deferred():  # SIGINT, SIGTERM: stop between chunks, keep the state whole
         try:
             done = run_observed(sim, end_step, observers, on_chunk=on_chunk,
-                                should_stop=lambda: stop.hit)
+                                should_stop=interrupts.requested)
         except (FloatingPointError, BeadLeftDrum) as exc:
             done, failure = False, exc
         except BaseException:
@@ -283,6 +330,7 @@ def _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_f
         "wall_youngs_modulus_Pa": params.wall_youngs_modulus,
         "filling": fill_info,
         "resumed_from_step": resumed_from,
+        "notes": list(scene.notes),
         "wall_time_s": wall_s,
         "statistics_window": {"start_s": warmup,
                               "end_s": flow.rows[-1][0] if flow.rows else None,

@@ -39,7 +39,8 @@ def run(scene: Scene, args) -> int:
 
     bar, update = _progress_bar(scene.process.duration)
     try:
-        out = run_reduced(scene, S=1.0, every=args.every, progress=update)
+        out = run_reduced(scene, S=1.0, every=args.every, progress=update,
+                          every_option="--every" if args.every is not None else None)
     finally:
         bar.close()
     summary = estimate_fields(scene, out.summary)

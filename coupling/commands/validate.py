@@ -59,12 +59,27 @@ def run(scene: Scene, args) -> int:
     budget = args.budget if args.budget is not None else 1800.0
     if budget <= 0:
         raise InputError("--budget", (), "the wall-time budget must be positive")
-    from coupling.validate import validate
+    from coupling.validate import minimum_wall_time, validate
+
+    need, what = minimum_wall_time(scene)
+    if budget < need:  # refused now, not after a calibration
+        raise InputError("--budget", (), f"{budget:g} s is less than the ~{need:.3g} s of wall "
+                         f"time that {what} need before the comparison can start")
+    stages = []
+
+    def log(msg):
+        stages.append(msg.removeprefix("validate: "))
+        print(msg, file=sys.stderr)
 
     try:
-        out = validate(scene, budget_s=budget)
+        out = validate(scene, budget_s=budget, log=log)
     except ValueError as exc:
         raise InputError(scene.path, (), str(exc)) from None
+    except KeyboardInterrupt:
+        where = stages[-1] if stages else "setting up"
+        print(f"interrupted during: {where}. A comparison needs the calibration, the reduced "
+              "run and every DEM seed: nothing was compared and nothing written", file=sys.stderr)
+        return 130
     tables = out.pop("tables")
     out["acceptance"] = verdict(out)
     out["tolerances"] = dict(TOLERANCES)
