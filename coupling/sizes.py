@@ -141,6 +141,20 @@ def check_dem(scene, params, sim_duration: float, *, frames: dict | None = None,
              f"{DEM_RATE:.0e} particle-steps/s")
 
 
+#: the most rows a time series of the bed-average model may have
+MAX_TABLE_ROWS = 1e7
+
+
+def check_rows(duration: float, every: float, option: str | None, file: str) -> None:
+    """Refuse a time series of more than `MAX_TABLE_ROWS` rows (``--every`` far below the
+    duration) before it is built."""
+    rows = duration / every
+    if not rows <= MAX_TABLE_ROWS:
+        raise InputError(option or file, () if option else ("process.duration",),
+                         f"one row every {every:.3g} s over {duration:.3g} s is {rows:.3g} rows, "
+                         f"more than the {MAX_TABLE_ROWS:.0e} a time series holds")
+
+
 def check_grid(axes) -> None:
     """Refuse a sweep grid of more than `MAX_SWEEP_POINTS` points before it is built."""
     points = math.prod(len(v) for _, v in axes) if axes else 1

@@ -115,8 +115,13 @@ def _run_penetration(scene: Scene, args) -> int:
     if args.every is not None and args.every <= 0:
         raise InputError("--every", (), "the output interval must be positive")
     from coupling.penetration_run import run_penetration
+    from coupling.sizes import check_rows
     from coupling.summary_text import estimate_summary
     from coupling.tables import json_text, write_table
+
+    check_rows(scene.process.duration, args.every if args.every is not None
+               else scene.process.duration / 1000.0, "--every" if args.every else None,
+               str(scene.path))
 
     out = run_penetration(scene, every=args.every)
     summary, written = dict(out.summary), []

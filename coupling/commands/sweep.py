@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import logging
+import os
 import signal
 import sys
 import time
@@ -47,6 +48,10 @@ def _check_args(args, axes) -> None:
         if len(plot_keys(axes)) not in (1, 2):
             raise InputError("--plot", (), "draws the drying end over one or two swept keys with "
                              f"several values; this sweep has {len(plot_keys(axes))}")
+    most = max(64, 4 * (os.cpu_count() or 1))
+    if args.workers and args.workers > most:  # each is a process with its own interpreter
+        raise InputError("--workers", (), f"{args.workers} local worker processes on a machine "
+                         f"of {os.cpu_count()} CPUs: at most {most} (a larger cluster: --scheduler)")
     if args.scheduler and args.workers:
         print("lyodrum sweep: note: --workers sets the size of the local cluster; with "
               "--scheduler the cluster's own workers run the points", file=sys.stderr)

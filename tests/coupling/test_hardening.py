@@ -464,6 +464,14 @@ def test_a_run_that_cannot_fit_is_refused_with_its_numbers_before_it_allocates(a
     assert "memory" in err or "bead-steps" in err
 
 
+def test_the_bed_average_model_refuses_a_table_of_too_many_rows(capsys):
+    from cli.main import main
+
+    assert main(["estimate", str(PAPER), "--model", "penetration", "--every", "1 ns"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("--every: one row every 1e-09 s over 1.44e+06 s is 1.44e+15 rows")
+
+
 def test_a_huge_drum_or_step_count_in_the_dem_is_refused_with_its_numbers(tmp_path, capsys):
     from cli.main import main
 
@@ -497,6 +505,9 @@ def test_a_sweep_grid_too_large_is_refused_before_it_is_built(tmp_path, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "1.6e+09 points" in err and len(err.strip().splitlines()) == 1
+    assert main(["sweep", str(PAPER), "--set", "drum.speed=3 rpm", "--out",
+                 str(tmp_path / "s.csv"), "--workers", "100000"]) == 2
+    assert capsys.readouterr().err.startswith("--workers: 100000 local worker processes")
 
 
 # ------------------------------------------------------------------ guardrails (issue 18.3)
