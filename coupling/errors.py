@@ -12,9 +12,9 @@ from os import PathLike
 
 #: characters that steer a terminal or reorder text: C0 and C1 controls, DEL, and the
 #: Unicode bidirectional overrides and isolates
-_STEERING = {c: f"\\x{c:02x}" for c in (*range(0x00, 0x20), *range(0x7f, 0xa0))}
-_STEERING.update({c: f"\\u{c:04x}" for c in (0x061c, 0x200e, 0x200f, *range(0x202a, 0x202f),
-                                               *range(0x2066, 0x206a))})
+STEERING = (*range(0x00, 0x20), *range(0x7f, 0xa0), 0x061c, 0x200e, 0x200f,
+            *range(0x202a, 0x202f), *range(0x2066, 0x206a))
+_STEERING = {c: f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}" for c in STEERING}
 
 
 def printable(text) -> str:

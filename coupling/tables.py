@@ -29,7 +29,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from coupling.errors import InputError
+from coupling.errors import STEERING, InputError
 
 TABLE_SUFFIXES = (".csv", ".parquet")
 METADATA_KEY = b"lyodrum"
@@ -222,8 +222,7 @@ def json_ready(obj):
 
 #: characters JSON may leave raw that steer a terminal (C1 controls, DEL, bidirectional
 #: overrides): written as \u escapes, which read back as the same characters
-_JSON_STEERING = {c: f"\\u{c:04x}" for c in (*range(0x7f, 0xa0), 0x061c, 0x200e, 0x200f,
-                                            *range(0x202a, 0x202f), *range(0x2066, 0x206a))}
+_JSON_STEERING = {c: f"\\u{c:04x}" for c in STEERING if c >= 0x20}  # json escapes the C0
 
 
 def json_text(obj, indent: int | None = 2) -> str:
