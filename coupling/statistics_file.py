@@ -352,8 +352,9 @@ def statistics_from_dict(obj, path="") -> ContactStatistics:
             force_percentiles_N=r.floats(pairs, "force_percentiles_N", "pairs.", lo=0.0),
         ),
         bridging_s=r.number(obj, "bridging_s", "", lo=0.0),
-        sampling_interval_s=r.number(obj, "sampling_interval_s", "", lo=0.0, lo_open=True),
-        window_s=r.number(obj, "window_s", "", lo=0.0, lo_open=True),
+        # 0: not sampled (the geometric estimate of coupling.provisional)
+        sampling_interval_s=r.number(obj, "sampling_interval_s", "", lo=0.0),
+        window_s=r.number(obj, "window_s", "", lo=0.0),
         warmup_s=r.number(obj, "warmup_s", "", lo=0.0),
         mechanics=mechanics,
         provenance=r.provenance(obj),

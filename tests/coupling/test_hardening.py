@@ -244,7 +244,7 @@ STATISTICS_CASES = [
     ("null-in-an-array", lambda o: o["pairs"]["lifetime_s"].__setitem__(0, None), "pairs.lifetime_s"),
     ("string-in-an-array", lambda o: o["wall"]["episode_a_m"].__setitem__(0, "x"),
      "wall.episode_a_m"),
-    ("zero-sampling-interval", lambda o: o.__setitem__("sampling_interval_s", 0.0),
+    ("negative-sampling-interval", lambda o: o.__setitem__("sampling_interval_s", -0.02),
      "sampling_interval_s"),
     ("negative-variance-rate", lambda o: o["wall"].__setitem__("exposure_variance_rate", -1.0),
      "wall.exposure_variance_rate"),
@@ -290,12 +290,16 @@ def test_negative_episode_lengths_exit_2_end_to_end(tmp_path):
                                        "is out of range: must be above 0")
 
 
-def test_the_shipped_statistics_files_read():
-    from coupling.statistics_file import read_statistics
+def test_the_shipped_statistics_files_and_the_geometric_estimate_read(tmp_path):
+    from coupling.provisional import provisional_statistics
+    from coupling.statistics_file import read_statistics, write_statistics
 
     for name in ("paper_drum", "validate_small", "validate_soft"):
         s = read_statistics(ROOT / "scenes" / f"{name}.stats.json")
         assert s.network is not None and s.network.n_beads == s.mechanics["beads.count"]
+    geo = read_statistics(write_statistics(provisional_statistics(load(PAPER)),
+                                           tmp_path / "geo.stats.json"))
+    assert geo.provisional and geo.sampling_interval_s == 0.0  # not sampled
 
 
 # ------------------------------------------------------------------ checkpoints (item 1)
