@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.dem_setup import initial_simulation, mechanics
-from coupling.dem_thermal import setup_thermal
-from coupling.scene import load
+from coupling.dem_run.setup import initial_simulation, mechanics
+from coupling.dem_run.thermal import setup_thermal
+from coupling.scene.load import load
 
 ROOT = Path(__file__).resolve().parents[1]
 BEFORE = "674eb5c"  # the last commit with two thermal kernels

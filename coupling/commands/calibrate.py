@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from coupling.statistics.calibrate import MIN_REVOLUTIONS, calibrate, check_duration
+from coupling.statistics.calibrate import MIN_REVOLUTIONS, calibrate, check_duration, partial_path
 from coupling.statistics.file import write_statistics
 
 
@@ -17,11 +17,13 @@ def run(scene, args) -> int:
 
     check_output_path(args.out, "--out")
     check_duration(scene, args.duration, getattr(args, "allow_short", False))
-    stats = calibrate(scene, args.duration)
-    path = write_statistics(stats, args.out)
-    calibration_cache.store(stats, scene, warn=lambda m: print(f"lyodrum calibrate: {m}",
-                                                                file=sys.stderr))
+    stats = calibrate(scene, args.duration, keep_partial=True)
     p = stats.provenance
+    cut = p.get("interrupted")
+    path = write_statistics(stats, partial_path(args.out) if cut else args.out)
+    if not cut:
+        calibration_cache.store(stats, scene, warn=lambda m: print(f"lyodrum calibrate: {m}",
+                                                                    file=sys.stderr))
     if p.get("short_window"):
         print(f"lyodrum calibrate: warning: the statistics window is "
               f"{p['window_revolutions']:.2g} drum revolutions (< {MIN_REVOLUTIONS:g}): flagged "
@@ -37,4 +39,9 @@ def run(scene, args) -> int:
           f"{stats.wall.episode_s.size} wall episodes; warm-up {stats.warmup_s:.2f} s, "
           f"window {stats.window_s:.2f} s simulated; {p['wall_time_s']:.0f} s wall",
           file=sys.stderr)
+    if cut:
+        print(f"interrupted at {cut['at_s']:.3g} s of {cut['of_s']:.3g} s simulated: the "
+              f"statistics of the window sampled so far are in {path}; {args.out} was not "
+              "written (rerun to calibrate the whole duration)", file=sys.stderr)
+        return 130
     return 0

@@ -65,7 +65,8 @@ def run(scene: Scene, args) -> int:
 
     bar = _ProcessBar(scene.process.duration)
     try:
-        out = run_reduced(scene, S=1.0, every=args.every, progress=bar.update)
+        out = run_reduced(scene, S=1.0, every=args.every, progress=bar.update,
+                          every_option="--every" if args.every is not None else None)
         stop = out.summary["stopped_by"]
         bar.finish(out.summary["process_time_simulated_s"], _STOPS[stop],
                    complete=stop != "interrupted")
@@ -158,6 +159,11 @@ def _run_penetration(scene: Scene, args) -> int:
     from coupling.estimate.penetration_run import run_penetration
     from coupling.output.summary_text import estimate_summary
     from coupling.output.tables import write_table
+    from coupling.sizes import check_rows
+
+    check_rows(scene.process.duration, args.every if args.every is not None
+               else scene.process.duration / 1000.0, "--every" if args.every else None,
+               str(scene.path))
 
     out = run_penetration(scene, every=args.every)
     summary, written = dict(out.summary), []

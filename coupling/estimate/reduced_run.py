@@ -15,6 +15,7 @@ import pandas as pd
 
 from coupling.estimate import batch as batch_mod
 from coupling.estimate.engineering import process_quantities
+from coupling import interrupts, sizes
 from coupling.errors import InputError
 from coupling.estimate.indicators import add_rates, indicators
 from coupling.estimate.error_budget import error_budget
@@ -23,7 +24,7 @@ from coupling.output.tables import json_ready
 from coupling.statistics.environment import environment_for, load_environment
 from coupling.scene.settings import Scene
 from reduced import bead
-from reduced.ensemble import (EnsembleResult, EnsembleSettings, run_ensemble,
+from reduced.ensemble import (EnsembleResult, EnsembleSettings, run_ensemble, run_plan,
                               thermal_time_constant)
 from reduced.kernel import (O_N_DES, O_N_HEAT, O_N_SUB, O_T_MAX, O_T_MIN, O_T_SQ, O_T_SUM,
                             O_WALL_HEAT, O_X_MAX, O_X_MIN, O_X_SQ, O_X_SUM)
@@ -67,6 +68,13 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
         time_step=None if scene.reduced.time_step is None else scene.reduced.time_step / S,
         min_rows=MIN_ROWS)
     return replace(st, **over) if over else st
+
+
+def integrate(law, env, st: EnsembleSettings, progress=None) -> EnsembleResult:
+    """`reduced.ensemble.run_ensemble` with SIGINT and SIGTERM deferred to its chunk ends
+    (`coupling.interrupts`): an interrupted run returns what it computed (`interrupted`)."""
+    with interrupts.deferred():
+        return run_ensemble(law, env, st, progress=progress, should_stop=interrupts.requested)
 
 
 def output_rows(n_rows: int, row_dt: float, every: float | None = None) -> np.ndarray:
@@ -177,9 +185,13 @@ def _span(t_s: float) -> str:
 
 
 def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, progress=None,
-                stats=None, **over) -> ReducedOutcome:
+                stats=None, every_option: str | None = None, **over) -> ReducedOutcome:
     """The reduced model for `scene` at thermal time scaling S (1: a user's estimate), with the
-    scene's statistics file or the ContactStatistics record `stats`."""
+    scene's statistics file or the ContactStatistics record `stats`.
+
+    A run whose rows or arrays cannot fit the memory, or that needs more bead-steps than
+    `coupling.sizes.MAX_BEAD_STEPS`, is refused before it allocates (InputError naming the keys,
+    or `every_option`, the command-line option that set `every`)."""
     t0 = time.perf_counter()
     if S == 1.0 and scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))
@@ -189,7 +201,9 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
     else:
         env, info = environment_for(scene, stats, "<in memory>")
     st = ensemble_settings(scene, S, every, **over)
-    res = run_ensemble(law, env, st, progress=progress)
+    sizes.check_reduced(scene, st, run_plan(law, env, st), every_option,
+                        warn=sizes.stderr_warning("lyodrum"))
+    res = integrate(law, env, st, progress)
     # the indicators from every row the solver kept, the table from the rows that go out
     dense = time_series(res, S, scene.beads.count)
     row_dt = (res.t_rows[1] - res.t_rows[0]) * S if res.t_rows.size > 1 else res.dt * S
@@ -202,7 +216,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
     inds = indicators(dense, T_sub, primary["estimate_s"], scene.indicators)
     stopped_by = ("interrupted" if res.interrupted
                   else "dry" if end["estimate_s"] is not None else "duration")
-    notes = list(res.notes) + list(info.get("notes", ()))
+    notes = list(scene.notes) + list(res.notes) + list(info.get("notes", ()))
     interval = float(ts["time_s"].iloc[1] - ts["time_s"].iloc[0]) if len(ts) > 1 else 0.0
     if every is not None and len(ts) > 1 and abs(interval - every) > 1e-6 * every:
         notes.append(f"rows every {_span(interval)}: the nearest whole number of the solver's "

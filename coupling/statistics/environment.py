@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from coupling.errors import InputError
+from coupling.errors import InputError, printable
 from coupling.scene.settings import Scene
 from reduced.contacts import Environment, constant_environment, environment_from_statistics
 
@@ -18,7 +18,7 @@ def load_environment(scene: Scene, warn=None) -> tuple[Environment, dict]:
     scene is refused (InputError naming the keys) unless `reduced.allow_other_mechanics`; a
     cached calibration of the scene's mechanics (`coupling.statistics.cache`) stands in for a
     missing file or one of other mechanics, with a note in `notes`."""
-    warn = warn or (lambda msg: print(msg, file=sys.stderr))
+    warn = warn or (lambda msg: print(printable(msg), file=sys.stderr))
     cm = scene.reduced.contacts
     if cm.model == "constant":
         env = constant_environment(cm.wall_conductance, cm.wall_contact_fraction)
@@ -62,7 +62,7 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
     e.g. by `validate`), after the same mechanics check as `load_environment`."""
     from coupling.statistics.file import check_mechanics
 
-    warn = warn or (lambda msg: print(msg, file=sys.stderr))
+    warn = warn or (lambda msg: print(printable(msg), file=sys.stderr))
     differ = check_mechanics(stats, scene)
     if differ:
         msg = (f"the contact statistics {path} come from other mechanics "

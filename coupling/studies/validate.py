@@ -31,6 +31,7 @@ from coupling.dem_run.stability import check_time_step
 from coupling.estimate.indicators import indicators
 from coupling.estimate.reduced_run import TS_COLUMNS, run_reduced
 from coupling.scene.settings import Scene
+from coupling import interrupts
 
 WARMUP_REVOLUTIONS = 2.0
 DEFAULT_SEEDS = 3
@@ -129,6 +130,43 @@ def envelope_standard_errors(runs: list[pd.DataFrame], mean: pd.DataFrame,
         se = stack.std(axis=0, ddof=1) / math.sqrt(len(runs))
         out[col] = float(se[inside].max())
     return out
+
+
+#: the fastest the DEM runs here [particle-steps per wall second] (benchmarks/README.md:
+#: 2-6e6 on one core), for a lower bound of what a validation costs
+FASTEST_DEM_RATE = 6e6
+
+
+def minimum_wall_time(scene: Scene, n_seeds: int = DEFAULT_SEEDS) -> tuple[float, str]:
+    """A lower bound of a validation's wall time [s] before any of its DEM runs, and what it
+    counts: the calibration (`CALIBRATION_REVOLUTIONS`) and every seed's warm-up, at the scene's
+    measured DEM rate (its statistics file) or `FASTEST_DEM_RATE`, whichever is faster."""
+    from coupling.statistics.calibrate import default_duration
+
+    dt = scene.resolved.mechanics[0].dt
+    w = abs(scene.drum.speed)
+    calibration_s = (CALIBRATION_REVOLUTIONS * 2.0 * math.pi / w if w > 0
+                     else default_duration(scene))
+    rate = max(FASTEST_DEM_RATE, _measured_rate(scene))
+    n = scene.beads.count
+    steps = (calibration_s + n_seeds * warmup_seconds(scene)) / dt
+    what = (f"the calibration ({calibration_s:.3g} s simulated) and {n_seeds} DEM warm-ups of "
+            f"{warmup_seconds(scene):.3g} s, {steps:.3g} steps of {n} beads at most "
+            f"{rate:.2g} particle-steps/s")
+    return steps * n / rate, what
+
+
+def _measured_rate(scene: Scene) -> float:
+    """The particle-steps per second the scene's statistics file measured (0: none)."""
+    import json
+
+    path = scene.reduced.statistics
+    try:
+        with open(path, encoding="utf-8") as f:
+            rate = json.load(f)["provenance"]["dem"]["particle_steps_per_s"]
+        return float(rate) if isinstance(rate, (int, float)) and 0 < rate < 1e12 else 0.0
+    except Exception:  # no file, or not one of ours: the default bound
+        return 0.0
 
 
 def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: int, dt: float,
@@ -284,7 +322,9 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
     stats = calibrated(scene, stats, calibration_s, log)
     rate = (stats.provenance.get("dem", {}) or {}).get("particle_steps_per_s") or 1e6
     dt = scene.resolved.mechanics[0].dt
+    log("validate: the reduced model's estimate at S = 1 (to choose S)")
     pilot = run_reduced(scene, S=1.0, stats=stats)
+    interrupts.check()  # an interrupted run is partial: stop here
     t_dry = pilot.summary["drying_end_s"]
     if t_dry is None:
         raise ValueError("the reduced model finds no drying end within process.duration: "
@@ -299,6 +339,7 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
         f"S = 1: {t_dry / 3600:.3g} h)")
     every = scene.process.duration / 1000.0
     reduced = reduced_at(scene, S, stats, every, mode)
+    interrupts.check()
     t_red = reduced[0].summary["drying_end_s"]
     max_process = min(scene.process.duration, DRY_MARGIN * 2.0 * t_red
                       if t_red else scene.process.duration)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
+from coupling import interrupts
 from coupling.studies.compare import curve_differences, relative_error
 
 ROW_KEYS = ("knob", "setting", "wall_time_s", "drying_end_s", "drying_end_rel_error",
@@ -16,7 +17,7 @@ ROW_KEYS = ("knob", "setting", "wall_time_s", "drying_end_s", "drying_end_rel_er
 
 @dataclass
 class Run:
-    """One setting's outcome: curves (the time-series columns of docs/outputs.md §8) and the drying end."""
+    """One setting's outcome: curves (time-series columns, docs/outputs.md §8) and the drying end."""
 
     ts: pd.DataFrame
     drying_end_s: float | None
@@ -60,7 +61,7 @@ class Study:
     def result(self) -> dict:
         return {"rows": self.rows, "reference": self.reference, "omitted": self.omitted,
                 "budget_s": self.budget_s, "wall_time_s": time.perf_counter() - self.start,
-                **self.extra}
+                "interrupted": False, **self.extra}
 
 
 def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, share: float,
@@ -75,6 +76,19 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
     appended to the study by `add_rows`."""
     spent0 = time.perf_counter()
     done = []
+    try:
+        _climb(study, knob, settings, work, execute, rate, share, spent0, done)
+    except KeyboardInterrupt:  # keep the rows of the settings that ran, then stop the study
+        if reference_text is not None and len(done) > 1:
+            add_rows(study, knob, done, reference_text)
+        raise
+    if reference_text is not None:
+        add_rows(study, knob, done, reference_text)
+    return done
+
+
+def _climb(study, knob, settings, work, execute, rate, share, spent0, done) -> None:
+    """The settings of `ladder`, cheapest first, into `done`."""
     for label, value in settings:
         used = time.perf_counter() - spent0
         est = rate[0] * work(value) + rate[1]
@@ -86,6 +100,7 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
         study.log(f"accuracy: {knob} = {label} (estimated {est:.3g} s)")
         with study.notes_once():
             run = execute(value)
+        interrupts.check()  # an interrupted run is partial: no row of it
         if run.drying_end_s is None:
             study.omit(knob, label, "no drying end within process.duration (no numbers)")
             continue
@@ -96,9 +111,6 @@ def ladder(study: Study, knob: str, settings: list, work, execute, rate: list, s
             if run.solver_wall_time_s is not None:
                 rate[1] = max(run.wall_time_s - run.solver_wall_time_s, 0.0)
         done.append((label, run))
-    if reference_text is not None:
-        add_rows(study, knob, done, reference_text)
-    return done
 
 
 def _keep_comparable(study: Study, knob: str, done: list) -> bool:

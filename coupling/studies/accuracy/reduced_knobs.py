@@ -11,11 +11,13 @@ import pandas as pd
 
 from coupling.estimate import batch as batch_mod
 from coupling.statistics.environment import load_environment
-from coupling.estimate.reduced_run import bead_table, ensemble_settings, run_reduced, time_series
+from coupling import interrupts
+from coupling.estimate.reduced_run import (bead_table, ensemble_settings, integrate, run_reduced,
+                                           time_series)
 from coupling.scene.settings import Scene
 from reduced import bead
 from reduced.contacts import Environment
-from reduced.ensemble import run_ensemble, thermal_time_constant
+from reduced.ensemble import thermal_time_constant
 from coupling.studies.accuracy.ledger import Run, Study, add_rows, ladder
 
 BEAD_FACTORS = (1, 2, 4, 8)  # reduced.beads = factor x beads.count (expected-maximum route)
@@ -43,9 +45,9 @@ def run_with_environment(scene: Scene, env: Environment, **over) -> Run:
     law = scene.resolved.law(1.0)
     st = ensemble_settings(scene, 1.0, None, **{**STUDY_GRID, **over})
     # one output row first, so that compiling this kernel variant is not counted
-    run_ensemble(law, env, dataclasses.replace(st, duration=st.every))
+    integrate(law, env, dataclasses.replace(st, duration=st.every))
     t = time.perf_counter()
-    res = run_ensemble(law, env, st)
+    res = integrate(law, env, st)
     beads = bead_table(law, res, 1.0)
     end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
     return Run(time_series(res, 1.0, scene.beads.count), end["estimate_s"],
@@ -142,6 +144,7 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: flo
         out = run_reduced(scene, S=1.0, replicates=1, beads=N, record=True,
                           stop_when_dry=False, **STUDY_GRID,
                           duration=min(scene.process.duration, HISTORY_MARGIN * t_dry))
+    interrupts.check()
     fast = Run(out.ts, out.summary["drying_end_s"], time.perf_counter() - t)
     h = out.result.history
     if fast.drying_end_s is None or h is None:
