@@ -56,6 +56,7 @@ PAPER = "scenes/paper_drum.toml"
 SMALL_BED = ["beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm"]
 CONSTANT = ["reduced.contacts.model=constant", "reduced.replicates=2"]
 
+
 #: keys (at any depth) whose values depend on the machine or the moment, not on the physics
 VOLATILE = {"wall_time_s", "solver_wall_time_s", "particle_steps_per_s", "dem_wall_time_s",
             "reduced_wall_time_s", "dem_particle_steps_per_s", "scene", "path", "date",
@@ -135,7 +136,7 @@ print(json.dumps(out, default=float))
 """
 
 
-def cases(tmp: Path) -> dict:
+def cases(tmp: Path, root: Path = ROOT) -> dict:
     """name -> (argv, files whose tables are compared); argv prints one JSON object."""
     return {
         "estimate": (_cli("estimate", PAPER, *_sets(["reduced.replicates=2"]),
@@ -148,7 +149,10 @@ def cases(tmp: Path) -> dict:
         "dem": (_cli("dem", PAPER, *_sets(SMALL_BED + ["dem.thermal_time_scaling=3e5"]),
                      "--duration", "3e5 s", "--out", str(tmp / "dem"), "--json"),
                 [tmp / "dem" / "timeseries.parquet", tmp / "dem" / "beads.parquet"]),
+        # 2 s is one revolution of this bed: `--allow-short` since the 2-revolution minimum
+        # (the stored values are of the same run, made before the option existed)
         "calibrate": (_cli("calibrate", PAPER, *_sets(SMALL_BED), "--duration", "2 s",
+                           *(["--allow-short"] if _knows_allow_short(root) else []),
                            "--out", str(tmp / "c.stats.json")), [tmp / "c.stats.json"]),
         "validate": (_python(VALIDATE_CODE), []),
         "validate_reduced_replay": (_python(REPLAY_CODE), []),
@@ -234,6 +238,12 @@ def table_values(path: Path) -> dict:
     return out
 
 
+def _knows_allow_short(root: Path) -> bool:
+    """Whether the checkout at `root` has `calibrate --allow-short` (674eb5c, where the values
+    were computed, has not: its calibrate ran any duration)."""
+    return (root / "coupling" / "statistics" / "calibrate.py").exists()
+
+
 def measure(name: str, root: Path) -> dict:
     """Run case `name` on the checkout at `root`; its JSON and table values, flattened."""
     env = _env()
@@ -244,7 +254,7 @@ def measure(name: str, root: Path) -> dict:
         assert Path(f).resolve().is_relative_to(root.resolve()), (f, root)
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        argv, tables = cases(tmp)[name]
+        argv, tables = cases(tmp, root)[name]
         p = subprocess.run(argv, cwd=root, env=env, capture_output=True, text=True, timeout=900)
         assert p.returncode == 0, p.stderr[-3000:]
         values = flatten(json.loads(p.stdout)) if p.stdout.strip() else {}
