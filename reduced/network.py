@@ -474,5 +474,6 @@ def check_network(net: ContactNetwork) -> None:
                 raise NetworkError(f"{pre}_{name}", f"{pre} bead index out of range")
         if not (np.all(np.isfinite(g)) and np.all(g >= 0)):
             raise NetworkError(f"{pre}_g", f"{pre} impact geometry not finite and >= 0")
-    if net.imp_kind.size and net.imp_kind.max() > 1:
+    kind = _array(net, "imp_kind")
+    if kind.size and kind.max() > 1:
         raise NetworkError("imp_kind", "impact kind must be 0 (cylinder) or 1 (end cap)")

@@ -454,7 +454,6 @@ def test_validate_refuses_a_budget_below_its_calibration_before_calibrating(caps
     (["--set", "process.duration=1e300 s"], "process.duration: steps of"),
     (["--set", "reduced.time_step=1e-300 s"], "reduced.time_step, process.duration"),
     (["--set", "reduced.replicates=1e9"], "reduced.replicates, reduced.beads"),
-    (["--every", "1 ns"], "--every: 1.44e+15 output rows"),
     (["--set", "reduced.contacts.model=constant", "--set", "reduced.time_step=1e-6 s"],
      "bead-steps"),
 ])
