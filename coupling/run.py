@@ -99,7 +99,7 @@ def _check_paths(command: str, args, scene) -> None:
         outputs = [("--record", get("record"))] + [
             (f"--out ({name})", Path(args.out) / name) for name in DEM_OUTPUTS]
     elif command == "calibrate":
-        from coupling.commands.calibrate import partial_path
+        from coupling.statistics.calibrate import partial_path
 
         outputs = [("--out", args.out), ("--out (if interrupted)", partial_path(args.out))]
     elif command == "validate":
