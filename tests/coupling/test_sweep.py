@@ -95,7 +95,7 @@ def sweep(capsys, *args) -> tuple[int, dict]:
     return rc, (json.loads(out) if out.strip() else {})
 
 
-GRID = ["--set", "drum.wall_temperature=10 degC,30 degC", "--set", "beads.diameter=4 mm,-5 mm"]
+GRID = ["--set", "drum.wall_temperature=10 degC,30 degC", "--set", "beads.diameter=5.5 mm,-5 mm"]
 
 
 def test_real_scheduler_gives_the_rows_of_the_local_cluster(scheduler, tmp_path, capsys):
@@ -122,7 +122,7 @@ def test_real_scheduler_gives_the_rows_of_the_local_cluster(scheduler, tmp_path,
 
 def test_a_bad_value_fails_alone_with_its_reason(scheduler, tmp_path, capsys):
     out = tmp_path / "sweep.csv"
-    rc, info = sweep(capsys, "--set", "beads.diameter=4 mm,-5 mm,6 mm", "--scheduler", scheduler,
+    rc, info = sweep(capsys, "--set", "beads.diameter=5.5 mm,-5 mm,6 mm", "--scheduler", scheduler,
                      "--out", str(out), "--plot", str(tmp_path / "sweep.png"))
     assert rc == 0 and (info["ok"], info["failed"]) == (2, 1)
     assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
@@ -141,11 +141,11 @@ def test_a_bad_value_fails_alone_with_its_reason(scheduler, tmp_path, capsys):
     assert (good["drying_time_quantiles_s.p90"] <= good["drying_time_quantiles_s.max"]).all()
     assert (good["replicates"] == 2).all()
     # a row holds what `estimate --json` prints for the same scene, field by field
-    assert main(["estimate", SCENE, *FAST, "--set", "beads.diameter=4 mm", "--json"]) == 0
+    assert main(["estimate", SCENE, *FAST, "--set", "beads.diameter=5.5 mm", "--json"]) == 0
     from coupling.tables import flatten_fields
 
     estimate = flatten_fields(json.loads(capsys.readouterr().out))
-    row = good[good["beads.diameter"] == "4 mm"].iloc[0]
+    row = good[good["beads.diameter"] == "5.5 mm"].iloc[0]
     for name, value in estimate.items():
         if name in TIMING:
             continue
