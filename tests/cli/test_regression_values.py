@@ -1,8 +1,13 @@
 """Every command's output on the shipped scenes, bit for bit against stored values.
 
-The stored values (`regression_values.json` beside this file) were computed at commit 674eb5c,
-before the restructuring of issue 14, by running this module as a script on a checkout of that
-commit:
+The stored values (`regression_values.json` beside this file) were first computed at commit
+674eb5c, before the restructuring of issue 14, and the restructured code reproduced every case
+bit for bit. They were recomputed (the commit is in the file) once the intended changes of
+issues 18 and 21 landed: `estimate`, `sweep` and both `validate` cases changed with the step
+chosen by accuracy instead of by the output interval; `calibrate` changed only in the impacts'
+geometry sums (the exact Hertz contact-time prefactor 2.8683 instead of 2.87); `dem`,
+`accuracy` and `estimate --model penetration` were identical (new keys only). To recompute, run
+this module as a script on a checkout (here on 674eb5c, as first done):
 
     git worktree add /tmp/base 674eb5c
     cd /tmp/base && $REPO/.venv/bin/python $REPO/tests/cli/test_regression_values.py \\
