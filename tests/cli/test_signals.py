@@ -82,7 +82,8 @@ def test_calibrate_keeps_the_window_sampled_so_far_beside_its_output(tmp_path, s
 
 @pytest.mark.parametrize("sig", BOTH)
 def test_validate_stops_and_says_where(tmp_path, sig):
-    proc = start("validate", SMALL_SCENE, "--json")
+    # other mechanics than the shipped statistics' (90 beads, not 100), so that validate calibrates
+    proc = start("validate", SMALL_SCENE, "--set", "beads.count=90", "--json")
     seen = wait_for(proc, r"validate: calibrating[\s\S]*steps/s")  # inside the DEM kernels
     out, err = interrupt(proc, sig, seen)
     assert out == ""
