@@ -105,7 +105,7 @@ def require_statistics(scene: S.Scene) -> Path:
 
 
 #: the scenes that come with lyodrum, and their statistics files
-SHIPPED_SCENES = Path(__file__).resolve().parents[1] / "scenes"
+SHIPPED_SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
 
 def shipped_statistics(stats: Path) -> Path | None:
