@@ -27,13 +27,13 @@ def test_round_trip_and_no_checkpoint(tmp_path):
 
 
 def test_a_newer_checkpoint_replaces_the_old(tmp_path):
-    save_checkpoint(tmp_path, key=KEY, step=1, state=None, observers={})
-    save_checkpoint(tmp_path, key=KEY, step=2, state=None, observers={})
+    save_checkpoint(tmp_path, key=KEY, step=1, state={"x": np.zeros(2)}, observers={})
+    save_checkpoint(tmp_path, key=KEY, step=2, state={"x": np.zeros(2)}, observers={})
     assert load_checkpoint(tmp_path, KEY)["step"] == 2
 
 
 def test_other_settings_are_named_field_by_field(tmp_path):
-    save_checkpoint(tmp_path, key=KEY, step=1, state=None, observers={})
+    save_checkpoint(tmp_path, key=KEY, step=1, state={"x": np.zeros(2)}, observers={})
     other = {**KEY, "duration": 20.0, "record": "x.rrd"}
     with pytest.raises(CheckpointMismatch) as info:
         load_checkpoint(tmp_path, other)
@@ -41,13 +41,12 @@ def test_other_settings_are_named_field_by_field(tmp_path):
     assert "duration, record" in str(info.value)
 
 
-@pytest.mark.parametrize("content, keys", [
-    (b"not a pickle", ["(unreadable checkpoint file)"]),
-    (pickle.dumps({"format": FORMAT + 1, "key": KEY}), ["format"]),
-    (pickle.dumps([1, 2, 3]), ["format"]),
-])
-def test_foreign_files_are_refused(tmp_path, content, keys):
+@pytest.mark.parametrize("content", [b"not an npz", b"PK\x03\x04 truncated zip",
+                                     pickle.dumps({"format": FORMAT, "key": KEY})])
+def test_foreign_files_are_refused(tmp_path, content):
+    """A file that is not a checkpoint of this format (a pickle is never unpickled) is refused,
+    naming itself, never read as a fresh start."""
     (tmp_path / CHECKPOINT_NAME).write_bytes(content)
     with pytest.raises(CheckpointMismatch) as info:
         load_checkpoint(tmp_path, KEY)
-    assert info.value.keys == keys
+    assert CHECKPOINT_NAME in str(info.value)
