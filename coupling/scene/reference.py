@@ -189,12 +189,13 @@ def describe(read) -> tuple[str, str, str]:
         k = free["kind"]
         rng = "> 0" if free["positive"] else ">= 0" if free["nonnegative"] else "any"
         return f"{k.name}, e.g. {k.example}", k.si, rng
+    if name.startswith("text."):
+        return "string", "-", f"at most {free['max_length']} characters"
     if name.startswith("vector."):
         k = free["kind"]
         return f"three of {k.name}", k.si, "any"
     fixed = {
         schema_mod.boolean: ("true or false", "-", ""),
-        schema_mod.text: ("string", "-", ""),
         schema_mod.temperature: ('a temperature, e.g. "20 degC"', "K", "above 0 K"),
         schema_mod.auto_or_duration: ('"auto" or a duration', "s", "> 0"),
         schema_mod.sublimation_temperature: ('"auto" or a temperature', "K", "above 0 K"),
