@@ -30,7 +30,7 @@ def lyodrum(*argv, cwd=None):
 
 # --------------------------------------------------------------------------- the key
 MECHANICAL_CHANGE = {
-    "beads.count": "101", "beads.diameter": "4.9 mm", "beads.dry_mass": "60 mg",
+    "beads.count": "101", "beads.diameter": "5.1 mm", "beads.dry_mass": "60 mg",
     "beads.initial_water_content": "0.3", "beads.friction": "0.4",
     "beads.rolling_friction": "0.02", "beads.restitution": "0.6",
     "beads.youngs_modulus": "20 GPa", "beads.poisson_ratio": "0.35",

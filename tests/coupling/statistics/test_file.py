@@ -132,8 +132,7 @@ def _with_network(scene):
 def test_the_contact_network_round_trips_and_older_files_read_without_it(tmp_path):
     s = _with_network(paper_scene())
     back = read_statistics(write_statistics(s, tmp_path / "n.json"))
-    for f in dataclasses.fields(back.network):
-        np.testing.assert_array_equal(getattr(s.network, f.name), getattr(back.network, f.name))
+    _assert_same_records(s.network, back.network)
     p = tmp_path / "old.json"
     obj = json.loads((tmp_path / "n.json").read_text())
     obj.pop("network")
@@ -154,3 +153,14 @@ def test_a_malformed_network_names_the_key(tmp_path, edit):
     with pytest.raises(InputError) as e:
         read_statistics(p)
     assert len(e.value.keys) == 1 and e.value.keys[0].startswith("network")
+
+
+def _assert_same_records(a, b) -> None:
+    """Field by field, into the run records (`reduced.network`'s nested dataclasses)."""
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if dataclasses.is_dataclass(x):
+            _assert_same_records(x, y)
+        else:
+            np.testing.assert_array_equal(x, y)
+
