@@ -75,11 +75,10 @@ def _estimate(scene_path, *sets):
     return subprocess.run(argv, capture_output=True, text=True, cwd=ROOT)
 
 
-NO_IMPACTS = {k: None for k in ("imp_frame", "imp_bead", "imp_kind", "imp_g", "pimp_frame",
-                                 "pimp_i", "pimp_j", "pimp_g")}
+NO_IMPACTS = {"wall_impacts": None, "pair_impacts": None}  # the network's run records
 
 
-@pytest.mark.parametrize("strip, effect", [({"gas_cutoff": None, **NO_IMPACTS}, GAS),
+@pytest.mark.parametrize("strip, effect", [({"paths": None, **NO_IMPACTS}, GAS),
                                            (NO_IMPACTS, "effects.collisional_conduction=true")])
 def test_statistics_without_the_paths_geometry_are_refused(tmp_path, strip, effect):
     stats = read_statistics(ROOT / "scenes" / "validate_small.stats.json")
