@@ -37,7 +37,8 @@ def test_contact_force_is_hertz_along_n_plus_the_mindlin_spring():
     t = np.array([1.0, 0.0, 0.0])  # a tangent
     v_n, v_t = -0.01, 1e-3
     vc = v_n * n + v_t * t
-    out = contact_force(delta, *n, *vc, Y, G, R_EFF, M_EFF, BETA, 10.0, 0.0, 0.0, 0.0, DT)
+    out = contact_force(delta, tuple(n), tuple(vc), Y, G, R_EFF, M_EFF, BETA, 10.0, (0.0, 0.0, 0.0),
+                        DT)
     F, Ft, F_el, xi = np.array(out[:3]), np.array(out[3:6]), out[6], np.array(out[7:])
     F_n = hertz_normal(delta, v_n, Y, R_EFF, M_EFF, BETA)[0]
     assert F_el == pytest.approx(4 / 3 * Y * math.sqrt(R_EFF) * delta ** 1.5, rel=1e-14)
@@ -47,7 +48,8 @@ def test_contact_force_is_hertz_along_n_plus_the_mindlin_spring():
     gamma_t = -2.0 * math.sqrt(5.0 / 6.0) * BETA * math.sqrt(k_t * M_EFF)
     np.testing.assert_allclose(Ft, -(k_t * v_t * DT + gamma_t * v_t) * t, rtol=1e-13)
     # a small friction coefficient caps it at mu F_n
-    out = contact_force(delta, *n, *vc, Y, G, R_EFF, M_EFF, BETA, 1e-6, 0.0, 0.0, 0.0, DT)
+    out = contact_force(delta, tuple(n), tuple(vc), Y, G, R_EFF, M_EFF, BETA, 1e-6, (0.0, 0.0, 0.0),
+                        DT)
     assert np.linalg.norm(out[3:6]) == pytest.approx(1e-6 * abs(F_n), rel=1e-14)
 
 
@@ -55,6 +57,6 @@ def test_zero_step_evaluates_without_advancing_the_history():
     Y = effective_modulus(E, NU, E, NU)
     G = effective_shear_modulus(E, NU, E, NU)
     xi0 = (1e-7, 0.0, 0.0)
-    out = contact_force(1e-5, 0.0, 0.0, 1.0, 0.3, 0.0, 0.0, Y, G, R_EFF, M_EFF, BETA, MU,
-                        *xi0, 0.0)
+    out = contact_force(1e-5, (0.0, 0.0, 1.0), (0.3, 0.0, 0.0), Y, G, R_EFF, M_EFF, BETA, MU,
+                        tuple(xi0), 0.0)
     assert out[7:] == pytest.approx(xi0, rel=1e-15)
