@@ -35,6 +35,9 @@ def main() -> None:
     ap.add_argument("--scene", default=str(ROOT / "scenes" / "paper_drum.toml"))
     ap.add_argument("--S", required=True, help="comma list of thermal time scalings")
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--only", default=None, metavar="K[,K..]",
+                    help="run only these seed indices (1..--seeds): two processes with disjoint "
+                         "lists run seeds side by side on two cores")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--every", default="1 min", help="output interval [process time]")
     ap.add_argument("--cap", default="10 h", help="process-time cap of one run")
@@ -43,8 +46,9 @@ def main() -> None:
     every = parse_duration(a.every, "--every")
     cap = parse_duration(a.cap, "--cap")
     root = ROOT / "benchmarks" / "results" / "ladder" / a.name
+    only = [int(k) for k in a.only.split(",")] if a.only else None
     for S in sorted((float(s) for s in a.S.split(",")), reverse=True):
-        for k in range(1, a.seeds + 1):
+        for k in only or range(1, a.seeds + 1):
             seed = scene.beads.seed + 1000 * k
             if load_run(root, scene, S, seed) is not None:
                 print(f"S = {S:g}, seed {seed}: done before, kept", flush=True)

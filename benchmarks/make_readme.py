@@ -27,6 +27,10 @@ README = HERE / "README.md"
 INDEX = {
     "dem_ladder.py": ("What does full thermal DEM give as the thermal time scaling S falls towards 1 (the runs `validate --scaling ... --resume` compares the reduced model with)?",
                       "hours: ~4 s of wall time per simulated second of the paper bed, idle; S = 300 ~4 min per seed, S = 10 ~1 h, S = 3 ~3.5 h (gas gap + radiation)"),
+    "dem_step_cost.py": ("What does a DEM step cost today against an earlier commit, mechanics alone and with the paper's heat?",
+                         "~10 min (5 interleaved repeats of 3 s simulated per tree and variant)"),
+    "thermal_update_cost.py": ("What does one thermal DEM update cost with one kernel for every heat path against the two kernels before?",
+                               "~3-5 min"),
     "dem_speed.py": ("How fast is the DEM against LIGGGHTS 3.8 on the paper drum, and how does it scale to 20,000 beads?",
                      "~3 min LIGGGHTS fill once, then tens of minutes (3 interleaved repeats of 55,000 steps per case and code)"),
     "penetration_table.py": ("What does the bed-average penetration model give with each heat path?",

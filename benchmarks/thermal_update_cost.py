@@ -18,11 +18,8 @@ kernels must leave the state bit for bit equal (`identical`). Runs ~3-5 min on 2
 from __future__ import annotations
 
 import argparse
-import datetime
 import importlib.util
 import json
-import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -31,6 +28,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_record import write
 
 from coupling.dem_run.setup import initial_simulation, mechanics
 from coupling.dem_run.thermal import setup_thermal
@@ -97,20 +95,14 @@ def main() -> None:
     ap.add_argument("--before", default=BEFORE)
     ap.add_argument("--updates", type=int, default=400)
     ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--json", default=str(ROOT / "benchmarks/results/thermal_update_cost.json"))
+    ap.add_argument("--json", default=None, help="result file (default results/thermal_update_cost.json)")
     args = ap.parse_args()
     base = load(ROOT / "scenes/paper_drum.toml")
     params, eff = mechanics(base)
     t_fill = time.perf_counter()
     sim, _ = initial_simulation(base, params, eff)
     t_fill = time.perf_counter() - t_fill
-    out = {"question": "cost of one thermal DEM update, two kernels (before) vs one (after)",
-           "command": "benchmarks/thermal_update_cost.py " + " ".join(
-               f"--{k} {v}" for k, v in vars(args).items() if k != "json"),
-           "commit": _git("rev-parse", "--short", "HEAD").strip(), "before": args.before,
-           "machine": f"{platform.machine()} {os.cpu_count()} cores {platform.python_version()}",
-           "load_1min_start": os.getloadavg()[0],
-           "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    out = {"before": args.before, "updates": args.updates, "repeats": args.repeats,
            "beads": sim.n, "touching_pairs": int(np.count_nonzero(sim.contacts.pair_F_n > 0)),
            "wall_contacts": int(np.count_nonzero(sim.contacts.wall_F_n[:, 0] > 0)),
            "fill_wall_s": t_fill, "variants": {}}
@@ -173,9 +165,7 @@ def main() -> None:
                 "cpu_ratio_after_over_before": med_cpu["after"] / med_cpu["before"],
                 "identical": bool(same)}
             print(variant, json.dumps(out["variants"][variant]), flush=True)
-    out["load_1min_end"] = os.getloadavg()[0]
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
+    write("thermal_update_cost", out, args.json)
 
 
 if __name__ == "__main__":

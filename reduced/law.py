@@ -6,6 +6,8 @@ scaling `S` (docs/model.md §6); `S` is stored for reporting only.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 T_SUB = 0  # [K] ice/vapour equilibrium temperature at the drum pressure
@@ -28,47 +30,56 @@ SCALING = 16  # thermal time scaling S (informational)
 N_PARAMS = 17
 
 
-def make_law(
-    *,
-    T_sub: float,
-    X_des: float,
-    C_des: float,
-    c_dry: float,
-    c_ice: float,
-    c_w: float,
-    dh_sub: float,
-    dh_vap: float,
-    dh_des: float = 0.0,
-    m_d: float,
-    lam_dry: float,
-    lam_ice: float,
-    eps_dry: float,
-    V_bead: float,
-    rho_ice: float = 917.0,
-    X_ini: float,
-    drying: bool = True,
-    S: float = 1.0,
-) -> np.ndarray:
-    """Pack the bead law's parameters (SI). Capacities and enthalpies are divided by `S`."""
-    p = np.zeros(N_PARAMS)
-    p[T_SUB] = T_sub
-    p[X_DES] = X_des
-    p[C_DES] = C_des
-    p[C_DRY] = c_dry / S
-    p[C_ICE] = c_ice / S
-    p[C_W] = c_w / S
-    p[DH_SUB] = dh_sub / S
-    p[DH_TOT] = (dh_vap + dh_des) / S
-    p[M_D] = m_d
-    p[LAM_DRY] = lam_dry
-    p[LAM_ICE] = lam_ice
-    p[EPS_DRY] = eps_dry
-    p[V_BEAD] = V_bead
-    p[RHO_ICE] = rho_ice
-    p[X_INI] = X_ini
-    p[DRYING] = 1.0 if drying else 0.0
-    p[SCALING] = S
-    return p
+@dataclass(frozen=True, kw_only=True)
+class BeadLaw:
+    """The bead law's physical parameters (SI), as a scene resolves them."""
+
+    T_sub: float  # [K]
+    X_des: float  # [kg/kg]
+    C_des: float  # [1/K]
+    c_dry: float  # [J/(kg K)]
+    c_ice: float  # [J/(kg K)]
+    c_w: float  # [J/(kg K)]
+    dh_sub: float  # [J/kg]
+    dh_vap: float  # [J/kg]
+    dh_des: float = 0.0  # [J/kg] added to dh_vap below X_des
+    m_d: float  # [kg]
+    lam_dry: float  # [W/(m K)]
+    lam_ice: float  # [W/(m K)]
+    eps_dry: float
+    V_bead: float  # [m3]
+    rho_ice: float = 917.0  # [kg/m3]
+    X_ini: float  # [kg/kg]
+    drying: bool = True
+    S: float = 1.0
+
+    def packed(self) -> np.ndarray:
+        """The kernels' array; capacities and enthalpies divided by `S`."""
+        S = self.S
+        p = np.zeros(N_PARAMS)
+        p[T_SUB] = self.T_sub
+        p[X_DES] = self.X_des
+        p[C_DES] = self.C_des
+        p[C_DRY] = self.c_dry / S
+        p[C_ICE] = self.c_ice / S
+        p[C_W] = self.c_w / S
+        p[DH_SUB] = self.dh_sub / S
+        p[DH_TOT] = (self.dh_vap + self.dh_des) / S
+        p[M_D] = self.m_d
+        p[LAM_DRY] = self.lam_dry
+        p[LAM_ICE] = self.lam_ice
+        p[EPS_DRY] = self.eps_dry
+        p[V_BEAD] = self.V_bead
+        p[RHO_ICE] = self.rho_ice
+        p[X_INI] = self.X_ini
+        p[DRYING] = 1.0 if self.drying else 0.0
+        p[SCALING] = S
+        return p
+
+
+def make_law(**parameters) -> np.ndarray:
+    """The packed law of `BeadLaw(**parameters)` (an unknown or missing name is a TypeError)."""
+    return BeadLaw(**parameters).packed()
 
 
 def residual_water_content(X_des: float, C_des: float, T_sub: float, T_wall_max: float) -> float:

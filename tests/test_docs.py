@@ -12,7 +12,7 @@ SUFFIXES = {".py", ".md", ".toml", ".txt", ".cfg"}
 
 MD_PATH = re.compile(r"(?<![\w./-])((?:\.\.?/)?(?:[\w.-]+/)*[\w-]+\.md)\b")
 SECTION = re.compile(r"(docs/[\w-]+\.md)`? §(\d+(?:\.\d+)?)(?:[-–](\d+))?(?:,? (?:and )?§(\d+(?:\.\d+)?))?")
-OUTSIDE = re.compile(r"\.\./shared|/work/|docs/sources.md|stack-notes|ARCHITECTURE\.md"
+OUTSIDE = re.compile(r"\.\./shared|/work/|reference/physics-notes|physics-notes\.md|stack-notes|ARCHITECTURE\.md"
                      r"|\bMODEL\.md|\bINTERFACE\.md")
 
 

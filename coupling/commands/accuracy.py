@@ -53,6 +53,9 @@ def run(scene: Scene, args) -> int:
     print(f"lyodrum accuracy: {len(out['rows'])} rows, {len(out['omitted'])} omitted, "
           f"{out['wall_time_s']:.1f} s wall of a {budget:.0f} s budget", file=sys.stderr)
     written = [p for p in (args.out, args.plot if out["rows"] else None) if p]
+    if args.plot and not out["rows"]:
+        print(f"no plot written to {args.plot}: no setting finished within the budget "
+              "(raise --budget)", file=sys.stderr)
     if args.plot and out["rows"]:
         from coupling.output.plots.accuracy import plot_accuracy
 

@@ -113,7 +113,7 @@ def cli(*args, timeout=120):
 
 def test_cli_budget_json_plot_and_table(tmp_path):
     sets = [a for s in STOCHASTIC for a in ("--set", s)]
-    budget = 5.0
+    budget = 20.0  # a few rows even with a cold numba cache; the DEM knobs (minutes) never fit
     png, csv = tmp_path / "a.png", tmp_path / "a.csv"
     p = cli(*sets, "--budget", f"{budget} s", "--json", "--plot", str(png), "--out", str(csv))
     assert p.returncode == 0, p.stderr
@@ -130,6 +130,15 @@ def test_cli_budget_json_plot_and_table(tmp_path):
     assert list(table.columns[:6]) == list(ROW_KEYS) and len(table) == len(out["rows"])
     assert png.stat().st_size > 1000 and png.read_bytes()[:4] == b"\x89PNG"
     assert "knob" in p.stderr and "omitted:" in p.stderr
+
+
+def test_a_plot_asked_for_but_with_no_row_says_so(tmp_path):
+    sets = [a for s in STOCHASTIC for a in ("--set", s)]
+    png = tmp_path / "a.png"
+    p = cli(*sets, "--budget", "0.01 s", "--plot", str(png))
+    assert p.returncode == 0, p.stderr
+    assert "0 rows" in p.stderr and not png.exists()
+    assert f"no plot written to {png}" in p.stderr and "raise --budget" in p.stderr
 
 
 def test_cli_rejects_a_non_positive_budget():
