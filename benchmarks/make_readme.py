@@ -90,6 +90,35 @@ def reduced_heat_paths_rows(figures) -> dict:
                      for r in figures["rows"]]}
 
 
+def dem_step_cost_rows(figures) -> dict:
+    """`dem_step_cost.py`: particle-steps/s of each tree per variant, medians and runs."""
+    rows = []
+    for variant, v in figures["variants"].items():
+        med, runs = v["particle_steps_per_s_median"], v["particle_steps_per_s_runs"]
+        rows.append([variant, *(f"**{med[k] / 1e6:.3f}e6** ("
+                                + ", ".join(f"{x / 1e6:.2f}" for x in runs[k]) + ")"
+                                for k in ("before", "after")),
+                     f"**{v['cost_ratio_after_over_before']:.3f}**",
+                     "yes" if v["same_outputs"] else "**no**"])
+    return {"columns": ["variant", f"before ({figures['before']}) particle-steps/s, median (runs)",
+                        "after", "cost per step after / before", "same outputs"], "rows": rows}
+
+
+def thermal_update_cost_rows(figures) -> dict:
+    """`thermal_update_cost.py`: one thermal update before and after, per variant."""
+    rows = []
+    for variant, v in figures["variants"].items():
+        med, cpu = v["update_us_median"], v["update_cpu_us_median"]
+        rows.append([variant, f"{v['kernel_before']} / {v['kernel_after']}",
+                     f"{med['before']:.1f} / {med['after']:.1f} us",
+                     f"{v['per_mechanical_step_us_median']['before']:.2f} / "
+                     f"{v['per_mechanical_step_us_median']['after']:.2f} us",
+                     f"**{v['ratio_after_over_before']:.3f}** (CPU {v['cpu_ratio_after_over_before']:.3f})",
+                     "yes" if v["identical"] else "**no**"])
+    return {"columns": ["variant", "kernel before / after", "update, median before / after",
+                        "per mechanical step", "after / before", "bit for bit"], "rows": rows}
+
+
 #: the validation runs of `validate_paper.py`, one per heat-path case
 VALIDATION_RUNS = [("validate_paper.json", "static Hertz contacts (the paper's)"),
                    ("validate_paper_coll.json", "+ collisional"),
@@ -143,6 +172,8 @@ FROM_RESULTS = {("results/validate_paper.json", "heat_paths"): validation_rows}
 
 #: tables rendered from a script's own figures (`<!-- table: results/F.json#figures -->`)
 FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
+                "results/dem_step_cost.json": dem_step_cost_rows,
+                "results/thermal_update_cost.json": thermal_update_cost_rows,
                 "results/reduced_heat_paths.json": reduced_heat_paths_rows}
 
 TABLE = re.compile(r"<!-- table: (results/[\w.-]+\.json)#(\w+) -->\n.*?<!-- /table -->", re.S)
