@@ -200,15 +200,23 @@ def _run_ladder(scene: Scene, args, scalings, modes, stats, seeds, store) -> int
         plot_ladder(args.plot, out, f"{scene.name}: drying ends against S")
     for row in out["ladder"]:
         print(_line(row), file=sys.stderr)
-    agree = out["estimate_vs_dem_limit"].get("drying_end_s")
-    fit = out["dem_limit"].get("drying_end_s")
-    if fit is not None and agree is not None:
-        print(f"lyodrum validate: DEM limit S -> 1 (fit of S <= 100): drying end "
-              f"{fit['at_S1_s'] / 3600:.4g} h (SE "
-              f"{'-' if fit['at_S1_se_s'] is None else format(fit['at_S1_se_s'] / 3600, '.2g')} h); the S = 1 "
-              f"estimate {out['estimate_S1']['drying_end_s'] / 3600:.4g} h "
-              f"({100 * agree['rel_error']:+.1f} %, within {100 * agree['tolerance']:.1f} %: "
-              f"{agree['within']})", file=sys.stderr)
+    for limit_key, agree_key, how in (
+            ("dem_limit", "estimate_vs_dem_limit", "linear fit in S of S <= 100"),
+            ("dem_limit_sqrt", None, "fit in sqrt(S) of S <= 100"),
+            ("dem_limit_carried", "estimate_vs_dem_limit_carried",
+             "carried along the replay from the lowest S")):
+        lim = (out.get(limit_key) or {}).get("drying_end_s")
+        if lim is None:
+            continue
+        est = out["estimate_S1"]["drying_end_s"]
+        se = lim["at_S1_se_s"]
+        agree = (out.get(agree_key) or {}).get("drying_end_s") if agree_key else None
+        verdict_text = (f", within {100 * agree['tolerance']:.1f} %: {agree['within']}"
+                        if agree else "")
+        print(f"lyodrum validate: DEM limit S -> 1 ({how}): drying end "
+              f"{lim['at_S1_s'] / 3600:.4g} h (SE {'-' if se is None else format(se / 3600, '.2g')}"
+              f" h); the S = 1 estimate {est / 3600:.4g} h "
+              f"({100 * (est / lim['at_S1_s'] - 1):+.1f} %{verdict_text})", file=sys.stderr)
     if args.json:
         from coupling.output.tables import json_text
 

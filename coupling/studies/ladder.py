@@ -5,13 +5,18 @@ model in each requested mode at that S, the comparison of `coupling.studies.vali
 Then the DEM's own limit S -> 1, fitted to the low-S points, against the S = 1 estimate (the
 number users get).
 
-The fit: the drying end (and the primary end) of the DEM is taken as linear in S over the
-points with S <= `FIT_MAX_S` (at least two; else the lowest two), weighted by the inverse
-variance of each point's seed mean, and evaluated at S = 1 with its standard error from the
-weighted least squares (residual-scaled when there are more points than parameters). Linear
-because at small S the delay that S adds is first order in the bed's mixing time measured in
-process time, which S multiplies; the fit's residuals are reported so that the assumption can
-be checked.
+The DEM's limit S -> 1 is an extrapolation, stated three ways:
+- `dem_limit`: the drying end (and the primary end) linear in S over the points with S <=
+  `FIT_MAX_S` (at least two; else the lowest two), weighted by the inverse variance of each
+  point's seed mean, evaluated at S = 1 with its standard error from the weighted least squares
+  (residual-scaled when there are more points than parameters);
+- `dem_limit_sqrt`: the same fit in sqrt(S). The batch end is set by the least exposed beads, and
+  the scatter of a bead's wall exposure over its drying falls as 1/sqrt(revolutions), i.e. as
+  sqrt(S); on the gas + radiation paper scene the replay's own ends lie between the two shapes;
+- `dem_limit_carried` (when the replay is among the modes): each DEM point carried to S = 1 by
+  the replay's own dependence on S, DEM(S) x replay(1) / replay(S), from the lowest S. It needs
+  the replay at S = 1 (frame by frame: minutes) and holds where the replay matches the DEM.
+Each is compared with the S = 1 estimate within max(3 %, 2 SE).
 """
 from __future__ import annotations
 
@@ -53,8 +58,8 @@ def stored_interval(store) -> float | None:
     return None
 
 
-def limit_fit(points: list[tuple[float, float, float]]) -> dict | None:
-    """Weighted linear fit t = a + b S of (S, mean, se) points, evaluated at S = 1."""
+def limit_fit(points: list[tuple[float, float, float]], power: float = 1.0) -> dict | None:
+    """Weighted fit t = a + b S^power of (S, mean, se) points, evaluated at S = 1."""
     pts = sorted(p for p in points if p[1] is not None and math.isfinite(p[1]))
     low = [p for p in pts if p[0] <= FIT_MAX_S]
     if len(low) < 2:
@@ -68,10 +73,10 @@ def limit_fit(points: list[tuple[float, float, float]]) -> dict | None:
     if not known:  # a point without its scatter (one seed): equal weights, error from residuals
         se = np.ones_like(y)
     w = 1.0 / se**2
-    A = np.stack([np.ones_like(S), S], axis=1)
+    A = np.stack([np.ones_like(S), S**power], axis=1)
     cov = np.linalg.inv(A.T @ (A * w[:, None]))
     a, b = cov @ (A.T @ (w * y))
-    resid = y - (a + b * S)
+    resid = y - (a + b * S**power)
     dof = len(S) - 2
     if dof > 0:
         chi2 = float(np.sum(w * resid**2)) / dof
@@ -81,7 +86,8 @@ def limit_fit(points: list[tuple[float, float, float]]) -> dict | None:
     x1 = np.array([1.0, 1.0])
     value = float(x1 @ np.array([a, b]))
     se1 = float(math.sqrt(x1 @ cov @ x1))
-    return {"model": "t = a + b S (weighted least squares, 1/SE^2)",
+    return {"model": f"t = a + b S{'' if power == 1.0 else f'^{power:g}'} "
+                     "(weighted least squares, 1/SE^2)", "power": power,
             "points_S": S.tolist(), "a_s": float(a), "b_s": float(b),
             "at_S1_s": value, "at_S1_se_s": se1 if math.isfinite(se1) else None,
             "residuals_s": resid.tolist(), "dof": dof}
@@ -130,25 +136,90 @@ def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds: int = 3, stats
     by_S = {}
     for out in rows:
         by_S.setdefault(out["thermal_time_scaling"], out)
-    fits = {}
-    for key, rse_key in (("drying_end_s", "drying_end_dem_rel_se"),
-                         ("primary_drying_end_s", "primary_drying_end_dem_rel_se")):
+    fits, sqrt_fits = {}, {}
+    for key, rse_key in ENDS:
         pts = []
         for S, out in sorted(by_S.items()):
             mean, rse = out[key]["dem"], out[rse_key]
             pts.append((S, mean, None if mean is None or rse is None else mean * rse))
         fits[key] = limit_fit(pts)
+        sqrt_fits[key] = limit_fit(pts, power=0.5)
     est = {"drying_end_s": t_dry,
            "primary_drying_end_s": estimate.summary["primary_drying_end_s"],
            "solver_mode": estimate.summary["solver_mode"]}
+    result = {"scene": str(scene.path), "ladder": rows, "dem_limit": fits,
+              "dem_limit_sqrt": sqrt_fits, "estimate_S1": est,
+              "estimate_vs_dem_limit": agreement_with(est, fits)}
+    if "replay" in modes:
+        replay_S1 = replay_at_S1(scene, stats, every, t_dry, log)
+        if replay_S1 is not None:
+            carried = carried_limit(rows, replay_S1)
+            result.update(replay_S1=replay_S1, dem_limit_carried=carried,
+                          estimate_vs_dem_limit_carried=agreement_with(est, carried))
+    result.update(statistics_provenance=dict(stats.provenance), notes=notes,
+                  wall_time_s=time.perf_counter() - wall0, tables=tables)
+    return result
+
+
+ENDS = (("drying_end_s", "drying_end_dem_rel_se"),
+        ("primary_drying_end_s", "primary_drying_end_dem_rel_se"))
+
+
+def agreement_with(est: dict, limits: dict) -> dict:
+    """The S = 1 estimate against each limit: relative error, tolerance max(3 %, 2 SE)."""
     agreement = {}
-    for key, fit in fits.items():
-        if fit is None or est[key] is None:
+    for key, lim in limits.items():
+        if lim is None or est[key] is None:
             agreement[key] = None
             continue
-        err = est[key] / fit["at_S1_s"] - 1.0
-        tol = max(0.03, 2.0 * (fit["at_S1_se_s"] or 0.0) / fit["at_S1_s"])
+        err = est[key] / lim["at_S1_s"] - 1.0
+        tol = max(0.03, 2.0 * (lim["at_S1_se_s"] or 0.0) / lim["at_S1_s"])
         agreement[key] = {"rel_error": err, "tolerance": tol, "within": abs(err) <= tol}
-    return {"scene": str(scene.path), "ladder": rows, "dem_limit": fits, "estimate_S1": est,
-            "estimate_vs_dem_limit": agreement, "statistics_provenance": dict(stats.provenance),
-            "notes": notes, "wall_time_s": time.perf_counter() - wall0, "tables": tables}
+    return agreement
+
+
+def replay_at_S1(scene, stats, every: float, t_dry: float, log) -> dict | None:
+    """The replay of the recorded contacts at S = 1, frame by frame (minutes: it is what the
+    ladder's DEM points are carried to S = 1 with, see `carried_limit`), over DRY_MARGIN x the
+    estimate's drying end; None (and a log line) when that run is larger than a run may be."""
+    import dataclasses
+
+    from coupling.errors import InputError
+
+    duration = min(scene.process.duration, DRY_MARGIN * t_dry)
+    s1 = dataclasses.replace(scene, process=dataclasses.replace(scene.process,
+                                                                duration=duration))
+    log(f"validate: the replay at S = 1 over {duration / 3600:.3g} h (frame by frame: minutes)")
+    try:
+        red, wall = reduced_at(s1, 1.0, stats, every, "replay")
+    except InputError as exc:
+        log(f"validate: no replay at S = 1, so no carried limit: {exc}")
+        return None
+    return {"drying_end_s": red.summary["drying_end_s"],
+            "primary_drying_end_s": red.summary["primary_drying_end_s"], "wall_time_s": wall}
+
+
+def carried_limit(rows: list[dict], replay_S1: dict) -> dict:
+    """The DEM's limit S -> 1 carried along the replay's own dependence on S: at each S <=
+    FIT_MAX_S, DEM mean(S) x replay(S = 1) / replay(S). Where the replay matches the DEM at that
+    S, this extrapolates with the shape of the bed's memory the replay holds instead of a
+    polynomial in S; the lowest S (the shortest carry) is the limit, its SE the DEM mean's
+    carried with it."""
+    out = {}
+    for key, rse_key in ENDS:
+        pts = []
+        for r in sorted((r for r in rows if r["reduced_mode"] == "replay"),
+                        key=lambda r: r["thermal_time_scaling"]):
+            dem, red, S1 = r[key]["dem"], r[key]["reduced"], replay_S1.get(key)
+            if None in (dem, red, S1):
+                continue
+            ratio = S1 / red
+            se = dem * r[rse_key] * ratio if r[rse_key] is not None else None
+            pts.append({"S": r["thermal_time_scaling"], "value_s": dem * ratio, "se_s": se,
+                        "replay_ratio": ratio})
+        low = [p for p in pts if p["S"] <= FIT_MAX_S] or pts[:1]
+        out[key] = None if not low else {
+            "model": "DEM mean(S) x replay(S = 1) / replay(S), at the lowest S",
+            "points": pts, "from_S": low[0]["S"], "at_S1_s": low[0]["value_s"],
+            "at_S1_se_s": low[0]["se_s"]}
+    return out

@@ -1,8 +1,10 @@
 """`validate --scaling S1,S2,... --plot F`: the drying ends against the thermal time scaling S.
 
 Two panels (drying end, primary drying end) on a log S axis: the DEM's seed mean with 2 SE
-bars, each reduced mode at each S, the DEM's fitted limit S -> 1 (line over the fitted range,
-extended to S = 1, with its 2 SE bar at S = 1) and the S = 1 estimate that users get (star).
+bars, each reduced mode at each S, the DEM's fitted limits S -> 1 (in S and in sqrt S: lines
+over the fitted range, extended to S = 1, with their 2 SE bars at S = 1), the DEM carried to
+S = 1 by the replay and the replay at S = 1 (open markers) and the S = 1 estimate that users get
+(star).
 """
 from __future__ import annotations
 
@@ -41,14 +43,29 @@ def build_ladder_figure(out: dict, title: str = "") -> Figure:
             ax.plot([r["thermal_time_scaling"] for r in rs],
                     [(r[key]["reduced"] or np.nan) / 3600 for r in rs], marker=marker, ls="-",
                     lw=1.0, color=color, ms=6, label=f"reduced, {mode}")
-        fit = (out.get("dem_limit") or {}).get(key)
-        if fit is not None:
+        for fit_key, ls, shape in (("dem_limit", "--", "S"), ("dem_limit_sqrt", ":", "sqrt S")):
+            fit = (out.get(fit_key) or {}).get(key)
+            if fit is None:
+                continue
             xs = np.geomspace(1.0, max(fit["points_S"]), 50)
-            ax.plot(xs, (fit["a_s"] + fit["b_s"] * xs) / 3600, color="k", lw=0.8, ls="--",
-                    label=f"DEM fit of S = {', '.join(f'{v:g}' for v in fit['points_S'])}, "
-                          "to S = 1")
-            ax.errorbar([1.0], [fit["at_S1_s"] / 3600], yerr=[2 * (fit["at_S1_se_s"] or 0) / 3600],
-                        fmt="none", ecolor="k", capsize=4)
+            ax.plot(xs, (fit["a_s"] + fit["b_s"] * xs ** fit.get("power", 1.0)) / 3600,
+                    color="k", lw=0.8, ls=ls,
+                    label=f"DEM fit in {shape} of S = "
+                          f"{', '.join(f'{v:g}' for v in fit['points_S'])}, to S = 1")
+            ax.errorbar([1.0], [fit["at_S1_s"] / 3600],
+                        yerr=[2 * (fit["at_S1_se_s"] or 0) / 3600], fmt="none", ecolor="k",
+                        capsize=4)
+        carried = (out.get("dem_limit_carried") or {}).get(key)
+        if carried is not None:
+            ax.errorbar([1.0], [carried["at_S1_s"] / 3600],
+                        yerr=[2 * (carried["at_S1_se_s"] or 0) / 3600], fmt="kv", ms=7,
+                        capsize=3, mfc="none",
+                        label=f"DEM at S = {carried['from_S']:g} carried to S = 1 by the replay")
+        rep1 = (out.get("replay_S1") or {}).get(key)
+        if rep1 is not None:
+            color, marker = MODE_STYLE["replay"]
+            ax.plot([1.0], [rep1 / 3600], marker=marker, color=color, ms=6, ls="none",
+                    mfc="none", label="reduced, replay at S = 1")
         est = (out.get("estimate_S1") or {}).get(key)
         if est is not None:
             ax.plot([1.0], [est / 3600], marker="*", color="#D55E00", ms=13, ls="none",

@@ -149,3 +149,93 @@ def test_limit_fit_of_two_points_without_their_scatter_states_no_error():
     assert fit["at_S1_se_s"] is None
     three = limit_fit([(10.0, 100.0, None), (30.0, 120.0, None), (100.0, 185.0, None)])
     assert three["at_S1_se_s"] > 0  # from the residuals about the line
+
+
+def test_limit_fit_in_sqrt_S_recovers_its_curve_where_the_linear_fit_overshoots():
+    a, b = 6800.0, 120.0
+    pts = [(S, a + b * math.sqrt(S), 20.0) for S in (10.0, 30.0, 100.0)]
+    fit = limit_fit(pts, power=0.5)
+    assert fit["at_S1_s"] == pytest.approx(a + b, rel=1e-12)
+    assert fit["power"] == 0.5 and "S^0.5" in fit["model"]
+    assert limit_fit(pts)["at_S1_s"] > a + b + 100.0  # a straight line through a concave curve
+
+
+def _row(S, dem, reduced, rse=0.01):
+    return {"thermal_time_scaling": S, "reduced_mode": "replay",
+            "drying_end_s": {"dem": dem, "reduced": reduced}, "drying_end_dem_rel_se": rse,
+            "primary_drying_end_s": {"dem": dem / 2, "reduced": reduced / 2},
+            "primary_drying_end_dem_rel_se": rse}
+
+
+def test_the_carried_limit_scales_the_lowest_S_point_by_the_replays_own_change():
+    from coupling.studies.ladder import agreement_with, carried_limit
+
+    rows = [_row(300.0, 9400.0, 9400.0), _row(30.0, 7500.0, 7400.0), _row(10.0, 7200.0, 7100.0),
+            {**_row(10.0, 7200.0, 6000.0), "reduced_mode": "renewal"}]  # not the replay: ignored
+    carried = carried_limit(rows, {"drying_end_s": 6900.0, "primary_drying_end_s": 3450.0})
+    lim = carried["drying_end_s"]
+    assert lim["from_S"] == 10.0 and [p["S"] for p in lim["points"]] == [10.0, 30.0, 300.0]
+    assert lim["at_S1_s"] == pytest.approx(7200.0 * 6900.0 / 7100.0, rel=1e-12)
+    assert lim["at_S1_se_s"] == pytest.approx(0.01 * 7200.0 * 6900.0 / 7100.0, rel=1e-12)
+    agree = agreement_with({"drying_end_s": 6900.0, "primary_drying_end_s": None}, carried)
+    assert agree["primary_drying_end_s"] is None
+    assert agree["drying_end_s"]["rel_error"] == pytest.approx(7100.0 / 7200.0 - 1.0)
+    assert agree["drying_end_s"]["within"] and agree["drying_end_s"]["tolerance"] == 0.03
+
+
+def test_the_ladder_carries_the_dem_to_S1_with_the_replay_at_S1(monkeypatch):
+    """validate_ladder's wiring, the DEM, the comparison and the reduced runs replaced by their
+    results: the replay at S = 1 runs over 1.5 x the estimate's end, and every limit is stated."""
+    from types import SimpleNamespace
+
+    from coupling.errors import InputError
+    from coupling.studies import ladder
+
+    scene = load(SMALL)
+    est_end, replay_end = {1.0: 6900.0}, {300.0: 9400.0, 100.0: 8000.0, 30.0: 7400.0, 1.0: 6950.0}
+    dem_end = {300.0: 9400.0, 100.0: 8100.0, 30.0: 7500.0}
+    durations = []
+
+    def reduced_at(sc, S, stats, every, mode):
+        if S == 1.0:
+            durations.append(sc.process.duration)
+        t = replay_end[S] if mode == "replay" else 0.9 * replay_end[S]
+        return SimpleNamespace(summary={"drying_end_s": t, "primary_drying_end_s": t / 2}), 1.0
+
+    def compare(sc, S, stats, dem, every, mode, reduced):
+        r = reduced[0].summary
+        return {"thermal_time_scaling": S, "reduced_mode": mode, "tables": None,
+                "drying_end_s": {"dem": dem_end[S], "reduced": r["drying_end_s"]},
+                "primary_drying_end_s": {"dem": dem_end[S] / 2,
+                                         "reduced": r["primary_drying_end_s"]},
+                "drying_end_rel_error": r["drying_end_s"] / dem_end[S] - 1.0,
+                "drying_end_dem_rel_se": 0.01, "primary_drying_end_dem_rel_se": 0.01}
+
+    monkeypatch.setattr(ladder, "calibrated", lambda sc, st, c, log: SimpleNamespace(provenance={}))
+    monkeypatch.setattr(ladder, "run_reduced", lambda sc, S, stats: SimpleNamespace(summary={
+        "drying_end_s": est_end[S], "primary_drying_end_s": est_end[S] / 2,
+        "solver_mode": "exact"}))
+    monkeypatch.setattr(ladder, "reduced_at", reduced_at)
+    monkeypatch.setattr(ladder, "dem_runs", lambda *a, **k: ([], []))
+    monkeypatch.setattr(ladder, "compare", compare)
+    out = ladder.validate_ladder(scene, [300.0, 100.0, 30.0], modes=("replay", "renewal"),
+                                 store="stored", log=lambda m: None)
+    assert durations == [pytest.approx(1.5 * 6900.0)]
+    assert out["replay_S1"]["drying_end_s"] == 6950.0
+    carried = out["dem_limit_carried"]["drying_end_s"]
+    assert carried["from_S"] == 30.0
+    assert carried["at_S1_s"] == pytest.approx(7500.0 * 6950.0 / 7400.0)
+    assert out["estimate_vs_dem_limit_carried"]["drying_end_s"]["rel_error"] == pytest.approx(
+        6900.0 / carried["at_S1_s"] - 1.0)
+    assert out["dem_limit"]["drying_end_s"]["points_S"] == [30.0, 100.0]
+    assert out["dem_limit_sqrt"]["drying_end_s"]["power"] == 0.5
+    # a replay at S = 1 too large to run: the ladder goes on without the carried limit
+    def too_large(sc, S, stats, every, mode):
+        if S == 1.0:
+            raise InputError(sc.path, "process.duration", "too many bead-steps")
+        return reduced_at(sc, S, stats, every, mode)
+
+    monkeypatch.setattr(ladder, "reduced_at", too_large)
+    out = ladder.validate_ladder(scene, [300.0, 30.0], modes=("replay",), store="stored",
+                                 log=lambda m: None)
+    assert "dem_limit_carried" not in out and "replay_S1" not in out
