@@ -119,6 +119,25 @@ def thermal_update_cost_rows(figures) -> dict:
                         "per mechanical step", "after / before", "bit for bit"], "rows": rows}
 
 
+def reduced_scaling_modes_rows(figures) -> dict:
+    """`reduced_scaling.py --name ...`: one row per S, each mode's drying / primary end."""
+    modes = list(dict.fromkeys(r["mode"] for r in figures["rows"]))
+    by = {(r["S"], r["mode"]): r for r in figures["rows"]}
+    rows = []
+    for S in sorted({r["S"] for r in figures["rows"]}, reverse=True):
+        cells = [f"{S:g}"]
+        for m in modes:
+            r = by.get((S, m))
+            cells.append("-" if r is None else f"{r['drying_end_h']:.4f} / "
+                         f"{r['primary_drying_end_h']:.4f} h ({r['wall_s']:.0f} s)")
+        rep, ex = by.get((S, "replay")), by.get((S, "exact"))
+        cells.append("-" if not (rep and ex) else
+                     f"{100 * (ex['drying_end_h'] / rep['drying_end_h'] - 1):+.2f} %")
+        rows.append(cells)
+    return {"columns": ["S", *(f"{m}: drying / primary end (wall)" for m in modes),
+                        "exact vs replay, drying end"], "rows": rows}
+
+
 #: the validation runs of `validate_paper.py`, one per heat-path case
 VALIDATION_RUNS = [("validate_paper.json", "static Hertz contacts (the paper's)"),
                    ("validate_paper_coll.json", "+ collisional"),
@@ -173,6 +192,7 @@ FROM_RESULTS = {("results/validate_paper.json", "heat_paths"): validation_rows}
 #: tables rendered from a script's own figures (`<!-- table: results/F.json#figures -->`)
 FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
                 "results/dem_step_cost.json": dem_step_cost_rows,
+                "results/reduced_scaling_gasrad.json": reduced_scaling_modes_rows,
                 "results/thermal_update_cost.json": thermal_update_cost_rows,
                 "results/reduced_heat_paths.json": reduced_heat_paths_rows}
 
