@@ -43,6 +43,22 @@ def _cell_of(x, lo, width, dims):
 
 
 @njit(cache=True)
+def bucket_by_cell(cell, n_cells):
+    """Bead indices grouped by cell (a counting sort): cell c's beads are
+    ``items[start[c]:start[c + 1]]``, in increasing index."""
+    counts = np.zeros(n_cells + 1, np.int64)
+    for i in range(cell.shape[0]):
+        counts[cell[i] + 1] += 1
+    start = np.cumsum(counts)
+    fill = start[:-1].copy()
+    items = np.empty(cell.shape[0], np.int64)
+    for i in range(cell.shape[0]):
+        items[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return start, items
+
+
+@njit(cache=True)
 def build_pairs(x, radius, skin, lo, hi):
     """Pairs i < j with |x_i - x_j| < R_i + R_j + skin, sorted by (i, j).
 
@@ -56,20 +72,13 @@ def build_pairs(x, radius, skin, lo, hi):
     n_cells = dims[0] * dims[1] * dims[2]
     cell = np.empty(n, np.int64)
     cx = np.empty((n, 3), np.int64)
-    counts = np.zeros(n_cells + 1, np.int64)
     for i in range(n):
         c = _cell_of(x[i], lo, width, dims)
         cx[i, 0] = c[0]
         cx[i, 1] = c[1]
         cx[i, 2] = c[2]
         cell[i] = (c[0] * dims[1] + c[1]) * dims[2] + c[2]
-        counts[cell[i] + 1] += 1
-    start = np.cumsum(counts)
-    fill = start[:-1].copy()
-    items = np.empty(n, np.int64)
-    for i in range(n):
-        items[fill[cell[i]]] = i
-        fill[cell[i]] += 1
+    start, items = bucket_by_cell(cell, n_cells)
     # two passes: count, then fill; the j of each i are sorted by insertion
     n_per = np.zeros(n, np.int64)
     for sweep in range(2):

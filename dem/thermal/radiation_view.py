@@ -33,6 +33,8 @@ import math
 import numpy as np
 from numba import njit
 
+from dem.neighbors import bucket_by_cell
+
 
 @njit(cache=True)
 def radiative_conductance(coefficient, T_wall, T):
@@ -80,7 +82,6 @@ def free_surface_beads(x, radius, R_drum, half_L, out):
     cz = np.empty(n, np.int64)
     s = np.empty(n)
     u = np.empty(n)
-    counts = np.zeros(nu * nz + 1, np.int64)
     for i in range(n):
         s[i] = x[i, 0] * nx + x[i, 1] * ny
         u[i] = -x[i, 0] * ny + x[i, 1] * nx
@@ -91,13 +92,7 @@ def free_surface_beads(x, radius, R_drum, half_L, out):
         cu[i] = a
         cz[i] = b
         cell[i] = a * nz + b
-        counts[cell[i] + 1] += 1
-    start = np.cumsum(counts)
-    fill = start[:-1].copy()
-    items = np.empty(n, np.int64)
-    for i in range(n):
-        items[fill[cell[i]]] = i
-        fill[cell[i]] += 1
+    start, items = bucket_by_cell(cell, nu * nz)
     for i in range(n):
         free = 1
         for a in range(max(cu[i] - 1, 0), min(cu[i] + 2, nu)):

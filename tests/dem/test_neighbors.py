@@ -36,3 +36,12 @@ def test_index_pairs_lists_every_pair_of_every_bead():
     for b in range(200):
         mine = set(range(istart[b], istart[b + 1])) | set(jlist[jstart[b]:jstart[b + 1]])
         assert mine == set(np.nonzero((i == b) | (j == b))[0])
+
+
+def test_bucket_by_cell_groups_every_bead_once_in_index_order():
+    from dem.neighbors import bucket_by_cell
+
+    cell = np.array([3, 0, 3, 1, 0, 3], np.int64)
+    start, items = bucket_by_cell(cell, 5)
+    assert start.tolist() == [0, 2, 3, 3, 6, 6]
+    assert items.tolist() == [1, 4, 3, 0, 2, 5]  # cell 0: 1, 4; cell 1: 3; cell 3: 0, 2, 5
