@@ -42,7 +42,9 @@ def constant():
 
 @pytest.fixture(scope="module")
 def stochastic():
-    return study(load(SCENE, STOCHASTIC), 60.0, log=lambda m: None, dem=False)
+    # every reduced knob, the CVODE reference included (~35 s), fits even on a loaded machine;
+    # idle the study takes ~25 s whatever the budget above that
+    return study(load(SCENE, STOCHASTIC), 240.0, log=lambda m: None, dem=False)
 
 
 def test_step_ladder_error_shrinks_monotonically_in_the_constant_model(constant):
