@@ -46,7 +46,7 @@ STAT_KEYS = ("steps", "coordination_number", "wall_contact_fraction", "angle_of_
              "wall_episodes_s", "wall_gaps_s", "wall_force_N", "pair_force_N", "statistics_window")
 
 
-COMMON = ["dem", str(SCENE), *SMALL, "--duration", "2s", "--checkpoint-every", "0.25s"]
+COMMON = ["dem", str(SCENE), *SMALL, "--duration", "4s", "--checkpoint-every", "0.25s"]
 
 
 @pytest.fixture(scope="module")
@@ -58,15 +58,23 @@ def reference_run(tmp_path_factory):
     return ref
 
 
+def _stepping(cut) -> bool:
+    try:
+        return final_state(cut)["step"] > 0
+    except Exception:  # not written yet (the reader refuses a missing or foreign file)
+        return False
+
+
 def interrupt_and_resume(tmp_path, sig, ref, extra=()):
     common = COMMON + list(extra)
     cut = tmp_path / "cut"
     p = lyodrum(*common, "--out", str(cut))
     deadline = time.time() + 120
-    while not (cut / "checkpoint.npz").exists() and p.poll() is None and time.time() < deadline:
+    # a checkpoint past step 0: the kernel is compiled (or loaded) and stepping, ~3 s of the
+    # 4 s run still ahead, so the signal lands between chunks of the run, not after it
+    while p.poll() is None and time.time() < deadline and not _stepping(cut):
         time.sleep(0.02)
     assert p.poll() is None, "the run ended before it could be interrupted"
-    time.sleep(0.2)
     p.send_signal(sig)
     out, err = p.communicate(timeout=120)
     return common, ref, cut, p.returncode, err
@@ -112,7 +120,7 @@ def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, ref
     common, ref, cut, rc, err = interrupt_and_resume(tmp_path, signal.SIGINT, reference_run,
                                                      ["--record", str(rrd)])
     assert rc == 130, err
-    assert 0 < recorded_frames(rrd)["/world/beads"] < 51  # the partial recording is complete
+    assert 0 < recorded_frames(rrd)["/world/beads"] < 101  # the partial recording is complete
     assert "checkpoint" in err and "--resume" in err
     partial = json.loads((cut / "summary.json").read_text())
     assert partial["complete"] is False
@@ -120,8 +128,8 @@ def test_ctrl_c_writes_partial_summary_and_checkpoint_then_resumes(tmp_path, ref
     rc, out, err = run_ok(*common, "--out", str(cut), "--resume")
     assert rc == 0, err
     assert_same_state(final_state(ref), final_state(cut))
-    # the resumed run's recording holds every frame of the run (0 to 2 s every 0.04 s)
-    assert recorded_frames(rrd)["/world/beads"] == 51
+    # the resumed run's recording holds every frame of the run (0 to 4 s every 0.04 s)
+    assert recorded_frames(rrd)["/world/beads"] == 101
 
 
 def test_sigterm_is_ctrl_c_partial_summary_checkpoint_and_resume(tmp_path, reference_run):
