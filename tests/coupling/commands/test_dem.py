@@ -19,8 +19,11 @@ MECH = ["--set", "effects.wall_conduction=false", "--set", "effects.bead_conduct
 
 
 def lyodrum(*args, **kw):
+    # SIGINT as a terminal gives it: a test runner's worker may ignore it, and an ignored
+    # SIGINT is inherited (and, rightly, kept by lyodrum, as for a background job)
     return subprocess.Popen([sys.executable, "-m", "cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kw)
 
 
 def run_ok(*args):
