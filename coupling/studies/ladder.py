@@ -20,12 +20,14 @@ Each is compared with the S = 1 estimate within max(3 %, 2 SE).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
 
 import numpy as np
 
+from coupling.errors import InputError
 from coupling.estimate.reduced_run import run_reduced
 from coupling.studies.validate import (DRY_MARGIN, calibrated, compare, dem_runs, reduced_at,
                                        warmup_seconds)
@@ -182,10 +184,6 @@ def replay_at_S1(scene, stats, every: float, t_dry: float, log) -> dict | None:
     """The replay of the recorded contacts at S = 1, frame by frame (minutes: it is what the
     ladder's DEM points are carried to S = 1 with, see `carried_limit`), over DRY_MARGIN x the
     estimate's drying end; None (and a log line) when that run is larger than a run may be."""
-    import dataclasses
-
-    from coupling.errors import InputError
-
     duration = min(scene.process.duration, DRY_MARGIN * t_dry)
     s1 = dataclasses.replace(scene, process=dataclasses.replace(scene.process,
                                                                 duration=duration))
