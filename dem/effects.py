@@ -28,6 +28,8 @@ class Effects:
     wall_conduction, bead_conduction, drying, gas_conduction, radiation,
     collisional_conduction : thermal effects, simulated by dem.thermal (the last three by
         dem.thermal.paths)
+    vapour_transport : sublimation limited by the vapour's flow through the dried shell
+        (reduced.vapour), a switch of the bead law shared by both models
     """
 
     gravity: bool = True
@@ -38,6 +40,7 @@ class Effects:
     gas_conduction: bool = False
     radiation: bool = False
     collisional_conduction: bool = False
+    vapour_transport: bool = False
 
     def __post_init__(self) -> None:
         for f in fields(self):

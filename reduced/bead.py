@@ -27,7 +27,7 @@ from numba import njit
 
 from reduced.law import (
     C_DES, C_DRY, C_ICE, C_W, DH_SUB, DH_TOT, EPS_DRY, LAM_DRY, LAM_ICE, M_D, RHO_ICE, SCALING,
-    T_SUB, V_BEAD, X_DES, X_INI,
+    T_SUB, V_BEAD, VAPOUR, X_DES, X_INI,
 )
 
 HEATING = 1  # ice present, below T_sub (the stage codes of docs/model.md §1)
@@ -211,7 +211,7 @@ def flash(p, T, X):
     Returns (T, X, flashed)."""
     T_sub = p[T_SUB]
     if X > p[X_DES]:
-        if T <= T_sub:
+        if T <= T_sub or p[VAPOUR] > 0.0:  # with vapour transport an icy bead may be warmer
             return T, X, False
         excess = (p[C_DRY] + X * p[C_ICE]) * (T - T_sub)
         T2, X2 = absorb(p, T_sub, X, excess)

@@ -23,7 +23,7 @@ from reduced.kernel import (N_OUT, WALK_STATE, Beads, Recording, Rows, Run, Slot
                             Walls, histogram, make_advance, row_stats)
 from reduced.kernel_replay import (Frames, ImpactFrames, NearFrames, ReplayPaths,
                                    initial_roles, make_replay)
-from reduced.law import C_DRY, M_D, T_SUB, X_DES
+from reduced.law import C_DRY, M_D, T_SUB, VAPOUR, X_DES
 from reduced.rng import spawn_states
 
 COARSE_CYCLES = 4.0  # a step spanning at least this many wall cycles draws its exposure at once
@@ -342,16 +342,18 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     radiation = env.paths is not None and env.paths.constants.radiation
     collisional = env.paths is not None and env.paths.constants.collisional
     path_renewal, path_replay = _path_arrays(env, R, M, st.seed, dt, replay)
+    # vapour transport is the bead law's own switch (reduced.law.VAPOUR)
+    vapour = {"vapour": True} if st.drying and law[VAPOUR] > 0.0 else {}
     if replay:
         net = env.network
         wall_g = net.wall_frames(env.heated_caps)
         pptr, pi, pj, pgeo = net.pair_frames()
         frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng)
         advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps,
-                              collisional)
+                              collisional, **vapour)
     else:
         advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse,
-                               fixed, st.record, gas, radiation, collisional)
+                               fixed, st.record, gas, radiation, collisional, **vapour)
     # rows up to the cap when the caller fixed them; else grown as the run goes (it stops when
     # every bead is dry, usually long before the cap)
     capacity = n_rows_total if st.min_rows <= 0 else min(n_rows_total, 4 * st.min_rows)

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit, prange
 
 from reduced import bead
+from reduced import vapour as vapour_law
 from reduced.bead import bead_inverse_effusivity, first_crossings
 from reduced.compiled import compiled_variant
 from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_IMPACT, E_WALL_LAYER,
@@ -190,13 +191,14 @@ def freeze_coefficients(p, X, x_start, lam, size):
 
 
 @njit(cache=True)
-def exchange_pair(p, T, X, i, j, g, lam, size, dt, drying):
+def exchange_pair(p, T, X, i, j, g, lam, size, dt, drying, vapour=False):
     """Beads i and j of one replicate (`T`, `X` its rows) through `K = lam_ij s_ij g` by the
     two-body path map (`bead.exchange_between`): heat cancels exactly. The conductance is from
     the states at the start of the step (`lam`, `size`), as the history (and the reference
     solver) defines it."""
     K = bead.harmonic_mean(lam[i], lam[j]) * 0.5 * (size[i] + size[j]) * g
-    T[i], X[i], T[j], X[j], _ = bead.exchange_between(p, T[i], X[i], T[j], X[j], K, dt, drying)
+    T[i], X[i], T[j], X[j], _ = vapour_law.exchange_between(p, T[i], X[i], T[j], X[j], K, dt,
+                                                            drying, vapour)
 
 
 @njit(cache=True)
@@ -321,7 +323,7 @@ def repair_slot(s, partner, pg, g_samples, p_break, scratch):
 @lru_cache(maxsize=None)
 def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall: bool,
                  record: bool, gas: bool = False, radiation: bool = False,
-                 collisional: bool = False):
+                 collisional: bool = False, vapour: bool = False):
     """Compile the ensemble step for one combination of effects and modes (module docstring).
     With `gas` or `radiation` the wall exposure is the combined one of `reduced.heat_paths`
     (its walk or its gamma draw) and `gas` adds the near-pair slots; `collisional` adds the
@@ -336,6 +338,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     RAD = radiation
     COLL = collisional
     PATHS = gas or radiation or collisional
+    VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
 
     def advance(run, beads, rows, walls, slots, recording, paths):
         p, T_wall, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
@@ -387,9 +390,9 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         else:
                             E = paths_exposure_walk(s, c, C, srole[r], spos[r], i, dt / frame_dt)
                         K = E / dt
-                        if K > 0.0:
-                            T[r, i], X[r, i], q = bead.exchange_with_wall(p, Ti, X[r, i], K,
-                                                                          T_wall, dt, DRYING)
+                        if K > 0.0 or VAPOUR:
+                            T[r, i], X[r, i], q = vapour_law.exchange_with_wall(
+                                p, Ti, X[r, i], K, T_wall, dt, DRYING, VAPOUR)
                             wall_heat[r, i] += q
                         continue
                     G = 0.0
@@ -405,9 +408,11 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         K = bead.harmonic_mean(lam[i], lam_wall) * size[i] * G / dt
                     if RECORD:
                         rec_g[step, i] = K if FIXED else G / dt
-                    if WALL:
-                        T[r, i], X[r, i], q = bead.exchange_with_wall(p, T[r, i], X[r, i], K,
-                                                                      T_wall, dt, DRYING)
+                    if WALL or VAPOUR:
+                        if not WALL:
+                            K = 0.0
+                        T[r, i], X[r, i], q = vapour_law.exchange_with_wall(
+                            p, T[r, i], X[r, i], K, T_wall, dt, DRYING, VAPOUR)
                         wall_heat[r, i] += q
                 # 2. bead-bead pairs
                 for sl in range(n_slots):
@@ -420,15 +425,16 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                             j = partner[r, sl, i]
                             if j > i:
                                 exchange_pair(p, T[r], X[r], i, j, pg[r, sl, i], lam, size, dt,
-                                              DRYING)
+                                              DRYING, VAPOUR)
                     if COLL:  # the bead-bead impacts' mean rate, per slot
                         for i in range(M):
                             j = partner[r, sl, i]
                             if j > i:
                                 K = zeta / (bead_inverse_effusivity(p, X[r, i], lam[i])
                                             + bead_inverse_effusivity(p, X[r, j], lam[j]))
-                                T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
-                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
+                                T[r, i], X[r, i], T[r, j], X[r, j], _ = vapour_law.exchange_between(
+                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING,
+                                    VAPOUR)
                 if GAS:  # near pairs: their own slots, conductance without bead conductivity
                     for sl in range(gpartner.shape[1]):
                         repair_slot(s, gpartner[r, sl], gpg[r, sl], g_gas_samples, p_break_gas,
@@ -438,8 +444,9 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                             if j > i:
                                 K = gpg[r, sl, i] * phi_at(phi_pair, pk,
                                                            0.5 * (T[r, i] + T[r, j]))
-                                T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
-                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
+                                T[r, i], X[r, i], T[r, j], X[r, j], _ = vapour_law.exchange_between(
+                                    p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING,
+                                    VAPOUR)
                 # 3. first crossings, interpolated within the step
                 if DRYING:
                     first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],
@@ -453,4 +460,6 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                      (wall, pairs, drying, coarse, fixed_wall, record)))
     if PATHS:  # the paper's variants keep their names (and cache entries)
         flags += [("g", gas), ("rad", radiation), ("k", collisional)]
+    if VAPOUR:
+        flags += [("v", True)]
     return compiled_variant(advance, "advance", flags, parallel=True)

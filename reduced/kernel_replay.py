@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit, prange
 
 from reduced import bead
+from reduced import vapour as vapour_law
 from reduced.gas_gap_table import ROW_CAP, ROW_CYLINDER
 from reduced.bead import bead_inverse_effusivity, first_crossings
 from reduced.compiled import compiled_variant
@@ -100,7 +101,8 @@ def assign_roles(s, r, k, n_rec, M, role, actor, scratch):
 
 @lru_cache(maxsize=None)
 def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
-                radiation: bool = False, caps: bool = False, collisional: bool = False):
+                radiation: bool = False, caps: bool = False, collisional: bool = False,
+                vapour: bool = False):
     """Compile the replay step for one combination of thermal effects (module docstring);
     `caps`: the end caps are heated (their gas gap and wall layer count); `collisional`: the
     frame's recorded impacts add their heat `geometry b / dt` (wall) and
@@ -113,6 +115,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
     CAPS = caps
     COLL = collisional
     PATHS = gas or radiation or collisional
+    VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
 
     def replay(run, beads, rows, frames, paths, near, impacts):
         p, T_wall, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
@@ -154,7 +157,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             i = actor[r, k, ibead[e]]
                             if i >= 0:
                                 kimp[i] += ig[e]
-                    if WALL or PATHS:
+                    if WALL or PATHS or VAPOUR:
                         for i in range(lo, hi):
                             b = role[r, i]
                             K = 0.0
@@ -176,9 +179,9 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             if COLL and kimp[i] > 0.0:
                                 K += kimp[i] / (bead_inverse_effusivity(p, X[r, i], lam[i]) * dt)
                                 kimp[i] = 0.0
-                            if K > 0.0:
-                                T[r, i], X[r, i], q = bead.exchange_with_wall(
-                                    p, T[r, i], X[r, i], K, T_wall, dt, DRYING)
+                            if K > 0.0 or VAPOUR:
+                                T[r, i], X[r, i], q = vapour_law.exchange_with_wall(
+                                    p, T[r, i], X[r, i], K, T_wall, dt, DRYING, VAPOUR)
                                 wall_heat[r, i] += q
                     # 2. bead-bead contacts of the frame
                     if PAIRS:
@@ -187,7 +190,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             j = actor[r, k, pj[e]]
                             if i < 0 or j < 0:
                                 continue
-                            exchange_pair(p, T[r], X[r], i, j, pg[e], lam, size, dt, DRYING)
+                            exchange_pair(p, T[r], X[r], i, j, pg[e], lam, size, dt, DRYING,
+                                          VAPOUR)
                     if GAS:
                         for e in range(nptr[f], nptr[f + 1]):
                             i = actor[r, k, ni[e]]
@@ -195,8 +199,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             if i < 0 or j < 0:
                                 continue
                             K = nw[e] * pair_gas(G, pk, nh[e], 0.5 * (T[r, i] + T[r, j]))
-                            T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
-                                p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
+                            T[r, i], X[r, i], T[r, j], X[r, j], _ = vapour_law.exchange_between(
+                                p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING, VAPOUR)
                     if COLL:
                         for e in range(qptr[f], qptr[f + 1]):
                             i = actor[r, k, qi[e]]
@@ -205,8 +209,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                                 continue
                             K = qg[e] / ((bead_inverse_effusivity(p, X[r, i], lam[i])
                                           + bead_inverse_effusivity(p, X[r, j], lam[j])) * dt)
-                            T[r, i], X[r, i], T[r, j], X[r, j], _ = bead.exchange_between(
-                                p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING)
+                            T[r, i], X[r, i], T[r, j], X[r, j], _ = vapour_law.exchange_between(
+                                p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING, VAPOUR)
                     f += 1
                     if f >= n_frames:  # the window's end: wrap, new roles
                         f = 0
@@ -224,6 +228,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
     flags = [("w", wall), ("p", pairs), ("d", drying)]
     if PATHS:  # the paper's variants keep their names (and cache entries)
         flags += [("g", gas), ("r", radiation), ("c", caps), ("k", collisional)]
+    if VAPOUR:
+        flags += [("v", True)]
     return compiled_variant(replay, "replay", flags, parallel=True)
 
 

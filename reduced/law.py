@@ -6,9 +6,12 @@ scaling `S` (docs/model.md §6); `S` is stored for reporting only.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from reduced.sublimation import sublimation_pressure
 
 T_SUB = 0  # [K] ice/vapour equilibrium temperature at the drum pressure
 X_DES = 1  # [kg/kg] desorption threshold: ice present while X > X_DES
@@ -27,7 +30,14 @@ RHO_ICE = 13  # [kg/m3]
 X_INI = 14  # [kg/kg] initial water content (reference mass for contact sizes)
 DRYING = 15  # 1.0: drying on; 0.0: water content frozen, sensible heat only
 SCALING = 16  # thermal time scaling S (informational)
-N_PARAMS = 17
+VAPOUR = 17  # 1.0: vapour transport through the dried shell (reduced.vapour); 0.0: heat-limited
+VT_COEF = 18  # [kg m K^0.5/(s Pa)] M 4 pi (eps/tau)(d_pore/3) sqrt(8/(pi M R_g)) (x S)
+R_BEAD = 19  # [m] bead radius
+P_C = 20  # [Pa] chamber pressure as p_sat(T_sub): no vapour leaves a bead at T_sub
+N_PARAMS = 21
+
+R_GAS = 8.314462618  # [J/(mol K)]
+M_WATER = 0.018015  # [kg/mol]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -52,6 +62,16 @@ class BeadLaw:
     X_ini: float  # [kg/kg]
     drying: bool = True
     S: float = 1.0
+    vapour_transport: bool = False
+    pore_diameter: float = 1e-6  # [m] (vapour transport only)
+    tortuosity: float = 2.0  # (vapour transport only)
+
+    def transport_coefficient(self) -> float:
+        """M 4 pi (eps/tau)(d_pore/3) sqrt(8/(pi M R_g)): mdot = coef (p_sat - p_c)/(sqrt(T) rho)
+        (reduced.vapour), in real time."""
+        M = M_WATER
+        return (M * 4.0 * math.pi * (self.eps_dry / self.tortuosity) * (self.pore_diameter / 3.0)
+                * math.sqrt(8.0 / (math.pi * M * R_GAS)))
 
     def packed(self) -> np.ndarray:
         """The kernels' array; capacities and enthalpies divided by `S`."""
@@ -74,6 +94,13 @@ class BeadLaw:
         p[X_INI] = self.X_ini
         p[DRYING] = 1.0 if self.drying else 0.0
         p[SCALING] = S
+        p[R_BEAD] = (3.0 * self.V_bead / (4.0 * math.pi)) ** (1.0 / 3.0)
+        if self.vapour_transport:
+            # the thermal time scaling divides capacities and enthalpies by S, so the mass flow
+            # that carries the same heat is S times larger: the transport's share is kept
+            p[VAPOUR] = 1.0
+            p[VT_COEF] = self.transport_coefficient() * S
+            p[P_C] = sublimation_pressure(self.T_sub)
         return p
 
 

@@ -184,6 +184,10 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
     """The penetration model for `scene` (always at thermal time scaling 1, docs/model.md §6)."""
     from coupling.estimate.engineering import process_quantities
 
+    if scene.effects.vapour_transport and scene.effects.drying:
+        raise InputError(scene.path, "effects.vapour_transport",
+                         "the penetration model holds the bed's ice at T_sub (heat-limited); it has "
+                         "no dried shell to limit the vapour: use --model reduced")
     t0 = time.perf_counter()
     if scene.dem.thermal_time_scaling != 1.0:
         scene = replace(scene, dem=replace(scene.dem, thermal_time_scaling=1.0))

@@ -340,6 +340,11 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
                          f"batch of {b.count} (reduced.beads must be at least beads.count)")
     _check_limit(sc, file, stated_sublimation)
     _check_gas(sc, file)
+    if sc.effects.vapour_transport and stated_sublimation:
+        raise InputError(file, ("process.sublimation_temperature", "effects.vapour_transport"),
+                         "a pinned sublimation temperature cannot be used with vapour transport: "
+                         "the pressure drives the sublimation then (remove the key, or set it to "
+                         '"auto")')
 
 
 def _check_gas(sc: S.Scene, file: str) -> None:

@@ -101,6 +101,13 @@ MEANING: dict[str, tuple[str, str]] = {
                              "ice Ih near 0 degC"),
     "material.emissivity": ("bead surface emissivity, for effects.radiation",
                             "organic powders and ice, ~0.9-0.97 in the thermal infrared [M]"),
+    "material.pore_diameter": ("mean pore diameter d_pore of the dried shell, for "
+                               "effects.vapour_transport (Knudsen flow, docs/model.md §9)",
+                               "MCC-like pellets: mercury-porosimetry medians ~0.1-2 um; freeze-"
+                               "dried cakes 1-100 um (docs/sources.md §11) [M]"),
+    "material.tortuosity": ("tortuosity tau of the dried shell (>= 1), for "
+                            "effects.vapour_transport", "Bruggeman eps^-1/2 = 1.7 at eps = 0.34; "
+                            "~2 for sphere packings (docs/sources.md §11) [M]"),
     "process": ("the process: pressure, duration, limit", ""),
     "process.pressure": ("drum (vapour) pressure", _PAPER),
     "process.sublimation_temperature": ('T_sub, or "auto" to compute it from the pressure',
@@ -137,6 +144,9 @@ MEANING: dict[str, tuple[str, str]] = {
     "effects.radiation": ("radiation from the hot wall (docs/model.md §5)", "beyond the paper: off"),
     "effects.collisional_conduction": ("heat of short impacts, Sun & Chen (docs/model.md §5)",
                                        "beyond the paper: off"),
+    "effects.vapour_transport": ("sublimation limited by the vapour's Knudsen flow through the "
+                                 "dried shell; needs the pressure-derived T_sub "
+                                 "(docs/model.md §9)", "beyond the paper: off"),
     "dem": ("numerical settings of the full DEM", ""),
     "dem.time_step": ('"auto" or a duration', ""),
     "dem.stiffness_scaling": ("E used by the mechanics = E times this; conduction uses the real E",

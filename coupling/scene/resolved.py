@@ -27,7 +27,9 @@ def law_from_scene(scene, S: float | None = None):
         m_d=b.dry_mass, lam_dry=m.dry_conductivity, lam_ice=m.ice_conductivity,
         eps_dry=m.porosity, V_bead=bead_volume(scene), rho_ice=m.ice_density,
         X_ini=b.initial_water_content, drying=scene.effects.drying,
-        S=scene.dem.thermal_time_scaling if S is None else S)
+        S=scene.dem.thermal_time_scaling if S is None else S,
+        vapour_transport=scene.effects.drying and scene.effects.vapour_transport,
+        pore_diameter=m.pore_diameter, tortuosity=m.tortuosity)
 
 
 @dataclass(frozen=True)

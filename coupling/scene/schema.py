@@ -293,6 +293,8 @@ SCHEMA: dict = {
         "desorption_enthalpy": Key(quantity(U.SPECIFIC_ENTHALPY, nonnegative=True)),
         "ice_density": Key(quantity(U.DENSITY, positive=True)),
         "emissivity": Key(POSITIVE_FRACTION),
+        "pore_diameter": Key(quantity(U.LENGTH, positive=True)),
+        "tortuosity": Key(number(1.0)),
     },
     "process": {
         "pressure": Key(quantity(U.PRESSURE, positive=True), True, '"0.5 mbar"'),
@@ -312,7 +314,7 @@ SCHEMA: dict = {
     "effects": {
         name: Key(boolean)
         for name in ("gravity", "rolling_friction", "wall_conduction", "bead_conduction", "drying",
-                     "gas_conduction", "radiation", "collisional_conduction")
+                     "gas_conduction", "radiation", "collisional_conduction", "vapour_transport")
     },
     "dem": {
         "time_step": Key(auto_or_duration),

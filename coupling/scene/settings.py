@@ -75,6 +75,8 @@ class Material:
     desorption_enthalpy: float = 0.0  # [J/kg], added to the vaporisation enthalpy on the isobar
     ice_density: float = 917.0  # [kg/m3]
     emissivity: float = 0.9  # bead surface, for effects.radiation
+    pore_diameter: float = 1e-6  # [m] dried-shell pores, for effects.vapour_transport
+    tortuosity: float = 2.0  # of the dried shell, for effects.vapour_transport
 
 
 @dataclass(frozen=True)

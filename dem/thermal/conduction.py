@@ -48,6 +48,7 @@ from dem.thermal.paths import (PATH_COLLISION, PATH_CONTACT, PATH_GAS, PATH_RAD_
                                PP_SKIN, PP_T_REF, PP_Y_SOFT_BB, PP_Y_SOFT_BW)
 from dem.thermal.radiation_view import free_surface_beads, radiative_conductance
 from reduced import bead
+from reduced import vapour as vapour_law
 from reduced.compiled import compiled_variant
 from reduced.gas_gap_table import (ROW_CAP, ROW_CYLINDER, ROW_PAIR, mean_free_path,
                                    table_conductance)
@@ -78,7 +79,8 @@ def thermal_params(*, T_wall: float, lam_wall: float, Y_real_bead_bead: float,
 
 @lru_cache(maxsize=None)
 def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool,
-                        gas: bool = False, radiation: bool = False, collisional: bool = False):
+                        gas: bool = False, radiation: bool = False, collisional: bool = False,
+                        vapour: bool = False):
     """Compile the thermal update for this combination of effects (module docstring); the
     paper's paths are the variant with `gas`, `radiation` and `collisional` off, whose extra
     branches numba removes.
@@ -106,6 +108,7 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
     RAD = bool(radiation)
     COLL = bool(collisional)
     PATHS = GAS or RAD or COLL
+    VAPOUR = bool(vapour) and DRYING  # icy beads sublimate every update, even unheated
     # a heated cap matters to the Hertz contact only with wall conduction, to the other paths
     # by itself: the paper's variants with caps and without wall conduction are one kernel
     CAPS = bool(heated_caps) and (WALL or PATHS)
@@ -138,7 +141,7 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
         if RAD:
             free_surface_beads(x, radius, R_drum, half_L, surface)
         # ---- wall: Hertz + gas gap + radiation + impacts, one exchange per bead -----------
-        if WALL or PATHS:
+        if WALL or PATHS or VAPOUR:
             for i in range(n):
                 R = radius[i]
                 if GAS or RAD:
@@ -189,12 +192,13 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
                         K_rf = radiative_conductance(pp[PP_RAD_FREE], T_wall, T[i])
                 # (adding the off paths' zeros leaves K_c bit for bit)
                 K = K_c + K_g + K_rw + K_rf + K_k
-                if K > 0.0:
-                    Tn, Xn, q = bead.exchange_with_wall(law, T[i], X[i], K, T_wall, dt, DRYING)
+                if K > 0.0 or VAPOUR:
+                    Tn, Xn, q = vapour_law.exchange_with_wall(law, T[i], X[i], K, T_wall, dt,
+                                                              DRYING, VAPOUR)
                     T[i] = Tn
                     X[i] = Xn
                     wall_heat[i] += q
-                    if PATHS:
+                    if PATHS and K > 0.0:
                         path_heat[PATH_CONTACT] += q * (K_c / K)
                         path_heat[PATH_GAS] += q * (K_g / K)
                         path_heat[PATH_RAD_WALL] += q * (K_rw / K)
@@ -241,8 +245,8 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
                             law, X, lam, bed, i, j, pair_F_n[m], Y_bb, pp[PP_Y_SOFT_BB],
                             (touch_keys, prev, new_keys), n_new, dt, PAIRS, COLL)
                         n_new += 1
-                T[i], X[i], T[j], X[j], _ = bead.exchange_between(
-                    law, T[i], X[i], T[j], X[j], K, dt, DRYING)
+                T[i], X[i], T[j], X[j], _ = vapour_law.exchange_between(
+                    law, T[i], X[i], T[j], X[j], K, dt, DRYING, VAPOUR)
         elif PAIRS or COLL:
             for k in range(pair_i.shape[0]):
                 F = pair_F_n[k]
@@ -259,8 +263,8 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
                     K = hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F,
                                           pair_radius(radius[i], radius[j]), Y_bb)
                 if K > 0.0:
-                    T[i], X[i], T[j], X[j], _ = bead.exchange_between(
-                        law, T[i], X[i], T[j], X[j], K, dt, DRYING)
+                    T[i], X[i], T[j], X[j], _ = vapour_law.exchange_between(
+                        law, T[i], X[i], T[j], X[j], K, dt, DRYING, VAPOUR)
         if DRYING:
             record_crossings(law, limit, x_start, X, drying_time, primary_time, t_start, dt)
         if COLL:
@@ -270,6 +274,8 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
     flags = [("w", WALL), ("p", PAIRS), ("d", DRYING), ("c", CAPS)]
     if PATHS:
         flags += [("g", GAS), ("r", RAD), ("k", COLL)]
+    if VAPOUR:
+        flags += [("v", True)]
     return compiled_variant(update, "thermal_update", flags)
 
 

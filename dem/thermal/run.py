@@ -34,7 +34,7 @@ from dem.thermal.conduction import make_thermal_update, stages, stored_heats
 from dem.thermal.paths import path_params
 from dem.thermal.state import ThermalState
 from reduced import bead
-from reduced.law import M_D
+from reduced.law import M_D, VAPOUR
 
 #: columns of a sampler row (simulated units)
 ROW_COLUMNS = ("t", "T_mean", "T_min", "T_max", "T_std", "X_mean", "X_min", "X_max", "X_std",
@@ -79,8 +79,10 @@ class ThermalCoupling:
         self.paths = (paths if paths is not None
                       and (paths.gas or paths.radiation or paths.collisional) else None)
         pa = self.paths
+        # vapour transport is the bead law's own switch (reduced.law.VAPOUR)
+        vapour = {"vapour": True} if self.drying and self.law[VAPOUR] > 0.0 else {}
         self.kernel = make_thermal_update(*self.switches, *(
-            (pa.gas, pa.radiation, pa.collisional) if pa is not None else ()))
+            (pa.gas, pa.radiation, pa.collisional) if pa is not None else ()), **vapour)
         # the numbers of the paths beyond the paper (never read by the paper's variant)
         self.pp = pa.pp if pa is not None else path_params(half_length=0.0)
         self.table = pa.table if pa is not None else np.zeros((3, 2))
