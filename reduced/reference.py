@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reduced.history import ContactHistory
-from reduced.law import DRYING, M_D, T_SUB, X_DES
+from reduced.law import DRYING, M_D, T_SUB, VAPOUR, X_DES
 from reduced.reference_cvode import (
     Counters, default_atol, forget_roots, heat_inflow, make_solver, prepare_step,
 )
@@ -106,6 +106,9 @@ def solve_reference(
     ReferenceResult
         `notes` says in one line when initial states were flashed.
     """
+    if law[VAPOUR] > 0.0:
+        raise ValueError("the CVODE reference integrates the heat-limited bead law only: "
+                         "vapour transport (reduced.vapour) is not in it")
     start = time.perf_counter()
     n = history.n_beads
     T0 = np.broadcast_to(np.asarray(T0, dtype=float), (n,))

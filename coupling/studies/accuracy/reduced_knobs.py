@@ -125,6 +125,11 @@ def solver_knob(scene: Scene, study: Study, rate: list, share: float, t_dry: flo
     from reduced.reference import solve_reference
 
     knob, N = "reduced.solver", scene.beads.count
+    if scene.effects.vapour_transport and scene.effects.drying:
+        study.omit(knob, "all", "the CVODE reference integrates the heat-limited bead law only "
+                   "(effects.vapour_transport is on); tests/reduced/test_vapour.py checks the "
+                   "transport step against an independent stiff solution instead")
+        return
     if N > REFERENCE_MAX_BEADS:
         study.omit(knob, "all", f"the CVODE reference is slow: at most {REFERENCE_MAX_BEADS} "
                    f"beads (one replicate), the batch has {N}")
