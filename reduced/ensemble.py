@@ -24,6 +24,7 @@ from reduced.kernel import (N_OUT, WALK_STATE, Beads, Recording, Rows, Run, Slot
 from reduced.kernel_replay import (Frames, ImpactFrames, NearFrames, ReplayPaths,
                                    initial_roles, make_replay)
 from reduced.law import C_DRY, M_D, T_SUB, VAPOUR, X_DES
+from reduced.product import initial_peak
 from reduced.rng import spawn_states
 
 COARSE_CYCLES = 4.0  # a step spanning at least this many wall cycles draws its exposure at once
@@ -87,6 +88,8 @@ class EnsembleResult:
     # simulated) and its beads' drying and primary times (PILOT_REPLICATES replicates, drawn
     # independently of the run's: the comparison counts both scatters)
     pilot: dict | None = None
+    icy_peak: np.ndarray | None = None  # (R, M) [K] highest temperature while icy (nan: never)
+    icy_peak_time: np.ndarray | None = None  # (R, M) [s] simulated, when
 
 
 def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> float:
@@ -378,13 +381,15 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     done_rows = 0
     interrupted = False
     never_dries = st.T_wall <= law[T_SUB] or not st.drying
-    state = [T, X, wall_heat, drying_time, primary_time, phase, remain, gcur, partner, pg, rng]
+    icy_peak, icy_peak_time = initial_peak(T0, X0, law[X_DES], (R, M))
+    state = [T, X, wall_heat, drying_time, primary_time, phase, remain, gcur, partner, pg, rng,
+             icy_peak, icy_peak_time]
     if replay:
         state += [frame, role, actor]
     elif env.paths is not None:
         state += [getattr(path_renewal, k) for k in WALK_STATE]
 
-    beads = Beads(T, X, wall_heat, drying_time, primary_time, rng)
+    beads = Beads(T, X, wall_heat, drying_time, primary_time, rng, icy_peak, icy_peak_time)
     if replay:
         frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo)
     else:
@@ -465,7 +470,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     res = EnsembleResult(t_rows, rows, hist, edges, T, X, drying_time, primary_time, wall_heat, closure, dt,
                          "replay" if replay else "coarse" if coarse else "exact",
                          done_rows * stride, wall_time, flashed,
-                         interrupted, history)
+                         interrupted, history, icy_peak=icy_peak, icy_peak_time=icy_peak_time)
     if pilot is not None:
         res.pilot = {"time_step_s": thermal_step, "drying_time": pilot.drying_time,
                      "primary_time": pilot.primary_time, "wall_time_s": pilot.wall_time_s}

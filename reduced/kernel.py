@@ -29,6 +29,7 @@ from reduced import bead
 from reduced import vapour as vapour_law
 from reduced.bead import bead_inverse_effusivity, first_crossings
 from reduced.compiled import compiled_variant
+from reduced.product import track_icy_peak
 from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_IMPACT, E_WALL_LAYER,
                                 N_EXPOSURES, PK_RAD_FREE, PK_RAD_WALL, phi_at, radiation_factor)
 from reduced.law import X_DES
@@ -56,6 +57,8 @@ class Beads(NamedTuple):
     drying_time: np.ndarray  # [s] first crossing of the limit, NaN before
     primary_time: np.ndarray  # [s] first crossing of X_des, NaN before
     rng: np.ndarray  # (R, ...) one stream per replicate (`reduced.rng`)
+    icy_peak: np.ndarray  # [K] highest temperature while icy (`reduced.product`)
+    icy_peak_time: np.ndarray  # [s] when
 
 
 class Rows(NamedTuple):
@@ -346,6 +349,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                                                 run.batch)
         T, X, wall_heat = beads.T, beads.X, beads.wall_heat
         drying_time, primary_time, rng = beads.drying_time, beads.primary_time, beads.rng
+        icy_peak, icy_peak_time = beads.icy_peak, beads.icy_peak_time
         out, hist_edges, hist = rows.out, rows.hist_edges, rows.hist
         phase, remain, gcur = walls.phase, walls.remain, walls.gcur
         ep_s, ep_g, ep_ptr = walls.ep_s, walls.ep_g, walls.ep_ptr
@@ -451,6 +455,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                 if DRYING:
                     first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],
                                     primary_time[r])
+                    track_icy_peak(T[r], X[r], X_des, t_start + dt, icy_peak[r],
+                                   icy_peak_time[r])
                 if (step + 1) % out_every == 0:
                     row_stats(p, T[r], X[r], wall_heat[r], batch, out[r, row])
                     histogram(X[r], hist_edges, hist[r, row])

@@ -31,6 +31,7 @@ from reduced import vapour as vapour_law
 from reduced.gas_gap_table import ROW_CAP, ROW_CYLINDER
 from reduced.bead import bead_inverse_effusivity, first_crossings
 from reduced.compiled import compiled_variant
+from reduced.product import track_icy_peak
 from reduced.heat_paths import (LAYER_CAP, LAYER_CYLINDER, LAYER_FREE, PK_RAD_FREE, PK_RAD_WALL,
                                 pair_gas, radiation_factor, wall_gas)
 from reduced.kernel import exchange_pair, freeze_coefficients, histogram, row_stats
@@ -123,6 +124,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                                                 run.batch)
         T, X, wall_heat = beads.T, beads.X, beads.wall_heat
         drying_time, primary_time, rng = beads.drying_time, beads.primary_time, beads.rng
+        icy_peak, icy_peak_time = beads.icy_peak, beads.icy_peak_time
         out, hist_edges, hist = rows.out, rows.hist_edges, rows.hist
         frame, role, actor = frames.frame, frames.role, frames.actor
         wall_g, pptr, pi, pj, pg = frames.wall_g, frames.pptr, frames.pi, frames.pj, frames.pg
@@ -220,6 +222,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                 if DRYING:
                     first_crossings(x_start, X[r], limit, X_des, t_start, dt, drying_time[r],
                                     primary_time[r])
+                    track_icy_peak(T[r], X[r], X_des, t_start + dt, icy_peak[r],
+                                   icy_peak_time[r])
                 if (step + 1) % out_every == 0:
                     row_stats(p, T[r], X[r], wall_heat[r], batch, out[r, row])
                     histogram(X[r], hist_edges, hist[r, row])

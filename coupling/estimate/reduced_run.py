@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
+from coupling.estimate.product_temperature import product_temperature
 from coupling.estimate import batch as batch_mod
 from coupling.estimate.engineering import process_quantities
 from coupling import interrupts, sizes
@@ -144,6 +145,8 @@ def bead_table(law, res: EnsembleResult, S: float) -> pd.DataFrame:
         "stage": stage.ravel(),
         "drying_time_s": res.drying_time.ravel() * S,
         "primary_time_s": res.primary_time.ravel() * S,
+        "max_icy_T_C": res.icy_peak.ravel() - 273.15,
+        "max_icy_time_s": res.icy_peak_time.ravel() * S,
     })
 
 
@@ -263,6 +266,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "interrupted": res.interrupted,
         "notes": notes,
         "process_quantities": process_quantities(scene, ts, end["estimate_s"]),
+        "product_temperature": product_temperature(scene, res.icy_peak, res.icy_peak_time, S),
     }
     return ReducedOutcome(ts, beads, json_ready(summary), res, S,
                           res.hist[:, index].sum(axis=0))

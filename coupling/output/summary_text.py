@@ -189,6 +189,11 @@ def estimate_summary(result: dict) -> str:
         lines.append("per-bead drying time: " + ", ".join(parts))
     if r.get("indicators"):
         lines += _indicator_lines(r["indicators"])
+    from coupling.estimate.product_temperature import summary_line
+
+    product = summary_line(r.get("product_temperature"))
+    if product:
+        lines.append(product)
     from coupling.estimate.engineering import summary_lines
 
     lines += summary_lines(r.get("process_quantities"))

@@ -21,6 +21,7 @@ from coupling.scene import settings as S
 from coupling.errors import InputError
 from coupling.sizes import check_grid
 from coupling.scene.schema import PLACEMENT, PLACEMENTS, SCHEMA, Key, all_keys
+from reduced.product import MELTING
 from reduced.sublimation import sublimation_temperature
 from coupling.scene.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
 
@@ -340,6 +341,11 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
                          f"batch of {b.count} (reduced.beads must be at least beads.count)")
     _check_limit(sc, file, stated_sublimation)
     _check_gas(sc, file)
+    t_c = sc.material.collapse_temperature
+    if t_c is not None and t_c > MELTING:
+        raise InputError(file, "material.collapse_temperature",
+                         f"{t_c - 273.15:.4g} degC is above 0 degC: an icy bead melts first (leave "
+                         "the key out to take melting as the limit)")
     if sc.effects.vapour_transport and stated_sublimation:
         raise InputError(file, ("process.sublimation_temperature", "effects.vapour_transport"),
                          "a pinned sublimation temperature cannot be used with vapour transport: "

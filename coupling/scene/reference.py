@@ -105,6 +105,10 @@ MEANING: dict[str, tuple[str, str]] = {
                                "effects.vapour_transport (Knudsen flow, docs/model.md §9)",
                                "MCC-like pellets: mercury-porosimetry medians ~0.1-2 um; freeze-"
                                "dried cakes 1-100 um (docs/sources.md §11) [M]"),
+    "material.collapse_temperature": ("the highest temperature an icy bead may reach (collapse, "
+                                      "T_c); melting at 0 degC always counts and a limit above it "
+                                      "is refused (docs/model.md §9)",
+                                      "product-specific: none (0 degC, melting)"),
     "material.tortuosity": ("tortuosity tau of the dried shell (>= 1), for "
                             "effects.vapour_transport", "Bruggeman eps^-1/2 = 1.7 at eps = 0.34; "
                             "~2 for sphere packings (docs/sources.md §11) [M]"),

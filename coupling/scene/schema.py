@@ -295,6 +295,7 @@ SCHEMA: dict = {
         "emissivity": Key(POSITIVE_FRACTION),
         "pore_diameter": Key(quantity(U.LENGTH, positive=True)),
         "tortuosity": Key(number(1.0)),
+        "collapse_temperature": Key(temperature),
     },
     "process": {
         "pressure": Key(quantity(U.PRESSURE, positive=True), True, '"0.5 mbar"'),

@@ -77,6 +77,7 @@ class Material:
     emissivity: float = 0.9  # bead surface, for effects.radiation
     pore_diameter: float = 1e-6  # [m] dried-shell pores, for effects.vapour_transport
     tortuosity: float = 2.0  # of the dried shell, for effects.vapour_transport
+    collapse_temperature: float | None = None  # [K] product limit while icy; melting always counts
 
 
 @dataclass(frozen=True)
