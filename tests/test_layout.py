@@ -12,6 +12,8 @@ TOPICS = {  # file -> what it tests
     "coupling/test_hardening.py": "bad input of every kind: exit 2 with one line, sizes, guardrails",
     "coupling/estimate/test_reasons_progress.py": "every reason string and progress bar of an estimate",
     "coupling/estimate/test_resolution.py": "the estimate's outputs do not depend on --every",
+    "coupling/estimate/test_vapour_transport.py": "effects.vapour_transport in the reduced model and the estimate",
+    "coupling/dem_run/test_vapour_dem.py": "effects.vapour_transport in the thermal DEM",
     "dem/test_bed.py": "settled beds and rolling beads",
     "dem/test_conservation.py": "energy and momentum conservation of the DEM",
     "dem/test_impacts.py": "single impacts against contact mechanics",

@@ -34,6 +34,7 @@ DERIVED = {
     "reduced.statistics": "none (an error only when the contact model needs it)",
     "dem.time_step": '`"auto"`: from the Rayleigh time of the softened beads',
     "reduced.time_step": '`"auto"`: a fraction of a bead\'s thermal time constant',
+    "material.collapse_temperature": "none: melting at 0 degC is the limit",
 }
 
 _PAPER = "paper, Tables 1-2 (docs/model.md §3)"
