@@ -10,7 +10,7 @@ from coupling.output.tables import check_output_path
 
 #: the validation's acceptance criteria (drying ends: 5 % or twice the DEM mean's relative standard error)
 TOLERANCES = {"drying_end_rel": 0.05, "max_abs_dX_mean": 0.01, "max_abs_dT_mean_K": 2.0,
-              "envelope_dX": 0.02}
+              "envelope_dX": 0.02, "max_icy_K": 2.0}
 #: at low S, where users' estimates live, the drying ends must agree more closely
 LOW_S = 100.0
 LOW_S_END_REL = 0.03
@@ -44,6 +44,9 @@ def verdict(out: dict) -> dict:
         # the same, allowing twice the DEM seeds' own scatter of their batch extremes
         "X_envelopes_within_dem_scatter": None if None in env else all(
             e <= max(TOLERANCES["envelope_dX"], 2.0 * s) for e, s in zip(env, se)),
+        # the hottest icy bead of a batch (vapour transport; docs/model.md §9)
+        **({} if out.get("max_icy_abs_error_K") is None else
+           {"max_icy": out["max_icy_abs_error_K"] <= TOLERANCES["max_icy_K"]}),
     }
 
 

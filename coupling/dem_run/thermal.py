@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from coupling.estimate.indicators import add_rates
+from coupling.estimate.product_temperature import product_temperature
 from coupling.dem_run.heat_paths import heat_paths, paths_summary
 from coupling.estimate.reduced_run import TS_COLUMNS
 from reduced import bead
@@ -139,6 +140,8 @@ def bead_table(run: ThermalRun, sim) -> pd.DataFrame:
         "T_C": st.T - 273.15, "X": st.X, "stage": run.coupling.stage_codes(),
         "drying_time_s": st.drying_time * S, "primary_time_s": st.primary_time * S,
         "x_m": sim.x[:, 0].copy(), "y_m": sim.x[:, 1].copy(), "z_m": sim.x[:, 2].copy(),
+        **({"max_icy_T_C": st.icy_peak - 273.15, "max_icy_time_s": st.icy_peak_time * S}
+           if st.icy_peak.shape[0] == st.n else {}),
     })
 
 
@@ -199,6 +202,9 @@ def summary(run: ThermalRun, scene, sim) -> dict:
         "thermal_notes": list(run.notes),
         "T_mean_end_C": float(st.T.mean()) - 273.15 if st.n else None,
         "X_mean_end": float(st.X.mean()) if st.n else None,
+        "product_temperature": (product_temperature(scene, st.icy_peak, st.icy_peak_time, S)
+                                if scene.effects.drying and st.icy_peak.shape[0] == st.n
+                                else None),
     }
 
 

@@ -239,6 +239,14 @@ def reduced_at(scene: Scene, S: float, stats, every: float | None, mode: str):
     return red, time.perf_counter() - t
 
 
+def batch_icy_peak(beads: pd.DataFrame) -> float | None:
+    """The hottest icy bead of a batch [degC], the mean over the batches (`replicate`): the DEM
+    seeds' and the reduced replicates' peaks alike, whatever their numbers (docs/model.md §9)."""
+    if "max_icy_T_C" not in beads or not np.isfinite(beads["max_icy_T_C"]).any():
+        return None
+    return float(beads.groupby("replicate")["max_icy_T_C"].max().mean())
+
+
 def compare(scene: Scene, S: float, stats, dem: list, every: float | None,
             mode: str = "auto", reduced=None) -> dict:
     """The reduced model at S (`mode`, see `reduced_force_mode`; `reduced` = a
@@ -256,6 +264,7 @@ def compare(scene: Scene, S: float, stats, dem: list, every: float | None,
     rse = {c: relative_standard_error(e) for c, e in ends.items()}
     T_sub = scene.process.sublimation_temperature
     dem_primary = ends["primary_time_s"]["estimate_s"]
+    peak_dem, peak_red = batch_icy_peak(dem_beads), batch_icy_peak(red.beads)
     return {
         "scene": str(scene.path),
         "thermal_time_scaling": S,
@@ -274,6 +283,11 @@ def compare(scene: Scene, S: float, stats, dem: list, every: float | None,
         "dem_X_max_se": envelope_se["X_max"],
         "drying_end_dem_rel_se": rse["drying_time_s"],
         "primary_drying_end_dem_rel_se": rse["primary_time_s"],
+        "max_icy_C": {"dem": peak_dem, "reduced": peak_red},
+        # a criterion only where icy beads can rise above T_sub (the paper's law pins them)
+        "max_icy_abs_error_K": (None if peak_dem is None or peak_red is None
+                                or not scene.effects.vapour_transport
+                                else abs(peak_red - peak_dem)),
         "drying_end_dem_per_seed_s": ends["drying_time_s"]["per_replicate_s"],
         "dem_seeds": len(dem),
         "dem_wall_time_s": dem_wall,

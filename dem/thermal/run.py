@@ -34,7 +34,8 @@ from dem.thermal.conduction import make_thermal_update, stages, stored_heats
 from dem.thermal.paths import path_params
 from dem.thermal.state import ThermalState
 from reduced import bead
-from reduced.law import M_D, VAPOUR
+from reduced.law import M_D, VAPOUR, X_DES
+from reduced.product import track_icy_peak
 
 #: columns of a sampler row (simulated units)
 ROW_COLUMNS = ("t", "T_mean", "T_min", "T_max", "T_std", "X_mean", "X_min", "X_max", "X_std",
@@ -130,6 +131,9 @@ class ThermalCoupling:
             (c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n), (b.radius, b.x, b.v, b.mass),
             (self.near_i, self.near_j, self.near_ref, st.touch_keys, st.touch_wall),
             t_start, dt)
+        if self.drying and st.icy_peak.shape[0] == st.n:
+            track_icy_peak(st.T, st.X, self.law[X_DES], t_start + dt, st.icy_peak,
+                           st.icy_peak_time)
 
     def set_masses(self, sim) -> None:
         sim.set_mass(self.law[M_D] * (1.0 + self.state.X))

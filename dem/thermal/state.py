@@ -19,6 +19,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from reduced.product import initial_peak
+
 _ARRAYS = ("T", "X", "wall_heat", "drying_time", "primary_time", "T0", "X0")
 N_PATHS = 5  # dem.thermal.paths.PATH_NAMES
 
@@ -39,6 +41,10 @@ class ThermalState:
     # new): sorted keys i n + j of touching pairs, and (n, 2) flags cylinder / cap
     touch_keys: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     touch_wall: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int8))
+    # each bead's highest temperature while it held ice [K] and when [s simulated]
+    # (`reduced.product`; NaN: never icy)
+    icy_peak: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    icy_peak_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def create(cls, n: int, T0: float, X0: float, *, limit: float, X_des: float,
@@ -47,9 +53,13 @@ class ThermalState:
         from t0."""
         dry = np.full(n, t0 if X0 <= limit else np.nan)
         primary = np.full(n, t0 if X0 <= X_des else np.nan)
+        peak, peak_time = initial_peak(float(T0), float(X0), X_des, n)
+        if X0 > X_des:
+            peak_time[:] = t0
         return cls(T=np.full(n, float(T0)), X=np.full(n, float(X0)), wall_heat=np.zeros(n),
                    drying_time=dry, primary_time=primary, T0=np.full(n, float(T0)),
-                   X0=np.full(n, float(X0)), t_last=float(t0))
+                   X0=np.full(n, float(X0)), t_last=float(t0), icy_peak=peak,
+                   icy_peak_time=peak_time)
 
     @classmethod
     def empty(cls) -> "ThermalState":
@@ -73,6 +83,8 @@ class ThermalState:
         d["thermal.path_heat"] = self.path_heat.copy()
         d["thermal.touch_keys"] = self.touch_keys.copy()
         d["thermal.touch_wall"] = self.touch_wall.copy()
+        d["thermal.icy_peak"] = self.icy_peak.copy()
+        d["thermal.icy_peak_time"] = self.icy_peak_time.copy()
         return d
 
     @classmethod
@@ -85,5 +97,10 @@ class ThermalState:
         ph[:old.size] = old
         keys = np.array(d.get("thermal.touch_keys", np.zeros(0)), dtype=np.int64)
         wall = np.array(d.get("thermal.touch_wall", np.zeros((0, 2))), dtype=np.int8).reshape(-1, 2)
+        # checkpoints written before the product-temperature record: unknown (NaN) so far
+        n = kw["T"].shape[0]
+        peak = np.array(d.get("thermal.icy_peak", np.full(n, np.nan)), dtype=np.float64)
+        when = np.array(d.get("thermal.icy_peak_time", np.full(n, np.nan)), dtype=np.float64)
         return cls(**kw, t_last=float(d["thermal.t_last"]), updates=int(d["thermal.updates"]),
-                   path_heat=ph, touch_keys=keys, touch_wall=wall)
+                   path_heat=ph, touch_keys=keys, touch_wall=wall, icy_peak=peak,
+                   icy_peak_time=when)

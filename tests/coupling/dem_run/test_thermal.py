@@ -213,6 +213,8 @@ def test_tumbling_bed_closes_its_energy_ledger_and_keeps_the_invariants(settled_
     # no bead above T_sub while it still has ice
     ice = st.X > 0.105
     assert np.all(st.T[ice] <= T_SUB + 1e-9)
+    # and so the product-temperature record of the heat-limited law never passes T_sub
+    assert np.nanmax(st.icy_peak) <= T_SUB + 1e-9
     # process units: rows every duration / 1000 = 120 s of process time, heat scaled back by S
     assert ts["time_s"].iloc[0] == 0.0
     # (output times fall on whole mechanical steps: within dt S of the grid)

@@ -78,3 +78,14 @@ def test_tumbling_bed_with_vapour_transport_closes_its_ledger_and_keeps_the_inva
     icy = st.X > 0.105
     # without the shell no icy bead would be above T_sub; with it some are
     assert icy.any() and st.T[icy].max() > T_SUB + 1e-3
+    # the product-temperature record: never below a bead's state while icy, never above the
+    # wall, and in the summary and bead table
+    from coupling.dem_run.thermal import bead_table, summary
+
+    assert np.all(st.icy_peak[icy] >= st.T[icy] - 1e-12)
+    assert np.nanmax(st.icy_peak) <= 293.15 + 1e-9
+    block = summary(run, scene, sim)["product_temperature"]
+    assert block["max_icy_C"] == pytest.approx(np.nanmax(st.icy_peak) - 273.15)
+    assert block["limit_C"] == 0.0
+    beads = bead_table(run, sim)
+    assert beads["max_icy_T_C"].max() == pytest.approx(block["max_icy_C"])
