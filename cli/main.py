@@ -122,6 +122,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="F", help="plot of the sweep")
     p.add_argument("--calibrate", action="store_true", help="calibrate contact statistics per mechanical point")
 
+    p = command("design", "design space of a cycle: wall temperature x pressure (x speed)")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _add_common(p)
+    p.add_argument("--wall-temperature", nargs="+", required=True, metavar="LIST",
+                   help="wall temperatures, e.g. 0,10,20,30 degC")
+    p.add_argument("--pressure", nargs="+", required=True, metavar="LIST",
+                   help="chamber pressures, e.g. 0.1,0.2,0.5,1 mbar")
+    p.add_argument("--speed", nargs="+", metavar="LIST", help="drum speeds, e.g. 3,6 rpm")
+    p.add_argument("--out", metavar="F", required=True, help="one row per point (.csv or .parquet)")
+    p.add_argument("--plot", metavar="F", help="contours of the drying end, infeasible hatched")
+    p.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address")
+    p.add_argument("--workers", metavar="N", type=_positive_int, help="local worker processes")
+
     p = command("replay", "open a recording in the rerun viewer")
     p.add_argument("file", metavar="F.rrd", help="rerun recording")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead of the native one")

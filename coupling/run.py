@@ -20,7 +20,7 @@ import sys
 from coupling.errors import InputError, printable
 
 DURATION_OPTIONS = ("duration", "every", "trajectory_every", "checkpoint_every", "budget")
-COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "replay")
+COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "design", "replay")
 
 
 def dispatch(command: str, args) -> int:
@@ -38,6 +38,13 @@ def dispatch(command: str, args) -> int:
         # own scene later and fails alone); the base scene must load as it is.
         scene_module.sweep_axes(args.scene, args.set)
         scene = scene_module.load(args.scene)
+    elif command == "design":
+        from coupling.scene import load as scene_module
+        from coupling.commands.design import AUTO_SUBLIMATION, check_sets
+
+        # the pressure axis needs T_sub to follow it (coupling.commands.design)
+        check_sets(args.set)
+        scene = scene_module.load(args.scene, [*args.set, AUTO_SUBLIMATION])
     else:
         from coupling.scene import load as scene_module
 
@@ -85,7 +92,7 @@ def _check_paths(command: str, args, scene) -> None:
     from coupling.output.tables import check_distinct_paths
 
     inputs = [("the scene", scene.path)]
-    reads_statistics = (command in ("estimate", "accuracy", "sweep")
+    reads_statistics = (command in ("estimate", "accuracy", "sweep", "design")
                         and scene.reduced.contacts.model == "statistics"
                         and getattr(args, "model", "reduced") == "reduced")
     if reads_statistics:
@@ -111,7 +118,7 @@ def _check_paths(command: str, args, scene) -> None:
         outputs.append(("--plot", get("plot")))
     elif command == "accuracy":
         outputs = [("--plot", get("plot")), ("--out", get("out"))]
-    elif command == "sweep":
+    elif command in ("sweep", "design"):
         outputs = [("--out", get("out")), ("--plot", get("plot"))]
     check_distinct_paths(inputs, outputs)
 

@@ -235,8 +235,10 @@ def run(scene: Scene, args) -> int:
     return 0
 
 
-def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal_dir, duration):
-    """Submit the calibrations and points, collect rows as they complete.
+def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal_dir, duration,
+                extra=()):
+    """Submit the calibrations and points, collect rows as they complete; `extra` are
+    overrides every point takes that are not columns (`lyodrum design`'s --set).
 
     Returns ``{"run": calibrations run, "cached": calibrations reused}``.
     """
@@ -262,7 +264,7 @@ def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal
             key=f"lyodrum-calibrate-{key}", pure=False)
     futures = {}
     for p in todo:
-        f = client.submit(sw.run_point, scene_text, str(scene_path), p.values, (),
+        f = client.submit(sw.run_point, scene_text, str(scene_path), p.values, tuple(extra),
                           cal_futures.get(p.calibration), key=f"lyodrum-point-{p.id}-{p.index}",
                           pure=False)
         futures[f] = p

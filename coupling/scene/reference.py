@@ -35,6 +35,7 @@ DERIVED = {
     "dem.time_step": '`"auto"`: from the Rayleigh time of the softened beads',
     "reduced.time_step": '`"auto"`: a fraction of a bead\'s thermal time constant',
     "material.collapse_temperature": "none: melting at 0 degC is the limit",
+    "process.max_vapour_flow": "none: no limit",
 }
 
 _PAPER = "paper, Tables 1-2 (docs/model.md §3)"
@@ -121,6 +122,9 @@ MEANING: dict[str, tuple[str, str]] = {
     "process.duration": ("the most process time a run simulates", ""),
     "process.water_content_limit": ('"dry" means every bead at or below it [kg/kg]; must be '
                                     "above the reachable residual (docs/model.md §1)", _PAPER),
+    "process.max_vapour_flow": ("the most vapour the condenser and pump take (a batch's peak "
+                                "vapour flow above it makes a design point infeasible)",
+                                "plant-specific: none"),
     "process.gas": ("the vapour in the gap, for effects.gas_conduction (docs/model.md §5)", ""),
     "process.gas.accommodation": ("thermal accommodation coefficient gamma",
                                   "typical 0.6-0.9 for water vapour; Schlünder 1984 example "

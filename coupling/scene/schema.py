@@ -302,6 +302,7 @@ SCHEMA: dict = {
         "sublimation_temperature": Key(sublimation_temperature),
         "duration": Key(quantity(U.DURATION, positive=True), True, '"400 h"'),
         "water_content_limit": Key(NONNEGATIVE, True, "0.07"),
+        "max_vapour_flow": Key(quantity(U.MASS_FLOW, positive=True)),
         "gas": {  # effects.gas_conduction (reduced/gas_gap.py; scenes/README.md for sources)
             "accommodation": Key(POSITIVE_FRACTION),
             "roughness": Key(quantity(U.LENGTH, nonnegative=True)),

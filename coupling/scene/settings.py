@@ -101,6 +101,7 @@ class Process:
     water_content_limit: float  # [kg/kg]
     sublimation_temperature: float  # [K] (stated, or computed from the pressure)
     sublimation_temperature_source: str = "scene"  # or the correlation used
+    max_vapour_flow: float | None = None  # [kg/s] condenser / pump capacity, for `design`
     gas: Gas = field(default_factory=Gas)
 
     def __post_init__(self):

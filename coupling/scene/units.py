@@ -92,8 +92,9 @@ SPECIFIC_HEAT = Kind("a specific heat capacity", "J/kg/K", '"1674 J/kg/K"')
 SPECIFIC_ENTHALPY = Kind("a specific enthalpy", "J/kg", '"2.83 MJ/kg"')
 PER_KELVIN = Kind("a slope per kelvin", "1/K", '"0.001 1/K"')
 DENSITY = Kind("a density", "kg/m^3", '"917 kg/m^3"')
+MASS_FLOW = Kind("a mass flow", "kg/s", '"0.05 kg/h"')
 _KINDS = (LENGTH, MASS, DURATION, TEMPERATURE, PRESSURE, ANGULAR_SPEED, VELOCITY, CONDUCTIVITY,
-          CONDUCTANCE, SPECIFIC_HEAT, SPECIFIC_ENTHALPY, PER_KELVIN, DENSITY)
+          CONDUCTANCE, SPECIFIC_HEAT, SPECIFIC_ENTHALPY, PER_KELVIN, DENSITY, MASS_FLOW)
 
 
 def _quoted(value) -> str:

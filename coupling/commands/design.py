@@ -1,0 +1,158 @@
+"""`lyodrum design SCENE --wall-temperature LIST --pressure LIST [--speed LIST] --out F`: the
+design space of a cycle (`coupling.studies.design`), one reduced-model estimate per point, on the
+sweep's Dask machinery (`coupling.commands.sweep`: a local cluster, or ``--scheduler``; the table
+resumes: a point already in ``--out`` is kept).
+
+``--set KEY=VALUE`` applies to every point (not a column). A scene that pins
+`process.sublimation_temperature` is run with it following the pressure ("auto"), and says so:
+over a pressure axis a pinned T_sub would make the pressure change nothing but the gas gap.
+
+Exit status: 0 when the design ran (failed or infeasible points included), 2 for bad input, 130
+after Ctrl-C (the finished points written).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from coupling.commands import sweep as sweep_cmd
+from coupling.errors import InputError
+from coupling.scene.settings import Scene
+from coupling.studies import design as D
+from coupling.studies import sweep as sw
+
+AUTO_SUBLIMATION = 'process.sublimation_temperature="auto"'
+
+
+def design_axes(args) -> list[tuple[str, tuple[str, ...]]]:
+    axes = []
+    for option, key, kind in D.AXES:
+        tokens = getattr(args, option[2:].replace("-", "_"), None)
+        if tokens is None:
+            continue
+        axes.append((key, tuple(D.parse_grid(option, tokens, kind))))
+    return axes
+
+
+def check_sets(sets) -> None:
+    """--set may fix any key but the axes and T_sub (which follows the pressure)."""
+    swept = {k for _, k, _ in D.AXES}
+    for item in sets:
+        key = item.split("=", 1)[0].strip()
+        if key in swept:
+            raise InputError("--set", key, "is an axis of the design: give its values with its "
+                             "option (--wall-temperature, --pressure, --speed)")
+        if key == "process.sublimation_temperature":
+            raise InputError("--set", key, "follows process.pressure in a design (a pinned T_sub "
+                             "would leave the pressure axis without its main effect)")
+
+
+def _pinned_sublimation(path) -> float | None:
+    """The scene file's own pinned T_sub [K], or None ("auto" or absent)."""
+    import tomllib
+
+    from coupling.scene.units import quantity, TEMPERATURE
+
+    raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    value = (raw.get("process") or {}).get("sublimation_temperature")
+    if value is None or value == "auto":
+        return None
+    return quantity(value, TEMPERATURE)
+
+
+def _check_args(args) -> None:
+    from coupling.output.tables import check_output_path
+
+    check_output_path(args.out, "--out", table=True)
+    if args.plot:
+        from coupling.output.figures import check_figure_path
+
+        check_figure_path(args.plot, "--plot")
+    check_sets(args.set)
+
+
+def run(scene: Scene, args) -> int:
+    t0 = time.perf_counter()
+    _check_args(args)
+    axes = design_axes(args)
+    keys = [k for k, _ in axes]
+    extra = [*args.set, AUTO_SUBLIMATION]
+    pinned = _pinned_sublimation(args.scene)
+    if pinned is not None:
+        print(f"lyodrum design: note: process.sublimation_temperature follows process.pressure "
+              f"(the scene pins {pinned - 273.15:.2f} degC, which would leave the pressure axis "
+              "without its effect on T_sub)", file=sys.stderr)
+    scene_path = Path(args.scene).resolve()
+    scene_text = scene_path.read_text(encoding="utf-8")
+    # a point that cannot load (a limit its wall cannot reach, ...) fails alone, in its row
+    from coupling.scene.load import load
+
+    load_errors = {}
+    for i, values in enumerate(sw.grid(axes)):
+        try:
+            load(scene_path, [f"{k}={v}" for k, v in values] + extra)
+        except InputError as exc:
+            load_errors[i] = sw.short_error(exc)
+    base = load(scene_path, extra)
+    points = sw.plan(base, axes)
+    table = sw.SweepTable(args.out, keys, points, metadata={
+        "scene": str(args.scene), "scene_digest": base.digest, "model": "reduced",
+        "command": "design", "axes": [[k, list(v)] for k, v in axes], "set": extra})
+    skipped = table.load_previous()
+    for p in points:
+        if p.index in load_errors and not table.done(p):
+            table.add(p, sw.failed_row(p.values, load_errors[p.index]))
+    todo = [p for p in points if not table.done(p)]
+    client = cluster = None
+    where = "none needed (every point kept)"
+    interrupted = False
+    if todo:
+        client, cluster, where = sweep_cmd._client(args)
+    bar = sweep_cmd._progress(len(points), len(points) - len(todo))
+    try:
+        if todo:
+            sweep_cmd._run_points(client, todo, table, bar, scene_text, scene_path, {},
+                                  Path(str(args.out) + ".calibration"), None, extra=extra)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        try:
+            table.flush()
+        finally:
+            if client is not None:
+                sweep_cmd._close(client, cluster)
+    rows = table.frame()
+    result = D.design_table(rows, keys, base.process.max_vapour_flow)
+    from coupling.output.tables import write_table
+
+    write_table(result, args.out, metadata=table.metadata, option="--out")
+    best = D.fastest_feasible(result, keys)
+    summary = {"points": len(points), "feasible": int(result["feasible"].sum()),
+               "computed": table.added, "skipped": skipped, "keys": keys, "out": str(args.out),
+               "cluster": where, "fastest_feasible": best,
+               "wall_time_s": time.perf_counter() - t0, "interrupted": interrupted}
+    if args.plot and not interrupted:
+        from coupling.output.plots.design import plot_design
+
+        plot_design(args.plot, result, best, title=f"{base.name}: design space")
+        summary["plot"] = str(args.plot)
+    if best is None:
+        line = "no feasible point"
+    else:
+        where_best = ", ".join(f"{k} = {best[k]}" for k in keys)
+        line = (f"fastest feasible: {where_best}: drying end {best['drying_end_h']:.2f} h, "
+                f"hottest icy bead {best['max_icy_C']:.1f} degC (limit {best['limit_C']:.1f})")
+    print(f"lyodrum design: {len(points)} points ({summary['feasible']} feasible; "
+          f"{table.added} computed, {skipped} kept) on {where}, {summary['wall_time_s']:.1f} s "
+          f"-> {args.out}; {line}", file=sys.stderr)
+    if args.json:
+        from coupling.output.tables import json_text
+
+        print(json_text(summary, indent=1))
+    if interrupted:
+        print("interrupted: the table holds the points finished so far; the same command "
+              "resumes", file=sys.stderr)
+        return 130
+    return 0
