@@ -8,6 +8,7 @@ parsed, so that ``lyodrum --help`` and bad command lines answer at once. Exit st
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 
 DURATION = "D"  # metavar of options that take a duration with its unit, e.g. "10 s"
@@ -134,6 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="F", help="contours of the drying end, infeasible hatched")
     p.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address")
     p.add_argument("--workers", metavar="N", type=_positive_int, help="local worker processes")
+    # a list such as "-10,0,10 degC" is a value, not an option (argparse takes only plain
+    # negative numbers for values by default)
+    p._negative_number_matcher = re.compile(r"^-\d")
 
     p = command("replay", "open a recording in the rerun viewer")
     p.add_argument("file", metavar="F.rrd", help="rerun recording")
