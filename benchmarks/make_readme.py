@@ -45,6 +45,8 @@ INDEX = {
                            "2.5-3.5 min per lyodrum seed; LIGGGHTS atom dumps ~3 + 9 min"),
     "reference_cost.py": ("What does the stiff reference solver (CVODE) cost against the fast one?",
                           "~6 min"),
+    "design_cost.py": ("What does `lyodrum design` cost on the paper scene's gas + radiation variant with vapour transport, and which points are feasible?",
+                       "~5-10 min (16 points on 2 workers)"),
     "sweep_throughput.py": ("How fast does `lyodrum sweep` run on 1 and 2 Dask workers, and what is the overhead?",
                             "a few minutes (8 points per worker count)"),
     "reduced_speed.py": ("How fast and how accurate is the reduced model's fast solver, from 1e3 to 1e5 beads?",

@@ -1,0 +1,64 @@
+"""What does `lyodrum design` cost on the paper scene's gas + radiation variant with vapour
+transport, and what design space does it show?
+
+    .venv/bin/python benchmarks/design_cost.py [--pores 1e-6] [--out DIR]
+
+Runs ``lyodrum design scenes/paper_drum.toml`` with the gas gap, radiation and vapour transport
+on (``material.pore_diameter`` = ``--pores``, ``material.collapse_temperature = -5 degC``) over a
+4 x 4 grid, wall temperature 0, 10, 20, 30 degC x pressure 0.1, 0.2, 0.5, 1 mbar, on the command's
+default local cluster of 2 workers, from scratch (no earlier table), and records the wall time,
+the points per minute and the design table's fastest feasible point; the table and the plot go
+to ``--out`` (default `benchmarks/results/design/`). The acceptance of issue 16 asks for under
+10 minutes on the 2-core machine.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "scenes" / "paper_drum.toml"
+SETS = ["effects.gas_conduction=true", "effects.radiation=true", "effects.vapour_transport=true",
+        "material.collapse_temperature=-5 degC"]
+GRID = ["--wall-temperature", "0,10,20,30", "degC", "--pressure", "0.1,0.2,0.5,1", "mbar"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--pores", type=float, default=1e-6, help="material.pore_diameter [m]")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "design"))
+    a = ap.parse_args()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tag = f"{a.pores * 1e6:g}um"
+    table, plot = out / f"design_{tag}.csv", out / f"design_{tag}.png"
+    table.unlink(missing_ok=True)
+    sets = [*SETS, f"material.pore_diameter={a.pores * 1e6:g} um"]
+    cmd = [sys.executable, "-m", "cli", "design", str(SCENE),
+           *[x for s in sets for x in ("--set", s)], *GRID, "--out", str(table),
+           "--plot", str(plot), "--json"]
+    load0 = os.getloadavg()
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        sys.exit(f"design failed: {r.stderr[-2000:]}")
+    summary = json.loads(r.stdout)
+    figures = {"wall_time_s": wall, "points": summary["points"],
+               "points_per_min": 60.0 * summary["points"] / wall,
+               "feasible": summary["feasible"], "fastest_feasible": summary["fastest_feasible"],
+               "pore_diameter_m": a.pores, "load_before": load0, "load_after": os.getloadavg(),
+               "table": str(table.relative_to(ROOT)), "plot": str(plot.relative_to(ROOT))}
+    print(json.dumps(figures, indent=1, default=float))
+    bench_record.write(f"design_cost_{tag}", figures)
+
+
+if __name__ == "__main__":
+    main()
