@@ -25,6 +25,7 @@ from reduced.kernel_replay import (Frames, ImpactFrames, NearFrames, ReplayPaths
                                    initial_roles, make_replay)
 from reduced.law import C_DRY, M_D, T_SUB, VAPOUR, X_DES
 from reduced.product import initial_peak
+from reduced.recipe import step_means
 from reduced.rng import spawn_states
 
 COARSE_CYCLES = 4.0  # a step spanning at least this many wall cycles draws its exposure at once
@@ -62,6 +63,10 @@ class EnsembleSettings:
     # PILOT_REPLICATES replicates) spans at least this many steps; a row every step (`every` sets
     # neither: the caller thins the rows). 0: a row every `every`, which also caps the step.
     min_rows: int = 0
+    # a wall-temperature recipe: node times [s simulated] and temperatures [K] (linear between
+    # nodes, the last held; coupling.scene.recipe); None: T_wall throughout. T_wall is then the
+    # recipe's highest temperature
+    wall_recipe: tuple | None = None
 
 
 @dataclass
@@ -290,6 +295,15 @@ def run_plan(law: np.ndarray, env: Environment, st: EnsembleSettings,
                    R * M * per_bead + (rows + 1.0) * per_row + record)
 
 
+def wall_steps(st: EnsembleSettings, t0: float, dt: float, n: int) -> np.ndarray:
+    """The wall temperature of each of n steps from t0: the recipe's mean over the step, or
+    an empty array (T_wall throughout)."""
+    if st.wall_recipe is None:
+        return np.zeros(0)
+    times, temps = st.wall_recipe
+    return step_means(times, temps, t0, dt, n)
+
+
 def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progress=None,
                  should_stop=None) -> EnsembleResult:
     """Integrate R replicates of M beads from (T0, X0) for `st.duration` (simulated seconds).
@@ -409,7 +423,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         grow(row0 + n)
         s0 = row0 * stride
         run = Run(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
-                  st.batch)
+                  st.batch, wall_steps(st, s0 * dt, dt, n * stride))
         out = Rows(rows[:, row0 + 1:], edges, hist[:, row0 + 1:])
         if replay:
             advance(run, beads, out, frames, *path_replay)

@@ -47,6 +47,9 @@ class Run(NamedTuple):
     out_every: int  # steps per output row
     limit: float  # water-content limit
     batch: int  # beads per batch (min/max columns)
+    # [K] the wall temperature of each of the call's steps (a recipe's mean over the step,
+    # coupling.scene.recipe); empty: T_wall throughout
+    wall_steps: np.ndarray
 
 
 class Beads(NamedTuple):
@@ -344,7 +347,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
 
     def advance(run, beads, rows, walls, slots, recording, paths):
-        p, T_wall, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        p, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        wall_steps = run.wall_steps
         t0, n_steps, out_every, limit, batch = (run.t0, run.n_steps, run.out_every, run.limit,
                                                 run.batch)
         T, X, wall_heat = beads.T, beads.X, beads.wall_heat
@@ -376,6 +380,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
+                T_wall = wall_steps[step] if wall_steps.shape[0] > 0 else T_wall0
                 freeze_coefficients(p, X[r], x_start, lam, size)
                 # 1. wall
                 for i in range(M):

@@ -119,7 +119,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
     VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
 
     def replay(run, beads, rows, frames, paths, near, impacts):
-        p, T_wall, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        p, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        wall_steps = run.wall_steps
         t0, n_steps, out_every, limit, batch = (run.t0, run.n_steps, run.out_every, run.limit,
                                                 run.batch)
         T, X, wall_heat = beads.T, beads.X, beads.wall_heat
@@ -147,6 +148,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
             row = 0
             for step in range(n_steps):
                 t_start = t0 + step * dt
+                T_wall = wall_steps[step] if wall_steps.shape[0] > 0 else T_wall0
                 freeze_coefficients(p, X[r], x_start, lam, size)
                 for k in range(n_blocks):
                     f = frame[r, k]

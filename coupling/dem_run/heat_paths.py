@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from coupling.scene.bed import bed_half_angle
+from coupling.scene.recipe import wall_range
 
 
 def heat_paths(scene, sim, params, T0: float):
@@ -26,11 +27,11 @@ def heat_paths(scene, sim, params, T0: float):
     if sim.n and not np.all(sim.beads.radius == R):
         raise ValueError("the gas-gap table and the radiation cell assume equal beads")
     gas, rad = path_inputs(scene, params.drum_radius)
-    T_w = scene.drum.wall_temperature
+    T_lo_w, T_w = wall_range(scene)  # the tables span every temperature the run meets
     coll = ((params.Y_eff_bead_bead, params.Y_eff_bead_wall) if e.collisional_conduction
             else None)
     return build_paths(bead_radius=R, drum_radius=params.drum_radius,
-                       drum_length=scene.drum.length, T_low=min(T0, T_w), T_high=max(T0, T_w),
+                       drum_length=scene.drum.length, T_low=min(T0, T_lo_w), T_high=max(T0, T_w),
                        gas=gas, radiation=rad, collisional=coll)
 
 
@@ -66,8 +67,8 @@ def reduced_path_constants(scene):
         return None
     R, R_drum = 0.5 * scene.beads.diameter, scene.drum.radius
     gas, rad = path_inputs(scene, R_drum)
-    T0, T_w = scene.beads.initial_temperature, scene.drum.wall_temperature
-    T_low, T_high = min(T0, T_w), max(T0, T_w)
+    T0, (T_lo_w, T_w) = scene.beads.initial_temperature, wall_range(scene)
+    T_low, T_high = min(T0, T_lo_w), max(T0, T_w)
     table = None if gas is None else gas_table(gas, R, R_drum, T_low, T_high)
     c_wall = c_free = 0.0
     if rad is not None:

@@ -33,6 +33,7 @@ import pandas as pd
 
 from coupling.estimate.indicators import add_rates
 from coupling.estimate.product_temperature import product_temperature
+from coupling.scene import recipe
 from coupling.dem_run.heat_paths import heat_paths, paths_summary
 from coupling.estimate.reduced_run import TS_COLUMNS
 from reduced import bead
@@ -103,6 +104,9 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
     coupling = ThermalCoupling(law, tp, wall=e.wall_conduction, pairs=e.bead_conduction,
                                drying=e.drying, heated_caps=scene.drum.end_caps == "heated",
                                state=state, interval_steps=n_th, paths=paths)
+    wall = recipe.schedule(scene, S)
+    if wall is not None:  # the recipe's clock starts with the thermal run
+        coupling.wall_schedule = (wall[0] + t0, wall[1])
     coupling.attach(sim)
     sampler = ThermalSampler(period, coupling, start=t0)
     return ThermalRun(coupling, sampler, S, notes, law, info)

@@ -30,6 +30,8 @@ import math
 import numpy as np
 import pandas as pd
 
+from coupling.scene.recipe import wall_at
+
 
 R_WATER_VAPOUR = 461.5  # [J/(kg K)] specific gas constant of water vapour
 KELVIN_OFFSET = 273.15
@@ -67,7 +69,8 @@ def process_quantities(scene, ts: pd.DataFrame, drying_end_s: float | None) -> d
     if np.nanmax(subl) > 0.0:
         period = subl >= 0.5 * np.nanmax(subl)
         plateau_q = float(np.median(q[period]))
-        dT = scene.drum.wall_temperature - (ts["T_mean_C"].to_numpy(float)[period] + KELVIN_OFFSET)
+        T_wall = wall_at(scene, ts["time_s"].to_numpy(float)[period])  # a recipe's, row by row
+        dT = T_wall - (ts["T_mean_C"].to_numpy(float)[period] + KELVIN_OFFSET)
         ok = dT > 0.0
         if ok.any():
             h_eff = float(np.median(q[period][ok] / (area * dT[ok])))

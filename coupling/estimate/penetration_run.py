@@ -184,6 +184,10 @@ def run_penetration(scene: Scene, every: float | None = None) -> PenetrationOutc
     """The penetration model for `scene` (always at thermal time scaling 1, docs/model.md §6)."""
     from coupling.estimate.engineering import process_quantities
 
+    if scene.process.recipe:
+        raise InputError(scene.path, "process.recipe",
+                         "the penetration model runs at one wall temperature: use --model reduced "
+                         "for a recipe")
     if scene.effects.vapour_transport and scene.effects.drying:
         raise InputError(scene.path, "effects.vapour_transport",
                          "the penetration model holds the bed's ice at T_sub (heat-limited); it has "

@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
+from coupling.scene import recipe
 from coupling.estimate.product_temperature import product_temperature
 from coupling.estimate import batch as batch_mod
 from coupling.estimate.engineering import process_quantities
@@ -67,7 +68,7 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
         wall=scene.effects.wall_conduction, pairs=scene.effects.bead_conduction,
         drying=scene.effects.drying,
         time_step=None if scene.reduced.time_step is None else scene.reduced.time_step / S,
-        min_rows=MIN_ROWS)
+        min_rows=MIN_ROWS, wall_recipe=recipe.schedule(scene, S))
     return replace(st, **over) if over else st
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from coupling.scene import settings as S
 from coupling.errors import InputError
 from coupling.sizes import check_grid
-from coupling.scene.schema import PLACEMENT, PLACEMENTS, SCHEMA, Key, all_keys
+from coupling.scene.schema import PLACEMENT, RECIPE, SCHEMA, Key, TableArray, all_keys
 from reduced.product import MELTING
 from reduced.sublimation import sublimation_temperature
 from coupling.scene.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
@@ -78,6 +78,7 @@ def _resolve(path: Path, raw: dict, overrides: Sequence[str]) -> S.Scene:
         _assign(raw, key, value, file)
         overridden.add(key)
     values = _read_table(raw, SCHEMA, "", file, overridden)
+    _apply_recipe(values, file)
     _require(values, SCHEMA, "", file)
     scene = _build(path, values, raw, overrides)
     stated = ("sublimation_temperature" in values["process"]
@@ -246,14 +247,17 @@ def _read_table(raw: dict, schema: dict, prefix: str, file: str, overridden: set
         node = schema.get(name)
         if node is None:
             what = "section" if isinstance(value, dict) else "key"
-            candidates = all_keys(PLACEMENT, prefix) if schema is PLACEMENT else _ALL_KEYS
+            candidates = (all_keys(schema, prefix) if schema in (PLACEMENT, RECIPE.schema)
+                          else _ALL_KEYS)
             raise InputError(file, key, f"unknown {what}{_suggest(key, candidates)}")
         if isinstance(node, dict):
             if not isinstance(value, dict):
                 raise InputError(file, key, f"expected a table [{key}], got {value!r}")
             out[name] = _read_table(value, node, key + ".", file, overridden)
-        elif node is PLACEMENTS:
-            out[name] = _read_placements(value, key, file, overridden)
+        elif isinstance(node, TableArray):
+            entries = _read_entries(value, node, key, file, overridden)
+            out[name] = (tuple(S.Placement(**e) for e in entries) if node.schema is PLACEMENT
+                         else tuple(S.RecipeRow(**e) for e in entries))
         else:
             try:
                 out[name] = node.read(value)
@@ -266,16 +270,47 @@ def _read_table(raw: dict, schema: dict, prefix: str, file: str, overridden: set
     return out
 
 
-def _read_placements(value, key: str, file: str, overridden: set) -> tuple[S.Placement, ...]:
+def _read_entries(value, node: TableArray, key: str, file: str, overridden: set) -> list[dict]:
+    """The entries of an array of tables, each read and checked with the node's schema."""
     if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-        raise InputError(file, key, "expected an array of tables: [[beads.at]] with position = [x, y, z]")
-    placements = []
+        raise InputError(file, key, f"expected an array of tables: {node.example}")
+    entries = []
     for i, entry in enumerate(value):
         where = f"{key}[{i}]."
-        fields = _read_table(entry, PLACEMENT, where, file, overridden)
-        _require(fields, PLACEMENT, where, file)
-        placements.append(S.Placement(**fields))
-    return tuple(placements)
+        fields = _read_table(entry, node.schema, where, file, overridden)
+        _require(fields, node.schema, where, file)
+        entries.append(fields)
+    return entries
+
+
+def _apply_recipe(values: dict, file: str) -> None:
+    """A [[process.recipe]] replaces drum.wall_temperature and process.pressure: check its rows
+    and set those two from it (the highest wall temperature, the one pressure), for what needs
+    one number (coupling.scene.recipe)."""
+    rows = values["process"].get("recipe")
+    if not rows:
+        return
+    given = [f"{sec}.{name}" for sec, name in (("drum", "wall_temperature"), ("process", "pressure"))
+             if name in values[sec]]
+    if given:
+        raise InputError(file, ("process.recipe", *given),
+                         "a recipe gives the wall temperature and the pressure over time: remove "
+                         + " and ".join(given))
+    if rows[0].time != 0.0:
+        raise InputError(file, "process.recipe[0].time",
+                         f"the recipe starts at time 0 (its first row is at {rows[0].time:g} s)")
+    for i in range(1, len(rows)):
+        if not rows[i].time > rows[i - 1].time:
+            raise InputError(file, f"process.recipe[{i}].time",
+                             f"times must increase: {rows[i].time:g} s after {rows[i - 1].time:g} s")
+    changed = [i for i, r in enumerate(rows) if r.pressure != rows[0].pressure]
+    if changed:
+        raise InputError(file, ("process.recipe[0].pressure", f"process.recipe[{changed[0]}].pressure"),
+                         "a pressure that changes during a run is not modelled yet (T_sub, the "
+                         "desorption isobar and the gas gap follow one pressure): give the same "
+                         "pressure in every row")
+    values["drum"]["wall_temperature"] = max(r.wall_temperature for r in rows)
+    values["process"]["pressure"] = rows[0].pressure
 
 
 def _require(values: dict, schema: dict, prefix: str, file: str) -> None:

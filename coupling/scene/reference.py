@@ -15,12 +15,13 @@ import math
 import sys
 
 from coupling.scene import settings as S
-from coupling.scene.schema import PLACEMENT, PLACEMENTS, SCHEMA
+from coupling.scene.schema import SCHEMA, TableArray
 from coupling.scene import schema as schema_mod
 
 # the dataclass that holds each section's defaults
 SECTIONS = {
-    "drum": S.Drum, "beads": S.Beads, "beads.at": S.Placement, "material": S.Material,
+    "drum": S.Drum, "beads": S.Beads, "beads.at": S.Placement, "process.recipe": S.RecipeRow,
+    "material": S.Material,
     "process": S.Process, "process.gas": S.Gas, "effects": S.Effects, "dem": S.Dem,
     "reduced": S.Reduced, "reduced.contacts": S.ContactModel, "indicators": S.Indicators,
 }
@@ -50,7 +51,8 @@ MEANING: dict[str, tuple[str, str]] = {
     "drum.length": ("inner length (the drum spans z in [-L/2, L/2])", _PAPER),
     "drum.speed": ("rotation speed; positive turns counter-clockwise seen from +z; 0 rpm allowed",
                    _PAPER),
-    "drum.wall_temperature": ("temperature of the hot peripheral wall (fixed)", _PAPER),
+    "drum.wall_temperature": ("temperature of the hot peripheral wall (fixed); not with a "
+                              "[[process.recipe]], which gives it over time", _PAPER),
     "drum.end_caps": ('end caps "adiabatic" or "heated" (at the wall temperature)',
                       "paper heats the peripheral wall only"),
     "drum.youngs_modulus": ("Young's modulus of the wall material", "steel (docs/model.md §3)"),
@@ -115,7 +117,8 @@ MEANING: dict[str, tuple[str, str]] = {
                             "effects.vapour_transport", "Bruggeman eps^-1/2 = 1.7 at eps = 0.34; "
                             "~2 for sphere packings (docs/sources.md §11) [M]"),
     "process": ("the process: pressure, duration, limit", ""),
-    "process.pressure": ("drum (vapour) pressure", _PAPER),
+    "process.pressure": ("drum (vapour) pressure; not with a [[process.recipe]], which gives it",
+                         _PAPER),
     "process.sublimation_temperature": ('T_sub, or "auto" to compute it from the pressure',
                                         "paper scene states -26.7 degC (= 53.3 Pa); 50 Pa gives "
                                         "-27.34 degC (docs/sources.md §7)"),
@@ -125,6 +128,13 @@ MEANING: dict[str, tuple[str, str]] = {
     "process.max_vapour_flow": ("the most vapour the condenser and pump take (a batch's peak "
                                 "vapour flow above it makes a design point infeasible)",
                                 "plant-specific: none"),
+    "process.recipe": ("[[process.recipe]] rows: the wall temperature over process time, linear "
+                       "between rows, the last held; instead of drum.wall_temperature and "
+                       "process.pressure (docs/model.md §10)", ""),
+    "process.recipe.time": ("process time of the row; the first row at 0, then increasing", ""),
+    "process.recipe.wall_temperature": ("wall temperature at that time", ""),
+    "process.recipe.pressure": ("chamber pressure at that time; the same in every row (a "
+                                "pressure that changes during a run is not modelled yet)", ""),
     "process.gas": ("the vapour in the gap, for effects.gas_conduction (docs/model.md §5)", ""),
     "process.gas.accommodation": ("thermal accommodation coefficient gamma",
                                   "typical 0.6-0.9 for water vapour; Schlünder 1984 example "
@@ -270,9 +280,9 @@ def rows(schema: dict = SCHEMA, prefix: str = ""):
         if isinstance(node, dict):
             yield path, None
             yield from rows(node, path + ".")
-        elif node is PLACEMENTS:
+        elif isinstance(node, TableArray):
             yield path, None
-            yield from rows(PLACEMENT, path + ".")
+            yield from rows(node.schema, path + ".")
         else:
             yield path, node
 

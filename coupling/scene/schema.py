@@ -248,7 +248,25 @@ PLACEMENT = {
     "position": Key(vector(U.LENGTH), True, '["0 mm", "-40 mm", "0 mm"]'),
     "velocity": Key(vector(U.VELOCITY, 100.0, "100 m/s")),
 }
-PLACEMENTS = object()  # marker: beads.at is an array of tables with the PLACEMENT schema
+
+
+@dataclass(frozen=True, eq=False)
+class TableArray:
+    """An array of tables ``[[KEY]]``, each entry read with its own `schema`."""
+
+    schema: dict
+    example: str  # how an entry looks, for messages
+
+
+PLACEMENTS = TableArray(PLACEMENT, "[[beads.at]] with position = [x, y, z]")
+
+# [[process.recipe]] rows: the wall temperature and pressure over time (coupling.scene.recipe)
+RECIPE_ROW = {
+    "time": Key(quantity(U.DURATION, nonnegative=True), True, '"0 h"'),
+    "wall_temperature": Key(temperature, True, '"20 degC"'),
+    "pressure": Key(quantity(U.PRESSURE, positive=True), True, '"0.5 mbar"'),
+}
+RECIPE = TableArray(RECIPE_ROW, '[[process.recipe]] with time, wall_temperature, pressure')
 
 SCHEMA: dict = {
     "name": Key(text(200)),
@@ -303,6 +321,7 @@ SCHEMA: dict = {
         "duration": Key(quantity(U.DURATION, positive=True), True, '"400 h"'),
         "water_content_limit": Key(NONNEGATIVE, True, "0.07"),
         "max_vapour_flow": Key(quantity(U.MASS_FLOW, positive=True)),
+        "recipe": RECIPE,
         "gas": {  # effects.gas_conduction (reduced/gas_gap.py; scenes/README.md for sources)
             "accommodation": Key(POSITIVE_FRACTION),
             "roughness": Key(quantity(U.LENGTH, nonnegative=True)),
@@ -352,6 +371,6 @@ def all_keys(schema: dict = SCHEMA, prefix: str = "") -> list[str]:
         out.append(path)
         if isinstance(node, dict):
             out.extend(all_keys(node, path + "."))
-        elif node is PLACEMENTS:
-            out.extend(all_keys(PLACEMENT, path + "."))
+        elif isinstance(node, TableArray):
+            out.extend(all_keys(node.schema, path + "."))
     return out

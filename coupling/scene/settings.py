@@ -41,6 +41,15 @@ class Placement:
 
 
 @dataclass(frozen=True)
+class RecipeRow:
+    """One node of a [[process.recipe]]: from `time` on, linear to the next node (the last held)."""
+
+    time: float  # [s] process time
+    wall_temperature: float  # [K]
+    pressure: float  # [Pa]
+
+
+@dataclass(frozen=True)
 class Beads:
     count: int
     diameter: float  # [m]
@@ -102,6 +111,10 @@ class Process:
     sublimation_temperature: float  # [K] (stated, or computed from the pressure)
     sublimation_temperature_source: str = "scene"  # or the correlation used
     max_vapour_flow: float | None = None  # [kg/s] condenser / pump capacity, for `design`
+    # [[process.recipe]] nodes (coupling.scene.recipe); empty: drum.wall_temperature held. With
+    # a recipe, drum.wall_temperature holds the recipe's highest wall temperature and pressure
+    # its (one) pressure, for what needs one number
+    recipe: tuple[RecipeRow, ...] = ()
     gas: Gas = field(default_factory=Gas)
 
     def __post_init__(self):

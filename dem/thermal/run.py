@@ -30,12 +30,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from dem.observers import Observer, SnapshotSampler
-from dem.thermal.conduction import make_thermal_update, stages, stored_heats
+from dem.thermal.conduction import TP_T_WALL, make_thermal_update, stages, stored_heats
 from dem.thermal.paths import path_params
 from dem.thermal.state import ThermalState
 from reduced import bead
 from reduced.law import M_D, VAPOUR, X_DES
 from reduced.product import track_icy_peak
+from reduced.recipe import step_means
 
 #: columns of a sampler row (simulated units)
 ROW_COLUMNS = ("t", "T_mean", "T_min", "T_max", "T_std", "X_mean", "X_min", "X_max", "X_std",
@@ -96,6 +97,9 @@ class ThermalCoupling:
         self.n_th = int(interval_steps)
         self.wall_time_s = 0.0
         self.sim = None
+        # a wall-temperature recipe: (node times [s simulated, on the simulation's clock], K);
+        # each update takes its mean over the update's interval (reduced.recipe)
+        self.wall_schedule = None
 
     def attach(self, sim) -> None:
         """Run the update every `n_th` steps of `sim`; with drying, set the masses from X now."""
@@ -125,6 +129,8 @@ class ThermalCoupling:
             self.near_ref = np.full((sim.n, 3), np.nan)
         if pa is not None and pa.collisional and st.touch_wall.shape[0] != sim.n:
             self.set_touching(sim)
+        if self.wall_schedule is not None:
+            self.tp[TP_T_WALL] = step_means(*self.wall_schedule, t_start, dt, 1)[0]
         self.near_i, self.near_j, st.touch_keys = self.kernel(
             self.law, self.tp, self.pp, self.table,
             (st.T, st.X, st.wall_heat, st.path_heat, st.drying_time, st.primary_time),

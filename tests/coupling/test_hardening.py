@@ -22,7 +22,7 @@ import pytest
 
 from coupling.errors import InputError
 from coupling.scene.load import load
-from coupling.scene.schema import BAD_CATEGORIES, PLACEMENT, PLACEMENTS, SCHEMA
+from coupling.scene.schema import BAD_CATEGORIES, SCHEMA, TableArray
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
@@ -51,8 +51,8 @@ def _leaves(schema=SCHEMA, prefix=""):
     for name, node in schema.items():
         if isinstance(node, dict):
             yield from _leaves(node, prefix + name + ".")
-        elif node is PLACEMENTS:
-            yield from _leaves(PLACEMENT, prefix + name + ".")
+        elif isinstance(node, TableArray):
+            yield from _leaves(node.schema, prefix + name + ".")
         else:
             yield prefix + name, node
 
@@ -69,6 +69,15 @@ def _battery():
                          else f'position = ["0 mm", "-40 mm", "0 mm"], {field} = {text}')
                 out.append((key, category, ["beads.count=1", f"beads.at=[{{{entry}}}]"],
                             f"beads.at[0].{field}"))
+            elif key.startswith("process.recipe."):  # one recipe row; the bad field in it
+                field = key.rsplit(".", 1)[1]
+                row = {"time": '"0 h"', "wall_temperature": '"20 degC"',
+                       "pressure": '"0.5 mbar"', field: text}
+                entry = ", ".join(f"{k} = {v}" for k, v in row.items())
+                # (the row's bad value is refused as it is read, before the recipe is set
+                # against the scene's own wall temperature and pressure)
+                out.append((key, category, [f"process.recipe=[{{{entry}}}]"],
+                            f"process.recipe[0].{field}"))
             else:
                 out.append((key, category, [f"{key}={text}"], key))
     return out

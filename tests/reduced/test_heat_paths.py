@@ -157,7 +157,7 @@ def _replay_records(law, net, pe, n, T, X, heat, roles, near, impacts):
 
     nb = net.n_beads
     nan = np.full((1, nb), np.nan)
-    run = Run(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, nb)
+    run = Run(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, nb, np.zeros(0))
     beads = Beads(T, X, heat, nan.copy(), nan.copy(), spawn_states(1, 1), nan.copy(), nan.copy())
     rows = Rows(np.zeros((1, 1, N_OUT)), np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)))
     frames = Frames(np.zeros((1, 1), np.int64), roles[None, :], roles[None, None, :],
