@@ -97,6 +97,21 @@ def _print_results(text: str, summary: dict, as_json: bool) -> None:
         print(text)
 
 
+def _plot_lines(scene, ts, summary) -> dict:
+    """The wall temperature of a recipe, row by row, and the product's limit (drawn when an
+    icy bead can pass T_sub: vapour transport, or a collapse temperature given)."""
+    from coupling.scene import recipe
+
+    lines = {}
+    if scene.process.recipe:
+        lines["wall_C"] = recipe.wall_at(scene, ts["time_s"].to_numpy(float)) - 273.15
+    block = summary.get("product_temperature") or {}
+    if block.get("limit_C") is not None and (scene.effects.vapour_transport
+                                             or scene.material.collapse_temperature is not None):
+        lines["product_limit_C"] = block["limit_C"]
+    return lines
+
+
 def _plot_note(summary) -> str | None:
     parts = []
     if summary.get("reason"):
@@ -129,7 +144,8 @@ def _write_outputs(scene: Scene, args, out, summary) -> list[str]:
                       primary_drying_end_s=summary["primary_drying_end_s"],
                       drying_end_s=summary["drying_end_s"],
                       drying_end_ci_s=summary["drying_end_ci_s"], note=_plot_note(summary),
-                      wall_area_m2=summary["process_quantities"]["wetted_wall_area_m2"])
+                      wall_area_m2=summary["process_quantities"]["wetted_wall_area_m2"],
+                      **_plot_lines(scene, out.ts, summary))
         written.append(args.plot)
     if args.record:
         from coupling.output.recording.estimate import record_estimate

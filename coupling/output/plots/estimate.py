@@ -121,7 +121,8 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
                           title: str, primary_drying_end_s: float | None = None,
                           drying_end_s: float | None = None,
                           drying_end_ci_s: list | None = None, note: str | None = None,
-                          wall_area_m2: float | None = None) -> Figure:
+                          wall_area_m2: float | None = None, wall_C=None,
+                          product_limit_C: float | None = None) -> Figure:
     """The figure (see the module docstring): (a) temperature, (b) water content, (c) the wall
     heat flow of one batch in W, with the flux in W/m² over ``wall_area_m2`` (the wetted wall,
     `coupling.estimate.engineering.wetted_wall_area`) on its right axis. ``ts`` with the columns of docs/outputs.md §8, rates
@@ -150,6 +151,13 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
         ax_T.axhline(rise - KELVIN_OFFSET, color=color, ls=":", lw=1.0)
         _label_line(ax_T, rise - KELVIN_OFFSET, f"T_sub + {inds['temperature_rise']['threshold']:g} K",
                     color, left=True)
+    if wall_C is not None:  # a recipe's wall temperature
+        ax_T.plot(t, np.asarray(wall_C, dtype=float), color="firebrick", lw=1.2,
+                  label="wall (recipe)")
+    if product_limit_C is not None:
+        ax_T.axhline(product_limit_C, color="crimson", ls="-.", lw=1.0)
+        _label_line(ax_T, product_limit_C, f"product limit {product_limit_C:.1f} °C (icy beads)",
+                    "crimson")
     ax_T.set_ylabel("bead temperature [°C]")
     ax_T.set_title("(a) temperature", loc="left", fontsize=10)
     rate_T = ax_T.twinx()
@@ -217,10 +225,12 @@ def plot_estimate(path: str | os.PathLike, ts: pd.DataFrame, indicators: dict | 
                   T_sub_K: float, limit: float, title: str, *,
                   primary_drying_end_s: float | None = None, drying_end_s: float | None = None,
                   drying_end_ci_s: list | None = None, note: str | None = None,
-                  wall_area_m2: float | None = None, dpi: int = 120) -> None:
+                  wall_area_m2: float | None = None, dpi: int = 120, wall_C=None,
+                  product_limit_C: float | None = None) -> None:
     """Draw :func:`build_estimate_figure` and write it to ``path`` (PNG, PDF or SVG by its suffix), atomically."""
     fig = build_estimate_figure(ts, indicators, T_sub_K, limit, title, primary_drying_end_s,
-                                drying_end_s, drying_end_ci_s, note, wall_area_m2)
+                                drying_end_s, drying_end_ci_s, note, wall_area_m2, wall_C,
+                                product_limit_C)
     save_figure(fig, path, dpi)
 
 
