@@ -135,6 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="F", help="contours of the drying end, infeasible hatched")
     p.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address")
     p.add_argument("--workers", metavar="N", type=_positive_int, help="local worker processes")
+    p.add_argument("--optimise", action="store_true",
+                   help="also the wall-temperature recipe that dries soonest within the product limit")
+    p.add_argument("--margin", metavar="D", default="2 K",
+                   help="--optimise: keep the hottest icy bead this far below the limit (default 2 K)")
+    p.add_argument("--recipe-out", metavar="F.toml",
+                   help="--optimise: the scene with the recipe (default: next to --out)")
     # a list such as "-10,0,10 degC" is a value, not an option (argparse takes only plain
     # negative numbers for values by default)
     p._negative_number_matcher = re.compile(r"^-\d")

@@ -72,6 +72,79 @@ def _check_args(args) -> None:
     check_sets(args.set)
 
 
+def recipe_path(args) -> Path:
+    if args.recipe_out:
+        return Path(args.recipe_out)
+    out = Path(args.out)
+    return out.with_name(out.stem + ".recipe.toml")
+
+
+def margin_of(args) -> float:
+    from coupling.scene.units import BadValue, TEMPERATURE_DIFFERENCE, quantity
+
+    try:
+        m = quantity(args.margin, TEMPERATURE_DIFFERENCE)
+    except BadValue as exc:
+        raise InputError("--margin", (), str(exc)) from None
+    if not m >= 0.0:
+        raise InputError("--margin", (), f"must be at least 0 K, got {args.margin}")
+    return m
+
+
+#: replicates of each estimate the optimiser makes (the final recipe is the user's to estimate)
+OPTIMISE_REPLICATES = 4
+
+
+def _optimise(args, base, axes, table, best, extra) -> dict:
+    """`--optimise` at the pressure of the fastest feasible point (else the grid's first)."""
+    from coupling.scene.load import load
+    from coupling.scene.units import TEMPERATURE, quantity
+    from coupling.studies.optimise import optimise, write_recipe_scene
+    from reduced.product import MELTING
+
+    walls = dict(axes)["drum.wall_temperature"]
+    T_hot = max(quantity(v, TEMPERATURE) for v in walls)
+    pressures = dict(axes)["process.pressure"]
+    pressure = best["process.pressure"] if best is not None else pressures[0]
+    if best is None:
+        print(f"lyodrum design: note: no feasible grid point; optimising at "
+              f"process.pressure = {pressure}", file=sys.stderr)
+    limit = base.material.collapse_temperature or MELTING
+    others = [f"{k}={v[0]}" for k, v in axes
+              if k not in ("drum.wall_temperature", "process.pressure")]
+    if any(len(v) > 1 for k, v in axes if k == "drum.speed"):
+        s = best["drum.speed"] if best is not None else dict(axes)["drum.speed"][0]
+        others = [f"drum.speed={s}"]
+    scene_path = Path(args.scene)
+    sets = [*extra, *others]
+    print(f"lyodrum design: optimising the wall recipe at {pressure} (limit "
+          f"{limit - 273.15:.1f} degC, margin {margin_of(args):g} K, {OPTIMISE_REPLICATES} "
+          "replicates per estimate):", file=sys.stderr)
+    target = recipe_path(args)
+    # each candidate recipe is written as the scene it will be (statistics path and all) and
+    # loaded from there: the file holds the best one at the end
+
+    def load_recipe(rows):
+        return load(write_recipe_scene(scene_path, sets, rows, target))
+
+    def load_constant(T):
+        return load(scene_path, [*sets, f"drum.wall_temperature={T - 273.15:.6g} degC",
+                                 f"process.pressure={pressure}"])
+
+    out = optimise(load_constant, load_recipe, pressure, T_hot, limit, margin_of(args),
+                   OPTIMISE_REPLICATES, log=lambda line: print(line, file=sys.stderr))
+    path = write_recipe_scene(scene_path, sets, out["recipe"]["rows"], target)
+    out["recipe_scene"] = str(path)
+    c, r = out["best_constant"], out["recipe"]
+    gain = out["drying_end_gain"]
+    print(f"lyodrum design: best constant wall {c['wall_temperature_C']:.1f} degC: drying end "
+          f"{c['drying_end_s'] / 3600:.3f} h; recipe: drying end "
+          f"{r['drying_end_s'] / 3600:.3f} h, hottest icy bead {r['max_icy_C']:.1f} degC"
+          + (f" ({100 * gain:+.1f} % sooner)" if gain is not None else "")
+          + f" -> {path} (run it: lyodrum estimate {path})", file=sys.stderr)
+    return out
+
+
 def run(scene: Scene, args) -> int:
     t0 = time.perf_counter()
     _check_args(args)
@@ -147,6 +220,8 @@ def run(scene: Scene, args) -> int:
     print(f"lyodrum design: {len(points)} points ({summary['feasible']} feasible; "
           f"{table.added} computed, {skipped} kept) on {where}, {summary['wall_time_s']:.1f} s "
           f"-> {args.out}; {line}", file=sys.stderr)
+    if args.optimise and not interrupted:
+        summary["optimised"] = _optimise(args, base, axes, result, best, extra)
     if args.json:
         from coupling.output.tables import json_text
 
