@@ -70,6 +70,12 @@ def _check_args(args) -> None:
 
         check_figure_path(args.plot, "--plot")
     check_sets(args.set)
+    if args.optimise:
+        margin_of(args)
+        check_output_path(recipe_path(args), "--recipe-out")
+        if recipe_path(args).suffix.lower() != ".toml":
+            raise InputError("--recipe-out", (), f"the recipe scene is a .toml file, got "
+                             f"{recipe_path(args)}")
 
 
 def recipe_path(args) -> Path:
