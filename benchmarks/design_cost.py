@@ -7,9 +7,11 @@ Runs ``lyodrum design scenes/paper_drum.toml`` with the gas gap, radiation and v
 on (``material.pore_diameter`` = ``--pores``, ``material.collapse_temperature = -5 degC``) over a
 4 x 4 grid, wall temperature 0, 10, 20, 30 degC x pressure 0.1, 0.2, 0.5, 1 mbar, on the command's
 default local cluster of 2 workers, from scratch (no earlier table), and records the wall time,
-the points per minute and the design table's fastest feasible point; the table and the plot go
-to ``--out`` (default `benchmarks/results/design/`). The acceptance of issue 16 asks for under
-10 minutes on the 2-core machine.
+the points per minute and the design table's fastest feasible point; then the same command with
+``--optimise`` (the grid's points kept from the first run, so its wall time is the optimiser's:
+~12 reduced-model estimates at 4 replicates) with the recipe against the best constant wall. The
+table, the plot and the recipe scene go to ``--out`` (default `benchmarks/results/design/`). The
+acceptance of issue 16 asks for each under 10 minutes on the 2-core machine.
 """
 from __future__ import annotations
 
@@ -51,7 +53,16 @@ def main() -> None:
     if r.returncode != 0:
         sys.exit(f"design failed: {r.stderr[-2000:]}")
     summary = json.loads(r.stdout)
-    figures = {"wall_time_s": wall, "points": summary["points"],
+    t1 = time.perf_counter()
+    r2 = subprocess.run([*cmd, "--optimise", "--recipe-out", str(out / f"design_{tag}.recipe.toml")],
+                        capture_output=True, text=True, cwd=ROOT)
+    wall_opt = time.perf_counter() - t1
+    if r2.returncode != 0:
+        sys.exit(f"design --optimise failed: {r2.stderr[-2000:]}")
+    opt = json.loads(r2.stdout)["optimised"]
+    opt["recipe_scene"] = str(Path(opt["recipe_scene"]).resolve().relative_to(ROOT))
+    figures = {"wall_time_s": wall, "optimise_wall_time_s": wall_opt, "optimised": opt,
+               "points": summary["points"],
                "points_per_min": 60.0 * summary["points"] / wall,
                "feasible": summary["feasible"], "fastest_feasible": summary["fastest_feasible"],
                "pore_diameter_m": a.pores, "load_before": load0, "load_after": os.getloadavg(),

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-MELTING = 273.15  # [K] an icy bead above it melts back, whatever the product
+from reduced.sublimation import MELTING  # noqa: F401  (the limit without a collapse temperature)
 
 
 @njit(cache=True)

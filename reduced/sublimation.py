@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 TRIPLE_POINT_TEMPERATURE = 273.16  # [K]
+MELTING = 273.15  # [K] an icy bead above it melts back, whatever the product
 TRIPLE_POINT_PRESSURE = 611.657  # [Pa]
 LOWEST_TEMPERATURE = 50.0  # [K], lower end of the correlation's range
 _A = (-21.2144006, 27.3203819, -6.10598130)

@@ -21,8 +21,7 @@ from coupling.scene import settings as S
 from coupling.errors import InputError
 from coupling.sizes import check_grid
 from coupling.scene.schema import PLACEMENT, RECIPE, SCHEMA, Key, TableArray, all_keys
-from reduced.product import MELTING
-from reduced.sublimation import sublimation_temperature
+from reduced.sublimation import MELTING, sublimation_temperature
 from coupling.scene.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
 
 RANDOM_CLOSE_PACKING = 0.64  # the densest a random bed of equal spheres gets
