@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from reduced.sublimation import MELTING  # noqa: F401  (the limit without a collapse temperature)
 
 
 @njit(cache=True)

@@ -106,7 +106,7 @@ def _optimise(args, base, axes, table, best, extra) -> dict:
     from coupling.scene.load import load
     from coupling.scene.units import TEMPERATURE, quantity
     from coupling.studies.optimise import optimise, write_recipe_scene
-    from reduced.product import MELTING
+    from reduced.sublimation import MELTING
 
     walls = dict(axes)["drum.wall_temperature"]
     T_hot = max(quantity(v, TEMPERATURE) for v in walls)

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from reduced.product import MELTING
+from reduced.sublimation import MELTING
 
 
 def product_temperature(scene, icy_peak, icy_peak_time, S: float) -> dict:
