@@ -6,7 +6,11 @@ bit for bit. They were recomputed (the commit is in the file) once the intended 
 issues 18 and 21 landed: `estimate`, `sweep` and both `validate` cases changed with the step
 chosen by accuracy instead of by the output interval; `calibrate` changed only in the impacts'
 geometry sums (the exact Hertz contact-time prefactor 2.8683 instead of 2.87); `dem`,
-`accuracy` and `estimate --model penetration` were identical (new keys only). To recompute, run
+`accuracy` and `estimate --model penetration` were identical (new keys only). Issue 16 (vapour
+transport, product temperature, recipes) recomputed `calibrate`, `dem`, `estimate` and `sweep`
+with `--only` at 8805f2f (the file's `commit`; the other cases are those of 2319e3a): new
+columns and keys, and the scene digests and point ids that hash the new scene keys; every number
+was unchanged. To recompute, run
 this module as a script on a checkout (here on 674eb5c, as first done):
 
     git worktree add /tmp/base 674eb5c

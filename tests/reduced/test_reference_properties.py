@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 from reduced import bead
 from reduced.history import FIXED, ContactHistory
-from reduced.law import C_DRY, C_ICE, C_W, DH_SUB, M_D, T_SUB, X_DES
+from reduced.law import C_DRY, C_ICE, C_W, DH_SUB, M_D, N_PARAMS, R_BEAD, T_SUB, V_BEAD, X_DES
 from reduced.reference import solve_reference
 from reduced.reference_cvode import default_atol
 from reduced.reference_switching import INSIDE_ATOL
@@ -35,6 +35,15 @@ from tests.reduced.test_properties import laws, residual, states
 RTOL = 1e-8
 T_TOL = 100 * RTOL * 300.0  # [K]
 X_TOL = 100 * RTOL * 0.33
+
+
+def printed_law(head: np.ndarray) -> np.ndarray:
+    """A law printed when it had 17 entries (before vapour transport), as the law of today: the
+    entries added since are those of the heat-limited law (reduced.law.BeadLaw.packed)."""
+    law = np.zeros(N_PARAMS)
+    law[:head.size] = head
+    law[R_BEAD] = (3.0 * law[V_BEAD] / (4.0 * np.pi)) ** (1.0 / 3.0)
+    return law
 
 
 def wall_temperatures(law):
@@ -217,6 +226,7 @@ def test_a_bead_equilibrated_on_its_isobar_does_not_make_the_switching_chatter()
                     8.91569038e-04, 5.00000000e-02, 2.40000000e+00, 6.18529607e-01,
                     6.54498469e-08, 9.17000000e+02, 3.30000000e-01, 1.00000000e+00,
                     1.00000000e+03])
+    law = printed_law(law)
     T0, X0 = 235.0, 0.172207722
     t_end = 10.0 ** 2.4
     r = solve_reference(law, constant_wall_history(1, t_end, 1, 1.0), T0, X0, 273.15,
@@ -237,6 +247,7 @@ def test_a_bead_on_its_isobar_next_to_an_identical_cooling_bead_never_readsorbs(
                     1.543669441966142, 4.18, 2722.539103532352, 2450.0, 1.192092896e-07,
                     1.101540492975922, 2.4, 0.3694088524637147, 6.544984694978737e-08, 917.0,
                     0.33, 1.0, 1000.0])
+    law = printed_law(law)
     T0, X0, t_end = 300.42527866259184, 0.1421047838994514, 1.0000510245411431e-04
     h = ContactHistory(np.array([0.0, t_end]), np.array([[0.0, 1e-3]]), np.array([0, 1]),
                        np.array([0]), np.array([1]), np.array([2e-3]), wall_mode=FIXED)
