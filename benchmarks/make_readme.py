@@ -45,6 +45,8 @@ INDEX = {
                            "2.5-3.5 min per lyodrum seed; LIGGGHTS atom dumps ~3 + 9 min"),
     "reference_cost.py": ("What does the stiff reference solver (CVODE) cost against the fast one?",
                           "~6 min"),
+    "validate_vapour.py": ("Does the reduced model match full thermal DEM with vapour transport, the hottest icy bead included?",
+                           "~5 min per pore size (3 DEM seeds of validate_small at S = 100)"),
     "vapour_transport.py": ("How much does vapour transport through the dried shell slow the paper scene at 0.5 mbar with gas gap and radiation, and how hot do its icy beads get, by pore diameter?",
                             "~5 min (6 estimates)"),
     "design_cost.py": ("What does `lyodrum design` cost on the paper scene's gas + radiation variant with vapour transport, and which points are feasible?",
