@@ -5,7 +5,7 @@ transport, and what design space does it show?
 
 Runs ``lyodrum design scenes/paper_drum.toml`` with the gas gap, radiation and vapour transport
 on (``material.pore_diameter`` = ``--pores``, ``material.collapse_temperature = -5 degC``) over a
-4 x 4 grid, wall temperature 0, 10, 20, 30 degC x pressure 0.1, 0.2, 0.5, 1 mbar, on the command's
+4 x 3 grid, wall temperature 0, 10, 20, 30 degC x pressure 0.1, 0.2, 0.5 mbar, on the command's
 default local cluster of 2 workers, from scratch (no earlier table), and records the wall time,
 the points per minute and the design table's fastest feasible point; then the same command with
 ``--optimise`` (the grid's points kept from the first run, so its wall time is the optimiser's:
@@ -29,7 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes" / "paper_drum.toml"
 SETS = ["effects.gas_conduction=true", "effects.radiation=true", "effects.vapour_transport=true",
         "material.collapse_temperature=-5 degC"]
-GRID = ["--wall-temperature", "0,10,20,30", "degC", "--pressure", "0.1,0.2,0.5,1", "mbar"]
+# 1 mbar is left out: there the bead's thermal step is short against the contact cycles and the
+# estimate replays the recorded contacts frame by frame (~8 min a point here; at the shipped
+# 400 h cap the size guard refuses it), which no 10-minute design fits
+GRID = ["--wall-temperature", "0,10,20,30", "degC", "--pressure", "0.1,0.2,0.5", "mbar"]
 
 
 def main() -> None:
@@ -43,7 +46,7 @@ def main() -> None:
     table, plot = out / f"design_{tag}.csv", out / f"design_{tag}.png"
     table.unlink(missing_ok=True)
     sets = [*SETS, f"material.pore_diameter={a.pores * 1e6:g} um"]
-    cmd = [sys.executable, "-m", "cli", "design", str(SCENE),
+    cmd = [sys.executable, "-m", "cli", "design", str(SCENE.relative_to(ROOT)),
            *[x for s in sets for x in ("--set", s)], *GRID, "--out", str(table),
            "--plot", str(plot), "--json"]
     load0 = os.getloadavg()
@@ -61,6 +64,9 @@ def main() -> None:
         sys.exit(f"design --optimise failed: {r2.stderr[-2000:]}")
     opt = json.loads(r2.stdout)["optimised"]
     opt["recipe_scene"] = str(Path(opt["recipe_scene"]).resolve().relative_to(ROOT))
+    # the table's messages and scene column name the checkout: keep the files free of it
+    for f in (table, out / f"design_{tag}.recipe.toml"):
+        f.write_text(f.read_text(encoding="utf-8").replace(str(ROOT) + "/", ""), encoding="utf-8")
     figures = {"wall_time_s": wall, "optimise_wall_time_s": wall_opt, "optimised": opt,
                "points": summary["points"],
                "points_per_min": 60.0 * summary["points"] / wall,

@@ -50,7 +50,7 @@ INDEX = {
     "vapour_transport.py": ("How much does vapour transport through the dried shell slow the paper scene at 0.5 mbar with gas gap and radiation, and how hot do its icy beads get, by pore diameter?",
                             "~5 min (6 estimates)"),
     "design_cost.py": ("What does `lyodrum design` cost on the paper scene's gas + radiation variant with vapour transport, and which points are feasible?",
-                       "~5-10 min (16 points on 2 workers)"),
+                       "~5 min (12 points on 2 workers, then ~12 estimates for --optimise)"),
     "sweep_throughput.py": ("How fast does `lyodrum sweep` run on 1 and 2 Dask workers, and what is the overhead?",
                             "a few minutes (8 points per worker count)"),
     "reduced_speed.py": ("How fast and how accurate is the reduced model's fast solver, from 1e3 to 1e5 beads?",
