@@ -40,7 +40,7 @@ def dispatch(command: str, args) -> int:
         scene = scene_module.load(args.scene)
     elif command == "design":
         from coupling.scene import load as scene_module
-        from coupling.commands.design import AUTO_SUBLIMATION, check_sets
+        from coupling.studies.design import AUTO_SUBLIMATION, check_sets
 
         # the pressure axis needs T_sub to follow it (coupling.commands.design)
         check_sets(args.set)

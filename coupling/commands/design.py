@@ -20,9 +20,9 @@ from coupling.commands import sweep as sweep_cmd
 from coupling.errors import InputError
 from coupling.scene.settings import Scene
 from coupling.studies import design as D
+from coupling.studies.design import AUTO_SUBLIMATION, check_sets
 from coupling.studies import sweep as sw
 
-AUTO_SUBLIMATION = 'process.sublimation_temperature="auto"'
 
 
 def design_axes(args) -> list[tuple[str, tuple[str, ...]]]:
@@ -33,19 +33,6 @@ def design_axes(args) -> list[tuple[str, tuple[str, ...]]]:
             continue
         axes.append((key, tuple(D.parse_grid(option, tokens, kind))))
     return axes
-
-
-def check_sets(sets) -> None:
-    """--set may fix any key but the axes and T_sub (which follows the pressure)."""
-    swept = {k for _, k, _ in D.AXES}
-    for item in sets:
-        key = item.split("=", 1)[0].strip()
-        if key in swept:
-            raise InputError("--set", key, "is an axis of the design: give its values with its "
-                             "option (--wall-temperature, --pressure, --speed)")
-        if key == "process.sublimation_temperature":
-            raise InputError("--set", key, "follows process.pressure in a design (a pinned T_sub "
-                             "would leave the pressure axis without its main effect)")
 
 
 def _pinned_sublimation(path) -> float | None:

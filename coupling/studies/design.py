@@ -40,6 +40,9 @@ QUANTITIES = {
     "wall_heat_flux_peak_W_per_m2": ("process_quantities.wall_heat_flux_peak_W_per_m2", 1.0),
 }
 
+#: a design's T_sub follows its pressure axis
+AUTO_SUBLIMATION = 'process.sublimation_temperature="auto"'
+
 _NUMBER = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*$")
 _VALUE = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*(.*?)\s*$")
 
@@ -125,3 +128,16 @@ def fastest_feasible(table: pd.DataFrame, keys) -> dict | None:
         v = best[name]
         out[name] = None if v is None or not np.isfinite(v) else float(v)
     return out
+
+
+def check_sets(sets) -> None:
+    """--set may fix any key but the axes and T_sub (which follows the pressure)."""
+    swept = {k for _, k, _ in AXES}
+    for item in sets:
+        key = item.split("=", 1)[0].strip()
+        if key in swept:
+            raise InputError("--set", key, "is an axis of the design: give its values with its "
+                             "option (--wall-temperature, --pressure, --speed)")
+        if key == "process.sublimation_temperature":
+            raise InputError("--set", key, "follows process.pressure in a design (a pinned T_sub "
+                             "would leave the pressure axis without its main effect)")
