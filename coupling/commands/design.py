@@ -175,7 +175,7 @@ def run(scene: Scene, args) -> int:
     interrupted = False
     if todo:
         client, cluster, where = sweep_cmd._client(args)
-    bar = sweep_cmd._progress(len(points), len(points) - len(todo))
+    bar = sweep_cmd._progress(len(points), len(points) - len(todo), desc="design")
     try:
         if todo:
             sweep_cmd._run_points(client, todo, table, bar, scene_text, scene_path, {},

@@ -157,10 +157,10 @@ def _sigint_ignored():
         signal.signal(signal.SIGINT, previous)
 
 
-def _progress(total: int, initial: int):
+def _progress(total: int, initial: int, desc: str = "sweep"):
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, unit="point", desc="sweep", file=sys.stderr,
+    return tqdm(total=total, initial=initial, unit="point", desc=desc, file=sys.stderr,
                 leave=False, dynamic_ncols=True)
 
 
