@@ -215,12 +215,4 @@ def run(scene: Scene, args) -> int:
           f"-> {args.out}; {line}", file=sys.stderr)
     if args.optimise and not interrupted:
         summary["optimised"] = _optimise(args, base, axes, result, best, extra)
-    if args.json:
-        from coupling.output.tables import json_text
-
-        print(json_text(summary, indent=1))
-    if interrupted:
-        print("interrupted: the table holds the points finished so far; the same command "
-              "resumes", file=sys.stderr)
-        return 130
-    return 0
+    return sweep_cmd.finish(summary, args, interrupted)

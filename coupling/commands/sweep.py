@@ -224,6 +224,11 @@ def run(scene: Scene, args) -> int:
     print(f"lyodrum sweep: {summary['points']} points ({counts['ok']} ok, {counts['failed']} "
           f"failed; {computed} computed, {skipped} kept from {args.out}) on {where}, "
           f"{summary['wall_time_s']:.1f} s -> {args.out}", file=sys.stderr)
+    return finish(summary, args, interrupted)
+
+
+def finish(summary: dict, args, interrupted: bool) -> int:
+    """Print the `--json` object and, after Ctrl-C, how to resume; the exit status."""
     if args.json:
         from coupling.output.tables import json_text
 
