@@ -129,7 +129,7 @@ def _implicit_step(p, T, X, K, T_s, dt):
     """One backward-Euler step of an icy bead (module docstring); returns (T, X)."""
     m = p[M_D]
     h0 = bead.stored_heat(p, T, X)
-    T_e, X_e, q = bead.exchange_fixed_sensible(p, T, X, K, T_s, dt)
+    T_e, X_e, _ = bead.exchange_fixed_sensible(p, T, X, K, T_s, dt)
     if T_e <= p[T_SUB]:  # below T_sub nothing sublimates: the exact sensible step
         return T_e, X_e
     K_dt_m = K * dt / m

@@ -170,25 +170,9 @@ def run(scene: Scene, args) -> int:
         if p.index in load_errors and not table.done(p):
             table.add(p, sw.failed_row(p.values, load_errors[p.index]))
     todo = [p for p in points if not table.done(p)]
-    client = cluster = None
-    where = "none needed (every point kept)"
-    interrupted = False
-    if todo:
-        client, cluster, where = sweep_cmd._client(args)
-    bar = sweep_cmd._progress(len(points), len(points) - len(todo), desc="design")
-    try:
-        if todo:
-            sweep_cmd._run_points(client, todo, table, bar, scene_text, scene_path, {},
-                                  Path(str(args.out) + ".calibration"), None, extra=extra)
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        bar.close()
-        try:
-            table.flush()
-        finally:
-            if client is not None:
-                sweep_cmd._close(client, cluster)
+    interrupted, where, _ = sweep_cmd.run_grid(
+        args, len(points), todo, table, scene_text, scene_path, {},
+        Path(str(args.out) + ".calibration"), None, extra=extra, desc="design")
     rows = table.frame()
     result = D.design_table(rows, keys, base.process.max_vapour_flow)
     from coupling.output.tables import write_table

@@ -192,25 +192,8 @@ def run(scene: Scene, args) -> int:
             table.add(p, sw.failed_row(p.values, load_errors[p.index]))
     todo = [p for p in todo if not table.done(p)]
     cal_dir = Path(str(args.out) + ".calibration")
-    interrupted, where = False, "none needed (every point kept)"
-    calibrations = {"run": 0, "cached": 0}
-    client = cluster = None
-    if todo:  # a scheduler that cannot be reached spoils every point: exit 2, nothing written
-        client, cluster, where = _client(args)
-    bar = _progress(len(points), len(points) - len(todo))
-    try:
-        if todo:
-            calibrations = _run_points(client, todo, table, bar, scene_text, scene_path,
-                                       cal_first, cal_dir, duration)
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        bar.close()
-        try:
-            table.flush()
-        finally:
-            if client is not None:
-                _close(client, cluster)
+    interrupted, where, calibrations = run_grid(args, len(points), todo, table, scene_text,
+                                                scene_path, cal_first, cal_dir, duration)
     counts, computed = table.counts(), table.added
     summary = {"points": len(points), "ok": counts["ok"], "failed": counts["failed"],
                "computed": computed, "skipped": skipped, "calibrations": calibrations,
@@ -238,6 +221,33 @@ def finish(summary: dict, args, interrupted: bool) -> int:
               "resumes", file=sys.stderr)
         return 130
     return 0
+
+
+def run_grid(args, n_points: int, todo, table, scene_text, scene_path, cal_first, cal_dir,
+             duration, extra=(), desc: str = "sweep"):
+    """Run the points `todo` on the cluster of `args` into `table`, with a progress bar; the
+    table is flushed and the cluster closed whatever happens. Returns (interrupted, where the
+    points ran, {"run": calibrations run, "cached": reused})."""
+    interrupted, where = False, "none needed (every point kept)"
+    calibrations = {"run": 0, "cached": 0}
+    client = cluster = None
+    if todo:  # a scheduler that cannot be reached spoils every point: exit 2, nothing written
+        client, cluster, where = _client(args)
+    bar = _progress(n_points, n_points - len(todo), desc)
+    try:
+        if todo:
+            calibrations = _run_points(client, todo, table, bar, scene_text, scene_path,
+                                       cal_first, cal_dir, duration, extra)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        try:
+            table.flush()
+        finally:
+            if client is not None:
+                _close(client, cluster)
+    return interrupted, where, calibrations
 
 
 def _run_points(client, todo, table, bar, scene_text, scene_path, cal_first, cal_dir, duration,
