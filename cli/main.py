@@ -145,6 +145,25 @@ def build_parser() -> argparse.ArgumentParser:
     # negative numbers for values by default)
     p._negative_number_matcher = re.compile(r"^-\d")
 
+    p = command("fit", "fit uncertain parameters to pilot-plant measurements")
+    p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
+    _add_common(p)
+    p.add_argument("--data", metavar="F", required=True,
+                   help="measurements (.csv or .parquet): time_s and time-series columns "
+                        "(T_mean_C, X_mean, drying_rate_per_s, wall_heat_flow_W, ...), optional "
+                        "<column>_sd; missing values allowed")
+    p.add_argument("--free", action="append", required=True, metavar="KEY[=LO:HI]",
+                   help="a scene key to fit, with optional bounds in its units, e.g. "
+                        "--free process.gas.accommodation=0.3:1 (repeatable)")
+    p.add_argument("--out", metavar="FITTED.toml", required=True,
+                   help="the scene with the fitted values and a [fit] table")
+    p.add_argument("--plot", metavar="F", help="data against the fit with bands, a panel per column")
+    p.add_argument("--model", choices=("reduced", "penetration"), default="reduced",
+                   help="reduced stochastic model at S = 1 (default) or the fast penetration model")
+    p.add_argument("--draws", metavar="N", type=int, default=None,
+                   help="parameter sets an estimate on FITTED.toml re-estimates over (default 16; "
+                        "0: no parameter interval)")
+
     p = command("replay", "open a recording in the rerun viewer")
     p.add_argument("file", metavar="F.rrd", help="rerun recording")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead of the native one")

@@ -20,7 +20,8 @@ import sys
 from coupling.errors import InputError, printable
 
 DURATION_OPTIONS = ("duration", "every", "trajectory_every", "checkpoint_every", "budget")
-COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "design", "replay")
+COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "design", "fit",
+            "replay")
 
 
 def dispatch(command: str, args) -> int:
@@ -92,7 +93,7 @@ def _check_paths(command: str, args, scene) -> None:
     from coupling.output.tables import check_distinct_paths
 
     inputs = [("the scene", scene.path)]
-    reads_statistics = (command in ("estimate", "accuracy", "sweep", "design")
+    reads_statistics = (command in ("estimate", "accuracy", "sweep", "design", "fit")
                         and scene.reduced.contacts.model == "statistics"
                         and getattr(args, "model", "reduced") == "reduced")
     if reads_statistics:
@@ -119,6 +120,9 @@ def _check_paths(command: str, args, scene) -> None:
     elif command == "accuracy":
         outputs = [("--plot", get("plot")), ("--out", get("out"))]
     elif command in ("sweep", "design"):
+        outputs = [("--out", get("out")), ("--plot", get("plot"))]
+    elif command == "fit":
+        inputs.append(("the data (--data)", args.data))
         outputs = [("--out", get("out")), ("--plot", get("plot"))]
     check_distinct_paths(inputs, outputs)
 

@@ -73,6 +73,8 @@ def run(scene: Scene, args) -> int:
     finally:
         bar.close()
     summary = estimate_fields(scene, out.summary)
+    if scene.fit is not None and scene.fit.keys and scene.fit.draws > 0 and not out.result.interrupted:
+        summary.update(_parameter_interval(scene, summary))
     written = _write_outputs(scene, args, out, summary)
     if written:
         summary["notes"] = summary["notes"] + [f"wrote {w}" for w in written]
@@ -83,6 +85,24 @@ def run(scene: Scene, args) -> int:
         print("interrupted: the outputs above hold what was computed so far", file=sys.stderr)
         return 130
     return 0
+
+
+def _parameter_interval(scene, summary: dict) -> dict:
+    """The drying end re-estimated over parameter sets drawn from the scene's [fit] table
+    (`coupling.fit.propagate`), with a bar on stderr."""
+    from tqdm import tqdm
+
+    from coupling.fit.propagate import propagate
+    from coupling.output.tables import json_ready
+
+    bar = tqdm(total=scene.fit.draws, unit="set", file=sys.stderr, leave=False, delay=1.0,
+               desc="parameter uncertainty")
+    try:
+        extra = propagate(scene, summary, progress=lambda k, n: bar.update(k - bar.n))
+    finally:
+        bar.close()
+    extra["notes"] = summary["notes"] + extra["parameter_uncertainty"]["notes"]
+    return json_ready(extra)
 
 
 def _print_results(text: str, summary: dict, as_json: bool) -> None:

@@ -175,6 +175,12 @@ def estimate_summary(result: dict) -> str:
         reason = r.get("reason") or "not reached within the duration"
         wet = f" ({r['wet_beads']} beads still wet)" if r.get("wet_beads") else ""
         lines.append(f"{what}: NOT REACHED{wet}: {reason}")
+    pu = r.get("parameter_uncertainty")
+    if pu and r.get("drying_end_total_ci_s"):
+        lo, hi = r["drying_end_total_ci_s"]
+        lines.append(f"  with the fitted parameters' uncertainty ({pu['draws']} parameter sets of "
+                     f"{', '.join(pu['keys'])}): 95 % {_short(lo)} .. {_short(hi)} (the interval "
+                     "above is the model's stochastic one alone)")
     if _finite(r.get("primary_drying_end_s")):
         lines.append("primary drying end (last bead ice-free): "
                      + _end(r["primary_drying_end_s"], r.get("primary_drying_end_ci_s"), r.get("replicates")))

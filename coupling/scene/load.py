@@ -348,7 +348,43 @@ def _build(path: Path, v: dict, raw: dict, overrides: tuple[str, ...]) -> S.Scen
         process=S.Process(**process, sublimation_temperature=t_sub, sublimation_temperature_source=source),
         effects=dataclasses.replace(S.SCENE_EFFECTS, **v["effects"]), dem=S.Dem(**v["dem"]), reduced=S.Reduced(**reduced),
         indicators=S.Indicators(**v["indicators"]), overrides=overrides,
+        fit=_fit_table(v["fit"], str(path)),
     )
+
+
+def _fit_table(values: dict, file: str) -> S.Fit | None:
+    """The [fit] table, checked for consistency (`lyodrum fit` writes it; an edit can break it)."""
+    if not values:
+        return None
+    fit = S.Fit(**values)
+    n = len(fit.keys)
+    for name in ("values", "lower", "upper", "scales", "identifiable"):
+        if len(getattr(fit, name)) != n:
+            raise InputError(file, ("fit.keys", f"fit.{name}"),
+                             f"fit.{name} has {len(getattr(fit, name))} entries for {n} keys")
+    for i, key in enumerate(fit.keys):
+        if key not in _ALL_KEYS:
+            raise InputError(file, "fit.keys", f"entry {i}: unknown key {key!r}{_suggest(key)}")
+        if fit.keys.index(key) != i:
+            raise InputError(file, "fit.keys", f"{key} is given twice")
+        if not fit.lower[i] <= fit.values[i] <= fit.upper[i]:
+            raise InputError(file, ("fit.values", "fit.lower", "fit.upper"),
+                             f"entry {i} ({key}): the value {fit.values[i]:g} is outside its bounds "
+                             f"[{fit.lower[i]:g}, {fit.upper[i]:g}]")
+        if fit.scales[i] == "log" and not fit.values[i] > 0:
+            raise InputError(file, ("fit.scales", "fit.values"),
+                             f"entry {i} ({key}): a log scale needs a positive value")
+    cov = fit.covariance
+    if len(cov) != n or any(len(row) != n for row in cov):
+        raise InputError(file, "fit.covariance", f"expected {n} rows of {n} numbers (one per key)")
+    for i in range(n):
+        if cov[i][i] < 0:
+            raise InputError(file, "fit.covariance", f"entry [{i}][{i}] (a variance) is negative")
+        for j in range(i):
+            if not math.isclose(cov[i][j], cov[j][i], rel_tol=1e-6, abs_tol=1e-300):
+                raise InputError(file, "fit.covariance", f"not symmetric: [{i}][{j}] = "
+                                 f"{cov[i][j]:g}, [{j}][{i}] = {cov[j][i]:g}")
+    return fit
 
 
 def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:

@@ -24,6 +24,7 @@ SECTIONS = {
     "material": S.Material,
     "process": S.Process, "process.gas": S.Gas, "effects": S.Effects, "dem": S.Dem,
     "reduced": S.Reduced, "reduced.contacts": S.ContactModel, "indicators": S.Indicators,
+    "fit": S.Fit,
 }
 
 # defaults the loader derives (no dataclass default), as the user sees them
@@ -189,6 +190,22 @@ MEANING: dict[str, tuple[str, str]] = {
     "indicators.heating_rate_rise": ("fraction of the heating-rate peak during initial heating", ""),
     "indicators.drying_rate_fall": ("fraction of the maximum drying rate", ""),
     "indicators.wall_heat_flow_fall": ("fraction of the plateau wall heat flow", ""),
+    "fit": ("written by `lyodrum fit` (docs/commands.md \"Fitting to pilot data\"): what the fitted "
+            "values rest on; `estimate` carries their uncertainty into a second interval", ""),
+    "fit.data": ("the measurements the fit used, relative to the scene", ""),
+    "fit.model": ('"reduced" or "penetration": the model fitted', ""),
+    "fit.method": ("how the values and intervals were found", ""),
+    "fit.keys": ("the fitted scene keys", ""),
+    "fit.values": ("their fitted values, SI units (the scene's keys hold the same values)", ""),
+    "fit.lower": ("their lower bounds in the fit, SI", ""),
+    "fit.upper": ("their upper bounds in the fit, SI", ""),
+    "fit.scales": ('"log" (fitted in ln of the value) or "linear", per key', ""),
+    "fit.identifiable": ("per key: did the data determine it (false: drawn over its bounds)", ""),
+    "fit.covariance": ("the fitted values' covariance, SI units (rows and columns in the order "
+                       "of fit.keys; 0 for a key not identifiable)", ""),
+    "fit.chi2_per_dof": ("the fit's chi2 per degree of freedom", ""),
+    "fit.draws": ("parameter sets `estimate` re-estimates over for the parameter interval (0: none)",
+                  "16"),
 }
 
 # SI unit -> (display unit, factor to divide by), for defaults written as a user would
@@ -220,6 +237,8 @@ def describe(read) -> tuple[str, str, str]:
         return f"{k.name}, e.g. {k.example}", k.si, rng
     if name.startswith("text."):
         return "string", "-", f"at most {free['max_length']} characters"
+    if name.startswith("array_of."):
+        return "array", "-", "one entry per fitted key"
     if name.startswith("vector."):
         k = free["kind"]
         return f"three of {k.name}", k.si, "any"

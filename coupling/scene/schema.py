@@ -79,6 +79,7 @@ def number(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, h
         return x
 
     outside = repr(float(lo - 1.0)) if math.isfinite(lo) else repr(float(hi + 1.0))
+    read.kind, read.range = None, (lo, hi, lo_open, hi_open)
     return _with_bad(read, "nan", outside, '"0.5 mm"')
 
 
@@ -169,6 +170,9 @@ def quantity(kind: U.Kind, positive: bool = False, nonnegative: bool = False,
         return x
 
     unit = _unit_of(kind)
+    bound = math.inf if max_abs is None else max_abs
+    read.kind = kind
+    read.range = (0.0, bound, positive, False) if positive or nonnegative else (-bound, bound, False, False)
     outside = f'"-1 {unit}"' if positive or nonnegative else _beyond(max_text)
     return _with_bad(read, f'"1e999 {unit}"', outside, f'"1 {_other_unit(kind)}"')
 
@@ -190,6 +194,7 @@ def _temperature(value) -> float:
 
 
 temperature = _with_bad(_temperature, '"1e999 degC"', '"-300 degC"', '"20 mm"')
+temperature.kind, temperature.range = U.TEMPERATURE, (0.0, math.inf, True, False)
 
 
 def _auto_or_duration(value):
@@ -235,6 +240,32 @@ def vector(kind: U.Kind, max_abs: float | None = None, max_text: str = ""):
     far = _beyond(max_text) if max_abs else f'"1e3 {unit}"'
     return _with_bad(read, f'["nan {unit}", {zero}, {zero}]', f"[{far}, {zero}, {zero}]",
                      f'["1 {_other_unit(kind)}", {zero}, {zero}]')
+
+
+def array_of(item, name: str, bad_item: tuple[str, str, str]):
+    """A TOML array whose entries each pass ``item`` (a reader); `bad_item` are one bad entry
+    per category, as TOML text."""
+
+    def read(value):
+        if not isinstance(value, list):
+            raise BadValue(f"expected an array of {name}, got {_show(value)}")
+        out = []
+        for i, v in enumerate(value):
+            try:
+                out.append(item(v))
+            except BadValue as exc:
+                raise BadValue(f"entry {i}: {exc}") from None
+        return tuple(out)
+
+    return _with_bad(read, *(f"[{b}]" for b in bad_item))
+
+
+def _finite_number(value) -> float:
+    return _number(value)
+
+
+NUMBERS = array_of(_finite_number, "numbers", ("nan", '"1 mm"', '"1 mm"'))
+MATRIX = array_of(NUMBERS, "arrays of numbers", ("[nan]", "[true]", '["1 mm"]'))
 
 
 MOLAR_MASS = U.Kind("a molar mass", "kg/mol", '"18.015 g/mol"')
@@ -359,6 +390,23 @@ SCHEMA: dict = {
         "heating_rate_rise": Key(POSITIVE_FRACTION),
         "drying_rate_fall": Key(POSITIVE_FRACTION),
         "wall_heat_flow_fall": Key(POSITIVE_FRACTION),
+    },
+    # written by `lyodrum fit` (coupling.fit.scene_out): what the fitted values rest on, and
+    # their covariance, for the estimate's parameter interval (coupling.fit.propagate)
+    "fit": {
+        "data": Key(text(4096)),
+        "model": Key(choice("reduced", "penetration")),
+        "method": Key(text(400)),
+        "keys": Key(array_of(text(200), "key names", ("nan", "5", "5"))),
+        "values": Key(NUMBERS),
+        "lower": Key(NUMBERS),
+        "upper": Key(NUMBERS),
+        "scales": Key(array_of(choice("log", "linear"), '"log" or "linear"',
+                               ("nan", '"none"', "5"))),
+        "identifiable": Key(array_of(boolean, "true or false", ("nan", "2", '"yes"'))),
+        "covariance": Key(MATRIX),
+        "chi2_per_dof": Key(NONNEGATIVE),
+        "draws": Key(integer(0, 10_000)),
     },
 }
 

@@ -155,6 +155,25 @@ class Indicators:
 
 
 @dataclass(frozen=True)
+class Fit:
+    """The [fit] table `lyodrum fit` writes: the fitted keys (SI values and bounds), how each
+    was scaled in the fit, whether the data determined it, and the covariance (SI units)."""
+
+    keys: tuple[str, ...] = ()
+    values: tuple[float, ...] = ()
+    lower: tuple[float, ...] = ()
+    upper: tuple[float, ...] = ()
+    scales: tuple[str, ...] = ()
+    identifiable: tuple[bool, ...] = ()
+    covariance: tuple[tuple[float, ...], ...] = ()
+    data: str = ""
+    model: str = "reduced"
+    method: str = ""
+    chi2_per_dof: float | None = None
+    draws: int = 16  # parameter sets `estimate` re-estimates over (0: none)
+
+
+@dataclass(frozen=True)
 class Scene:
     path: Path  # the scene file (for messages and relative paths)
     name: str
@@ -170,6 +189,7 @@ class Scene:
     digest: str = ""  # sha256 of the resolved settings (provenance, checkpoints)
     overrides: tuple[str, ...] = ()  # the --set KEY=VALUE strings applied
     notes: tuple[str, ...] = ()  # the loader's warnings (one line each), for stderr and JSON
+    fit: Fit | None = None  # the [fit] table of a fitted scene (`lyodrum fit`)
 
     @cached_property
     def resolved(self):
