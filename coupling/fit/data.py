@@ -61,15 +61,20 @@ def read_measurements(path) -> Measurements:
     if not p.is_file():
         raise InputError(file, (), "no such data file")
     try:
+        # the names as written: pandas renames a CSV's second "X" to "X.1", and pyarrow refuses
+        # a Parquet table with a name twice before pandas sees its columns
+        header = _header(p, suffix)
+        if len(set(header)) != len(header):
+            dup = next(c for c in header if header.count(c) > 1)
+            raise InputError(file, dup, "the column is given twice")
         table = pd.read_csv(p) if suffix == ".csv" else pd.read_parquet(p)
+    except InputError:
+        raise
     except Exception as exc:  # pandas and pyarrow raise many kinds for a broken file
         raise InputError(file, (), f"cannot read the table: {' '.join(str(exc).split())[:160]}") from None
     columns = [str(c) for c in table.columns]
     if "time_s" not in columns:
         raise InputError(file, "time_s", "no time_s column (the process time of each row, in s)")
-    if len(set(columns)) != len(columns):
-        dup = next(c for c in columns if columns.count(c) > 1)
-        raise InputError(file, dup, "the column is given twice")
     time = _numbers(table["time_s"], file, "time_s")
     bad = np.flatnonzero(~np.isfinite(time))
     if bad.size:
@@ -115,6 +120,21 @@ def read_measurements(path) -> Measurements:
     if not values:
         raise InputError(file, (), "no measured column: give at least one of " + ", ".join(INSTRUMENTS))
     return Measurements(file, time, values, {c: sd.get(c) for c in values})
+
+
+def _header(p: Path, suffix: str) -> list[str]:
+    """The column names as the file writes them (duplicates kept)."""
+    if suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        return [str(c) for c in pq.read_schema(p).names]
+    import csv
+
+    with open(p, newline="", encoding="utf-8-sig", errors="replace") as fh:
+        for row in csv.reader(fh):
+            if row:  # pandas skips blank lines before the header too
+                return row
+    return []
 
 
 def _numbers(series, file: str, column: str) -> np.ndarray:

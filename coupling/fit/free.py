@@ -34,7 +34,7 @@ NOT_FREE = {
     "process.max_vapour_flow": "a limit of the plant for `design`, not of the product",
     "beads.seed": "the random seed, not a physical property",
 }
-NUMERICAL_SECTIONS = ("dem.", "reduced.", "indicators.", "fit.", "effects.")
+NUMERICAL_SECTIONS = ("dem.", "reduced.", "indicators.", "fit.")
 #: physical parameters that live in a numerical section: the constant contact model's
 PHYSICAL_IN_NUMERICAL = ("reduced.contacts.wall_conductance", "reduced.contacts.wall_contact_fraction")
 #: a positive key whose bounds span more than this ratio is fitted in ln(value)
@@ -115,10 +115,10 @@ def why_not_free(key: str) -> str | None:
                 "need a new calibration; calibrate at the value you want)")
     if key in NOT_FREE:
         return NOT_FREE[key]
-    if getattr(read, "range", None) is None:
-        return "not a numeric key"
     if key.startswith(NUMERICAL_SECTIONS) and key not in PHYSICAL_IN_NUMERICAL:
         return "a setting of the model or its numerics, not a physical parameter"
+    if getattr(read, "range", None) is None:
+        return "not a numeric key"
     return None
 
 

@@ -48,6 +48,9 @@ COVERS_BOUNDS = 0.9  # an interval over this share of the bounds: not identifiab
 MAX_LOG_SPAN = math.log(100.0)  # nor one spanning more than two decades
 AR1_CAP = 0.96  # the inflation (1 + rho) / (1 - rho) stays below 49
 SENSITIVITY_FLOOR = 1e-9
+UNRESOLVED = 1e-6  # a singular value below this fraction of the largest: a direction unresolved
+MAX_U_STEP = 10.0  # a 95 % half-width beyond this (e^10 for a log key): unbounded, no profile
+ALIKE = 0.99  # Jacobian columns this parallel: the data see the two keys only in combination
 
 
 @dataclass
@@ -185,7 +188,7 @@ def fit(curves: ModelCurves, log=lambda _m: None) -> FitResult:
     x = np.array(obj.x_of(u))
     ci_u, method = [], []
     for i in range(p):
-        if not np.isfinite(se_u[i]) or sens[i] < SENSITIVITY_FLOOR:
+        if not np.isfinite(se_u[i]) or sens[i] < SENSITIVITY_FLOOR or Z95 * se_u[i] > MAX_U_STEP:
             ci_u.append((-math.inf, math.inf))
             method.append("none")
             continue
@@ -194,8 +197,9 @@ def fit(curves: ModelCurves, log=lambda _m: None) -> FitResult:
         method.append(how)
     identifiable, reasons, ci_x = [], [], []
     corr = _correlation(cov_u)
+    alike = _alike(Jw)
     for i, fk in enumerate(free):
-        why = _not_identifiable(fk, i, sens, ci_u[i], lb, ub, corr)
+        why = _not_identifiable(fk, i, sens, ci_u[i], lb, ub, alike)
         identifiable.append(why is None)
         reasons.append(why)
         ci_x.append(None if why else (fk.from_internal(max(ci_u[i][0], lb[i])),
@@ -225,7 +229,7 @@ def _covariance(Jw: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
     if norms.max() == 0:
         return np.full((Jw.shape[1],) * 2, np.inf), sens
     _, s, vt = np.linalg.svd(Jw, full_matrices=False)
-    tiny = s < s.max() * 1e-10
+    tiny = s < s.max() * UNRESOLVED
     inv = np.where(tiny, np.inf, 1.0 / np.where(tiny, 1.0, s) ** 2)
     with np.errstate(invalid="ignore"):
         cov = np.zeros((vt.shape[1],) * 2)
@@ -292,15 +296,24 @@ def _profile_ends(obj, u, cov_u, i, lb, ub, chi2_min, scale, weights):
     return (ends[0], ends[1]), how
 
 
-def _not_identifiable(fk, i, sens, ci, lb, ub, corr) -> str | None:
+def _alike(Jw: np.ndarray) -> np.ndarray:
+    """Cosines between the weighted Jacobian's columns: +-1 when the data respond to two keys
+    in the same way (only a combination of them is determined)."""
+    n = np.linalg.norm(Jw, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = (Jw.T @ Jw) / np.outer(n, n)
+    c[~np.isfinite(c)] = 0.0
+    return c
+
+
+def _not_identifiable(fk, i, sens, ci, lb, ub, alike) -> str | None:
     partner = ""
-    if corr.shape[0] > 1:
-        others = [(abs(corr[i, j]), j) for j in range(corr.shape[0]) if j != i and np.isfinite(corr[i, j])]
-        if others:
-            r, j = max(others)
-            if r > 0.95:
-                partner = f"; correlated with the {j + 1}. free key (r = {corr[i, j]:+.3f}): the " \
-                          "data fix a combination of the two"
+    others = [(abs(alike[i, j]), j) for j in range(alike.shape[0]) if j != i]
+    if others:
+        r, j = max(others)
+        if r > ALIKE:
+            partner = (f"; the data respond to it as to free key {j + 1} (Jacobian columns "
+                       f"parallel, cos = {alike[i, j]:+.4f}): they fix a combination of the two")
     if sens[i] < SENSITIVITY_FLOOR:
         return "the measured columns do not respond to it" + partner
     lo, hi = ci

@@ -286,3 +286,63 @@ def test_sweep_axes_split_values_at_top_level_commas():
                        (["beads.count=1", "beads.count=2"], "swept twice"), (["drum.sped=1 rpm"], "unknown key")]:
         with pytest.raises(InputError, match=match):
             sweep_axes(PAPER, bad)
+
+
+# ------------------------------------------------- the [fit] table (coupling.scene.load._fit_table)
+FIT_TABLE = {
+    "keys": '["drum.emissivity", "material.dry_conductivity"]',
+    "values": "[0.85, 0.24]",
+    "lower": "[0.1, 0.1]",
+    "upper": "[1.0, 1.0]",
+    "scales": '["linear", "log"]',
+    "identifiable": "[true, true]",
+    "covariance": "[[1e-4, 1e-6], [1e-6, 4e-4]]",
+}
+
+
+def _with_fit(**changes) -> str:
+    table = {**FIT_TABLE, **changes}
+    return PAPER_TEXT + '\n[fit]\ndata = "data.csv"\n' + "".join(f"{k} = {v}\n" for k, v in table.items())
+
+
+def test_fit_table_is_read():
+    fit = scene_module.loads(_with_fit(), PAPER).fit
+    assert fit.keys == ("drum.emissivity", "material.dry_conductivity")
+    assert fit.values == (0.85, 0.24) and fit.scales == ("linear", "log")
+    assert fit.covariance == ((1e-4, 1e-6), (1e-6, 4e-4)) and fit.draws == 16
+    assert load(PAPER).fit is None
+
+
+@pytest.mark.parametrize("changes, words", [
+    ({"values": "[0.85]"}, ("fit.keys, fit.values", "fit.values has 1 entries for 2 keys")),
+    ({"upper": "[1.0, 1.0, 1.0]"}, ("fit.upper has 3 entries for 2 keys",)),
+    ({"identifiable": "[true]"}, ("fit.identifiable has 1 entries",)),
+    ({"covariance": "[[1e-4, 0.0]]"}, ("fit.covariance", "expected 2 rows of 2 numbers")),
+    ({"covariance": "[[1e-4, 0.0], [0.0]]"}, ("fit.covariance", "expected 2 rows of 2 numbers")),
+    ({"covariance": "[[1e-4, 1e-6], [2e-6, 4e-4]]"}, ("fit.covariance", "not symmetric: [1][0] = 2e-06")),
+    ({"covariance": "[[1e-4, 0.0], [0.0, -4e-4]]"}, ("fit.covariance", "entry [1][1] (a variance) is negative")),
+    ({"values": "[0.05, 0.24]"}, ("fit.values", "entry 0 (drum.emissivity)", "outside its bounds [0.1, 1]")),
+    ({"values": "[0.85, 2.0]"}, ("fit.values", "entry 1 (material.dry_conductivity)", "outside")),
+    ({"keys": '["drum.emisivity", "material.dry_conductivity"]'},
+     ("fit.keys", "entry 0: unknown key 'drum.emisivity'", '"drum.emissivity"')),
+    ({"keys": '["drum.emissivity", "drum.emissivity"]'}, ("fit.keys", "drum.emissivity is given twice")),
+    ({"values": "[0.85, 0.0]", "lower": "[0.1, 0.0]"}, ("fit.scales", "a log scale needs a positive value")),
+])
+def test_inconsistent_fit_table_is_refused(changes, words):
+    with pytest.raises(InputError) as e:
+        scene_module.loads(_with_fit(**changes), PAPER)
+    text = str(e.value)
+    assert text.startswith(f"{PAPER}: fit."), text
+    for w in words:
+        assert w in text, text
+
+
+def test_inconsistent_fit_table_exits_2(tmp_path, capsys):
+    from cli.main import main
+
+    scene = tmp_path / "fitted.toml"
+    scene.write_text(_with_fit(values="[0.05, 0.24]").replace(
+        '"paper_drum.stats.json"', repr(str(PAPER.with_name("paper_drum.stats.json")))))
+    assert main(["estimate", str(scene), "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and "fit.values" in err and str(scene) in err
