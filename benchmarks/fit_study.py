@@ -20,15 +20,16 @@ away from the scene's 0.7 and 0.85), its T_mean_C and X_mean (a bed thermocouple
 thieves) without sds; the reduced model at the same S fits the two keys from the scene's
 values. `results/fit_dem.json` and `fit_dem.png`, ~10-20 min.
 
-`cost`: the issue's cost case: the paper scene's gas + radiation variant, two free keys
-(accommodation, wall emissivity), 200 rows of reduced-model data (S = 1) with noise and sds,
-fitted from the scene's values. `results/fit_cost.json`.
+`cost`: the issue's cost case as a user runs it: the paper scene's gas + radiation variant, two
+free keys (accommodation, wall emissivity), 200 rows of reduced-model data (S = 1, accommodation
+0.45, wall emissivity 0.3) with noise and sds, `lyodrum fit` from the scene's values (0.7,
+0.85), then `lyodrum estimate` on the fitted scene. `results/fit_cost.json`, `fit_cost.png`,
+`fit_cost.fitted.toml`, ~5-10 min.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 from pathlib import Path
 
@@ -150,6 +151,11 @@ def dem(run_dir: Path, S: float, every: int) -> None:
 
 
 def cost() -> None:
+    """The command as a user runs it: `lyodrum fit` on 200 rows, then `lyodrum estimate` on the
+    fitted scene (its two intervals)."""
+    import subprocess
+    import sys
+
     truth = {"process.gas.accommodation": 0.45, "drum.emissivity": 0.3}
     times = np.linspace(0.0, 3 * 3600.0, 200)
     true_scene = load(PAPER, [*GASRAD, "process.gas.accommodation=0.45", "drum.emissivity=0.3"])
@@ -157,22 +163,50 @@ def cost() -> None:
     c = ModelCurves(true_scene, parse_all(true_scene, keys), _blank(times, ("T_mean_C", "X_mean"))
                     ).curves([0.45, 0.3])
     rng = np.random.default_rng(1)
-    data = Measurements("synthetic", times,
-                        {"T_mean_C": c["T_mean_C"] + rng.normal(0, 0.5, times.size),
-                         "X_mean": c["X_mean"] + rng.normal(0, 0.005, times.size)},
-                        {"T_mean_C": np.full(times.size, 0.5), "X_mean": np.full(times.size, 0.005)})
-    scene = load(PAPER, GASRAD)
+    res = ROOT / "benchmarks" / "results"
+    data = res / "fit_cost_data.csv"
+    pd.DataFrame({"time_s": times, "T_mean_C": c["T_mean_C"] + rng.normal(0, 0.5, times.size),
+                  "T_mean_C_sd": 0.5, "X_mean": c["X_mean"] + rng.normal(0, 0.005, times.size),
+                  "X_mean_sd": 0.005}).to_csv(data, index=False)
+    lyodrum = [sys.executable, "-m", "cli"]
+    fitted = res / "fit_cost.fitted.toml"
+    argv = [*lyodrum, "fit", str(PAPER), *[a for s_ in GASRAD for a in ("--set", s_)],
+            "--data", str(data), "--free", "process.gas.accommodation",
+            "--free", "drum.emissivity=0.05:1", "--out", str(fitted),
+            "--plot", str(res / "fit_cost.png"), "--json"]
     t0 = time.perf_counter()
-    curves = ModelCurves(scene, parse_all(scene, ["process.gas.accommodation", "drum.emissivity=0.05:1"]),
-                         data)
-    r = fit(curves, log=print)
-    row = _row(r, truth)
-    row["wall_time_total_s"] = time.perf_counter() - t0
-    row["model_wall_time_s"] = curves.wall_time_s
-    print(json.dumps(row, default=float, indent=1), flush=True)
-    bench_record.write("fit_cost", {"truth": truth, "rows": 200, "columns": ["T_mean_C", "X_mean"],
-                                    "scene": "scenes/paper_drum.toml + " + " ".join(GASRAD),
-                                    "result": row})
+    out = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, check=True)
+    fit_wall = time.perf_counter() - t0
+    fit_json = json.loads(out.stdout)
+    print(out.stderr, flush=True)
+    t0 = time.perf_counter()
+    out = subprocess.run([*lyodrum, "estimate", str(fitted), "--json"], cwd=ROOT,
+                         capture_output=True, text=True, check=True)
+    est_wall = time.perf_counter() - t0
+    est = json.loads(out.stdout)
+    print(out.stderr[-3000:], flush=True)
+    params = {k: {"true": truth[k], **{f: v[f] for f in ("value", "stderr", "ci95", "identifiable",
+                                                          "interval_method", "start")},
+                  "covered": v["ci95"] is not None and v["ci95"][0] <= truth[k] <= v["ci95"][1]}
+              for k, v in fit_json["parameters"].items()}
+    record = {
+        "truth": truth, "rows": 200, "columns": ["T_mean_C", "X_mean"], "noise": "0.5 K, 0.005 (given as _sd)",
+        "scene": "scenes/paper_drum.toml + " + " ".join(GASRAD),
+        "fit": {"wall_time_s": fit_wall, "evaluations": fit_json["evaluations"],
+                "model_wall_time_s": fit_json["model_wall_time_s"],
+                "chi2_per_dof": fit_json["chi2_per_dof"], "parameters": params,
+                "correlation": fit_json["correlation"], "pinned": fit_json["pinned_numerics"]},
+        "estimate": {"wall_time_s": est_wall, "drying_end_s": est["drying_end_s"],
+                     "drying_end_ci_s": est["drying_end_ci_s"],
+                     "drying_end_total_ci_s": est.get("drying_end_total_ci_s"),
+                     "primary_drying_end_s": est["primary_drying_end_s"],
+                     "primary_drying_end_ci_s": est["primary_drying_end_ci_s"],
+                     "primary_drying_end_total_ci_s": est.get("primary_drying_end_total_ci_s"),
+                     "parameter_draws": est["parameter_uncertainty"]["draws"],
+                     "drying_end_sd_s": est["parameter_uncertainty"]["drying_end_sd_s"]},
+    }
+    print(json.dumps(record, indent=1, default=float), flush=True)
+    bench_record.write("fit_cost", record)
 
 
 def main() -> None:

@@ -65,11 +65,14 @@ INDEX = {
                               "a few minutes (2-4 s per estimate, median of 3)"),
     "validate_paper.py": ("Does the reduced model reproduce the full thermal DEM on the paper scene (and with each heat path)?",
                           "0.5-1.5 h (3 thermal DEM seeds)"),
+    "fit_study.py": ("Does `lyodrum fit` recover known parameters with honest 95 % intervals (coverage over noise seeds; full thermal DEM data), and what does a two-parameter fit cost?",
+                     "coverage ~15-30 min (50 fits), dem ~10-20 min, cost ~5-10 min"),
     "revalidate_reduced.py": ("Does today's reduced model still match DEM runs already made (a `validate_paper.py` JSON)?",
                               "about a minute (the reduced side only)"),
 }
 #: result files of a script beyond its own name's
-MORE_RESULTS = {"validate_paper.py": ("validate_soft*.json",)}
+MORE_RESULTS = {"validate_paper.py": ("validate_soft*.json",),
+                "fit_study.py": ("fit_coverage.json", "fit_dem.json", "fit_cost.json")}
 #: helpers, not benchmarks
 TOOLS = {"bench_record.py": "writes a script's figures to results/ with commit, machine, load and date",
          "make_readme.py": "this generator"}
