@@ -40,6 +40,9 @@ import numpy as np
 from coupling.fit.model import ModelCurves
 
 DIFF_STEP = 1e-2
+# the optimiser stops once a step moves the internal variables by < 1e-4 (0.01 % of a log key,
+# far inside any interval) or chi2 by < 1e-6 relative: tighter only spends model runs
+XTOL, FTOL = 1e-4, 1e-6
 Q95 = 3.841458820694124  # chi2 quantile, 1 degree of freedom
 Z95 = 1.959963984540054
 PROFILE_TOLERANCE = 0.3  # an end is kept when its chi2 rise is within 30 % of the quantile
@@ -160,7 +163,7 @@ def fit(curves: ModelCurves, log=lambda _m: None) -> FitResult:
     res = None
     for k in range(passes):
         res = least_squares(obj, u, jac=lambda v: obj.jacobian(v, lb, ub), bounds=(lb, ub),
-                            method="trf", x_scale=1.0, xtol=1e-6, ftol=1e-8, gtol=1e-8, max_nfev=60 * p)
+                            method="trf", x_scale=1.0, xtol=XTOL, ftol=FTOL, gtol=FTOL, max_nfev=60 * p)
         u = res.x
         log(f"  pass {k + 1}: chi2 {2 * res.cost:.4g}, {curves.evaluations} model runs, "
             + ", ".join(f"{fk.key} = {fk.in_unit(x):.4g} {fk.unit}".rstrip()

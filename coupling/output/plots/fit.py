@@ -51,7 +51,9 @@ def build_fit_figure(data, result, start_table=None, title: str = "") -> Figure:
     axes[0].legend(fontsize=7, loc="best")
     axes[-1].set_xlabel("process time [h]")
     if title:
-        fig.suptitle(title, fontsize=10)
+        import textwrap
+
+        fig.suptitle("\n".join(textwrap.wrap(title, 80)), fontsize=10)
     return fig
 
 
