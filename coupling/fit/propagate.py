@@ -19,6 +19,7 @@ import numpy as np
 from coupling.fit.free import FreeKey, parse_free, scene_value
 
 DRAW_REPLICATES = 2
+OPEN = 1e299  # FITTED.toml writes an open bound as +-1e300
 Z95 = 1.959963984540054
 
 
@@ -60,6 +61,12 @@ def draw_sets(scene, n: int) -> tuple[list[FreeKey], np.ndarray, list[str]]:
         if fit.identifiable[i]:
             continue
         lo, hi = fit.lower[i], fit.upper[i]
+        if abs(lo) >= OPEN or abs(hi) >= OPEN or (fit.scales[i] == "log" and not lo > 0):
+            values[:, idx.index(i)] = fit.values[i]
+            notes.append(f"parameter interval: {fit.keys[i]} was not identifiable and its bounds "
+                         "are open: held at its value, NOT propagated (refit with bounds "
+                         "--free KEY=LO:HI to carry it)")
+            continue
         if fit.scales[i] == "log" and lo > 0:
             v = np.exp(rng.uniform(math.log(lo), math.log(hi), n))
         else:
