@@ -115,7 +115,13 @@ def cli(*args, timeout=120):
 
 def test_cli_budget_json_plot_and_table(tmp_path):
     sets = [a for s in STOCHASTIC for a in ("--set", s)]
-    budget = 20.0  # a few rows even with a cold numba cache; the DEM knobs (minutes) never fit
+    # numba's disk cache warm first: with a cold one the pilot's compilation (~15 s) eats the
+    # budget and no row fits (which `test_a_plot_asked_for_but_with_no_row_says_so` covers);
+    # an estimate of the same scene compiles the same kernels
+    warm = subprocess.run([sys.executable, "-m", "cli", "estimate", str(SCENE), *sets],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert warm.returncode == 0, warm.stderr
+    budget = 20.0  # a few rows with a warm cache; the DEM knobs (minutes) never fit
     png, csv = tmp_path / "a.png", tmp_path / "a.csv"
     p = cli(*sets, "--budget", f"{budget} s", "--json", "--plot", str(png), "--out", str(csv))
     assert p.returncode == 0, p.stderr
