@@ -8,6 +8,7 @@ PACKAGES = ("dem", "reduced", "coupling")
 TOPICS = {  # file -> what it tests
     "coupling/commands/test_dem_thermal.py": "`lyodrum dem` with the thermal effects",
     "coupling/studies/test_validate_small.py": "the validation acceptance on validate_small",
+    "coupling/studies/test_validate_small_gas.py": "the same with the gas gap and radiation at S = 100",
     "coupling/test_atomic_outputs.py": "atomic writes of every output file",
     "coupling/test_hardening.py": "bad input of every kind: exit 2 with one line, sizes, guardrails",
     "coupling/estimate/test_reasons_progress.py": "every reason string and progress bar of an estimate",
