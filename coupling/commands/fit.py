@@ -59,7 +59,7 @@ def run(scene, args) -> int:
         start = curves.tables.get(tuple(float(fk.value) for fk in free))
         plot_fit(args.plot, data, result, start, f"{scene.name}: fit to {args.data}")
         written.append(args.plot)
-    summary = _summary(scene, args, data, result, time.perf_counter() - t0, written)
+    summary = _summary(scene, args, result, time.perf_counter() - t0, written)
     summary["model_wall_time_s"] = curves.wall_time_s
     summary["pinned_numerics"] = {"time_step_s": curves.pinned.get("dt"),
                                   "mode": curves.pinned.get("mode"),
@@ -67,7 +67,7 @@ def run(scene, args) -> int:
     lines = [f"lyodrum fit: {scene.name} ({args.model} model), chi2/dof "
              f"{_g(summary['chi2_per_dof'])}, {result.evaluations} model runs, "
              f"{summary['wall_time_s']:.0f} s"]
-    for fk, i in zip(free, range(len(free))):
+    for i, fk in enumerate(free):
         p = summary["parameters"][fk.key]
         unit = f" {p['unit']}" if p["unit"] else ""
         if p["identifiable"]:
@@ -94,7 +94,7 @@ def _g(x):
     return "-" if x is None or not math.isfinite(x) else f"{x:.3g}"
 
 
-def _summary(scene, args, data, result, wall, written) -> dict:
+def _summary(scene, args, result, wall, written) -> dict:
     from coupling.output.tables import json_ready
 
     params = {}

@@ -12,25 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from coupling.errors import InputError
+from coupling.estimate.reduced_run import TS_COLUMNS
 
-#: the columns a fit can use, and the instrument that measures each on a pilot plant
-INSTRUMENTS = {
-    "T_mean_C": "bed thermocouples or a pyrometer on the bed surface (mean bead temperature)",
-    "T_min_C": "the coldest of several bed thermocouples",
-    "T_max_C": "the hottest of several bed thermocouples",
-    "T_std_K": "the spread of several bed thermocouples",
-    "X_mean": "sample thieves weighed before and after oven drying (mean water content)",
-    "X_min": "the driest of a sample thief's beads (weighed one by one)",
-    "X_max": "the wettest of a sample thief's beads (weighed one by one)",
-    "X_std": "the spread of single weighed beads",
-    "heating_rate_K_per_s": "the time derivative of the bed temperature",
-    "drying_rate_per_s": "a condenser balance, a mass-flow meter or a comparative pressure "
-                         "(Pirani / capacitance) signal, divided by the batch's dry mass",
-    "frac_heating": "", "frac_sublimating": "", "frac_desorbing": "",
-    "wall_heat_J": "the heating fluid's enthalpy balance, integrated",
-    "wall_heat_flow_W": "the heating fluid's enthalpy balance (flow x c_p x inlet-outlet "
-                        "difference, less the empty drum's losses)",
-}
+#: the columns a fit can use: every time-series column lyodrum writes (docs/outputs.md §8; which
+#: instrument measures which: docs/commands.md "Fitting to pilot data")
+MEASURABLE = tuple(c for c in TS_COLUMNS if c != "time_s")
 SD_SUFFIX = "_sd"
 
 
@@ -90,11 +76,11 @@ def read_measurements(path) -> Measurements:
                          f"{time[i - 1]:g} s)")
     values, sd = {}, {}
     for c in columns:
-        if c == "time_s" or c.endswith(SD_SUFFIX) and c[:-len(SD_SUFFIX)] in INSTRUMENTS:
+        if c == "time_s" or c.endswith(SD_SUFFIX) and c[:-len(SD_SUFFIX)] in MEASURABLE:
             continue
-        if c not in INSTRUMENTS:
+        if c not in MEASURABLE:
             raise InputError(file, c, "unknown column: expected time_s and any of "
-                             + ", ".join(INSTRUMENTS) + f" (each with an optional {SD_SUFFIX} column)")
+                             + ", ".join(MEASURABLE) + f" (each with an optional {SD_SUFFIX} column)")
         v = _numbers(table[c], file, c)
         if np.isinf(v).any():
             raise InputError(file, c, f"row {np.flatnonzero(np.isinf(v))[0] + 1}: not finite")
@@ -105,7 +91,7 @@ def read_measurements(path) -> Measurements:
         if not c.endswith(SD_SUFFIX) or c == "time_s":
             continue
         base = c[:-len(SD_SUFFIX)]
-        if base not in INSTRUMENTS:
+        if base not in MEASURABLE:
             continue
         if base not in values:
             raise InputError(file, c, f"a standard deviation without its column {base}")
@@ -118,7 +104,7 @@ def read_measurements(path) -> Measurements:
             raise InputError(file, c, f"row {i + 1}: the standard deviation of a measured value is {what}")
         sd[base] = s
     if not values:
-        raise InputError(file, (), "no measured column: give at least one of " + ", ".join(INSTRUMENTS))
+        raise InputError(file, (), "no measured column: give at least one of " + ", ".join(MEASURABLE))
     return Measurements(file, time, values, {c: sd.get(c) for c in values})
 
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 
 from coupling.errors import InputError
 from coupling.scene import schema as SC
@@ -243,8 +242,3 @@ def override(fk: FreeKey, x: float) -> str:
     v = fk.toml_value(x)
     return f"{fk.key}={v!r}" if isinstance(v, float) else f'{fk.key}="{v}"'
 
-
-def relative_path(path, start) -> str:
-    import os
-
-    return os.path.relpath(Path(path).resolve(), Path(start).resolve().parent)

@@ -47,10 +47,15 @@ class ModelCurves:
             self._pin()
 
     def scene_at(self, x):
+        """The scene at the SI values x (at S = 1 its thermal time scaling is 1, as an
+        estimate's)."""
         from coupling.scene.load import load
 
         sets = list(self.scene.overrides) + [override(fk, xi) for fk, xi in zip(self.free, x)]
-        return load(self.scene.path, sets)
+        sc = load(self.scene.path, sets)
+        if self.S == 1.0 and sc.dem.thermal_time_scaling != 1.0:
+            sc = replace(sc, dem=replace(sc.dem, thermal_time_scaling=1.0))
+        return sc
 
     # --- the reduced model ------------------------------------------------------------------
     def _environment(self, sc):
@@ -64,7 +69,7 @@ class ModelCurves:
             self._stats = (path, stats)
         return environment_for(sc, self._stats[1], self._stats[0], warn=lambda _m: None)[0]
 
-    def _settings(self, sc, law, env):
+    def _settings(self, sc):
         from coupling.estimate.reduced_run import ensemble_settings
 
         p = self.pinned
@@ -77,8 +82,6 @@ class ModelCurves:
         from coupling.estimate.reduced_run import ensemble_settings
 
         sc = self.scene_at([fk.value for fk in self.free])
-        if self.S == 1.0 and sc.dem.thermal_time_scaling != 1.0:
-            sc = replace(sc, dem=replace(sc.dem, thermal_time_scaling=1.0))
         law = sc.resolved.law(self.S)
         env = self._environment(sc)
         R = self.replicates or min(sc.reduced.replicates,
@@ -87,8 +90,8 @@ class ModelCurves:
         # the estimate's own choice: the thermal step resolving the drying in >= 500 steps
         probe = ensemble_settings(sc, self.S, None, replicates=min(R, 2),
                                   duration=max(t_end, sc.process.duration / self.S))
-        from reduced.ensemble import resolved_step, thermal_step_of, use_replay
         from reduced import bead
+        from reduced.ensemble import COARSE_CYCLES, resolved_step, thermal_step_of, use_replay
 
         step0 = thermal_step_of(law, env, probe, bead.conductivity(law, probe.X0))
         if use_replay(env, probe, step0):
@@ -96,8 +99,6 @@ class ModelCurves:
         else:
             dt, _ = resolved_step(law, env, probe, step0)
             dt = min(dt, t_end / 500.0)
-            from reduced.ensemble import COARSE_CYCLES
-
             mode = "coarse" if dt >= COARSE_CYCLES * env.shortest_cycle_s else "exact"
         k = max(1, math.ceil(t_end / dt / MAX_MODEL_ROWS))
         n_rows = math.ceil(t_end / (k * dt) - 1e-9) + 1
@@ -108,11 +109,9 @@ class ModelCurves:
         from coupling.estimate.reduced_run import integrate, time_series
 
         sc = self.scene_at(x)
-        if self.S == 1.0 and sc.dem.thermal_time_scaling != 1.0:
-            sc = replace(sc, dem=replace(sc.dem, thermal_time_scaling=1.0))
         law = sc.resolved.law(self.S)
         env = self._environment(sc)
-        st = self._settings(sc, law, env)
+        st = self._settings(sc)
         res = integrate(law, env, st)
         if res.interrupted:
             raise KeyboardInterrupt

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from coupling.fit.free import FreeKey, parse_free, scene_value
+from coupling.fit.free import FreeKey, override, parse_free, scene_value
 
 DRAW_REPLICATES = 2
 OPEN = 1e299  # FITTED.toml writes an open bound as +-1e300
@@ -82,7 +82,6 @@ def propagate(scene, summary: dict, progress=None) -> dict:
     from dataclasses import replace
 
     from coupling.estimate.reduced_run import run_reduced
-    from coupling.fit.free import override
     from coupling.scene.load import load
 
     fit = scene.fit

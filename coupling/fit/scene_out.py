@@ -25,25 +25,17 @@ def write_fitted_scene(scene, result: FitResult, data_path, model: str, out, met
     import tomlkit
 
     from coupling.output.tables import atomic_write_text
-    from coupling.scene.load import parse_override
+    from coupling.scene.rewrite import scene_document, section
 
-    scene_path, out = Path(scene.path), Path(out)
-    doc = tomlkit.parse(scene_path.read_text(encoding="utf-8"))
-    for item in scene.overrides:
-        key, value = parse_override(item)
-        *parents, leaf = key.split(".")
-        _section(doc, parents)[leaf] = value
-    stats = (doc.get("reduced") or {}).get("statistics")
-    if stats:
-        target = (scene_path.parent / str(stats)).resolve()
-        doc["reduced"]["statistics"] = os.path.relpath(target, out.resolve().parent)
+    out = Path(out)
+    doc = scene_document(scene.path, scene.overrides, out)
     data_name = os.path.relpath(Path(data_path).resolve(), out.resolve().parent)
     for i, fk in enumerate(result.free):
         *parents, leaf = fk.key.split(".")
         item = tomlkit.item(fk.toml_value(float(result.x[i])))
         item.comment(f"fitted to {data_name} ({model} model, {method}): "
                      + interval_text(fk, result.ci_x[i]))
-        _section(doc, parents)[leaf] = item
+        section(doc, parents)[leaf] = item
     if "fit" in doc:
         del doc["fit"]
     fit = tomlkit.table()
@@ -83,14 +75,3 @@ def _covariance_rows(result: FitResult) -> list:
             row.append(float(v) if ok else 0.0)
         rows.append(row)
     return rows
-
-
-def _section(doc, parents):
-    import tomlkit
-
-    node = doc
-    for p in parents:
-        if p not in node:
-            node[p] = tomlkit.table()
-        node = node[p]
-    return node

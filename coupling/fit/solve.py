@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -80,7 +80,6 @@ class FitResult:
     model_at_data: dict  # column -> model at the data's times (best fit)
     band_at_data: dict  # column -> 1.96 sd of the model from the parameter covariance
     table: object = None  # the model's time series at the best fit
-    sigma: dict = field(default_factory=dict)
 
     @property
     def chi2_per_dof(self) -> float | None:
@@ -195,7 +194,7 @@ def fit(curves: ModelCurves, log=lambda _m: None) -> FitResult:
             ci_u.append((-math.inf, math.inf))
             method.append("none")
             continue
-        lo_hi, how = _profile_ends(obj, u, cov_u, i, lb, ub, chi2, scale, weights)
+        lo_hi, how = _profile_ends(obj, u, cov_u, i, lb, ub, scale, weights)
         ci_u.append(lo_hi)
         method.append(how)
     identifiable, reasons, ci_x = [], [], []
@@ -220,8 +219,7 @@ def fit(curves: ModelCurves, log=lambda _m: None) -> FitResult:
         residual_rms={c: float(np.sqrt(np.mean(raw[c] ** 2))) for c in data.columns},
         chi2=chi2, dof=dof, sd_source=sd_source, inflation=inflation,
         evaluations=curves.evaluations, wall_time_s=time.perf_counter() - t0,
-        message=str(res.message), model_at_data=best, band_at_data=band,
-        sigma={c: obj.sigma[c] for c in data.columns}, table=table)
+        message=str(res.message), model_at_data=best, band_at_data=band, table=table)
 
 
 def _covariance(Jw: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -233,15 +231,13 @@ def _covariance(Jw: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
         return np.full((Jw.shape[1],) * 2, np.inf), sens
     _, s, vt = np.linalg.svd(Jw, full_matrices=False)
     tiny = s < s.max() * UNRESOLVED
-    inv = np.where(tiny, np.inf, 1.0 / np.where(tiny, 1.0, s) ** 2)
-    with np.errstate(invalid="ignore"):
-        cov = np.zeros((vt.shape[1],) * 2)
-        for k in range(s.size):
-            outer = np.outer(vt[k], vt[k])
-            if tiny[k]:
-                cov = cov + np.where(np.abs(outer) > 1e-12, np.inf, 0.0)
-            else:
-                cov = cov + inv[k] * outer
+    cov = np.zeros((vt.shape[1],) * 2)
+    for k in range(s.size):
+        outer = np.outer(vt[k], vt[k])
+        if tiny[k]:  # an unresolved direction: infinite variance wherever it reaches
+            cov = cov + np.where(np.abs(outer) > 1e-12, np.inf, 0.0)
+        else:
+            cov = cov + outer / s[k] ** 2
     return cov * scale, sens
 
 
@@ -254,7 +250,7 @@ def _correlation(cov: np.ndarray) -> np.ndarray:
     return c
 
 
-def _profile_ends(obj, u, cov_u, i, lb, ub, chi2_min, scale, weights):
+def _profile_ends(obj, u, cov_u, i, lb, ub, scale, weights):
     """The 95 % ends of parameter i in u (module docstring): Wald, checked and if need be moved
     along the conditional line of the linearised problem."""
     target = Q95 * scale
@@ -263,11 +259,12 @@ def _profile_ends(obj, u, cov_u, i, lb, ub, chi2_min, scale, weights):
     w = np.concatenate(weights)
     how = "wald"
     ends = []
+    r0 = obj(u) * w
+    base = float(r0 @ r0)
 
     def rise(step):
-        v = np.clip(u + step * direction, lb, ub)
-        r = obj(v) * w
-        return float(r @ r) - float((obj(u) * w) @ (obj(u) * w))
+        r = obj(np.clip(u + step * direction, lb, ub)) * w
+        return float(r @ r) - base
 
     for sign in (-1.0, 1.0):
         room = (u[i] - lb[i]) if sign < 0 else (ub[i] - u[i])

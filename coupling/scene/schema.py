@@ -260,11 +260,7 @@ def array_of(item, name: str, bad_item: tuple[str, str, str]):
     return _with_bad(read, *(f"[{b}]" for b in bad_item))
 
 
-def _finite_number(value) -> float:
-    return _number(value)
-
-
-NUMBERS = array_of(_finite_number, "numbers", ("nan", '"1 mm"', '"1 mm"'))
+NUMBERS = array_of(_number, "numbers", ("nan", '"1 mm"', '"1 mm"'))
 MATRIX = array_of(NUMBERS, "arrays of numbers", ("[nan]", "[true]", '["1 mm"]'))
 
 

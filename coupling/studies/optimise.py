@@ -20,7 +20,6 @@ reduced-model estimate (S = 1) of the scene; the result is a scene file with the
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -166,24 +165,13 @@ def write_recipe_scene(scene_path, base_sets: list[str], rows: list[dict], out) 
     import tomlkit
 
     from coupling.output.tables import atomic_write_text
-    from coupling.scene.load import parse_override
+    from coupling.scene.rewrite import scene_document, section
 
-    scene_path, out = Path(scene_path), Path(out)
-    doc = tomlkit.parse(scene_path.read_text(encoding="utf-8"))
-    for item in base_sets:
-        key, value = parse_override(item)
-        if key == "process.sublimation_temperature" and value == "auto":
-            _section(doc, ["process"]).pop("sublimation_temperature", None)
-            continue
-        *parents, leaf = key.split(".")
-        _section(doc, parents)[leaf] = value
-    _section(doc, ["drum"]).pop("wall_temperature", None)
-    process = _section(doc, ["process"])
+    out = Path(out)
+    doc = scene_document(scene_path, base_sets, out)
+    section(doc, ["drum"]).pop("wall_temperature", None)
+    process = section(doc, ["process"])
     process.pop("pressure", None)
-    stats = (doc.get("reduced") or {}).get("statistics")
-    if stats:
-        target = (scene_path.parent / str(stats)).resolve()
-        doc["reduced"]["statistics"] = os.path.relpath(target, out.resolve().parent)
     table = tomlkit.aot()
     for r in rows:
         t = tomlkit.table()
@@ -193,17 +181,6 @@ def write_recipe_scene(scene_path, base_sets: list[str], rows: list[dict], out) 
     process["recipe"] = table
     atomic_write_text(out, tomlkit.dumps(doc))
     return out
-
-
-def _section(doc, parents):
-    import tomlkit
-
-    node = doc
-    for p in parents:
-        if p not in node:
-            node[p] = tomlkit.table()
-        node = node[p]
-    return node
 
 
 def _h(t):
