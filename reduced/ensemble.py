@@ -25,6 +25,7 @@ from reduced.kernel_replay import (Frames, ImpactFrames, NearFrames, ReplayPaths
                                    initial_roles, make_replay)
 from reduced.law import C_DRY, M_D, T_SUB, VAPOUR, X_DES
 from reduced.product import initial_peak
+from reduced.pressure import LAW_T_SUB, law_at, law_rows, law_steps, no_law_steps
 from reduced.recipe import step_means
 from reduced.rng import spawn_states
 
@@ -67,6 +68,10 @@ class EnsembleSettings:
     # nodes, the last held; coupling.scene.recipe); None: T_wall throughout. T_wall is then the
     # recipe's highest temperature
     wall_recipe: tuple | None = None
+    # a pressure that changes during the run: node times [s simulated] and pressures [Pa]
+    # (linear between nodes, the last held; `reduced.pressure`); None: the law's pressure
+    # throughout
+    pressure_recipe: tuple | None = None
 
 
 @dataclass
@@ -95,6 +100,7 @@ class EnsembleResult:
     pilot: dict | None = None
     icy_peak: np.ndarray | None = None  # (R, M) [K] highest temperature while icy (nan: never)
     icy_peak_time: np.ndarray | None = None  # (R, M) [s] simulated, when
+    law_end: np.ndarray | None = None  # the bead law at the last step's pressure
 
 
 def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> float:
@@ -202,7 +208,7 @@ def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay:
     no_near = NearFrames(i64, i64[:0], i64[:0], np.zeros(0), np.zeros(0))
     no_impacts = ImpactFrames(i64, i64[:0], np.zeros(0), i64, i64[:0], i64[:0], np.zeros(0))
     if pe is None:
-        renewal = WalkPaths(np.zeros(PK_SIZE), np.ones(PHI_NODES), np.ones(PHI_NODES),
+        renewal = WalkPaths(np.zeros(PK_SIZE), np.ones((1, PHI_NODES)), np.ones((1, PHI_NODES)),
                             np.zeros(N_EXPOSURES), np.zeros((N_EXPOSURES, N_EXPOSURES)),
                             np.zeros((2, 1, N_EXPOSURES)), 1.0, np.zeros((R, M), np.int64),
                             np.zeros((R, M)), np.full((R, 0, M), -1, np.int64),
@@ -229,7 +235,7 @@ def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay:
     p_break = 1.0 - math.exp(-dt / pe.near_lifetime_s) if n_gs else 0.0
     # the bead-bead impacts' rate per bead, spread over the contact slots
     zeta = pe.pair_impact_rate / env.pairs.n_slots if env.pairs is not None else 0.0
-    renewal = WalkPaths(pe.pk, pe.phi_wall, pe.phi_pair, pe.mu, pe.sigma, pe.cumulative,
+    renewal = WalkPaths(pe.pk, pe.phi_wall_p, pe.phi_pair_p, pe.mu, pe.sigma, pe.cumulative,
                         pe.frame_dt, srole, spos, np.full((R, n_gs, M), -1, np.int64),
                         np.zeros((R, n_gs, M)), pe.near_samples, p_break, zeta)
     return renewal, None
@@ -304,6 +310,14 @@ def wall_steps(st: EnsembleSettings, t0: float, dt: float, n: int) -> np.ndarray
     return step_means(times, temps, t0, dt, n)
 
 
+def pressure_steps(st: EnsembleSettings, k0: int, dt: float, n: int) -> np.ndarray:
+    """The law before step k0 and at each of n steps' mean pressure
+    (`reduced.pressure.law_steps`), or no rows (the pressure does not change)."""
+    if st.pressure_recipe is None:
+        return no_law_steps()
+    return law_steps(*st.pressure_recipe, k0, dt, n)
+
+
 def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progress=None,
                  should_stop=None) -> EnsembleResult:
     """Integrate R replicates of M beads from (T0, X0) for `st.duration` (simulated seconds).
@@ -327,6 +341,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
                 pilot.notes.append("interrupted during the pilot run that sets the step: the "
                                    f"outputs hold its {pilot.T.shape[0]} replicate(s)")
                 return pilot
+    if st.pressure_recipe is not None:  # exactly the law of the kernels' row before step 0
+        law = law_at(law, law_rows([st.pressure_recipe[1][0]])[0])
     plan = run_plan(law, env, st, resolved)
     dt, stride, coarse, thermal_step, replay, every = (
         plan.dt, plan.stride, plan.coarse, plan.thermal_step, plan.replay, plan.every)
@@ -361,6 +377,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     path_renewal, path_replay = _path_arrays(env, R, M, st.seed, dt, replay)
     # vapour transport is the bead law's own switch (reduced.law.VAPOUR)
     vapour = {"vapour": True} if st.drying and law[VAPOUR] > 0.0 else {}
+    if st.pressure_recipe is not None:
+        vapour["pressure"] = True
     if replay:
         net = env.network
         wall_g = net.wall_frames(env.heated_caps)
@@ -394,16 +412,21 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     start = time.perf_counter()
     done_rows = 0
     interrupted = False
-    never_dries = st.T_wall <= law[T_SUB] or not st.drying
+    T_sub_low = law[T_SUB]
+    if st.pressure_recipe is not None:  # the lowest T_sub of the run: at its lowest pressure
+        T_sub_low = float(law_rows([min(st.pressure_recipe[1])])[0, LAW_T_SUB])
+    never_dries = st.T_wall <= T_sub_low or not st.drying
+    heat_shift = np.zeros((R, M))
     icy_peak, icy_peak_time = initial_peak(T0, X0, law[X_DES], (R, M))
     state = [T, X, wall_heat, drying_time, primary_time, phase, remain, gcur, partner, pg, rng,
-             icy_peak, icy_peak_time]
+             icy_peak, icy_peak_time, heat_shift]
     if replay:
         state += [frame, role, actor]
     elif env.paths is not None:
         state += [getattr(path_renewal, k) for k in WALK_STATE]
 
-    beads = Beads(T, X, wall_heat, drying_time, primary_time, rng, icy_peak, icy_peak_time)
+    beads = Beads(T, X, wall_heat, drying_time, primary_time, rng, icy_peak, icy_peak_time,
+                  heat_shift)
     if replay:
         frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo)
     else:
@@ -423,7 +446,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         grow(row0 + n)
         s0 = row0 * stride
         run = Run(law, st.T_wall, st.lam_wall, dt, s0 * dt, n * stride, stride, st.limit,
-                  st.batch, wall_steps(st, s0 * dt, dt, n * stride))
+                  st.batch, wall_steps(st, s0 * dt, dt, n * stride),
+                  pressure_steps(st, s0, dt, n * stride))
         out = Rows(rows[:, row0 + 1:], edges, hist[:, row0 + 1:])
         if replay:
             advance(run, beads, out, frames, *path_replay)
@@ -473,8 +497,11 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     rows = rows[:, : done_rows + 1]
     hist = hist[:, : done_rows + 1]
     t_rows = np.arange(done_rows + 1) * every
-    stored = law[M_D] * (_stored(law, T, X) - _stored(law, np.full_like(T, st.T0),
-                                                      np.full_like(X, st.X0)))
+    # the law of the last step (its pressure), and the reference moves on the way there
+    law_end = law if st.pressure_recipe is None else law_at(
+        law, pressure_steps(st, done_rows * stride, dt, 0)[0])
+    stored = law[M_D] * (_stored(law_end, T, X) - heat_shift
+                         - _stored(law, np.full_like(T, st.T0), np.full_like(X, st.X0)))
     delivered = wall_heat.sum()
     closure = abs(stored.sum() - delivered) / max(abs(delivered), 1e-300)
     history = None
@@ -484,7 +511,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     res = EnsembleResult(t_rows, rows, hist, edges, T, X, drying_time, primary_time, wall_heat, closure, dt,
                          "replay" if replay else "coarse" if coarse else "exact",
                          done_rows * stride, wall_time, flashed,
-                         interrupted, history, icy_peak=icy_peak, icy_peak_time=icy_peak_time)
+                         interrupted, history, icy_peak=icy_peak, icy_peak_time=icy_peak_time,
+                         law_end=law_end)
     if pilot is not None:
         res.pilot = {"time_step_s": thermal_step, "drying_time": pilot.drying_time,
                      "primary_time": pilot.primary_time, "wall_time_s": pilot.wall_time_s}

@@ -53,17 +53,21 @@ class GasGapTable:
 def build_table(*, conductivity: float, heat_capacity: float, molar_mass: float,
                 pressure: float, accommodation: float, roughness: float, cutoff: float,
                 bead_radius: float, drum_radius: float, T_low: float, T_high: float,
-                nodes: int = NODES) -> GasGapTable:
+                nodes: int = NODES, pressure_range: tuple[float, float] | None = None
+                ) -> GasGapTable:
     """The table for one run: every gap up to ``cutoff`` at every gas temperature in
     ``[T_low, T_high]`` (a bead's temperature stays between the starting and the wall
-    temperatures, docs/model.md §1; the range is padded by 1 % either side)."""
+    temperatures, docs/model.md §1; the range is padded by 1 % either side). `l_ref` is at
+    `pressure`; with a `pressure_range` (lowest, highest) [Pa] of a run whose pressure changes
+    the table spans every mean free path of it (l ~ 1/p)."""
     if not (0.0 < T_low <= T_high):
         raise ValueError("need 0 < T_low <= T_high")
     T_ref = T_high
     l_ref = gas_gap.modified_mean_free_path(conductivity, heat_capacity, molar_mass, pressure,
                                             T_ref, accommodation)
-    L_lo = (l_ref * math.sqrt(T_low / T_ref) + roughness) * 0.99
-    L_hi = (cutoff + l_ref + roughness) * 1.01
+    lo, hi = pressure_range if pressure_range is not None else (pressure, pressure)
+    L_lo = (l_ref * (pressure / max(hi, pressure)) * math.sqrt(T_low / T_ref) + roughness) * 0.99
+    L_hi = (cutoff + l_ref * (pressure / min(lo, pressure)) + roughness) * 1.01
     u = np.linspace(math.log(L_lo), math.log(L_hi), nodes)
     um = 0.5 * (u[1:] + u[:-1])
     R = bead_radius

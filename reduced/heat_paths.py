@@ -52,7 +52,10 @@ from reduced.network import ContactNetwork
 PK_L_REF, PK_T_REF, PK_ROUGH, PK_LN_L0, PK_D_LN_L, PK_CUTOFF = 0, 1, 2, 3, 4, 5
 PK_RAD_WALL, PK_RAD_FREE = 6, 7  # [W/K^4]
 PK_PHI_T0, PK_PHI_DT = 8, 9  # [K] first node and spacing of the phi tables (gas temperature)
-PK_SIZE = 10
+# a pressure that changes during the run (reduced.pressure): the pressure l_ref is at [Pa], and
+# the first node and spacing of the phi tables' pressure axis (ln p)
+PK_P_REF, PK_P_LN0, PK_P_DLN = 10, 11, 12
+PK_SIZE = 13
 
 #: exposures of the renewal modes
 E_CONTACT, E_GAS, E_WALL_LAYER, E_FREE, E_IMPACT = 0, 1, 2, 3, 4
@@ -61,6 +64,7 @@ N_EXPOSURES = 5
 LAYER_CYLINDER, LAYER_CAP, LAYER_FREE = 1, 2, 4
 GAP_CODE_MAX, GAP_CODE_BEYOND = 254, 255
 PHI_NODES = 33
+PRESSURE_NODES = 17  # phi tables along ln p when the pressure changes during the run
 MAX_NEAR_SAMPLES = 20000
 
 
@@ -75,6 +79,10 @@ class PathConstants:
     T_low: float = 200.0  # [K] the beads' temperatures stay in [T_low, T_high]
     T_high: float = 300.0
     collisional: bool = False  # collisional_conduction: the recorded impacts
+    # a pressure that changes during the run (reduced.pressure): its lowest and highest [Pa];
+    # the table's l_ref is at `table_pressure`. None: one pressure throughout
+    pressure_range: tuple[float, float] | None = None
+    table_pressure: float = 0.0
 
     @property
     def gas(self) -> bool:
@@ -99,13 +107,23 @@ class PathEnvironment:
     near_lifetime_s: float
     near_coordination: float
     pair_impact_rate: float = 0.0  # [m^2 s^-1/2] bead-bead impact geometry per bead and second
+    # (n_p, PHI_NODES) phi along the pressure nodes of `pk` (PK_P_LN0, PK_P_DLN) when the
+    # pressure changes during the run; else (1, PHI_NODES), phi_wall and phi_pair themselves
+    phi_wall_p: np.ndarray | None = None
+    phi_pair_p: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.phi_wall_p is None:
+            object.__setattr__(self, "phi_wall_p", np.ascontiguousarray(self.phi_wall[None, :]))
+        if self.phi_pair_p is None:
+            object.__setattr__(self, "phi_pair_p", np.ascontiguousarray(self.phi_pair[None, :]))
 
     def mean_conductance(self, lam_size_wall: float) -> float:
         """Mean wall conductance of a bead [W/K] at its fastest (the wall's temperature for the
         gas and radiation, `lam_size_wall` = lam_iw s for the contact)."""
         Tw = self.constants.T_high
         fr = 4.0 * Tw ** 3
-        return (lam_size_wall * self.mu[E_CONTACT] + self.phi_wall.max() * self.mu[E_GAS]
+        return (lam_size_wall * self.mu[E_CONTACT] + self.phi_wall_p.max() * self.mu[E_GAS]
                 + self.constants.rad_wall * fr * self.mu[E_WALL_LAYER]
                 + self.constants.rad_free * fr * self.mu[E_FREE])
 
@@ -123,7 +141,24 @@ def pack(c: PathConstants) -> tuple[np.ndarray, np.ndarray]:
     pk[PK_RAD_WALL], pk[PK_RAD_FREE] = c.rad_wall, c.rad_free
     pk[PK_PHI_T0] = c.T_low
     pk[PK_PHI_DT] = max(c.T_high - c.T_low, 1e-9) / (PHI_NODES - 1)
+    pk[PK_P_REF] = c.table_pressure
+    if c.pressure_range is not None:
+        lo, hi = c.pressure_range
+        pk[PK_P_LN0] = math.log(lo)
+        pk[PK_P_DLN] = max(math.log(hi / lo), 1e-12) / (PRESSURE_NODES - 1)
     return pk, G
+
+
+def pressure_nodes(pk: np.ndarray) -> np.ndarray:
+    """The pressures [Pa] of the phi tables' nodes (`PathConstants.pressure_range`)."""
+    return np.exp(pk[PK_P_LN0] + pk[PK_P_DLN] * np.arange(PRESSURE_NODES))
+
+
+def pk_at_pressure(pk: np.ndarray, pressure: float) -> np.ndarray:
+    """A copy of `pk` whose mean free path is that at `pressure` [Pa] (l ~ 1/p)."""
+    out = np.array(pk, dtype=float)
+    scale_mean_free_path(pk, out, pressure)
+    return out
 
 
 def _gas(G, row, pk, h, T_gas):
@@ -158,6 +193,7 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
     phi_wall = np.ones(PHI_NODES)
     phi_pair = np.ones(PHI_NODES)
     near = (0, np.zeros(1), 1.0, 0.0)
+    phi_wall_p = phi_pair_p = None
     if c.gas:
         cut = c.table.cutoff
         parts = ([(net.paths.cyl_code, ROW_CYLINDER)]
@@ -175,6 +211,17 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
                                      for n, row in counts) / ref for T in T_nodes])
         near = _near_pairs(net, G, pk, c.table.T_ref, T_nodes)
         phi_pair = near[4]
+        if c.pressure_range is not None:
+            # the same ratios to the reference exposure B (at the table's pressure), with the
+            # mean free path of each pressure node
+            phi_wall_p = np.empty((PRESSURE_NODES, PHI_NODES))
+            phi_pair_p = np.empty((PRESSURE_NODES, PHI_NODES))
+            for q, pressure in enumerate(pressure_nodes(pk)):
+                pq = pk_at_pressure(pk, pressure)
+                phi_wall_p[q] = ([sum((n * _gas(G, row, pq, h_codes, T)).sum()
+                                      for n, row in counts) / ref for T in T_nodes]
+                                 if ref > 0 else 1.0)
+                phi_pair_p[q] = _near_phi(net, G, pk, pq, c.table.T_ref, T_nodes)
     if c.radiation:
         lay = net.paths.layer
         wl = (lay & LAYER_CYLINDER) != 0
@@ -194,7 +241,7 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
     np.cumsum(E * dt, axis=0, out=C[1:])
     sigma = _covariance_rate(C, dt)
     return PathEnvironment(c, pk, G, phi_wall, phi_pair, mu, sigma, C, dt, near[0], near[1],
-                           near[2], near[3], pair_rate)
+                           near[2], near[3], pair_rate, phi_wall_p, phi_pair_p)
 
 
 def _covariance_rate(C, dt, lag_fraction=1.0 / 3.0):
@@ -225,9 +272,19 @@ def _near_pairs(net, G, pk, T_ref, T_nodes):
     g_mean = (weight * g_ref).sum() / weight.sum()
     samples = g_ref[pick] * (g_mean / g_ref[pick].mean()) * (Z / slots)
     lifetime = float(length.mean() * net.frame_dt)
-    ref = (weight * g_ref).sum()
-    phi = np.array([(weight * _gas(G, ROW_PAIR, pk, h, T)).sum() / ref for T in T_nodes])
-    return slots, samples, lifetime, Z, phi
+    return slots, samples, lifetime, Z, _near_phi(net, G, pk, pk, T_ref, T_nodes)
+
+
+def _near_phi(net, G, pk_ref, pk, T_ref, T_nodes):
+    """phi_pair over the gas temperature nodes: the near pairs' time-weighted mean conductance
+    with the mean free path of `pk` against that of `pk_ref` at T_ref (ones without pairs)."""
+    near = net.paths.near
+    weight = near.w * (near.f1 - near.f0).astype(float)
+    h = near.h.astype(float)
+    ref = (weight * _gas(G, ROW_PAIR, pk_ref, h, T_ref)).sum()
+    if not ref > 0.0:
+        return np.ones(T_nodes.size)
+    return np.array([(weight * _gas(G, ROW_PAIR, pk, h, T)).sum() / ref for T in T_nodes])
 
 
 @njit(cache=True)
@@ -242,6 +299,31 @@ def phi_at(phi, pk, T_gas):
     k = int(u)
     f = u - k
     return phi[k] * (1.0 - f) + phi[k + 1] * f
+
+
+@njit(cache=True)
+def phi_at_pressure(phi, pk, T_gas, pressure):
+    """phi (n_p, PHI_NODES) at the gas temperature and pressure: linear in T, linear in ln p
+    between the pressure nodes (clipped); one row: `phi_at` of it, the pressure unused."""
+    n = phi.shape[0]
+    if n == 1:
+        return phi_at(phi[0], pk, T_gas)
+    u = (math.log(pressure) - pk[PK_P_LN0]) / pk[PK_P_DLN]
+    if u <= 0.0:
+        return phi_at(phi[0], pk, T_gas)
+    if u >= n - 1:
+        return phi_at(phi[n - 1], pk, T_gas)
+    k = int(u)
+    f = u - k
+    return phi_at(phi[k], pk, T_gas) * (1.0 - f) + phi_at(phi[k + 1], pk, T_gas) * f
+
+
+@njit(cache=True)
+def scale_mean_free_path(pk, out, pressure):
+    """`out` = `pk` with the mean free path at `pressure` [Pa]: l ~ 1/p at constant gas
+    properties (`reduced.gas_gap.modified_mean_free_path`)."""
+    out[:] = pk
+    out[PK_L_REF] = pk[PK_L_REF] * pk[PK_P_REF] / pressure
 
 
 @njit(cache=True)

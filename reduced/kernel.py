@@ -31,8 +31,10 @@ from reduced.bead import bead_inverse_effusivity, first_crossings
 from reduced.compiled import compiled_variant
 from reduced.product import track_icy_peak
 from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_IMPACT, E_WALL_LAYER,
-                                N_EXPOSURES, PK_RAD_FREE, PK_RAD_WALL, phi_at, radiation_factor)
+                                N_EXPOSURES, PK_RAD_FREE, PK_RAD_WALL, phi_at_pressure,
+                                radiation_factor)
 from reduced.law import X_DES
+from reduced.pressure import LAW_P, set_law, to_pressure
 from reduced.rng import gamma, randint, uniform
 
 
@@ -50,6 +52,9 @@ class Run(NamedTuple):
     # [K] the wall temperature of each of the call's steps (a recipe's mean over the step,
     # coupling.scene.recipe); empty: T_wall throughout
     wall_steps: np.ndarray
+    # (n_steps + 1, 3) the law before the first step and at each step's mean pressure
+    # (`reduced.pressure.law_steps`); no rows: the pressure does not change
+    law_steps: np.ndarray
 
 
 class Beads(NamedTuple):
@@ -62,6 +67,7 @@ class Beads(NamedTuple):
     rng: np.ndarray  # (R, ...) one stream per replicate (`reduced.rng`)
     icy_peak: np.ndarray  # [K] highest temperature while icy (`reduced.product`)
     icy_peak_time: np.ndarray  # [s] when
+    heat_shift: np.ndarray  # [J/kg dry] the stored heat's reference moves (`reduced.pressure`)
 
 
 class Rows(NamedTuple):
@@ -105,7 +111,7 @@ class Recording(NamedTuple):
 class WalkPaths(NamedTuple):
     """The heat paths beyond the paper on the renewal process (`reduced.heat_paths`)."""
     pk: np.ndarray  # packed constants (PK_*)
-    phi_wall: np.ndarray  # gas-gap factor at the wall, per temperature node
+    phi_wall: np.ndarray  # (n_p, n_T) gas-gap factor at the wall per pressure and temperature
     phi_pair: np.ndarray
     mu: np.ndarray  # (N_EXPOSURES,) exposure rates
     sigma: np.ndarray  # (N_EXPOSURES, N_EXPOSURES) their covariance rates
@@ -329,11 +335,12 @@ def repair_slot(s, partner, pg, g_samples, p_break, scratch):
 @lru_cache(maxsize=None)
 def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall: bool,
                  record: bool, gas: bool = False, radiation: bool = False,
-                 collisional: bool = False, vapour: bool = False):
+                 collisional: bool = False, vapour: bool = False, pressure: bool = False):
     """Compile the ensemble step for one combination of effects and modes (module docstring).
     With `gas` or `radiation` the wall exposure is the combined one of `reduced.heat_paths`
     (its walk or its gamma draw) and `gas` adds the near-pair slots; `collisional` adds the
-    wall impacts to that exposure and the bead-bead impacts to the contact slots."""
+    wall impacts to that exposure and the bead-bead impacts to the contact slots; `pressure`:
+    the pressure changes during the run (`run.law_steps`, `reduced.pressure`)."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
@@ -345,15 +352,17 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     COLL = collisional
     PATHS = gas or radiation or collisional
     VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
+    PRESSURE = bool(pressure)
 
     def advance(run, beads, rows, walls, slots, recording, paths):
-        p, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
-        wall_steps = run.wall_steps
+        law, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        wall_steps, law_steps = run.wall_steps, run.law_steps
         t0, n_steps, out_every, limit, batch = (run.t0, run.n_steps, run.out_every, run.limit,
                                                 run.batch)
         T, X, wall_heat = beads.T, beads.X, beads.wall_heat
         drying_time, primary_time, rng = beads.drying_time, beads.primary_time, beads.rng
         icy_peak, icy_peak_time = beads.icy_peak, beads.icy_peak_time
+        heat_shift = beads.heat_shift
         out, hist_edges, hist = rows.out, rows.hist_edges, rows.hist
         phase, remain, gcur = walls.phase, walls.remain, walls.gcur
         ep_s, ep_g, ep_ptr = walls.ep_s, walls.ep_g, walls.ep_ptr
@@ -369,9 +378,13 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
         R, M = T.shape
         n_walls = rate_g.shape[0]
         n_slots = partner.shape[1]
-        X_des = p[X_DES]
+        X_des = law[X_DES]
         for r in prange(R):
             s = rng[r]
+            p = law.copy()  # this replicate's law: its sublimation temperature follows the pressure
+            p_step = 0.0  # [Pa] the step's pressure (PRESSURE)
+            if PRESSURE:
+                set_law(p, law_steps[0])
             scratch = np.empty(M, dtype=np.int64)
             x_start = np.empty(M)
             lam = np.empty(M)  # bead conductivity and contact-size factor at the step's start:
@@ -381,6 +394,10 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
             for step in range(n_steps):
                 t_start = t0 + step * dt
                 T_wall = wall_steps[step] if wall_steps.shape[0] > 0 else T_wall0
+                if PRESSURE:
+                    p_step = law_steps[step + 1, LAW_P]
+                    if DRYING:
+                        to_pressure(p, law_steps[step + 1], T[r], X[r], heat_shift[r])
                 freeze_coefficients(p, X[r], x_start, lam, size)
                 # 1. wall
                 for i in range(M):
@@ -388,7 +405,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         Ti = T[r, i]
                         c[E_CONTACT] = (bead.harmonic_mean(lam[i], lam_wall) * size[i]
                                         if WALL else 0.0)
-                        c[E_GAS] = phi_at(phi_wall, pk, 0.5 * (Ti + T_wall)) if GAS else 0.0
+                        c[E_GAS] = (phi_at_pressure(phi_wall, pk, 0.5 * (Ti + T_wall), p_step)
+                                    if GAS else 0.0)
                         fr = radiation_factor(T_wall, Ti) if RAD else 0.0
                         c[E_WALL_LAYER] = pk[PK_RAD_WALL] * fr
                         c[E_FREE] = pk[PK_RAD_FREE] * fr
@@ -451,8 +469,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         for i in range(M):
                             j = gpartner[r, sl, i]
                             if j > i:
-                                K = gpg[r, sl, i] * phi_at(phi_pair, pk,
-                                                           0.5 * (T[r, i] + T[r, j]))
+                                K = gpg[r, sl, i] * phi_at_pressure(
+                                    phi_pair, pk, 0.5 * (T[r, i] + T[r, j]), p_step)
                                 T[r, i], X[r, i], T[r, j], X[r, j], _ = vapour_law.exchange_between(
                                     p, T[r, i], X[r, i], T[r, j], X[r, j], K, dt, DRYING,
                                     VAPOUR)
@@ -473,4 +491,6 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
         flags += [("g", gas), ("rad", radiation), ("k", collisional)]
     if VAPOUR:
         flags += [("v", True)]
+    if PRESSURE:
+        flags += [("pr", True)]
     return compiled_variant(advance, "advance", flags, parallel=True)

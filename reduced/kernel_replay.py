@@ -33,9 +33,10 @@ from reduced.bead import bead_inverse_effusivity, first_crossings
 from reduced.compiled import compiled_variant
 from reduced.product import track_icy_peak
 from reduced.heat_paths import (LAYER_CAP, LAYER_CYLINDER, LAYER_FREE, PK_RAD_FREE, PK_RAD_WALL,
-                                pair_gas, radiation_factor, wall_gas)
+                                pair_gas, radiation_factor, scale_mean_free_path, wall_gas)
 from reduced.kernel import exchange_pair, freeze_coefficients, histogram, row_stats
 from reduced.law import X_DES
+from reduced.pressure import LAW_P, set_law, to_pressure
 from reduced.rng import randint
 
 
@@ -103,11 +104,13 @@ def assign_roles(s, r, k, n_rec, M, role, actor, scratch):
 @lru_cache(maxsize=None)
 def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                 radiation: bool = False, caps: bool = False, collisional: bool = False,
-                vapour: bool = False):
+                vapour: bool = False, pressure: bool = False):
     """Compile the replay step for one combination of thermal effects (module docstring);
     `caps`: the end caps are heated (their gas gap and wall layer count); `collisional`: the
     frame's recorded impacts add their heat `geometry b / dt` (wall) and
-    `geometry / (1/b_i + 1/b_j) / dt` (pairs), b the bead's effusivity."""
+    `geometry / (1/b_i + 1/b_j) / dt` (pairs), b the bead's effusivity; `pressure`: the
+    pressure changes during the run (`run.law_steps`, `reduced.pressure`: the law and the gas
+    gap's mean free path follow it)."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
@@ -117,29 +120,35 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
     COLL = collisional
     PATHS = gas or radiation or collisional
     VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
+    PRESSURE = bool(pressure)
 
     def replay(run, beads, rows, frames, paths, near, impacts):
-        p, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
-        wall_steps = run.wall_steps
+        law, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
+        wall_steps, law_steps = run.wall_steps, run.law_steps
         t0, n_steps, out_every, limit, batch = (run.t0, run.n_steps, run.out_every, run.limit,
                                                 run.batch)
         T, X, wall_heat = beads.T, beads.X, beads.wall_heat
         drying_time, primary_time, rng = beads.drying_time, beads.primary_time, beads.rng
         icy_peak, icy_peak_time = beads.icy_peak, beads.icy_peak_time
+        heat_shift = beads.heat_shift
         out, hist_edges, hist = rows.out, rows.hist_edges, rows.hist
         frame, role, actor = frames.frame, frames.role, frames.actor
         wall_g, pptr, pi, pj, pg = frames.wall_g, frames.pptr, frames.pi, frames.pj, frames.pg
-        pk, G, cyl_code, cap_code, layer = (paths.pk, paths.G, paths.cyl_code, paths.cap_code,
-                                            paths.layer)
+        pk0, G, cyl_code, cap_code, layer = (paths.pk, paths.G, paths.cyl_code, paths.cap_code,
+                                             paths.layer)
         nptr, ni, nj, nw, nh = near.ptr, near.i, near.j, near.w, near.h
         iptr, ibead, ig = impacts.wall_ptr, impacts.wall_bead, impacts.wall_g
         qptr, qi, qj, qg = impacts.pair_ptr, impacts.pair_i, impacts.pair_j, impacts.pair_g
         R, M = T.shape
         n_blocks = frame.shape[1]
         n_frames, n_rec = wall_g.shape
-        X_des = p[X_DES]
+        X_des = law[X_DES]
         for r in prange(R):
             s = rng[r]
+            p = law.copy()  # this replicate's law: its sublimation temperature follows the pressure
+            pk = pk0.copy()  # and the gas gap's mean free path
+            if PRESSURE:
+                set_law(p, law_steps[0])
             scratch = np.empty(n_rec, dtype=np.int64)
             x_start = np.empty(M)
             lam = np.empty(M)
@@ -149,6 +158,11 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
             for step in range(n_steps):
                 t_start = t0 + step * dt
                 T_wall = wall_steps[step] if wall_steps.shape[0] > 0 else T_wall0
+                if PRESSURE:
+                    if GAS:
+                        scale_mean_free_path(pk0, pk, law_steps[step + 1, LAW_P])
+                    if DRYING:
+                        to_pressure(p, law_steps[step + 1], T[r], X[r], heat_shift[r])
                 freeze_coefficients(p, X[r], x_start, lam, size)
                 for k in range(n_blocks):
                     f = frame[r, k]
@@ -236,6 +250,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
         flags += [("g", gas), ("r", radiation), ("c", caps), ("k", collisional)]
     if VAPOUR:
         flags += [("v", True)]
+    if PRESSURE:
+        flags += [("pr", True)]
     return compiled_variant(replay, "replay", flags, parallel=True)
 
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 TRIPLE_POINT_TEMPERATURE = 273.16  # [K]
 MELTING = 273.15  # [K] an icy bead above it melts back, whatever the product
 TRIPLE_POINT_PRESSURE = 611.657  # [Pa]
@@ -51,4 +53,27 @@ def sublimation_temperature(pressure: float) -> float:
             lo = mid
         else:
             hi = mid
+    return 0.5 * (lo + hi)
+
+
+def sublimation_temperatures(pressures) -> np.ndarray:
+    """`sublimation_temperature` of every pressure of an array [K] (the same bisection, all at
+    once: a recipe's pressure at each of thousands of steps)."""
+    p = np.asarray(pressures, dtype=float)
+    if p.size and not (np.all(p >= LOWEST_PRESSURE) and np.all(p <= TRIPLE_POINT_PRESSURE)):
+        bad = float(p[(p < LOWEST_PRESSURE) | (p > TRIPLE_POINT_PRESSURE)].ravel()[0])
+        sublimation_temperature(bad)  # raises its ValueError
+    target = np.log(p)
+    lo = np.full(p.shape, LOWEST_TEMPERATURE)
+    hi = np.full(p.shape, TRIPLE_POINT_TEMPERATURE)
+    a = np.array(_A)[:, None]
+    b = np.array(_B)[:, None]
+    while float(np.max(hi - lo, initial=0.0)) > 1e-10:
+        mid = 0.5 * (lo + hi)
+        theta = mid.ravel() / TRIPLE_POINT_TEMPERATURE
+        ln_p = (math.log(TRIPLE_POINT_PRESSURE)
+                + (a * theta[None, :] ** b).sum(axis=0) / theta).reshape(mid.shape)
+        below = ln_p < target
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
     return 0.5 * (lo + hi)

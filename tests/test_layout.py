@@ -15,6 +15,8 @@ TOPICS = {  # file -> what it tests
     "coupling/estimate/test_resolution.py": "the estimate's outputs do not depend on --every",
     "coupling/estimate/test_vapour_transport.py": "effects.vapour_transport in the reduced model and the estimate",
     "coupling/dem_run/test_vapour_dem.py": "effects.vapour_transport in the thermal DEM",
+    "coupling/dem_run/test_pressure_dem.py": "a changing recipe pressure in the thermal DEM",
+    "coupling/estimate/test_pressure_recipe.py": "a changing recipe pressure in every estimate mode",
     "dem/test_bed.py": "settled beds and rolling beads",
     "dem/test_conservation.py": "energy and momentum conservation of the DEM",
     "dem/test_impacts.py": "single impacts against contact mechanics",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from coupling.scene.bed import bed_half_angle
-from coupling.scene.recipe import wall_range
+from coupling.scene.recipe import pressure_range, wall_range
 
 
 def heat_paths(scene, sim, params, T0: float):
@@ -32,7 +32,8 @@ def heat_paths(scene, sim, params, T0: float):
             else None)
     return build_paths(bead_radius=R, drum_radius=params.drum_radius,
                        drum_length=scene.drum.length, T_low=min(T0, T_lo_w), T_high=max(T0, T_w),
-                       gas=gas, radiation=rad, collisional=coll)
+                       gas=gas, radiation=rad, collisional=coll,
+                       pressure_range=pressure_range(scene))
 
 
 def path_inputs(scene, drum_radius: float):
@@ -69,12 +70,14 @@ def reduced_path_constants(scene):
     gas, rad = path_inputs(scene, R_drum)
     T0, (T_lo_w, T_w) = scene.beads.initial_temperature, wall_range(scene)
     T_low, T_high = min(T0, T_lo_w), max(T0, T_w)
-    table = None if gas is None else gas_table(gas, R, R_drum, T_low, T_high)
+    pr = pressure_range(scene)
+    table = None if gas is None else gas_table(gas, R, R_drum, T_low, T_high, pr)
     c_wall = c_free = 0.0
     if rad is not None:
         c_wall, c_free, _ = radiation_coefficients(rad, R)
     return PathConstants(table, c_wall, c_free, rad is not None, T_low, T_high,
-                         e.collisional_conduction)
+                         e.collisional_conduction, pr if table is not None else None,
+                         scene.process.pressure)
 
 
 def paths_summary(run) -> dict:

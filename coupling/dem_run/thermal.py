@@ -107,6 +107,9 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
     wall = recipe.schedule(scene, S)
     if wall is not None:  # the recipe's clock starts with the thermal run
         coupling.wall_schedule = (wall[0] + t0, wall[1])
+    pressure = recipe.pressure_schedule(scene, S)
+    if pressure is not None:
+        coupling.set_pressure_schedule(pressure[0] + t0, pressure[1], scene.process.pressure)
     coupling.attach(sim)
     sampler = ThermalSampler(period, coupling, start=t0)
     return ThermalRun(coupling, sampler, S, notes, law, info)

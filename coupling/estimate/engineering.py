@@ -11,7 +11,8 @@ Definitions (stated, as the summary and the JSON say them):
 * **vapour flow** ``M x drying_rate_per_s`` (``-dX_mean/dt``), the condenser load in kg/h;
   peak over the run, mean = water removed / the time it took. The pump's volume flow is that
   mass flow as an ideal gas at ``process.pressure`` and ``T_sub`` (water vapour, R = 461.5
-  J/(kg K)), in m3/h;
+  J/(kg K)), in m3/h; with a recipe whose pressure changes, at each row's pressure and its
+  ``T_sub`` (peak over the rows, mean = the volume up to the drying end over that time);
 * **wall heat flow** ``wall_heat_flow_W`` of the batch: peak, plateau (the median over the
   sublimation period, the rows where ``frac_sublimating`` is at least half its maximum: the
   indicators' plateau) and mean (the batch's wall heat up to the drying end over that time);
@@ -30,7 +31,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from coupling.scene.recipe import wall_at
+from coupling.scene.recipe import pressure_schedule, wall_at
+from reduced.sublimation import sublimation_temperatures
 
 
 R_WATER_VAPOUR = 461.5  # [J/(kg K)] specific gas constant of water vapour
@@ -86,8 +88,7 @@ def process_quantities(scene, ts: pd.DataFrame, drying_end_s: float | None) -> d
         "water_removed_kg": removed,
         "vapour_flow_peak_kg_per_h": peak_flow,
         "vapour_flow_mean_kg_per_h": mean_flow,
-        "vapour_volume_flow_peak_m3_per_h": None if peak_flow is None else peak_flow * to_volume,
-        "vapour_volume_flow_mean_m3_per_h": None if mean_flow is None else mean_flow * to_volume,
+        **_volume_flows(scene, t, flow, end, peak_flow, mean_flow, to_volume),
         "wall_heat_flow_peak_W": peak_q,
         "wall_heat_flow_plateau_W": plateau_q,
         "wall_heat_flow_mean_W": _finite_or_none(mean_q),
@@ -96,6 +97,25 @@ def process_quantities(scene, ts: pd.DataFrame, drying_end_s: float | None) -> d
         "wall_heat_flux_plateau_W_per_m2": None if plateau_q is None else plateau_q / area,
         "wall_heat_transfer_coefficient_W_per_m2_K": h_eff,
     }
+
+
+def _volume_flows(scene, t, flow, end, peak_flow, mean_flow, to_volume) -> dict:
+    """The pump's volume flows [m3/h] (module docstring): at the one process pressure, or at
+    each row's pressure of a recipe whose pressure changes."""
+    keys = ("vapour_volume_flow_peak_m3_per_h", "vapour_volume_flow_mean_m3_per_h")
+    schedule = pressure_schedule(scene)
+    if schedule is None:
+        return dict(zip(keys, (None if peak_flow is None else peak_flow * to_volume,
+                               None if mean_flow is None else mean_flow * to_volume)))
+    p = np.interp(t, *schedule)
+    volume = flow * R_WATER_VAPOUR * sublimation_temperatures(p) / p  # [m3/h] per row
+    peak = float(np.nanmax(volume)) if np.isfinite(volume).any() else None
+    upto = t <= end
+    mean = None
+    if end > 0 and upto.sum() > 1:
+        v = np.nan_to_num(volume[upto])
+        mean = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t[upto]))) / end
+    return dict(zip(keys, (peak, mean)))
 
 
 def batch_heat_J(ts: pd.DataFrame) -> np.ndarray:

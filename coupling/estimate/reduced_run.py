@@ -68,7 +68,8 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
         wall=scene.effects.wall_conduction, pairs=scene.effects.bead_conduction,
         drying=scene.effects.drying,
         time_step=None if scene.reduced.time_step is None else scene.reduced.time_step / S,
-        min_rows=MIN_ROWS, wall_recipe=recipe.schedule(scene, S))
+        min_rows=MIN_ROWS, wall_recipe=recipe.schedule(scene, S),
+        pressure_recipe=recipe.pressure_schedule(scene, S))
     return replace(st, **over) if over else st
 
 
@@ -213,7 +214,7 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
     row_dt = (res.t_rows[1] - res.t_rows[0]) * S if res.t_rows.size > 1 else res.dt * S
     index = output_rows(res.t_rows.size, row_dt, every)
     ts = time_series(res, S, scene.beads.count, index)
-    beads = bead_table(law, res, S)
+    beads = bead_table(res.law_end if res.law_end is not None else law, res, S)
     end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
     primary = batch_mod.batch_end(beads, scene.beads.count, "primary_time_s")
     T_sub = scene.process.sublimation_temperature

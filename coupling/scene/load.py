@@ -17,11 +17,14 @@ import tomllib
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
+from coupling.scene import recipe as recipe_mod
 from coupling.scene import settings as S
 from coupling.errors import InputError
 from coupling.sizes import check_grid
 from coupling.scene.schema import PLACEMENT, RECIPE, SCHEMA, Key, TableArray, all_keys
-from reduced.sublimation import MELTING, sublimation_temperature
+from reduced.sublimation import MELTING, sublimation_temperature, sublimation_temperatures
 from coupling.scene.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
 
 RANDOM_CLOSE_PACKING = 0.64  # the densest a random bed of equal spheres gets
@@ -284,8 +287,10 @@ def _read_entries(value, node: TableArray, key: str, file: str, overridden: set)
 
 def _apply_recipe(values: dict, file: str) -> None:
     """A [[process.recipe]] replaces drum.wall_temperature and process.pressure: check its rows
-    and set those two from it (the highest wall temperature, the one pressure), for what needs
-    one number (coupling.scene.recipe)."""
+    and set those two from it (the highest wall temperature, the pressure at time 0), for what
+    needs one number (coupling.scene.recipe). A pressure that changes from row to row is
+    followed by the models (reduced.pressure); a pinned sublimation temperature cannot follow
+    it."""
     rows = values["process"].get("recipe")
     if not rows:
         return
@@ -302,12 +307,18 @@ def _apply_recipe(values: dict, file: str) -> None:
         if not rows[i].time > rows[i - 1].time:
             raise InputError(file, f"process.recipe[{i}].time",
                              f"times must increase: {rows[i].time:g} s after {rows[i - 1].time:g} s")
+    for i, r in enumerate(rows):
+        try:
+            sublimation_temperature(r.pressure)
+        except ValueError as exc:
+            raise InputError(file, f"process.recipe[{i}].pressure", str(exc)) from None
     changed = [i for i, r in enumerate(rows) if r.pressure != rows[0].pressure]
-    if changed:
-        raise InputError(file, ("process.recipe[0].pressure", f"process.recipe[{changed[0]}].pressure"),
-                         "a pressure that changes during a run is not modelled yet (T_sub, the "
-                         "desorption isobar and the gas gap follow one pressure): give the same "
-                         "pressure in every row")
+    if changed and values["process"].get("sublimation_temperature") is not None:
+        raise InputError(file, ("process.sublimation_temperature",
+                                f"process.recipe[{changed[0]}].pressure"),
+                         "the recipe's pressure changes, and a pinned sublimation temperature "
+                         "cannot follow it: remove the key (or set it to \"auto\") so that T_sub "
+                         "follows the pressure")
     values["drum"]["wall_temperature"] = max(r.wall_temperature for r in rows)
     values["process"]["pressure"] = rows[0].pressure
 
@@ -508,16 +519,32 @@ def _check_placements(sc: S.Scene, file: str) -> None:
         cells.setdefault(cell, []).append(i)
 
 
+def _largest_superheat(sc: S.Scene) -> float:
+    """The largest T_wall - T_sub of the run [K]: with a changing pressure both follow the
+    recipe (sampled finely between its rows: water once desorbed never returns, so the lowest
+    residual the run passes is what beads can reach)."""
+    pressure = recipe_mod.pressure_schedule(sc)
+    if pressure is None:
+        return sc.drum.wall_temperature - sc.process.sublimation_temperature
+    times = pressure[0]
+    t = np.unique(np.concatenate([np.linspace(a, b, 65) for a, b in zip(times[:-1], times[1:])]))
+    t_sub = sublimation_temperatures(np.interp(t, times, pressure[1]))
+    return float(np.max(recipe_mod.wall_at(sc, t) - t_sub))
+
+
 def _check_limit(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
     """docs/model.md §1 "Residual and limits": refuse a limit the residual makes unreachable."""
-    m, p, t_wall = sc.material, sc.process, sc.drum.wall_temperature
-    if not sc.effects.drying or not t_wall > p.sublimation_temperature:
+    m, p = sc.material, sc.process
+    superheat = _largest_superheat(sc)
+    if not sc.effects.drying or not superheat > 0.0:
         return  # nothing dries (a cold wall is not an error: the run reports "not dry")
     t_key = "process.sublimation_temperature" if stated_sublimation else "process.pressure"
+    if recipe_mod.pressure_schedule(sc) is not None:
+        t_key = "process.recipe"
     keys = ("process.water_content_limit", "material.desorption_threshold", "material.desorption_slope")
     lim, x_des, c_des = p.water_content_limit, m.desorption_threshold, m.desorption_slope
     if c_des > 0:
-        dt = t_wall - p.sublimation_temperature
+        dt = superheat
         residual = x_des - c_des * dt
         if lim <= residual:
             raise InputError(file, keys + ("drum.wall_temperature", t_key),

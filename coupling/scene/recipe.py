@@ -17,6 +17,24 @@ def schedule(scene, S: float = 1.0) -> tuple[np.ndarray, np.ndarray] | None:
             np.array([r.wall_temperature for r in rows], dtype=float))
 
 
+def pressure_schedule(scene, S: float = 1.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """(node times [s simulated at thermal time scaling S], pressures [Pa]) of a recipe whose
+    pressure changes during the run (`reduced.pressure`), or None (one pressure throughout)."""
+    rows = scene.process.recipe
+    if not rows or all(r.pressure == rows[0].pressure for r in rows):
+        return None
+    return (np.array([r.time for r in rows], dtype=float) / S,
+            np.array([r.pressure for r in rows], dtype=float))
+
+
+def pressure_range(scene) -> tuple[float, float] | None:
+    """The lowest and highest pressure [Pa] of a recipe whose pressure changes, else None."""
+    s = pressure_schedule(scene)
+    if s is None:
+        return None
+    return float(s[1].min()), float(s[1].max())
+
+
 def wall_range(scene) -> tuple[float, float]:
     """The lowest and highest wall temperature of the run [K]."""
     s = schedule(scene)

@@ -129,13 +129,15 @@ MEANING: dict[str, tuple[str, str]] = {
     "process.max_vapour_flow": ("the most vapour the condenser and pump take (a batch's peak "
                                 "vapour flow above it makes a design point infeasible)",
                                 "plant-specific: none"),
-    "process.recipe": ("[[process.recipe]] rows: the wall temperature over process time, linear "
-                       "between rows, the last held; instead of drum.wall_temperature and "
-                       "process.pressure (docs/model.md §10)", ""),
+    "process.recipe": ("[[process.recipe]] rows: the wall temperature and the pressure over "
+                       "process time, linear between rows, the last held; instead of "
+                       "drum.wall_temperature and process.pressure (docs/model.md §10)", ""),
     "process.recipe.time": ("process time of the row; the first row at 0, then increasing", ""),
     "process.recipe.wall_temperature": ("wall temperature at that time", ""),
-    "process.recipe.pressure": ("chamber pressure at that time; the same in every row (a "
-                                "pressure that changes during a run is not modelled yet)", ""),
+    "process.recipe.pressure": ("chamber pressure at that time; when it changes from row to "
+                                "row, T_sub, the desorption isobar, the gas gap and vapour "
+                                "transport follow it (process.sublimation_temperature must then "
+                                "be left out or \"auto\")", ""),
     "process.gas": ("the vapour in the gap, for effects.gas_conduction (docs/model.md §5)", ""),
     "process.gas.accommodation": ("thermal accommodation coefficient gamma",
                                   "typical 0.6-0.9 for water vapour; Schlünder 1984 example "

@@ -44,19 +44,22 @@ def radiation_coefficients(r: RadiationInputs, bead_radius: float) -> tuple[floa
 
 
 def gas_table(gas: GasInputs, bead_radius: float, drum_radius: float, T_low: float,
-              T_high: float) -> GasGapTable:
-    """The gas-gap table of a run (`reduced.gas_gap_table.build_table`) from its inputs."""
+              T_high: float, pressure_range: tuple[float, float] | None = None) -> GasGapTable:
+    """The gas-gap table of a run (`reduced.gas_gap_table.build_table`) from its inputs; a
+    `pressure_range` [Pa] when the pressure changes during the run (its mean free paths)."""
     return build_table(conductivity=gas.conductivity, heat_capacity=gas.heat_capacity,
                        molar_mass=gas.molar_mass, pressure=gas.pressure,
                        accommodation=gas.accommodation, roughness=gas.roughness,
                        cutoff=gas.cutoff, bead_radius=bead_radius, drum_radius=drum_radius,
-                       T_low=T_low, T_high=T_high)
+                       T_low=T_low, T_high=T_high, pressure_range=pressure_range)
 
 
 def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T_low: float,
                 T_high: float, gas: GasInputs | None = None,
                 radiation: RadiationInputs | None = None,
-                collisional: tuple[float, float] | None = None) -> tuple[ThermalPaths, PathsInfo]:
+                collisional: tuple[float, float] | None = None,
+                pressure_range: tuple[float, float] | None = None
+                ) -> tuple[ThermalPaths, PathsInfo]:
     """The `ThermalPaths` of a run of equal beads of `bead_radius` whose temperatures stay in
     [T_low, T_high] (the starting and wall temperatures); None for a path that is off.
     `collisional`: the effective moduli the mechanics use (bead-bead, bead-wall) [Pa]. The gas
@@ -65,7 +68,7 @@ def build_paths(*, bead_radius: float, drum_radius: float, drum_length: float, T
     table = None
     G = np.zeros((3, 2))
     if gas is not None:
-        table = gas_table(gas, bead_radius, drum_radius, T_low, T_high)
+        table = gas_table(gas, bead_radius, drum_radius, T_low, T_high, pressure_range)
         G = table.G
         kw.update(cutoff=gas.cutoff, l_ref=table.l_ref, T_ref=table.T_ref,
                   roughness=gas.roughness, ln_L0=table.ln_L0, d_ln_L=table.d_ln_L)

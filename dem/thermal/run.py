@@ -31,10 +31,11 @@ import numpy as np
 
 from dem.observers import Observer, SnapshotSampler
 from dem.thermal.conduction import TP_T_WALL, make_thermal_update, stages, stored_heats
-from dem.thermal.paths import path_params
+from dem.thermal.paths import PP_L_REF, path_params
 from dem.thermal.state import ThermalState
 from reduced import bead
 from reduced.law import M_D, VAPOUR, X_DES
+from reduced.pressure import law_at, law_rows, set_law, to_pressure
 from reduced.product import track_icy_peak
 from reduced.recipe import step_means
 
@@ -72,7 +73,9 @@ class ThermalCoupling:
                  paths: ThermalPaths | None = None):
         if interval_steps < 1:
             raise ValueError("interval_steps must be >= 1")
-        self.law = np.ascontiguousarray(law, dtype=np.float64)
+        # the run's own copy: its sublimation temperature follows a changing pressure
+        self.law = np.array(law, dtype=np.float64)
+        self.law0 = self.law.copy()  # the law the beads started on (the ledger's reference)
         self.tp = np.ascontiguousarray(tp, dtype=np.float64)
         self.drying = bool(drying)
         self.switches = (bool(wall), bool(pairs), bool(drying), bool(heated_caps))
@@ -100,6 +103,11 @@ class ThermalCoupling:
         # a wall-temperature recipe: (node times [s simulated, on the simulation's clock], K);
         # each update takes its mean over the update's interval (reduced.recipe)
         self.wall_schedule = None
+        # a pressure that changes during the run: (node times [s simulated, on the simulation's
+        # clock], pressures [Pa]) and the pressure the gas table's mean free path is at; each
+        # update takes the recipe's mean pressure over its interval (reduced.pressure)
+        self.pressure_schedule = None
+        self.table_pressure = 0.0
 
     def attach(self, sim) -> None:
         """Run the update every `n_th` steps of `sim`; with drying, set the masses from X now."""
@@ -131,6 +139,8 @@ class ThermalCoupling:
             self.set_touching(sim)
         if self.wall_schedule is not None:
             self.tp[TP_T_WALL] = step_means(*self.wall_schedule, t_start, dt, 1)[0]
+        if self.pressure_schedule is not None:
+            self.follow_pressure(t_start, dt)
         self.near_i, self.near_j, st.touch_keys = self.kernel(
             self.law, self.tp, self.pp, self.table,
             (st.T, st.X, st.wall_heat, st.path_heat, st.drying_time, st.primary_time),
@@ -140,6 +150,43 @@ class ThermalCoupling:
         if self.drying and st.icy_peak.shape[0] == st.n:
             track_icy_peak(st.T, st.X, self.law[X_DES], t_start + dt, st.icy_peak,
                            st.icy_peak_time)
+
+    def set_pressure_schedule(self, times: np.ndarray, pressures: np.ndarray,
+                              table_pressure: float) -> None:
+        """Follow a changing pressure (module docstring of `reduced.pressure`); the beads start
+        on the law at the pressure at the schedule's first node."""
+        self.pressure_schedule = (np.asarray(times, float), np.asarray(pressures, float))
+        self.table_pressure = float(table_pressure)
+        self.pp = np.array(self.pp)  # the run's own copy: its mean free path moves
+        self.l_ref0 = float(self.pp[PP_L_REF])
+        first = law_rows([pressures[0]])[0]
+        self.law0 = law_at(self.law0, first)
+        st = self.state
+        if st.law_row.size == 0:
+            st.law_row = first
+            st.heat_shift = np.zeros(st.n)
+        self.restore_law()
+
+    def restore_law(self) -> None:
+        """The law (and the gas path's mean free path) of the row the beads are on."""
+        st = self.state
+        if self.pressure_schedule is None or st.law_row.size == 0:
+            return
+        self.law = law_at(self.law0, st.law_row)
+        if self.paths is not None and self.paths.gas:
+            self.pp[PP_L_REF] = self.l_ref0 * self.table_pressure / st.law_row[2]
+
+    def follow_pressure(self, t_start: float, dt: float) -> None:
+        """Move the law and every bead to the recipe's mean pressure over the interval."""
+        st = self.state
+        row = law_rows(step_means(*self.pressure_schedule, t_start, dt, 1))[0]
+        if self.drying:
+            to_pressure(self.law, row, st.T, st.X, st.heat_shift)
+        else:
+            set_law(self.law, row)
+        st.law_row = row
+        if self.paths is not None and self.paths.gas:
+            self.pp[PP_L_REF] = self.l_ref0 * self.table_pressure / row[2]
 
     def set_masses(self, sim) -> None:
         sim.set_mass(self.law[M_D] * (1.0 + self.state.X))
@@ -166,7 +213,9 @@ class ThermalCoupling:
         now = np.empty(st.n)
         start = np.empty(st.n)
         stored_heats(self.law, st.T, st.X, now)
-        stored_heats(self.law, st.T0, st.X0, start)
+        stored_heats(self.law0, st.T0, st.X0, start)
+        if st.heat_shift.size:  # the reference moves of a changing pressure (reduced.pressure)
+            now -= self.law0[M_D] * st.heat_shift
         return now - start
 
     def energy_closure(self) -> float:
@@ -243,6 +292,7 @@ class ThermalSampler(Observer):
             raise ValueError("thermal.touch_wall or thermal.touch_keys has another shape")
         self.count, self.rows = int(state["count"]), list(state["rows"])
         self.coupling.state = restored
+        self.coupling.restore_law()
         self.coupling.wall_time_s = float(state.get("wall_time_s", 0.0))
         if self.coupling.sim is not None and self.coupling.drying:
             self.coupling.set_masses(self.coupling.sim)  # the same m_d (1 + X) the run had

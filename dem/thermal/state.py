@@ -45,6 +45,10 @@ class ThermalState:
     # (`reduced.product`; NaN: never icy)
     icy_peak: np.ndarray = field(default_factory=lambda: np.zeros(0))
     icy_peak_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # a pressure that changes during the run (`reduced.pressure`): each bead's stored-heat
+    # reference moves [J/kg dry, simulated] and the law row the beads are on (empty: none yet)
+    heat_shift: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    law_row: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def create(cls, n: int, T0: float, X0: float, *, limit: float, X_des: float,
@@ -85,6 +89,8 @@ class ThermalState:
         d["thermal.touch_wall"] = self.touch_wall.copy()
         d["thermal.icy_peak"] = self.icy_peak.copy()
         d["thermal.icy_peak_time"] = self.icy_peak_time.copy()
+        d["thermal.heat_shift"] = self.heat_shift.copy()
+        d["thermal.law_row"] = self.law_row.copy()
         return d
 
     @classmethod
@@ -101,6 +107,9 @@ class ThermalState:
         n = kw["T"].shape[0]
         peak = np.array(d.get("thermal.icy_peak", np.full(n, np.nan)), dtype=np.float64)
         when = np.array(d.get("thermal.icy_peak_time", np.full(n, np.nan)), dtype=np.float64)
+        # checkpoints written before pressure recipes: none
+        shift = np.array(d.get("thermal.heat_shift", np.zeros(0)), dtype=np.float64)
+        row = np.array(d.get("thermal.law_row", np.zeros(0)), dtype=np.float64)
         return cls(**kw, t_last=float(d["thermal.t_last"]), updates=int(d["thermal.updates"]),
                    path_heat=ph, touch_keys=keys, touch_wall=wall, icy_peak=peak,
-                   icy_peak_time=when)
+                   icy_peak_time=when, heat_shift=shift, law_row=row)

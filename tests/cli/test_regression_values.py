@@ -10,7 +10,11 @@ geometry sums (the exact Hertz contact-time prefactor 2.8683 instead of 2.87); `
 transport, product temperature, recipes) recomputed `calibrate`, `dem`, `estimate` and `sweep`
 with `--only` at 8805f2f (the file's `commit`; the other cases are those of 2319e3a): new
 columns and keys, and the scene digests and point ids that hash the new scene keys; every number
-was unchanged. To recompute, run
+was unchanged. On the machine of 2026-12-24 (AMD EPYC, numpy 2.4.6, numba 0.68.1) `calibrate`,
+`dem` and `estimate --model penetration` differed in the last bits of a few reductions (rel.
+2.8e-15, 1.9e-15; the penetration case's energy-closure residual by 8e-4 of itself, its times by at most
+7e-7) at the unchanged code of cc828b0 (the file's `commit` now): recomputed there with `--only`,
+and the pressure-recipe work of issue 16 reproduced them bit for bit. To recompute, run
 this module as a script on a checkout (here on 674eb5c, as first done):
 
     git worktree add /tmp/base 674eb5c

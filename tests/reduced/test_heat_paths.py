@@ -153,12 +153,14 @@ def _replay_records(law, net, pe, n, T, X, heat, roles, near, impacts):
     (beads and roles alike), no bead-bead contacts and output rows of one row."""
     from reduced.kernel import N_OUT, Beads, Rows, Run
     from reduced.kernel_replay import Frames, ReplayPaths
+    from reduced.pressure import no_law_steps
     from reduced.rng import spawn_states
 
     nb = net.n_beads
     nan = np.full((1, nb), np.nan)
-    run = Run(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, nb, np.zeros(0))
-    beads = Beads(T, X, heat, nan.copy(), nan.copy(), spawn_states(1, 1), nan.copy(), nan.copy())
+    run = Run(law, T_W, 16.0, 0.02, 0.0, n, n, 0.07, nb, np.zeros(0), no_law_steps())
+    beads = Beads(T, X, heat, nan.copy(), nan.copy(), spawn_states(1, 1), nan.copy(), nan.copy(),
+                  np.zeros_like(T))
     rows = Rows(np.zeros((1, 1, N_OUT)), np.linspace(0, 0.33, 3), np.zeros((1, 1, 2)))
     frames = Frames(np.zeros((1, 1), np.int64), roles[None, :], roles[None, None, :],
                     np.zeros((net.n_frames, nb)), np.zeros(net.n_frames + 1, np.int64),

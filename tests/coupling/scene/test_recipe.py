@@ -11,6 +11,7 @@ from coupling.errors import InputError
 from coupling.estimate.reduced_run import run_reduced
 from coupling.scene import recipe
 from coupling.scene.load import load
+from reduced.sublimation import sublimation_temperature
 from tests.common import ROOT, VALIDATE_SMALL
 
 ROW = 'time = "{t}", wall_temperature = "{T}", pressure = "{p}"'
@@ -53,7 +54,9 @@ def test_the_recipe_sets_the_schedule_and_the_one_numbers(tmp_path):
     ([("0 h", "0 degC", "0.5 mbar"), ("2 h", "20 degC", "0.5 mbar"),
       ("2 h", "30 degC", "0.5 mbar")], "process.recipe[2].time", "times must increase"),
     ([("0 h", "0 degC", "0.5 mbar"), ("2 h", "20 degC", "0.2 mbar")],
-     "process.recipe[1].pressure", "not modelled yet"),
+     "process.recipe[1].pressure", "pinned sublimation temperature cannot follow"),
+    ([("0 h", "0 degC", "0.5 mbar"), ("2 h", "20 degC", "7 mbar")],
+     "process.recipe[1].pressure", "outside the range"),
     ([("0 h", "0 degC", "0.5 mbar"), ("2 h", "-400 degC", "0.5 mbar")],
      "process.recipe[1].wall_temperature", "absolute zero"),
 ])
@@ -61,6 +64,31 @@ def test_bad_recipes_are_refused_naming_the_row(tmp_path, nodes, key, reason):
     with pytest.raises(InputError) as e:
         recipe_scene(tmp_path, nodes=nodes)
     assert key in e.value.keys and reason in str(e.value)
+
+
+def test_a_changing_pressure_sets_its_schedule_and_t_sub_follows_from_the_first_row(tmp_path):
+    nodes = [("0 h", "0 degC", "0.5 mbar"), ("1 h", "30 degC", "0.1 mbar")]
+    sc = recipe_scene(tmp_path, 'process.sublimation_temperature="auto"', nodes=nodes)
+    times, pressures = recipe.pressure_schedule(sc)
+    assert times.tolist() == [0.0, 3600.0] and pressures.tolist() == [50.0, 10.0]
+    assert recipe.pressure_schedule(sc, S=100.0)[0].tolist() == [0.0, 36.0]
+    assert recipe.pressure_range(sc) == (10.0, 50.0)
+    assert sc.process.pressure == 50.0
+    assert sc.process.sublimation_temperature == pytest.approx(sublimation_temperature(50.0))
+    # one pressure in every row: no schedule (the constant law)
+    assert recipe.pressure_schedule(recipe_scene(tmp_path)) is None
+
+
+def test_a_pinned_t_sub_with_a_changing_pressure_exits_2_with_one_line(tmp_path):
+    recipe_scene(tmp_path)  # writes the scene
+    nodes = [("0 h", "0 degC", "0.5 mbar"), ("1 h", "30 degC", "0.1 mbar")]
+    r = subprocess.run([sys.executable, "-m", "cli", "estimate", str(tmp_path / "recipe.toml"),
+                        "--set", rows(*nodes)], capture_output=True, text=True, cwd=ROOT,
+                       timeout=120)
+    line = r.stderr.strip()
+    assert r.returncode == 2 and "\n" not in line
+    assert "recipe.toml" in line and "process.sublimation_temperature" in line
+    assert "process.recipe[1].pressure" in line and "auto" in line
 
 
 def test_a_recipe_with_a_constant_wall_or_pressure_exits_2_naming_both(tmp_path):
