@@ -102,11 +102,13 @@ def process_quantities(scene, ts: pd.DataFrame, drying_end_s: float | None) -> d
 def _volume_flows(scene, t, flow, end, peak_flow, mean_flow, to_volume) -> dict:
     """The pump's volume flows [m3/h] (module docstring): at the one process pressure, or at
     each row's pressure of a recipe whose pressure changes."""
-    keys = ("vapour_volume_flow_peak_m3_per_h", "vapour_volume_flow_mean_m3_per_h")
+    keys = ("vapour_volume_flow_peak_m3_per_h", "vapour_volume_flow_mean_m3_per_h",
+            "vapour_volume_flow_basis")
     schedule = pressure_schedule(scene)
     if schedule is None:
         return dict(zip(keys, (None if peak_flow is None else peak_flow * to_volume,
-                               None if mean_flow is None else mean_flow * to_volume)))
+                               None if mean_flow is None else mean_flow * to_volume,
+                               "at the process pressure and T_sub")))
     p = np.interp(t, *schedule)
     volume = flow * R_WATER_VAPOUR * sublimation_temperatures(p) / p  # [m3/h] per row
     peak = float(np.nanmax(volume)) if np.isfinite(volume).any() else None
@@ -115,7 +117,7 @@ def _volume_flows(scene, t, flow, end, peak_flow, mean_flow, to_volume) -> dict:
     if end > 0 and upto.sum() > 1:
         v = np.nan_to_num(volume[upto])
         mean = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t[upto]))) / end
-    return dict(zip(keys, (peak, mean)))
+    return dict(zip(keys, (peak, mean, "at the recipe's pressure and its T_sub at each time")))
 
 
 def batch_heat_J(ts: pd.DataFrame) -> np.ndarray:
@@ -139,8 +141,8 @@ def summary_lines(pq: dict | None) -> list[str]:
         f"{_g(pq['water_removed_kg'], 'kg')} (bed mean X -> {pq['water_content_end']:.3g}, "
         f"{pq['basis']})",
         f"vapour flow (condenser load): peak {_g(pq['vapour_flow_peak_kg_per_h'], 'kg/h')}, mean "
-        f"{_g(pq['vapour_flow_mean_kg_per_h'], 'kg/h')}; pump load at the process pressure and "
-        f"T_sub: peak {_g(pq['vapour_volume_flow_peak_m3_per_h'], 'm3/h')}, mean "
+        f"{_g(pq['vapour_flow_mean_kg_per_h'], 'kg/h')}; pump load "
+        f"{pq.get('vapour_volume_flow_basis', 'at the process pressure and T_sub')}: peak {_g(pq['vapour_volume_flow_peak_m3_per_h'], 'm3/h')}, mean "
         f"{_g(pq['vapour_volume_flow_mean_m3_per_h'], 'm3/h')}",
         f"wall heat flow: peak {_g(pq['wall_heat_flow_peak_W'], 'W')}, plateau "
         f"{_g(pq['wall_heat_flow_plateau_W'], 'W')}, mean {_g(pq['wall_heat_flow_mean_W'], 'W')}; "

@@ -62,7 +62,7 @@ def test_hand_computed_quantities_of_a_linear_run():
         0.5 / (A * 46.7), rel=1e-9)
     assert pq["basis"] == "to the drying end"
     assert all(k.endswith(("_kg", "_kg_per_h", "_m3_per_h", "_W", "_m2", "_W_per_m2",
-                           "_W_per_m2_K")) or k in ("basis", "water_content_end") for k in pq)
+                           "_W_per_m2_K")) or k in ("basis", "water_content_end", "vapour_volume_flow_basis") for k in pq)
 
 
 def test_not_dry_uses_the_last_row_and_heated_caps_add_their_segments():
@@ -102,3 +102,30 @@ def test_the_estimate_carries_them_with_units():
         e = out.summary["indicators"][name]
         assert e["level_unit"] in ("K", "K/s", "1/s", "W") and e["threshold_unit"]
     assert out.summary["indicators"]["wall_heat_flow_fall"]["level_unit"] == "W"
+
+
+def test_the_pump_load_follows_a_recipe_s_pressure(tmp_path):
+    """A constant mass flow while a recipe holds 0.5 mbar to 300 s and falls linearly to
+    0.1 mbar at 600 s: the volume flow is the ideal gas at each row's pressure and its T_sub,
+    here against a fine quadrature of the same law (peak at 0.1 mbar, mean to the drying end)."""
+    from reduced.sublimation import sublimation_temperature
+    from tests.coupling.scene.test_recipe import recipe_scene
+
+    nodes = [("0 s", "20 degC", "0.5 mbar"), ("300 s", "20 degC", "0.5 mbar"),
+             ("600 s", "20 degC", "0.1 mbar")]
+    scene = recipe_scene(tmp_path, 'process.sublimation_temperature="auto"', nodes=nodes)
+    ts = synthetic(scene, n=10001)
+    pq = process_quantities(scene, ts, 750.0)
+    flow = 100 * 63.5e-6 * 2e-4 * 3600  # [kg/h]
+    volume = lambda p: flow * R_WATER_VAPOUR * sublimation_temperature(p) / p  # noqa: E731
+    assert pq["vapour_volume_flow_peak_m3_per_h"] == pytest.approx(volume(10.0), rel=1e-9)
+    t = np.linspace(300.0, 600.0, 30001)
+    ramp = np.trapezoid([volume(p) for p in np.interp(t, [300, 600], [50.0, 10.0])], t)
+    mean = (300.0 * volume(50.0) + ramp + 150.0 * volume(10.0)) / 750.0
+    # rows 0.1 s apart: the trapezoid over them misses the ramp's curvature by ~3e-8
+    assert pq["vapour_volume_flow_mean_m3_per_h"] == pytest.approx(mean, rel=1e-6)
+    assert pq["vapour_volume_flow_basis"].startswith("at the recipe's pressure")
+    assert "at the recipe's pressure" in "\n".join(summary_lines(pq))
+    # held at 0.5 mbar it is the one process pressure's
+    held = process_quantities(load(SMALL), ts, 750.0)
+    assert held["vapour_volume_flow_basis"] == "at the process pressure and T_sub"
