@@ -164,7 +164,10 @@ def indicators(ts: pd.DataFrame, T_sub_K: float, primary_drying_end_s: float | N
         Time series with the columns of docs/outputs.md §8 (``time_s, T_mean_C, X_mean, frac_sublimating,
         wall_heat_flow_W``; the rates are added by :func:`add_rates` when absent).
     T_sub_K
-        Sublimation temperature [K].
+        Sublimation temperature [K]; one per row of ``ts`` when the pressure changes during
+        the run (a recipe's): the temperature rise is then ``T_mean - T_sub(t)`` crossing the
+        threshold, and its ``level`` the ``T_sub + threshold`` at that time (at the first row
+        when not reached).
     primary_drying_end_s
         The batch's primary drying end [s] (the last bead loses its ice), or ``None``.
     thresholds
@@ -193,8 +196,15 @@ def indicators(ts: pd.DataFrame, T_sub_K: float, primary_drying_end_s: float | N
 
     # Temperature rise and heating-rate rise: both need the start of the plateau.
     i_p = plateau_start_index(T, heating, T_sub_K, thr["heating_rate_rise"]) if len(t) >= 2 else None
-    level_T = T_sub_K + thr["temperature_rise"]
-    t_T = None if i_p is None else _crossing(t, T, level_T, i_p, rising=True)
+    if np.ndim(T_sub_K) == 0:
+        level_T = T_sub_K + thr["temperature_rise"]
+        t_T = None if i_p is None else _crossing(t, T, level_T, i_p, rising=True)
+    else:  # T_sub follows a changing pressure
+        T_sub_rows = np.asarray(T_sub_K, dtype=float)
+        t_T = None if i_p is None else _crossing(t, T - T_sub_rows, thr["temperature_rise"],
+                                                 i_p, rising=True)
+        level_T = float(np.interp(t[0] if t_T is None else t_T, t, T_sub_rows)
+                        + thr["temperature_rise"])
     out["temperature_rise"] = _entry(t_T, end, thr["temperature_rise"], level_T)
 
     t_h, level_h = None, None

@@ -217,8 +217,9 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
     beads = bead_table(res.law_end if res.law_end is not None else law, res, S)
     end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
     primary = batch_mod.batch_end(beads, scene.beads.count, "primary_time_s")
-    T_sub = scene.process.sublimation_temperature
-    inds = indicators(dense, T_sub, primary["estimate_s"], scene.indicators)
+    T_sub = scene.process.sublimation_temperature  # at time 0 when the pressure changes
+    T_sub_rows = recipe.sublimation_temperature_at(scene, dense["time_s"].to_numpy(float))
+    inds = indicators(dense, T_sub_rows, primary["estimate_s"], scene.indicators)
     stopped_by = ("interrupted" if res.interrupted
                   else "dry" if end["estimate_s"] is not None else "duration")
     notes = list(scene.notes) + list(res.notes) + list(info.get("notes", ()))

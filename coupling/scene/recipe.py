@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from reduced.recipe import value_at
+from reduced.sublimation import sublimation_temperatures
 
 
 def schedule(scene, S: float = 1.0) -> tuple[np.ndarray, np.ndarray] | None:
@@ -25,6 +26,15 @@ def pressure_schedule(scene, S: float = 1.0) -> tuple[np.ndarray, np.ndarray] | 
         return None
     return (np.array([r.time for r in rows], dtype=float) / S,
             np.array([r.pressure for r in rows], dtype=float))
+
+
+def sublimation_temperature_at(scene, t) -> float | np.ndarray:
+    """T_sub [K] at process times t: the scene's one value, or with a recipe whose pressure
+    changes the equilibrium at its pressure at each time (IAPWS R14-08, `reduced.sublimation`)."""
+    s = pressure_schedule(scene)
+    if s is None:
+        return scene.process.sublimation_temperature
+    return sublimation_temperatures(value_at(s[0], s[1], np.asarray(t, dtype=float)))
 
 
 def pressure_range(scene) -> tuple[float, float] | None:

@@ -30,6 +30,7 @@ from coupling.dem_run.guard import run_contained
 from coupling.dem_run.stability import check_time_step
 from coupling.estimate.indicators import indicators
 from coupling.estimate.reduced_run import TS_COLUMNS, run_reduced
+from coupling.scene.recipe import sublimation_temperature_at
 from coupling.scene.settings import Scene
 from coupling import interrupts
 
@@ -297,7 +298,9 @@ def compare(scene: Scene, S: float, stats, dem: list, every: float | None,
         "reduced_wall_time_s": reduced_wall,
         "reduced_replicates": red.summary["replicates"],
         "reduced_solver_mode": red.summary["solver_mode"],
-        "indicators": {"dem": indicators(dem_ts, T_sub, dem_primary, scene.indicators),
+        "indicators": {"dem": indicators(dem_ts, sublimation_temperature_at(
+                           scene, dem_ts["time_s"].to_numpy(float)), dem_primary,
+                           scene.indicators),
                        "reduced": red.summary["indicators"]},
         "tables": {"dem": dem_ts, "reduced": red.ts},
     }

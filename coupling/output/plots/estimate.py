@@ -122,7 +122,7 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
                           drying_end_s: float | None = None,
                           drying_end_ci_s: list | None = None, note: str | None = None,
                           wall_area_m2: float | None = None, wall_C=None,
-                          product_limit_C: float | None = None) -> Figure:
+                          product_limit_C: float | None = None, T_sub_C=None) -> Figure:
     """The figure (see the module docstring): (a) temperature, (b) water content, (c) the wall
     heat flow of one batch in W, with the flux in W/m² over ``wall_area_m2`` (the wetted wall,
     `coupling.estimate.engineering.wetted_wall_area`) on its right axis. ``ts`` with the columns of docs/outputs.md §8, rates
@@ -142,9 +142,13 @@ def build_estimate_figure(ts: pd.DataFrame, indicators: dict | None, T_sub_K: fl
 
     _bands(ax_T, t, ts["T_mean_C"].to_numpy(float), ts["T_min_C"].to_numpy(float),
            ts["T_max_C"].to_numpy(float), ts["T_std_K"].to_numpy(float), T_COLOR, "bed mean")
-    T_sub_C = T_sub_K - KELVIN_OFFSET
-    ax_T.axhline(T_sub_C, color="black", ls="--", lw=1.0)
-    _label_line(ax_T, T_sub_C, f"T_sub = {T_sub_C:.1f} °C", "black")
+    if T_sub_C is None:
+        T_sub_C = T_sub_K - KELVIN_OFFSET
+        ax_T.axhline(T_sub_C, color="black", ls="--", lw=1.0)
+        _label_line(ax_T, T_sub_C, f"T_sub = {T_sub_C:.1f} °C", "black")
+    else:  # a recipe whose pressure changes: T_sub follows it row by row
+        ax_T.plot(t, np.asarray(T_sub_C, dtype=float), color="black", ls="--", lw=1.0,
+                  label="T_sub (recipe's pressure)")
     rise = (inds.get("temperature_rise") or {}).get("level")
     if rise is not None:
         color = INDICATOR_STYLE["temperature_rise"][0]
@@ -226,11 +230,11 @@ def plot_estimate(path: str | os.PathLike, ts: pd.DataFrame, indicators: dict | 
                   primary_drying_end_s: float | None = None, drying_end_s: float | None = None,
                   drying_end_ci_s: list | None = None, note: str | None = None,
                   wall_area_m2: float | None = None, dpi: int = 120, wall_C=None,
-                  product_limit_C: float | None = None) -> None:
+                  product_limit_C: float | None = None, T_sub_C=None) -> None:
     """Draw :func:`build_estimate_figure` and write it to ``path`` (PNG, PDF or SVG by its suffix), atomically."""
     fig = build_estimate_figure(ts, indicators, T_sub_K, limit, title, primary_drying_end_s,
                                 drying_end_s, drying_end_ci_s, note, wall_area_m2, wall_C,
-                                product_limit_C)
+                                product_limit_C, T_sub_C)
     save_figure(fig, path, dpi)
 
 

@@ -167,3 +167,20 @@ def test_rates_computed_when_absent_on_a_smooth_bed():
     peak = 13.3 * (1 - np.exp(-5.0 / 300.0)) / 5.0
     assert res["heating_rate_rise"]["level"] == pytest.approx(0.1 * peak, rel=1e-9)
     assert res["heating_rate_rise"]["time_s"] == pytest.approx(5000 + 0.1 * peak / 2e-6, abs=1e-6)
+
+
+def test_the_temperature_rise_follows_a_changing_t_sub():
+    """A recipe's pressure falls between 3000 and 4000 s and T_sub 5 K with it; the bed follows
+    T_sub down. Against T_sub(t) the rise is the constant-pressure series' 5100 s; against the
+    T_sub of time 0 it would come 500 s late (5 K more at 0.01 K/s)."""
+    ts = _series()
+    t = ts["time_s"].to_numpy()
+    drop = _pw(t, [0, 3000, 4000, 10000], [0.0, 0.0, 5.0, 5.0])
+    ts["T_mean_C"] = ts["T_mean_C"] - drop
+    res = indicators(ts, T_SUB_K - drop, 4500.0, None)["temperature_rise"]
+    assert res["time_s"] == pytest.approx(5100.0, abs=1e-6)
+    assert res["level"] == pytest.approx(T_SUB_K - 5.0 + 1.0, abs=1e-9)
+    late = indicators(ts, T_SUB_K, 4500.0, None)["temperature_rise"]
+    assert late["time_s"] == pytest.approx(5600.0, abs=1e-6)
+    # against the true end at 4500 s
+    assert res["lag_s"] == pytest.approx(600.0, abs=1e-6)

@@ -288,3 +288,17 @@ def test_a_bed_average_has_no_empty_bands_in_the_legend():
     fig = build_estimate_figure(ts, None, T_SUB_K, 0.07, "t")
     assert fig.axes[0].get_legend_handles_labels()[1] == ["bed mean"]
     assert fig.axes[1].get_legend_handles_labels()[1] == ["min–max bead", "mean ± σ", "bed mean"]
+
+
+def test_a_changing_pressure_draws_t_sub_row_by_row():
+    """A recipe whose pressure changes: T_sub is a curve over the rows, not one line."""
+    t_end = 10 * 3600.0
+    ts = _ts(t_end)
+    T_sub_C = np.linspace(-27.3, -33.0, len(ts))
+    fig = build_estimate_figure(ts, None, T_SUB_K, 0.07, "t", T_sub_C=T_sub_C)
+    ax_T = fig.axes[0]
+    curve = [ln for ln in ax_T.get_lines() if ln.get_label() == "T_sub (recipe's pressure)"]
+    assert len(curve) == 1
+    np.testing.assert_allclose(curve[0].get_xdata(), ts.time_s / 3600.0)
+    np.testing.assert_allclose(curve[0].get_ydata(), T_sub_C)
+    assert _hline_label(ax_T, T_SUB_K - KELVIN_OFFSET) is None
