@@ -18,7 +18,6 @@ from coupling.estimate.product_temperature import product_temperature
 from coupling.estimate import batch as batch_mod
 from coupling.estimate.engineering import process_quantities
 from coupling import interrupts, sizes
-from coupling.errors import InputError
 from coupling.estimate.indicators import add_rates, indicators
 from coupling.estimate.error_budget import error_budget
 from coupling.estimate.reasons import why_no_drying

@@ -263,7 +263,6 @@ def compare(scene: Scene, S: float, stats, dem: list, every: float | None,
     envelope_se = envelope_standard_errors([r.ts for r in dem], dem_ts, red.ts)
     diff = curve_differences(dem_ts, red.ts)
     rse = {c: relative_standard_error(e) for c, e in ends.items()}
-    T_sub = scene.process.sublimation_temperature
     dem_primary = ends["primary_time_s"]["estimate_s"]
     peak_dem, peak_red = batch_icy_peak(dem_beads), batch_icy_peak(red.beads)
     return {
