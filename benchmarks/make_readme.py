@@ -48,7 +48,7 @@ INDEX = {
     "validate_vapour.py": ("Does the reduced model match full thermal DEM with vapour transport, the hottest icy bead included?",
                            "~5 min per pore size (3 DEM seeds of validate_small at S = 100)"),
     "validate_pressure.py": ("Does the reduced model match full thermal DEM when a recipe changes the pressure during the run?",
-                             "~5 min per case (3 DEM seeds of validate_small at S = 100)"),
+                             "~9 min per case (3 DEM seeds of validate_small at S = 100, two side by side)"),
     "vapour_transport.py": ("How much does vapour transport through the dried shell slow the paper scene at 0.5 mbar with gas gap and radiation, and how hot do its icy beads get, by pore diameter?",
                             "~5 min (6 estimates)"),
     "design_cost.py": ("What does `lyodrum design` cost on the paper scene's gas + radiation variant with vapour transport, and which points are feasible?",

@@ -10,7 +10,7 @@ the gas gap and vapour transport follow it, docs/model.md §10), at thermal time
 with ``--seeds`` DEM seeds, the reduced model replaying the recorded contacts. Cases: `gasrad`
 (heat-limited) and `vapour` (+ `effects.vapour_transport`, 1 um pores). Beside each, the reduced
 model at 0.5 mbar held (same S, same mode) shows what the recipe changes. Writes
-`results/validate_pressure.json`. ~5 min per case on the 2-core machine (3 DEM seeds).
+`results/validate_pressure.json`. ~9 min per case on the 2-core machine (3 DEM seeds).
 """
 from __future__ import annotations
 
