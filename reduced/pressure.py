@@ -20,7 +20,7 @@ The stored heat `h(T, X)` is referenced to `(T_sub, X_des)` (`reduced.bead.store
 
     sum m_d [h_now(T, X) - h_0(T_0, X_0) - shift] = heat delivered
 
-to rounding (`ledger_shift`, the reduced model's and the DEM's ledgers).
+to rounding (`reduced.ensemble`'s ledger and `dem.thermal.run.ThermalCoupling.stored_heat`).
 """
 from __future__ import annotations
 

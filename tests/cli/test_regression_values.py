@@ -8,13 +8,15 @@ chosen by accuracy instead of by the output interval; `calibrate` changed only i
 geometry sums (the exact Hertz contact-time prefactor 2.8683 instead of 2.87); `dem`,
 `accuracy` and `estimate --model penetration` were identical (new keys only). Issue 16 (vapour
 transport, product temperature, recipes) recomputed `calibrate`, `dem`, `estimate` and `sweep`
-with `--only` at 8805f2f (the file's `commit`; the other cases are those of 2319e3a): new
+with `--only` at 8805f2f (the other cases are those of 2319e3a): new
 columns and keys, and the scene digests and point ids that hash the new scene keys; every number
 was unchanged. On the machine of 2026-12-24 (AMD EPYC, numpy 2.4.6, numba 0.68.1) `calibrate`,
 `dem` and `estimate --model penetration` differed in the last bits of a few reductions (rel.
 2.8e-15, 1.9e-15; the penetration case's energy-closure residual by 8e-4 of itself, its times by at most
-7e-7) at the unchanged code of cc828b0 (the file's `commit` now): recomputed there with `--only`,
-and the pressure-recipe work of issue 16 reproduced them bit for bit. To recompute, run
+7e-7) at the unchanged code of cc828b0: recomputed there with `--only`, and the pressure-recipe
+work of issue 16 reproduced them bit for bit; it added one column to `sweep`'s table
+(`process_quantities.vapour_volume_flow_basis`), recomputed at a852d98 (the file's `commit`),
+every number unchanged. To recompute, run
 this module as a script on a checkout (here on 674eb5c, as first done):
 
     git worktree add /tmp/base 674eb5c
