@@ -27,9 +27,12 @@ def bounds_hold(sc, ts):
 
 
 @pytest.mark.parametrize("mode", ["replay", "exact", "coarse"])
-@pytest.mark.parametrize("vapour", [False, True], ids=["heat-limited", "vapour"])
-def test_every_mode_closes_the_ledger_and_keeps_the_invariants(tmp_path, mode, vapour):
-    sets = PATHS + (("effects.vapour_transport=true",) if vapour else ())
+def test_every_mode_closes_the_ledger_and_keeps_the_invariants(tmp_path, mode):
+    """With vapour transport, whose back pressure follows the pressure too; the heat-limited
+    law's kernels differ only in that switch (each is compiled cold in CI: the heat-limited law
+    is checked here in the exact mode, below, and against the DEM in
+    benchmarks/validate_pressure.py)."""
+    sets = PATHS + ("effects.vapour_transport=true",)
     sc = recipe_scene(tmp_path, *sets, nodes=FALLS)
     assert recipe.pressure_schedule(sc) is not None
     out = run_reduced(sc, S=100.0, force_mode=mode)
@@ -40,12 +43,16 @@ def test_every_mode_closes_the_ledger_and_keeps_the_invariants(tmp_path, mode, v
 
 
 def test_a_lower_pressure_dries_later_through_the_gas_gap(tmp_path):
-    """Radiation off, the gas gap alone: 0.5 mbar held against a recipe down to 0.1 mbar."""
+    """Radiation off, the gas gap alone, the heat-limited law: 0.5 mbar held against a recipe
+    down to 0.1 mbar; the recipe's run closes its ledger and keeps the invariants."""
     sets = ("effects.gas_conduction=true", 'process.sublimation_temperature="auto"',
             "reduced.replicates=2")
     low = [("0 h", "20 degC", "0.5 mbar"), ("0.2 h", "20 degC", "0.1 mbar")]
     held = [("0 h", "20 degC", "0.5 mbar"), ("0.2 h", "20 degC", "0.5 mbar")]
-    a = run_reduced(recipe_scene(tmp_path, *sets, nodes=low), S=100.0, force_mode="exact")
+    sc = recipe_scene(tmp_path, *sets, nodes=low)
+    a = run_reduced(sc, S=100.0, force_mode="exact")
+    assert a.summary["energy_closure"] < 1e-10 and a.summary["wet_beads"] == 0
+    bounds_hold(sc, a.ts)
     b = run_reduced(recipe_scene(tmp_path, *sets, nodes=held), S=100.0, force_mode="exact")
     # the gas gap's conductance falls with the pressure (l ~ 1/p); T_sub falls too (more
     # driving temperature), which alone would make it faster: the gas gap wins here
