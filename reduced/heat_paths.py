@@ -207,8 +207,7 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
         h_codes = np.arange(GAP_CODE_MAX + 1) * (cut / GAP_CODE_MAX)
         ref = sum((n * _gas(G, row, pk, h_codes, c.table.T_ref)).sum() for n, row in counts)
         if ref > 0:
-            phi_wall = np.array([sum((n * _gas(G, row, pk, h_codes, T)).sum()
-                                     for n, row in counts) / ref for T in T_nodes])
+            phi_wall = _wall_phi(G, counts, pk, h_codes, ref, T_nodes)
         near = _near_pairs(net, G, pk, c.table.T_ref, T_nodes)
         phi_pair = near[4]
         if c.pressure_range is not None:
@@ -218,9 +217,7 @@ def build(net: ContactNetwork, c: PathConstants, heated_caps: bool, wall: bool
             phi_pair_p = np.empty((PRESSURE_NODES, PHI_NODES))
             for q, pressure in enumerate(pressure_nodes(pk)):
                 pq = pk_at_pressure(pk, pressure)
-                phi_wall_p[q] = ([sum((n * _gas(G, row, pq, h_codes, T)).sum()
-                                      for n, row in counts) / ref for T in T_nodes]
-                                 if ref > 0 else 1.0)
+                phi_wall_p[q] = _wall_phi(G, counts, pq, h_codes, ref, T_nodes) if ref > 0 else 1.0
                 phi_pair_p[q] = _near_phi(net, G, pk, pq, c.table.T_ref, T_nodes)
     if c.radiation:
         lay = net.paths.layer
@@ -273,6 +270,13 @@ def _near_pairs(net, G, pk, T_ref, T_nodes):
     samples = g_ref[pick] * (g_mean / g_ref[pick].mean()) * (Z / slots)
     lifetime = float(length.mean() * net.frame_dt)
     return slots, samples, lifetime, Z, _near_phi(net, G, pk, pk, T_ref, T_nodes)
+
+
+def _wall_phi(G, counts, pk, h_codes, ref, T_nodes):
+    """phi_wall over the gas temperature nodes: the recorded gaps' conductance (`counts`: how
+    often each gap code was seen, per wall row) with the mean free path of `pk`, against `ref`."""
+    return np.array([sum((n * _gas(G, row, pk, h_codes, T)).sum() for n, row in counts) / ref
+                     for T in T_nodes])
 
 
 def _near_phi(net, G, pk_ref, pk, T_ref, T_nodes):

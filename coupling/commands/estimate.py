@@ -121,18 +121,14 @@ def _plot_lines(scene, ts, summary) -> dict:
     """The wall temperature of a recipe, row by row, T_sub at a recipe's pressure when it
     changes, and the product's limit (drawn when an icy bead can pass T_sub: vapour transport,
     or a collapse temperature given)."""
-    import numpy as np
-
     from coupling.scene import recipe
-    from reduced.sublimation import sublimation_temperatures
 
     lines = {}
     t = ts["time_s"].to_numpy(float)
     if scene.process.recipe:
         lines["wall_C"] = recipe.wall_at(scene, t) - 273.15
-    pressure = recipe.pressure_schedule(scene)
-    if pressure is not None:
-        lines["T_sub_C"] = sublimation_temperatures(np.interp(t, *pressure)) - 273.15
+    if recipe.pressure_schedule(scene) is not None:
+        lines["T_sub_C"] = recipe.sublimation_temperature_at(scene, t) - 273.15
     block = summary.get("product_temperature") or {}
     if block.get("limit_C") is not None and (scene.effects.vapour_transport
                                              or scene.material.collapse_temperature is not None):

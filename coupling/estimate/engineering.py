@@ -31,8 +31,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from coupling.scene.recipe import pressure_schedule, wall_at
-from reduced.sublimation import sublimation_temperatures
+from coupling.scene.recipe import (pressure_at, pressure_schedule,
+                                   sublimation_temperature_at, wall_at)
 
 
 R_WATER_VAPOUR = 461.5  # [J/(kg K)] specific gas constant of water vapour
@@ -104,13 +104,12 @@ def _volume_flows(scene, t, flow, end, peak_flow, mean_flow, to_volume) -> dict:
     each row's pressure of a recipe whose pressure changes."""
     keys = ("vapour_volume_flow_peak_m3_per_h", "vapour_volume_flow_mean_m3_per_h",
             "vapour_volume_flow_basis")
-    schedule = pressure_schedule(scene)
-    if schedule is None:
+    if pressure_schedule(scene) is None:
         return dict(zip(keys, (None if peak_flow is None else peak_flow * to_volume,
                                None if mean_flow is None else mean_flow * to_volume,
                                "at the process pressure and T_sub")))
-    p = np.interp(t, *schedule)
-    volume = flow * R_WATER_VAPOUR * sublimation_temperatures(p) / p  # [m3/h] per row
+    volume = (flow * R_WATER_VAPOUR * sublimation_temperature_at(scene, t)
+              / pressure_at(scene, t))  # [m3/h] per row
     peak = float(np.nanmax(volume)) if np.isfinite(volume).any() else None
     upto = t <= end
     mean = None

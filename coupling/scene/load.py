@@ -24,7 +24,7 @@ from coupling.scene import settings as S
 from coupling.errors import InputError
 from coupling.sizes import check_grid
 from coupling.scene.schema import PLACEMENT, RECIPE, SCHEMA, Key, TableArray, all_keys
-from reduced.sublimation import MELTING, sublimation_temperature, sublimation_temperatures
+from reduced.sublimation import MELTING, sublimation_temperature
 from coupling.scene.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
 
 RANDOM_CLOSE_PACKING = 0.64  # the densest a random bed of equal spheres gets
@@ -528,8 +528,7 @@ def _largest_superheat(sc: S.Scene) -> float:
         return sc.drum.wall_temperature - sc.process.sublimation_temperature
     times = pressure[0]
     t = np.unique(np.concatenate([np.linspace(a, b, 65) for a, b in zip(times[:-1], times[1:])]))
-    t_sub = sublimation_temperatures(np.interp(t, times, pressure[1]))
-    return float(np.max(recipe_mod.wall_at(sc, t) - t_sub))
+    return float(np.max(recipe_mod.wall_at(sc, t) - recipe_mod.sublimation_temperature_at(sc, t)))
 
 
 def _check_limit(sc: S.Scene, file: str, stated_sublimation: bool) -> None:

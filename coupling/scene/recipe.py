@@ -28,13 +28,20 @@ def pressure_schedule(scene, S: float = 1.0) -> tuple[np.ndarray, np.ndarray] | 
             np.array([r.pressure for r in rows], dtype=float))
 
 
+def pressure_at(scene, t) -> np.ndarray:
+    """The pressure [Pa] at process times t."""
+    s = pressure_schedule(scene)
+    if s is None:
+        return np.full(np.shape(t), scene.process.pressure, dtype=float)
+    return value_at(s[0], s[1], np.asarray(t, dtype=float))
+
+
 def sublimation_temperature_at(scene, t) -> float | np.ndarray:
     """T_sub [K] at process times t: the scene's one value, or with a recipe whose pressure
     changes the equilibrium at its pressure at each time (IAPWS R14-08, `reduced.sublimation`)."""
-    s = pressure_schedule(scene)
-    if s is None:
+    if pressure_schedule(scene) is None:
         return scene.process.sublimation_temperature
-    return sublimation_temperatures(value_at(s[0], s[1], np.asarray(t, dtype=float)))
+    return sublimation_temperatures(pressure_at(scene, t))
 
 
 def pressure_range(scene) -> tuple[float, float] | None:

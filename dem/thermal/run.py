@@ -35,7 +35,7 @@ from dem.thermal.paths import PP_L_REF, path_params
 from dem.thermal.state import ThermalState
 from reduced import bead
 from reduced.law import M_D, VAPOUR, X_DES
-from reduced.pressure import law_at, law_rows, set_law, to_pressure
+from reduced.pressure import LAW_P, law_at, law_rows, set_law, to_pressure
 from reduced.product import track_icy_peak
 from reduced.recipe import step_means
 
@@ -173,8 +173,7 @@ class ThermalCoupling:
         if self.pressure_schedule is None or st.law_row.size == 0:
             return
         self.law = law_at(self.law0, st.law_row)
-        if self.paths is not None and self.paths.gas:
-            self.pp[PP_L_REF] = self.l_ref0 * self.table_pressure / st.law_row[2]
+        self._gas_at(st.law_row)
 
     def follow_pressure(self, t_start: float, dt: float) -> None:
         """Move the law and every bead to the recipe's mean pressure over the interval."""
@@ -185,8 +184,12 @@ class ThermalCoupling:
         else:
             set_law(self.law, row)
         st.law_row = row
+        self._gas_at(row)
+
+    def _gas_at(self, row) -> None:
+        """The gas path's mean free path at a law row's pressure (l ~ 1/p)."""
         if self.paths is not None and self.paths.gas:
-            self.pp[PP_L_REF] = self.l_ref0 * self.table_pressure / row[2]
+            self.pp[PP_L_REF] = self.l_ref0 * self.table_pressure / row[LAW_P]
 
     def set_masses(self, sim) -> None:
         sim.set_mass(self.law[M_D] * (1.0 + self.state.X))
