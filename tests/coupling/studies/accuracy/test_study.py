@@ -37,6 +37,11 @@ def knob_rows(out, knob):
 
 @pytest.fixture(scope="module")
 def constant():
+    # numba's cache warm first: with a cold one the kernels' compilation ate the 60 s budget
+    # and the bead-count ladder had no row (which test ran first in its worker decided); an
+    # estimate of the same scene compiles the same kernels
+    from coupling.estimate.reduced_run import run_reduced
+    run_reduced(load(SCENE, CONSTANT))
     return study(load(SCENE, CONSTANT), 60.0, log=lambda m: None, dem=False)
 
 
