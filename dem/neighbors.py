@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cell_grid(lo, hi, cell_min):
     dims = np.empty(3, np.int64)
     width = np.empty(3)
@@ -29,7 +29,7 @@ def _cell_grid(lo, hi, cell_min):
     return dims, width
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _cell_of(x, lo, width, dims):
     c = np.empty(3, np.int64)
     for d in range(3):
@@ -42,7 +42,7 @@ def _cell_of(x, lo, width, dims):
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bucket_by_cell(cell, n_cells):
     """Bead indices grouped by cell (a counting sort): cell c's beads are
     ``items[start[c]:start[c + 1]]``, in increasing index."""
@@ -58,7 +58,7 @@ def bucket_by_cell(cell, n_cells):
     return start, items
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def build_pairs(x, radius, skin, lo, hi):
     """Pairs i < j with |x_i - x_j| < R_i + R_j + skin, sorted by (i, j).
 
@@ -122,7 +122,7 @@ def build_pairs(x, radius, skin, lo, hi):
     return pair_i, pair_j
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def transfer_history(old_i, old_j, old_xi, new_i, new_j):
     """Tangential histories of the new list: copied from the same (i, j) in the old list,
     zero for new pairs. Both lists sorted by (i, j). Returns new_xi (P_new, 3)."""
@@ -139,7 +139,7 @@ def transfer_history(old_i, old_j, old_xi, new_i, new_j):
     return new_xi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def index_pairs(pair_i, pair_j, n):
     """CSR indices for the per-bead gather: pairs of bead b as first member are
     istart[b]:istart[b+1] (the list is sorted by i); as second member jlist[jstart[b]:jstart[b+1]]

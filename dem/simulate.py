@@ -10,7 +10,9 @@
 Simulated time is `t0 + step * dt` (never a running sum), so a run continued from
 `get_state()` is bit-for-bit the run that was not interrupted: the state holds positions,
 velocities, spins, the forces and torques of the last step (velocity Verlet), the Verlet list
-and its reference positions, and every tangential history.
+and its reference positions, every tangential history and, for a bed the step runs in spatial
+order (`dem.reorder`, from `SORT_MIN_BEADS` beads), that order. Every array a reader sees is in
+the caller's bead order.
 """
 from __future__ import annotations
 
@@ -18,16 +20,21 @@ import time as _time
 from dataclasses import dataclass
 from typing import Callable
 
+import numba
 import numpy as np
 
 from dem.contact.normal_hertz import hertz_elastic_energy
 from dem.drum import wall_radius
 from dem.effects import Effects
-from dem.params import K_STEP0, K_T0, MechParams
+from dem.params import K_SKIN, K_STEP0, K_T0, MechParams
+from dem.reorder import SORT_MIN_BEADS, SORT_PERIOD_STEPS, inverse, renumber_pairs, spatial_order
 from dem.state import WALL_CAP, WALL_CYLINDER, BeadState, ContactState, as_dict, from_dict
 from dem.step import make_step
 
 STATE_VERSION = 1
+#: beds from this size on run the step on numba's threads by default: below it a step is too
+#: short for the threads' start-up to pay (benchmarks/dem_speed.py, the thread table)
+PARALLEL_MIN_BEADS = 4000
 
 
 @dataclass(frozen=True)
@@ -65,11 +72,18 @@ class Simulation:
     contacts : ContactState or None (None: no history, the list is built now)
     step : steps already taken (for `time`), t0 : time at step 0 [s]
     chunk : largest number of steps per compiled call (callbacks split chunks further)
+    sort : run the step on the beads in spatial order (`dem.reorder`); None: from
+        `SORT_MIN_BEADS` beads on
+    order : that order, as `get_state()` returns it (None: computed now)
+    parallel : the compiled step's loops on numba's threads (bit for bit the serial step: every
+        bead and pair is computed by one thread in a fixed order); None: from
+        `PARALLEL_MIN_BEADS` beads on, when numba has more than one thread
     """
 
     def __init__(self, params: MechParams, effects: Effects, beads: BeadState,
                  contacts: ContactState | None = None, *, step: int = 0, t0: float = 0.0,
-                 chunk: int = 2000) -> None:
+                 chunk: int = 2000, sort: bool | None = None, order: np.ndarray | None = None,
+                 parallel: bool | None = None) -> None:
         self.params = params
         self.effects = effects
         self.beads = beads.copy()
@@ -80,8 +94,15 @@ class Simulation:
         self._p = params.kernel_array()
         self.dt = float(self._p[0])
         self._callbacks: list[tuple[int, Callable[["Simulation"], None]]] = []
+        self.sort = beads.n >= SORT_MIN_BEADS if sort is None else bool(sort)
+        self._order = self._rank = None
+        if self.sort:
+            self._set_order(order)
         t = _time.perf_counter()
-        self._run = make_step(effects)
+        if parallel is None:
+            parallel = beads.n >= PARALLEL_MIN_BEADS and numba.get_num_threads() > 1
+        self.parallel = bool(parallel)
+        self._run = make_step(effects, self.parallel)
         if contacts is None or not np.all(np.isfinite(self.contacts.x_ref)):
             self._call(0)  # set-up: list and forces at the initial positions
         self.compile_and_setup_s = _time.perf_counter() - t
@@ -94,14 +115,19 @@ class Simulation:
         if int(np.asarray(state["version"])) != STATE_VERSION:
             raise ValueError("state of another version")
         beads, contacts = from_dict(state)
+        if "order" in state:  # a sorted run goes on sorted, in that order
+            kw.setdefault("order", state["order"])
+            kw.setdefault("sort", True)
         return cls(params, effects, beads, contacts, step=int(np.asarray(state["step"])),
                    t0=float(np.asarray(state["t0"])), **kw)
 
     def get_state(self) -> dict[str, np.ndarray | int | float]:
         """Everything needed to continue bit for bit: plain numpy arrays and scalars
-        (keys `beads.*`, `contacts.*`, `step`, `t0`, `dt`, `version`)."""
+        (keys `beads.*`, `contacts.*`, `step`, `t0`, `dt`, `version`; `order` when sorted)."""
         d = as_dict(self.beads, self.contacts)
         d.update(step=self.step, t0=self.t0, dt=self.dt, version=STATE_VERSION)
+        if self._order is not None:
+            d["order"] = self._order.copy()
         return d
 
     def set_state(self, state: dict) -> None:
@@ -109,6 +135,22 @@ class Simulation:
         self.beads, self.contacts = from_dict(state)
         self.step = int(np.asarray(state["step"]))
         self.t0 = float(np.asarray(state["t0"]))
+        if self.sort:
+            self._set_order(state.get("order"))
+
+    def _set_order(self, order) -> None:
+        """The given spatial order (checked to be a permutation), or one from the positions."""
+        n = self.beads.n
+        # a given order was made at some earlier step: the next multiple of the period re-sorts
+        self._sorted_at = -1
+        if order is None:
+            cell = 2.0 * float(self.beads.radius.max()) + float(self._p[K_SKIN])
+            order = spatial_order(self.beads.x, cell)
+            self._sorted_at = self.step
+        order = np.ascontiguousarray(np.asarray(order, dtype=np.int64))
+        if order.shape != (n,) or not np.array_equal(np.sort(order), np.arange(n)):
+            raise ValueError(f"order is not a permutation of the {n} beads")
+        self._order, self._rank = order, inverse(order)
 
     # ---- running -----------------------------------------------------------------------
     def add_callback(self, fn: Callable[["Simulation"], None], every: int) -> None:
@@ -127,6 +169,12 @@ class Simulation:
             n = min(self.chunk, end - self.step)
             for every, _ in self._callbacks:
                 n = min(n, every - self.step % every)
+            if self.sort:
+                # a re-sort only at multiples of the period: the order, and so the bits, do
+                # not depend on how a run is cut into chunks
+                if self.step % SORT_PERIOD_STEPS == 0 and self.step != self._sorted_at:
+                    self._set_order(None)
+                n = min(n, SORT_PERIOD_STEPS - self.step % SORT_PERIOD_STEPS)
             t = _time.perf_counter()
             self._call(n)
             self.wall_time_s += _time.perf_counter() - t
@@ -146,6 +194,9 @@ class Simulation:
         return n
 
     def _call(self, n: int) -> None:
+        if self._order is not None:
+            self._call_sorted(n)
+            return
         b, c = self.beads, self.contacts
         self._p[K_T0] = self.t0
         self._p[K_STEP0] = float(self.step)
@@ -153,6 +204,26 @@ class Simulation:
             n, (b.x, b.v, b.omega, b.force, b.torque, b.radius, b.mass, b.inertia),
             (c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta),
             (c.wall_xi, c.wall_F_n, c.wall_delta), c.x_ref, self._p, c.builds)
+
+    def _call_sorted(self, n: int) -> None:
+        """`_call` on copies in spatial order, scattered back into the live arrays."""
+        b, c, order = self.beads, self.contacts, self._order
+        self._p[K_T0] = self.t0
+        self._p[K_STEP0] = float(self.step)
+        live = (b.x, b.v, b.omega, b.force, b.torque, b.radius, b.mass, b.inertia)
+        beads = tuple(a[order] for a in live)
+        walls_live = (c.wall_xi, c.wall_F_n, c.wall_delta)
+        walls = tuple(a[order] for a in walls_live)
+        x_ref = c.x_ref[order]
+        pairs = renumber_pairs(c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta,
+                               self._rank)
+        *pairs, c.builds = self._run(n, beads, tuple(pairs), walls, x_ref, self._p, c.builds)
+        for dst, src in zip(live[:5], beads[:5]):  # radius, mass, inertia are not written
+            dst[order] = src
+        for dst, src in zip(walls_live, walls):
+            dst[order] = src
+        c.x_ref[order] = x_ref
+        (c.pair_i, c.pair_j, c.pair_xi, c.pair_F_n, c.pair_delta) = renumber_pairs(*pairs, order)
 
     # ---- what observers read -------------------------------------------------------------
     @property

@@ -27,7 +27,7 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from dem.contact.geometry import cylinder_radius
 from dem.contact.normal_hertz import SQRT_5_6, hertz_normal
@@ -41,7 +41,7 @@ from dem.params import (K_BETA, K_CYL_CONCAVE, K_DT, K_G, K_G_BB, K_G_BW, K_HALF
 from reduced.compiled import compiled_variant
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_force(delta, n, vc, Y_eff, G_eff, R_eff, m_eff, beta, mu, xi, dt):
     """Normal + tangential force on this bead for one contact.
 
@@ -65,7 +65,23 @@ def contact_force(delta, n, vc, Y_eff, G_eff, R_eff, m_eff, beta, mu, xi, dt):
     return (F_n * n1 + Ft1, F_n * n2 + Ft2, F_n * n3 + Ft3, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3)
 
 
-def make_step(effects: Effects):
+@njit(cache=True, error_model="numpy")
+def pair_effective(pair_i, pair_j, radius, mass):
+    """R* = R_i R_j / (R_i + R_j) and m* = m_i m_j / (m_i + m_j) of every listed pair, once per
+    list (the masses change only between calls): two divisions a contact need not repeat each
+    step. Returns (R_eff, m_eff)."""
+    P = pair_i.shape[0]
+    R_eff = np.empty(P)
+    m_eff = np.empty(P)
+    for k in range(P):
+        Ri = radius[pair_i[k]]
+        Rj = radius[pair_j[k]]
+        R_eff[k] = Ri * Rj / (Ri + Rj)
+        m_eff[k] = mass[pair_i[k]] * mass[pair_j[k]] / (mass[pair_i[k]] + mass[pair_j[k]])
+    return R_eff, m_eff
+
+
+def make_step(effects: Effects, parallel: bool = False):
     """The compiled chunk runner for these effects (memoised on `effects.mechanical_key`).
 
     Returns `run_chunk(n_steps, beads, pairs, walls, x_ref, p, builds)` with the plain tuples
@@ -77,11 +93,11 @@ def make_step(effects: Effects):
     is the set-up: build the list if `x_ref` is stale and evaluate the forces at the current
     positions without advancing any history.
     """
-    return _make_step(effects.mechanical_key)
+    return _make_step(effects.mechanical_key, bool(parallel))
 
 
 @lru_cache(maxsize=None)
-def _make_step(key):
+def _make_step(key, parallel):
     GRAVITY, ROLLING = key
 
     def run_chunk(n_steps, beads, pairs, walls, x_ref, p, builds):
@@ -118,6 +134,7 @@ def _make_step(key):
                 R_cyl[b] = cylinder_radius(radius[b], R_drum)
         istart, jstart, jlist = index_pairs(pair_i, pair_j, n)
         P = pair_i.shape[0]
+        R_eff, m_eff = pair_effective(pair_i, pair_j, radius, mass)
         pF = np.empty((P, 3))
         pTi = np.empty((P, 3))
         pTj = np.empty((P, 3))
@@ -132,7 +149,8 @@ def _make_step(key):
         hist_dt = dt if n_steps > 0 else 0.0
         for step in range(max(n_steps, 1)):
             if n_steps > 0:
-                for b in range(n):
+                n_far = 0  # a count, not a flag: a reduction the parallel loop can share
+                for b in prange(n):
                     for d in range(3):
                         v[b, d] += half_dt * F[b, d] * inv_m[b]
                         w[b, d] += half_dt * T[b, d] * inv_I[b]
@@ -141,7 +159,9 @@ def _make_step(key):
                     d1 = x[b, 1] - x_ref[b, 1]
                     d2 = x[b, 2] - x_ref[b, 2]
                     if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq:
-                        rebuild = True
+                        n_far += 1
+                if n_far > 0:
+                    rebuild = True
             if rebuild:
                 new_i, new_j = build_pairs(x, radius, skin, lo, hi)
                 pair_xi = transfer_history(pair_i, pair_j, pair_xi, new_i, new_j)
@@ -154,12 +174,13 @@ def _make_step(key):
                 pTi = np.empty((P, 3))
                 pTj = np.empty((P, 3))
                 istart, jstart, jlist = index_pairs(pair_i, pair_j, n)
+                R_eff, m_eff = pair_effective(pair_i, pair_j, radius, mass)
                 x_ref[:, :] = x
                 builds += 1
                 rebuild = False
 
             # ---- bead-bead contacts, one per listed pair ----------------------------------
-            for k in range(P):
+            for k in prange(P):
                 i = pair_i[k]
                 j = pair_j[k]
                 d0 = x[i, 0] - x[j, 0]
@@ -179,64 +200,63 @@ def _make_step(key):
                         pF[k, d] = 0.0
                         pTi[k, d] = 0.0
                         pTj[k, d] = 0.0
-                    continue
-                r = math.sqrt(rsq)
-                n1 = d0 / r
-                n2 = d1 / r
-                n3 = d2 / r
-                delta = r_sum - r
-                # contact point in the middle of the overlap: lever arms R - delta/2 (as
-                # LIGGGHTS), which sum to r, so each pair conserves angular momentum exactly
-                cri = Ri - 0.5 * delta
-                crj = Rj - 0.5 * delta
-                c1 = cri * w[i, 0] + crj * w[j, 0]
-                c2 = cri * w[i, 1] + crj * w[j, 1]
-                c3 = cri * w[i, 2] + crj * w[j, 2]
-                vc1 = v[i, 0] - v[j, 0] - (c2 * n3 - c3 * n2)
-                vc2 = v[i, 1] - v[j, 1] - (c3 * n1 - c1 * n3)
-                vc3 = v[i, 2] - v[j, 2] - (c1 * n2 - c2 * n1)
-                R_eff = Ri * Rj / r_sum
-                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-                Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                    delta, (n1, n2, n3), (vc1, vc2, vc3), Y_bb, G_bb, R_eff, m_eff, beta, mu,
-                    (pair_xi[k, 0], pair_xi[k, 1], pair_xi[k, 2]), hist_dt)
-                pair_xi[k, 0] = xi1
-                pair_xi[k, 1] = xi2
-                pair_xi[k, 2] = xi3
-                pair_F_n[k] = F_el
-                pair_delta[k] = delta
-                pF[k, 0] = Fx
-                pF[k, 1] = Fy
-                pF[k, 2] = Fz
-                # n x F_t; the lever arms are -cri n (bead i) and +crj n (bead j)
-                q1 = n2 * Ft3 - n3 * Ft2
-                q2 = n3 * Ft1 - n1 * Ft3
-                q3 = n1 * Ft2 - n2 * Ft1
-                ti1 = -cri * q1
-                ti2 = -cri * q2
-                ti3 = -cri * q3
-                tj1 = -crj * q1
-                tj2 = -crj * q2
-                tj3 = -crj * q3
-                if ROLLING:
-                    tr1, tr2, tr3 = cdt_rolling_torque(
-                        w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                        n1, n2, n3, mu_r, F_el, R_eff)
-                    ti1 += tr1
-                    ti2 += tr2
-                    ti3 += tr3
-                    tj1 -= tr1
-                    tj2 -= tr2
-                    tj3 -= tr3
-                pTi[k, 0] = ti1
-                pTi[k, 1] = ti2
-                pTi[k, 2] = ti3
-                pTj[k, 0] = tj1
-                pTj[k, 1] = tj2
-                pTj[k, 2] = tj3
+                else:
+                    r = math.sqrt(rsq)
+                    n1 = d0 / r
+                    n2 = d1 / r
+                    n3 = d2 / r
+                    delta = r_sum - r
+                    # contact point in the middle of the overlap: lever arms R - delta/2 (as
+                    # LIGGGHTS), which sum to r, so each pair conserves angular momentum exactly
+                    cri = Ri - 0.5 * delta
+                    crj = Rj - 0.5 * delta
+                    c1 = cri * w[i, 0] + crj * w[j, 0]
+                    c2 = cri * w[i, 1] + crj * w[j, 1]
+                    c3 = cri * w[i, 2] + crj * w[j, 2]
+                    vc1 = v[i, 0] - v[j, 0] - (c2 * n3 - c3 * n2)
+                    vc2 = v[i, 1] - v[j, 1] - (c3 * n1 - c1 * n3)
+                    vc3 = v[i, 2] - v[j, 2] - (c1 * n2 - c2 * n1)
+                    Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
+                        delta, (n1, n2, n3), (vc1, vc2, vc3), Y_bb, G_bb, R_eff[k], m_eff[k],
+                        beta, mu,
+                        (pair_xi[k, 0], pair_xi[k, 1], pair_xi[k, 2]), hist_dt)
+                    pair_xi[k, 0] = xi1
+                    pair_xi[k, 1] = xi2
+                    pair_xi[k, 2] = xi3
+                    pair_F_n[k] = F_el
+                    pair_delta[k] = delta
+                    pF[k, 0] = Fx
+                    pF[k, 1] = Fy
+                    pF[k, 2] = Fz
+                    # n x F_t; the lever arms are -cri n (bead i) and +crj n (bead j)
+                    q1 = n2 * Ft3 - n3 * Ft2
+                    q2 = n3 * Ft1 - n1 * Ft3
+                    q3 = n1 * Ft2 - n2 * Ft1
+                    ti1 = -cri * q1
+                    ti2 = -cri * q2
+                    ti3 = -cri * q3
+                    tj1 = -crj * q1
+                    tj2 = -crj * q2
+                    tj3 = -crj * q3
+                    if ROLLING:
+                        tr1, tr2, tr3 = cdt_rolling_torque(
+                            w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                            n1, n2, n3, mu_r, F_el, R_eff[k])
+                        ti1 += tr1
+                        ti2 += tr2
+                        ti3 += tr3
+                        tj1 -= tr1
+                        tj2 -= tr2
+                        tj3 -= tr3
+                    pTi[k, 0] = ti1
+                    pTi[k, 1] = ti2
+                    pTi[k, 2] = ti3
+                    pTj[k, 0] = tj1
+                    pTj[k, 1] = tj2
+                    pTj[k, 2] = tj3
 
             # ---- per bead: gather pairs, walls, gravity ----------------------------------
-            for b in range(n):
+            for b in prange(n):
                 fx = 0.0
                 fy = 0.0
                 fz = 0.0
@@ -389,4 +409,5 @@ def _make_step(key):
                     w[b, 2] += half_dt * tz * inv_I[b]
         return pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds
 
-    return compiled_variant(run_chunk, "run_chunk", zip(("g", "r"), key))
+    return compiled_variant(run_chunk, "run_chunk", (*zip(("g", "r"), key), ("p", parallel)),
+                            error_model="numpy", parallel=parallel)

@@ -23,7 +23,7 @@ from numba import njit
 SQRT_5_6 = math.sqrt(5.0 / 6.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hertz_normal(delta, v_n, Y_eff, R_eff, m_eff, beta):
     """Damped Hertz normal force.
 
@@ -50,7 +50,7 @@ def hertz_max_overlap(m_eff: float, R_eff: float, Y_eff: float, v: float) -> flo
     return (15.0 * m_eff * v * v / (16.0 * Y_eff * math.sqrt(R_eff))) ** 0.4
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hertz_contact_time(m_eff, R_eff, Y_eff, v):
     """Undamped Hertz collision duration t_c = 2.868 (m*^2 / (R* Y*^2 v))^(1/5) [s].
 

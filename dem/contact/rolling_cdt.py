@@ -19,7 +19,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cdt_rolling_torque(wr1, wr2, wr3, n1, n2, n3, mu_r, F_el, R_roll):
     """Rolling-resistance torque on this bead [N m], as (T1, T2, T3); zero when w_r = 0."""
     wr_sq = wr1 * wr1 + wr2 * wr2 + wr3 * wr3

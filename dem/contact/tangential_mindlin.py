@@ -25,7 +25,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mindlin_tangential(xi1, xi2, xi3, vt1, vt2, vt3, n1, n2, n3, k_t, gamma_t, mu, F_n, dt):
     """One step of the tangential model.
 

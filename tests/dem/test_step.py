@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from dem.contact.normal_hertz import hertz_normal
+from dem.effects import Effects
 from dem.params import effective_modulus, effective_shear_modulus
 from dem.step import contact_force
 
@@ -60,3 +61,32 @@ def test_zero_step_evaluates_without_advancing_the_history():
     out = contact_force(1e-5, (0.0, 0.0, 1.0), (0.3, 0.0, 0.0), Y, G, R_EFF, M_EFF, BETA, MU,
                         tuple(xi0), 0.0)
     assert out[7:] == pytest.approx(xi0, rel=1e-15)
+
+
+def test_the_threaded_step_is_the_serial_step_bit_for_bit():
+    """Every pair and every bead is computed by one thread, and each bead sums its pairs in
+    the serial order: on 1 and on 2 threads the parallel kernel gives the serial run's bits
+    (a turning bed of 60 beads, 800 steps: rebuilds, live histories, wall contacts)."""
+    import numba
+
+    from dem.fill import fill_and_settle
+    from dem.params import MechParams
+    from dem.simulate import Simulation
+
+    p = MechParams(bead_radius=2.5e-3, dry_mass=63.5e-6, water_content=0.33,
+                   youngs_modulus=25e9, stiffness_scaling=1e-3, drum_speed=0.6283185307179586)
+    bed = fill_and_settle(p, Effects(), 60, seed=2)
+    serial = Simulation(p, Effects(), bed.beads, bed.contacts, parallel=False)
+    serial.advance(800)
+    assert serial.contacts.builds > 2 and np.any(serial.contacts.wall_delta > 0)
+    before = numba.get_num_threads()
+    try:
+        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+            numba.set_num_threads(threads)
+            par = Simulation(p, Effects(), bed.beads, bed.contacts, parallel=True)
+            par.advance(800)
+            for name in ("x", "v", "omega"):
+                assert np.array_equal(getattr(serial, name), getattr(par, name)), (threads, name)
+            assert np.array_equal(serial.contacts.pair_xi, par.contacts.pair_xi)
+    finally:
+        numba.set_num_threads(before)
