@@ -1,7 +1,7 @@
 """DEM speed: lyodrum against LIGGGHTS 3.8 on the paper drum, one core, interleaved.
 
-    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/dem_speed.py [--repeats 3]
-        [--liggghts /tmp/lig] [--no-liggghts] [--scaling 500,2000,5000,20000] [--json F]
+    .venv/bin/python benchmarks/dem_speed.py [--repeats 3]
+        [--liggghts /tmp/lig] [--no-liggghts] [--scaling 500,2000,5000,20000,100000] [--json F]
 
 Scene: the anchor's (the LIGGGHTS 3.8 reference case): 500 beads, 5 mm, 84.5 mg, nu 0.4, e 0.5,
 mu 0.5, mu_r 0.01 (bead-bead and bead-wall, caps included), steel wall 200 GPa / 0.3,
@@ -18,7 +18,10 @@ Runs alternate lyodrum / LIGGGHTS so both see the same machine load (the machine
 
 Also: compile time cold (empty NUMBA_CACHE_DIR) and cached (second process), the cost of
 rolling friction (variant without it, same state), and the cost per bead-step from 500 to
-20,000 beads in drums scaled by (N/500)^(1/3) (same filling degree).
+100,000 beads in drums scaled by (N/500)^(1/3) (same filling degree), each bed three ways side
+by side: beads in insertion order on one thread, in spatial order (`dem.reorder`) on one
+thread, and in spatial order on every core (numba threads). Beds are made once (fill, settle,
+0.3 s of rotation; ~25 min at 100,000 beads) and cached in the temporary folder.
 """
 from __future__ import annotations
 
@@ -36,8 +39,7 @@ from pathlib import Path
 
 import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
 
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-
+import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dem.effects import Effects  # noqa: E402
@@ -119,24 +121,56 @@ def compile_times() -> dict:
     return {"cold_s": cold, "cached_s": cached}
 
 
-def scaling(sizes, n_timed=2000) -> list[dict]:
+def scaled_bed(n: int) -> tuple[MechParams, dict, float]:
+    """The rotating bed of n beads in the scaled drum (cached): (params, state, seconds to
+    make it, 0 when cached)."""
+    s = (n / 500) ** (1 / 3)
+    p = params("a", drum_radius=0.06 * s, drum_length=0.04 * s)
+    cache = Path(tempfile.gettempdir()) / f"lyodrum_bench_bed_{n}.npz"
+    if cache.exists():
+        return p, dict(np.load(cache)), 0.0
+    t = time.perf_counter()
+    state = rotating_bed(p, n, 1, 0.3)
+    np.savez(cache, **state)
+    return p, state, time.perf_counter() - t
+
+
+def scaling(sizes, repeats=3) -> list[dict]:
+    """ns per bead-step per bed and way (median of `repeats` interleaved runs of ~4e6
+    bead-steps each)."""
+    threads = numba.config.NUMBA_NUM_THREADS
+    ways = {"insertion_order_1_thread": (False, 1), "spatial_order_1_thread": (True, 1),
+            f"spatial_order_{threads}_threads": (True, threads)}
     rows = []
     for n in sizes:
-        s = (n / 500) ** (1 / 3)
-        p = params("a", drum_radius=0.06 * s, drum_length=0.04 * s)
-        t = time.perf_counter()
-        state = rotating_bed(p, n, 1, 0.2)
-        prep = time.perf_counter() - t
-        sim = Simulation.from_state(p, Effects(), state)
-        sim.advance(200)
-        sim.wall_time_s, s0 = 0.0, sim.step
-        sim.advance(n_timed)
-        pss = n * (sim.step - s0) / sim.wall_time_s
-        rows.append({"beads": n, "drum_diameter_m": 0.12 * s, "drum_length_m": 0.04 * s,
-                     "particle_steps_per_s": pss, "ns_per_bead_step": 1e9 / pss,
-                     "pairs_listed": int(len(sim.contacts.pair_i)), "prepare_s": prep,
-                     "load": os.getloadavg()[0]})
-        print(f"scaling {n}: {pss:.3g} particle-steps/s ({1e9 / pss:.0f} ns/bead-step)", flush=True)
+        p, state, prep = scaled_bed(n)
+        steps = max(400, 4_000_000 // n)
+        runs: dict[str, list[float]] = {k: [] for k in ways}
+        for rep in range(repeats + 1):  # the first round compiles / loads the caches
+            for name, (sort, nt) in ways.items():
+                numba.set_num_threads(nt)
+                sim = Simulation.from_state(p, Effects(), {k: v for k, v in state.items()
+                                                            if k != "order"},
+                                            sort=sort, parallel=nt > 1)
+                sim.advance(20)
+                sim.wall_time_s, s0 = 0.0, sim.step
+                sim.advance(steps)
+                if rep:
+                    runs[name].append(1e9 * sim.wall_time_s / (n * (sim.step - s0)))
+        med = {k: statistics.median(v) for k, v in runs.items()}
+        row = {"beads": n, "drum_diameter_m": 2 * p.drum_radius,
+               "drum_length_m": p.drum_length, "pairs_listed": int(len(sim.contacts.pair_i)),
+               "steps_per_run": steps, "prepare_s": prep, "load": os.getloadavg()[0],
+               "ns_per_bead_step": med, "runs_ns": runs,
+               "particle_steps_per_s": {k: 1e9 / v for k, v in med.items()},
+               "sort_gain": med["insertion_order_1_thread"] / med["spatial_order_1_thread"],
+               "thread_speedup": med["spatial_order_1_thread"]
+               / med[f"spatial_order_{threads}_threads"]}
+        rows.append(row)
+        print(f"scaling {n}: " + ", ".join(f"{k} {v:.0f} ns" for k, v in med.items())
+              + f"; sort x{row['sort_gain']:.2f}, threads x{row['thread_speedup']:.2f}",
+              flush=True)
+    numba.set_num_threads(1)
     return rows
 
 
@@ -145,12 +179,18 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--liggghts", type=Path, default=Path("/tmp/lig"))
     ap.add_argument("--no-liggghts", action="store_true")
-    ap.add_argument("--scaling", default="500,2000,5000,20000")
+    ap.add_argument("--scaling", default="500,2000,5000,20000,100000")
+    ap.add_argument("--only-scaling", action="store_true", help="skip the LIGGGHTS comparison")
     ap.add_argument("--json", type=Path, default=None, help="default benchmarks/results/dem_speed.json")
     a = ap.parse_args()
 
     out: dict = {"machine": f"{os.cpu_count()} cores, shared with other jobs (load average "
                             f"at start {os.getloadavg()[0]:.1f})", "runs": []}
+    numba.set_num_threads(1)  # the comparison with LIGGGHTS is one core each
+    if a.only_scaling:
+        out["scaling"] = scaling([int(s) for s in a.scaling.split(",") if s], a.repeats)
+        bench_record.write("dem_speed_scaling", out, a.json)
+        return 0
     state = soft_bed()
     lyodrum_run("a", state, n_timed=1000)  # warm-up: compile / load cache
     use_lig = not a.no_liggghts and (a.liggghts / "post" / "rot_E25e6_cf0.5.data").exists()
@@ -175,7 +215,7 @@ def main() -> int:
                                      for _ in range(3))}
     out["compile"] = compile_times()
     sizes = [int(s) for s in a.scaling.split(",") if s]
-    out["scaling"] = scaling(sizes) if sizes else []
+    out["scaling"] = scaling(sizes, a.repeats) if sizes else []
     out["load_at_end"] = os.getloadavg()[0]
     print(json.dumps({k: out[k] for k in ("median", "rolling_friction_cost", "compile")}, indent=1))
     bench_record.write("dem_speed", out, a.json)

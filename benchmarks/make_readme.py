@@ -31,8 +31,8 @@ INDEX = {
                          "~10 min (5 interleaved repeats of 3 s simulated per tree and variant)"),
     "thermal_update_cost.py": ("What does one thermal DEM update cost with one kernel for every heat path against the two kernels before?",
                                "~3-5 min"),
-    "dem_speed.py": ("How fast is the DEM against LIGGGHTS 3.8 on the paper drum, and how does it scale to 20,000 beads?",
-                     "~3 min LIGGGHTS fill once, then tens of minutes (3 interleaved repeats of 55,000 steps per case and code)"),
+    "dem_speed.py": ("How fast is the DEM against LIGGGHTS 3.8 on the paper drum, and how does it scale to 100,000 beads, sorted and on threads?",
+                     "~3 min LIGGGHTS fill once, then tens of minutes (3 interleaved repeats of 55,000 steps per case and code); the beds for the bead-count table ~35 min once (cached)"),
     "penetration_table.py": ("What does the bed-average penetration model give with each heat path?",
                              "a few seconds"),
     "dem_thermal.py": ("Does the thermal DEM match LIGGGHTS' heat run, what does the thermal update cost, what does S change?",
@@ -113,6 +113,48 @@ def dem_step_cost_rows(figures) -> dict:
                      "yes" if v["same_outputs"] else "**no**"])
     return {"columns": ["variant", f"before ({figures['before']}) particle-steps/s, median (runs)",
                         "after", "cost per step after / before", "same outputs"], "rows": rows}
+
+
+def dem_speed_liggghts_rows(figures) -> dict:
+    """`dem_speed.py`: lyodrum and LIGGGHTS side by side per case, medians and runs."""
+    rows = []
+    for case, label in (("a", "(a) E = 25 MPa, dt 2.0055e-5 s"), ("b", "(b) E = 25 GPa, dt 6.342e-7 s")):
+        runs = [r for r in figures["runs"] if r["case"] == case]
+        med = figures["median"][case]
+        rows.append([label, *(f"**{med[k] / 1e6:.2f}e6** (" + ", ".join(f"{r[k] / 1e6:.2f}" for r in runs)
+                               + ")" for k in ("lyodrum", "liggghts")),
+                     f"**{med['ratio']:.1f}** (" + ", ".join(f"{r['ratio']:.1f}" for r in runs) + ")",
+                     ", ".join(f"{r['load_before']:.1f}" for r in runs)])
+    rf, c = figures["rolling_friction_cost"], figures["compile"]
+    rows.append(["rolling friction compiled in / out, case (a)",
+                 f"{rf['with'] / 1e6:.2f}e6 / {rf['without'] / 1e6:.2f}e6", "", "", ""])
+    rows.append(["compile, fresh process to first step: empty cache / cached",
+                 f"{c['cold_s']:.1f} s / {c['cached_s']:.1f} s", "", "", ""])
+    return {"columns": ["case", "lyodrum particle-steps/s, median (runs)", "LIGGGHTS, median (runs)",
+                        "ratio, median (runs)", "load before each repeat"], "rows": rows}
+
+
+def dem_speed_scaling_rows(figures) -> dict:
+    """`dem_speed.py`: ns per bead-step by bead count, three ways side by side."""
+    rows = []
+    base = None
+    for r in figures["scaling"]:
+        ways = list(r["ns_per_bead_step"])
+        med = r["ns_per_bead_step"]
+        if base is None:
+            base = med
+        rows.append([f"{r['beads']:,}", f"{1e3 * r['drum_diameter_m']:.0f} x "
+                     f"{1e3 * r['drum_length_m']:.0f} mm",
+                     *(f"**{med[w]:.0f}** (" + ", ".join(f"{x:.0f}" for x in r["runs_ns"][w]) + ")"
+                       for w in ways),
+                     f"{1e9 / med[ways[1]] / 1e6:.2f}e6 / {1e9 / med[ways[2]] / 1e6:.2f}e6",
+                     f"{r['sort_gain']:.2f}", f"{r['thread_speedup']:.2f}",
+                     f"{med[ways[1]] / base[ways[1]]:.2f}", f"{r['load']:.1f}"])
+    ways = [w.replace("_", " ") for w in figures["scaling"][0]["ns_per_bead_step"]]
+    return {"columns": ["beads", "drum", *(f"ns/bead-step, {w}: median (runs)" for w in ways),
+                        "particle-steps/s sorted, 1 thread / all threads",
+                        "sort gain", "thread speed-up", "cost vs 500 beads (sorted, 1 thread)",
+                        "load at end"], "rows": rows}
 
 
 def thermal_update_cost_rows(figures) -> dict:
@@ -202,6 +244,8 @@ FROM_RESULTS = {("results/validate_paper.json", "heat_paths"): validation_rows}
 
 #: tables rendered from a script's own figures (`<!-- table: results/F.json#figures -->`)
 FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
+                "results/dem_speed_scaling.json": dem_speed_scaling_rows,
+                "results/dem_speed.json": dem_speed_liggghts_rows,
                 "results/dem_step_cost.json": dem_step_cost_rows,
                 "results/reduced_scaling_gasrad.json": reduced_scaling_modes_rows,
                 "results/thermal_update_cost.json": thermal_update_cost_rows,
