@@ -58,6 +58,10 @@ def dispatch(command: str, args) -> int:
                 if stats is not None and stats.is_file() or lookup(scene) is None:
                     scene_module.require_statistics(scene)
     if scene is not None:
+        if command != "dem":
+            from coupling.scene.size_distribution import require_one_size
+
+            require_one_size(scene, command)
         _check_paths(command, args, scene)
     module = _command_module(command)
     if module is None:

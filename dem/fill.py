@@ -73,6 +73,89 @@ def _insert(n, R, R_in, half_z, gap, seed, max_attempts):
     return x, placed
 
 
+@njit(cache=True)
+def _insert_sized(radius, R_drum, half_L, gap, seed, max_attempts, capacity):
+    """Random sequential insertion of spheres of the given radii, in the given order (largest
+    first fills best: a small bead finds room among large ones, not the reverse), each centre
+    at least R_i + gap inside the cylinder R_drum and the caps at +-half_L, and at least
+    R_i + R_j + gap from every other. Cells of side 2 R_max + gap hold at most `capacity`
+    centres. Returns (x, n_placed): the first n_placed rows, in the radii's order."""
+    np.random.seed(seed)
+    n = radius.shape[0]
+    r_max = radius.max()
+    d = 2.0 * r_max + gap
+    nx = max(1, int(math.ceil(2.0 * R_drum / d)))
+    nz = max(1, int(math.ceil(2.0 * half_L / d)))
+    occ = -np.ones((nx, nx, nz, capacity), np.int64)
+    x = np.zeros((n, 3))
+    placed = 0
+    attempts = 0
+    while placed < n and attempts < max_attempts:
+        attempts += 1
+        R = radius[placed]
+        R_in = R_drum - R - gap
+        h_z = max(half_L - R - gap, 1e-300)
+        px = (2.0 * np.random.random() - 1.0) * R_in
+        py = (2.0 * np.random.random() - 1.0) * R_in
+        if px * px + py * py >= R_in * R_in:
+            continue
+        pz = (2.0 * np.random.random() - 1.0) * h_z
+        cx = min(int((px + R_drum) / d), nx - 1)
+        cy = min(int((py + R_drum) / d), nx - 1)
+        cz = min(int((pz + half_L) / d), nz - 1)
+        ok = True
+        for a in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for b in range(max(cy - 1, 0), min(cy + 2, nx)):
+                for c in range(max(cz - 1, 0), min(cz + 2, nz)):
+                    for s in range(capacity):
+                        j = occ[a, b, c, s]
+                        if j < 0:
+                            break
+                        dx = px - x[j, 0]
+                        dy = py - x[j, 1]
+                        dz = pz - x[j, 2]
+                        cut = R + radius[j] + gap
+                        if dx * dx + dy * dy + dz * dz < cut * cut:
+                            ok = False
+        if not ok:
+            continue
+        for s in range(capacity):
+            if occ[cx, cy, cz, s] < 0:
+                occ[cx, cy, cz, s] = placed
+                break
+        x[placed, 0] = px
+        x[placed, 1] = py
+        x[placed, 2] = pz
+        placed += 1
+    return x, placed
+
+
+def random_positions_sized(params: MechParams, radius, seed: int, *,
+                           max_attempts: int | None = None) -> np.ndarray:
+    """Non-overlapping centres (N, 3) [m] of beads of the given radii (N,), uniform in the
+    drum, inserted largest first (`_insert_sized`) with a gap of 0.1 R_min from each other and
+    from the walls; row i is bead i. Raises ValueError if they do not fit."""
+    radius = np.asarray(radius, np.float64)
+    n = radius.shape[0]
+    order = np.argsort(-radius, kind="stable")
+    sizes = np.ascontiguousarray(radius[order])
+    r_min, r_max = float(sizes[-1]), float(sizes[0])
+    gap = 0.1 * r_min
+    if params.drum_radius - r_max - gap <= 0.0 or 0.5 * params.drum_length - r_max - gap < 0.0:
+        raise ValueError("the drum is too small for one bead")
+    # centres at least s = 2 r_min + gap apart in a cube of side 2 r_max + gap: cut into
+    # sub-cubes of diagonal below s, each holds at most one (8 for equal beads, as CELL_CAPACITY)
+    capacity = int(math.ceil(math.sqrt(3.0) * (2.0 * r_max + gap) / (2.0 * r_min + gap))) ** 3
+    max_attempts = 1000 * n + 10000 if max_attempts is None else max_attempts
+    x, placed = _insert_sized(sizes, params.drum_radius, 0.5 * params.drum_length, gap,
+                              int(seed) % (2 ** 32), max_attempts, capacity)
+    if placed < n:
+        raise ValueError(f"only {placed} of {n} beads fit by random insertion into the drum")
+    out = np.empty((n, 3))
+    out[order] = x
+    return out
+
+
 def random_positions(params: MechParams, n: int, seed: int, *, gap: float | None = None,
                      max_attempts: int | None = None) -> np.ndarray:
     """n non-overlapping bead centres (N, 3) [m], uniform in the drum (at least `gap`, default
@@ -90,11 +173,14 @@ def random_positions(params: MechParams, n: int, seed: int, *, gap: float | None
     return x
 
 
-def place(params: MechParams, positions, velocities=None, omegas=None) -> BeadState:
+def place(params: MechParams, positions, velocities=None, omegas=None, *,
+          radius=None, mass=None) -> BeadState:
     """Explicit placement: beads of the scene's radius and mass m_d (1 + X) at `positions`
-    (N, 3) [m] with `velocities` [m/s] and spins `omegas` [rad/s] (default 0)."""
-    return BeadState.create(positions, velocities, omegas, radius=params.bead_radius,
-                            mass=params.bead_mass)
+    (N, 3) [m] with `velocities` [m/s] and spins `omegas` [rad/s] (default 0); `radius` and
+    `mass` (N,) give each bead its own (a polydisperse bed)."""
+    return BeadState.create(positions, velocities, omegas,
+                            radius=params.bead_radius if radius is None else radius,
+                            mass=params.bead_mass if mass is None else mass)
 
 
 @dataclass(frozen=True)
@@ -112,16 +198,20 @@ class SettledBed:
 
 def fill_and_settle(params: MechParams, effects: Effects, n: int, seed: int, *,
                     ke_tol: float = 1e-4, t_min: float = 0.1, t_max: float = 5.0,
-                    check_every: float = 0.01) -> SettledBed:
+                    check_every: float = 0.01, radius=None, mass=None) -> SettledBed:
     """Random insertion (seeded) and settling in the drum at rest (module docstring).
 
-    Without gravity (effects.gravity off) there is nothing to settle: the inserted beads are
-    returned at rest."""
+    `radius` and `mass` (n,): each bead's own (a polydisperse bed, inserted largest first by
+    `random_positions_sized`); None: all of the params' bead. Without gravity (effects.gravity
+    off) there is nothing to settle: the inserted beads are returned at rest."""
     from dem.simulate import Simulation
 
-    x = random_positions(params, n, seed)
+    if radius is None:
+        x = random_positions(params, n, seed)
+    else:
+        x = random_positions_sized(params, radius, seed)
     still = params.with_(drum_speed=0.0)
-    sim = Simulation(still, effects, place(still, x))
+    sim = Simulation(still, effects, place(still, x, radius=radius, mass=mass))
     threshold = ke_tol * params.bead_mass * params.gravity * params.bead_radius
     if not effects.gravity:
         return SettledBed(sim.beads, sim.contacts, 0.0, 0.0, threshold, True, 0)

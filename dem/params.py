@@ -101,6 +101,11 @@ class MechParams:
         mimics LIGGGHTS' triangle mesh: the cylinder is a regular n-gon prism with its
         vertices on R_drum (facet centres at R_drum cos(pi/n)), turning with the drum; a bead
         touches only the facet it overlaps most (flat: R* = R), keeping one history
+    size_range : None (default): every bead has `bead_radius` and `dry_mass`. (R_min, R_max)
+        [m]: a polydisperse bed, whose per-bead radii and masses the `BeadState` carries;
+        `bead_radius` and `dry_mass` are then a reference bead of the beads' density (the
+        number-mean radius), the automatic step is that of the smallest bead
+        (`dem.timestep`) and the drum must be wider than the largest
     wall_rolling_relative : True (default): the CDT torque of a wall contact opposes the spin
         relative to the turning wall, omega_i - Omega z; False: LIGGGHTS 3.8's convention,
         omega_i alone (a bead carried round with the drum then feels a rolling torque)
@@ -129,6 +134,7 @@ class MechParams:
     neighbor_skin: float | None = None
     wall_rolling_relative: bool = True
     cylinder_facets: int = 0
+    size_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         positive = ("bead_radius", "dry_mass", "youngs_modulus", "stiffness_scaling",
@@ -141,7 +147,10 @@ class MechParams:
             raise ValueError("friction, rolling_friction and water_content must be >= 0")
         if self.cylinder_radius not in CYLINDER_RADIUS_MODELS:
             raise ValueError(f"cylinder_radius must be one of {CYLINDER_RADIUS_MODELS}")
-        if self.drum_radius <= 2.0 * self.bead_radius or self.drum_length <= 2.0 * self.bead_radius:
+        if self.size_range is not None and not 0.0 < self.size_range[0] <= self.size_range[1]:
+            raise ValueError(f"size_range must be (R_min, R_max) with 0 < R_min <= R_max, got "
+                             f"{self.size_range}")
+        if self.drum_radius <= 2.0 * self.largest_radius or self.drum_length <= 2.0 * self.largest_radius:
             raise ValueError("the drum must be wider and longer than one bead diameter")
         if self.time_step is not None and not self.time_step > 0.0:
             raise ValueError("time_step must be > 0 or None (auto)")
@@ -153,8 +162,13 @@ class MechParams:
         coupling): drum.*, beads.*, dem.time_step, dem.stiffness_scaling. Keyword overrides
         replace fields (e.g. `neighbor_skin=...`)."""
         d, b = scene.drum, scene.beads
+        R, m_d, size_range = 0.5 * b.diameter, b.dry_mass, None
+        if getattr(b, "size_distribution", None) is not None:  # the reference bead (above)
+            m_d = b.dry_density * 4.0 / 3.0 * math.pi * R ** 3
+            drawn = b.diameters()
+            size_range = (0.5 * float(drawn.min()), 0.5 * float(drawn.max()))
         kw = dict(
-            bead_radius=0.5 * b.diameter, dry_mass=b.dry_mass,
+            bead_radius=R, dry_mass=m_d, size_range=size_range,
             water_content=b.initial_water_content, youngs_modulus=b.youngs_modulus,
             poisson_ratio=b.poisson_ratio, stiffness_scaling=scene.dem.stiffness_scaling,
             wall_youngs_modulus=d.youngs_modulus, wall_poisson_ratio=d.poisson_ratio,
@@ -174,6 +188,20 @@ class MechParams:
     def bead_mass(self) -> float:
         """m = m_d (1 + X) [kg] (docs/model.md §1)."""
         return self.dry_mass * (1.0 + self.water_content)
+
+    @property
+    def smallest_radius(self) -> float:
+        """R_min [m]: of the smallest bead (`bead_radius` when all are equal)."""
+        return self.bead_radius if self.size_range is None else self.size_range[0]
+
+    @property
+    def largest_radius(self) -> float:
+        """R_max [m]: of the largest bead (`bead_radius` when all are equal)."""
+        return self.bead_radius if self.size_range is None else self.size_range[1]
+
+    def bead_mass_of(self, radius):
+        """m [kg] of beads of `radius` [m] at the reference bead's density (`size_range`)."""
+        return self.bead_mass * (np.asarray(radius, np.float64) / self.bead_radius) ** 3
 
     @property
     def bead_inertia(self) -> float:

@@ -15,6 +15,10 @@ unless `MechParams.impact_speed` states it. Then
 
 0.2 dt_R is what the LIGGGHTS anchor runs with; 0.1 t_c is LIGGGHTS' own warning threshold.
 For the paper drum at stiffness_scaling 1e-3 (E = 25 MPa) both give ~2.0e-5 s.
+
+A polydisperse bed (`MechParams.size_range`) takes the smallest bead R_min, at the beads' one
+density: the Rayleigh time is ∝ R, and so is the Hertz time of a bead on the wall and of a pair
+(m*^2/R* ∝ R^5 at equal density; two smallest beads make the shortest pair contact).
 """
 from __future__ import annotations
 
@@ -40,10 +44,14 @@ def auto_time_step_parts(params) -> dict[str, float]:
     """The pieces of the automatic step [s] and the speed used: `rayleigh`, `hertz`,
     `impact_speed`, `dt`."""
     p = params
-    dt_R = rayleigh_time(p.bead_radius, p.bead_density, p.youngs_modulus_used, p.poisson_ratio)
+    R, m = p.bead_radius, p.bead_mass
+    if p.size_range is not None:  # the smallest bead: every time scale here grows with R
+        R = p.smallest_radius
+        m = float(p.bead_mass_of(R))
+    dt_R = rayleigh_time(R, p.bead_density, p.youngs_modulus_used, p.poisson_ratio)
     v = expected_impact_speed(p)
-    t_c = hertz_contact_time(p.bead_mass, p.bead_radius, p.Y_eff_bead_wall, v)
-    t_c_bb = hertz_contact_time(0.5 * p.bead_mass, 0.5 * p.bead_radius, p.Y_eff_bead_bead, v)
+    t_c = hertz_contact_time(m, R, p.Y_eff_bead_wall, v)
+    t_c_bb = hertz_contact_time(0.5 * m, 0.5 * R, p.Y_eff_bead_bead, v)
     t_c = min(t_c, t_c_bb)
     dt = min(p.rayleigh_fraction * dt_R, p.hertz_fraction * t_c)
     return dict(rayleigh=dt_R, hertz=t_c, impact_speed=v, dt=dt)

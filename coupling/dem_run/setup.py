@@ -12,6 +12,8 @@ import math
 import sys
 import time
 
+import numpy as np
+
 from coupling.dem_run.stability import _stability_keys, _stable_step_text, solid_fraction
 from coupling.errors import InputError
 from dem.checkpoint import save_checkpoint
@@ -40,9 +42,10 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
     from dem.simulate import Simulation
 
     seed = scene.beads.seed if seed is None else seed
+    sizes = bead_sizes(scene)  # {} for one size: the params' bead
     if scene.beads.at:
         beads = place(params, [p.position for p in scene.beads.at],
-                      [p.velocity for p in scene.beads.at])
+                      [p.velocity for p in scene.beads.at], **sizes)
         return Simulation(params, effects, beads), {"filling": "placement", "settle_s": 0.0}
     from coupling.dem_run.staged_fill import DrumFull, staged_fill_and_settle
 
@@ -51,10 +54,16 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
     how = "random insertion + settling at rest"
     try:
         try:
-            bed = fill_and_settle(params, effects, n, seed)
+            bed = fill_and_settle(params, effects, n, seed, **sizes)
         except ValueError as exc:  # more than one random insertion places
             if not effects.gravity:
                 raise
+            if sizes:
+                raise InputError(scene.path, ("beads.count", "beads.diameter", "drum.diameter",
+                                              "drum.length"),
+                                 f"{exc}: a size distribution is filled by one random insertion "
+                                 "(about 25-30 % of the drum volume; pouring in stages is for one "
+                                 "bead size so far): use fewer beads or a larger drum") from None
             print(f"lyodrum: {exc}; pouring the rest in stages above the settled bed",
                   file=sys.stderr)
             bed, stages = staged_fill_and_settle(params, effects, n, seed)
@@ -76,6 +85,16 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
     sim = Simulation(params, effects, bed.beads, bed.contacts, step=0, t0=0.0)
     return sim, {"filling": how, "settle_s": bed.settle_time,
                  "settled": bool(bed.settled), "settle_wall_s": time.perf_counter() - t}
+
+
+def bead_sizes(scene) -> dict:
+    """Each bead's radius and mechanical mass m_d,i (1 + X_0) of a polydisperse scene, as the
+    keyword arguments `radius`, `mass` of `dem.fill`; {} for one size."""
+    b = scene.beads
+    if b.size_distribution is None:
+        return {}
+    return {"radius": 0.5 * np.asarray(b.diameters()),
+            "mass": b.dry_masses() * (1.0 + b.initial_water_content)}
 
 
 def revolution_s(scene) -> float:

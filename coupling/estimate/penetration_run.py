@@ -41,6 +41,7 @@ from coupling.scene.bed import PACKING
 from coupling.estimate.reduced_run import TS_COLUMNS
 from coupling.output.tables import json_ready
 from coupling.scene.settings import Scene
+from coupling.scene.size_distribution import require_one_size
 from reduced import bead, radiation
 from reduced.law import X_DES
 
@@ -85,6 +86,7 @@ def contact_time(episode_s) -> float:
 
 def bed_parameters(scene: Scene) -> tuple[BedParameters, dict]:
     """The penetration model's parameters of a scene, and what they came from (``info``)."""
+    require_one_size(scene, "estimate --model penetration")
     d, b, fx = scene.drum, scene.beads, scene.effects
     R, L, N = d.radius, d.length, b.count
     bed = scene.resolved.bed

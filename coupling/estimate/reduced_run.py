@@ -24,6 +24,7 @@ from coupling.estimate.reasons import why_no_drying
 from coupling.output.tables import json_ready
 from coupling.statistics.environment import environment_for, load_environment
 from coupling.scene.settings import Scene
+from coupling.scene.size_distribution import require_one_size
 from reduced import bead
 from reduced.ensemble import (EnsembleResult, EnsembleSettings, run_ensemble, run_plan,
                               thermal_time_constant)
@@ -56,6 +57,7 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
                       ) -> EnsembleSettings:
     """The ensemble settings of a scene (simulated time at scaling S). The step resolves the
     drying itself (`min_rows`); `every` is kept for callers that set `min_rows = 0`."""
+    require_one_size(scene, "estimate")  # also each point of a sweep, a fit, a design
     duration = scene.process.duration / S
     every_sim = (every if every is not None else scene.process.duration / 1000.0) / S
     st = EnsembleSettings(

@@ -23,6 +23,7 @@ from coupling.scene import recipe as recipe_mod
 from coupling.scene import settings as S
 from coupling.errors import InputError
 from coupling.sizes import check_grid
+from coupling.scene.size_distribution import SizeDistribution, sample_diameters
 from coupling.scene.schema import PLACEMENT, RECIPE, SCHEMA, Key, TableArray, all_keys
 from reduced.sublimation import MELTING, sublimation_temperature
 from coupling.scene.units import BadValue, parse_duration  # noqa: F401  (parse_duration is public here)
@@ -265,7 +266,8 @@ def _read_table(raw: dict, schema: dict, prefix: str, file: str, overridden: set
                 out[name] = node.read(value)
             except BadValue as exc:
                 note = " (from --set)" if key in overridden else ""
-                raise InputError(file, key, f"{exc}{note}") from None
+                sub = getattr(exc, "subkey", None)  # an entry of a table value
+                raise InputError(file, f"{key}.{sub}" if sub else key, f"{exc}{note}") from None
     for name, node in schema.items():  # absent sections read as empty, so defaults apply
         if isinstance(node, dict) and name not in out:
             out[name] = _read_table({}, node, prefix + name + ".", file, overridden)
@@ -355,12 +357,51 @@ def _build(path: Path, v: dict, raw: dict, overrides: tuple[str, ...]) -> S.Scen
     reduced["contacts"] = S.ContactModel(**reduced["contacts"])
     return S.Scene(
         path=path, name=v.get("name", path.stem), description=v.get("description", ""),
-        drum=S.Drum(**v["drum"]), beads=S.Beads(**v["beads"]), material=S.Material(**v["material"]),
+        drum=S.Drum(**v["drum"]), beads=_beads(v["beads"], str(path)), material=S.Material(**v["material"]),
         process=S.Process(**process, sublimation_temperature=t_sub, sublimation_temperature_source=source),
         effects=dataclasses.replace(S.SCENE_EFFECTS, **v["effects"]), dem=S.Dem(**v["dem"]), reduced=S.Reduced(**reduced),
         indicators=S.Indicators(**v["indicators"]), overrides=overrides,
         fit=_fit_table(v["fit"], str(path)),
     )
+
+
+#: the most beads a size distribution is drawn for at load (its checks need the drawn sizes)
+MAX_DRAWN_BEADS = 10**7
+
+
+def _beads(values: dict, file: str) -> S.Beads:
+    """The [beads] table: one size with its dry mass (or dry density), or a size distribution
+    with its dry density, whose drawn batch gives `diameter` and `dry_mass` their means."""
+    values = dict(values)
+    dist = values.get("diameter")
+    mass, density = values.get("dry_mass"), values.get("dry_density")
+    if not isinstance(dist, SizeDistribution):
+        if mass is None and density is None:
+            raise InputError(file, "beads.dry_mass", 'missing required key (e.g. dry_mass = '
+                             '"63.5 mg"; or dry_density = "970 kg/m^3")')
+        if mass is not None and density is not None:
+            raise InputError(file, ("beads.dry_mass", "beads.dry_density"),
+                             "give one of them: the dry density gives the dry mass")
+        if mass is None:
+            d = values["diameter"]
+            values["dry_mass"] = density * math.pi / 6 * d * d * d
+        return S.Beads(**values)
+    if mass is not None:
+        raise InputError(file, ("beads.dry_mass", "beads.diameter"),
+                         "a size distribution gives each bead its dry mass from its volume: "
+                         "remove beads.dry_mass and state beads.dry_density")
+    if density is None:
+        raise InputError(file, ("beads.dry_density", "beads.diameter"),
+                         'a size distribution needs beads.dry_density (e.g. "970 kg/m^3"): '
+                         "each bead's dry mass follows its volume")
+    if values["count"] > MAX_DRAWN_BEADS:
+        raise InputError(file, ("beads.count", "beads.diameter"),
+                         f"a size distribution is drawn for at most {MAX_DRAWN_BEADS:.0e} beads")
+    values["size_distribution"] = dist
+    d = sample_diameters(dist, values["count"], values.get("seed", S.Beads.seed))
+    values["diameter"] = float(d.mean())
+    values["dry_mass"] = float(density * math.pi / 6 * np.mean(d * d * d))
+    return S.Beads(**values)
 
 
 def _fit_table(values: dict, file: str) -> S.Fit | None:
@@ -400,16 +441,21 @@ def _fit_table(values: dict, file: str) -> S.Fit | None:
 
 def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
     d, drum, b = sc.beads.diameter, sc.drum, sc.beads
+    if b.polydisperse:  # the largest bead drawn must fit, and the batch's volume
+        drawn = b.diameters()
+        d = float(drawn.max())
     for size, key in ((drum.diameter, "drum.diameter"), (drum.length, "drum.length")):
         if d >= size:
             raise InputError(file, ("beads.diameter", key), f"a bead of {d * 1e3:g} mm cannot fit a drum "
                              f"{key.split('.')[1]} of {size * 1e3:g} mm")
     # products, not powers: a float power raises OverflowError where a product gives inf
     beads_volume = b.count * math.pi * d * d * d / 6
+    if b.polydisperse:
+        beads_volume = float(np.sum(math.pi / 6 * drawn * drawn * drawn))
     drum_volume = math.pi * drum.radius * drum.radius * drum.length
     if beads_volume > RANDOM_CLOSE_PACKING * drum_volume:
         raise InputError(file, ("beads.count", "beads.diameter", "drum.diameter", "drum.length"),
-                         f"{b.count} beads of {d * 1e3:g} mm ({beads_volume * 1e6:.4g} cm3) cannot fit the drum: "
+                         f"{b.count} beads of {'up to ' if b.polydisperse else ''}{d * 1e3:g} mm ({beads_volume * 1e6:.4g} cm3) cannot fit the drum: "
                          f"its {drum_volume * 1e6:.4g} cm3 hold at most "
                          f"{RANDOM_CLOSE_PACKING * drum_volume * 1e6:.4g} cm3 of beads at random close "
                          f"packing ({RANDOM_CLOSE_PACKING})")
@@ -453,8 +499,14 @@ def _check_bead_matter(sc: S.Scene, file: str) -> None:
     b, m = sc.beads, sc.material
     volume = math.pi * b.diameter * b.diameter * b.diameter / 6
     density = b.dry_mass / volume
+    if b.polydisperse:  # the mean bead: every bead has this density, so its water fits alike
+        density = b.dry_density
+        volume = b.dry_mass / density
     lo, hi = DRY_DENSITY_RANGE
     if not lo <= density <= hi:
+        if b.polydisperse:
+            raise InputError(file, "beads.dry_density", f"{density:.4g} kg/m3 is outside "
+                             f"{lo:g}-{hi:g} kg/m3 (the paper's 63.5 mg in 5 mm is 970 kg/m3)")
         raise InputError(file, ("beads.dry_mass", "beads.diameter"),
                          f"{_mass(b.dry_mass)} in a bead of {b.diameter * 1e3:.4g} mm is a dry "
                          f"density of {density:.4g} kg/m3, outside {lo:g}-{hi:g} kg/m3 (check the "
@@ -499,23 +551,29 @@ def _check_placements(sc: S.Scene, file: str) -> None:
         raise InputError(file, ("beads.at", "beads.count"),
                          f"{len(b.at)} [[beads.at]] placements for beads.count = {b.count}: "
                          "there must be one per bead")
-    r, tol = b.radius, 1e-9 * drum.diameter
+    tol = 1e-9 * drum.diameter
+    sizes = b.diameters()  # bead i of the placements has the i-th drawn size
+    cell_size = float(sizes.max())
     cells: dict[tuple[int, int, int], list[int]] = {}
     for i, p in enumerate(b.at):
         x, y, z = p.position
+        r = 0.5 * float(sizes[i])
         if math.hypot(x, y) + r > drum.radius + tol or abs(z) + r > 0.5 * drum.length + tol:
             raise InputError(file, f"beads.at[{i}].position", "the bead is not inside the drum (axis z, "
                              f"|z| <= L/2, centre at the origin; bead radius {r * 1e3:g} mm)")
-        cell = (math.floor(x / b.diameter), math.floor(y / b.diameter), math.floor(z / b.diameter))
+        cell = (math.floor(x / cell_size), math.floor(y / cell_size), math.floor(z / cell_size))
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
                 for dz in (-1, 0, 1):
                     for j in cells.get((cell[0] + dx, cell[1] + dy, cell[2] + dz), ()):
                         gap = math.dist(p.position, b.at[j].position)
-                        if gap < b.diameter * (1 - 1e-9):
+                        contact = 0.5 * float(sizes[i] + sizes[j])
+                        if gap < contact * (1 - 1e-9):
+                            what = ("the bead diameter" if not b.polydisperse
+                                    else "the sum of their radii")
                             raise InputError(file, (f"beads.at[{j}].position", f"beads.at[{i}].position"),
                                              f"beads {j} and {i} overlap: centres {gap * 1e3:.4g} mm apart, "
-                                             f"less than the bead diameter {b.diameter * 1e3:g} mm")
+                                             f"less than {what} {contact * 1e3:g} mm")
         cells.setdefault(cell, []).append(i)
 
 
@@ -560,5 +618,8 @@ def _digest(sc: S.Scene, raw: dict) -> str:
     data = {name: dataclasses.asdict(getattr(sc, name)) for name in _SECTIONS}
     # the statistics file as written in the scene: the digest must not depend on the cwd
     data["reduced"]["statistics"] = raw.get("reduced", {}).get("statistics")
+    for key in ("size_distribution", "dry_density"):  # one size: the digest of before issue 19
+        if data["beads"][key] is None:
+            del data["beads"][key]
     text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()

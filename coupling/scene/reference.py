@@ -38,6 +38,9 @@ DERIVED = {
     "reduced.time_step": '`"auto"`: a fraction of a bead\'s thermal time constant',
     "material.collapse_temperature": "none: melting at 0 degC is the limit",
     "process.max_vapour_flow": "none: no limit",
+    "beads.dry_mass": "required with one bead size, unless `beads.dry_density` is given; "
+                      "refused with a size distribution",
+    "beads.dry_density": "none (`beads.dry_mass` gives the mass)",
 }
 
 _PAPER = "paper, Tables 1-2 (docs/model.md §3)"
@@ -63,11 +66,17 @@ MEANING: dict[str, tuple[str, str]] = {
     "drum.emissivity": ("wall emissivity, for effects.radiation",
                         "oxidised or blasted steel (docs/sources.md §4.1); polished stainless "
                         "steel is ~0.1-0.3"),
-    "beads": ("the beads: monodisperse frozen spheres", ""),
+    "beads": ("the beads: frozen spheres of one size or of a size distribution", ""),
     "beads.count": ("beads in one batch (the drum's fill)", _PAPER),
-    "beads.diameter": ("bead diameter", _PAPER),
+    "beads.diameter": ("bead diameter, or the distribution each bead's diameter is drawn from "
+                       "with `beads.seed` (`min`/`max` truncate by rejection; a table is drawn as "
+                       "exact counts); a distribution needs `beads.dry_density`, and is run by "
+                       "`lyodrum dem` only so far (docs/model.md, \"Size distributions\")", _PAPER),
     "beads.dry_mass": ("dry mass of one bead m_d (mechanical mass m_d (1 + X))",
                        "paper prints 63.5 ug; mg is meant (docs/sources.md §0)"),
+    "beads.dry_density": ("dry density of the beads: each bead's dry mass is its volume times "
+                          "this; required with a size distribution, else instead of "
+                          "`beads.dry_mass`", "paper: 63.5 mg in 5 mm is 970 kg/m3"),
     "beads.initial_temperature": ("temperature of every bead at t = 0", _PAPER),
     "beads.initial_water_content": ("dry-basis water content X at t = 0 [kg/kg]", _PAPER),
     "beads.youngs_modulus": ("real Young's modulus; conduction always uses it "
@@ -246,6 +255,10 @@ def describe(read) -> tuple[str, str, str]:
         return f"three of {k.name}", k.si, "any"
     fixed = {
         schema_mod.boolean: ("true or false", "-", ""),
+        schema_mod.diameter: ('a length, e.g. "5 mm"; or a size distribution: '
+                              '`{ distribution = "normal"` or `"lognormal", mean, sd, min, max }` '
+                              '(of the diameter itself), or `{ sizes = [...], fractions = [...] }` '
+                              "(number fractions summing to 1)", "m", "> 0"),
         schema_mod.temperature: ('a temperature, e.g. "20 degC"', "K", "above 0 K"),
         schema_mod.auto_or_duration: ('"auto" or a duration', "s", "> 0"),
         schema_mod.sublimation_temperature: ('"auto" or a temperature', "K", "above 0 K"),

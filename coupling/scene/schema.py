@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from coupling.scene import units as U
+from coupling.scene.size_distribution import read_distribution
 from coupling.scene.units import BadValue
 from reduced.sublimation import TRIPLE_POINT_TEMPERATURE
 
@@ -224,6 +225,20 @@ sublimation_temperature = _with_bad(_sublimation_temperature, '"nan degC"', '"20
                                     '"0.5 mbar"')
 
 
+_bead_length = quantity(U.LENGTH, positive=True)
+
+
+def _diameter(value):
+    """A length, or a size distribution table (`coupling.scene.size_distribution`)."""
+    if isinstance(value, dict):
+        return read_distribution(value)
+    return _bead_length(value)
+
+
+diameter = _with_bad(_diameter, *_bead_length.bad.values())
+diameter.kind, diameter.range = U.LENGTH, _bead_length.range
+
+
 def vector(kind: U.Kind, max_abs: float | None = None, max_text: str = ""):
     """Three components [x, y, z] of ``kind``, each at most ``max_abs`` in magnitude."""
     component = quantity(kind, max_abs=max_abs, max_text=max_text)
@@ -312,8 +327,10 @@ SCHEMA: dict = {
     },
     "beads": {
         "count": Key(integer(1), True, "500"),
-        "diameter": Key(quantity(U.LENGTH, positive=True), True, '"5 mm"'),
-        "dry_mass": Key(quantity(U.MASS, positive=True), True, '"63.5 mg"'),
+        "diameter": Key(diameter, True, '"5 mm"'),
+        # required unless beads.diameter is a distribution, then refused (the loader checks)
+        "dry_mass": Key(quantity(U.MASS, positive=True), False, '"63.5 mg"'),
+        "dry_density": Key(quantity(U.DENSITY, positive=True)),
         "initial_temperature": Key(temperature, True, '"-40 degC"'),
         "initial_water_content": Key(NONNEGATIVE, True, "0.33"),
         "youngs_modulus": Key(quantity(U.MODULUS, positive=True)),

@@ -10,6 +10,9 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
+import numpy as np
+
+from coupling.scene.size_distribution import SizeDistribution, sample_diameters
 from dem.effects import Effects  # the one record of switches
 
 #: a scene's switches where it says nothing: the paper's effects (contact conduction and drying)
@@ -63,10 +66,33 @@ class Beads:
     rolling_friction: float = 0.01
     seed: int = 1
     at: tuple[Placement, ...] = ()
+    # a polydisperse batch (issue 19): the distribution its sizes are drawn from, and the dry
+    # density that gives each bead its dry mass; `diameter` and `dry_mass` then hold the drawn
+    # batch's number-mean diameter and mean dry mass (`size_distribution.sample_diameters`)
+    size_distribution: SizeDistribution | None = None
+    dry_density: float | None = None  # [kg/m3]
 
     @property
     def radius(self) -> float:
         return 0.5 * self.diameter
+
+    @property
+    def polydisperse(self) -> bool:
+        return self.size_distribution is not None
+
+    def diameters(self):
+        """Each bead's diameter [m] (N,), read-only: drawn from the distribution with `seed`,
+        or all `diameter`."""
+        if self.size_distribution is None:
+            return np.full(self.count, self.diameter)
+        return sample_diameters(self.size_distribution, self.count, self.seed)
+
+    def dry_masses(self):
+        """Each bead's dry mass [kg] (N,): its volume at `dry_density`, or all `dry_mass`."""
+        if self.size_distribution is None:
+            return np.full(self.count, self.dry_mass)
+        d = self.diameters()
+        return self.dry_density * (np.pi / 6.0) * d * d * d
 
 
 @dataclass(frozen=True)
