@@ -18,6 +18,7 @@ import importlib
 import sys
 
 from coupling.errors import InputError, printable
+from coupling.scene.size_distribution import require_one_size
 
 DURATION_OPTIONS = ("duration", "every", "trajectory_every", "checkpoint_every", "budget")
 COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "design", "fit",
@@ -39,6 +40,7 @@ def dispatch(command: str, args) -> int:
         # own scene later and fails alone); the base scene must load as it is.
         scene_module.sweep_axes(args.scene, args.set)
         scene = scene_module.load(args.scene)
+        require_one_size(scene, command)
     elif command == "design":
         from coupling.scene import load as scene_module
         from coupling.studies.design import AUTO_SUBLIMATION, check_sets
@@ -46,10 +48,13 @@ def dispatch(command: str, args) -> int:
         # the pressure axis needs T_sub to follow it (coupling.commands.design)
         check_sets(args.set)
         scene = scene_module.load(args.scene, [*args.set, AUTO_SUBLIMATION])
+        require_one_size(scene, command)
     else:
         from coupling.scene import load as scene_module
 
         scene = scene_module.load(args.scene, args.set)
+        if command != "dem":  # before what the reduced model needs (its statistics)
+            require_one_size(scene, command)
         if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
             if scene.reduced.contacts.model == "statistics":
                 from coupling.statistics.cache import lookup
@@ -58,10 +63,6 @@ def dispatch(command: str, args) -> int:
                 if stats is not None and stats.is_file() or lookup(scene) is None:
                     scene_module.require_statistics(scene)
     if scene is not None:
-        if command != "dem":
-            from coupling.scene.size_distribution import require_one_size
-
-            require_one_size(scene, command)
         _check_paths(command, args, scene)
     module = _command_module(command)
     if module is None:

@@ -379,7 +379,7 @@ def _absorb_piece(p, T, X, T_max):
     return max(room, 0.0), A - B * s_top
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # a thin front: the call stays one deep
 def pair_exchange(p, T_i, X_i, T_j, X_j, K, dt):
     """Two beads exchange heat through K [W/K] for dt [s]; returns (T_i, X_i, T_j, X_j, q) with
     q [J per bead] the heat that went from j to i.
@@ -388,16 +388,25 @@ def pair_exchange(p, T_i, X_i, T_j, X_j, K, dt):
     the colder one follows its heating path; on each piece of that path the temperature gap
     decays as exp(-K kappa t), kappa = 1/C_h + 1/C_c, and the step is split where the piece ends
     (the plateau's ice is gone, the boundary is reached). The pair can never cross over and the
-    heat one bead gains is exactly what the other loses."""
+    heat one bead gains is exactly what the other loses. Both beads of the law's dry mass
+    (`pair_exchange_masses` for two)."""
+    return pair_exchange_masses(p, p[M_D], p[M_D], T_i, X_i, T_j, X_j, K, dt)
+
+
+@njit(cache=True)
+def pair_exchange_masses(p, m_i, m_j, T_i, X_i, T_j, X_j, K, dt):
+    """`pair_exchange` of two beads of dry masses m_i and m_j [kg] (a polydisperse bed; the
+    same law per kg of dry matter): each bead's capacities and latent heat scale with its own."""
     if T_i == T_j or K <= 0.0 or dt <= 0.0:
         return T_i, X_i, T_j, X_j, 0.0
     cold_is_i = T_i < T_j
     if cold_is_i:
         Tc, Xc, Th, Xh = T_i, X_i, T_j, X_j
+        m, m_h = m_i, m_j
     else:
         Tc, Xc, Th, Xh = T_j, X_j, T_i, X_i
-    m = p[M_D]
-    C_h = m * sensible_capacity(p, Xh)
+        m, m_h = m_j, m_i
+    C_h = m_h * sensible_capacity(p, Xh)
     q_total = 0.0
     t_left = dt
     for _ in range(4):  # pieces of the colder bead's path
@@ -426,14 +435,19 @@ def pair_exchange(p, T_i, X_i, T_j, X_j, K, dt):
     return Th, Xh, Tc, Xc, -q_total
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # a thin front: the call stays one deep
 def pair_exchange_sensible(p, T_i, X_i, T_j, X_j, K, dt):
     """Drying off: exact two-body sensible exchange; returns (T_i, X_i, T_j, X_j, q j->i [J])."""
+    return pair_exchange_sensible_masses(p, p[M_D], p[M_D], T_i, X_i, T_j, X_j, K, dt)
+
+
+@njit(cache=True)
+def pair_exchange_sensible_masses(p, m_i, m_j, T_i, X_i, T_j, X_j, K, dt):
+    """`pair_exchange_sensible` of two beads of dry masses m_i and m_j [kg]."""
     if T_i == T_j or K <= 0.0 or dt <= 0.0:
         return T_i, X_i, T_j, X_j, 0.0
-    m = p[M_D]
-    C_i = m * sensible_capacity(p, X_i)
-    C_j = m * sensible_capacity(p, X_j)
+    C_i = m_i * sensible_capacity(p, X_i)
+    C_j = m_j * sensible_capacity(p, X_j)
     kappa = 1.0 / C_i + 1.0 / C_j
     q = (T_j - T_i) * (-math.expm1(-K * dt * kappa)) / kappa
     return T_i + q / C_i, X_i, T_j - q / C_j, X_j, q
@@ -458,6 +472,14 @@ def exchange_between(p, T_i, X_i, T_j, X_j, K, dt, drying):
     if drying:
         return pair_exchange(p, T_i, X_i, T_j, X_j, K, dt)
     return pair_exchange_sensible(p, T_i, X_i, T_j, X_j, K, dt)
+
+
+@njit(cache=True, inline="always")
+def exchange_between_masses(p, m_i, m_j, T_i, X_i, T_j, X_j, K, dt, drying):
+    """`exchange_between` of two beads of dry masses m_i and m_j [kg]."""
+    if drying:
+        return pair_exchange_masses(p, m_i, m_j, T_i, X_i, T_j, X_j, K, dt)
+    return pair_exchange_sensible_masses(p, m_i, m_j, T_i, X_i, T_j, X_j, K, dt)
 
 
 @njit(cache=True)

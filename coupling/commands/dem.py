@@ -56,13 +56,15 @@ def _key(scene, args, sim_duration, dt) -> dict:
             **({"vtk": True} if getattr(args, "vtk", None) else {})}
 
 
-def _trajectory_table(snap: SnapshotSampler, S: float):
+def _trajectory_table(snap: SnapshotSampler, S: float, diameters=None):
+    """The trajectory's rows; `diameters` (N,) [m] of a polydisperse bed add `diameter_m`."""
     import pandas as pd
 
     n_frames = len(snap.times)
+    sized = {} if diameters is None else {"diameter_m": np.tile(diameters, n_frames)}
     if n_frames == 0:
         cols = ("time_s", "bead", "x_m", "y_m", "z_m", "vx_m_per_s", "vy_m_per_s", "vz_m_per_s",
-                "T_C", "X")
+                "T_C", "X", *sized)
         return pd.DataFrame({c: [] for c in cols})
     x, v = np.stack(snap.x), np.stack(snap.v)
     n = x.shape[1]
@@ -73,7 +75,13 @@ def _trajectory_table(snap: SnapshotSampler, S: float):
         "vx_m_per_s": v[..., 0].ravel(), "vy_m_per_s": v[..., 1].ravel(),
         "vz_m_per_s": v[..., 2].ravel(),
         # the mechanics-only DEM does not change temperatures or water contents: NaN, not a guess
-        "T_C": np.full(n * n_frames, np.nan), "X": np.full(n * n_frames, np.nan)})
+        "T_C": np.full(n * n_frames, np.nan), "X": np.full(n * n_frames, np.nan), **sized})
+
+
+def _diameters(scene):
+    """Each bead's diameter [m] of a polydisperse scene, else None (outputs add `diameter_m`
+    only then: one-size outputs keep their columns)."""
+    return np.array(scene.beads.diameters()) if scene.beads.polydisperse else None
 
 
 def _write_trajectory(table, args, out, scene, S, params) -> None:
@@ -87,7 +95,8 @@ def _write_trajectory(table, args, out, scene, S, params) -> None:
     if getattr(args, "vtk", None):
         from coupling.output.vtk import write_vtk
 
-        write_vtk(args.vtk, table, R_bead=params.bead_radius, R_drum=params.drum_radius,
+        R_bead = (0.5 * _diameters(scene) if scene.beads.polydisperse else params.bead_radius)
+        write_vtk(args.vtk, table, R_bead=R_bead, R_drum=params.drum_radius,
                   L=params.drum_length)
 
 
@@ -201,7 +210,8 @@ def run(scene, args) -> int:
         from coupling.output.recording.dem import DemRecording
 
         recording = DemRecording(args.record, R_drum=params.drum_radius, L=params.drum_length,
-                                 R_bead=params.bead_radius, omega=params.drum_speed)
+                                 R_bead=(0.5 * _diameters(scene) if scene.beads.polydisperse
+                                         else params.bead_radius), omega=params.drum_speed)
 
         from coupling.output.recording import PROCESS_TIME
 
@@ -272,7 +282,8 @@ def run(scene, args) -> int:
         if thermal is not None:
             summary["thermal_note"] = "thermal tables not written: the run became unstable"
         if traj is not None:
-            _write_trajectory(_trajectory_table(traj, S), args, out, scene, S, params)
+            _write_trajectory(_trajectory_table(traj, S, _diameters(scene)), args, out, scene,
+                              S, params)
         if recording is not None:
             recording.close()
         atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1) + "\n")
@@ -297,7 +308,8 @@ def run(scene, args) -> int:
         summary.update(dem_thermal.finish(thermal, scene, sim, summary, out, write_table,
                                           recording))
     if traj is not None:
-        _write_trajectory(dem_thermal.with_thermal(_trajectory_table(traj, S), traj), args, out,
+        _write_trajectory(dem_thermal.with_thermal(_trajectory_table(traj, S, _diameters(scene)),
+                                                   traj), args, out,
                           scene, S, params)
         if vtk_dir:
             summary["vtk"] = str(Path(vtk_dir) / "trajectory.pvd")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coupling.scene.bed import bed_half_angle
+from coupling.scene.bed import bead_volume, bed_half_angle
 from coupling.scene.recipe import pressure_range, wall_range
 
 
@@ -24,7 +24,11 @@ def heat_paths(scene, sim, params, T0: float):
     from dem.thermal.paths_setup import build_paths
 
     R = float(sim.beads.radius[0]) if sim.n else 0.5 * scene.beads.diameter
-    if sim.n and not np.all(sim.beads.radius == R):
+    if scene.beads.polydisperse:
+        # the law's mean bead, whose cell the kernel scales to each bead's cross-section (the
+        # loader refuses the gas gap, whose table is one bead radius)
+        R = (0.75 * bead_volume(scene) / np.pi) ** (1.0 / 3.0)
+    elif sim.n and not np.all(sim.beads.radius == R):
         raise ValueError("the gas-gap table and the radiation cell assume equal beads")
     gas, rad = path_inputs(scene, params.drum_radius)
     T_lo_w, T_w = wall_range(scene)  # the tables span every temperature the run meets

@@ -37,7 +37,7 @@ from coupling.scene import recipe
 from coupling.dem_run.heat_paths import heat_paths, paths_summary
 from coupling.estimate.reduced_run import TS_COLUMNS
 from reduced import bead
-from reduced.law import X_DES
+from reduced.law import M_D, X_DES
 
 #: target length of a thermal update interval [s simulated] (operator splitting)
 UPDATE_INTERVAL_S = 1e-3
@@ -61,6 +61,7 @@ class ThermalRun:
     notes: list
     law: np.ndarray
     paths_info: object = None  # dem.thermal.paths_setup.PathsInfo of the paths beyond the paper
+    diameters: np.ndarray | None = None  # each bead's [m], of a polydisperse bed
 
 
 def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | None = None,
@@ -101,9 +102,14 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
     period = min(period, sim_duration) if sim_duration > 0 else max(period, sim.dt)
     n_th = interval_steps(sim.dt, update_interval_s, max_s=period)
     paths, info = heat_paths(scene, sim, params, T0)
+    b = scene.beads
+    # a polydisperse bed: the law is the batch's mean bead (m_d = beads.dry_mass, its volume at
+    # beads.dry_density), each bead its own multiple of it
+    dry_scale = b.dry_masses() / law[M_D] if b.polydisperse else None
     coupling = ThermalCoupling(law, tp, wall=e.wall_conduction, pairs=e.bead_conduction,
                                drying=e.drying, heated_caps=scene.drum.end_caps == "heated",
-                               state=state, interval_steps=n_th, paths=paths)
+                               state=state, interval_steps=n_th, paths=paths,
+                               dry_scale=dry_scale)
     wall = recipe.schedule(scene, S)
     if wall is not None:  # the recipe's clock starts with the thermal run
         coupling.wall_schedule = (wall[0] + t0, wall[1])
@@ -112,7 +118,8 @@ def setup_thermal(scene, sim, params, sim_duration: float, *, every: float | Non
         coupling.set_pressure_schedule(pressure[0] + t0, pressure[1], scene.process.pressure)
     coupling.attach(sim)
     sampler = ThermalSampler(period, coupling, start=t0)
-    return ThermalRun(coupling, sampler, S, notes, law, info)
+    diameters = np.array(b.diameters()) if b.polydisperse else None
+    return ThermalRun(coupling, sampler, S, notes, law, info, diameters)
 
 
 def timeseries(run: ThermalRun) -> pd.DataFrame:
@@ -147,6 +154,7 @@ def bead_table(run: ThermalRun, sim) -> pd.DataFrame:
         "T_C": st.T - 273.15, "X": st.X, "stage": run.coupling.stage_codes(),
         "drying_time_s": st.drying_time * S, "primary_time_s": st.primary_time * S,
         "x_m": sim.x[:, 0].copy(), "y_m": sim.x[:, 1].copy(), "z_m": sim.x[:, 2].copy(),
+        **({"diameter_m": run.diameters} if run.diameters is not None else {}),
         **({"max_icy_T_C": st.icy_peak - 273.15, "max_icy_time_s": st.icy_peak_time * S}
            if st.icy_peak.shape[0] == st.n else {}),
     })

@@ -101,7 +101,9 @@ def write_vtk(directory: str | os.PathLike, trajectory, *, R_bead: float, R_drum
         frame = frame.sort_values("bead")
         x = frame[["x_m", "y_m", "z_m"]].to_numpy("<f8")
         v = frame[["vx_m_per_s", "vy_m_per_s", "vz_m_per_s"]].to_numpy("<f8")
-        data = {"radius_m": np.full(len(frame), float(R_bead)), "velocity_m_per_s": v,
+        radius = (0.5 * frame["diameter_m"].to_numpy("<f8") if "diameter_m" in frame
+                  else np.full(len(frame), float(R_bead)))
+        data = {"radius_m": radius, "velocity_m_per_s": v,
                 "speed_m_per_s": np.linalg.norm(v, axis=1),
                 "bead": frame["bead"].to_numpy("<i8")}
         data.update({c: frame[c].to_numpy("<f8") for c in thermal})

@@ -9,8 +9,12 @@ PACKING = 0.6
 
 
 def bead_volume(scene) -> float:
-    """V_bead = pi d^3 / 6 [m^3]."""
-    return math.pi / 6.0 * scene.beads.diameter**3
+    """V_bead = pi d^3 / 6 [m^3]; of a size distribution the batch's mean volume (its mean dry
+    mass at the dry density), so that N V_bead is the batch's volume."""
+    b = scene.beads
+    if b.size_distribution is not None:
+        return b.dry_mass / b.dry_density
+    return math.pi / 6.0 * b.diameter**3
 
 
 def bed_half_angle(f: float) -> float:

@@ -460,6 +460,12 @@ def _check_scene(sc: S.Scene, file: str, stated_sublimation: bool) -> None:
                          f"{RANDOM_CLOSE_PACKING * drum_volume * 1e6:.4g} cm3 of beads at random close "
                          f"packing ({RANDOM_CLOSE_PACKING})")
     _check_bead_matter(sc, file)
+    if b.polydisperse:
+        one_size = [k for k in ("gas_conduction", "vapour_transport") if getattr(sc.effects, k)]
+        if one_size:
+            raise InputError(file, ("beads.diameter", *(f"effects.{k}" for k in one_size)),
+                             "the gas gap's table and the vapour transport take one bead size so "
+                             "far: switch them off with a size distribution (issue 19)")
     if b.at:
         _check_placements(sc, file)
     if sc.reduced.beads < b.count:

@@ -80,12 +80,19 @@ def thermal_params(*, T_wall: float, lam_wall: float, Y_real_bead_bead: float,
 @lru_cache(maxsize=None)
 def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool,
                         gas: bool = False, radiation: bool = False, collisional: bool = False,
-                        vapour: bool = False):
+                        vapour: bool = False, sizes: bool = False):
     """Compile the thermal update for this combination of effects (module docstring); the
     paper's paths are the variant with `gas`, `radiation` and `collisional` off, whose extra
     branches numba removes.
 
-    Returns `update(law, tp, pp, G, state, contacts, bed, lists, t_start, dt)` ->
+    `sizes`: a polydisperse bed, whose beads have their own dry masses (the law's capacities
+    and latent heats per kg of dry matter, at the law's one density): a bead of dry mass
+    s_i m_d exchanges with the wall as a law bead through K / s_i, its heat times s_i (exact:
+    every piece of the path map depends on K / m only), a pair by the two-mass path map
+    (`reduced.bead.pair_exchange_masses`), and its radiating cell is s_i^(2/3) of the law
+    bead's. Not with the gas gap or vapour transport (one bead radius in their tables).
+
+    Returns `update(law, tp, pp, G, state, contacts, bed, lists, t_start, dt, sizes)` ->
     `(near_i, near_j, touch_keys)`, the arrays updated in place; the arguments grouped in
     plain tuples (numba types them as fast as separate arguments, unlike named tuples):
     - `law` the packed bead law (`reduced.law`, capacities / S), `tp` from `thermal_params`,
@@ -100,7 +107,9 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
       updated in place), the previous update's touching pairs (sorted keys i n + j) and wall
       contacts (N, 2; 1 = touching; collisional: a contact not among them is new), the keys
       returned for the next update;
-    - `t_start` the interval's start and `dt` its length [s simulated]."""
+    - `t_start` the interval's start and `dt` its length [s simulated];
+    - `sizes = (dry_scale, area_scale)`: each bead's dry mass over the law's m_d and its cross
+      section over the law bead's (N,) with `sizes`, else empty arrays (never read)."""
     WALL = bool(wall)
     PAIRS = bool(pairs)
     DRYING = bool(drying)
@@ -112,12 +121,16 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
     # a heated cap matters to the Hertz contact only with wall conduction, to the other paths
     # by itself: the paper's variants with caps and without wall conduction are one kernel
     CAPS = bool(heated_caps) and (WALL or PATHS)
+    SIZES = bool(sizes)
+    if SIZES and (GAS or VAPOUR):
+        raise ValueError("the gas gap and vapour transport take one bead size so far")
 
-    def update(law, tp, pp, G, state, contacts, bed, lists, t_start, dt):
+    def update(law, tp, pp, G, state, contacts, bed, lists, t_start, dt, sizes):
         T, X, wall_heat, path_heat, drying_time, primary_time = state
         pair_i, pair_j, pair_F_n, wall_F_n = contacts
         radius, x, v, mass = bed
         near_i, near_j, near_ref, touch_keys, touch_wall = lists
+        dry_scale, area_scale = sizes
         n = T.shape[0]
         T_wall = tp[TP_T_WALL]
         lam_wall = tp[TP_LAM_WALL]
@@ -185,14 +198,31 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
                         K_g += table_conductance(G, ROW_CAP, ln_L0, d_ln_L,
                                                  max(h_cap, 0.0) + l_m + rough)
                 if RAD:
-                    near = h_cyl < pp[PP_RAD_NEAR] or (CAPS and h_cap < pp[PP_RAD_NEAR])
+                    # the wall layer: the centre within one diameter of a heated wall
+                    r_near = R if SIZES else pp[PP_RAD_NEAR]
+                    near = h_cyl < r_near or (CAPS and h_cap < r_near)
                     if near:
                         K_rw = radiative_conductance(pp[PP_RAD_WALL], T_wall, T[i])
                     elif surface[i] == 1:
                         K_rf = radiative_conductance(pp[PP_RAD_FREE], T_wall, T[i])
+                    if SIZES:
+                        K_rw *= area_scale[i]
+                        K_rf *= area_scale[i]
                 # (adding the off paths' zeros leaves K_c bit for bit)
                 K = K_c + K_g + K_rw + K_rf + K_k
-                if K > 0.0 or VAPOUR:
+                if SIZES and K > 0.0:
+                    Tn, Xn, q = bead.exchange_with_wall(law, T[i], X[i], K / dry_scale[i],
+                                                        T_wall, dt, DRYING)
+                    q *= dry_scale[i]
+                    T[i] = Tn
+                    X[i] = Xn
+                    wall_heat[i] += q
+                    if PATHS:
+                        path_heat[PATH_CONTACT] += q * (K_c / K)
+                        path_heat[PATH_RAD_WALL] += q * (K_rw / K)
+                        path_heat[PATH_RAD_FREE] += q * (K_rf / K)
+                        path_heat[PATH_COLLISION] += q * (K_k / K)
+                elif K > 0.0 or VAPOUR:
                     Tn, Xn, q = vapour_law.exchange_with_wall(law, T[i], X[i], K, T_wall, dt,
                                                               DRYING, VAPOUR)
                     T[i] = Tn
@@ -262,7 +292,12 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
                 else:
                     K = hertz_conductance(bead.harmonic_mean(lam[i], lam[j]), F,
                                           pair_radius(radius[i], radius[j]), Y_bb)
-                if K > 0.0:
+                if K > 0.0 and SIZES:
+                    m_d = law[M_D]
+                    T[i], X[i], T[j], X[j], _ = bead.exchange_between_masses(
+                        law, m_d * dry_scale[i], m_d * dry_scale[j], T[i], X[i], T[j], X[j],
+                        K, dt, DRYING)
+                elif K > 0.0:
                     T[i], X[i], T[j], X[j], _ = vapour_law.exchange_between(
                         law, T[i], X[i], T[j], X[j], K, dt, DRYING, VAPOUR)
         if DRYING:
@@ -276,6 +311,8 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
         flags += [("g", GAS), ("r", RAD), ("k", COLL)]
     if VAPOUR:
         flags += [("v", True)]
+    if SIZES:
+        flags += [("s", True)]
     return compiled_variant(update, "thermal_update", flags)
 
 

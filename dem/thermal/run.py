@@ -70,7 +70,7 @@ class ThermalCoupling:
 
     def __init__(self, law: np.ndarray, tp: np.ndarray, *, wall: bool, pairs: bool, drying: bool,
                  heated_caps: bool, state: ThermalState, interval_steps: int,
-                 paths: ThermalPaths | None = None):
+                 paths: ThermalPaths | None = None, dry_scale: np.ndarray | None = None):
         if interval_steps < 1:
             raise ValueError("interval_steps must be >= 1")
         # the run's own copy: its sublimation temperature follows a changing pressure
@@ -85,9 +85,17 @@ class ThermalCoupling:
                       and (paths.gas or paths.radiation or paths.collisional) else None)
         pa = self.paths
         # vapour transport is the bead law's own switch (reduced.law.VAPOUR)
-        vapour = {"vapour": True} if self.drying and self.law[VAPOUR] > 0.0 else {}
+        options = {"vapour": True} if self.drying and self.law[VAPOUR] > 0.0 else {}
+        # a polydisperse bed: each bead's dry mass over the law's (`make_thermal_update`)
+        self.dry_scale = (None if dry_scale is None
+                          else np.ascontiguousarray(dry_scale, dtype=np.float64))
+        if self.dry_scale is not None:
+            options["sizes"] = True
+            self.sizes = (self.dry_scale, self.dry_scale ** (2.0 / 3.0))
+        else:
+            self.sizes = (np.zeros(0), np.zeros(0))
         self.kernel = make_thermal_update(*self.switches, *(
-            (pa.gas, pa.radiation, pa.collisional) if pa is not None else ()), **vapour)
+            (pa.gas, pa.radiation, pa.collisional) if pa is not None else ()), **options)
         # the numbers of the paths beyond the paper (never read by the paper's variant)
         self.pp = pa.pp if pa is not None else path_params(half_length=0.0)
         self.table = pa.table if pa is not None else np.zeros((3, 2))
@@ -146,7 +154,7 @@ class ThermalCoupling:
             (st.T, st.X, st.wall_heat, st.path_heat, st.drying_time, st.primary_time),
             (c.pair_i, c.pair_j, c.pair_F_n, c.wall_F_n), (b.radius, b.x, b.v, b.mass),
             (self.near_i, self.near_j, self.near_ref, st.touch_keys, st.touch_wall),
-            t_start, dt)
+            t_start, dt, self.sizes)
         if self.drying and st.icy_peak.shape[0] == st.n:
             track_icy_peak(st.T, st.X, self.law[X_DES], t_start + dt, st.icy_peak,
                            st.icy_peak_time)
@@ -192,7 +200,8 @@ class ThermalCoupling:
             self.pp[PP_L_REF] = self.l_ref0 * self.table_pressure / row[LAW_P]
 
     def set_masses(self, sim) -> None:
-        sim.set_mass(self.law[M_D] * (1.0 + self.state.X))
+        m_d = self.law[M_D] if self.dry_scale is None else self.law[M_D] * self.dry_scale
+        sim.set_mass(m_d * (1.0 + self.state.X))
 
     def advance_to(self, sim) -> None:
         """Integrate from `state.t_last` to `sim.time` with the current contacts held."""
@@ -219,6 +228,8 @@ class ThermalCoupling:
         stored_heats(self.law0, st.T0, st.X0, start)
         if st.heat_shift.size:  # the reference moves of a changing pressure (reduced.pressure)
             now -= self.law0[M_D] * st.heat_shift
+        if self.dry_scale is not None:  # per law bead: each bead holds its own dry mass
+            return (now - start) * self.dry_scale
         return now - start
 
     def energy_closure(self) -> float:

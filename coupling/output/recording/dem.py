@@ -68,7 +68,8 @@ class DemRecording:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         self.omega = float(omega)
-        self.R_bead = float(R_bead)
+        # one radius, or each bead's (a polydisperse bed)
+        self.R_bead = float(R_bead) if np.ndim(R_bead) == 0 else np.asarray(R_bead, np.float32)
         # wall speed, or what a bead falling one drum radius reaches at 0 rpm
         self.v_color_max = v_color_max or max(abs(omega) * R_drum, 0.1 * np.sqrt(9.81 * R_drum))
         self.frames = 0
