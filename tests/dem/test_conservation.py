@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dem.effects import Effects
-from dem.fill import place, random_positions
+from dem.fill import place, random_positions, random_positions_sized
 from dem.params import MechParams
 from dem.simulate import Simulation
 
@@ -88,3 +88,37 @@ def test_momentum_conserved_in_oblique_spinning_bead_collision():
     assert np.all(np.abs(P1 - P0) < 1e-12 * np.abs(P0).max())
     assert np.all(np.abs(L1 - L0) < 1e-11 * np.abs(L0).max())
     assert sim.energy()["total"] < 0.5 * p.bead_mass * (0.4 ** 2 + 0.3 ** 2)  # dissipated
+
+
+def polydisperse_energy_drift(gravity, dt_factor):
+    """`energy_drift` of a polydisperse bed: 24 beads with diameters lognormal about 4 mm (sd
+    1 mm, truncated to 2.5-6 mm), masses from their volumes at the paper bead's density."""
+    rng = np.random.default_rng(11)
+    d = np.exp(rng.normal(np.log(4e-3), 0.25, 200))
+    radius = 0.5 * d[(d > 2.5e-3) & (d < 6e-3)][:24]
+    p = paper_bead(size_range=(float(radius.min()), float(radius.max())))
+    p = p.with_(time_step=p.dt * dt_factor)
+    mass = p.bead_mass_of(radius)
+    x = random_positions_sized(p, radius, seed=5)
+    v = rng.normal(0.0, 0.3, (radius.size, 3))
+    sim = Simulation(p, Effects(gravity=gravity, rolling_friction=False),
+                     place(p, x, v, radius=radius, mass=mass))
+    e0 = sim.energy()["total"]
+    ke0 = 0.5 * float(mass @ np.sum(v ** 2, axis=1))
+    every = int(round(20 / dt_factor))
+    collisions = count_collisions(sim, int(round(0.8 / p.time_step)) // every * every, every)
+    return (sim.energy()["total"] - e0) / ke0, collisions
+
+
+@pytest.mark.parametrize("gravity", [False, True])
+def test_energy_conserved_in_a_polydisperse_elastic_bed(gravity):
+    """As `test_energy_conserved_without_damping_and_friction` with beads of 2.5-6 mm: every
+    pair's R* and m* and each bead's own wall contact keep the ledger (kinetic + rotational +
+    elastic Hertz of every contact with its own R*, + m_i g y_i) within 0.1 % of the kinetic
+    energy at a quarter of the automatic step (which is the smallest bead's), and the error
+    falls with the step as velocity Verlet's does."""
+    drift_quarter, collisions = polydisperse_energy_drift(gravity, 0.25)
+    drift_full, _ = polydisperse_energy_drift(gravity, 1.0)
+    assert collisions >= 100
+    assert abs(drift_quarter) < 1e-3
+    assert abs(drift_quarter) < abs(drift_full) / 4.0

@@ -8,6 +8,7 @@ Contact Mechanics §11.4), written out here independently of dem.contact.normal_
 """
 import math
 
+import numpy as np
 import pytest
 
 from dem.drum import concave_equivalent_radius
@@ -170,3 +171,45 @@ def test_oblique_impact_gross_sliding(psi):
     spin_ratio = R * sim.omega[0, 1] / (mu * Vn) / -5.0
     assert 1.0 - d_max / (2 * R) <= spin_ratio < 1.0
     assert abs(sim.omega[0, 0]) < 1e-9 and abs(sim.omega[0, 2]) < 1e-9
+
+
+# ---- unequal beads: R* = R1 R2 / (R1 + R2), m* = m1 m2 / (m1 + m2) -------------------------
+
+def bidisperse_pair(e, v, R1=1.5e-3, R2=2.5e-3, rho=970.0 * 1.33, E=25e9, nu=0.4):
+    """A 3 mm and a 5 mm bead (the paper's material at its real modulus) head-on at +-v, the
+    step 1/2000 of the Hertz duration; returns (sim, m1, m2, R*, m*, Y*)."""
+    m1, m2 = (rho * 4.0 / 3.0 * math.pi * R ** 3 for R in (R1, R2))
+    p = wall_params(E, nu, rho, R2, e=e, R_drum=0.2, L=0.1)
+    R_eff, m_eff = R1 * R2 / (R1 + R2), m1 * m2 / (m1 + m2)
+    Y = effective_modulus(E, nu, E, nu)
+    p = p.with_(time_step=time_step_for(p, m_eff, R_eff, Y, 2 * v), size_range=(R1, R2))
+    gap = 4 * v * p.time_step
+    x = [[-R1 - gap / 2, 0.0, 0.0], [R2 + gap / 2, 0.0, 0.0]]
+    beads = place(p, x, [[v, 0, 0], [-v, 0, 0]], radius=[R1, R2], mass=[m1, m2])
+    return Simulation(p, NO_GRAVITY, beads), m1, m2, R_eff, m_eff, Y
+
+
+def test_bidisperse_head_on_impact_matches_hertz_with_the_pairs_effective_radius_and_mass():
+    """3 mm on 5 mm at 2 x 0.5 m/s, undamped: duration and largest overlap within 0.2 % of
+    Hertz with R* and m* of the pair (equal beads' R/2, m/2 would be 23 % and 13 % off), the
+    elastic rebound of unequal masses v1' = ((m1 - m2) v1 + 2 m2 v2)/(m1 + m2), momentum to
+    rounding."""
+    v = 0.5
+    sim, m1, m2, R_eff, m_eff, Y = bidisperse_pair(1.0, v)
+    p0 = sim.v[:, 0] @ np.array([m1, m2])
+    t_c, d_max = observe_impact(sim, lambda s: float(s.contacts.pair_delta.max()), 20000)
+    d_th, t_th = hertz_theory(m_eff, R_eff, Y, 2 * v)
+    assert t_c == pytest.approx(t_th, rel=2e-3)
+    assert d_max == pytest.approx(d_th, rel=2e-3)
+    assert sim.v[0, 0] == pytest.approx(((m1 - m2) * v - 2 * m2 * v) / (m1 + m2), rel=1e-3)
+    assert sim.v[1, 0] == pytest.approx(((m2 - m1) * -v + 2 * m1 * v) / (m1 + m2), rel=1e-3)
+    assert abs(sim.v[:, 0] @ np.array([m1, m2]) - p0) < 1e-12 * m2 * v
+
+
+@pytest.mark.parametrize("e", [0.3, 0.7])
+def test_bidisperse_restitution_is_the_scene_value(e):
+    """The damping law with m* of the unequal pair gives the relative rebound speed e v."""
+    v = 0.5
+    sim, *_ = bidisperse_pair(e, v)
+    observe_impact(sim, lambda s: float(s.contacts.pair_delta.max()), 40000)
+    assert (sim.v[1, 0] - sim.v[0, 0]) / (2 * v) == pytest.approx(e, rel=3e-3)

@@ -45,3 +45,20 @@ def test_random_positions_refuse_an_impossible_fill():
     # 5000 beads are 72 % of the drum's volume, beyond random sequential packing (~38 %)
     with pytest.raises(ValueError, match="fit"):
         random_positions(anchor_params(25e6), 5000, seed=1, max_attempts=300_000)
+
+
+def test_a_polydisperse_bed_takes_the_smallest_beads_step():
+    """Beads of 3-5 mm at one density: the automatic step is that of a bed of 3 mm beads
+    (Rayleigh and Hertz times both grow with R at equal density), 3/5 of the 5 mm bed's."""
+    E, rho = 25e6, 970 * 1.33
+    mass = lambda R: rho * 4 / 3 * np.pi * R ** 3  # noqa: E731
+    poly = MechParams(bead_radius=2e-3, dry_mass=mass(2e-3), youngs_modulus=E,
+                      size_range=(1.5e-3, 2.5e-3))
+    small = MechParams(bead_radius=1.5e-3, dry_mass=mass(1.5e-3), youngs_modulus=E)
+    large = MechParams(bead_radius=2.5e-3, dry_mass=mass(2.5e-3), youngs_modulus=E)
+    assert auto_time_step_parts(poly) == pytest.approx(auto_time_step_parts(small), rel=1e-12)
+    assert poly.dt == pytest.approx(0.6 * large.dt, rel=1e-9)
+    # the drum must take the largest bead
+    with pytest.raises(ValueError, match="wider"):
+        MechParams(bead_radius=2e-3, dry_mass=mass(2e-3), size_range=(1e-3, 0.021),
+                   drum_length=0.04)
