@@ -233,3 +233,32 @@ def test_conductivity_follows_ice_volume():
     assert half == pytest.approx(0.66 * 0.24 + phi * 2.4)
     assert b.size_factor(p, 0.33) == 1.0
     assert b.size_factor(p, 0.0) == pytest.approx((1 / 1.33) ** (1 / 3))
+
+
+def test_pair_exchange_of_two_masses_is_the_one_mass_map_for_equal_ones_and_keeps_the_heat():
+    """`pair_exchange_masses` with m_i = m_j = m_d is `pair_exchange` bit for bit (the one-size
+    kernels' results stay); with unequal masses the heat one bead gains, m_i dh_i by its own
+    stored heat per kg, is what the other loses."""
+    p = law()
+    m = M_D  # this module's dry mass, the law's
+    rng = np.random.default_rng(3)
+    valid = lambda T, X: (T <= T_SUB if X > 0.105  # noqa: E731 (states MODEL.md §1 allows)
+                          else X <= 0.105 - 0.001 * max(T - T_SUB, 0.0))
+    done = 0
+    while done < 200:
+        Ti, Tj = rng.uniform(230.0, 290.0, 2)
+        Xi, Xj = rng.uniform(0.0, 0.33, 2)
+        if not (valid(Ti, Xi) and valid(Tj, Xj)):
+            continue
+        done += 1
+        K, dt = 10 ** rng.uniform(-5, -2), 10 ** rng.uniform(-1, 3)
+        assert b.pair_exchange(p, Ti, Xi, Tj, Xj, K, dt) == \
+            b.pair_exchange_masses(p, m, m, Ti, Xi, Tj, Xj, K, dt)
+        assert b.pair_exchange_sensible(p, Ti, Xi, Tj, Xj, K, dt) == \
+            b.pair_exchange_sensible_masses(p, m, m, Ti, Xi, Tj, Xj, K, dt)
+        mi, mj = m * rng.uniform(0.1, 3.0, 2)
+        out = b.pair_exchange_masses(p, mi, mj, Ti, Xi, Tj, Xj, K, dt)
+        gained = mi * (b.stored_heat(p, out[0], out[1]) - b.stored_heat(p, Ti, Xi))
+        lost = mj * (b.stored_heat(p, Tj, Xj) - b.stored_heat(p, out[2], out[3]))
+        assert gained == pytest.approx(lost, rel=1e-9, abs=1e-12 * m * 1e5)
+        assert gained == pytest.approx(out[4], rel=1e-9, abs=1e-12 * m * 1e5)

@@ -2,6 +2,7 @@
 ledger of a tumbling bed, effect switches, mass feedback and bit-for-bit continuation."""
 import math
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -305,3 +306,94 @@ def test_end_cap_conducts_only_when_heated_with_a_flat_contact_radius(heated):
     C = M_DRY * (lw[C_DRY] + X_INI * lw[C_ICE])
     T = 293.15 - 60.0 * math.exp(-2.0 * lam * a * dt / C)
     assert st.T[0] == pytest.approx(T, rel=1e-12) and st.T[0] > 233.15 + 1e-3
+
+
+# ------------------------------------------------------------------ polydisperse beds
+def law_of_mass(m_d, S=1.0, drying=True):
+    """`law` of a bead of dry mass m_d at the same dry density (volume in proportion)."""
+    V = math.pi / 6 * (2 * R) ** 3 * m_d / M_DRY
+    return make_law(T_sub=T_SUB, X_des=0.105, C_des=0.001, c_dry=1674.0, c_ice=1950.0,
+                    c_w=4180.0, dh_sub=2.83e6, dh_vap=2.45e6, m_d=m_d, lam_dry=0.24,
+                    lam_ice=2.4, eps_dry=0.34, V_bead=V, X_ini=X_INI, drying=drying, S=S)
+
+
+@pytest.mark.parametrize("drying", [False, True])
+def test_a_bead_of_its_own_dry_mass_heats_on_the_wall_as_a_law_bead_of_that_mass(drying):
+    """The polydisperse kernel's wall exchange (K / s_i, heat x s_i) is the one-size kernel's
+    with a law of the bead's own dry mass s m_d, through heating, the plateau and beyond, to
+    rounding: the scaling is exact, not an approximation."""
+    s = 0.216  # a 3 mm bead against the 5 mm law bead
+    out = []
+    for lw, scale in ((law(1e4, drying), np.array([s])), (law_of_mass(s * M_DRY, 1e4, drying), None)):
+        p, sim, F = resting_bead(1e-3)
+        st = ThermalState.create(1, 233.15, X_INI, limit=0.07, X_des=0.105)
+        tp = thermal_params(T_wall=293.15, lam_wall=16.0, Y_real_bead_bead=p.Y_eff_real_bead_bead,
+                            Y_real_bead_wall=p.Y_eff_real_bead_wall, R_drum=p.drum_radius,
+                            limit=0.07)
+        c = ThermalCoupling(lw, tp, wall=True, pairs=True, drying=drying, heated_caps=False,
+                            state=st, interval_steps=1, dry_scale=scale)
+        hold(c, sim, 400, 0.05)
+        out.append((c.state.T[0], c.state.X[0], c.state.wall_heat[0], c.energy_closure()))
+    (T1, X1, q1, e1), (T2, X2, q2, _) = out
+    assert T1 == pytest.approx(T2, rel=1e-12) and X1 == pytest.approx(X2, rel=1e-12, abs=1e-15)
+    assert q1 == pytest.approx(q2, rel=1e-11)
+    assert e1 < 1e-12
+    if drying:
+        assert X1 < 0.105  # it went through the plateau
+
+
+def test_two_unequal_pressed_beads_relax_to_their_capacity_weighted_mean():
+    """A 3 mm and a 5 mm bead pressed together (R* = R1 R2/(R1 + R2)), sensible: the gap decays
+    as exp(-K (1/C1 + 1/C2) t) towards (C1 T1 + C2 T2)/(C1 + C2), capacities of their own
+    dry masses, and the heat one gains the other loses."""
+    R1, R2, delta = 1.5e-3, 2.5e-3, 2e-6
+    p = params(size_range=(R1, R2))
+    s = np.array([(R1 / R) ** 3, 1.0])
+    x = [[-R1 + delta / 2, 0.0, 0.0], [R2 - delta / 2, 0.0, 0.0]]
+    sim = Simulation(p, Effects(gravity=False),
+                     place(p, x, radius=[R1, R2], mass=M_DRY * s * (1 + X_INI)))
+    F = float(sim.contacts.pair_F_n[0])
+    R_eff = R1 * R2 / (R1 + R2)
+    assert F == pytest.approx(4 / 3 * p.Y_eff_bead_bead * math.sqrt(R_eff) * delta ** 1.5, rel=1e-12)
+    S = 1e4
+    lw = law(S)
+    st = ThermalState.create(2, 233.15, X_INI, limit=0.07, X_des=0.105)
+    st.T[1] = st.T0[1] = 243.15
+    tp = thermal_params(T_wall=293.15, lam_wall=16.0, Y_real_bead_bead=p.Y_eff_real_bead_bead,
+                        Y_real_bead_wall=p.Y_eff_real_bead_wall, R_drum=p.drum_radius, limit=0.07)
+    c = ThermalCoupling(lw, tp, wall=False, pairs=True, drying=True, heated_caps=False,
+                        state=st, interval_steps=1, dry_scale=s)
+    a = (3.0 * F * R_eff / (4.0 * p.Y_eff_real_bead_bead)) ** (1.0 / 3.0)
+    K = 2.0 * lam_bead(X_INI) * a
+    C = M_DRY * s * (lw[C_DRY] + X_INI * lw[C_ICE])
+    t = 0.7 / (K * (1 / C[0] + 1 / C[1]))  # about half the gap left
+    hold(c, sim, 100, t / 100)
+    gap = 10.0 * math.exp(-K * (1 / C[0] + 1 / C[1]) * t)
+    assert 0.2 < gap / 10.0 < 0.8
+    assert c.state.T[1] - c.state.T[0] == pytest.approx(gap, rel=1e-9)
+    mean = (C[0] * 233.15 + C[1] * 243.15) / (C[0] + C[1])
+    assert C @ c.state.T / C.sum() == pytest.approx(mean, rel=1e-13)
+    assert c.energy_closure() < 1e-12
+
+
+def test_a_tumbling_bidisperse_bed_closes_its_ledger_with_each_beads_mass():
+    """40 beads of 3 and 5 mm in the small drum with radiation (cells of each bead's cross
+    section): the ledger closes, each bead's mechanical mass is m_d,i (1 + X_i), and the
+    beads table carries diameter_m."""
+    from coupling.dem_run.thermal import simulate
+    from coupling.scene.load import load
+    from tests.common import SMALL_BED
+
+    scene = load(Path(__file__).resolve().parents[3] / "scenes" / "bidisperse.toml",
+                 [*SMALL_BED, "dem.thermal_time_scaling=3e5", "process.duration=60000 s",
+                  "effects.radiation=true"])
+    out = simulate(scene, duration=60000.0, stop_when_dry=False)
+    c = out.run.coupling
+    assert out.summary["energy_closure"] < 1e-10
+    m = scene.beads.dry_masses() * (1.0 + c.state.X)
+    assert np.allclose(c.sim.beads.mass, m, rtol=1e-14)
+    b = out.beads
+    assert sorted(set(b["diameter_m"])) == [0.003, 0.005]
+    assert (c.state.wall_heat > 0).sum() > 5
+    small = b["diameter_m"] == 0.003  # lighter beads with the same exchange dry sooner
+    assert b["X"][small].mean() < b["X"][~small].mean()
