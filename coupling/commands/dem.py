@@ -373,6 +373,12 @@ def _summary(scene, sim, params, effects, S, dt, end_step, start_step, resumed_f
                               "sample_interval_s": SAMPLE_S, "frames": len(flow.rows),
                               "units": "simulated seconds"},
     }
+    if scene.beads.polydisperse:
+        d = _diameters(scene)
+        s["bead_sizes"] = {"distribution": scene.beads.size_distribution.kind,
+                           "diameter_min_m": float(d.min()), "diameter_mean_m": float(d.mean()),
+                           "diameter_max_m": float(d.max()), "diameter_sd_m": float(d.std()),
+                           "time_step_from": "the smallest bead (docs/model.md §11)"}
     if thermal_requested:
         s["note"] = ("mechanics only: this DEM does not yet simulate the scene's thermal effects "
                      f"({', '.join(thermal_requested)}); no energy_closure")

@@ -270,3 +270,31 @@ def test_a_drum_filled_to_60_percent_by_the_beads_themselves_is_refused(tmp_path
     else:
         assert "random close packing" in line
     assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def test_a_bidisperse_bed_runs_in_dem_with_each_beads_diameter_in_its_outputs(tmp_path):
+    """The shipped bidisperse scene on the small drum, mechanics only: the summary states the
+    drawn sizes and the smallest bead's step, the trajectory carries diameter_m (3 and 5 mm,
+    half each), and no bead overlaps another by more than a sliver of the smaller radius."""
+    out = tmp_path / "dem"
+    scene = ROOT / "scenes" / "bidisperse.toml"
+    rc, stdout, err = lyodrum("dem", scene, "--out", out, "--duration", "0.2 s",
+                              "--trajectory-every", "0.1 s", "--json", *SMALL, *MECH,
+                              "--set", "beads.count=30")
+    assert rc == 0, err
+    s = json.loads(stdout)
+    assert s["bead_sizes"]["diameter_min_m"] == 0.003 and s["bead_sizes"]["diameter_max_m"] == 0.005
+    from coupling.scene.load import load
+    from dem.params import MechParams
+
+    small = load(scene, [*SMALL[1::2], "beads.diameter=3 mm"])  # one size: 3 mm beads
+    assert s["time_step_s"] == pytest.approx(MechParams.from_scene(small).dt, rel=1e-12)
+    t = pd.read_parquet(out / "trajectory.parquet")
+    last = t[t["time_s"] == t["time_s"].max()].sort_values("bead")
+    assert sorted(np.unique(last["diameter_m"], return_counts=True)[1]) == [15, 15]
+    x = last[["x_m", "y_m", "z_m"]].to_numpy()
+    r = 0.5 * last["diameter_m"].to_numpy()
+    gap = np.linalg.norm(x[:, None] - x[None], axis=2) - (r[:, None] + r[None]) + np.eye(len(r))
+    assert gap.min() > -0.02 * r.min()
+    rc, _, err = lyodrum("estimate", scene, "--json")
+    assert rc == 2 and "issue 19 item 2" in err and len(err.strip().splitlines()) == 1
