@@ -242,7 +242,7 @@ def test_pair_exchange_of_two_masses_is_the_one_mass_map_for_equal_ones_and_keep
     p = law()
     m = M_D  # this module's dry mass, the law's
     rng = np.random.default_rng(3)
-    valid = lambda T, X: (T <= T_SUB if X > 0.105  # noqa: E731 (states MODEL.md §1 allows)
+    valid = lambda T, X: (T <= T_SUB if X > 0.105  # noqa: E731 (states docs/model.md §1 allows)
                           else X <= 0.105 - 0.001 * max(T - T_SUB, 0.0))
     done = 0
     while done < 200:
