@@ -210,21 +210,13 @@ def make_thermal_update(wall: bool, pairs: bool, drying: bool, heated_caps: bool
                         K_rf *= area_scale[i]
                 # (adding the off paths' zeros leaves K_c bit for bit)
                 K = K_c + K_g + K_rw + K_rf + K_k
-                if SIZES and K > 0.0:
-                    Tn, Xn, q = bead.exchange_with_wall(law, T[i], X[i], K / dry_scale[i],
-                                                        T_wall, dt, DRYING)
-                    q *= dry_scale[i]
-                    T[i] = Tn
-                    X[i] = Xn
-                    wall_heat[i] += q
-                    if PATHS:
-                        path_heat[PATH_CONTACT] += q * (K_c / K)
-                        path_heat[PATH_RAD_WALL] += q * (K_rw / K)
-                        path_heat[PATH_RAD_FREE] += q * (K_rf / K)
-                        path_heat[PATH_COLLISION] += q * (K_k / K)
-                elif K > 0.0 or VAPOUR:
-                    Tn, Xn, q = vapour_law.exchange_with_wall(law, T[i], X[i], K, T_wall, dt,
-                                                              DRYING, VAPOUR)
+                if K > 0.0 or VAPOUR:
+                    # a bead of s times the law's dry mass is a law bead through K / s, its
+                    # heat s times (one size: s = 1, exact)
+                    s_i = dry_scale[i] if SIZES else 1.0
+                    Tn, Xn, q = vapour_law.exchange_with_wall(law, T[i], X[i], K / s_i, T_wall,
+                                                              dt, DRYING, VAPOUR)
+                    q *= s_i
                     T[i] = Tn
                     X[i] = Xn
                     wall_heat[i] += q
