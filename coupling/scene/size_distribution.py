@@ -57,11 +57,6 @@ class SizeDistribution:
     fractions: tuple[float, ...] = ()
 
     @property
-    def largest(self) -> float:
-        """The largest diameter a draw can have [m] (inf for an untruncated tail)."""
-        return max(self.sizes) if self.kind == "table" else self.max
-
-    @property
     def lognormal_parameters(self) -> tuple[float, float]:
         """(mu, sigma) of ln d from the diameter's mean and sd (module docstring)."""
         s2 = math.log1p((self.sd / self.mean) ** 2)
