@@ -74,12 +74,14 @@ def _insert(n, R, R_in, half_z, gap, seed, max_attempts):
 
 
 @njit(cache=True)
-def _insert_sized(radius, R_drum, half_L, gap, seed, max_attempts, capacity):
+def _insert_sized(radius, R_drum, half_L, gap, seed, max_attempts, capacity, skip_after):
     """Random sequential insertion of spheres of the given radii, in the given order (largest
     first fills best: a small bead finds room among large ones, not the reverse), each centre
     at least R_i + gap inside the cylinder R_drum and the caps at +-half_L, and at least
     R_i + R_j + gap from every other. Cells of side 2 R_max + gap hold at most `capacity`
-    centres. Returns (x, n_placed): the first n_placed rows, in the radii's order."""
+    centres. A bead that fails `skip_after` attempts in a row is left out and the next one
+    tried (0: never; the insertion then stops at the first bead that does not fit). Returns
+    (x, ok): ok[k] when bead k was placed, at x[k]."""
     np.random.seed(seed)
     n = radius.shape[0]
     r_max = radius.max()
@@ -88,10 +90,16 @@ def _insert_sized(radius, R_drum, half_L, gap, seed, max_attempts, capacity):
     nz = max(1, int(math.ceil(2.0 * half_L / d)))
     occ = -np.ones((nx, nx, nz, capacity), np.int64)
     x = np.zeros((n, 3))
-    placed = 0
+    ok_out = np.zeros(n, np.bool_)
+    placed = 0  # the bead being tried
     attempts = 0
+    failed = 0
     while placed < n and attempts < max_attempts:
         attempts += 1
+        if skip_after > 0 and failed >= skip_after:
+            placed += 1
+            failed = 0
+            continue
         R = radius[placed]
         R_in = R_drum - R - gap
         h_z = max(half_L - R - gap, 1e-300)
@@ -99,6 +107,7 @@ def _insert_sized(radius, R_drum, half_L, gap, seed, max_attempts, capacity):
         py = (2.0 * np.random.random() - 1.0) * R_in
         if px * px + py * py >= R_in * R_in:
             continue
+        failed += 1
         pz = (2.0 * np.random.random() - 1.0) * h_z
         cx = min(int((px + R_drum) / d), nx - 1)
         cy = min(int((py + R_drum) / d), nx - 1)
@@ -126,8 +135,10 @@ def _insert_sized(radius, R_drum, half_L, gap, seed, max_attempts, capacity):
         x[placed, 0] = px
         x[placed, 1] = py
         x[placed, 2] = pz
+        ok_out[placed] = True
         placed += 1
-    return x, placed
+        failed = 0
+    return x, ok_out
 
 
 def random_positions_sized(params: MechParams, radius, seed: int, *,
@@ -138,8 +149,24 @@ def random_positions_sized(params: MechParams, radius, seed: int, *,
     radius = np.asarray(radius, np.float64)
     n = radius.shape[0]
     order = np.argsort(-radius, kind="stable")
-    sizes = np.ascontiguousarray(radius[order])
-    r_min, r_max = float(sizes[-1]), float(sizes[0])
+    x, ok = insert_sized(params, radius[order], seed, max_attempts)
+    if not ok.all():
+        raise ValueError(f"only {int(ok.sum())} of {n} beads fit by random insertion into the "
+                         "drum")
+    out = np.empty((n, 3))
+    out[order] = x
+    return out
+
+
+def insert_sized(params: MechParams, sizes, seed: int, max_attempts: int | None = None,
+                 skip_after: int = 0):
+    """(x, ok): `_insert_sized` of radii `sizes` in the order given (largest first fills
+    best), gap 0.1 of the smallest from each other and the walls; ok[k] when bead k was placed
+    at x[k]. `skip_after` > 0 (a partial fill, `coupling.dem_run.staged_fill`): a bead that
+    fails so many attempts in a row is left out and the next one tried."""
+    sizes = np.ascontiguousarray(sizes, dtype=np.float64)
+    n = sizes.shape[0]
+    r_min, r_max = float(sizes.min()), float(sizes.max())
     gap = 0.1 * r_min
     if params.drum_radius - r_max - gap <= 0.0 or 0.5 * params.drum_length - r_max - gap < 0.0:
         raise ValueError("the drum is too small for one bead")
@@ -147,13 +174,8 @@ def random_positions_sized(params: MechParams, radius, seed: int, *,
     # sub-cubes of diagonal below s, each holds at most one (8 for equal beads, as CELL_CAPACITY)
     capacity = int(math.ceil(math.sqrt(3.0) * (2.0 * r_max + gap) / (2.0 * r_min + gap))) ** 3
     max_attempts = 1000 * n + 10000 if max_attempts is None else max_attempts
-    x, placed = _insert_sized(sizes, params.drum_radius, 0.5 * params.drum_length, gap,
-                              int(seed) % (2 ** 32), max_attempts, capacity)
-    if placed < n:
-        raise ValueError(f"only {placed} of {n} beads fit by random insertion into the drum")
-    out = np.empty((n, 3))
-    out[order] = x
-    return out
+    return _insert_sized(sizes, params.drum_radius, 0.5 * params.drum_length, gap,
+                         int(seed) % (2 ** 32), max_attempts, capacity, int(skip_after))
 
 
 def random_positions(params: MechParams, n: int, seed: int, *, gap: float | None = None,

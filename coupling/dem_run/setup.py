@@ -47,7 +47,7 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
         beads = place(params, [p.position for p in scene.beads.at],
                       [p.velocity for p in scene.beads.at], **sizes)
         return Simulation(params, effects, beads), {"filling": "placement", "settle_s": 0.0}
-    from coupling.dem_run.staged_fill import DrumFull, staged_fill_and_settle
+    from coupling.dem_run.staged_fill import DrumFull, staged_fill_and_settle, staged_fill_sized
 
     t = time.perf_counter()
     n = scene.beads.count
@@ -58,24 +58,22 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
         except ValueError as exc:  # more than one random insertion places
             if not effects.gravity:
                 raise
-            if sizes:
-                raise InputError(scene.path, ("beads.count", "beads.diameter", "drum.diameter",
-                                              "drum.length"),
-                                 f"{exc}: a size distribution is filled by one random insertion "
-                                 "(about 25-30 % of the drum volume; pouring in stages is for one "
-                                 "bead size so far): use fewer beads or a larger drum") from None
             print(f"lyodrum: {exc}; pouring the rest in stages above the settled bed",
                   file=sys.stderr)
-            bed, stages = staged_fill_and_settle(params, effects, n, seed)
+            if sizes:
+                bed, stages = staged_fill_sized(params, effects, sizes["radius"],
+                                                sizes["mass"], seed)
+            else:
+                bed, stages = staged_fill_and_settle(params, effects, n, seed)
             how = f"random insertion in {stages} stages above the settled bed + settling at rest"
     except ValueError as exc:  # beads that do not fit the drum even in stages
         reach = (f"a bed poured in stages holds here "
-                 f"({100 * solid_fraction(params, exc.placed):.0f} %)"
+                 f"({100 * _fraction(params, exc.placed, sizes):.0f} %)"
                  if isinstance(exc, DrumFull) else
                  "one random insertion without overlap reaches (about 25-30 %)")
         raise InputError(scene.path, ("beads.count", "beads.diameter", "drum.diameter",
                                       "drum.length"),
-                         f"{exc}: the {n} beads are {100 * solid_fraction(params, n):.0f} % of "
+                         f"{exc}: the {n} beads are {100 * _fraction(params, n, sizes):.0f} % of "
                          f"the drum volume, more than {reach}; use fewer beads or a larger "
                          "drum") from None
     except FloatingPointError as exc:  # the bed blew up while settling
@@ -85,6 +83,14 @@ def initial_simulation(scene, params, effects, seed: int | None = None):
     sim = Simulation(params, effects, bed.beads, bed.contacts, step=0, t0=0.0)
     return sim, {"filling": how, "settle_s": bed.settle_time,
                  "settled": bool(bed.settled), "settle_wall_s": time.perf_counter() - t}
+
+
+def _fraction(params, k: int, sizes: dict) -> float:
+    """The drum volume k beads fill (`solid_fraction`; of a distribution at its mean volume)."""
+    if not sizes:
+        return solid_fraction(params, k)
+    volume = float(np.mean(4.0 / 3.0 * np.pi * sizes["radius"] ** 3))
+    return k * volume / (np.pi * params.drum_radius ** 2 * params.drum_length)
 
 
 def bead_sizes(scene) -> dict:

@@ -22,6 +22,9 @@ from dem.fill import SettledBed, _insert, place  # _insert: the compiled inserti
 
 SEED_STRIDE = 7919
 MAX_STAGES = 30
+#: a size distribution's stage leaves out a bead after this many failed attempts in a row and
+#: tries the next (smaller) one, so that small beads fill what large ones cannot
+SKIP_AFTER = 2000
 
 
 class DrumFull(ValueError):
@@ -45,11 +48,11 @@ def insert_partial(params, n: int, seed: int, max_attempts: int | None = None) -
     return x[:placed].copy()
 
 
-def _settle(params, effects, x, ke_tol=1e-4, t_min=0.1, t_max=5.0, check_every=0.01):
+def _settle(params, effects, x, ke_tol=1e-4, t_min=0.1, t_max=5.0, check_every=0.01, **sizes):
     from dem.simulate import Simulation
 
     still = params.with_(drum_speed=0.0)
-    sim = Simulation(still, effects, place(still, x))
+    sim = Simulation(still, effects, place(still, x, **sizes))
     threshold = ke_tol * params.bead_mass * params.gravity * params.bead_radius
     every = max(1, int(round(check_every / sim.dt)))
     ke = math.inf
@@ -93,3 +96,59 @@ def staged_fill_and_settle(params, effects, n: int, seed: int) -> tuple[SettledB
             raise DrumFull(len(x), n, stages)
         x = np.vstack([x, new])
         stages += 1
+
+
+def staged_fill_sized(params, effects, radius, mass, seed: int) -> tuple[SettledBed, int]:
+    """`staged_fill_and_settle` of beads of their own radii and masses (a size distribution).
+
+    Stage 0 inserts, largest first, what fits of all beads anywhere in the drum; each later
+    stage inserts the beads still out, largest first, in the empty drum and keeps those whose
+    surface is more than 0.1 R_min above the settled bed's highest surface. Each stage settles
+    with the beads in the order they went in; the poured bed is then settled once more with
+    the beads in their own order (bead i of `radius`), from rest: the pour's contact histories
+    are not carried over. Raises DrumFull when a stage adds no bead."""
+    from dem.fill import insert_sized
+
+    radius, mass = np.asarray(radius, np.float64), np.asarray(mass, np.float64)
+    n = radius.size
+    order = np.argsort(-radius, kind="stable")  # bead indices, largest first
+    x, ok = insert_sized(params, radius[order], seed, skip_after=SKIP_AFTER)
+    if not ok.any():
+        raise DrumFull(0, n, 1)
+    ids, x = order[ok], x[ok]
+    gap = 0.1 * float(radius.min())
+    drum_volume = math.pi * params.drum_radius ** 2 * params.drum_length
+    total_t, total_steps, stages = 0.0, 0, 1
+    while len(ids) < n:
+        sim, _, _ = _settle(params, effects, x, radius=radius[ids], mass=mass[ids])
+        total_t += sim.time
+        total_steps += sim.step
+        if stages >= MAX_STAGES:
+            raise DrumFull(len(ids), n, stages)
+        x = sim.x.copy()
+        top = float(np.max(x[:, 1] + radius[ids]))
+        out = order[~np.isin(order, ids)]  # still out, largest first
+        # candidates: the beads still out, repeated to more than one insertion places (as
+        # the one-size pour's), largest first; each bead takes its first place above the bed
+        reps = int(math.ceil(0.35 * drum_volume / float(np.sum(4.0 / 3.0 * math.pi
+                                                                * radius[out] ** 3))))
+        cand = np.sort(np.tile(out, max(reps, 1)), kind="stable")
+        cand = cand[np.argsort(-radius[cand], kind="stable")]
+        new, ok = insert_sized(params, radius[cand], seed + SEED_STRIDE * stages,
+                               skip_after=SKIP_AFTER)
+        keep = ok & (new[:, 1] - radius[cand] > top + gap)
+        first = np.zeros(cand.size, bool)
+        first[np.unique(np.where(keep, cand, -1), return_index=True)[1]] = True
+        keep &= first
+        if not keep.any():
+            raise DrumFull(len(ids), n, stages)
+        ids = np.concatenate([ids, cand[keep]])
+        x = np.vstack([x, new[keep]])
+        stages += 1
+    poured = np.empty((n, 3))
+    poured[ids] = x
+    sim, ke, threshold = _settle(params, effects, poured, radius=radius, mass=mass)
+    bed = SettledBed(sim.beads, sim.contacts, total_t + sim.time, ke, threshold, ke < threshold,
+                     total_steps + sim.step)
+    return bed, stages
+
