@@ -9,6 +9,9 @@ diameter above the highest bead), settle again, and so on until all are in. A st
 no bead means the drum is full: `DrumFull` says how many fit. Stage k uses the seed
 `seed + 7919 k` (stage 0 is `dem.fill`'s own insertion with `seed`), so the bed is reproducible.
 
+A size distribution pours the same way with each bead's own radius and mass
+(`staged_fill_sized`, largest first; docs/model.md §11).
+
 Settling follows `dem.fill.fill_and_settle` (same thresholds): each stage settles until the
 mean kinetic energy per bead is below 1e-4 m g R, after at least 0.1 s and at most 5 s.
 """
