@@ -135,12 +135,13 @@ def scaled_bed(n: int) -> tuple[MechParams, dict, float]:
     return p, state, time.perf_counter() - t
 
 
-def scaling(sizes, repeats=3) -> list[dict]:
+def scaling(sizes, repeats=3, threads=None) -> list[dict]:
     """ns per bead-step per bed and way (median of `repeats` interleaved runs of ~4e6
-    bead-steps each)."""
-    threads = numba.config.NUMBA_NUM_THREADS
-    ways = {"insertion_order_1_thread": (False, 1), "spatial_order_1_thread": (True, 1),
-            f"spatial_order_{threads}_threads": (True, threads)}
+    bead-steps each). `threads` > 1 adds the spatial order on that many threads (on a loaded
+    machine threads wait for each other at every loop's end: measure them alone)."""
+    ways = {"insertion_order_1_thread": (False, 1), "spatial_order_1_thread": (True, 1)}
+    if threads and threads > 1:
+        ways[f"spatial_order_{threads}_threads"] = (True, threads)
     rows = []
     for n in sizes:
         p, state, prep = scaled_bed(n)
@@ -158,17 +159,18 @@ def scaling(sizes, repeats=3) -> list[dict]:
                 if rep:
                     runs[name].append(1e9 * sim.wall_time_s / (n * (sim.step - s0)))
         med = {k: statistics.median(v) for k, v in runs.items()}
+        multi = [k for k in ways if ways[k][1] > 1]
         row = {"beads": n, "drum_diameter_m": 2 * p.drum_radius,
                "drum_length_m": p.drum_length, "pairs_listed": int(len(sim.contacts.pair_i)),
                "steps_per_run": steps, "prepare_s": prep, "load": os.getloadavg()[0],
                "ns_per_bead_step": med, "runs_ns": runs,
                "particle_steps_per_s": {k: 1e9 / v for k, v in med.items()},
                "sort_gain": med["insertion_order_1_thread"] / med["spatial_order_1_thread"],
-               "thread_speedup": med["spatial_order_1_thread"]
-               / med[f"spatial_order_{threads}_threads"]}
+               "thread_speedup": (med["spatial_order_1_thread"] / med[multi[0]]
+                                  if multi else None)}
         rows.append(row)
         print(f"scaling {n}: " + ", ".join(f"{k} {v:.0f} ns" for k, v in med.items())
-              + f"; sort x{row['sort_gain']:.2f}, threads x{row['thread_speedup']:.2f}",
+              + f"; sort x{row['sort_gain']:.2f}, threads x{row['thread_speedup'] or 1:.2f}",
               flush=True)
     numba.set_num_threads(1)
     return rows
@@ -181,6 +183,8 @@ def main() -> int:
     ap.add_argument("--no-liggghts", action="store_true")
     ap.add_argument("--scaling", default="500,2000,5000,20000,100000")
     ap.add_argument("--only-scaling", action="store_true", help="skip the LIGGGHTS comparison")
+    ap.add_argument("--threads", type=int, default=numba.config.NUMBA_NUM_THREADS,
+                    help="thread count of the threaded way in the bead-count table (1: none)")
     ap.add_argument("--json", type=Path, default=None, help="default benchmarks/results/dem_speed.json")
     a = ap.parse_args()
 
@@ -188,7 +192,7 @@ def main() -> int:
                             f"at start {os.getloadavg()[0]:.1f})", "runs": []}
     numba.set_num_threads(1)  # the comparison with LIGGGHTS is one core each
     if a.only_scaling:
-        out["scaling"] = scaling([int(s) for s in a.scaling.split(",") if s], a.repeats)
+        out["scaling"] = scaling([int(s) for s in a.scaling.split(",") if s], a.repeats, a.threads)
         bench_record.write("dem_speed_scaling", out, a.json)
         return 0
     state = soft_bed()
@@ -215,7 +219,7 @@ def main() -> int:
                                      for _ in range(3))}
     out["compile"] = compile_times()
     sizes = [int(s) for s in a.scaling.split(",") if s]
-    out["scaling"] = scaling(sizes, a.repeats) if sizes else []
+    out["scaling"] = scaling(sizes, a.repeats, a.threads) if sizes else []
     out["load_at_end"] = os.getloadavg()[0]
     print(json.dumps({k: out[k] for k in ("median", "rolling_friction_cost", "compile")}, indent=1))
     bench_record.write("dem_speed", out, a.json)

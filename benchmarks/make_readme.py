@@ -135,26 +135,27 @@ def dem_speed_liggghts_rows(figures) -> dict:
 
 
 def dem_speed_scaling_rows(figures) -> dict:
-    """`dem_speed.py`: ns per bead-step by bead count, three ways side by side."""
+    """`dem_speed.py`: ns per bead-step by bead count, each way side by side."""
     rows = []
-    base = None
+    ways = list(figures["scaling"][0]["ns_per_bead_step"])
+    base = figures["scaling"][0]["ns_per_bead_step"]
     for r in figures["scaling"]:
-        ways = list(r["ns_per_bead_step"])
         med = r["ns_per_bead_step"]
-        if base is None:
-            base = med
         rows.append([f"{r['beads']:,}", f"{1e3 * r['drum_diameter_m']:.0f} x "
-                     f"{1e3 * r['drum_length_m']:.0f} mm",
+                     f"{1e3 * r['drum_length_m']:.0f} mm", f"{r['pairs_listed']:,}",
                      *(f"**{med[w]:.0f}** (" + ", ".join(f"{x:.0f}" for x in r["runs_ns"][w]) + ")"
                        for w in ways),
-                     f"{1e9 / med[ways[1]] / 1e6:.2f}e6 / {1e9 / med[ways[2]] / 1e6:.2f}e6",
-                     f"{r['sort_gain']:.2f}", f"{r['thread_speedup']:.2f}",
+                     " / ".join(f"{1e3 / med[w]:.2f}e6" for w in ways[1:]),
+                     f"{r['sort_gain']:.2f}",
+                     *([f"{r['thread_speedup']:.2f}"] if len(ways) > 2 else []),
                      f"{med[ways[1]] / base[ways[1]]:.2f}", f"{r['load']:.1f}"])
-    ways = [w.replace("_", " ") for w in figures["scaling"][0]["ns_per_bead_step"]]
-    return {"columns": ["beads", "drum", *(f"ns/bead-step, {w}: median (runs)" for w in ways),
-                        "particle-steps/s sorted, 1 thread / all threads",
-                        "sort gain", "thread speed-up", "cost vs 500 beads (sorted, 1 thread)",
-                        "load at end"], "rows": rows}
+    names = [w.replace("_", " ") for w in ways]
+    return {"columns": ["beads", "drum", "listed pairs",
+                        *(f"ns/bead-step, {w}: median (runs)" for w in names),
+                        "particle-steps/s, " + " / ".join(names[1:]), "sort gain",
+                        *(["thread speed-up"] if len(ways) > 2 else []),
+                        "cost vs 500 beads (spatial order, 1 thread)", "load at end"],
+            "rows": rows}
 
 
 def thermal_update_cost_rows(figures) -> dict:
