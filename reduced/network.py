@@ -20,9 +20,11 @@ from __future__ import annotations
 import base64
 import io
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+
+from reduced import network_streams, packing
 
 
 @dataclass(frozen=True)
@@ -274,6 +276,12 @@ def near_runs(frame, i, j, h, n_beads: int, nbridge: int = 0):
             hm.astype(np.float32))
 
 
+def _rounded(name: str, x) -> np.ndarray:
+    """float32 `x` rounded as the file keeps it (`network_streams.MANTISSA_BITS`): the network
+    a calibration uses in memory is the one it writes."""
+    return packing.round_mantissa(np.asarray(x, np.float32), network_streams.MANTISSA_BITS[name])
+
+
 def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: float,
                        nbridge: int = 0, paths=None) -> ContactNetwork:
     """The network of one window from sampled Hertz radii [m] (0 off contact).
@@ -298,39 +306,41 @@ def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: fl
             raise ValueError("the path samples are not of the contact samples' frames")
         near = NearRuns(*near_runs(paths.near_frame, paths.near_i, paths.near_j, paths.near_h,
                                    n_beads, nbridge))
+        near = replace(near, h=_rounded("near_h", near.h))
         extra["paths"] = PathFrames(float(paths.cutoff), paths.cyl_code.astype(np.uint8),
                                     paths.cap_code.astype(np.uint8),
                                     paths.flags.astype(np.uint8), near)
         if paths.wall_impacts is not None:
             w_, p_ = paths.wall_impacts, paths.pair_impacts
             extra["wall_impacts"] = WallImpacts(w_[0].astype(np.int32), w_[1].astype(np.int32),
-                                                w_[2].astype(np.uint8), w_[3].astype(np.float32))
+                                                w_[2].astype(np.uint8), _rounded("imp_g", w_[3]))
             extra["pair_impacts"] = PairImpacts(p_[0].astype(np.int32), p_[1].astype(np.int32),
-                                                p_[2].astype(np.int32), p_[3].astype(np.float32))
+                                                p_[2].astype(np.int32), _rounded("pimp_g", p_[3]))
     return ContactNetwork(float(dt), int(n_frames), int(n_beads), WallRuns(*w), WallRuns(*c),
                           PairRuns(*p), **extra)
 
 
-def _compact(name: str, x: np.ndarray, net: ContactNetwork) -> np.ndarray:
-    """Indices in the smallest unsigned type that holds them (the file is ~40 % smaller)."""
-    if x.dtype.kind != "i" or name in ("cyl_code", "cap_code", "layer", "imp_kind"):
-        return x
-    top = net.n_beads if name.endswith(("_bead", "_i", "_j")) else net.n_frames
-    return x.astype(np.uint16) if top <= np.iinfo(np.uint16).max else x
+#: the encoding `network_to_text` writes (`reduced.network_streams`, `reduced.packing`); files
+#: of before 2026-12-24 hold `NPZ_ENCODING`, read as ever
+ENCODING = "streams+xz+base85"
+NPZ_ENCODING = "npz+base64"
 
 
 def network_to_text(net: ContactNetwork) -> dict:
-    """JSON-ready form: the arrays as one compressed npz, base64-encoded."""
-    buf = io.BytesIO()
+    """JSON-ready form: the arrays as small-number streams (`reduced.network_streams`), packed
+    (`reduced.packing`). Lossless but for the members of `MANTISSA_BITS`, which a network made
+    by `network_from_radii` already holds rounded."""
     names = (_FIELDS + (_PATH_FIELDS if net.has_paths else ())
              + (_IMPACT_FIELDS if net.has_impacts else ()))
-    np.savez_compressed(buf, **{k: _compact(k, _array(net, k), net) for k in names})
+    streams, meta = network_streams.encode({k: _array(net, k) for k in names})
     out = {"frame_dt_s": net.frame_dt, "n_frames": net.n_frames, "n_beads": net.n_beads,
-           "encoding": "npz+base64", "arrays": base64.b64encode(buf.getvalue()).decode("ascii")}
+           "encoding": ENCODING, **meta}
     if net.has_paths:
         out["gas_cutoff_m"] = net.gas_cutoff
     if net.has_impacts:
         out["impacts"] = True
+    packed = packing.pack(streams)
+    out["members"], out["arrays"] = packed["members"], packed["data"]
     return out
 
 
@@ -361,8 +371,9 @@ def _count(obj: dict, key: str, top: float) -> int:
 def network_from_text(obj: dict) -> ContactNetwork:
     """Inverse of `network_to_text`; NetworkError (a ValueError naming the member) when
     malformed: an encoding, a member that is not a plain numeric array, a corrupt stream."""
-    if obj.get("encoding") != "npz+base64":
-        raise NetworkError("encoding", f"unknown encoding {obj.get('encoding')!r:.40}")
+    encoding = obj.get("encoding")
+    if encoding not in (ENCODING, NPZ_ENCODING):
+        raise NetworkError("encoding", f"unknown encoding {encoding!r:.40}")
     dt = obj.get("frame_dt_s")
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (
             math.isfinite(dt) and dt > 0):
@@ -377,7 +388,42 @@ def network_from_text(obj: dict) -> ContactNetwork:
              + (_IMPACT_FIELDS if obj.get("impacts") else ()))
     text = obj.get("arrays")
     if not isinstance(text, str):
-        raise NetworkError("arrays", "expected the arrays as base64 text")
+        raise NetworkError("arrays", "expected the arrays as text")
+    if encoding == ENCODING:
+        arrays = _stream_arrays(obj, text, n_frames, n_beads)
+    else:
+        arrays = _npz_arrays(text, names)
+    return _checked(arrays, obj, paths, float(dt), n_frames, n_beads)
+
+
+_FLOAT_STREAMS = ("wall_g", "cap_g", "pair_g", "near_w", "near_h", "imp_g", "pimp_g")
+
+
+def _stream_arrays(obj: dict, text: str, n_frames: int, n_beads: int) -> dict:
+    """The arrays of the stream encoding (`network_to_text`)."""
+    # a bound against a file that claims (or decompresses to) more than a bed can record: the
+    # paper bed's streams are ~9 bytes per frame and bead
+    limit = 64.0 * n_frames * n_beads + 1e6
+    try:
+        streams = packing.unpack({"members": obj.get("members"), "data": text}, limit)
+    except packing.PackingError as e:
+        raise NetworkError("arrays", f"cannot decode the contact network ({e.reason})") from None
+    for k, a in streams.items():
+        if a.dtype.kind not in ("f" if k in _FLOAT_STREAMS else "iu"):
+            raise NetworkError(k, f"unexpected type {a.dtype} of this stream")
+    meta = {"pair_impacts_by_pair": obj.get("pair_impacts_by_pair") is True}
+    try:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return network_streams.decode(streams, meta)
+    except KeyError as e:
+        raise NetworkError("members", f"the stream {e.args[0]} is missing") from None
+    except (ValueError, IndexError, TypeError) as e:
+        raise NetworkError("arrays", "the streams do not fit together ("
+                                     f"{' '.join(str(e).split())[:80]})") from None
+
+
+def _npz_arrays(text: str, names) -> dict:
+    """The arrays of the npz encoding (files of before 2026-12-24)."""
     arrays = {}
     try:
         raw = base64.b64decode(text, validate=True)
@@ -396,6 +442,17 @@ def network_from_text(obj: dict) -> ContactNetwork:
     except Exception as e:  # base64, zip structure
         raise NetworkError("arrays", f"cannot decode the contact network ({type(e).__name__}: "
                                      f"{' '.join(str(e).split())[:80]})") from None
+    return arrays
+
+
+def _checked(arrays: dict, obj: dict, paths: bool, dt: float, n_frames: int, n_beads: int
+             ) -> ContactNetwork:
+    """The network of decoded arrays, every member checked (type, shape, consistency)."""
+    names = (_FIELDS + (_PATH_FIELDS if paths else ())
+             + (_IMPACT_FIELDS if obj.get("impacts") else ()))
+    for k in names:
+        if k not in arrays:
+            raise NetworkError(k, "missing from the arrays")
     for k, a in arrays.items():
         if not isinstance(a, np.ndarray) or a.dtype.kind not in "biuf":
             raise NetworkError(k, f"expected a numeric array, got {getattr(a, 'dtype', type(a))}")
@@ -415,7 +472,7 @@ def network_from_text(obj: dict) -> ContactNetwork:
                 math.isfinite(cut) and cut >= 0):
             raise NetworkError("gas_cutoff_m", f"expected a number >= 0, got {cut!r:.40}")
         gas_cutoff = float(cut)
-    net = _network(float(dt), n_frames, n_beads, arrays, gas_cutoff)
+    net = _network(dt, n_frames, n_beads, arrays, gas_cutoff)
     check_network(net)
     return net
 

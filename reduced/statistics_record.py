@@ -20,7 +20,13 @@ import numpy as np
 
 from reduced.network import ContactNetwork
 
-SCHEMA_VERSION = 1
+#: the version of the file `coupling.statistics.file` writes: 2 packs the long arrays and the
+#: network (2026-12-24); the record it holds is that of version 1, which reads unchanged
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+#: the version of the record's content (what the calibration cache's key hashes): a new file
+#: encoding alone keeps it, and with it every cached calibration
+CONTENT_VERSION = 1
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from pathlib import Path
 from coupling.errors import InputError
 from coupling.statistics.file import (MECHANICS_KEYS, check_mechanics, mechanics_of,
                                       read_statistics, write_statistics)
-from reduced.statistics_record import SCHEMA_VERSION
+from reduced.statistics_record import CONTENT_VERSION
 
 ENV_VAR = "LYODRUM_CACHE_DIR"
 #: relative slack on a run's length: the DEM ends on a whole step (55 s -> 54.9999997 s)
@@ -53,7 +53,7 @@ def _canonical(value):
 def mechanics_digest(scene) -> str:
     """The cache key of a scene's calibration (module docstring)."""
     mech = mechanics_of(scene)
-    text = json.dumps({"schema_version": SCHEMA_VERSION,
+    text = json.dumps({"schema_version": CONTENT_VERSION,
                        "mechanics": {k: _canonical(mech[k]) for k in MECHANICS_KEYS},
                        "gas_cutoff_m": _canonical(scene.process.gas.cutoff)}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]

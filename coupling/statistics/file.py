@@ -6,9 +6,12 @@ the scene keys whose mechanics differ, so that a scene with other mechanics can 
 (exit 2) or, with `reduced.allow_other_mechanics`, warned about.
 
 Format: one JSON object with `schema_version` (== `reduced.statistics_record.SCHEMA_VERSION`),
-every field of the record, arrays as lists of floats; non-finite floats are written as `null`
-and read back as NaN (strict JSON has no NaN). The optional `network` (the window's recorded
-contacts, `reduced.network`) is one compressed npz, base64-encoded, beside its sizes.
+every field of the record; non-finite floats are written as `null` and read back as NaN (strict
+JSON has no NaN). An array of more than `PACK_ABOVE` numbers is a packed object (lossless,
+`reduced.packing.pack_floats`), a shorter one a list of numbers; the reader takes either in
+every version. The optional `network` (the window's recorded contacts, `reduced.network`) is
+packed streams beside its sizes (`reduced.network.network_to_text`). Version 1 files (lists of
+numbers, the network as an npz in base64) read unchanged.
 """
 from __future__ import annotations
 
@@ -22,7 +25,9 @@ import numpy as np
 
 from coupling.errors import InputError
 from reduced.network import NetworkError, network_from_text, network_to_text
+from reduced.packing import PackingError, pack_floats, unpack_floats
 from reduced.statistics_record import (
+    READABLE_VERSIONS,
     SCHEMA_VERSION,
     ContactStatistics,
     EpisodeStatistics,
@@ -125,11 +130,22 @@ def _clean(x):
     return x
 
 
+#: arrays longer than this are packed (a JSON float costs ~19 characters, a packed one ~1-8
+#: bytes); shorter ones stay readable lists
+PACK_ABOVE = 64
+
+
+def _floats(a: np.ndarray):
+    """A record's array as the file keeps it (a list of numbers, or packed when long)."""
+    a = np.asarray(a, float)
+    return pack_floats(a) if a.size > PACK_ABOVE and np.isfinite(a).all() else a
+
+
 def _episodes_to_dict(e: EpisodeStatistics) -> dict:
     return {
-        "episode_s": e.episode_s,
-        "episode_a_m": e.episode_a_m,
-        "gap_s": e.gap_s,
+        "episode_s": _floats(e.episode_s),
+        "episode_a_m": _floats(e.episode_a_m),
+        "gap_s": _floats(e.gap_s),
         "contact_fraction": e.contact_fraction,
         "mean_a_m": e.mean_a_m,
         "force_percentiles_N": e.force_percentiles_N,
@@ -148,8 +164,8 @@ def statistics_to_dict(stats: ContactStatistics) -> dict:
         "pairs": {
             "coordination_number": p.coordination_number,
             "mean_a_m": p.mean_a_m,
-            "a_m": p.a_m,
-            "lifetime_s": p.lifetime_s,
+            "a_m": _floats(p.a_m),
+            "lifetime_s": _floats(p.lifetime_s),
             "force_percentiles_N": p.force_percentiles_N,
         },
         "bridging_s": stats.bridging_s,
@@ -162,6 +178,9 @@ def statistics_to_dict(stats: ContactStatistics) -> dict:
         "network": None if stats.network is None else network_to_text(stats.network),
     })
 
+
+#: the most numbers a packed array may hold (10^8: ~1000 times the paper bed's longest list)
+MAX_ARRAY = 1e8
 
 #: the most bead-bead contacts per bead a file may state (the kissing number of equal spheres
 #: is 12; a soft bed's overlaps allow a few more)
@@ -223,10 +242,16 @@ class _Reader:
         if not isinstance(obj, dict) or key not in obj:
             self.fail(full, "missing")
         value = obj[key]
-        if not isinstance(value, list) or not all(
+        if isinstance(value, dict):
+            try:
+                arr = unpack_floats(value, max_items=MAX_ARRAY)
+            except PackingError as e:
+                self.fail(full, f"not a packed array of numbers: {e.reason}")
+        elif not isinstance(value, list) or not all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
             self.fail(full, "expected a flat list of numbers")
-        arr = np.array(value, dtype=float)
+        else:
+            arr = np.array(value, dtype=float)
         bad = ~np.isfinite(arr)
         if bad.any():
             self.fail(full, f"entry {int(np.argmax(bad))} is not a finite number")
@@ -334,9 +359,9 @@ def statistics_from_dict(obj, path="") -> ContactStatistics:
     if not isinstance(obj, dict):
         r.fail((), "expected a JSON object")
     version = obj.get("schema_version")
-    if version != SCHEMA_VERSION or isinstance(version, bool):
-        r.fail("schema_version", f"is {_shown(version)}, this lyodrum reads version {SCHEMA_VERSION}"
-               " (recalibrate with `lyodrum calibrate`)")
+    if version not in READABLE_VERSIONS or isinstance(version, bool):
+        r.fail("schema_version", f"is {_shown(version)}, this lyodrum reads versions "
+               f"{', '.join(map(str, READABLE_VERSIONS))} (recalibrate with `lyodrum calibrate`)")
     mechanics = r.mechanics(obj)  # first: the bead radius bounds the contact radii
     caps = obj.get("caps", None)
     pairs = r.get(obj, "pairs", "")
@@ -430,3 +455,30 @@ def read_statistics(path) -> ContactStatistics:
     except RecursionError:
         raise InputError(path, (), "not a statistics file: JSON nested too deep") from None
     return statistics_from_dict(obj, path)
+
+
+def main(argv=None) -> int:
+    """`python -m coupling.statistics.file OLD NEW`: rewrite a statistics file in the current
+    encoding (the same record; the members `reduced.network_streams.MANTISSA_BITS` names rounded
+    as a new calibration rounds them). Exit 2 with one line when OLD is not a statistics file."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="python -m coupling.statistics.file",
+                                 description="rewrite a contact statistics file in the current "
+                                             "encoding")
+    ap.add_argument("old", type=Path)
+    ap.add_argument("new", type=Path)
+    a = ap.parse_args(argv)
+    try:
+        stats = read_statistics(a.old)
+    except InputError as e:
+        print(e, file=sys.stderr)
+        return 2
+    write_statistics(stats, a.new)
+    print(f"{a.new}: {a.new.stat().st_size / 1e6:.2f} MB (was {a.old.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
