@@ -277,9 +277,23 @@ def near_runs(frame, i, j, h, n_beads: int, nbridge: int = 0):
 
 
 def _rounded(name: str, x) -> np.ndarray:
-    """float32 `x` rounded as the file keeps it (`network_streams.MANTISSA_BITS`): the network
-    a calibration uses in memory is the one it writes."""
+    """float32 `x` rounded to the mantissa bits `network_streams.MANTISSA_BITS` gives it."""
     return packing.round_mantissa(np.asarray(x, np.float32), network_streams.MANTISSA_BITS[name])
+
+
+def rounded(net: ContactNetwork) -> ContactNetwork:
+    """`net` with the members of `network_streams.MANTISSA_BITS` rounded, as a calibration
+    makes them (`network_from_radii`): for a network recorded before, to write it as compactly.
+    Relative error at most `packing.mantissa_bound(bits)` per value."""
+    if net.has_paths:
+        p = net.paths
+        net = replace(net, paths=replace(p, near=replace(p.near, h=_rounded("near_h", p.near.h))))
+    if net.has_impacts:
+        net = replace(net, wall_impacts=replace(net.wall_impacts,
+                                                g=_rounded("imp_g", net.wall_impacts.g)),
+                      pair_impacts=replace(net.pair_impacts,
+                                           g=_rounded("pimp_g", net.pair_impacts.g)))
+    return net
 
 
 def network_from_radii(a_wall, a_cap, pair_frame, pair_i, pair_j, a_pair, dt: float,
@@ -328,8 +342,7 @@ NPZ_ENCODING = "npz+base64"
 
 def network_to_text(net: ContactNetwork) -> dict:
     """JSON-ready form: the arrays as small-number streams (`reduced.network_streams`), packed
-    (`reduced.packing`). Lossless but for the members of `MANTISSA_BITS`, which a network made
-    by `network_from_radii` already holds rounded."""
+    (`reduced.packing`); lossless."""
     names = (_FIELDS + (_PATH_FIELDS if net.has_paths else ())
              + (_IMPACT_FIELDS if net.has_impacts else ()))
     streams, meta = network_streams.encode({k: _array(net, k) for k in names})

@@ -11,12 +11,14 @@ as their count and their gaps. The wall-code tables are stored bead by bead (a b
 change slowly from frame to frame). Every step here is exact: `decode(encode(a)) == a` bit
 for bit, in the original order.
 
-Lossy is only `MANTISSA_BITS`: the geometries of the effects beyond the paper (the near pairs'
-mean gap, the impacts' Sun & Chen geometry), rounded to that many mantissa bits when the
-network is made (`reduced.network.network_from_radii`) and when it is written, so a
-calibration's network in memory and on disk are the same. Relative error at most
-`reduced.packing.mantissa_bound(MANTISSA_BITS)` (2**-8 = 0.39 %) per value; the paper's own
-physics (wall and bead-bead contacts, their runs and geometry) is kept exactly.
+Lossy is only `MANTISSA_BITS`, and not here: the geometries of the effects beyond the paper
+(the near pairs' mean gap, the impacts' Sun & Chen geometry) are rounded to that many mantissa
+bits when a calibration makes the network (`reduced.network.network_from_radii`, or
+`reduced.network.rounded` for a file of before), so that the network in memory and on disk are
+the same; rounded, their low bytes are zeros, which cost almost nothing packed. Relative error
+at most `reduced.packing.mantissa_bound` (2**-8 = 0.39 % at 7 bits) per value; the paper's own
+physics (wall and bead-bead contacts, their runs and geometry) is kept exactly. A file states
+the members it holds rounded (`mantissa_bits`).
 """
 from __future__ import annotations
 
@@ -131,12 +133,12 @@ def encode(a: dict) -> tuple[dict, dict]:
             s["near_out"] = out
         else:
             s["near_w"] = n["near_w"].astype(np.float32)
-        s["near_h"] = round_mantissa(n["near_h"], MANTISSA_BITS["near_h"])
+        s["near_h"] = n["near_h"].astype(np.float32)
     if "imp_frame" in a:
         s["imp_dframe"] = smallest_int(np.diff(a["imp_frame"].astype(np.int64), prepend=0))
         s["imp_bead"] = smallest_int(a["imp_bead"])
         s["imp_kind"] = a["imp_kind"].astype(np.uint8)
-        s["imp_g"] = round_mantissa(a["imp_g"], MANTISSA_BITS["imp_g"])
+        s["imp_g"] = a["imp_g"].astype(np.float32)
         pf, pi, pj = (a[f"pimp_{k}"].astype(np.int64) for k in ("frame", "i", "j"))
         # stored by pair (then frame); restored to frame order on reading when it was in
         # frame order (then pair), as recorded: a stable sort both ways keeps ties' order
@@ -156,9 +158,10 @@ def encode(a: dict) -> tuple[dict, dict]:
             s.update(_key_streams("pimp", (pi, pj)))
             same = _same_as_previous(pi, pj)
             s["pimp_gap"] = smallest_int(pf - np.where(same, np.concatenate(([0], pf[:-1])), 0))
-        s["pimp_g"] = round_mantissa(a["pimp_g"][order], MANTISSA_BITS["pimp_g"])
+        s["pimp_g"] = a["pimp_g"][order].astype(np.float32)
         meta["pair_impacts_by_pair"] = by_pair
-    meta["mantissa_bits"] = {k: v for k, v in MANTISSA_BITS.items() if k in s}
+    meta["mantissa_bits"] = {k: v for k, v in MANTISSA_BITS.items()
+                             if k in s and np.array_equal(round_mantissa(s[k], v), s[k])}
     return s, meta
 
 

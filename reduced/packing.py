@@ -157,8 +157,8 @@ def smallest_int(a) -> np.ndarray:
 
 
 def round_mantissa(x, bits: int) -> np.ndarray:
-    """float32 `x` rounded to nearest with `bits` of its 23 mantissa bits kept: relative
-    error at most 2**-(bits + 1) for every finite value (zero stays zero); idempotent. The
+    """float32 `x` rounded to nearest (ties to even) with `bits` of its 23 mantissa bits kept:
+    relative error at most 2**-(bits + 1) for every finite value (zero stays zero); idempotent. The
     dropped bits are zeros, which the byte shuffle and xz then store for almost nothing."""
     if not 0 <= bits <= 23:
         raise ValueError("bits must be in 0..23")
@@ -167,7 +167,8 @@ def round_mantissa(x, bits: int) -> np.ndarray:
         return x.copy()
     drop = 23 - bits
     u = x.view(np.uint32).astype(np.uint64)
-    u = ((u + (1 << (drop - 1))) >> drop) << drop  # a carry into the exponent is exact rounding
+    # to nearest, ties to even (unbiased); a carry into the exponent is still exact rounding
+    u = ((u + ((1 << (drop - 1)) - 1) + ((u >> drop) & 1)) >> drop) << drop
     return u.astype(np.uint32).view(np.float32)
 
 

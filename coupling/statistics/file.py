@@ -15,16 +15,19 @@ numbers, the network as an npz in base64) read unchanged.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 import tempfile
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 
 from coupling.errors import InputError
-from reduced.network import NetworkError, network_from_text, network_to_text
+from reduced import network_streams
+from reduced.network import NetworkError, network_from_text, network_to_text, rounded
 from reduced.packing import PackingError, pack_floats, unpack_floats
 from reduced.statistics_record import (
     READABLE_VERSIONS,
@@ -459,8 +462,9 @@ def read_statistics(path) -> ContactStatistics:
 
 def main(argv=None) -> int:
     """`python -m coupling.statistics.file OLD NEW`: rewrite a statistics file in the current
-    encoding (the same record; the members `reduced.network_streams.MANTISSA_BITS` names rounded
-    as a new calibration rounds them). Exit 2 with one line when OLD is not a statistics file."""
+    encoding: the same record, with the network's members that a calibration rounds
+    (`reduced.network.rounded`) rounded. Exit 2 with one line when OLD is not a statistics
+    file."""
     import argparse
     import sys
 
@@ -475,6 +479,13 @@ def main(argv=None) -> int:
     except InputError as e:
         print(e, file=sys.stderr)
         return 2
+    if stats.network is not None:
+        stats = dataclasses.replace(stats, network=rounded(stats.network))
+    when = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    note = (f"{when}: rewritten in schema version {SCHEMA_VERSION} by `python -m "
+            f"coupling.statistics.file`; network members rounded to mantissa bits "
+            f"{network_streams.MANTISSA_BITS} as a calibration rounds them, the rest unchanged")
+    stats = dataclasses.replace(stats, provenance={**stats.provenance, "recoded": note})
     write_statistics(stats, a.new)
     print(f"{a.new}: {a.new.stat().st_size / 1e6:.2f} MB (was {a.old.stat().st_size / 1e6:.2f} MB)")
     return 0

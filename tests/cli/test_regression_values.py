@@ -208,10 +208,40 @@ def npz_values(text: str) -> dict:
     return out
 
 
+def stream_values(network: dict) -> dict:
+    """The arrays of a network in the stream encoding of statistics files version 2, by the
+    names and dtypes-free values `npz_values` gives those of version 1 (so that a network
+    stored either way compares member by member)."""
+    import numpy as np
+
+    from reduced.network import (_FIELDS, _IMPACT_FIELDS, _PATH_FIELDS, _array,
+                                 network_from_text)
+
+    net = network_from_text(network)
+    names = (_FIELDS + (_PATH_FIELDS if net.has_paths else ())
+             + (_IMPACT_FIELDS if net.has_impacts else ()))
+    out = {}
+    for name in sorted(names):
+        a = _array(net, name)
+        out[f"{name}.shape"] = list(a.shape)
+        out[f"{name}.sum"] = float(np.sum(a, dtype=np.float64))
+    return out
+
+
+def _numbers(obj, prefix: str) -> dict:
+    return {prefix + "len": len(obj), prefix + "sum": float(sum(float(v) for v in obj))}
+
+
 def flatten(obj, prefix="") -> dict:
     """Numbers, strings, booleans and None of a JSON object by their dotted path, volatile keys
-    left out; a list of numbers longer than 8 becomes its length and exact sum."""
+    left out; a list of numbers longer than 8 (or a packed one, `reduced.packing`) becomes its
+    length and exact sum, a recorded network its arrays' shapes and exact sums."""
+    from reduced.network import ENCODING
+    from reduced.packing import FLOATS_ENCODING, unpack_floats
+
     out = {}
+    if isinstance(obj, dict) and obj.get("encoding") == FLOATS_ENCODING:
+        return _numbers(unpack_floats(obj).tolist(), prefix)
     if isinstance(obj, dict):
         for k, v in obj.items():
             if volatile(k):
@@ -219,12 +249,16 @@ def flatten(obj, prefix="") -> dict:
             if k == "arrays" and obj.get("encoding") == "npz+base64":
                 out.update({f"{prefix}{k}.{n}": x for n, x in npz_values(v).items()})
                 continue
+            if k == "arrays" and obj.get("encoding") == ENCODING:
+                out.update({f"{prefix}{k}.{n}": x for n, x in stream_values(obj).items()})
+                continue
+            if k == "members" and obj.get("encoding") == ENCODING:
+                continue  # the streams' layout: `arrays` holds what they decode to
             out.update(flatten(v, f"{prefix}{k}."))
     elif isinstance(obj, list):
         if len(obj) > 8 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                 for v in obj):
-            out[prefix + "len"] = len(obj)
-            out[prefix + "sum"] = float(sum(float(v) for v in obj))
+            out.update(_numbers(obj, prefix))
         else:
             for i, v in enumerate(obj):
                 out.update(flatten(v, f"{prefix}{i}."))
