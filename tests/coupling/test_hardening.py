@@ -288,15 +288,55 @@ def test_a_malformed_statistics_file_names_the_file_and_the_field(tmp_path, edit
     assert key in e.value.keys, str(e.value)
 
 
+def _listed(value) -> list:
+    """A file's array as a list of numbers (version 2 packs the long ones)."""
+    from reduced.packing import unpack_floats
+
+    return unpack_floats(value).tolist() if isinstance(value, dict) else value
+
+
 def test_negative_episode_lengths_exit_2_end_to_end(tmp_path):
     """Issue 21 item 3: these gave exit 0 and a drying end half the true one."""
     p = _edited_stats(tmp_path, lambda o: o["wall"].__setitem__(
-        "episode_s", [-v for v in o["wall"]["episode_s"]]), source=STATS)
+        "episode_s", [-v for v in _listed(o["wall"]["episode_s"])]), source=STATS)
     scene = tmp_path / "s.toml"
     scene.write_text(PAPER.read_text().replace('"paper_drum.stats.json"', f'"{p.name}"'))
     rc, out, err = lyodrum("estimate", scene)
-    assert rc == 2 and err.strip() == (f"{p}: wall.episode_s: entry 0 = {-json.loads(STATS.read_text())['wall']['episode_s'][0]:g} "
+    first = _listed(json.loads(STATS.read_text())["wall"]["episode_s"])[0]
+    assert rc == 2 and err.strip() == (f"{p}: wall.episode_s: entry 0 = {-first:g} "
                                        "is out of range: must be above 0")
+
+
+def _flip(text: str, at: int) -> str:
+    return text[:at] + ("0" if text[at] != "0" else "1") + text[at + 1:]
+
+
+PACKED_CASES = [  # version 2 (the paper file): packed arrays and the network's streams
+    ("packed-array-truncated", lambda o: o["pairs"]["lifetime_s"].__setitem__(
+        "data", o["pairs"]["lifetime_s"]["data"][:-50]), "pairs.lifetime_s"),
+    ("packed-array-corrupt", lambda o: o["wall"]["gap_s"].__setitem__(
+        "data", _flip(o["wall"]["gap_s"]["data"], 100)), "wall.gap_s"),
+    ("packed-array-length", lambda o: o["caps"]["episode_s"].__setitem__("n", 3), "caps.episode_s"),
+    ("packed-array-negative", lambda o: o["wall"].__setitem__("episode_s", __import__(
+        "reduced.packing").packing.pack_floats(-np.ones(100))), "wall.episode_s"),
+    ("network-stream-missing", lambda o: o["network"].__setitem__(
+        "members", [m for m in o["network"]["members"] if m[0] != "pair_gap"]), "network.arrays"),
+    ("network-stream-corrupt", lambda o: o["network"].__setitem__(
+        "arrays", _flip(o["network"]["arrays"], 5000)), "network.arrays"),
+    ("network-stream-type", lambda o: o["network"]["members"][0].__setitem__(1, "<f8"),
+     "network.arrays"),
+]
+
+
+@pytest.mark.parametrize("edit, key", [pytest.param(e, k, id=n) for n, e, k in PACKED_CASES])
+def test_a_malformed_packed_statistics_file_names_the_file_and_the_field(tmp_path, edit, key):
+    from coupling.statistics.file import read_statistics
+
+    p = _edited_stats(tmp_path, edit, source=STATS)
+    with pytest.raises(InputError) as e:
+        read_statistics(p)
+    assert str(e.value).startswith(str(p)) and "\n" not in str(e.value)
+    assert key in e.value.keys, str(e.value)
 
 
 def test_the_shipped_statistics_files_and_the_geometric_estimate_read(tmp_path):

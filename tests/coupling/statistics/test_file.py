@@ -164,3 +164,101 @@ def _assert_same_records(a, b) -> None:
         else:
             np.testing.assert_array_equal(x, y)
 
+
+
+def _long_stats(scene):
+    """A record with arrays long enough to be packed, and a network with paths and impacts."""
+    from tests.reduced.test_network_streams import recorded
+
+    rng = np.random.default_rng(7)
+    s = sample_stats(scene)
+    net = recorded(n_frames=120, n_beads=500)
+    pairs = dataclasses.replace(s.pairs, a_m=rng.uniform(1e-6, 2e-5, 3000),
+                                lifetime_s=rng.integers(1, 400, 20_000) * 0.02)
+    wall = dataclasses.replace(s.wall, episode_s=rng.integers(1, 90, 500) * 0.02,
+                               episode_a_m=rng.uniform(1e-6, 2e-5, 500),
+                               gap_s=rng.integers(1, 300, 499) * 0.02)
+    return dataclasses.replace(s, pairs=pairs, wall=wall, network=net)
+
+
+def _as_version_1(obj: dict) -> dict:
+    """The JSON object the writer of version 1 made of the same record: lists of numbers, and
+    the network as an npz (indices as uint16, as it compacted them) in base64."""
+    import base64
+    import io
+
+    from reduced.network import (_FIELDS, _IMPACT_FIELDS, _PATH_FIELDS, _array,
+                                 network_from_text)
+    from reduced.packing import FLOATS_ENCODING, unpack_floats
+
+    def lists(x):
+        if isinstance(x, dict) and x.get("encoding") == FLOATS_ENCODING:
+            return unpack_floats(x).tolist()
+        return {k: lists(v) for k, v in x.items()} if isinstance(x, dict) else x
+
+    out = {k: lists(v) for k, v in obj.items() if k != "network"}
+    out["schema_version"] = 1
+    net = network_from_text(obj["network"])
+    arrays = {}
+    for k in _FIELDS + _PATH_FIELDS + _IMPACT_FIELDS:
+        a = _array(net, k)
+        small = a.dtype.kind == "i" and k not in ("imp_kind",)
+        arrays[k] = a.astype(np.uint16) if small else a
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    out["network"] = {k: v for k, v in obj["network"].items()
+                      if k in ("frame_dt_s", "n_frames", "n_beads", "gas_cutoff_m", "impacts")}
+    out["network"].update(encoding="npz+base64",
+                          arrays=base64.b64encode(buf.getvalue()).decode("ascii"))
+    return out
+
+
+def test_long_arrays_are_packed_and_read_back_bit_for_bit(tmp_path):
+    s = _long_stats(paper_scene())
+    p = write_statistics(s, tmp_path / "v2.json")
+    obj = json.loads(p.read_text())
+    assert obj["schema_version"] == 2
+    assert obj["pairs"]["lifetime_s"]["encoding"] == "f8+xz+base85"
+    assert isinstance(obj["caps"]["episode_s"], list)  # short: stays readable
+    back = read_statistics(p)
+    for a, b in ((s.pairs.lifetime_s, back.pairs.lifetime_s), (s.pairs.a_m, back.pairs.a_m),
+                 (s.wall.episode_s, back.wall.episode_s), (s.wall.gap_s, back.wall.gap_s),
+                 (s.wall.episode_a_m, back.wall.episode_a_m)):
+        assert a.tobytes() == b.tobytes()
+    _assert_same_records(s.network, back.network)
+    # 20,000 lifetimes of 400 distinct values: under 1.5 bytes each (as JSON text: ~5)
+    assert len(json.dumps(obj["pairs"]["lifetime_s"])) < 1.5 * 20_000
+
+
+def test_a_version_1_file_reads_as_it_did(tmp_path):
+    s = _long_stats(paper_scene())
+    new = json.loads(write_statistics(s, tmp_path / "v2.json").read_text())
+    old = tmp_path / "v1.json"
+    old.write_text(json.dumps(_as_version_1(new)))
+    a, b = read_statistics(old), read_statistics(tmp_path / "v2.json")
+    for x, y in ((a.pairs, b.pairs), (a.wall, b.wall), (a.caps, b.caps)):
+        for f in dataclasses.fields(x):
+            np.testing.assert_array_equal(getattr(x, f.name), getattr(y, f.name))
+    _assert_same_records(a.network, b.network)
+    assert a.mechanics == b.mechanics and a.provenance == b.provenance
+
+
+def test_rewriting_a_file_keeps_the_record_and_refuses_a_broken_one(tmp_path, capsys):
+    from coupling.statistics.file import main
+
+    s = _long_stats(paper_scene())
+    new = json.loads(write_statistics(s, tmp_path / "v2.json").read_text())
+    old = tmp_path / "v1.json"
+    old.write_text(json.dumps(_as_version_1(new)))
+    assert main([str(old), str(tmp_path / "again.json")]) == 0
+    back = read_statistics(tmp_path / "again.json")
+    _assert_same_records(s.network, back.network)  # already rounded: unchanged
+    np.testing.assert_array_equal(back.pairs.lifetime_s, s.pairs.lifetime_s)
+    assert "rewritten in schema version 2" in back.provenance["recoded"]
+    broken = tmp_path / "broken.json"
+    broken.write_text(old.read_text()[:1000])
+    capsys.readouterr()
+    assert main([str(broken), str(tmp_path / "x.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(str(broken)) and err.count("\n") == 1
+    assert not (tmp_path / "x.json").exists()

@@ -1,0 +1,147 @@
+"""How big is a contact statistics file, and what does a calibration hold in memory, by bed size?
+
+    .venv/bin/python benchmarks/stats_file_size.py [--runs 500:3,2000:3,5000:3,2000:6]
+
+1. The shipped paper file (`scenes/paper_drum.stats.json`), part by part (the network, each
+   long list), beside the same file in version 1 (`git show OLD_COMMIT:...`, when the history
+   is there).
+2. `lyodrum calibrate` of the paper bed scaled along the axis (`drum.length` = 40 mm x N / 500,
+   so the cross-section, the fill and the flow per unit length are the paper's) for each
+   `N:SECONDS` of `--runs` (simulated seconds, with `--allow-short`), one numba thread, under
+   `/usr/bin/time -v`: the file's size and parts and the peak resident memory. Both are fitted
+   as `a + b * beads + c * bead-frames` (the file by the window's frames, the memory by the
+   frames sampled, warm-up included) and projected to 50,000 beads over the default
+   calibration length (3 drum revolutions: 30 s at 6 rpm, 1500 frames at 0.02 s, taken as
+   the window too: an upper bound).
+Writes `results/stats_file_size.json`. ~10 min on the 2-core machine (the 5,000-bead run
+most of it).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenes" / "paper_drum.toml"
+STATS = ROOT / "scenes" / "paper_drum.stats.json"
+#: the last commit whose paper file is version 1 (before the packing of issue 19 item 5)
+OLD_COMMIT = "bafe251"
+#: the projection: 50,000 beads over the default calibration (3 revolutions at 6 rpm)
+TARGET_BEADS = 50_000
+TARGET_FRAMES = 1500
+LIMITS = {"file_MB": 200.0, "peak_rss_GiB": 4.0}
+SAMPLING_S = 0.02  # the paper's sampling interval (coupling.statistics.calibrate)
+LISTS = (("pairs", "lifetime_s"), ("pairs", "a_m"), ("wall", "episode_s"),
+         ("wall", "episode_a_m"), ("wall", "gap_s"), ("caps", "episode_s"),
+         ("caps", "episode_a_m"), ("caps", "gap_s"))
+
+
+def parts(text: str) -> dict:
+    """Bytes of the file and of its large parts (as JSON text, as the file holds them)."""
+    obj = json.loads(text)
+    out = {"file_bytes": len(text.encode()), "schema_version": obj["schema_version"],
+           "network_bytes": len(json.dumps(obj.get("network"))),
+           "network_encoding": (obj.get("network") or {}).get("encoding")}
+    for sec, key in LISTS:
+        if obj.get(sec) is not None:
+            out[f"{sec}.{key}_bytes"] = len(json.dumps(obj[sec][key]))
+    net = obj.get("network") or {}
+    out["network_n_frames"] = net.get("n_frames")
+    out["network_n_beads"] = net.get("n_beads")
+    return out
+
+
+def paper_files() -> dict:
+    out = {"new": parts(STATS.read_text())}
+    old = subprocess.run(["git", "show", f"{OLD_COMMIT}:scenes/paper_drum.stats.json"],
+                         cwd=ROOT, capture_output=True, text=True)
+    out["old"] = parts(old.stdout) if old.returncode == 0 else None
+    out["old_commit"] = OLD_COMMIT
+    return out
+
+
+def _max_rss_kB(stderr: str) -> int:
+    m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", stderr)
+    return int(m.group(1)) if m else -1
+
+
+def calibrate(n: int, seconds: float, folder: Path) -> dict:
+    out = folder / f"n{n}_{seconds:g}s.stats.json"
+    duration = f"{seconds:g} s"
+    length_mm = 40.0 * n / 500
+    argv = ["/usr/bin/time", "-v", sys.executable, "-m", "cli", "calibrate", str(PAPER),
+            "--set", f"beads.count={n}", "--set", f"drum.length={length_mm:g} mm",
+            "--duration", duration, "--allow-short", "--out", str(out), "--json"]
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1",
+           "LYODRUM_CACHE_DIR": str(folder / "cache")}  # not the user's cache
+    p = subprocess.run(argv, cwd=ROOT, env=env, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise SystemExit(f"calibrate of {n} beads failed:\n{p.stderr[-3000:]}")
+    row = {"beads": n, "drum_length_mm": length_mm, "duration": duration,
+           "peak_rss_bytes": 1024 * _max_rss_kB(p.stderr), **parts(out.read_text())}
+    row["bead_frames"] = row["network_n_frames"] * n
+    row["sampled_bead_frames"] = int(round(seconds / SAMPLING_S)) * n
+    try:
+        row["wall_time_s"] = json.loads(p.stdout).get("wall_time_s")
+    except json.JSONDecodeError:
+        row["wall_time_s"] = None
+    return row
+
+
+def fit(rows, key, frames) -> dict:
+    """Least squares `key = a + b * beads + c * frames` (`frames` the rows' bead-frames key; `b`
+    dropped when the runs cannot tell it apart), and the projection to the target bed."""
+    n = np.array([r["beads"] for r in rows], float)
+    x = np.array([r[frames] for r in rows], float)
+    y = np.array([r[key] for r in rows], float)
+    cols = [np.ones_like(n), n, x]
+    if np.linalg.matrix_rank(np.column_stack(cols)) < 3:
+        cols = [np.ones_like(n), x]
+    coef = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
+    a, b, c = (coef[0], coef[1], coef[2]) if len(cols) == 3 else (coef[0], 0.0, coef[1])
+    target = TARGET_BEADS * TARGET_FRAMES
+    resid = y - np.column_stack(cols) @ coef
+    return {"a": float(a), "b_per_bead": float(b), "c_per_bead_frame": float(c),
+            "max_abs_residual": float(np.abs(resid).max()), "target_bead_frames": target,
+            "projected": float(a + b * TARGET_BEADS + c * target)}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", default="500:3,2000:3,5000:3,2000:6",
+                    help="BEADS:SIMULATED_SECONDS,...")
+    a = ap.parse_args()
+    figures = {"paper": paper_files(), "calibrations": []}
+    with tempfile.TemporaryDirectory() as d:
+        for spec in a.runs.split(","):
+            n, seconds = spec.split(":")
+            row = calibrate(int(n), float(seconds), Path(d))
+            print(json.dumps(row), file=sys.stderr)
+            figures["calibrations"].append(row)
+    rows = figures["calibrations"]
+    size = fit(rows, "file_bytes", "bead_frames")
+    rss = fit(rows, "peak_rss_bytes", "sampled_bead_frames")
+    figures["projection"] = {
+        "beads": TARGET_BEADS, "frames": TARGET_FRAMES,
+        "file": size, "peak_rss": rss,
+        "file_MB": size["projected"] / 1e6, "peak_rss_GiB": rss["projected"] / 2 ** 30,
+        "limits": LIMITS,
+        "within_limits": {"file": size["projected"] / 1e6 < LIMITS["file_MB"],
+                          "memory": rss["projected"] / 2 ** 30 < LIMITS["peak_rss_GiB"]},
+    }
+    bench_record.write("stats_file_size", figures)
+    print(json.dumps(figures["projection"], indent=1))
+
+
+if __name__ == "__main__":
+    main()
