@@ -15,8 +15,16 @@ was unchanged. On the machine of 2026-12-24 (AMD EPYC, numpy 2.4.6, numba 0.68.1
 2.8e-15, 1.9e-15; the penetration case's energy-closure residual by 8e-4 of itself, its times by at most
 7e-7) at the unchanged code of cc828b0: recomputed there with `--only`, and the pressure-recipe
 work of issue 16 reproduced them bit for bit; it added one column to `sweep`'s table
-(`process_quantities.vapour_volume_flow_basis`), recomputed at a852d98 (the file's `commit`),
-every number unchanged. To recompute, run
+(`process_quantities.vapour_volume_flow_basis`), recomputed at a852d98,
+every number unchanged. Issue 19 item 5 (statistics files version 2: packed arrays, the network
+as packed streams, its gas-gap and impact geometry rounded to 7 mantissa bits) recomputed
+`calibrate` with `--only` at 1bc5bbf (the file's `commit`): only `schema_version` (1 -> 2), the
+network's `encoding`, its new keys `mantissa_bits` and `pair_impacts_by_pair`, and the sums of
+the three rounded members changed (`imp_g` by -2.3e-4, `near_h` by +2.5e-4, `pimp_g` by -4.6e-5
+of themselves); the other 168 values (every list, and the network's other arrays, which
+`flatten` decodes to the names and sums of version 1) bit for bit. `estimate` (the paper
+scene on its rewritten file) and `validate_reduced_replay` were checked there unchanged
+(0 of 138 and 0 of 143 values). To recompute, run
 this module as a script on a checkout (here on 674eb5c, as first done):
 
     git worktree add /tmp/base 674eb5c
