@@ -69,6 +69,8 @@ INDEX = {
                           "0.5-1.5 h (3 thermal DEM seeds)"),
     "fit_study.py": ("Does `lyodrum fit` recover known parameters with honest 95 % intervals (coverage over noise seeds; full thermal DEM data), and what does a two-parameter fit cost?",
                      "coverage ~15-30 min (50 fits), dem ~10-20 min, cost ~5-10 min"),
+    "stats_file_size.py": ("How big is a contact statistics file (the paper bed's, version 1 against 2), what does a calibration hold in memory by bed size, and do the results on the rewritten file stay the same?",
+                           "~15 min for the bed sizes; `--compare` ~10 min (14 reduced runs)"),
     "revalidate_reduced.py": ("Does today's reduced model still match DEM runs already made (a `validate_paper.py` JSON)?",
                               "about a minute (the reduced side only)"),
 }
@@ -81,6 +83,24 @@ TOOLS = {"bench_record.py": "writes a script's figures to results/ with commit, 
 
 def _hours(t) -> str:
     return "—" if t is None else f"{t:,.0f} s ({t / 3600:.2f} h)"
+
+
+def stats_file_size_rows(figures) -> dict:
+    """`stats_file_size.py`: the calibrations by bed size and the 50,000-bead projection."""
+    rows = [[f"{r['beads']:,}", f"{r['drum_length_mm']:g} mm", r["duration"],
+             f"{r['network_n_frames']:,}", f"{r['bead_frames']:,}",
+             f"{r['file_bytes'] / 1e6:.2f}", f"{r['network_bytes'] / 1e6:.2f}",
+             f"{r['file_bytes'] / r['bead_frames']:.2f}", f"{r['peak_rss_bytes'] / 2 ** 20:,.0f}"]
+            for r in figures["calibrations"]]
+    p = figures["projection"]
+    rows.append([f"**{p['beads']:,}** (fit)", "—", "3 revolutions", f"{p['frames']:,}",
+                 f"{p['beads'] * p['frames']:,}", f"**{p['file_MB']:.0f}**", "—",
+                 f"{p['file']['c_per_bead_frame']:.2f} (slope)",
+                 f"**{p['peak_rss_GiB'] * 1024:,.0f}** ({p['peak_rss']['c_per_bead_frame']:.0f} B "
+                 "per sampled bead-frame)"])
+    return {"columns": ["beads", "drum length", "simulated", "window frames", "bead-frames",
+                        "file [MB]", "network [MB]", "file B / bead-frame", "peak RSS [MiB]"],
+            "rows": rows}
 
 
 def penetration_rows(figures) -> dict:
@@ -202,6 +222,7 @@ FROM_RESULTS = {("results/validate_paper.json", "heat_paths"): validation_rows}
 
 #: tables rendered from a script's own figures (`<!-- table: results/F.json#figures -->`)
 FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
+                "results/stats_file_size.json": stats_file_size_rows,
                 "results/dem_step_cost.json": dem_step_cost_rows,
                 "results/reduced_scaling_gasrad.json": reduced_scaling_modes_rows,
                 "results/thermal_update_cost.json": thermal_update_cost_rows,

@@ -1,6 +1,7 @@
 """How big is a contact statistics file, and what does a calibration hold in memory, by bed size?
 
     .venv/bin/python benchmarks/stats_file_size.py [--runs 500:3,2000:3,5000:3,2000:6]
+    .venv/bin/python benchmarks/stats_file_size.py --compare
 
 1. The shipped paper file (`scenes/paper_drum.stats.json`), part by part (the network, each
    long list), beside the same file in version 1 (`git show OLD_COMMIT:...`, when the history
@@ -15,6 +16,12 @@
    the window too: an upper bound).
 Writes `results/stats_file_size.json`. ~10 min on the 2-core machine (the 5,000-bead run
 most of it).
+
+`--compare`: are the results the same on the rewritten paper file? `lyodrum estimate` of the
+paper scene (its own effects; and with the gas gap, radiation and collisional conduction on),
+and `benchmarks/revalidate_reduced.py` of each stored `validate_paper*.json` (the reduced side
+against the same DEM runs, its heat paths as those runs had them), once on the version-1 file
+of `OLD_COMMIT` and once on today's. Writes `results/stats_file_size_compare.json` (~10 min).
 """
 from __future__ import annotations
 
@@ -116,11 +123,84 @@ def fit(rows, key, frames) -> dict:
             "projected": float(a + b * TARGET_BEADS + c * target)}
 
 
+ESTIMATES = {"paper": [], "gas+radiation+collisional": [
+    "effects.gas_conduction=true", "effects.radiation=true", "effects.collisional_conduction=true"]}
+#: the stored validations and the heat paths their DEM runs had (the JSON does not keep them)
+VALIDATIONS = {"validate_paper": [],
+               "validate_paper_coll": ["effects.collisional_conduction=true"],
+               "validate_paper_gas": ["effects.gas_conduction=true"],
+               "validate_paper_rad": ["effects.radiation=true"],
+               "validate_paper_gasrad": ["effects.gas_conduction=true", "effects.radiation=true"]}
+VALIDATION_KEYS = ("drying_end_rel_error", "primary_drying_end_rel_error", "max_abs_dX_mean",
+                   "max_abs_dT_mean_K", "max_abs_dX_min", "max_abs_dX_max")
+
+
+def _sets(items):
+    return [a for x in items for a in ("--set", x)]
+
+
+def _rel(new, old):
+    return None if old in (None, 0) or new is None else new / old - 1.0
+
+
+def compare() -> dict:
+    """The same estimates and revalidations on the version-1 and the version-2 paper file."""
+    results = ROOT / "benchmarks" / "results"
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        old = subprocess.run(["git", "show", f"{OLD_COMMIT}:scenes/paper_drum.stats.json"],
+                             cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        files = {"old": d / "old.stats.json", "new": STATS}
+        files["old"].write_text(old)
+        out = {"old_commit": OLD_COMMIT, "estimates": {}, "validations": {}}
+        for name, extra in ESTIMATES.items():
+            got = {}
+            for which, f in files.items():
+                p = subprocess.run([sys.executable, "-m", "cli", "estimate", str(PAPER), "--json",
+                                    *_sets([f"reduced.statistics={f}", *extra])],
+                                   cwd=ROOT, capture_output=True, text=True, check=True)
+                r = json.loads(p.stdout)
+                got[which] = {k: r[k] for k in ("drying_end_s", "primary_drying_end_s",
+                                                "drying_end_ci_s", "solver_mode")}
+            got["rel_diff"] = {k: _rel(got["new"][k], got["old"][k])
+                               for k in ("drying_end_s", "primary_drying_end_s")}
+            out["estimates"][name] = got
+        for name, extra in VALIDATIONS.items():
+            got = {}
+            for which, f in files.items():
+                src = d / f"{name}_{which}.json"
+                src.write_text((results / f"{name}.json").read_text())
+                (d / f"{name}_{which}.dem.csv").write_text(
+                    (results / f"{name}.dem.csv").read_text())
+                subprocess.run([sys.executable, str(ROOT / "benchmarks" / "revalidate_reduced.py"),
+                                str(src), *_sets([f"reduced.statistics={f}", *extra])],
+                               cwd=ROOT, capture_output=True, text=True, check=True)
+                r = json.loads(src.read_text())
+                got[which] = {**{k: r[k] for k in VALIDATION_KEYS},
+                              "drying_end_s": r["drying_end_s"]["reduced"],
+                              "primary_drying_end_s": r["primary_drying_end_s"]["reduced"],
+                              "thermal_time_scaling": r["thermal_time_scaling"],
+                              "solver_mode": r["reduced_solver_mode"],
+                              "acceptance": r["acceptance"]}
+            got["diff"] = {k: got["new"][k] - got["old"][k] for k in VALIDATION_KEYS}
+            got["rel_diff"] = {k: _rel(got["new"][k], got["old"][k])
+                               for k in ("drying_end_s", "primary_drying_end_s")}
+            got["same_verdicts"] = got["new"]["acceptance"] == got["old"]["acceptance"]
+            out["validations"][name] = got
+            print(name, json.dumps(got["rel_diff"]), got["same_verdicts"], file=sys.stderr)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", default="500:3,2000:3,5000:3,2000:6",
                     help="BEADS:SIMULATED_SECONDS,...")
+    ap.add_argument("--compare", action="store_true",
+                    help="the estimates and revalidations on the old and the new paper file")
     a = ap.parse_args()
+    if a.compare:
+        bench_record.write("stats_file_size_compare", compare())
+        return
     figures = {"paper": paper_files(), "calibrations": []}
     with tempfile.TemporaryDirectory() as d:
         for spec in a.runs.split(","):

@@ -21,7 +21,12 @@ for like):
 - Bead-bead contact lifetimes: runs of one pair's presence, with the same bridging rule.
 - The window's contacts themselves (`reduced.network.ContactNetwork`: runs with the same
   bridging rule, each with its mean `2a`, bridged samples as 0) are kept for the reduced
-  model's replay of scaled runs.
+  model's replay of scaled runs: its last `MAX_NETWORK_BEAD_FRAMES / n_beads` frames when the
+  window holds more (a bed of 10^4-10^5 beads), so that the file stays ~2.8 bytes per bead-frame
+  x that (< 150 MB); every other statistic is of the whole window. The replay of such a network
+  wraps after the shorter window (correlations beyond it are cut, as beyond any window), and
+  the renewal model's gas-gap and radiation exposures come from fewer frames (more sampling
+  noise, no bias). A network of fewer frames is what `provenance["network_frames"]` states.
 - Sampling errors: batch means over `n_batches` contiguous sub-windows, SE = std / sqrt(B):
   the error of this run's time average. A bed that does not move (0 rpm) has SE 0, which
   says nothing about another fill of the same scene (another seed).
@@ -42,6 +47,9 @@ DEFAULT_BRIDGING_S = 0.1
 DEFAULT_BATCHES = 8
 #: At most this many bead-bead radius samples are stored (evenly thinned).
 MAX_PAIR_RADIUS_SAMPLES = 20000
+#: the most bead-frames the recorded network keeps (the paper bed's window: 2.7e6); measured
+#: ~2.8 bytes each in the file (benchmarks/results/stats_file_size.json): <= ~140 MB
+MAX_NETWORK_BEAD_FRAMES = 5e7
 
 
 # ------------------------------------------------------------------ Hertz geometry (§2)
@@ -257,10 +265,21 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
         coordination_number=float(coordination.mean()), mean_a_m=_mean_or_nan(a_pair),
         a_m=a_pair[::thin].copy(), lifetime_s=life, force_percentiles_N=force_percentiles(
             samples.pair_F))
+    # a bed too large for the whole window: the network of its last frames (module docstring)
+    lo = max(0, samples.n_frames - int(MAX_NETWORK_BEAD_FRAMES // samples.n_beads))
+    pf, pi, pj, pa = samples.pair_frame, samples.pair_i, samples.pair_j, a_pair
+    if lo:
+        keep = pf >= lo
+        pf, pi, pj, pa = pf[keep] - lo, pi[keep], pj[keep], pa[keep]
+        paths = None if paths is None else paths.frames(lo, samples.n_frames)
     network = network_from_radii(
-        a_wall, a_cap if caps else np.zeros_like(a_wall), samples.pair_frame, samples.pair_i,
-        samples.pair_j, a_pair, dt, nbridge, paths=paths)
+        a_wall[lo:], (a_cap if caps else np.zeros_like(a_wall))[lo:], pf, pi, pj, pa, dt,
+        nbridge, paths=paths)
     prov = dict(provenance or {})
+    if lo:
+        prov["network_frames"] = {"kept": samples.n_frames - lo, "of": samples.n_frames,
+                                  "rule": f"the window's last frames, at most "
+                                          f"{MAX_NETWORK_BEAD_FRAMES:.3g} bead-frames"}
     prov.setdefault("method", "")
     prov["censored"] = {"wall_episodes": cens_wall, "cap_episodes": cens_caps,
                         "pair_contacts": cens_pairs}

@@ -169,3 +169,38 @@ def test_flow_statistics_known_answers():
     assert st["wall_contact_angle_deg"]["share_above_60"] == 0.5
     assert st["beads_high_on_rising_wall"]["mean"] == 2.0
     assert st["sampling_errors"]["coordination_number"] == 0.0  # constant in every batch
+
+
+def test_a_bed_beyond_the_network_cap_keeps_the_last_frames_and_every_other_statistic(
+        monkeypatch):
+    """MAX_NETWORK_BEAD_FRAMES: the network of the window's last frames, exactly the network of
+    those frames alone; the episodes and lifetimes of the whole window, as without the cap."""
+    from coupling.statistics import calibration
+
+    rng = np.random.default_rng(8)
+    dt, T, N = 0.02, 300, 12
+    F = np.where(rng.random((T, N)) < 0.3, rng.uniform(1e-4, 3e-3, (T, N)), 0.0)
+    frame = np.repeat(np.arange(T), 4)
+    i = rng.integers(0, N - 1, frame.size)
+    j = i + 1 + rng.integers(0, N - 1 - i)
+    key = np.unique(np.array([frame, i, j]).T, axis=0)
+    s = ContactSamples(dt=dt, t0=0.0, wall_F=F, cap_F=np.zeros_like(F),
+                       pair_frame=key[:, 0], pair_i=key[:, 1], pair_j=key[:, 2],
+                       pair_F=rng.uniform(1e-4, 3e-3, key.shape[0]))
+    kw = dict(R=2.5e-3, R_drum=60e-3, E_bead=25e9, nu_bead=0.4, E_wall=200e9, nu_wall=0.3,
+              caps=False)
+    whole = contact_statistics(s, **kw)
+    monkeypatch.setattr(calibration, "MAX_NETWORK_BEAD_FRAMES", 100 * N)
+    capped = contact_statistics(s, **kw)
+    assert whole.network.n_frames == T and capped.network.n_frames == 100
+    assert capped.provenance["network_frames"]["kept"] == 100
+    assert "network_frames" not in whole.provenance
+    for a, b in ((whole.wall.episode_s, capped.wall.episode_s),
+                 (whole.pairs.lifetime_s, capped.pairs.lifetime_s)):
+        np.testing.assert_array_equal(a, b)
+    last = s.frames(T - 100, T)
+    alone = contact_statistics(last, **kw).network
+    for rec in ("wall", "pairs"):
+        for k in ("f0", "f1", "g"):
+            np.testing.assert_array_equal(getattr(getattr(capped.network, rec), k),
+                                          getattr(getattr(alone, rec), k))
