@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/stats_file_size.py [--runs 500:3,2000:3,5000:3,2000:6]
     .venv/bin/python benchmarks/stats_file_size.py --compare
+    .venv/bin/python benchmarks/stats_file_size.py --refit results/stats_file_size.json
 
 1. The shipped paper file (`scenes/paper_drum.stats.json`), part by part (the network, each
    long list), beside the same file in version 1 (`git show OLD_COMMIT:...`, when the history
@@ -105,14 +106,15 @@ def calibrate(n: int, seconds: float, folder: Path) -> dict:
     return row
 
 
-def fit(rows, key, frames) -> dict:
+def fit(rows, key, frames, per_bead=True) -> dict:
     """Least squares `key = a + b * beads + c * frames` (`frames` the rows' bead-frames key; `b`
-    dropped when the runs cannot tell it apart), and the projection to the target bed."""
+    dropped when the runs cannot tell it apart or `per_bead` is false), and the projection to
+    the target bed."""
     n = np.array([r["beads"] for r in rows], float)
     x = np.array([r[frames] for r in rows], float)
     y = np.array([r[key] for r in rows], float)
     cols = [np.ones_like(n), n, x]
-    if np.linalg.matrix_rank(np.column_stack(cols)) < 3:
+    if not per_bead or np.linalg.matrix_rank(np.column_stack(cols)) < 3:
         cols = [np.ones_like(n), x]
     coef = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
     a, b, c = (coef[0], coef[1], coef[2]) if len(cols) == 3 else (coef[0], 0.0, coef[1])
@@ -197,9 +199,15 @@ def main():
                     help="BEADS:SIMULATED_SECONDS,...")
     ap.add_argument("--compare", action="store_true",
                     help="the estimates and revalidations on the old and the new paper file")
+    ap.add_argument("--refit", metavar="F.json", help="refit the calibrations of a results file")
     a = ap.parse_args()
     if a.compare:
         bench_record.write("stats_file_size_compare", compare())
+        return
+    if a.refit:  # the projection again from a results file's calibrations (no new runs)
+        old = json.loads(Path(a.refit).read_text())["figures"]
+        old["projection"] = projection(old["calibrations"])
+        bench_record.write("stats_file_size", old)
         return
     figures = {"paper": paper_files(), "calibrations": []}
     with tempfile.TemporaryDirectory() as d:
@@ -208,19 +216,36 @@ def main():
             row = calibrate(int(n), float(seconds), Path(d))
             print(json.dumps(row), file=sys.stderr)
             figures["calibrations"].append(row)
-    rows = figures["calibrations"]
-    size = fit(rows, "file_bytes", "bead_frames")
-    rss = fit(rows, "peak_rss_bytes", "sampled_bead_frames")
-    figures["projection"] = {
-        "beads": TARGET_BEADS, "frames": TARGET_FRAMES,
-        "file": size, "peak_rss": rss,
-        "file_MB": size["projected"] / 1e6, "peak_rss_GiB": rss["projected"] / 2 ** 30,
-        "limits": LIMITS,
-        "within_limits": {"file": size["projected"] / 1e6 < LIMITS["file_MB"],
-                          "memory": rss["projected"] / 2 ** 30 < LIMITS["peak_rss_GiB"]},
-    }
+    figures["projection"] = projection(figures["calibrations"])
     bench_record.write("stats_file_size", figures)
     print(json.dumps(figures["projection"], indent=1))
+
+
+def projection(rows) -> dict:
+    """The fits and the 50,000-bead projection; the network's part with the cap of
+    `coupling.statistics.calibration.MAX_NETWORK_BEAD_FRAMES` (the last frames kept)."""
+    from coupling.statistics.calibration import MAX_NETWORK_BEAD_FRAMES
+
+    for r in rows:
+        r["rest_bytes"] = r["file_bytes"] - r["network_bytes"]
+    size = fit(rows, "file_bytes", "bead_frames")
+    # the DEM's own per-bead memory (~2 kB, coupling.sizes.DEM_BYTES_PER_BEAD) is below what
+    # four runs can resolve (a free per-bead term came out negative): frames only
+    rss = fit(rows, "peak_rss_bytes", "sampled_bead_frames", per_bead=False)
+    net, rest = fit(rows, "network_bytes", "bead_frames"), fit(rows, "rest_bytes", "bead_frames")
+    kept = min(TARGET_BEADS * TARGET_FRAMES, MAX_NETWORK_BEAD_FRAMES)
+    capped = (net["a"] + net["b_per_bead"] * TARGET_BEADS + net["c_per_bead_frame"] * kept
+              + rest["projected"])
+    return {
+        "beads": TARGET_BEADS, "frames": TARGET_FRAMES,
+        "file": size, "peak_rss": rss, "network": net, "rest": rest,
+        "file_MB_uncapped": size["projected"] / 1e6,
+        "network_bead_frames_kept": kept, "file_MB": capped / 1e6,
+        "peak_rss_GiB": rss["projected"] / 2 ** 30,
+        "limits": LIMITS,
+        "within_limits": {"file": capped / 1e6 < LIMITS["file_MB"],
+                          "memory": rss["projected"] / 2 ** 30 < LIMITS["peak_rss_GiB"]},
+    }
 
 
 if __name__ == "__main__":

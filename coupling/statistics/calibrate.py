@@ -33,6 +33,10 @@ MIN_REVOLUTIONS = 2.0  # a shorter run is refused unless --allow-short; a shorte
 STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
 BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
+#: peak memory of a calibration per sampled bead-frame [bytes]: 326 measured by
+#: benchmarks/stats_file_size.py (peak RSS of 500-5,000 beads, 2026-12-24; the 64 assumed
+#: before was 5x short). A 50,000-bead default calibration (1500 frames) needs ~25 GB.
+PEAK_BYTES_PER_BEAD_FRAME = 330.0
 
 
 def default_duration(scene) -> float:
@@ -147,9 +151,12 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
         raise InputError("--duration", (), f"{duration:g} s: the contacts are sampled every "
                          f"{SAMPLE_S:g} s; a calibration needs at least "
                          f"{MIN_PARTIAL_FRAMES * SAMPLE_S:g} s")
-    # the samples kept: forces, gap codes and flags per bead, ~3 pairs per bead with 4 numbers
+    # the samples kept and their reduction (forces, gap codes and flags per bead, ~3 pairs and
+    # near pairs per bead, widened to float64/int64 and sorted): refused before the run when
+    # they cannot fit, not killed by the kernel an hour into it
     sizes.check_dem(scene, params, duration, option="--duration",
-                    frames={"--duration": (duration / SAMPLE_S, scene.beads.count * 64.0)},
+                    frames={"--duration": (duration / SAMPLE_S,
+                                           scene.beads.count * PEAK_BYTES_PER_BEAD_FRAME)},
                     warn=sizes.stderr_warning("lyodrum calibrate"))
     # a step above the stable one, or an impact too fast for the stiffness: exit 2 before the run
     time_step_warning = check_time_step(
