@@ -94,7 +94,9 @@ def stats_file_size_rows(figures) -> dict:
             for r in figures["calibrations"]]
     p = figures["projection"]
     rows.append([f"**{p['beads']:,}** (fit)", "—", "3 revolutions", f"{p['frames']:,}",
-                 f"{p['beads'] * p['frames']:,}", f"**{p['file_MB']:.0f}**", "—",
+                 f"{p['beads'] * p['frames']:,}",
+                 f"**{p['file_MB']:.0f}** ({p['file_MB_uncapped']:.0f} without the network cap)",
+                 "—",
                  f"{p['file']['c_per_bead_frame']:.2f} (slope)",
                  f"**{p['peak_rss_GiB'] * 1024:,.0f}** ({p['peak_rss']['c_per_bead_frame']:.0f} B "
                  "per sampled bead-frame)"])
