@@ -57,3 +57,27 @@ def test_record_is_complete_and_consistent(two_seeds, tmp_path):
     assert s.pairs.lifetime_s.size > 0 and s.wall.gap_s.size > 0
     back = read_statistics(write_statistics(s, tmp_path / "s.stats.json"))
     assert back.pairs.coordination_number == s.pairs.coordination_number
+
+
+def test_a_calibration_whose_samples_cannot_fit_is_refused_before_the_run(monkeypatch):
+    """~330 bytes per sampled bead-frame at the peak (benchmarks/stats_file_size.py): 50,000
+    beads over the default 3 revolutions (1500 frames) are ~25 GB, refused on an 8 GiB budget
+    before any DEM step (the 64 bytes assumed before let it start: 4.8 GB)."""
+    from coupling import sizes
+    from coupling.dem_run import setup
+    from coupling.errors import InputError
+    from coupling.statistics.calibrate import PEAK_BYTES_PER_BEAD_FRAME, default_duration
+
+    def no_dem(*args, **kw):
+        raise AssertionError("the DEM started")
+
+    monkeypatch.setattr(sizes, "memory_limit", lambda: 8.0 * 2 ** 30)
+    monkeypatch.setattr(setup, "initial_simulation", no_dem)
+    big = load(PAPER, ["beads.count=50000", "drum.length=4000 mm"])
+    with pytest.raises(InputError) as e:
+        calibrate(big, progress=False)
+    assert e.value.file == "--duration" and "frames of 50000 beads" in e.value.reason
+    assert default_duration(big) / 0.02 * 50000 * PEAK_BYTES_PER_BEAD_FRAME > 24e9
+    # the paper bed passes the check (and reaches the DEM, stopped here)
+    with pytest.raises(AssertionError, match="the DEM started"):
+        calibrate(load(PAPER), progress=False)
