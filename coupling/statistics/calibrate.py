@@ -187,9 +187,14 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
         if bar is not None:
             bar.close(sim)
     samples = sampler.samples()
+    del sampler  # its float32/int32 blocks: samples holds them widened (peak memory)
     start, steady, block = detect_warmup(samples, flow.table(), scene)
-    window = samples.frames(start, samples.n_frames)
-    warmup_s = window.t0 - samples.t0
+    n_sampled, t0 = samples.n_frames, samples.t0
+    window = samples.frames(start, n_sampled)
+    del samples  # the window copies the pairs it keeps; the dense forces are shared views
+    paths = path_sampler.samples().frames(start, n_sampled)
+    del path_sampler
+    warmup_s = window.t0 - t0
     window_rev = revolutions(scene, window.window_s)
     rate = bar.steps_per_s() if bar is not None else math.nan
     provenance = {
@@ -218,7 +223,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                 "seed": scene.beads.seed, "filling": fill,
                 "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
                 "time_step_warning": time_step_warning},
-        "warmup": {"steady_state_found": steady, "block_s": block * samples.dt,
+        "warmup": {"steady_state_found": steady, "block_s": block * window.dt,
                    "discarded_s": warmup_s,
                    "series": "wall-contact fraction, coordination number, mean speed, angle of "
                              "repose per sample",
@@ -236,7 +241,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
         nu_bead=params.poisson_ratio, E_wall=params.wall_youngs_modulus,
         nu_wall=params.wall_poisson_ratio, caps=True, bridging_s=DEFAULT_BRIDGING_S,
         warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance,
-        paths=path_sampler.samples().frames(start, samples.n_frames))
+        paths=paths)
     return stats
 
 
