@@ -33,10 +33,11 @@ MIN_REVOLUTIONS = 2.0  # a shorter run is refused unless --allow-short; a shorte
 STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
 BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
-#: peak memory of a calibration per sampled bead-frame [bytes]: 326 measured by
-#: benchmarks/stats_file_size.py (peak RSS of 500-5,000 beads, 2026-12-24; the 64 assumed
-#: before was 5x short). A 50,000-bead default calibration (1500 frames) needs ~25 GB.
-PEAK_BYTES_PER_BEAD_FRAME = 330.0
+#: peak memory of a calibration per sampled bead-frame [bytes]: 250 measured by
+#: benchmarks/stats_file_size.py (peak RSS of 500-5,000 beads, 2026-12-24; 326 before the
+#: samplers' blocks were freed; the 64 assumed before was 4-5x short). A 50,000-bead default
+#: calibration (1500 frames) needs ~19 GB.
+PEAK_BYTES_PER_BEAD_FRAME = 250.0
 
 
 def default_duration(scene) -> float:
