@@ -33,6 +33,11 @@ MIN_REVOLUTIONS = 2.0  # a shorter run is refused unless --allow-short; a shorte
 STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
 BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
+#: peak memory of a calibration per sampled bead-frame [bytes]: 250 measured by
+#: benchmarks/stats_file_size.py (peak RSS of 500-5,000 beads, 2026-12-24; 326 before the
+#: samplers' blocks were freed; the 64 assumed before was 4-5x short). A 50,000-bead default
+#: calibration (1500 frames) needs ~19 GB.
+PEAK_BYTES_PER_BEAD_FRAME = 250.0
 
 
 def default_duration(scene) -> float:
@@ -147,9 +152,12 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
         raise InputError("--duration", (), f"{duration:g} s: the contacts are sampled every "
                          f"{SAMPLE_S:g} s; a calibration needs at least "
                          f"{MIN_PARTIAL_FRAMES * SAMPLE_S:g} s")
-    # the samples kept: forces, gap codes and flags per bead, ~3 pairs per bead with 4 numbers
+    # the samples kept and their reduction (forces, gap codes and flags per bead, ~3 pairs and
+    # near pairs per bead, widened to float64/int64 and sorted): refused before the run when
+    # they cannot fit, not killed by the kernel an hour into it
     sizes.check_dem(scene, params, duration, option="--duration",
-                    frames={"--duration": (duration / SAMPLE_S, scene.beads.count * 64.0)},
+                    frames={"--duration": (duration / SAMPLE_S,
+                                           scene.beads.count * PEAK_BYTES_PER_BEAD_FRAME)},
                     warn=sizes.stderr_warning("lyodrum calibrate"))
     # a step above the stable one, or an impact too fast for the stiffness: exit 2 before the run
     time_step_warning = check_time_step(
@@ -180,9 +188,14 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
         if bar is not None:
             bar.close(sim)
     samples = sampler.samples()
+    del sampler  # its float32/int32 blocks: samples holds them widened (peak memory)
     start, steady, block = detect_warmup(samples, flow.table(), scene)
-    window = samples.frames(start, samples.n_frames)
-    warmup_s = window.t0 - samples.t0
+    n_sampled, t0 = samples.n_frames, samples.t0
+    window = samples.frames(start, n_sampled)
+    del samples  # the window copies the pairs it keeps; the dense forces are shared views
+    paths = path_sampler.samples().frames(start, n_sampled)
+    del path_sampler
+    warmup_s = window.t0 - t0
     window_rev = revolutions(scene, window.window_s)
     rate = bar.steps_per_s() if bar is not None else math.nan
     provenance = {
@@ -211,7 +224,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                 "seed": scene.beads.seed, "filling": fill,
                 "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
                 "time_step_warning": time_step_warning},
-        "warmup": {"steady_state_found": steady, "block_s": block * samples.dt,
+        "warmup": {"steady_state_found": steady, "block_s": block * window.dt,
                    "discarded_s": warmup_s,
                    "series": "wall-contact fraction, coordination number, mean speed, angle of "
                              "repose per sample",
@@ -229,7 +242,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
         nu_bead=params.poisson_ratio, E_wall=params.wall_youngs_modulus,
         nu_wall=params.wall_poisson_ratio, caps=True, bridging_s=DEFAULT_BRIDGING_S,
         warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance,
-        paths=path_sampler.samples().frames(start, samples.n_frames))
+        paths=paths)
     return stats
 
 

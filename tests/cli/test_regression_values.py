@@ -15,8 +15,16 @@ was unchanged. On the machine of 2026-12-24 (AMD EPYC, numpy 2.4.6, numba 0.68.1
 2.8e-15, 1.9e-15; the penetration case's energy-closure residual by 8e-4 of itself, its times by at most
 7e-7) at the unchanged code of cc828b0: recomputed there with `--only`, and the pressure-recipe
 work of issue 16 reproduced them bit for bit; it added one column to `sweep`'s table
-(`process_quantities.vapour_volume_flow_basis`), recomputed at a852d98 (the file's `commit`),
-every number unchanged. To recompute, run
+(`process_quantities.vapour_volume_flow_basis`), recomputed at a852d98,
+every number unchanged. Issue 19 item 5 (statistics files version 2: packed arrays, the network
+as packed streams, its gas-gap and impact geometry rounded to 7 mantissa bits) recomputed
+`calibrate` with `--only` at 1bc5bbf (the file's `commit`): only `schema_version` (1 -> 2), the
+network's `encoding`, its new keys `mantissa_bits` and `pair_impacts_by_pair`, and the sums of
+the three rounded members changed (`imp_g` by -2.3e-4, `near_h` by +2.5e-4, `pimp_g` by -4.6e-5
+of themselves); the other 168 values (every list, and the network's other arrays, which
+`flatten` decodes to the names and sums of version 1) bit for bit. `estimate` (the paper
+scene on its rewritten file) and `validate_reduced_replay` were checked there unchanged
+(0 of 138 and 0 of 143 values). To recompute, run
 this module as a script on a checkout (here on 674eb5c, as first done):
 
     git worktree add /tmp/base 674eb5c
@@ -208,10 +216,40 @@ def npz_values(text: str) -> dict:
     return out
 
 
+def stream_values(network: dict) -> dict:
+    """The arrays of a network in the stream encoding of statistics files version 2, by the
+    names and dtypes-free values `npz_values` gives those of version 1 (so that a network
+    stored either way compares member by member)."""
+    import numpy as np
+
+    from reduced.network import (_FIELDS, _IMPACT_FIELDS, _PATH_FIELDS, _array,
+                                 network_from_text)
+
+    net = network_from_text(network)
+    names = (_FIELDS + (_PATH_FIELDS if net.has_paths else ())
+             + (_IMPACT_FIELDS if net.has_impacts else ()))
+    out = {}
+    for name in sorted(names):
+        a = _array(net, name)
+        out[f"{name}.shape"] = list(a.shape)
+        out[f"{name}.sum"] = float(np.sum(a, dtype=np.float64))
+    return out
+
+
+def _numbers(obj, prefix: str) -> dict:
+    return {prefix + "len": len(obj), prefix + "sum": float(sum(float(v) for v in obj))}
+
+
 def flatten(obj, prefix="") -> dict:
     """Numbers, strings, booleans and None of a JSON object by their dotted path, volatile keys
-    left out; a list of numbers longer than 8 becomes its length and exact sum."""
+    left out; a list of numbers longer than 8 (or a packed one, `reduced.packing`) becomes its
+    length and exact sum, a recorded network its arrays' shapes and exact sums."""
+    from reduced.network import ENCODING
+    from reduced.packing import FLOATS_ENCODING, unpack_floats
+
     out = {}
+    if isinstance(obj, dict) and obj.get("encoding") == FLOATS_ENCODING:
+        return _numbers(unpack_floats(obj).tolist(), prefix)
     if isinstance(obj, dict):
         for k, v in obj.items():
             if volatile(k):
@@ -219,12 +257,16 @@ def flatten(obj, prefix="") -> dict:
             if k == "arrays" and obj.get("encoding") == "npz+base64":
                 out.update({f"{prefix}{k}.{n}": x for n, x in npz_values(v).items()})
                 continue
+            if k == "arrays" and obj.get("encoding") == ENCODING:
+                out.update({f"{prefix}{k}.{n}": x for n, x in stream_values(obj).items()})
+                continue
+            if k == "members" and obj.get("encoding") == ENCODING:
+                continue  # the streams' layout: `arrays` holds what they decode to
             out.update(flatten(v, f"{prefix}{k}."))
     elif isinstance(obj, list):
         if len(obj) > 8 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                 for v in obj):
-            out[prefix + "len"] = len(obj)
-            out[prefix + "sum"] = float(sum(float(v) for v in obj))
+            out.update(_numbers(obj, prefix))
         else:
             for i, v in enumerate(obj):
                 out.update(flatten(v, f"{prefix}{i}."))
