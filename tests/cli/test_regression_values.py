@@ -24,7 +24,10 @@ the three rounded members changed (`imp_g` by -2.3e-4, `near_h` by +2.5e-4, `pim
 of themselves); the other 168 values (every list, and the network's other arrays, which
 `flatten` decodes to the names and sums of version 1) bit for bit. `estimate` (the paper
 scene on its rewritten file) and `validate_reduced_replay` were checked there unchanged
-(0 of 138 and 0 of 143 values). To recompute, run
+(0 of 138 and 0 of 143 values). The rewritten paper file also changed `sweep`'s `point_id`
+(a hash of the base scene's statistics file, which the paper scene names even where the points
+set the constant model): recomputed with `--only sweep` at the merge e709617, every other value
+of the case unchanged. To recompute, run
 this module as a script on a checkout (here on 674eb5c, as first done):
 
     git worktree add /tmp/base 674eb5c
