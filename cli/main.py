@@ -79,7 +79,22 @@ def build_parser() -> argparse.ArgumentParser:
                         "expected wall time) and exit")
     p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")
     _add_common(p)
-    p.add_argument("--out", metavar="F.stats.json", required=True, help="contact statistics file to write")
+    p.add_argument("--out", metavar="F.stats.json",
+                   help="contact statistics file to write (required but with --write-only)")
+    p.add_argument("--engine", choices=("lyodrum", "liggghts"), default="lyodrum",
+                   help="the DEM that runs the calibration: lyodrum's own (default) or LIGGGHTS "
+                        "3.8 (`liggghts` on PATH), whose dumps are read back into the same "
+                        "statistics")
+    p.add_argument("--mpi", metavar="N", type=_positive_int,
+                   help="--engine liggghts: run on N MPI ranks (mpirun -np N)")
+    p.add_argument("--mpirun", metavar="CMD",
+                   help="--engine liggghts: the MPI launcher (default mpirun), e.g. 'srun' or "
+                        "'mpirun --oversubscribe'")
+    p.add_argument("--write-only", metavar="DIR",
+                   help="--engine liggghts: write the input deck into DIR and print the command "
+                        "to run there (on a cluster); read the results with --from DIR")
+    p.add_argument("--from", dest="from_dir", metavar="DIR",
+                   help="--engine liggghts: make the statistics from the finished run in DIR")
     p.add_argument("--duration", metavar=DURATION,
                    help="simulated time of the DEM run (default 3 drum revolutions: a detected "
                         "warm-up of ~0.1-0.3 revolutions and a window of >= 2; 2 s at 0 rpm)")

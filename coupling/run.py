@@ -114,7 +114,8 @@ def _check_paths(command: str, args, scene) -> None:
     elif command == "calibrate":
         from coupling.statistics.calibrate import partial_path
 
-        outputs = [("--out", args.out), ("--out (if interrupted)", partial_path(args.out))]
+        outputs = ([("--out", args.out), ("--out (if interrupted)", partial_path(args.out))]
+                   if args.out else [])
     elif command == "validate":
         record = get("record")
         if record:

@@ -1,5 +1,7 @@
-"""`lyodrum calibrate SCENE --out F.stats.json [--duration D] [--allow-short]`: writes the contact
-statistics of a short, mechanics-only DEM run (`coupling.statistics.calibrate`)."""
+"""`lyodrum calibrate SCENE --out F.stats.json [--duration D] [--allow-short] [--engine liggghts
+[--mpi N] [--mpirun CMD] [--write-only DIR | --from DIR]]`: writes the contact statistics of a
+short, mechanics-only DEM run (`coupling.statistics.calibrate`), run by lyodrum's own DEM or by
+LIGGGHTS (`coupling.engines.liggghts_run`)."""
 from __future__ import annotations
 
 import math
@@ -15,9 +17,16 @@ def run(scene, args) -> int:
     from coupling.statistics import cache as calibration_cache
     from coupling.output.tables import check_output_path
 
+    engine = getattr(args, "engine", "lyodrum") or "lyodrum"
+    _check_engine_options(args, engine)
+    if getattr(args, "write_only", None):
+        return _write_only(scene, args)
     check_output_path(args.out, "--out")
-    check_duration(scene, args.duration, getattr(args, "allow_short", False))
-    stats = calibrate(scene, args.duration, keep_partial=True)
+    if engine == "liggghts":
+        stats = _liggghts(scene, args)
+    else:
+        check_duration(scene, args.duration, getattr(args, "allow_short", False))
+        stats = calibrate(scene, args.duration, keep_partial=True)
     p = stats.provenance
     cut = p.get("interrupted")
     path = write_statistics(stats, partial_path(args.out) if cut else args.out)
@@ -45,3 +54,75 @@ def run(scene, args) -> int:
               "written (rerun to calibrate the whole duration)", file=sys.stderr)
         return 130
     return 0
+
+
+def _check_engine_options(args, engine: str) -> None:
+    """The engine options go together: InputError (exit 2) naming the option otherwise."""
+    from coupling.errors import InputError
+
+    given = [o for o, a in (("--mpi", "mpi"), ("--mpirun", "mpirun"),
+                            ("--write-only", "write_only"), ("--from", "from_dir"))
+             if getattr(args, a, None)]
+    if engine == "lyodrum" and given:
+        raise InputError(given[0], (), "needs --engine liggghts (lyodrum's own DEM runs here, "
+                         "on this machine's threads)")
+    if getattr(args, "write_only", None) and getattr(args, "from_dir", None):
+        raise InputError("--from", (), "either --write-only DIR (write the deck) or --from DIR "
+                         "(read a finished run), not both")
+    if not getattr(args, "write_only", None) and not args.out:
+        raise InputError("--out", (), "required (the statistics file to write)")
+
+
+def _engine_duration(scene, args) -> float:
+    from coupling.statistics.calibrate import MIN_PARTIAL_FRAMES, SAMPLE_S, default_duration
+    from coupling.errors import InputError
+
+    check_duration(scene, args.duration, getattr(args, "allow_short", False))
+    duration = default_duration(scene) if args.duration is None else float(args.duration)
+    if duration < MIN_PARTIAL_FRAMES * SAMPLE_S:
+        raise InputError("--duration", (), f"{duration:g} s: a calibration needs at least "
+                         f"{MIN_PARTIAL_FRAMES * SAMPLE_S:g} s")
+    return duration
+
+
+def _write_only(scene, args) -> int:
+    """--write-only DIR: the deck, its meshes and manifest; the command on stdout."""
+    import shlex
+
+    from coupling.engines import liggghts_run
+
+    m = liggghts_run.prepare(scene, args.write_only, _engine_duration(scene, args),
+                             args.mpi, args.mpirun)
+    print(f"cd {shlex.quote(str(args.write_only))} && {shlex.join(m['command'])}")
+    print(f"lyodrum calibrate: deck of {scene.path} written to {args.write_only} ({m['beads']} "
+          f"beads, {m['steps']} steps of {m['time_step_s']:.4g} s, {m['frames']} frames; "
+          f"~{liggghts_run.expected_wall_s(m) / 60:.0f} min on one core at the anchor's "
+          f"speed); then: lyodrum calibrate {scene.path} --engine liggghts --from "
+          f"{args.write_only} --out F.stats.json", file=sys.stderr)
+    return 0
+
+
+def _liggghts(scene, args):
+    """The statistics of a LIGGGHTS run: --from DIR, or a run in a scratch directory beside
+    --out (removed once the statistics are written, kept and named when the run fails)."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from coupling.engines import liggghts_run
+
+    if args.from_dir:
+        return liggghts_run.statistics_from(args.from_dir, scene)
+    duration = _engine_duration(scene, args)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.liggghts.", dir=out.parent))
+    try:
+        m = liggghts_run.prepare(scene, work, duration, args.mpi, args.mpirun)
+        wall = liggghts_run.run(work, m)
+        stats = liggghts_run.statistics_from(work, scene, wall_s=wall)
+    except BaseException:
+        print(f"lyodrum calibrate: the LIGGGHTS run is kept in {work}", file=sys.stderr)
+        raise
+    shutil.rmtree(work, ignore_errors=True)
+    return stats

@@ -56,17 +56,23 @@ COST_BASIS = ("162 ns per bead-step, measured by the shipped paper_drum calibrat
               "~10-25 s of numba compilation")
 
 
-def expected_cost(scene, duration: float | None = None) -> dict:
-    """The default (or given) duration of a scene's calibration and its expected wall time."""
+def calibration_mechanics(scene):
+    """(MechParams, dem Effects) of a calibration run: the scene's mechanics with its mechanical
+    effects only (gravity, rolling friction), whichever engine runs it."""
     import dataclasses
 
     from coupling.dem_run.setup import mechanics
 
-    duration = default_duration(scene) if duration is None else float(duration)
     mech_effects = dataclasses.replace(
         scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
                           if f.name not in ("gravity", "rolling_friction")})
-    dt = mechanics(scene, mech_effects)[0].dt
+    return mechanics(scene, mech_effects)
+
+
+def expected_cost(scene, duration: float | None = None) -> dict:
+    """The default (or given) duration of a scene's calibration and its expected wall time."""
+    duration = default_duration(scene) if duration is None else float(duration)
+    dt = calibration_mechanics(scene)[0].dt
     steps = duration / dt
     return {"duration_s": duration, "revolutions": revolutions(scene, duration),
             "time_step_s": dt, "steps": steps, "beads": scene.beads.count,
@@ -134,15 +140,10 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
     `keep_partial`, the statistics of the frames sampled so far, with
     ``provenance["interrupted"]`` saying how far it got (KeyboardInterrupt still when fewer
     than `MIN_PARTIAL_FRAMES` were sampled)."""
-    import dataclasses
-
-    from coupling.dem_run.setup import Progress, initial_simulation, mechanics
+    from coupling.dem_run.setup import Progress, initial_simulation
 
     duration = default_duration(scene) if duration is None else float(duration)
-    mech_effects = dataclasses.replace(
-        scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
-                          if f.name not in ("gravity", "rolling_friction")})
-    params, effects = mechanics(scene, mech_effects)
+    params, effects = calibration_mechanics(scene)
     if duration < MIN_PARTIAL_FRAMES * SAMPLE_S:
         raise InputError("--duration", (), f"{duration:g} s: the contacts are sampled every "
                          f"{SAMPLE_S:g} s; a calibration needs at least "
@@ -179,23 +180,8 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
     finally:
         if bar is not None:
             bar.close(sim)
-    samples = sampler.samples()
-    start, steady, block = detect_warmup(samples, flow.table(), scene)
-    window = samples.frames(start, samples.n_frames)
-    warmup_s = window.t0 - samples.t0
-    window_rev = revolutions(scene, window.window_s)
     rate = bar.steps_per_s() if bar is not None else math.nan
-    provenance = {
-        "scene": str(scene.path), "scene_digest": scene.digest,
-        "overrides": list(scene.overrides),
-        "code_version": _code_version(),
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "provisional": False,
-        # a window under MIN_REVOLUTIONS: the bed's slow memory (buried beads) is cut short;
-        # carried into every estimate's notes (coupling.statistics.environment.environment_for)
-        "short_window": bool(window_rev < MIN_REVOLUTIONS),
-        "window_revolutions": window_rev if math.isfinite(window_rev) else None,
-        "requested_s": duration,
+    return reduce_samples(scene, params, sampler, flow, path_sampler, {
         "method": ("lyodrum calibrate: mechanics-only DEM (effects "
                    f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
                    f"{SAMPLE_S:g} s; Hertz radii from the elastic normal force with the real "
@@ -211,6 +197,34 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                 "seed": scene.beads.seed, "filling": fill,
                 "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
                 "time_step_warning": time_step_warning},
+        "wall_time_s": time.perf_counter() - wall0,
+        "interrupted": interrupted}, requested_s=duration)
+
+
+def reduce_samples(scene, params, sampler, flow, path_sampler, run: dict, *,
+                   requested_s: float):
+    """The `ContactStatistics` of a calibration run from its three samplers (`ContactSampler`,
+    `FlowSampler`, `PathSampler`), whichever engine ran it: warm-up detected, window cut,
+    provenance completed with `run` (its "method", "dem", "wall_time_s", "interrupted", and
+    anything an engine adds)."""
+    samples = sampler.samples()
+    start, steady, block = detect_warmup(samples, flow.table(), scene)
+    window = samples.frames(start, samples.n_frames)
+    warmup_s = window.t0 - samples.t0
+    window_rev = revolutions(scene, window.window_s)
+    provenance = {
+        "scene": str(scene.path), "scene_digest": scene.digest,
+        "overrides": list(scene.overrides),
+        "code_version": _code_version(),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "provisional": False,
+        # a window under MIN_REVOLUTIONS: the bed's slow memory (buried beads) is cut short;
+        # carried into every estimate's notes (coupling.statistics.environment.environment_for)
+        "short_window": bool(window_rev < MIN_REVOLUTIONS),
+        "window_revolutions": window_rev if math.isfinite(window_rev) else None,
+        "requested_s": requested_s,
+        "method": run["method"],
+        "dem": run["dem"],
         "warmup": {"steady_state_found": steady, "block_s": block * samples.dt,
                    "discarded_s": warmup_s,
                    "series": "wall-contact fraction, coordination number, mean speed, angle of "
@@ -218,8 +232,9 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                    "rule": "first block whose means lie within 2.5 scatter units (successive "
                            "differences of the later block means) of the later blocks' mean"
                            if steady else "no steady state found: the first half discarded"},
-        "wall_time_s": time.perf_counter() - wall0,
-        "interrupted": interrupted,
+        "wall_time_s": run.get("wall_time_s"),
+        "interrupted": run.get("interrupted"),
+        **{k: v for k, v in run.items() if k not in ("method", "dem", "wall_time_s", "interrupted")},
         "sampling_errors": "batch means over 8 sub-windows of the statistics window: the error "
                            "of this run's time averages (0 for a bed at rest, whose fill alone "
                            "sets them)",
