@@ -110,10 +110,12 @@ def _liggghts(scene, args):
     from pathlib import Path
 
     from coupling.engines import liggghts_run
+    from coupling.errors import InputError
 
     if args.from_dir:
         return liggghts_run.statistics_from(args.from_dir, scene)
     duration = _engine_duration(scene, args)
+    liggghts_run.check_installed(liggghts_run.command(args.mpi, args.mpirun))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}.liggghts.", dir=out.parent))
@@ -121,6 +123,8 @@ def _liggghts(scene, args):
         m = liggghts_run.prepare(scene, work, duration, args.mpi, args.mpirun)
         wall = liggghts_run.run(work, m)
         stats = liggghts_run.statistics_from(work, scene, wall_s=wall)
+    except InputError:
+        raise  # its one line names the log or dump inside the kept folder
     except BaseException:
         print(f"lyodrum calibrate: the LIGGGHTS run is kept in {work}", file=sys.stderr)
         raise

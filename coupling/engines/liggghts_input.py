@@ -110,7 +110,7 @@ def deck_text(scene, params, effects, duration: float, sample_steps: int,
     if params.drum_speed != 0.0:
         period = 2.0 * math.pi / abs(params.drum_speed)
         sign = 1.0 if params.drum_speed > 0 else -1.0
-        ax = " ".join(f"{sign * a:g}" for a in AXIS)
+        ax = " ".join(f"{sign * a + 0.0:g}" for a in AXIS)  # +0.0: no "-0"
         rot = (f"fix rot1 all move/mesh mesh cyl  rotate origin 0. 0. 0. axis {ax} period {period!r}\n"
                f"fix rot2 all move/mesh mesh caps rotate origin 0. 0. 0. axis {ax} period {period!r}\n")
     grav = (f"fix gravi all gravity {params.gravity!r} vector {' '.join(f'{g:g}' for g in GRAVITY)}\n"

@@ -61,19 +61,25 @@ def _log_tail(log: Path, n: int = 3) -> str:
     return " | ".join(errors[-1:] or lines[-n:]) or "empty log"
 
 
-def run(directory, m: dict, *, stream=sys.stderr) -> float:
-    """Run the deck in `directory` (its manifest `m`); returns the wall time [s]."""
-    argv = list(m["command"])
-    exe = argv[argv.index(EXECUTABLE)] if EXECUTABLE in argv else argv[0]
-    for prog in {argv[0], exe}:
+def check_installed(argv: list[str]) -> None:
+    """The engine and the MPI launcher of a command are on PATH (InputError otherwise)."""
+    for prog in dict.fromkeys((argv[0], EXECUTABLE)):
         if shutil.which(prog) is None:
-            raise InputError("--engine", (), f"{prog} is not installed (not on PATH): "
+            raise InputError("--engine" if prog == EXECUTABLE else "--mpirun", (),
+                             f"{prog} is not installed (not on PATH): "
                              + (INSTALL_HINT if prog == EXECUTABLE else
                                 "install OpenMPI (`apt-get install -y openmpi-bin`) or name the "
                                 "launcher with --mpirun"))
+
+
+def run(directory, m: dict, *, stream=None) -> float:
+    """Run the deck in `directory` (its manifest `m`); returns the wall time [s]."""
+    argv = list(m["command"])
+    check_installed(argv)
     d = Path(directory)
     print(f"lyodrum calibrate: running LIGGGHTS in {d}: {shlex.join(argv)} (expected "
-          f"~{expected_wall_s(m) / 60:.0f} min at the anchor's one-core speed)", file=stream)
+          f"~{expected_wall_s(m) / 60:.0f} min at the anchor's one-core speed)",
+          file=stream or sys.stderr)
     t = time.perf_counter()
     with open(d / "stdout.txt", "w") as out:
         rc = subprocess.call(argv, cwd=d, stdout=out, stderr=subprocess.STDOUT)
