@@ -86,8 +86,9 @@ def run(directory, m: dict, *, stream=None) -> float:
     wall = time.perf_counter() - t
     log = d / deck.LOG
     if rc != 0:
-        raise InputError(log, (), f"LIGGGHTS exited with status {rc}: {_log_tail(log)}; no "
-                         "statistics file written")
+        how = f"was killed by signal {-rc}" if rc < 0 else f"exited with status {rc}"
+        raise InputError(log, (), f"LIGGGHTS {how}: {_log_tail(log)}; no statistics file "
+                         "written")
     return wall
 
 
