@@ -11,9 +11,10 @@ observers:
 - positions and velocities mapped into lyodrum's frame (`coupling.engines.liggghts_frame`);
 - a contact where the dumped overlap is > 0; its *elastic* normal force recomputed from that
   overlap with lyodrum's own law, `F = 4/3 Y*_used sqrt(R*) delta^1.5` (R* of the cylinder as
-  the scene's mechanics take it), because the dumped `force_normal` includes the damping and
-  the anchor found the `force` column unusable; the calibration then takes the contact radius
-  from that force with the real moduli, exactly as for its own run;
+  the scene's mechanics take it): the dumped `force_normal` is LIGGGHTS' elastic force with
+  R* = R on a flat facet (|force_normal| / this law with R* = R: 1.000, p10-p90 0.998-1.002,
+  in a settled paper bed), so only the cylinder's R* differs; the calibration then takes the
+  contact radius from that force with the real moduli, exactly as for its own run;
 - a bead touching several triangles of one mesh (a facet edge) keeps the largest overlap, as
   lyodrum's single analytic contact would; a pair listed twice (MPI ghost atoms with
   `newton off`) is counted once.

@@ -38,12 +38,29 @@ def command(mpi: int | None, mpirun: str | None, executable: str = EXECUTABLE) -
     return shlex.split(mpirun or "mpirun") + ["-np", str(mpi or 1)] + base
 
 
+#: bytes the calibration's samplers keep per bead and frame (as `coupling.statistics.calibrate`)
+SAMPLE_BYTES_PER_BEAD = 64.0
+
+
+def check_memory(scene, frames: int, what) -> None:
+    """The frames read back fit this machine's memory (InputError naming `what` otherwise):
+    the engine runs anywhere, but its dumps are reduced here."""
+    from coupling import sizes
+
+    need = frames * scene.beads.count * SAMPLE_BYTES_PER_BEAD
+    if not need <= sizes.memory_limit():
+        raise InputError(what, (), f"{frames} frames of {scene.beads.count} beads need "
+                         f"~{need / 2**30:.3g} GiB to reduce, more than this machine allows a run; "
+                         "a shorter --duration")
+
+
 def prepare(scene, directory, duration: float, mpi=None, mpirun=None) -> dict:
     """Write the deck of `scene` into `directory`; returns its manifest."""
     from coupling.statistics.calibrate import SAMPLE_S, calibration_mechanics
 
     params, effects = calibration_mechanics(scene)
     sample_steps = max(1, int(round(SAMPLE_S / params.dt)))
+    check_memory(scene, int(round(duration / params.dt)) // sample_steps + 1, "--duration")
     return deck.write_deck(directory, scene, params, effects, duration, sample_steps,
                            command(mpi, mpirun))
 
@@ -159,6 +176,7 @@ def statistics_from(directory, scene, *, wall_s: float | None = None):
     if not math.isclose(m["time_step_s"], params.dt, rel_tol=1e-12):
         raise InputError(d / deck.MANIFEST, "time_step_s", f"{m['time_step_s']:g} s, the scene's "
                          f"mechanics give {params.dt:g} s")
+    check_memory(scene, int(m["frames"]), d / deck.MANIFEST)
     t0 = time.perf_counter()
     period = m["sample_steps"] * params.dt
     sampler, flow = ContactSampler(period), FlowSampler(period)

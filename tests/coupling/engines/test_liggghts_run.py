@@ -155,3 +155,11 @@ def test_a_small_real_run(tmp_path, capsys):
     assert s.provenance["dem"]["particle_steps_per_s"] > 0
     assert 0.0 < s.wall.contact_fraction <= 1.0 and s.pairs.coordination_number > 0
     assert not [p for p in tmp_path.iterdir() if p.name != f.name]  # the run's folder removed
+
+
+def test_frames_beyond_this_machines_memory_are_refused_before_the_run(tmp_path, capsys):
+    d = tmp_path / "big"
+    err = bad(capsys, "--set", "beads.count=100000", "--set", "drum.diameter=1.2 m", "--set",
+              "drum.length=0.4 m", "--write-only", str(d), "--duration", "1e5 s")
+    assert err.startswith("--duration: ") and "GiB to reduce" in err
+    assert not d.exists()
