@@ -167,6 +167,8 @@ run {n_settle}
 unfix ins
 variable  nbeads equal count(all)
 print "LYODRUM_BEADS ${{nbeads}}"
+# too few beads found room: stop here rather than run the whole duration for nothing
+if "${{nbeads}} < {scene.beads.count}" then "jump SELF lyodrum_end"
 
 # the calibration run: t = 0 when the drum starts, a frame every {sample_steps} steps
 reset_timestep 0
@@ -176,6 +178,7 @@ dump dw all local {sample_steps} {WALL_DUMP} c_cw[1] c_cw[2] c_cw[3] c_cw[4] c_c
 dump dp all local {sample_steps} {PAIR_DUMP} c_cp[1] c_cp[2] c_cp[3] c_cp[4] c_cp[5] c_cp[6] c_cp[7]
 run {n_run}
 print "LYODRUM_DONE"
+label lyodrum_end
 """
 
 

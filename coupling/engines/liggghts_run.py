@@ -153,12 +153,13 @@ def check_log(directory, scene) -> dict:
     if scene.digest not in printed:
         raise InputError(log, "scene_digest", "the run did not print this scene's digest: a log "
                          "of another scene or another deck")
-    if not re.search(r"^LYODRUM_DONE", text, re.M):
-        raise InputError(log, (), f"the run did not reach its end: {_log_tail(log)}")
     beads = re.findall(r"^LYODRUM_BEADS (\S+)", text, re.M)
-    if not beads or int(float(beads[-1])) != scene.beads.count:
-        raise InputError(log, "beads.count", f"LIGGGHTS inserted {beads[-1] if beads else 'no'} "
-                         f"of the scene's {scene.beads.count} beads (insert/pack found no room)")
+    if beads and int(float(beads[-1])) != scene.beads.count:
+        raise InputError(log, "beads.count", f"LIGGGHTS inserted {beads[-1]} of the scene's "
+                         f"{scene.beads.count} beads (insert/pack found no room): a larger drum "
+                         "or fewer beads")
+    if not beads or not re.search(r"^LYODRUM_DONE", text, re.M):
+        raise InputError(log, (), f"the run did not reach its end: {_log_tail(log)}")
     loops = re.findall(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps", text, re.M)
     return {"loop_s": [float(a) for a, _, _ in loops], "procs": int(loops[-1][1]) if loops else None,
             "steps": [int(c) for _, _, c in loops]}

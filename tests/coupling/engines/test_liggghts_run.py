@@ -163,3 +163,12 @@ def test_frames_beyond_this_machines_memory_are_refused_before_the_run(tmp_path,
               "drum.length=0.4 m", "--write-only", str(d), "--duration", "1e5 s")
     assert err.startswith("--duration: ") and "GiB to reduce" in err
     assert not d.exists()
+
+
+@pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
+def test_a_pour_that_finds_no_room_for_every_bead_stops_after_settling(tmp_path, capsys):
+    f = tmp_path / "full.stats.json"
+    err = bad(capsys, "--set", "beads.count=60", "--set", "drum.diameter=30 mm", "--set",
+              "drum.length=15 mm", "--out", str(f), "--duration", "5 s", "--allow-short")
+    assert "log.liggghts: beads.count: LIGGGHTS inserted" in err and "of the scene's 60 beads" in err
+    assert not f.exists()
