@@ -61,17 +61,23 @@ COST_BASIS = ("162 ns per bead-step, measured by the shipped paper_drum calibrat
               "~10-25 s of numba compilation")
 
 
-def expected_cost(scene, duration: float | None = None) -> dict:
-    """The default (or given) duration of a scene's calibration and its expected wall time."""
+def calibration_mechanics(scene):
+    """(MechParams, dem Effects) of a calibration run: the scene's mechanics with its mechanical
+    effects only (gravity, rolling friction), whichever engine runs it."""
     import dataclasses
 
     from coupling.dem_run.setup import mechanics
 
-    duration = default_duration(scene) if duration is None else float(duration)
     mech_effects = dataclasses.replace(
         scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
                           if f.name not in ("gravity", "rolling_friction")})
-    dt = mechanics(scene, mech_effects)[0].dt
+    return mechanics(scene, mech_effects)
+
+
+def expected_cost(scene, duration: float | None = None) -> dict:
+    """The default (or given) duration of a scene's calibration and its expected wall time."""
+    duration = default_duration(scene) if duration is None else float(duration)
+    dt = calibration_mechanics(scene)[0].dt
     steps = duration / dt
     return {"duration_s": duration, "revolutions": revolutions(scene, duration),
             "time_step_s": dt, "steps": steps, "beads": scene.beads.count,
@@ -139,15 +145,10 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
     `keep_partial`, the statistics of the frames sampled so far, with
     ``provenance["interrupted"]`` saying how far it got (KeyboardInterrupt still when fewer
     than `MIN_PARTIAL_FRAMES` were sampled)."""
-    import dataclasses
-
-    from coupling.dem_run.setup import Progress, initial_simulation, mechanics
+    from coupling.dem_run.setup import Progress, initial_simulation
 
     duration = default_duration(scene) if duration is None else float(duration)
-    mech_effects = dataclasses.replace(
-        scene.effects, **{f.name: False for f in dataclasses.fields(scene.effects)
-                          if f.name not in ("gravity", "rolling_friction")})
-    params, effects = mechanics(scene, mech_effects)
+    params, effects = calibration_mechanics(scene)
     if duration < MIN_PARTIAL_FRAMES * SAMPLE_S:
         raise InputError("--duration", (), f"{duration:g} s: the contacts are sampled every "
                          f"{SAMPLE_S:g} s; a calibration needs at least "
@@ -187,28 +188,10 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
     finally:
         if bar is not None:
             bar.close(sim)
-    samples = sampler.samples()
-    del sampler  # its float32/int32 blocks: samples holds them widened (peak memory)
-    start, steady, block = detect_warmup(samples, flow.table(), scene)
-    n_sampled, t0 = samples.n_frames, samples.t0
-    window = samples.frames(start, n_sampled)
-    del samples  # the window copies the pairs it keeps; the dense forces are shared views
-    paths = path_sampler.samples().frames(start, n_sampled)
-    del path_sampler
-    warmup_s = window.t0 - t0
-    window_rev = revolutions(scene, window.window_s)
     rate = bar.steps_per_s() if bar is not None else math.nan
-    provenance = {
-        "scene": str(scene.path), "scene_digest": scene.digest,
-        "overrides": list(scene.overrides),
-        "code_version": _code_version(),
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "provisional": False,
-        # a window under MIN_REVOLUTIONS: the bed's slow memory (buried beads) is cut short;
-        # carried into every estimate's notes (coupling.statistics.environment.environment_for)
-        "short_window": bool(window_rev < MIN_REVOLUTIONS),
-        "window_revolutions": window_rev if math.isfinite(window_rev) else None,
-        "requested_s": duration,
+    samplers = [sampler, flow, path_sampler]
+    del sampler, path_sampler  # reduce_samples lets go of their blocks as it goes (peak memory)
+    return reduce_samples(scene, params, samplers, {
         "method": ("lyodrum calibrate: mechanics-only DEM (effects "
                    f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
                    f"{SAMPLE_S:g} s; Hertz radii from the elastic normal force with the real "
@@ -224,6 +207,41 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                 "seed": scene.beads.seed, "filling": fill,
                 "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
                 "time_step_warning": time_step_warning},
+        "wall_time_s": time.perf_counter() - wall0,
+        "interrupted": interrupted}, requested_s=duration)
+
+
+def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: float):
+    """The `ContactStatistics` of a calibration run from its three samplers `[ContactSampler,
+    FlowSampler, PathSampler]`, whichever engine ran it: warm-up detected, window cut,
+    provenance completed with `run` (its "method", "dem", "wall_time_s", "interrupted", and
+    anything an engine adds). The list is emptied, so that the samplers' blocks are freed as
+    soon as their samples are taken (the caller must hold no other reference)."""
+    sampler, flow, path_sampler = samplers
+    samplers.clear()
+    samples = sampler.samples()
+    del sampler  # its float32/int32 blocks: samples holds them widened (peak memory)
+    start, steady, block = detect_warmup(samples, flow.table(), scene)
+    n_sampled, t0 = samples.n_frames, samples.t0
+    window = samples.frames(start, n_sampled)
+    del samples  # the window copies the pairs it keeps; the dense forces are shared views
+    paths = path_sampler.samples().frames(start, n_sampled)
+    del path_sampler
+    warmup_s = window.t0 - t0
+    window_rev = revolutions(scene, window.window_s)
+    provenance = {
+        "scene": str(scene.path), "scene_digest": scene.digest,
+        "overrides": list(scene.overrides),
+        "code_version": _code_version(),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "provisional": False,
+        # a window under MIN_REVOLUTIONS: the bed's slow memory (buried beads) is cut short;
+        # carried into every estimate's notes (coupling.statistics.environment.environment_for)
+        "short_window": bool(window_rev < MIN_REVOLUTIONS),
+        "window_revolutions": window_rev if math.isfinite(window_rev) else None,
+        "requested_s": requested_s,
+        "method": run["method"],
+        "dem": run["dem"],
         "warmup": {"steady_state_found": steady, "block_s": block * window.dt,
                    "discarded_s": warmup_s,
                    "series": "wall-contact fraction, coordination number, mean speed, angle of "
@@ -231,8 +249,9 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                    "rule": "first block whose means lie within 2.5 scatter units (successive "
                            "differences of the later block means) of the later blocks' mean"
                            if steady else "no steady state found: the first half discarded"},
-        "wall_time_s": time.perf_counter() - wall0,
-        "interrupted": interrupted,
+        "wall_time_s": run.get("wall_time_s"),
+        "interrupted": run.get("interrupted"),
+        **{k: v for k, v in run.items() if k not in ("method", "dem", "wall_time_s", "interrupted")},
         "sampling_errors": "batch means over 8 sub-windows of the statistics window: the error "
                            "of this run's time averages (0 for a bed at rest, whose fill alone "
                            "sets them)",
