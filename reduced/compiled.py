@@ -9,7 +9,16 @@ NULL"). So each variant is named after its switches, e.g. ``advance_w1_p1_d1_c0_
 """
 from __future__ import annotations
 
+import numba
 from numba import njit
+
+# numba takes TBB first when it is installed (a Debian package can bring it along). TBB's task
+# scheduling costs ~0.3 ms per parallel loop on this kind of machine: the DEM step of 500 beads
+# on 2 threads ran 4.3x slower than serial under TBB and 1.5x faster under OpenMP
+# (benchmarks/dem_speed.py). Only the order of preference changes: a layer the user names in
+# NUMBA_THREADING_LAYER still wins, and without OpenMP numba falls back to the next one.
+if numba.config.THREADING_LAYER_PRIORITY[:1] != ["omp"]:
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 
 def variant_name(prefix: str, flags) -> str:
