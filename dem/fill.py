@@ -26,54 +26,6 @@ CELL_CAPACITY = 8  # spheres of diameter d whose centres lie in one cube of side
 
 
 @njit(cache=True)
-def _insert(n, R, R_in, half_z, gap, seed, max_attempts):
-    """Random sequential insertion of n spheres of radius R with centres in the cylinder
-    rho < R_in, |z| < half_z, at least 2R + gap apart. Returns (x, n_placed)."""
-    np.random.seed(seed)
-    d = 2.0 * R + gap
-    nx = max(1, int(math.ceil(2.0 * R_in / d)))
-    nz = max(1, int(math.ceil(2.0 * half_z / d)))
-    occ = -np.ones((nx, nx, nz, CELL_CAPACITY), np.int64)
-    x = np.zeros((n, 3))
-    placed = 0
-    attempts = 0
-    while placed < n and attempts < max_attempts:
-        attempts += 1
-        px = (2.0 * np.random.random() - 1.0) * R_in
-        py = (2.0 * np.random.random() - 1.0) * R_in
-        if px * px + py * py >= R_in * R_in:
-            continue
-        pz = (2.0 * np.random.random() - 1.0) * half_z
-        cx = min(int((px + R_in) / d), nx - 1)
-        cy = min(int((py + R_in) / d), nx - 1)
-        cz = min(int((pz + half_z) / d), nz - 1)
-        ok = True
-        for a in range(max(cx - 1, 0), min(cx + 2, nx)):
-            for b in range(max(cy - 1, 0), min(cy + 2, nx)):
-                for c in range(max(cz - 1, 0), min(cz + 2, nz)):
-                    for s in range(CELL_CAPACITY):
-                        j = occ[a, b, c, s]
-                        if j < 0:
-                            break
-                        dx = px - x[j, 0]
-                        dy = py - x[j, 1]
-                        dz = pz - x[j, 2]
-                        if dx * dx + dy * dy + dz * dz < d * d:
-                            ok = False
-        if not ok:
-            continue
-        for s in range(CELL_CAPACITY):
-            if occ[cx, cy, cz, s] < 0:
-                occ[cx, cy, cz, s] = placed
-                break
-        x[placed, 0] = px
-        x[placed, 1] = py
-        x[placed, 2] = pz
-        placed += 1
-    return x, placed
-
-
-@njit(cache=True)
 def _insert_sized(radius, R_drum, half_L, gap, seed, max_attempts, capacity, skip_after):
     """Random sequential insertion of spheres of the given radii, in the given order (largest
     first fills best: a small bead finds room among large ones, not the reverse), each centre
@@ -178,18 +130,27 @@ def insert_sized(params: MechParams, sizes, seed: int, max_attempts: int | None 
                          int(seed) % (2 ** 32), max_attempts, capacity, int(skip_after))
 
 
+def insert_equal(params: MechParams, n: int, gap: float, seed: int,
+                 max_attempts: int | None = None) -> tuple[np.ndarray, int]:
+    """`_insert_sized` of n beads of the scene's radius, `gap` [m] apart and from the walls:
+    (x, placed), the first `placed` rows of x the beads that fit (the insertion goes on with
+    the same bead until `max_attempts`, default 1000 n + 10^4)."""
+    max_attempts = 1000 * n + 10000 if max_attempts is None else max_attempts
+    x, ok = _insert_sized(np.full(n, float(params.bead_radius)), params.drum_radius,
+                          0.5 * params.drum_length, gap, int(seed) % (2 ** 32), max_attempts,
+                          CELL_CAPACITY, 0)
+    return x, int(ok.sum())
+
+
 def random_positions(params: MechParams, n: int, seed: int, *, gap: float | None = None,
                      max_attempts: int | None = None) -> np.ndarray:
     """n non-overlapping bead centres (N, 3) [m], uniform in the drum (at least `gap`, default
     0.1 R, from each other and from the walls). Raises ValueError if they do not fit."""
     R = params.bead_radius
     gap = 0.1 * R if gap is None else gap
-    R_in = params.drum_radius - R - gap
-    half_z = 0.5 * params.drum_length - R - gap
-    if R_in <= 0.0 or half_z < 0.0:
+    if params.drum_radius - R - gap <= 0.0 or 0.5 * params.drum_length - R - gap < 0.0:
         raise ValueError("the drum is too small for one bead")
-    max_attempts = 1000 * n + 10000 if max_attempts is None else max_attempts
-    x, placed = _insert(n, R, R_in, max(half_z, 1e-300), gap, int(seed) % (2 ** 32), max_attempts)
+    x, placed = insert_equal(params, n, gap, seed, max_attempts)
     if placed < n:
         raise ValueError(f"only {placed} of {n} beads fit by random insertion into the drum")
     return x

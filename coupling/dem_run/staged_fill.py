@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from dem.fill import SettledBed, _insert, place  # _insert: the compiled insertion (partial fills)
+from dem.fill import SettledBed, insert_equal, place
 
 SEED_STRIDE = 7919
 MAX_STAGES = 30
@@ -42,12 +42,7 @@ class DrumFull(ValueError):
 def insert_partial(params, n: int, seed: int, max_attempts: int | None = None) -> np.ndarray:
     """Up to n random non-overlapping centres (k, 3) in the drum, as `dem.fill.random_positions`
     (gap 0.1 R from each other and the walls) but returning those that fit instead of failing."""
-    R = params.bead_radius
-    gap = 0.1 * R
-    R_in = params.drum_radius - R - gap
-    half_z = 0.5 * params.drum_length - R - gap
-    max_attempts = 1000 * n + 10000 if max_attempts is None else max_attempts
-    x, placed = _insert(n, R, R_in, max(half_z, 1e-300), gap, int(seed) % (2 ** 32), max_attempts)
+    x, placed = insert_equal(params, n, 0.1 * params.bead_radius, seed, max_attempts)
     return x[:placed].copy()
 
 

@@ -190,10 +190,10 @@ def statistics_from(directory, scene, *, wall_s: float | None = None):
             raise InputError(p, (), "missing: the run wrote no such dump")
     n = 0
     for frame in engine_frames(*dumps, params, scene.beads.count, params.dt):
-        for o in (sampler, flow, path_sampler):
-            o(frame)
+        sampler(frame)
+        flow(frame)
+        path_sampler(frame)
         n += 1
-    o = None  # no reference left to a sampler but the list handed to reduce_samples
     if n != m["frames"]:
         raise InputError(dumps[0], (), f"{n} frames, the deck asks for {m['frames']} "
                          "(truncated dumps or an unfinished run)")
