@@ -132,6 +132,9 @@ boundary      f f f
 newton        off
 communicate   single vel yes
 units         si
+# under MPI never cut the vertical: the bed lies in the drum's lower half, a cut there would
+# leave the upper ranks idle (LIGGGHTS picks the other two counts)
+processors    * * 1
 region        reg block {-Rd - pad!r} {Rd + pad!r} {-pad!r} {L + pad!r} {-Rd - pad!r} {Rd + pad!r} units box
 create_box    3 reg
 neighbor      {params.skin!r} bin

@@ -104,9 +104,25 @@ def run(directory, m: dict, *, stream=None) -> float:
     log = d / deck.LOG
     if rc != 0:
         how = f"was killed by signal {-rc}" if rc < 0 else f"exited with status {rc}"
+        if not log.is_file():  # the launcher failed before LIGGGHTS started: its own words
+            raise InputError(d / "stdout.txt", (), f"{shlex.join(argv[:1])} {how} before "
+                             f"LIGGGHTS wrote a log: {_launcher_reason(d / 'stdout.txt')}; no "
+                             "statistics file written")
         raise InputError(log, (), f"LIGGGHTS {how}: {_log_tail(log)}; no statistics file "
                          "written")
     return wall
+
+
+def _launcher_reason(out: Path) -> str:
+    try:
+        text = out.read_text(errors="replace")
+    except OSError:
+        return "no output"
+    if "attempt to run as root" in text:  # OpenMPI's guard, the usual case in containers
+        return ("OpenMPI refuses to run as root: add --allow-run-as-root to --mpirun, or set "
+                "OMPI_ALLOW_RUN_AS_ROOT=1 and OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    lines = [t.strip() for t in text.splitlines() if t.strip() and not set(t.strip()) <= set("-=*")]
+    return " | ".join(lines[:2]) or "no output"
 
 
 def read_manifest(directory, scene) -> dict:

@@ -136,6 +136,15 @@ def test_engine_not_installed_or_failing(tmp_path, capsys, monkeypatch):
     err = bad(capsys, *TINY, "--out", str(f), "--duration", "0.2 s", "--allow-short")
     assert "log.liggghts: LIGGGHTS exited with status 1: ERROR: Cannot open file" in err
     assert not f.exists()
+    # a launcher that fails before LIGGGHTS starts (OpenMPI's refusal of root): its reason
+    (fake / "mpirun").write_text("#!/bin/sh\necho ------\necho 'mpirun has detected an "
+                                 "attempt to run as root.'\nexit 1\n")
+    (fake / "mpirun").chmod(0o755)
+    err = bad(capsys, *TINY, "--out", str(f), "--duration", "0.2 s", "--allow-short",
+              "--mpi", "2")
+    assert "stdout.txt: mpirun exited with status 1 before LIGGGHTS wrote a log: OpenMPI " \
+           "refuses to run as root: add --allow-run-as-root" in err and "\n" not in err.strip()
+    assert not f.exists()
 
 
 def test_engine_options_need_the_engine(capsys, tmp_path):
@@ -145,15 +154,24 @@ def test_engine_options_need_the_engine(capsys, tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS not installed")
-def test_a_small_real_run(tmp_path, capsys):
+def test_a_small_real_run_on_two_mpi_ranks(tmp_path, capsys, monkeypatch):
+    if shutil.which("mpirun") is None:
+        pytest.skip("OpenMPI (mpirun) not installed")
+    # CI runs as root, which OpenMPI refuses unless told
+    monkeypatch.setenv("OMPI_ALLOW_RUN_AS_ROOT", "1")
+    monkeypatch.setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
     f = tmp_path / "small.stats.json"
     rc, _, err = calibrate(capsys, "--set", "beads.count=30", "--out", str(f), "--duration",
-                           "0.4 s", "--allow-short")
+                           "0.4 s", "--allow-short", "--mpi", "2", "--mpirun",
+                           "mpirun --oversubscribe")
     assert rc == 0, err
     s = read_statistics(f)
     assert s.provenance["dem"]["engine"] == "liggghts"
+    assert s.provenance["dem"]["mpi_ranks"] == 2  # from LIGGGHTS' own log
     assert s.provenance["dem"]["particle_steps_per_s"] > 0
     assert 0.0 < s.wall.contact_fraction <= 1.0 and s.pairs.coordination_number > 0
+    # 30 beads at rest on the drum's bottom after 0.5 s of settling: ~every bead on the wall
+    assert s.wall.contact_fraction > 0.8
     assert not [p for p in tmp_path.iterdir() if p.name != f.name]  # the run's folder removed
 
 

@@ -120,20 +120,23 @@ def cli(*args, timeout=120):
 
 def test_cli_budget_json_plot_and_table(tmp_path):
     sets = [a for s in STOCHASTIC for a in ("--set", s)]
-    # numba's disk cache warm first: with a cold one the pilot's compilation (~15 s) eats the
-    # budget and no row fits (which `test_a_plot_asked_for_but_with_no_row_says_so` covers);
-    # an estimate of the same scene compiles the same kernels
-    warm = subprocess.run([sys.executable, "-m", "cli", "estimate", str(SCENE), *sets],
-                          capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert warm.returncode == 0, warm.stderr
-    budget = 20.0  # a few rows with a warm cache; the DEM knobs (minutes) never fit
+    # A first study with no budget runs only the pilot: it warms numba's disk cache (with a cold
+    # one the compilation, ~15 s, eats the budget) and measures this machine's speed now. The
+    # budget is then a number of pilots, not seconds: each row of these knobs costs about one
+    # pilot, so on a loaded machine (2 cores shared with the rest of the suite) a budget in
+    # seconds can fit no row of any knob (seen in CI with 20 s).
+    probe = cli(*sets, "--budget", "0.01 s", "--json")
+    assert probe.returncode == 0, probe.stderr
+    pilot_s = json.loads(probe.stdout)["pilot"]["wall_time_s"]
+    # 8 knobs share the budget; two rows of the cheapest one need ~2.3 pilots of its share
+    budget = max(20.0, 25.0 * pilot_s)
     png, csv = tmp_path / "a.png", tmp_path / "a.csv"
     p = cli(*sets, "--budget", f"{budget} s", "--json", "--plot", str(png), "--out", str(csv))
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)  # exactly one object on stdout
     assert {"rows", "reference", "omitted"} <= set(out)
-    # the stated slack: the pilot plus one row's estimation error (here < 1 s)
-    assert out["wall_time_s"] <= budget + out["pilot"]["wall_time_s"] + 1.0
+    # the stated slack: the pilot plus one row's estimation error (a row costs ~one pilot)
+    assert out["wall_time_s"] <= budget + out["pilot"]["wall_time_s"] + max(1.0, pilot_s)
     omitted = {o["knob"] for o in out["omitted"]}
     assert {"dem.thermal_time_scaling", "dem.stiffness_scaling", "hybrid_vs_dem"} <= omitted
     assert all(o["reason"] for o in out["omitted"])
