@@ -41,18 +41,37 @@ ESTIMATE_TOLERANCE = 0.02
 
 
 def calibrate(scene: str, engine: str, seed: int, duration: str, work: Path) -> dict:
+    """The statistics file of one engine and seed (reused when there). LIGGGHTS runs in a kept
+    folder (`--write-only`, the printed command, then `--from`): a change to the reader
+    re-reduces its dumps without rerunning it (delete the .stats.json, keep the folder)."""
     out = work / f"{engine}_seed{seed}.stats.json"
     if out.exists():
         return {"file": out, "wall_s": None, "cached": True}
     t = time.perf_counter()
     part = out.with_suffix(".part.json")
-    cmd = LYODRUM + ["calibrate", scene, "--set", f"beads.seed={seed}", "--duration", duration,
-                     "--engine", engine, "--out", str(part)]
+    base = LYODRUM + ["calibrate", scene, "--set", f"beads.seed={seed}", "--duration", duration,
+                      "--engine", engine]
+    if engine == "liggghts":
+        run_dir = work / f"liggghts_seed{seed}.run"
+        log = run_dir / "log.liggghts"
+        if not (log.is_file() and "LYODRUM_DONE" in log.read_text(errors="replace")):
+            _call(base + ["--write-only", str(run_dir)])
+            m = json.loads((run_dir / "lyodrum-engine.json").read_text())
+            with open(run_dir / "stdout.txt", "w") as sink:
+                if subprocess.call(m["command"], cwd=run_dir, stdout=sink,
+                                   stderr=subprocess.STDOUT) != 0:
+                    raise SystemExit(f"LIGGGHTS failed in {run_dir} (see its log)")
+        _call(base + ["--from", str(run_dir), "--out", str(part)])
+    else:
+        _call(base + ["--out", str(part)])
+    part.rename(out)
+    return {"file": out, "wall_s": time.perf_counter() - t, "cached": False}
+
+
+def _call(cmd: list[str]) -> None:
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if r.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()[-400:]}")
-    part.rename(out)
-    return {"file": out, "wall_s": time.perf_counter() - t, "cached": False}
 
 
 def estimate(scene: str, stats: Path, heat: list[str]) -> dict:
@@ -87,19 +106,21 @@ def statistics_of(path: Path) -> dict:
         "wall.mean_a_m": wall["mean_a_m"],
         "pairs.mean_a_m": pairs["mean_a_m"],
         "wall.exposure_variance_rate": wall["exposure_variance_rate"],
-        "wall.episodes": ep["n"], "wall.episode_mean_s": ep.get("mean"),
+        # a rate, not a count: the windows differ by the detected warm-up (1 or 2 s of 20)
+        "wall.episode_rate_per_s": ep["n"] / (d["window_s"] or float("nan")),
+        "wall.episode_mean_s": ep.get("mean"),
         "wall.episode_median_s": ep.get("median"), "wall.episode_p90_s": ep.get("p90"),
         "wall.gap_mean_s": gap.get("mean"), "wall.gap_median_s": gap.get("median"),
         "wall.gap_p90_s": gap.get("p90"),
         "sampling_errors": d.get("sampling_errors", {}),
-        "warmup_s": d.get("warmup_s"),
+        "warmup_s": d.get("warmup_s"), "window_s": d.get("window_s"),
         "engine_particle_steps_per_s": prov.get("dem", {}).get("particle_steps_per_s"),
         "mpi_ranks": prov.get("dem", {}).get("mpi_ranks"),
     }
 
 
 COMPARED = ("wall.contact_fraction", "pairs.coordination_number", "wall.mean_a_m",
-            "pairs.mean_a_m", "wall.exposure_variance_rate", "wall.episodes",
+            "pairs.mean_a_m", "wall.exposure_variance_rate", "wall.episode_rate_per_s",
             "wall.episode_mean_s", "wall.episode_median_s", "wall.episode_p90_s",
             "wall.gap_mean_s", "wall.gap_median_s", "wall.gap_p90_s")
 
@@ -125,8 +146,11 @@ def compare(runs: dict) -> dict:
         se = ((a["sd"] ** 2 + b["sd"] ** 2) / max(n, 1)) ** 0.5
         row["rel_difference"] = (a["mean"] - b["mean"]) / b["mean"] if b["mean"] else None
         row["difference_in_se"] = (a["mean"] - b["mean"]) / se if se > 0 else None
+        # two readings of "within the seed scatter": the difference of the means no larger
+        # than the larger seed-to-seed sd, and within 2 standard errors of that difference
         row["within_seed_scatter"] = abs(a["mean"] - b["mean"]) <= max(a["sd"], b["sd"]) if \
             se > 0 else a["mean"] == b["mean"]
+        row["within_2_se"] = abs(a["mean"] - b["mean"]) <= 2.0 * se
         if key.split(".", 1)[0] in HEAT:
             row["within_tolerance"] = abs(row["rel_difference"]) <= ESTIMATE_TOLERANCE
         out[key] = row
@@ -165,6 +189,7 @@ def main():
               "acceptance": {
                   "statistics_within_seed_scatter": all(
                       table[k]["within_seed_scatter"] for k in COMPARED),
+                  "statistics_within_2_se": all(table[k]["within_2_se"] for k in COMPARED),
                   "estimates_within_2_percent": all(
                       table[k]["within_tolerance"] for k in table if "within_tolerance" in
                       table[k])}}

@@ -71,6 +71,10 @@ INDEX = {
                      "coverage ~15-30 min (50 fits), dem ~10-20 min, cost ~5-10 min"),
     "stats_file_size.py": ("How big is a contact statistics file (the paper bed's, version 1 against 2), what does a calibration hold in memory by bed size, and do the results on the rewritten file stay the same?",
                            "~15 min for the bed sizes; `--compare` ~10 min (14 reduced runs)"),
+    "engine_agreement.py": ("Do LIGGGHTS and lyodrum's own DEM give the same calibration (statistics, and the estimates made from them, 3 seeds each)?",
+                            "~45 min idle (3 x 20 s of the paper bed per engine, two runs at a time)"),
+    "engine_scaling.py": ("How does a 20,000-bead LIGGGHTS calibration scale from 1 to 2 MPI ranks, and what would 10^6 beads cost on N cores?",
+                          "~20 min idle (one run per rank count)"),
     "revalidate_reduced.py": ("Does today's reduced model still match DEM runs already made (a `validate_paper.py` JSON)?",
                               "about a minute (the reduced side only)"),
 }
@@ -103,6 +107,45 @@ def stats_file_size_rows(figures) -> dict:
     return {"columns": ["beads", "drum length", "simulated", "window frames", "bead-frames",
                         "file [MB]", "network [MB]", "file B / bead-frame", "peak RSS [MiB]"],
             "rows": rows}
+
+
+def engine_agreement_rows(figures) -> dict:
+    """`engine_agreement.py`: per quantity both engines' mean +- seed scatter and the difference."""
+    def fmt(v):
+        return f"{v:.4g}"
+    rows = []
+    for key, row in figures["comparison"].items():
+        a, b = row["liggghts"], row["lyodrum"]
+        scale = 3600.0 if key.endswith("_end_s") else 1.0
+        unit = " h" if scale != 1.0 else ""
+        ok = row.get("within_tolerance", row["within_seed_scatter"])
+        rows.append([key.replace("_s", " [h]") if scale != 1.0 else key,
+                     f"{fmt(a['mean'] / scale)} +- {fmt(a['sd'] / scale)}{unit}",
+                     f"{fmt(b['mean'] / scale)} +- {fmt(b['sd'] / scale)}{unit}",
+                     "—" if row["rel_difference"] is None else f"{100 * row['rel_difference']:+.2f} %",
+                     "—" if row["difference_in_se"] is None else f"{row['difference_in_se']:+.1f}",
+                     "yes" if ok else "**no**"])
+    return {"columns": ["quantity", "LIGGGHTS (mean +- seed sd)", "lyodrum DEM (mean +- seed sd)",
+                        "difference", "in SE of the difference", "agrees"], "rows": rows}
+
+
+def engine_scaling_rows(figures) -> dict:
+    """`engine_scaling.py`: the strong-scaling table, then the projection to 10^6 beads."""
+    rows = [[r["ranks"], f"{r['settle_loop_s']:.1f} s (x{r['settle_speedup']:.2f}, "
+             f"{100 * r['settle_efficiency']:.0f} %)",
+             f"{r['turn_loop_s']:.1f} s (x{r['turn_speedup']:.2f}, "
+             f"{100 * r['turn_efficiency']:.0f} %)",
+             f"{r['turn_particle_steps_per_s']:.3g}", f"{r['wall_s']:.0f} s"]
+            for r in figures["table"]]
+    p = figures["projection"]
+    for n, h in p["wall_h_by_cores"].items():
+        rows.append([f"projection: {p['beads']:.0e} beads on {n} core(s)", "—",
+                     f"**{h:,.1f} h** ({p['calibration_s']:g} s + {p['settle_s']:g} s settling, "
+                     f"dt {p['time_step_s']:.3g} s, efficiency {p['efficiency_assumed']:.2f})",
+                     "—", "—"])
+    return {"columns": ["ranks", "pour + settling (speed-up, efficiency)",
+                        "turning (speed-up, efficiency)", "particle-steps/s turning",
+                        "wall (with start-up)"], "rows": rows}
 
 
 def penetration_rows(figures) -> dict:
@@ -270,6 +313,8 @@ FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
                 "results/dem_speed_scaling.json": dem_speed_scaling_rows,
                 "results/dem_speed.json": dem_speed_liggghts_rows,
                 "results/stats_file_size.json": stats_file_size_rows,
+                "results/engine_agreement.json": engine_agreement_rows,
+                "results/engine_scaling.json": engine_scaling_rows,
                 "results/dem_step_cost.json": dem_step_cost_rows,
                 "results/reduced_scaling_gasrad.json": reduced_scaling_modes_rows,
                 "results/thermal_update_cost.json": thermal_update_cost_rows,

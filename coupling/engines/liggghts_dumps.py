@@ -9,12 +9,16 @@ bead-bead contacts (`compute pair/gran/local id force_normal delta`). What each 
 observers:
 
 - positions and velocities mapped into lyodrum's frame (`coupling.engines.liggghts_frame`);
-- a contact where the dumped overlap is > 0; its *elastic* normal force recomputed from that
-  overlap with lyodrum's own law, `F = 4/3 Y*_used sqrt(R*) delta^1.5` (R* of the cylinder as
-  the scene's mechanics take it): the dumped `force_normal` is LIGGGHTS' elastic force with
-  R* = R on a flat facet (|force_normal| / this law with R* = R: 1.000, p10-p90 0.998-1.002,
-  in a settled paper bed), so only the cylinder's R* differs; the calibration then takes the
-  contact radius from that force with the real moduli, exactly as for its own run;
+- a contact where the dumped overlap is > 0; its *elastic* normal force is the one LIGGGHTS
+  applied, recomputed from that overlap with LIGGGHTS' law, `F = 4/3 Y*_used sqrt(R*) delta^1.5`
+  with R* = R on the cylinder's flat facets (the dumped `force_normal` equals it: ratio 1.000,
+  p10-p90 0.998-1.002, in a settled paper bed). The force is what the bed's weight and motion
+  put on a contact, the same in either engine; the overlap is what a contact law makes of it,
+  and LIGGGHTS' flat facet (R* = R) is softer than lyodrum's concave drum (R* = sqrt(R R'),
+  2 % larger for 5 mm beads in the 120 mm drum), so an overlap taken through lyodrum's law
+  overstated the force by 1 % and the wall contact radius by 0.3 % (measured, 3 seeds per
+  engine: +0.30 %, twice the seed scatter). The calibration then takes the contact radius from that force with the real moduli
+  and lyodrum's R*, exactly as for its own run;
 - a bead touching several triangles of one mesh (a facet edge) keeps the largest overlap, as
   lyodrum's single analytic contact would; a pair listed twice (MPI ghost atoms with
   `newton off`) is counted once.
@@ -162,8 +166,6 @@ def _elastic(delta, Y_eff, R_eff):
 
 
 def _contacts(wall: DumpFrame, pair: DumpFrame, beads: FrameBeads, params, paths) -> FrameContacts:
-    from dem.drum import wall_radius
-
     n = beads.n
     R = beads.radius
     delta_w = np.zeros((n, 2))
@@ -173,10 +175,8 @@ def _contacts(wall: DumpFrame, pair: DumpFrame, beads: FrameBeads, params, paths
         raise InputError(paths[1], (), f"step {wall.step}: a wall contact names mesh "
                          f"{mesh.max()} or atom {atom.max() + 1}: not this deck's drum")
     np.maximum.at(delta_w, (atom, mesh), w[:, 6])
-    concave = params.cylinder_radius == "concave"
-    R_cyl = np.array([wall_radius(0, r, params.drum_radius, concave) for r in R]) if n else R
-    F_w = np.stack([_elastic(delta_w[:, 0], params.Y_eff_bead_wall, R_cyl),
-                    _elastic(delta_w[:, 1], params.Y_eff_bead_wall, R)], axis=1)
+    # the force LIGGGHTS applied: R* = R on the flat facets of both meshes (module docstring)
+    F_w = _elastic(delta_w, params.Y_eff_bead_wall, R[:, None])
     p = pair.rows[pair.rows[:, 6] > 0.0]
     a, b = p[:, 0].astype(np.int64) - 1, p[:, 1].astype(np.int64) - 1
     if p.size and (min(a.min(), b.min()) < 0 or max(a.max(), b.max()) >= n):

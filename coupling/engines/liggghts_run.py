@@ -220,8 +220,8 @@ def statistics_from(directory, scene, *, wall_s: float | None = None):
               + f"; rotating {m.get('mesh_segments')}-facet cylinder mesh and end-cap meshes; "
               "insert/pack fill, settled at rest), dumps every "
               f"{period:.6g} s read back into lyodrum's own samplers; elastic normal force "
-              "recomputed from the dumped overlap with lyodrum's Hertz law (R* of the cylinder "
-              "as the scene's mechanics), Hertz radii with the real moduli; warm-up, gas-gap "
+              "the one LIGGGHTS applied (its Hertz law on the dumped overlap, R* = R on the "
+              "mesh facets), Hertz radii from it with the real moduli; warm-up, gas-gap "
               "geometry and impacts (new contacts between samples, speeds from the dumped "
               "velocities) as in lyodrum's own calibration")
     samplers = [sampler, flow, path_sampler]
@@ -248,7 +248,8 @@ def statistics_from(directory, scene, *, wall_s: float | None = None):
                                       "statistic uses them (neither does lyodrum's own file)",
                 "cylinder_effective_radius": "LIGGGHTS' mechanics take R* = R on the flat "
                                              "facets (lyodrum: the concave sqrt(R R')); the "
-                                             "file's forces and radii use lyodrum's R* on the "
-                                             "engine's overlap",
+                                             "file's forces are the ones LIGGGHTS applied, "
+                                             "its contact radii lyodrum's (R* of the scene's "
+                                             "mechanics, real moduli) from those forces",
             },
         }}, requested_s=m.get("duration_s"))

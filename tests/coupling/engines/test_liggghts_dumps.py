@@ -69,12 +69,14 @@ def test_frames_positions_velocities_in_lyodrums_frame(dumps):
     assert frames[0].drum_angle == 0.0 and frames[1].drum_angle == pytest.approx(P.drum_speed * 0.02)
 
 
-def test_overlaps_become_lyodrums_elastic_forces(dumps):
+def test_overlaps_become_the_elastic_forces_liggghts_applied(dumps):
     c = next(engine_frames(*dumps, P, 3, DT)).contacts
-    R_cyl = math.sqrt(R / (1 / R - 1 / P.drum_radius))  # the concave sqrt(R R')
     hertz = lambda Y, Rs, d: 4 / 3 * Y * math.sqrt(Rs) * d ** 1.5  # noqa: E731
     assert np.allclose(c.wall_delta, [[3e-6, 0], [0, 0], [0, 1e-6]])
-    assert c.wall_F_n[0, 0] == pytest.approx(hertz(P.Y_eff_bead_wall, R_cyl, 3e-6))
+    # a flat facet: R* = R, not lyodrum's concave sqrt(R R') (that would be 1 % more force)
+    assert c.wall_F_n[0, 0] == pytest.approx(hertz(P.Y_eff_bead_wall, R, 3e-6), rel=1e-12)
+    R_cyl = math.sqrt(R / (1 / R - 1 / P.drum_radius))
+    assert hertz(P.Y_eff_bead_wall, R_cyl, 3e-6) / c.wall_F_n[0, 0] > 1.01
     assert c.wall_F_n[2, 1] == pytest.approx(hertz(P.Y_eff_bead_wall, R, 1e-6))
     assert c.wall_F_n[1].tolist() == [0, 0] and c.wall_F_n[0, 1] == 0 and c.wall_F_n[2, 0] == 0
     assert c.pair_i.tolist() == [0] and c.pair_j.tolist() == [1]

@@ -47,9 +47,10 @@ def constant():
 
 @pytest.fixture(scope="module")
 def stochastic():
-    # every reduced knob, the CVODE reference included (~35 s), fits even on a loaded machine;
-    # idle the study takes ~25 s whatever the budget above that
-    return study(load(SCENE, STOCHASTIC), 240.0, log=lambda m: None, dem=False)
+    # every reduced knob, the CVODE reference included: the budget is not what these tests are
+    # about, so it is far above need (idle the study takes ~25 s whatever the budget above
+    # that; 240 s left the reference out on a machine loaded 2.3x, estimated 106 s)
+    return study(load(SCENE, STOCHASTIC), 3600.0, log=lambda m: None, dem=False)
 
 
 def test_step_ladder_error_shrinks_monotonically_in_the_constant_model(constant):
@@ -120,8 +121,12 @@ def cli(*args, timeout=120):
 
 def test_cli_budget_json_plot_and_table(tmp_path):
     sets = [a for s in STOCHASTIC for a in ("--set", s)]
-    # A first study with no budget runs only the pilot: it warms numba's disk cache (with a cold
-    # one the compilation, ~15 s, eats the budget) and measures this machine's speed now. The
+    # numba's disk cache warm first (an estimate of the same scene compiles the same kernels):
+    # with a cold one the compilation, ~15 s, eats the budget or the probe's measure below
+    warm = subprocess.run([sys.executable, "-m", "cli", "estimate", str(SCENE), *sets],
+                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert warm.returncode == 0, warm.stderr
+    # A study with no budget runs only the pilot: it measures this machine's speed now. The
     # budget is then a number of pilots, not seconds: each row of these knobs costs about one
     # pilot, so on a loaded machine (2 cores shared with the rest of the suite) a budget in
     # seconds can fit no row of any knob (seen in CI with 20 s).
@@ -131,7 +136,8 @@ def test_cli_budget_json_plot_and_table(tmp_path):
     # 8 knobs share the budget; two rows of the cheapest one need ~2.3 pilots of its share
     budget = max(20.0, 25.0 * pilot_s)
     png, csv = tmp_path / "a.png", tmp_path / "a.csv"
-    p = cli(*sets, "--budget", f"{budget} s", "--json", "--plot", str(png), "--out", str(csv))
+    p = cli(*sets, "--budget", f"{budget} s", "--json", "--plot", str(png), "--out", str(csv),
+            timeout=budget + 120)
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)  # exactly one object on stdout
     assert {"rows", "reference", "omitted"} <= set(out)
