@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import shlex
 import statistics as st
 import sys
@@ -70,18 +71,21 @@ def one_run(scene, ranks: int, duration: float, mpirun: str) -> dict:
 
 
 def breakdown(log: Path) -> dict:
-    """LIGGGHTS' time breakdown (% of the loop) of its last run: Pair, Neigh, Comm, Modify
-    (the meshes), Output, Other."""
+    """LIGGGHTS' time breakdown of its last run (% of the loop: Pair, Neigh, Comm, Outpt, Other
+    = the meshes and integration) and the beads per rank (`Nlocal` max / ave: the load
+    imbalance, which bounds the efficiency at ave / max)."""
     out = {}
-    text = log.read_text(errors="replace").splitlines()
-    for line in text:
-        parts = [p.strip() for p in line.split("|")]
-        if len(parts) >= 6 and parts[0] in ("Pair", "Neigh", "Comm", "Modify", "Output",
-                                               "Other"):
-            try:
-                out[parts[0]] = float(parts[-1])
-            except ValueError:
-                pass
+    lines = log.read_text(errors="replace").splitlines()
+    last = max(i for i, t in enumerate(lines) if t.startswith("Loop time"))
+    for line in lines[last:]:
+        m = re.match(r"^(\w+)\s+time \(%\) = \S+ \((\S+)\)", line)
+        if m:
+            out[m.group(1) + "_percent"] = float(m.group(2))
+        m = re.match(r"^Nlocal:\s+(\S+) ave (\S+) max (\S+) min", line)
+        if m:
+            ave, mx, _ = (float(x) for x in m.groups())
+            out["beads_per_rank_max_over_mean"] = mx / ave
+            break
     return out
 
 

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 from tests.common import ROOT
 
-SHIPPED = ROOT / "scenes" / "paper_drum.stats.json"
+# the smallest shipped file: writing the paper bed's (7.5 MB, xz) twice cost ~20 s of the suite
+SHIPPED = ROOT / "scenes" / "validate_small.stats.json"
 
 
 def failing_fsync(fd):

@@ -133,8 +133,9 @@ def test_cli_budget_json_plot_and_table(tmp_path):
     probe = cli(*sets, "--budget", "0.01 s", "--json")
     assert probe.returncode == 0, probe.stderr
     pilot_s = json.loads(probe.stdout)["pilot"]["wall_time_s"]
-    # 8 knobs share the budget; two rows of the cheapest one need ~2.3 pilots of its share
-    budget = max(20.0, 25.0 * pilot_s)
+    # 8 knobs share what the pilot leaves; the first knob's two cheapest rows cost ~2.1
+    # pilots, its share of 25 is 3 (room for the load to change between probe and study)
+    budget = max(15.0, 25.0 * pilot_s)
     png, csv = tmp_path / "a.png", tmp_path / "a.csv"
     p = cli(*sets, "--budget", f"{budget} s", "--json", "--plot", str(png), "--out", str(csv),
             timeout=budget + 120)
