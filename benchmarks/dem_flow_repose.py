@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 from pathlib import Path
 
 import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)

@@ -14,7 +14,6 @@ loaded 2-core machine. The `lyodrum dem` pipeline's own comparison is dem_flow_s
 import json
 import os
 import sys
-from pathlib import Path
 
 import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
 

@@ -227,7 +227,7 @@ def thermal_update_cost_rows(figures) -> dict:
     """`thermal_update_cost.py`: one thermal update before and after, per variant."""
     rows = []
     for variant, v in figures["variants"].items():
-        med, cpu = v["update_us_median"], v["update_cpu_us_median"]
+        med = v["update_us_median"]
         rows.append([variant, f"{v['kernel_before']} / {v['kernel_after']}",
                      f"{med['before']:.1f} / {med['after']:.1f} us",
                      f"{v['per_mechanical_step_us_median']['before']:.2f} / "

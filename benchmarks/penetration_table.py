@@ -7,8 +7,6 @@ contact only, + gas gap, + radiation, + both (and optional sensitivity rows), be
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from pathlib import Path
 
 import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)

@@ -16,7 +16,6 @@ reduced model, and does it match the DEM?".
 """
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 

@@ -8,7 +8,6 @@ current code and statistics (a design change is judged against the same DEM runs
 """
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)

@@ -14,7 +14,6 @@ model's renewal process (`reduced.contacts`, `force_mode="exact"`) instead of th
 """
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)

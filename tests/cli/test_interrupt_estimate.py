@@ -12,7 +12,6 @@ import sys
 import time
 
 import pandas as pd
-import pytest
 from tests.common import ROOT
 
 PAPER = ROOT / "scenes" / "paper_drum.toml"

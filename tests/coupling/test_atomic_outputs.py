@@ -3,7 +3,6 @@ dies mid-write (here: the disk fails at fsync, after the bytes went out) leaves 
 file whole and no temporary file behind. The tables, plots and recordings have their own
 tests (test_tables.py, test_plots.py, test_recording*.py)."""
 import os
-from pathlib import Path
 
 import pytest
 from tests.common import ROOT
