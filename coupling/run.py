@@ -53,7 +53,7 @@ def dispatch(command: str, args) -> int:
         from coupling.scene import load as scene_module
 
         scene = scene_module.load(args.scene, args.set)
-        if command != "dem":  # before what the reduced model needs (its statistics)
+        if command not in ("dem", "calibrate"):  # before what the reduced model needs
             require_one_size(scene, command)
         if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
             if scene.reduced.contacts.model == "statistics":

@@ -23,7 +23,11 @@ from reduced.network import ContactNetwork
 #: the version of the file `coupling.statistics.file` writes: 2 packs the long arrays and the
 #: network (2026-12-24); the record it holds is that of version 1, which reads unchanged
 SCHEMA_VERSION = 2
-READABLE_VERSIONS = (1, 2)
+#: the version a file with statistics per size class (`SizeClasses`) is written in: 2 plus
+#: the optional `size_classes` object, so that a reader of version 2 refuses it rather than
+#: read a polydisperse bed as one size; one-size files stay version 2
+SIZED_SCHEMA_VERSION = 3
+READABLE_VERSIONS = (1, 2, 3)
 #: the version of the record's content (what the calibration cache's key hashes): a new file
 #: encoding alone keeps it, and with it every cached calibration
 CONTENT_VERSION = 1
@@ -57,6 +61,37 @@ class PairStatistics:
 
 
 @dataclass(frozen=True)
+class SizeClass:
+    """The contact statistics of the beads of one size class of a polydisperse bed (their
+    wall episodes and gaps, their bead-bead contacts: each contact counted for each of its
+    beads in the class; docs/model.md §11)."""
+
+    diameter_lo_m: float  # the class's smallest and largest drawn diameter [m]
+    diameter_hi_m: float
+    diameter_mean_m: float  # its beads' number-mean diameter [m]
+    beads: int  # its beads in the calibrated batch
+    wall: EpisodeStatistics
+    caps: EpisodeStatistics | None
+    pairs: PairStatistics
+    sampling_errors: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SizeClasses:
+    """Statistics per size class, and the bed's radial segregation (docs/model.md §11)."""
+
+    rule: str  # how the beads were binned (a table's sizes, or quantile bins by number)
+    bounds_m: np.ndarray  # (n_classes - 1,) interior class edges [m]: class = #bounds <= d
+    classes: tuple[SizeClass, ...]
+    segregation: dict  # index, its standard error, the small and core fractions, definition
+
+    def class_of(self, diameters) -> np.ndarray:
+        """The class of each diameter [m] (int64)."""
+        return np.searchsorted(np.asarray(self.bounds_m, float), np.asarray(diameters, float),
+                               side="right").astype(np.int64)
+
+
+@dataclass(frozen=True)
 class ContactStatistics:
     wall: EpisodeStatistics  # peripheral cylinder
     caps: EpisodeStatistics | None  # end caps (needed when they are heated)
@@ -71,6 +106,8 @@ class ContactStatistics:
     # the window's contacts themselves, for the replay (None: not recorded, older files)
     network: ContactNetwork | None = None
     schema_version: int = SCHEMA_VERSION
+    # a polydisperse bed: the statistics per size class (None: one size, or not recorded)
+    size_classes: SizeClasses | None = None
 
     @property
     def provisional(self) -> bool:

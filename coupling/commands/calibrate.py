@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import sys
 
+from coupling.errors import InputError
 from coupling.statistics.calibrate import MIN_REVOLUTIONS, calibrate, check_duration, partial_path
 from coupling.statistics.file import write_statistics
 
@@ -19,6 +20,10 @@ def run(scene, args) -> int:
 
     engine = getattr(args, "engine", "lyodrum") or "lyodrum"
     _check_engine_options(args, engine)
+    if engine != "lyodrum" and scene.beads.polydisperse:
+        raise InputError(scene.path, "beads.diameter", f"calibrate --engine {engine}: the deck "
+                         "is written for one bead size; a size distribution is calibrated by "
+                         "lyodrum's own DEM (no --engine)")
     if getattr(args, "write_only", None):
         return _write_only(scene, args)
     check_output_path(args.out, "--out")
@@ -48,12 +53,29 @@ def run(scene, args) -> int:
           f"{stats.wall.episode_s.size} wall episodes; warm-up {stats.warmup_s:.2f} s, "
           f"window {stats.window_s:.2f} s simulated; {p['wall_time_s']:.0f} s wall",
           file=sys.stderr)
+    if stats.size_classes is not None:
+        _print_classes(stats.size_classes)
     if cut:
         print(f"interrupted at {cut['at_s']:.3g} s of {cut['of_s']:.3g} s simulated: the "
               f"statistics of the window sampled so far are in {path}; {args.out} was not "
               "written (rerun to calibrate the whole duration)", file=sys.stderr)
         return 130
     return 0
+
+
+def _print_classes(sc) -> None:
+    """One stderr line per size class, and the segregation index."""
+    for k, c in enumerate(sc.classes):
+        print(f"lyodrum calibrate:   class {k} ({c.diameter_lo_m * 1e3:.3g}-"
+              f"{c.diameter_hi_m * 1e3:.3g} mm, {c.beads} beads): wall fraction "
+              f"{c.wall.contact_fraction:.3f} (+- "
+              f"{c.sampling_errors.get('wall.contact_fraction', math.nan):.3f}), coordination "
+              f"{c.pairs.coordination_number:.2f}", file=sys.stderr)
+    seg = sc.segregation
+    if seg.get("index") is not None:
+        print(f"lyodrum calibrate: radial segregation index {seg['index']:.3f} (+- "
+              f"{seg['index_se'] or math.nan:.3f}; 0 mixed, 1 the core all small beads)",
+              file=sys.stderr)
 
 
 def _check_engine_options(args, engine: str) -> None:

@@ -176,9 +176,12 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
     end_step = int(round(duration / sim.dt))
     bar = Progress(end_step, sim.step, sim.dt, sim.n, "calibrate") if progress else None
     interrupted = None
+    # a polydisperse bed: where its small beads are, every frame (the segregation index)
+    segregation = segregation_sampler(scene)
+    observers = [sampler, flow, path_sampler] + ([segregation] if segregation else [])
     try:
         # a bed that blows up or loses a bead: exit 2 naming it, never statistics of it
-        run_contained(scene, sim, end_step, [sampler, flow, path_sampler], on_chunk=bar,
+        run_contained(scene, sim, end_step, observers, on_chunk=bar,
                       outcome="no statistics file written")
     except KeyboardInterrupt:
         if not keep_partial or len(sampler.wall) < MIN_PARTIAL_FRAMES:
@@ -190,7 +193,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
             bar.close(sim)
     rate = bar.steps_per_s() if bar is not None else math.nan
     samplers = [sampler, flow, path_sampler]
-    del sampler, path_sampler  # reduce_samples lets go of their blocks as it goes (peak memory)
+    del sampler, path_sampler, observers  # reduce_samples lets go of their blocks as it goes
     return reduce_samples(scene, params, samplers, {
         "method": ("lyodrum calibrate: mechanics-only DEM (effects "
                    f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
@@ -208,15 +211,44 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                 "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
                 "time_step_warning": time_step_warning},
         "wall_time_s": time.perf_counter() - wall0,
-        "interrupted": interrupted}, requested_s=duration)
+        "interrupted": interrupted}, requested_s=duration, segregation=segregation)
 
 
-def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: float):
+def size_classes_of(scene) -> tuple[np.ndarray, str, np.ndarray] | None:
+    """(interior class edges [m], rule, each bead's diameter [m]) of a polydisperse scene's
+    batch (`coupling.statistics.by_size.class_bounds`); None for one size."""
+    if not scene.beads.polydisperse:
+        return None
+    from coupling.statistics.by_size import class_bounds
+
+    d = np.asarray(scene.beads.diameters(), float)
+    bounds, rule = class_bounds(scene.beads.size_distribution, d)
+    return bounds, rule, d
+
+
+def segregation_sampler(scene):
+    """The `dem.segregation.SegregationSampler` of a polydisperse scene, None for one size."""
+    spec = size_classes_of(scene)
+    if spec is None:
+        return None
+    from coupling.statistics.by_size import small_classes
+    from dem.segregation import SegregationSampler
+
+    bounds, _, d = spec
+    cls = np.searchsorted(bounds, d, side="right")
+    small = small_classes(np.bincount(cls, minlength=bounds.size + 1))[cls]
+    return SegregationSampler(SAMPLE_S, small)
+
+
+def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: float,
+                   segregation=None):
     """The `ContactStatistics` of a calibration run from its three samplers `[ContactSampler,
     FlowSampler, PathSampler]`, whichever engine ran it: warm-up detected, window cut,
     provenance completed with `run` (its "method", "dem", "wall_time_s", "interrupted", and
     anything an engine adds). The list is emptied, so that the samplers' blocks are freed as
-    soon as their samples are taken (the caller must hold no other reference)."""
+    soon as their samples are taken (the caller must hold no other reference). A polydisperse
+    scene's statistics are also kept per size class (`coupling.statistics.by_size`), with the
+    segregation index from `segregation` (its `dem.segregation.SegregationSampler`, or None)."""
     sampler, flow, path_sampler = samplers
     samplers.clear()
     samples = sampler.samples()
@@ -256,12 +288,18 @@ def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: flo
                            "of this run's time averages (0 for a bed at rest, whose fill alone "
                            "sets them)",
     }
+    sized = {}
+    spec = size_classes_of(scene)
+    if spec is not None:
+        bounds, rule, d = spec
+        core = None if segregation is None else segregation.series()[start:n_sampled]
+        sized = {"radii": 0.5 * d, "classes": (bounds, rule, core)}
     stats = contact_statistics(
         window, R=params.bead_radius, R_drum=params.drum_radius, E_bead=params.youngs_modulus,
         nu_bead=params.poisson_ratio, E_wall=params.wall_youngs_modulus,
         nu_wall=params.wall_poisson_ratio, caps=True, bridging_s=DEFAULT_BRIDGING_S,
         warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance,
-        paths=paths)
+        paths=paths, **sized)
     return stats
 
 

@@ -218,7 +218,8 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
                        nu_bead: float, E_wall: float, nu_wall: float, caps: bool,
                        bridging_s: float = DEFAULT_BRIDGING_S, warmup_s: float = 0.0,
                        n_batches: int = DEFAULT_BATCHES, mechanics: dict | None = None,
-                       provenance: dict | None = None, paths=None) -> ContactStatistics:
+                       provenance: dict | None = None, paths=None, radii=None,
+                       classes=None) -> ContactStatistics:
     """Reduce contact samples to the record the reduced model reads (docs/model.md §6).
 
     Parameters
@@ -230,22 +231,33 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
     bridging_s : gaps up to this long are bridged (rounded to whole samples)
     paths : the `dem.observers.PathSamples` of the same frames (the gas gap's and radiation's
         geometry, kept in the network), or None
+    radii : (n_beads,) each bead's radius [m] of a polydisperse bed (its own R* in every
+        contact); None: every bead has `R`
+    classes : a polydisperse bed's (bounds, rule, core_series) (`coupling.statistics.by_size`):
+        the statistics per size class and the segregation index are added; needs `radii`
     """
     dt = samples.dt
     nbridge = int(round(bridging_s / dt))
     edges = batch_edges(samples.n_frames, n_batches)
     errors: dict[str, float] = {}
     E_w = effective_modulus(E_bead, nu_bead, E_wall, nu_wall)
-    a_wall = hertz_radius(samples.wall_F, cylinder_effective_radius(R, R_drum), E_w)
+    if radii is None:
+        R_cyl, R_cap, R_pair = cylinder_effective_radius(R, R_drum), R, 0.5 * R
+    else:  # each contact its own R* (docs/model.md §2)
+        r = np.asarray(radii, float)
+        R_cyl, R_cap = np.sqrt(r / (1.0 / r - 1.0 / R_drum)), r
+        ri, rj = r[samples.pair_i], r[samples.pair_j]
+        R_pair = ri * rj / (ri + rj)
+    a_wall = hertz_radius(samples.wall_F, R_cyl, E_w)
     wall, cens_wall = _wall_statistics(a_wall, samples.wall_F, dt, nbridge, edges, errors, "wall")
     cap_stats, cens_caps = None, 0
     if caps:
-        a_cap = hertz_radius(samples.cap_F, R, E_w)
+        a_cap = hertz_radius(samples.cap_F, R_cap, E_w)
         cap_stats, cens_caps = _wall_statistics(a_cap, samples.cap_F, dt, nbridge, edges, errors,
                                                 "caps")
     # bead-bead
     E_p = effective_modulus(E_bead, nu_bead, E_bead, nu_bead)
-    a_pair = hertz_radius(samples.pair_F, 0.5 * R, E_p)
+    a_pair = hertz_radius(samples.pair_F, R_pair, E_p)
     n_per_frame = np.bincount(samples.pair_frame, minlength=samples.n_frames)
     coordination = 2.0 * n_per_frame / samples.n_beads
     life, life_start, cens_pairs = pair_lifetimes(samples.pair_frame, samples.pair_i,
@@ -275,6 +287,15 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
     network = network_from_radii(
         a_wall[lo:], (a_cap if caps else np.zeros_like(a_wall))[lo:], pf, pi, pj, pa, dt,
         nbridge, paths=paths)
+    by_size = None
+    if classes is not None:
+        from coupling.statistics.by_size import size_classes
+
+        bounds, rule, core = classes
+        by_size = size_classes(samples, a_wall, a_cap if caps else np.zeros_like(a_wall),
+                               a_pair, 2.0 * np.asarray(radii, float), np.asarray(bounds, float),
+                               rule, dt=dt, nbridge=nbridge, edges=edges, caps=caps,
+                               core_series=core)
     prov = dict(provenance or {})
     if lo:
         prov["network_frames"] = {"kept": samples.n_frames - lo, "of": samples.n_frames,
@@ -291,7 +312,7 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
         wall=wall, caps=cap_stats, pairs=pairs, bridging_s=nbridge * dt,
         sampling_interval_s=dt, window_s=samples.window_s, warmup_s=warmup_s,
         mechanics=dict(mechanics or {}), provenance=prov, sampling_errors=errors,
-        network=network)
+        network=network, size_classes=by_size)
 
 
 # ------------------------------------------------------------------ warm-up detection

@@ -32,9 +32,12 @@ from reduced.packing import PackingError, pack_floats, unpack_floats
 from reduced.statistics_record import (
     READABLE_VERSIONS,
     SCHEMA_VERSION,
+    SIZED_SCHEMA_VERSION,
     ContactStatistics,
     EpisodeStatistics,
     PairStatistics,
+    SizeClass,
+    SizeClasses,
 )
 
 #: Scene keys that fix the contact mechanics, hence the statistics (docs/outputs.md §1
@@ -157,20 +160,41 @@ def _episodes_to_dict(e: EpisodeStatistics) -> dict:
     }
 
 
+def _pairs_to_dict(p: PairStatistics) -> dict:
+    return {
+        "coordination_number": p.coordination_number,
+        "mean_a_m": p.mean_a_m,
+        "a_m": _floats(p.a_m),
+        "lifetime_s": _floats(p.lifetime_s),
+        "force_percentiles_N": p.force_percentiles_N,
+    }
+
+
+def _size_classes_to_dict(sc: SizeClasses) -> dict:
+    return {
+        "rule": sc.rule,
+        "bounds_m": np.asarray(sc.bounds_m, float),
+        "segregation": sc.segregation,
+        "classes": [{
+            "diameter_lo_m": c.diameter_lo_m, "diameter_hi_m": c.diameter_hi_m,
+            "diameter_mean_m": c.diameter_mean_m, "beads": c.beads,
+            "wall": _episodes_to_dict(c.wall),
+            "caps": None if c.caps is None else _episodes_to_dict(c.caps),
+            "pairs": _pairs_to_dict(c.pairs),
+            "sampling_errors": c.sampling_errors,
+        } for c in sc.classes],
+    }
+
+
 def statistics_to_dict(stats: ContactStatistics) -> dict:
-    """The JSON object of a record (before `_clean`)."""
-    p = stats.pairs
-    return _clean({
-        "schema_version": SCHEMA_VERSION,
+    """The JSON object of a record (before `_clean`): version 2, or 3 with statistics per
+    size class (the key `size_classes` last; a one-size record has none)."""
+    sized = stats.size_classes is not None
+    out = {
+        "schema_version": SIZED_SCHEMA_VERSION if sized else SCHEMA_VERSION,
         "wall": _episodes_to_dict(stats.wall),
         "caps": None if stats.caps is None else _episodes_to_dict(stats.caps),
-        "pairs": {
-            "coordination_number": p.coordination_number,
-            "mean_a_m": p.mean_a_m,
-            "a_m": _floats(p.a_m),
-            "lifetime_s": _floats(p.lifetime_s),
-            "force_percentiles_N": p.force_percentiles_N,
-        },
+        "pairs": _pairs_to_dict(stats.pairs),
         "bridging_s": stats.bridging_s,
         "sampling_interval_s": stats.sampling_interval_s,
         "window_s": stats.window_s,
@@ -179,7 +203,10 @@ def statistics_to_dict(stats: ContactStatistics) -> dict:
         "provenance": stats.provenance,
         "sampling_errors": stats.sampling_errors,
         "network": None if stats.network is None else network_to_text(stats.network),
-    })
+    }
+    if sized:
+        out["size_classes"] = _size_classes_to_dict(stats.size_classes)
+    return _clean(out)
 
 
 #: the most numbers a packed array may hold (10^8: ~1000 times the paper bed's longest list)
@@ -308,6 +335,56 @@ class _Reader:
                       f"lengths differ ({e.episode_s.size} vs {e.episode_a_m.size})")
         return e
 
+    def pairs(self, pairs, prefix) -> PairStatistics:
+        coordination = self.number(pairs, "coordination_number", prefix, lo=0.0,
+                                   hi=MAX_COORDINATION)
+        return PairStatistics(
+            coordination_number=coordination,
+            mean_a_m=self.radius(pairs, "mean_a_m", prefix, nullable=coordination == 0.0),
+            a_m=self.array(pairs, "a_m", prefix, lo=0.0, hi=self.bead_radius or math.inf),
+            lifetime_s=self.array(pairs, "lifetime_s", prefix, lo=0.0, lo_open=True),
+            force_percentiles_N=self.floats(pairs, "force_percentiles_N", prefix, lo=0.0),
+        )
+
+    def size_classes(self, obj) -> SizeClasses | None:
+        """The optional statistics per size class (version 3; a one-size file has none)."""
+        if obj is None:
+            return None
+        if not isinstance(obj, dict):
+            self.fail("size_classes", "expected an object")
+        pre = "size_classes."
+        rule = self.get(obj, "rule", pre, str)
+        bounds = self.array(obj, "bounds_m", pre, lo=0.0, lo_open=True)
+        if np.any(np.diff(bounds) <= 0.0):
+            self.fail(pre + "bounds_m", "the class edges must increase")
+        seg = self.get(obj, "segregation", pre, dict)
+        items = self.get(obj, "classes", pre, list)
+        if len(items) != bounds.size + 1:
+            self.fail(pre + "classes", f"{len(items)} classes for {bounds.size} edges "
+                      f"(expected {bounds.size + 1})")
+        # a class's contact radii are bounded by its own largest bead, not the mean one
+        mean_radius = self.bead_radius
+        classes = []
+        for k, c in enumerate(items):
+            p = f"{pre}classes[{k}]."
+            if not isinstance(c, dict):
+                self.fail(p[:-1], "expected an object")
+            hi = self.number(c, "diameter_hi_m", p, lo=0.0, lo_open=True)
+            self.bead_radius = 0.5 * hi
+            caps = c.get("caps")
+            classes.append(SizeClass(
+                diameter_lo_m=self.number(c, "diameter_lo_m", p, lo=0.0, lo_open=True, hi=hi),
+                diameter_hi_m=hi,
+                diameter_mean_m=self.number(c, "diameter_mean_m", p, lo=0.0, lo_open=True,
+                                            hi=hi),
+                beads=int(self.number(c, "beads", p, lo=1.0)),
+                wall=self.episodes(self.get(c, "wall", p), p + "wall."),
+                caps=None if caps is None else self.episodes(self.get(c, "caps", p), p + "caps."),
+                pairs=self.pairs(self.get(c, "pairs", p), p + "pairs."),
+                sampling_errors=self.floats(c, "sampling_errors", p, lo=0.0)))
+        self.bead_radius = mean_radius
+        return SizeClasses(rule, bounds, tuple(classes), seg)
+
     def mechanics(self, obj) -> dict:
         """The mechanics it came from: known keys hold true/false or a finite number."""
         m = self.get(obj, "mechanics", "", dict)
@@ -367,18 +444,14 @@ def statistics_from_dict(obj, path="") -> ContactStatistics:
                f"{', '.join(map(str, READABLE_VERSIONS))} (recalibrate with `lyodrum calibrate`)")
     mechanics = r.mechanics(obj)  # first: the bead radius bounds the contact radii
     caps = obj.get("caps", None)
-    pairs = r.get(obj, "pairs", "")
-    coordination = r.number(pairs, "coordination_number", "pairs.", lo=0.0, hi=MAX_COORDINATION)
+    sized = r.size_classes(obj.get("size_classes"))
+    if sized is not None:
+        # the whole bed's largest contacts are its largest beads'
+        r.bead_radius = 0.5 * max(c.diameter_hi_m for c in sized.classes)
     stats = ContactStatistics(
         wall=r.episodes(r.get(obj, "wall", ""), "wall."),
         caps=None if caps is None else r.episodes(r.get(obj, "caps", ""), "caps."),
-        pairs=PairStatistics(
-            coordination_number=coordination,
-            mean_a_m=r.radius(pairs, "mean_a_m", "pairs.", nullable=coordination == 0.0),
-            a_m=r.array(pairs, "a_m", "pairs.", lo=0.0, hi=r.bead_radius or math.inf),
-            lifetime_s=r.array(pairs, "lifetime_s", "pairs.", lo=0.0, lo_open=True),
-            force_percentiles_N=r.floats(pairs, "force_percentiles_N", "pairs.", lo=0.0),
-        ),
+        pairs=r.pairs(r.get(obj, "pairs", ""), "pairs."),
         bridging_s=r.number(obj, "bridging_s", "", lo=0.0),
         # 0: not sampled (the geometric estimate of coupling.statistics.provisional)
         sampling_interval_s=r.number(obj, "sampling_interval_s", "", lo=0.0),
@@ -389,6 +462,7 @@ def statistics_from_dict(obj, path="") -> ContactStatistics:
         sampling_errors=r.floats(obj, "sampling_errors", "", lo=0.0),
         schema_version=SCHEMA_VERSION,
         network=r.network(obj.get("network")),
+        size_classes=sized,
     )
     _check_network_consistency(r, stats)
     return stats

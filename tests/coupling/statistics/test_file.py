@@ -11,7 +11,7 @@ from coupling.scene.settings import (Beads, Dem, Drum, Effects, Indicators, Mate
                                Scene)
 from coupling.statistics.file import (MECHANICS_KEYS, check_mechanics, mechanics_of,
                                       read_statistics, write_statistics)
-from reduced.statistics_record import (SCHEMA_VERSION, ContactStatistics, EpisodeStatistics,
+from reduced.statistics_record import (READABLE_VERSIONS, SCHEMA_VERSION, ContactStatistics, EpisodeStatistics,
                                        PairStatistics)
 
 
@@ -68,7 +68,7 @@ def test_missing_file_is_input_error(tmp_path):
 def test_wrong_schema_version_names_the_key(tmp_path):
     p = write_statistics(sample_stats(paper_scene()), tmp_path / "x.json")
     obj = json.loads(p.read_text())
-    obj["schema_version"] = SCHEMA_VERSION + 1
+    obj["schema_version"] = max(READABLE_VERSIONS) + 1  # the first version this reader lacks
     p.write_text(json.dumps(obj))
     with pytest.raises(InputError) as e:
         read_statistics(p)
