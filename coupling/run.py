@@ -21,6 +21,8 @@ from coupling.errors import InputError, printable
 from coupling.scene.size_distribution import require_one_size
 
 DURATION_OPTIONS = ("duration", "every", "trajectory_every", "checkpoint_every", "budget")
+#: the commands that run a size distribution (the others refuse it: `require_one_size`)
+SIZED_COMMANDS = ("dem", "calibrate", "estimate", "validate")
 COMMANDS = ("estimate", "dem", "calibrate", "validate", "accuracy", "sweep", "design", "fit",
             "replay")
 
@@ -53,7 +55,7 @@ def dispatch(command: str, args) -> int:
         from coupling.scene import load as scene_module
 
         scene = scene_module.load(args.scene, args.set)
-        if command not in ("dem", "calibrate"):  # before what the reduced model needs
+        if command not in SIZED_COMMANDS:  # before what the reduced model needs
             require_one_size(scene, command)
         if command == "estimate" and getattr(args, "model", "reduced") == "reduced":
             if scene.reduced.contacts.model == "statistics":

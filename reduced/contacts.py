@@ -131,6 +131,37 @@ def pair_process(stats: ContactStatistics) -> PairProcess:
     return PairProcess(Z, n_slots, 2.0 * a * Z / n_slots, lifetime)
 
 
+def empty_renewal() -> RenewalProcess:
+    """A wall a class of beads never touches (no complete episode in the calibration): no
+    exposure, and a gap longer than any run."""
+    return RenewalProcess(np.ones(1), np.zeros(1), np.full(1, 1e300), 0.0, 0.0, math.inf, 0.0)
+
+
+def renewal_or_empty(ep: EpisodeStatistics | None) -> RenewalProcess:
+    """`renewal_from_episodes`, or `empty_renewal` for beads that never complete an episode."""
+    if ep is None or ep.contact_fraction <= 0.0 or ep.episode_s.size == 0 or ep.gap_s.size == 0:
+        return empty_renewal()
+    return renewal_from_episodes(ep)
+
+
+@dataclass(frozen=True)
+class BeadSizes:
+    """Each bead's size in a polydisperse batch (docs/model.md §11): bead k of a replicate is
+    the batch's bead `k mod batch`. Per kg of dry matter the bead law is one for all sizes,
+    so a bead of `mass_ratio` s times the law's dry mass exchanges as a law bead through
+    `K / s` and its heat is s times the law bead's (exact: each piece of the path map depends
+    on K / m only); its wall exposure is its class's renewal process (`class_walls`)."""
+
+    mass_ratio: np.ndarray  # (batch,) dry mass / the law's dry mass
+    bead_class: np.ndarray  # (batch,) int64 size class
+    class_walls: tuple  # per class: its walls (cylinder, and the caps when heated)
+
+    def tiled(self, M: int):
+        """(mass_ratio, bead_class) of a replicate of M beads."""
+        k = np.arange(M) % self.mass_ratio.size
+        return self.mass_ratio[k].copy(), self.bead_class[k].copy()
+
+
 @dataclass(frozen=True)
 class Environment:
     """Everything the ensemble kernel needs to draw contacts, as flat arrays."""
@@ -144,31 +175,42 @@ class Environment:
     heated_caps: bool = False
     # the gas gap and radiation the scene asks for (reduced.heat_paths); None: neither
     paths: "PathEnvironment | None" = None
+    # a polydisperse batch: each bead's size and its class's walls; None: one size
+    sizes: BeadSizes | None = None
+
+    @property
+    def kernel_walls(self) -> tuple:
+        """The walls the kernel indexes: one size, `walls`; a polydisperse batch, every
+        class's walls class by class (class c's wall k is `c * len(walls) + k`)."""
+        if self.sizes is None:
+            return self.walls
+        return tuple(w for ws in self.sizes.class_walls for w in ws)
 
     def flat(self):
         """Concatenated renewal arrays with offsets, for the kernel."""
-        n = len(self.walls)
+        walls = self.kernel_walls
+        n = len(walls)
         ep_ptr = np.zeros(n + 1, dtype=np.int64)
         gap_ptr = np.zeros(n + 1, dtype=np.int64)
-        for k, w in enumerate(self.walls):
+        for k, w in enumerate(walls):
             ep_ptr[k + 1] = ep_ptr[k] + w.episode_s.size
             gap_ptr[k + 1] = gap_ptr[k] + w.gap_s.size
         cat = lambda xs: np.concatenate(xs) if xs else np.zeros(0)  # noqa: E731
         return dict(
-            ep_s=cat([w.episode_s for w in self.walls]),
-            ep_g=cat([w.episode_g for w in self.walls]),
+            ep_s=cat([w.episode_s for w in walls]),
+            ep_g=cat([w.episode_g for w in walls]),
             ep_ptr=ep_ptr,
-            gap_s=cat([w.gap_s for w in self.walls]),
+            gap_s=cat([w.gap_s for w in walls]),
             gap_ptr=gap_ptr,
-            rate_g=np.array([w.rate_g for w in self.walls]),
-            var_g=np.array([w.var_g for w in self.walls]),
-            cycle_s=np.array([w.cycle_s for w in self.walls]),
-            phi=np.array([w.contact_fraction for w in self.walls]),
+            rate_g=np.array([w.rate_g for w in walls]),
+            var_g=np.array([w.var_g for w in walls]),
+            cycle_s=np.array([w.cycle_s for w in walls]),
+            phi=np.array([w.contact_fraction for w in walls]),
         )
 
     @property
     def shortest_cycle_s(self) -> float:
-        return min((w.cycle_s for w in self.walls), default=math.inf)
+        return min((w.cycle_s for w in self.kernel_walls), default=math.inf)
 
 
 def environment_from_statistics(stats: ContactStatistics, heated_caps: bool,

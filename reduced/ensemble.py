@@ -107,6 +107,13 @@ def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> 
     """Thermal time constant m_d c_dry / K_wall of a bead under the mean wall conductance [s]
     (scaled). The wall sets the step: each pair exchange is an exact two-body solution for any
     step, whereas the wall's exposure is spread over the step."""
+    if env.sizes is not None:  # the shortest of the classes: each class's lightest bead
+        sz = env.sizes
+        taus = [law[M_D] * law[C_DRY] * float(sz.mass_ratio[sz.bead_class == c].min())
+                / K for c, ws in enumerate(sz.class_walls)
+                if (K := sum(lam_max * w.rate_g for w in ws)) > 0.0
+                and (sz.bead_class == c).any()]
+        return min(taus, default=math.inf)
     if env.fixed_K > 0.0:
         K = env.fixed_K
     elif env.paths is not None:
@@ -170,7 +177,9 @@ def use_replay(env: Environment, st: EnsembleSettings, thermal_step: float) -> b
     not at S = 1, where a bead makes ~1e5 passes before it is dry, however finely the output
     is sampled. Never when a contact history is recorded for the reference solver (which takes
     the renewal process), unless forced."""
-    if env.network is None or st.record:
+    if env.network is None or st.record or env.sizes is not None:
+        # (the replay's beads take new roles at random at the window's end: a polydisperse
+        # batch would change its beads' sizes there, so it walks its classes' renewal process)
         return False
     if st.force_mode is not None:
         return st.force_mode == "replay"
@@ -187,6 +196,9 @@ def _initial_renewal(env: Environment, R: int, M: int, seed: int):
     remain = np.zeros((R, n_w, M))
     gcur = np.zeros((R, n_w, M))
     rng = np.random.default_rng(np.random.SeedSequence([seed, 7]))
+    if env.sizes is not None:
+        _initial_renewal_by_class(env, phase, remain, gcur, rng)
+        return phase, remain, gcur
     for k, w in enumerate(env.walls):
         on = rng.random((R, M)) < w.contact_fraction
         ie = rng.choice(w.episode_s.size, size=(R, M), p=w.episode_s / w.episode_s.sum())
@@ -196,6 +208,23 @@ def _initial_renewal(env: Environment, R: int, M: int, seed: int):
         remain[:, k] = np.where(on, w.episode_s[ie], w.gap_s[ig]) * u
         gcur[:, k] = np.where(on, w.episode_g[ie], 0.0)
     return phase, remain, gcur
+
+
+def _initial_renewal_by_class(env: Environment, phase, remain, gcur, rng) -> None:
+    """`_initial_renewal` of a polydisperse batch: each bead from its class's walls."""
+    R, _, M = phase.shape
+    cls = env.sizes.tiled(M)[1]
+    for c, ws in enumerate(env.sizes.class_walls):
+        idx = np.flatnonzero(cls == c)
+        n = idx.size
+        for k, w in enumerate(ws):
+            on = rng.random((R, n)) < w.contact_fraction
+            ie = rng.choice(w.episode_s.size, size=(R, n), p=w.episode_s / w.episode_s.sum())
+            ig = rng.choice(w.gap_s.size, size=(R, n), p=w.gap_s / w.gap_s.sum())
+            u = rng.random((R, n))
+            phase[:, k, idx] = on
+            remain[:, k, idx] = np.where(on, w.episode_s[ie], np.minimum(w.gap_s[ig] * u, 1e300))
+            gcur[:, k, idx] = np.where(on, w.episode_g[ie], 0.0)
 
 
 def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay: bool):
@@ -387,8 +416,9 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps,
                               collisional, **vapour)
     else:
+        sized = {"sized": True} if env.sizes is not None else {}
         advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse,
-                               fixed, st.record, gas, radiation, collisional, **vapour)
+                               fixed, st.record, gas, radiation, collisional, **vapour, **sized)
     # rows up to the cap when the caller fixed them; else grown as the run goes (it stops when
     # every bead is dry, usually long before the cap)
     capacity = n_rows_total if st.min_rows <= 0 else min(n_rows_total, 4 * st.min_rows)
@@ -431,7 +461,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo)
     else:
         walls = Walls(phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
-                      flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K)
+                      flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
+                      *(env.sizes.tiled(M) if env.sizes is not None else ()))
         slots = Slots(partner, pg, g_samples, p_break)
 
     def grow(n_rows):
@@ -502,6 +533,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         law, pressure_steps(st, done_rows * stride, dt, 0)[0])
     stored = law[M_D] * (_stored(law_end, T, X) - heat_shift
                          - _stored(law, np.full_like(T, st.T0), np.full_like(X, st.X0)))
+    if env.sizes is not None:  # each bead's dry mass
+        stored = stored * env.sizes.tiled(M)[0]
     delivered = wall_heat.sum()
     closure = abs(stored.sum() - delivered) / max(abs(delivered), 1e-300)
     history = None
@@ -516,7 +549,12 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     if pilot is not None:
         res.pilot = {"time_step_s": thermal_step, "drying_time": pilot.drying_time,
                      "primary_time": pilot.primary_time, "wall_time_s": pilot.wall_time_s}
-    if (not replay and thermal_step < COARSE_CYCLES * env.shortest_cycle_s
+    if (not replay and env.sizes is not None and env.network is not None
+            and thermal_step < COARSE_CYCLES * env.shortest_cycle_s):
+        res.notes.append("a size distribution: each bead walks its size class's renewal "
+                         "process of wall episodes (the replay of the recorded contacts keeps "
+                         "one bead size, docs/model.md §11)")
+    elif (not replay and thermal_step < COARSE_CYCLES * env.shortest_cycle_s
             and env.network is not None and not st.record and st.force_mode is None):
         res.notes.append(
             f"the recorded contacts are of a bed of {env.network.n_beads} beads, the batch has "

@@ -33,7 +33,7 @@ from reduced.product import track_icy_peak
 from reduced.heat_paths import (E_CONTACT, E_FREE, E_GAS, E_IMPACT, E_WALL_LAYER,
                                 N_EXPOSURES, PK_RAD_FREE, PK_RAD_WALL, phi_at_pressure,
                                 radiation_factor)
-from reduced.law import X_DES
+from reduced.law import M_D, X_DES
 from reduced.pressure import LAW_P, set_law, to_pressure
 from reduced.rng import gamma, randint, uniform
 
@@ -91,6 +91,10 @@ class Walls(NamedTuple):
     rate_g: np.ndarray  # (n_walls,) [m] mean 2a per second
     var_g: np.ndarray  # (n_walls,) its variance rate
     fixed_K: float  # [W/K] the constant model's conductance
+    # a polydisperse batch (`sized` variants; length 0 otherwise): each bead's dry mass over
+    # the law's and its size class, whose walls are `bead_class * n_walls + k` in the CSR
+    mass: np.ndarray = np.zeros(0)
+    bead_class: np.ndarray = np.zeros(0, np.int64)
 
 
 class Slots(NamedTuple):
@@ -214,6 +218,16 @@ def exchange_pair(p, T, X, i, j, g, lam, size, dt, drying, vapour=False):
 
 
 @njit(cache=True)
+def exchange_pair_masses(p, T, X, i, j, g, lam, size, mass, dt, drying):
+    """`exchange_pair` of two beads of dry masses `mass[i]` and `mass[j]` times the law's
+    (a polydisperse batch; `bead.exchange_between_masses`): heat cancels exactly."""
+    K = bead.harmonic_mean(lam[i], lam[j]) * 0.5 * (size[i] + size[j]) * g
+    m = p[M_D]
+    T[i], X[i], T[j], X[j], _ = bead.exchange_between_masses(
+        p, m * mass[i], m * mass[j], T[i], X[i], T[j], X[j], K, dt, drying)
+
+
+@njit(cache=True)
 def _draw_index(s, lo, hi):
     return lo + randint(s, hi - lo)
 
@@ -221,6 +235,15 @@ def _draw_index(s, lo, hi):
 @njit(cache=True)
 def wall_exposure_exact(s, k, i, dt, phase, remain, gcur, ep_s, ep_g, ep_ptr, gap_s, gap_ptr):
     """Walk bead i's renewal process of wall k through one step; returns int 2a dt [m s]."""
+    return wall_exposure_exact_of(s, k, k, i, dt, phase, remain, gcur, ep_s, ep_g, ep_ptr,
+                                  gap_s, gap_ptr)
+
+
+@njit(cache=True)
+def wall_exposure_exact_of(s, k, ks, i, dt, phase, remain, gcur, ep_s, ep_g, ep_ptr, gap_s,
+                           gap_ptr):
+    """`wall_exposure_exact` with the bead's state of wall k drawn from the samples of wall
+    `ks` of the CSR (a size class's wall: `Walls.bead_class`)."""
     G = 0.0
     t = 0.0
     while t < dt:
@@ -232,10 +255,10 @@ def wall_exposure_exact(s, k, i, dt, phase, remain, gcur, ep_s, ep_g, ep_ptr, ga
         if remain[k, i] <= 0.0:
             if phase[k, i] == 1:
                 phase[k, i] = 0
-                remain[k, i] = gap_s[_draw_index(s, gap_ptr[k], gap_ptr[k + 1])]
+                remain[k, i] = gap_s[_draw_index(s, gap_ptr[ks], gap_ptr[ks + 1])]
             else:
                 phase[k, i] = 1
-                j = _draw_index(s, ep_ptr[k], ep_ptr[k + 1])
+                j = _draw_index(s, ep_ptr[ks], ep_ptr[ks + 1])
                 remain[k, i] = ep_s[j]
                 gcur[k, i] = ep_g[j]
     return G
@@ -335,12 +358,16 @@ def repair_slot(s, partner, pg, g_samples, p_break, scratch):
 @lru_cache(maxsize=None)
 def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall: bool,
                  record: bool, gas: bool = False, radiation: bool = False,
-                 collisional: bool = False, vapour: bool = False, pressure: bool = False):
+                 collisional: bool = False, vapour: bool = False, pressure: bool = False,
+                 sized: bool = False):
     """Compile the ensemble step for one combination of effects and modes (module docstring).
     With `gas` or `radiation` the wall exposure is the combined one of `reduced.heat_paths`
     (its walk or its gamma draw) and `gas` adds the near-pair slots; `collisional` adds the
     wall impacts to that exposure and the bead-bead impacts to the contact slots; `pressure`:
-    the pressure changes during the run (`run.law_steps`, `reduced.pressure`)."""
+    the pressure changes during the run (`run.law_steps`, `reduced.pressure`); `sized`: a
+    polydisperse batch (`Walls.mass`, `Walls.bead_class`; the paper's paths, no vapour
+    transport), each bead exchanging as a law bead through `K / s_i` with `s_i` times its heat,
+    pairs by the two-mass path map (`reduced.contacts.BeadSizes`)."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
@@ -353,6 +380,9 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
     PATHS = gas or radiation or collisional
     VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
     PRESSURE = bool(pressure)
+    SIZED = bool(sized)
+    if SIZED and (PATHS or VAPOUR or record):
+        raise ValueError("a polydisperse batch runs the paper's heat paths only")
 
     def advance(run, beads, rows, walls, slots, recording, paths):
         law, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
@@ -368,6 +398,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
         ep_s, ep_g, ep_ptr = walls.ep_s, walls.ep_g, walls.ep_ptr
         gap_s, gap_ptr, rate_g, var_g = walls.gap_s, walls.gap_ptr, walls.rate_g, walls.var_g
         fixed_K = walls.fixed_K
+        mass, bead_class = walls.mass, walls.bead_class
         partner, pg, g_samples, p_break = slots.partner, slots.pg, slots.g_samples, slots.p_break
         rec_g, rec_partner, rec_pg = recording.g, recording.partner, recording.pg
         pk, phi_wall, phi_pair = paths.pk, paths.phi_wall, paths.phi_pair
@@ -376,7 +407,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
         gpartner, gpg = paths.gpartner, paths.gpg
         g_gas_samples, p_break_gas, zeta = paths.g_gas_samples, paths.p_break_gas, paths.zeta
         R, M = T.shape
-        n_walls = rate_g.shape[0]
+        n_walls = phase.shape[1] if SIZED else rate_g.shape[0]
         n_slots = partner.shape[1]
         X_des = law[X_DES]
         for r in prange(R):
@@ -424,7 +455,15 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         continue
                     G = 0.0
                     for k in range(n_walls):
-                        if COARSE:
+                        if SIZED:  # the bead's own class's wall k
+                            ks = bead_class[i] * n_walls + k
+                            if COARSE:
+                                G += wall_exposure_coarse(s, ks, dt, rate_g, var_g)
+                            else:
+                                G += wall_exposure_exact_of(s, k, ks, i, dt, phase[r],
+                                                            remain[r], gcur[r], ep_s, ep_g,
+                                                            ep_ptr, gap_s, gap_ptr)
+                        elif COARSE:
                             G += wall_exposure_coarse(s, k, dt, rate_g, var_g)
                         else:
                             G += wall_exposure_exact(s, k, i, dt, phase[r], remain[r], gcur[r],
@@ -435,7 +474,12 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         K = bead.harmonic_mean(lam[i], lam_wall) * size[i] * G / dt
                     if RECORD:
                         rec_g[step, i] = K if FIXED else G / dt
-                    if WALL or VAPOUR:
+                    if SIZED:  # a law bead through K / s_i, its heat s_i times
+                        if WALL:
+                            T[r, i], X[r, i], q = bead.exchange_with_wall(
+                                p, T[r, i], X[r, i], K / mass[i], T_wall, dt, DRYING)
+                            wall_heat[r, i] += mass[i] * q
+                    elif WALL or VAPOUR:
                         if not WALL:
                             K = 0.0
                         T[r, i], X[r, i], q = vapour_law.exchange_with_wall(
@@ -447,7 +491,13 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                     if RECORD:
                         rec_partner[step, sl, :] = partner[r, sl]
                         rec_pg[step, sl, :] = pg[r, sl]
-                    if PAIRS:
+                    if PAIRS and SIZED:
+                        for i in range(M):
+                            j = partner[r, sl, i]
+                            if j > i:
+                                exchange_pair_masses(p, T[r], X[r], i, j, pg[r, sl, i], lam,
+                                                     size, mass, dt, DRYING)
+                    elif PAIRS:
                         for i in range(M):
                             j = partner[r, sl, i]
                             if j > i:
@@ -493,4 +543,6 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
         flags += [("v", True)]
     if PRESSURE:
         flags += [("pr", True)]
+    if SIZED:
+        flags += [("sz", True)]
     return compiled_variant(advance, "advance", flags, parallel=True)

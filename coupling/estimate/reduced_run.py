@@ -16,6 +16,7 @@ import pandas as pd
 from coupling.scene import recipe
 from coupling.estimate.product_temperature import product_temperature
 from coupling.estimate import batch as batch_mod
+from coupling.estimate import by_size
 from coupling.estimate.engineering import process_quantities
 from coupling import interrupts, sizes
 from coupling.estimate.indicators import add_rates, indicators
@@ -24,7 +25,6 @@ from coupling.estimate.reasons import why_no_drying
 from coupling.output.tables import json_ready
 from coupling.statistics.environment import environment_for, load_environment
 from coupling.scene.settings import Scene
-from coupling.scene.size_distribution import require_one_size
 from reduced import bead
 from reduced.ensemble import (EnsembleResult, EnsembleSettings, run_ensemble, run_plan,
                               thermal_time_constant)
@@ -57,7 +57,6 @@ def ensemble_settings(scene: Scene, S: float, every: float | None = None, **over
                       ) -> EnsembleSettings:
     """The ensemble settings of a scene (simulated time at scaling S). The step resolves the
     drying itself (`min_rows`); `every` is kept for callers that set `min_rows = 0`."""
-    require_one_size(scene, "estimate")  # also each point of a sweep, a fit, a design
     duration = scene.process.duration / S
     every_sim = (every if every is not None else scene.process.duration / 1000.0) / S
     st = EnsembleSettings(
@@ -216,6 +215,8 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
     index = output_rows(res.t_rows.size, row_dt, every)
     ts = time_series(res, S, scene.beads.count, index)
     beads = bead_table(res.law_end if res.law_end is not None else law, res, S)
+    if env.sizes is not None:
+        beads = by_size.with_diameters(beads, scene.beads.diameters(), st.beads)
     end = batch_mod.batch_end(beads, scene.beads.count, "drying_time_s")
     primary = batch_mod.batch_end(beads, scene.beads.count, "primary_time_s")
     T_sub = scene.process.sublimation_temperature  # at time 0 when the pressure changes
@@ -272,6 +273,10 @@ def run_reduced(scene: Scene, *, S: float = 1.0, every: float | None = None, pro
         "process_quantities": process_quantities(scene, ts, end["estimate_s"]),
         "product_temperature": product_temperature(scene, res.icy_peak, res.icy_peak_time, S),
     }
+    if env.sizes is not None:  # a polydisperse batch: the ends of each size class
+        sc = info["record"].size_classes
+        summary["size_classes"] = by_size.class_ends(beads, env.sizes, sc, st.beads)
+        summary["segregation_index"] = sc.segregation.get("index")
     return ReducedOutcome(ts, beads, json_ready(summary), res, S,
                           res.hist[:, index].sum(axis=0))
 

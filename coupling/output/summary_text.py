@@ -193,6 +193,9 @@ def estimate_summary(result: dict) -> str:
     if q:
         parts = [f"{k} {_short(q[k]) if _finite(q.get(k)) else 'not dry'}" for k in ("p50", "p90", "p99", "max")]
         lines.append("per-bead drying time: " + ", ".join(parts))
+    from coupling.estimate.by_size import summary_lines as size_lines
+
+    lines += size_lines(r)
     if r.get("indicators"):
         lines += _indicator_lines(r["indicators"])
     from coupling.estimate.product_temperature import summary_line

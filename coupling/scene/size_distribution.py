@@ -195,8 +195,9 @@ def sample_diameters(d: SizeDistribution, n: int, seed: int) -> np.ndarray:
 
 
 #: what a command that rests on the reduced model says of a size distribution
-ONE_SIZE_ONLY = ("a size distribution is supported by `lyodrum dem` only so far; the reduced "
-                 "model treats beads as one size (issue 19 item 2)")
+ONE_SIZE_ONLY = ("a size distribution runs in `lyodrum dem`, `calibrate`, `estimate` and "
+                 "`validate` so far; this command's model treats beads as one size "
+                 "(docs/model.md §11)")
 
 
 def require_one_size(scene, command: str) -> None:

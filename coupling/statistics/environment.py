@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 import sys
 
+import numpy as np
+
 from coupling.errors import InputError, printable
 from coupling.scene.settings import Scene
 from reduced.contacts import Environment, constant_environment, environment_from_statistics
@@ -21,6 +23,10 @@ def load_environment(scene: Scene, warn=None) -> tuple[Environment, dict]:
     warn = warn or (lambda msg: print(printable(msg), file=sys.stderr))
     cm = scene.reduced.contacts
     if cm.model == "constant":
+        if scene.beads.polydisperse:
+            raise InputError(scene.path, "reduced.contacts.model", "the constant contact model "
+                             "gives every bead one conductance; a size distribution needs "
+                             'its statistics per size class (model = "statistics")')
         env = constant_environment(cm.wall_conductance, cm.wall_contact_fraction)
         return env, {"model": "constant", "statistics": None, "provisional": False,
                      "provenance": {}}
@@ -86,9 +92,45 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
         env = environment_from_statistics(stats, heated, paths, scene.effects.wall_conduction)
     except ValueError as e:
         raise InputError(path, ("reduced.statistics",), str(e)) from None
+    if scene.beads.polydisperse:
+        env = with_bead_sizes(scene, env, stats, path, heated)
     return env, {"model": "statistics", "statistics": str(path), "provisional": stats.provisional,
                  "provenance": dict(stats.provenance), "notes": short_window_notes(stats, path),
                  "record": stats}
+
+
+def with_bead_sizes(scene: Scene, env: Environment, stats, path, heated: bool) -> Environment:
+    """`env` with each bead's size (`reduced.contacts.BeadSizes`): its dry mass over the mean
+    bead's (the law's) and its class's wall statistics from the file's `size_classes`.
+    InputError (exit 2) for a file without them, or of another batch's classes, and for the
+    heat paths the reduced model does not yet give per size."""
+    import dataclasses
+
+    from reduced.contacts import BeadSizes, renewal_or_empty
+
+    for key in ("radiation", "collisional_conduction"):
+        if getattr(scene.effects, key):
+            raise InputError(scene.path, f"effects.{key}", "not yet with a size distribution "
+                             "in the reduced model (its exposures are recorded per bead role, "
+                             "not per size class; docs/model.md §11): switch it off, or run "
+                             "`lyodrum dem`")
+    sc = stats.size_classes
+    if sc is None:
+        raise InputError(path, ("size_classes",), "the scene's beads have a size distribution, "
+                         "the statistics hold one size (no statistics per size class): "
+                         f"recalibrate (`lyodrum calibrate {scene.path} --out FILE`)")
+    d = np.asarray(scene.beads.diameters(), float)
+    cls = sc.class_of(d)
+    counts = np.bincount(cls, minlength=len(sc.classes))
+    if counts.size != len(sc.classes) or [c.beads for c in sc.classes] != counts.tolist():
+        raise InputError(path, ("size_classes.classes",), "its size classes hold "
+                         f"{[c.beads for c in sc.classes]} beads, the scene's batch "
+                         f"{counts.tolist()}: recalibrate this scene")
+    walls = tuple(
+        (renewal_or_empty(c.wall),) + ((renewal_or_empty(c.caps),) if heated else ())
+        for c in sc.classes)
+    mass = np.asarray(scene.beads.dry_masses(), float) / scene.beads.dry_mass
+    return dataclasses.replace(env, sizes=BeadSizes(mass, cls.astype(np.int64), walls))
 
 
 def short_window_notes(stats, path) -> list[str]:

@@ -1,0 +1,67 @@
+"""The drying end per size class of a polydisperse batch (docs/outputs.md §2 `size_classes`,
+docs/model.md §11): each class's last bead, as the batch's end is its last bead's."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from coupling.estimate.batch import batch_end, drying_time_quantiles
+
+
+def with_diameters(beads: pd.DataFrame, diameters, M: int) -> pd.DataFrame:
+    """The per-bead table with each bead's `diameter_m` (bead k of a replicate is the batch's
+    bead `k mod batch`; docs/outputs.md §9)."""
+    d = np.asarray(diameters, float)
+    return beads.assign(diameter_m=np.tile(d[np.arange(M) % d.size], beads.shape[0] // M))
+
+
+def class_ends(beads: pd.DataFrame, sizes, size_classes, M: int) -> list[dict]:
+    """Per size class: its diameters, beads per batch, its wall-contact fraction (calibrated),
+    the drying and primary drying end of its beads of a batch (the mean over the simulated
+    batches of their last bead, with the 95 % interval) and its per-bead quantiles [s]."""
+    cls = np.tile(sizes.tiled(M)[1], beads.shape[0] // M)
+    out = []
+    for c, info in enumerate(size_classes.classes):
+        g = beads[cls == c]
+        n_batch = int((sizes.bead_class == c).sum())
+        if n_batch == 0 or g.empty:
+            continue
+        end = batch_end(g, n_batch, "drying_time_s")
+        primary = batch_end(g, n_batch, "primary_time_s")
+        out.append({
+            "class": c,
+            "diameter_lo_m": info.diameter_lo_m, "diameter_hi_m": info.diameter_hi_m,
+            "diameter_mean_m": info.diameter_mean_m, "beads_per_batch": n_batch,
+            "wall_contact_fraction": info.wall.contact_fraction,
+            "drying_end_s": end["estimate_s"], "drying_end_ci_s": end["ci_s"],
+            "primary_drying_end_s": primary["estimate_s"],
+            "primary_drying_end_ci_s": primary["ci_s"],
+            "wet_beads": end["wet_beads"],
+            "drying_time_quantiles_s": drying_time_quantiles(g, "drying_time_s"),
+        })
+    return out
+
+
+def summary_lines(result: dict) -> list[str]:
+    """The estimate summary's lines of the size classes (none for one size)."""
+    from coupling.output.summary_text import format_duration
+
+    rows = result.get("size_classes") or []
+    lines = []
+    seg = result.get("segregation_index")
+    if rows:
+        head = "drying end by size class"
+        if seg is not None:
+            head += f" (calibrated radial segregation index {seg:.3f})"
+        lines.append(head + ":")
+    for r in rows:
+        end = r.get("drying_end_s")
+        text = format_duration(end) if end is not None else "not reached"
+        prim = r.get("primary_drying_end_s")
+        lo, hi = r["diameter_lo_m"] * 1e3, r["diameter_hi_m"] * 1e3
+        span = f"{lo:.3g} mm" if f"{lo:.3g}" == f"{hi:.3g}" else f"{lo:.3g}-{hi:.3g} mm"
+        lines.append(f"  {span} "
+                     f"({r['beads_per_batch']} beads, wall fraction "
+                     f"{r['wall_contact_fraction']:.3f}): every bead dry {text}; primary "
+                     + (format_duration(prim) if prim is not None else "not reached"))
+    return lines
