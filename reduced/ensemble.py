@@ -22,7 +22,7 @@ from reduced.history import FIXED, GEOMETRY, ContactHistory
 from reduced.kernel import (N_OUT, WALK_STATE, Beads, Recording, Rows, Run, Slots, WalkPaths,
                             Walls, histogram, make_advance, row_stats)
 from reduced.kernel_replay import (Frames, ImpactFrames, NearFrames, ReplayPaths,
-                                   initial_roles, make_replay)
+                                   class_members, initial_roles, make_replay)
 from reduced.law import C_DRY, M_D, T_SUB, VAPOUR, X_DES
 from reduced.product import initial_peak
 from reduced.pressure import LAW_T_SUB, law_at, law_rows, law_steps, no_law_steps
@@ -177,9 +177,7 @@ def use_replay(env: Environment, st: EnsembleSettings, thermal_step: float) -> b
     not at S = 1, where a bead makes ~1e5 passes before it is dry, however finely the output
     is sampled. Never when a contact history is recorded for the reference solver (which takes
     the renewal process), unless forced."""
-    if env.network is None or st.record or env.sizes is not None:
-        # (the replay's beads take new roles at random at the window's end: a polydisperse
-        # batch would change its beads' sizes there, so it walks its classes' renewal process)
+    if env.network is None or st.record:
         return False
     if st.force_mode is not None:
         return st.force_mode == "replay"
@@ -412,7 +410,11 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         net = env.network
         wall_g = net.wall_frames(env.heated_caps)
         pptr, pi, pj, pgeo = net.pair_frames()
-        frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng)
+        classes = None
+        if env.sizes is not None:  # roles within each size class (kernel_replay)
+            classes = class_members(env.sizes.bead_class, len(env.sizes.class_walls))
+            vapour["sized"] = True
+        frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng, classes)
         advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps,
                               collisional, **vapour)
     else:
@@ -458,7 +460,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     beads = Beads(T, X, wall_heat, drying_time, primary_time, rng, icy_peak, icy_peak_time,
                   heat_shift)
     if replay:
-        frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo)
+        frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo,
+                        *((env.sizes.tiled(M)[0], *classes) if classes is not None else ()))
     else:
         walls = Walls(phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
                       flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
@@ -549,12 +552,7 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     if pilot is not None:
         res.pilot = {"time_step_s": thermal_step, "drying_time": pilot.drying_time,
                      "primary_time": pilot.primary_time, "wall_time_s": pilot.wall_time_s}
-    if (not replay and env.sizes is not None and env.network is not None
-            and thermal_step < COARSE_CYCLES * env.shortest_cycle_s):
-        res.notes.append("a size distribution: each bead walks its size class's renewal "
-                         "process of wall episodes (the replay of the recorded contacts keeps "
-                         "one bead size, docs/model.md §11)")
-    elif (not replay and thermal_step < COARSE_CYCLES * env.shortest_cycle_s
+    if (not replay and thermal_step < COARSE_CYCLES * env.shortest_cycle_s
             and env.network is not None and not st.record and st.force_mode is None):
         res.notes.append(
             f"the recorded contacts are of a bed of {env.network.n_beads} beads, the batch has "

@@ -34,7 +34,8 @@ from reduced.compiled import compiled_variant
 from reduced.product import track_icy_peak
 from reduced.heat_paths import (LAYER_CAP, LAYER_CYLINDER, LAYER_FREE, PK_RAD_FREE, PK_RAD_WALL,
                                 pair_gas, radiation_factor, scale_mean_free_path, wall_gas)
-from reduced.kernel import exchange_pair, freeze_coefficients, histogram, row_stats
+from reduced.kernel import (exchange_pair, exchange_pair_masses, freeze_coefficients, histogram,
+                            row_stats)
 from reduced.law import X_DES
 from reduced.pressure import LAW_P, set_law, to_pressure
 from reduced.rng import randint
@@ -50,6 +51,12 @@ class Frames(NamedTuple):
     pi: np.ndarray
     pj: np.ndarray
     pg: np.ndarray  # [m] 2a of each contact
+    # a polydisperse batch (`sized` variants; length 0 otherwise): each bead's dry mass over
+    # the law's, and the recorded beads of each size class as CSR (`class_ptr`, `members`):
+    # a bead takes roles of its own class only, so that it keeps its size through the wraps
+    mass: np.ndarray = np.zeros(0)
+    class_ptr: np.ndarray = np.zeros(0, np.int64)
+    members: np.ndarray = np.zeros(0, np.int64)
 
 
 class ReplayPaths(NamedTuple):
@@ -101,16 +108,43 @@ def assign_roles(s, r, k, n_rec, M, role, actor, scratch):
         actor[r, k, scratch[q]] = lo + q
 
 
+@njit(cache=True)
+def assign_roles_by_class(s, r, k, n_rec, M, role, actor, scratch, class_ptr, members):
+    """`assign_roles` of a polydisperse batch: block position q is the batch's bead q, and it
+    takes a role among the recorded beads of its own size class (a random permutation within
+    each class), so every bead keeps its size. `members` lists each class's recorded beads,
+    which are also the block positions of that class (the same drawn batch)."""
+    lo = k * n_rec
+    for b in range(n_rec):
+        actor[r, k, b] = -1
+    for c in range(class_ptr.shape[0] - 1):
+        a0, a1 = class_ptr[c], class_ptr[c + 1]
+        for a in range(a0, a1):
+            scratch[a] = members[a]
+        for a in range(a1 - 1, a0, -1):  # Fisher-Yates within the class
+            b = a0 + randint(s, a - a0 + 1)
+            tmp = scratch[a]
+            scratch[a] = scratch[b]
+            scratch[b] = tmp
+        for a in range(a0, a1):
+            i = lo + members[a]
+            if i < M:
+                role[r, i] = scratch[a]
+                actor[r, k, scratch[a]] = i
+
+
 @lru_cache(maxsize=None)
 def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                 radiation: bool = False, caps: bool = False, collisional: bool = False,
-                vapour: bool = False, pressure: bool = False):
+                vapour: bool = False, pressure: bool = False, sized: bool = False):
     """Compile the replay step for one combination of thermal effects (module docstring);
     `caps`: the end caps are heated (their gas gap and wall layer count); `collisional`: the
     frame's recorded impacts add their heat `geometry b / dt` (wall) and
     `geometry / (1/b_i + 1/b_j) / dt` (pairs), b the bead's effusivity; `pressure`: the
     pressure changes during the run (`run.law_steps`, `reduced.pressure`: the law and the gas
-    gap's mean free path follow it)."""
+    gap's mean free path follow it); `sized`: a polydisperse batch (`Frames.mass`, the
+    paper's paths), each bead a law bead through `K / s_i` with `s_i` times its heat, pairs by
+    the two-mass path map, roles within its size class (`assign_roles_by_class`)."""
     WALL = wall
     PAIRS = pairs
     DRYING = drying
@@ -121,6 +155,9 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
     PATHS = gas or radiation or collisional
     VAPOUR = bool(vapour) and bool(drying)  # icy beads sublimate every step, even unheated
     PRESSURE = bool(pressure)
+    SIZED = bool(sized)
+    if SIZED and (PATHS or VAPOUR):
+        raise ValueError("a polydisperse batch replays the paper's heat paths only")
 
     def replay(run, beads, rows, frames, paths, near, impacts):
         law, T_wall0, lam_wall, dt = run.law, run.T_wall, run.lam_wall, run.dt
@@ -134,6 +171,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
         out, hist_edges, hist = rows.out, rows.hist_edges, rows.hist
         frame, role, actor = frames.frame, frames.role, frames.actor
         wall_g, pptr, pi, pj, pg = frames.wall_g, frames.pptr, frames.pi, frames.pj, frames.pg
+        mass, class_ptr, members = frames.mass, frames.class_ptr, frames.members
         pk0, G, cyl_code, cap_code, layer = (paths.pk, paths.G, paths.cyl_code, paths.cap_code,
                                              paths.layer)
         nptr, ni, nj, nw, nh = near.ptr, near.i, near.j, near.w, near.h
@@ -197,12 +235,25 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             if COLL and kimp[i] > 0.0:
                                 K += kimp[i] / (bead_inverse_effusivity(p, X[r, i], lam[i]) * dt)
                                 kimp[i] = 0.0
-                            if K > 0.0 or VAPOUR:
+                            if SIZED:  # a law bead through K / s_i, its heat s_i times
+                                if K > 0.0:
+                                    T[r, i], X[r, i], q = bead.exchange_with_wall(
+                                        p, T[r, i], X[r, i], K / mass[i], T_wall, dt, DRYING)
+                                    wall_heat[r, i] += mass[i] * q
+                            elif K > 0.0 or VAPOUR:
                                 T[r, i], X[r, i], q = vapour_law.exchange_with_wall(
                                     p, T[r, i], X[r, i], K, T_wall, dt, DRYING, VAPOUR)
                                 wall_heat[r, i] += q
                     # 2. bead-bead contacts of the frame
-                    if PAIRS:
+                    if PAIRS and SIZED:
+                        for e in range(pptr[f], pptr[f + 1]):
+                            i = actor[r, k, pi[e]]
+                            j = actor[r, k, pj[e]]
+                            if i < 0 or j < 0:
+                                continue
+                            exchange_pair_masses(p, T[r], X[r], i, j, pg[e], lam, size, mass,
+                                                 dt, DRYING)
+                    elif PAIRS:
                         for e in range(pptr[f], pptr[f + 1]):
                             i = actor[r, k, pi[e]]
                             j = actor[r, k, pj[e]]
@@ -232,7 +283,11 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                     f += 1
                     if f >= n_frames:  # the window's end: wrap, new roles
                         f = 0
-                        assign_roles(s, r, k, n_rec, M, role, actor, scratch)
+                        if SIZED:
+                            assign_roles_by_class(s, r, k, n_rec, M, role, actor, scratch,
+                                                  class_ptr, members)
+                        else:
+                            assign_roles(s, r, k, n_rec, M, role, actor, scratch)
                     frame[r, k] = f
                 # 3. first crossings, interpolated within the step
                 if DRYING:
@@ -252,18 +307,44 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
         flags += [("v", True)]
     if PRESSURE:
         flags += [("pr", True)]
+    if SIZED:
+        flags += [("sz", True)]
     return compiled_variant(replay, "replay", flags, parallel=True)
 
 
-def initial_roles(n_rec: int, n_frames: int, R: int, M: int, rng_states) -> tuple:
+def initial_roles(n_rec: int, n_frames: int, R: int, M: int, rng_states,
+                  classes: tuple | None = None) -> tuple:
     """Random start frames and roles of every block (drawn from each replicate's own stream, so
-    a replicate's history does not depend on the thread count)."""
+    a replicate's history does not depend on the thread count); `classes`: a polydisperse
+    batch's (class_ptr, members), roles within each class (`assign_roles_by_class`)."""
     n_blocks = -(-M // n_rec)
     frame = np.zeros((R, n_blocks), dtype=np.int64)
     role = np.zeros((R, M), dtype=np.int64)
     actor = np.full((R, n_blocks, n_rec), -1, dtype=np.int64)
-    _initial(n_rec, n_frames, R, M, rng_states, frame, role, actor)
+    if classes is None:
+        _initial(n_rec, n_frames, R, M, rng_states, frame, role, actor)
+    else:
+        _initial_by_class(n_rec, n_frames, R, M, rng_states, frame, role, actor, *classes)
     return frame, role, actor
+
+
+def class_members(bead_class: np.ndarray, n_classes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(class_ptr, members): the recorded beads of each class as CSR (ascending indices)."""
+    members = np.argsort(bead_class, kind="stable").astype(np.int64)
+    ptr = np.zeros(n_classes + 1, np.int64)
+    ptr[1:] = np.cumsum(np.bincount(bead_class, minlength=n_classes))
+    return ptr, members
+
+
+@njit(cache=True)
+def _initial_by_class(n_rec, n_frames, R, M, rng_states, frame, role, actor, class_ptr,
+                      members):
+    scratch = np.empty(n_rec, dtype=np.int64)
+    for r in range(R):
+        s = rng_states[r]
+        for k in range(frame.shape[1]):
+            frame[r, k] = randint(s, n_frames)
+            assign_roles_by_class(s, r, k, n_rec, M, role, actor, scratch, class_ptr, members)
 
 
 @njit(cache=True)

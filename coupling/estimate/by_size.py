@@ -65,3 +65,29 @@ def summary_lines(result: dict) -> list[str]:
                      f"{r['wall_contact_fraction']:.3f}): every bead dry {text}; primary "
                      + (format_duration(prim) if prim is not None else "not reached"))
     return lines
+
+
+def compared_class_ends(dem_beads: pd.DataFrame, reduced_classes: list[dict], size_classes,
+                        batch_diameters) -> list[dict]:
+    """Per size class, the DEM's drying and primary drying end of its beads of a batch (the
+    mean over the seeds, `replicate`) beside the reduced model's (`class_ends`), with the
+    relative errors and the DEM mean's relative standard error (`validate --json`)."""
+    from coupling.studies.compare import relative_error, relative_standard_error
+
+    cls = size_classes.class_of(dem_beads["diameter_m"].to_numpy(float))
+    counts = np.bincount(size_classes.class_of(batch_diameters),
+                         minlength=len(size_classes.classes))
+    out = []
+    for red in reduced_classes:
+        c = red["class"]
+        g = dem_beads[cls == c]
+        row = {k: red[k] for k in ("class", "diameter_lo_m", "diameter_hi_m", "diameter_mean_m",
+                                   "beads_per_batch", "wall_contact_fraction")}
+        for col, key in (("drying_time_s", "drying_end"), ("primary_time_s",
+                                                           "primary_drying_end")):
+            end = batch_end(g, int(counts[c]), col)
+            row[f"{key}_s"] = {"dem": end["estimate_s"], "reduced": red[f"{key}_s"]}
+            row[f"{key}_rel_error"] = relative_error(red[f"{key}_s"], end["estimate_s"])
+            row[f"{key}_dem_rel_se"] = relative_standard_error(end)
+        out.append(row)
+    return out

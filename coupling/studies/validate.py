@@ -302,7 +302,22 @@ def compare(scene: Scene, S: float, stats, dem: list, every: float | None,
                            scene.indicators),
                        "reduced": red.summary["indicators"]},
         "tables": {"dem": dem_ts, "reduced": red.ts},
+        **_class_comparison(scene, stats, dem_beads, red.summary),
     }
+
+
+def _class_comparison(scene: Scene, stats, dem_beads: pd.DataFrame, reduced: dict) -> dict:
+    """A polydisperse batch: `size_classes`, the drying ends per size class of both models
+    (`coupling.estimate.by_size.compared_class_ends`), and the calibration's segregation
+    index; nothing for one size."""
+    sc = getattr(stats, "size_classes", None)
+    if sc is None or "diameter_m" not in dem_beads or not reduced.get("size_classes"):
+        return {}
+    from coupling.estimate.by_size import compared_class_ends
+
+    return {"size_classes": compared_class_ends(dem_beads, reduced["size_classes"], sc,
+                                                scene.beads.diameters()),
+            "segregation_index": sc.segregation.get("index")}
 
 
 def calibrated(scene: Scene, stats, calibration_s: float | None, log):
