@@ -1,6 +1,6 @@
 """Does the reduced model reproduce full thermal DEM on beds of several sizes, and does their segregation change the batch end? Reduced model vs full thermal DEM at one S, per size class.
 
-    .venv/bin/python benchmarks/validate_sizes.py [--case bidisperse|lognormal|both] [--S 1e4] [--seeds 3] [--revolutions 11] [--out benchmarks/results/validate_sizes.json]
+    .venv/bin/python benchmarks/validate_sizes.py [--case bidisperse|lognormal|both] [--S 1e4] [--seeds 3] [--revolutions 11] [--store DIR] [--out benchmarks/results/validate_sizes.json]
 
 Two polydisperse copies of scenes/validate_small.toml (80 x 20 mm drum at 12 rpm, the paper's
 physics; bed volume about validate_small's 100 beads of 5 mm):
@@ -36,6 +36,7 @@ from coupling.estimate.reduced_run import run_reduced  # noqa: E402
 from coupling.output.tables import json_text  # noqa: E402
 from coupling.scene.load import load  # noqa: E402
 from coupling.statistics.calibrate import calibrate  # noqa: E402
+from coupling.statistics.file import read_statistics, write_statistics  # noqa: E402
 from coupling.studies.compare import curve_differences, relative_error  # noqa: E402
 from coupling.studies.validate import CALIBRATION_REVOLUTIONS, validate, with_scaling  # noqa: E402
 
@@ -74,15 +75,22 @@ def ends(summary: dict) -> dict:
 
 
 def run_case(case: str, S: float, seeds: int, folder: Path,
-             revolutions: float = CALIBRATION_REVOLUTIONS) -> dict:
+             revolutions: float = CALIBRATION_REVOLUTIONS, store: Path | None = None) -> dict:
     path = folder / f"{case}.toml"
     path.write_text(scene_text(case))
     scene = load(path)
     t0 = time.perf_counter()
     cal_s = revolutions * 2 * 3.141592653589793 / abs(scene.drum.speed)
-    stats = calibrate(scene, cal_s)
-    cal_wall = time.perf_counter() - t0
-    out = validate(scene, S=S, stats=stats, n_seeds=seeds)
+    kept = None if store is None else store / case / f"calibration_{revolutions:g}rev.stats.json"
+    if kept is not None and kept.exists():  # the calibration is deterministic: reuse it
+        stats = read_statistics(kept)
+    else:
+        stats = calibrate(scene, cal_s)
+        if kept is not None:
+            write_statistics(stats, kept)
+    cal_wall = stats.provenance.get("wall_time_s") or time.perf_counter() - t0
+    out = validate(scene, S=S, stats=stats, n_seeds=seeds,
+                   store=None if store is None else store / case)
     tables = out.pop("tables")
     out["acceptance"] = verdict(out)
     out["tolerances"] = dict(TOLERANCES)
@@ -145,13 +153,17 @@ def main():
     ap.add_argument("--revolutions", type=float, default=CALIBRATION_REVOLUTIONS,
                     help="calibration run (validate's default; fewer for a quick try)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "validate_sizes.json"))
+    ap.add_argument("--store", default=None, metavar="DIR",
+                    help="keep the calibrations and DEM runs there and reuse them (the reduced "
+                         "runs are redone)")
     a = ap.parse_args()
     p = Path(a.out)
     done = json.loads(p.read_text()) if p.exists() else {}
     cases = list(CASES) if a.case == "both" else [a.case]
     with tempfile.TemporaryDirectory() as tmp:
         for case in cases:
-            done[case] = run_case(case, a.S, a.seeds, Path(tmp), a.revolutions)
+            done[case] = run_case(case, a.S, a.seeds, Path(tmp), a.revolutions,
+                                  None if a.store is None else Path(a.store))
             p.write_text(json_text(bench_record.stamp(done), indent=1) + "\n")
             print(json.dumps({k: done[case][k] for k in (
                 "drying_end_s", "primary_drying_end_s", "drying_end_rel_error",

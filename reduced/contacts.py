@@ -155,11 +155,21 @@ class BeadSizes:
     mass_ratio: np.ndarray  # (batch,) dry mass / the law's dry mass
     bead_class: np.ndarray  # (batch,) int64 size class
     class_walls: tuple  # per class: its walls (cylinder, and the caps when heated)
+    # (batch,) t_c = Z_c <a>_c / (Z <a>) of the bead's class: a random pair (i, j) of the
+    # matchings carries t_i t_j times the bed's geometry, so that a bead of class c has its
+    # class's mean bead-bead geometry Z_c <2a>_c (the number-weighted mean of t is 1)
+    pair_weight: np.ndarray | None = None
 
     def tiled(self, M: int):
         """(mass_ratio, bead_class) of a replicate of M beads."""
         k = np.arange(M) % self.mass_ratio.size
         return self.mass_ratio[k].copy(), self.bead_class[k].copy()
+
+    def pair_weights(self, M: int) -> np.ndarray:
+        """`pair_weight` of a replicate of M beads (1 when not given)."""
+        k = np.arange(M) % self.mass_ratio.size
+        w = np.ones(self.mass_ratio.size) if self.pair_weight is None else self.pair_weight
+        return np.asarray(w, float)[k].copy()
 
 
 @dataclass(frozen=True)

@@ -466,7 +466,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         walls = Walls(phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
                       flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
                       *(env.sizes.tiled(M) if env.sizes is not None else ()))
-        slots = Slots(partner, pg, g_samples, p_break)
+        slots = Slots(partner, pg, g_samples, p_break,
+                      *((env.sizes.pair_weights(M),) if env.sizes is not None else ()))
 
     def grow(n_rows):
         nonlocal rows, hist

@@ -103,6 +103,9 @@ class Slots(NamedTuple):
     pg: np.ndarray  # (R, n_slots, M) [m] 2a of the pair
     g_samples: np.ndarray
     p_break: float  # per step
+    # a polydisperse batch (`sized` variants; length 0 otherwise): each bead's class weight
+    # t_c (`reduced.contacts.BeadSizes.pair_weight`): a pair carries t_i t_j times its 2a
+    weight: np.ndarray = np.zeros(0)
 
 
 class Recording(NamedTuple):
@@ -400,6 +403,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
         fixed_K = walls.fixed_K
         mass, bead_class = walls.mass, walls.bead_class
         partner, pg, g_samples, p_break = slots.partner, slots.pg, slots.g_samples, slots.p_break
+        weight = slots.weight
         rec_g, rec_partner, rec_pg = recording.g, recording.partner, recording.pg
         pk, phi_wall, phi_pair = paths.pk, paths.phi_wall, paths.phi_pair
         mu, sigma, C, frame_dt = paths.mu, paths.sigma, paths.cumulative, paths.frame_dt
@@ -495,8 +499,9 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                         for i in range(M):
                             j = partner[r, sl, i]
                             if j > i:
-                                exchange_pair_masses(p, T[r], X[r], i, j, pg[r, sl, i], lam,
-                                                     size, mass, dt, DRYING)
+                                exchange_pair_masses(p, T[r], X[r], i, j,
+                                                     pg[r, sl, i] * weight[i] * weight[j],
+                                                     lam, size, mass, dt, DRYING)
                     elif PAIRS:
                         for i in range(M):
                             j = partner[r, sl, i]

@@ -94,6 +94,10 @@ def _resolve(path: Path, raw: dict, overrides: Sequence[str]) -> S.Scene:
 def require_statistics(scene: S.Scene) -> Path:
     """The contact statistics file the scene names, for the commands that need one."""
     file, stats = str(scene.path), scene.reduced.statistics
+    if stats is None and scene.beads.polydisperse:  # the constant model is of one size
+        raise InputError(file, "reduced.statistics", "no statistics file given: a size "
+                         "distribution needs its statistics per size class; make them with "
+                         f'"lyodrum calibrate {file} --out FILE" and set reduced.statistics')
     if stats is None:
         raise InputError(file, "reduced.statistics", 'no statistics file given: set reduced.statistics '
                          '(written by "lyodrum calibrate") or use [reduced.contacts] model = "constant"')

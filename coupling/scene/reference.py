@@ -71,7 +71,8 @@ MEANING: dict[str, tuple[str, str]] = {
     "beads.diameter": ("bead diameter, or the distribution each bead's diameter is drawn from "
                        "with `beads.seed` (`min`/`max` truncate by rejection; a table is drawn as "
                        "exact counts); a distribution needs `beads.dry_density`, and is run by "
-                       "`lyodrum dem` only so far (docs/model.md, \"Size distributions\")", _PAPER),
+                       "`lyodrum dem`, `calibrate` (statistics per size class), `estimate` and "
+                       "`validate` so far (docs/model.md, \"Size distributions\")", _PAPER),
     "beads.dry_mass": ("dry mass of one bead m_d (mechanical mass m_d (1 + X))",
                        "paper prints 63.5 ug; mg is meant (docs/sources.md §0)"),
     "beads.dry_density": ("dry density of the beads: each bead's dry mass is its volume times "

@@ -88,6 +88,8 @@ def environment_for(scene: Scene, stats, path, warn=None) -> tuple[Environment, 
                          f"the contact statistics {path} recorded the near-wall gaps and near "
                          f"pairs up to {net.gas_cutoff * 1e3:g} mm, the scene asks for "
                          f"{scene.process.gas.cutoff * 1e3:g} mm: recalibrate with this cut-off")
+    if scene.beads.polydisperse:  # before the heat paths' own checks: say why first
+        _refuse_unsized_paths(scene)
     try:
         env = environment_from_statistics(stats, heated, paths, scene.effects.wall_conduction)
     except ValueError as e:
@@ -108,12 +110,7 @@ def with_bead_sizes(scene: Scene, env: Environment, stats, path, heated: bool) -
 
     from reduced.contacts import BeadSizes, renewal_or_empty
 
-    for key in ("radiation", "collisional_conduction"):
-        if getattr(scene.effects, key):
-            raise InputError(scene.path, f"effects.{key}", "not yet with a size distribution "
-                             "in the reduced model (its exposures are recorded per bead role, "
-                             "not per size class; docs/model.md §11): switch it off, or run "
-                             "`lyodrum dem`")
+    _refuse_unsized_paths(scene)
     sc = stats.size_classes
     if sc is None:
         raise InputError(path, ("size_classes",), "the scene's beads have a size distribution, "
@@ -130,7 +127,20 @@ def with_bead_sizes(scene: Scene, env: Environment, stats, path, heated: bool) -
         (renewal_or_empty(c.wall),) + ((renewal_or_empty(c.caps),) if heated else ())
         for c in sc.classes)
     mass = np.asarray(scene.beads.dry_masses(), float) / scene.beads.dry_mass
-    return dataclasses.replace(env, sizes=BeadSizes(mass, cls.astype(np.int64), walls))
+    bed = stats.pairs.coordination_number * stats.pairs.mean_a_m
+    t = np.array([c.pairs.coordination_number * c.pairs.mean_a_m / bed
+                  if bed > 0 and c.pairs.coordination_number > 0 else 0.0 for c in sc.classes])
+    return dataclasses.replace(env, sizes=BeadSizes(mass, cls.astype(np.int64), walls,
+                                                    t[cls]))
+
+
+def _refuse_unsized_paths(scene: Scene) -> None:
+    """The heat paths the reduced model does not yet give per size: InputError (exit 2)."""
+    for key in ("radiation", "collisional_conduction"):
+        if getattr(scene.effects, key):
+            raise InputError(scene.path, f"effects.{key}", "not yet with a size distribution "
+                             "in the reduced model (its exposures are not kept per size class; "
+                             "docs/model.md §11): switch it off, or run `lyodrum dem`")
 
 
 def short_window_notes(stats, path) -> list[str]:

@@ -296,5 +296,6 @@ def test_a_bidisperse_bed_runs_in_dem_with_each_beads_diameter_in_its_outputs(tm
     r = 0.5 * last["diameter_m"].to_numpy()
     gap = np.linalg.norm(x[:, None] - x[None], axis=2) - (r[:, None] + r[None]) + np.eye(len(r))
     assert gap.min() > -0.02 * r.min()
+    # the reduced model needs the distribution's statistics per size class: named, one line
     rc, _, err = lyodrum("estimate", scene, "--json")
-    assert rc == 2 and "issue 19 item 2" in err and len(err.strip().splitlines()) == 1
+    assert rc == 2 and "per size class" in err and len(err.strip().splitlines()) == 1

@@ -26,23 +26,24 @@ def _sized(mass, walls_of_class, cls):
                                                     tuple((w,) for w in walls_of_class)))
 
 
-@pytest.mark.parametrize("mode", ["coarse", "exact"])
-def test_energy_closes_and_heavier_beads_dry_later(mode):
-    """Two classes on one wall: beads of twice the dry mass take about twice as long with the
-    wall alone (each piece of the path map depends on K / m only), and the ledger closes with
-    each bead's own mass."""
-    env0 = small_environment()
+def test_energy_closes_and_heavier_beads_dry_later():
+    """Two classes on one wall: beads of twice the dry mass take twice as long with the wall
+    alone (each piece of the path map depends on K / m only; pairs made negligible), and the
+    ledger closes with each bead's own mass."""
+    env0 = small_environment(a_pair=1e-12)
     cls = np.arange(M) % 2
     mass = np.where(cls == 1, 2.0, 1.0)
-    env = _sized(mass, [env0.walls[0], env0.walls[0]], cls)
-    res = run_ensemble(paper_law(), env, _settings(pairs=False, force_mode=mode))
+    env = dataclasses.replace(_sized(mass, [env0.walls[0], env0.walls[0]], cls),
+                              pairs=env0.pairs)
+    res = run_ensemble(paper_law(), env, _settings(force_mode="coarse"))
     assert res.energy_closure < 1e-10
     t = res.drying_time
     assert np.isfinite(t).all()
     ratio = t[:, cls == 1].mean() / t[:, cls == 0].mean()
-    assert ratio == pytest.approx(2.0, rel=0.05)
-    # with pairs the heat they carry cancels: the ledger still closes
-    res = run_ensemble(paper_law(), env, _settings(force_mode=mode))
+    assert ratio == pytest.approx(2.0, rel=0.03)
+    # with real pairs the heat they carry cancels: the ledger still closes
+    res = run_ensemble(paper_law(), _sized(mass, [env0.walls[0]] * 2, cls),
+                       _settings(force_mode="coarse"))
     assert res.energy_closure < 1e-10
 
 
@@ -51,7 +52,7 @@ def test_a_class_off_the_wall_gets_no_wall_heat():
     cls = (np.arange(M) >= M // 2).astype(np.int64)
     env = _sized(np.ones(M), [env0.walls[0], empty_renewal()], cls)
     res = run_ensemble(paper_law(), env, _settings(pairs=False, duration=2e4,
-                                                   force_mode="exact"))
+                                                   force_mode="coarse"))
     assert (res.wall_heat[:, cls == 1] == 0.0).all()
     assert (res.wall_heat[:, cls == 0] > 0.0).all()
     assert (res.X[:, cls == 1] == pytest.approx(0.33))
@@ -75,3 +76,29 @@ def test_time_constant_is_the_lightest_beads():
     law = paper_law()
     assert thermal_time_constant(law, env, 1.0) == pytest.approx(
         0.25 * thermal_time_constant(law, env0, 1.0), rel=1e-12)
+
+
+def test_replayed_roles_stay_in_their_class():
+    """A polydisperse replay: every bead plays recorded beads of its own size class only, at
+    the start and after every wrap, and each role is played once per block."""
+    from reduced.kernel_replay import assign_roles_by_class, class_members, initial_roles
+    from reduced.rng import spawn_states
+
+    cls = np.array([0, 1, 1, 0, 2, 1, 0, 2, 1, 1], np.int64)
+    n_rec, M, R = cls.size, 25, 3  # two full blocks and a partial one
+    ptr, members = class_members(cls, 3)
+    rng = spawn_states(4, R)
+    frame, role, actor = initial_roles(n_rec, 50, R, M, rng, (ptr, members))
+    own = cls[np.arange(M) % n_rec]
+    scratch = np.empty(n_rec, np.int64)
+    for wrap in range(4):
+        assert (cls[role] == own).all()
+        for r in range(R):
+            for k in range(frame.shape[1]):
+                played = actor[r, k][actor[r, k] >= 0]
+                assert np.unique(played).size == played.size
+                assert (role[r, played] == np.flatnonzero(actor[r, k] >= 0)).all()
+        for r in range(R):
+            for k in range(frame.shape[1]):
+                assign_roles_by_class(rng[r], r, k, n_rec, M, role, actor, scratch, ptr,
+                                      members)

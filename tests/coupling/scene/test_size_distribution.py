@@ -148,22 +148,16 @@ def test_placements_take_each_beads_drawn_size():
     assert "sum of their radii" in e.reason
 
 
-@pytest.mark.parametrize("command", ["estimate", "calibrate", "validate", "accuracy"])
-def test_the_reduced_models_commands_refuse_a_distribution_with_exit_2(command):
+@pytest.mark.parametrize("command", ["accuracy", "design"])
+def test_the_one_size_commands_refuse_a_distribution_with_exit_2(command):
     from coupling.run import dispatch
     from cli.main import build_parser
 
-    argv = [command, str(BIDISPERSE)] + (["--out", "x.stats.json"] if command == "calibrate" else [])
+    argv = [command, str(BIDISPERSE)] + (["--wall-temperature", "10 degC", "--pressure",
+                                          "0.5 mbar", "--out", "x.csv"] if command == "design"
+                                         else [])
     args = build_parser().parse_args(argv)
     with pytest.raises(InputError) as info:
         dispatch(command, args)
     assert info.value.keys == ("beads.diameter",)
-    assert "issue 19 item 2" in info.value.reason
-
-
-def test_a_sweep_point_with_a_distribution_fails_alone():
-    from coupling.estimate.reduced_run import ensemble_settings
-
-    sc = load(BIDISPERSE)
-    with pytest.raises(InputError, match="reduced model treats beads as one size"):
-        ensemble_settings(sc, 1.0)
+    assert "treats beads as one size" in info.value.reason
