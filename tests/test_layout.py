@@ -26,6 +26,7 @@ TOPICS = {  # file -> what it tests
     "reduced/test_properties.py": "property-based tests of the bead law",
     "reduced/test_reference_properties.py": "property-based tests of the reference solver",
     "reduced/test_replay.py": "the recorded network (reduced.network) and its replay kernel",
+    "reduced/test_sizes.py": "a polydisperse batch in the reduced model's kernels (BeadSizes)",
 }
 
 

@@ -173,11 +173,26 @@ def run(scene: Scene, args) -> int:
                             T_sub_K=scene.process.sublimation_temperature,
                             limit=scene.process.water_content_limit)
     print(_line(out), file=sys.stderr)
+    for line in _class_lines(out):
+        print(line, file=sys.stderr)
     if args.json:
         from coupling.output.tables import json_text
 
         print(json_text(out, indent=1))
     return 0
+
+
+def _class_lines(out: dict) -> list[str]:
+    """One stderr line per size class of a polydisperse batch (none for one size)."""
+    h = lambda x: "-" if x is None else f"{x / 3600:.3g} h"  # noqa: E731
+    pct = lambda x: "-" if x is None else f"{100 * x:+.1f} %"  # noqa: E731
+    return [f"lyodrum validate:   {c['diameter_mean_m'] * 1e3:.3g} mm class "
+            f"({c['beads_per_batch']} beads): drying end DEM {h(c['drying_end_s']['dem'])} vs "
+            f"reduced {h(c['drying_end_s']['reduced'])} ({pct(c['drying_end_rel_error'])}); "
+            f"primary end DEM {h(c['primary_drying_end_s']['dem'])} vs reduced "
+            f"{h(c['primary_drying_end_s']['reduced'])} "
+            f"({pct(c['primary_drying_end_rel_error'])})"
+            for c in out.get("size_classes") or []]
 
 
 def _run_ladder(scene: Scene, args, scalings, modes, stats, seeds, store) -> int:

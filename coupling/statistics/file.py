@@ -372,11 +372,12 @@ class _Reader:
             hi = self.number(c, "diameter_hi_m", p, lo=0.0, lo_open=True)
             self.bead_radius = 0.5 * hi
             caps = c.get("caps")
+            top = hi * (1.0 + 1e-12)  # a mean of equal sizes may round above them
             classes.append(SizeClass(
-                diameter_lo_m=self.number(c, "diameter_lo_m", p, lo=0.0, lo_open=True, hi=hi),
+                diameter_lo_m=self.number(c, "diameter_lo_m", p, lo=0.0, lo_open=True, hi=top),
                 diameter_hi_m=hi,
                 diameter_mean_m=self.number(c, "diameter_mean_m", p, lo=0.0, lo_open=True,
-                                            hi=hi),
+                                            hi=top),
                 beads=int(self.number(c, "beads", p, lo=1.0)),
                 wall=self.episodes(self.get(c, "wall", p), p + "wall."),
                 caps=None if caps is None else self.episodes(self.get(c, "caps", p), p + "caps."),

@@ -115,3 +115,33 @@ def test_file_round_trip_version_3_and_one_size_version_2(tmp_path):
     assert statistics_to_dict(st)["schema_version"] == 3
     one = statistics_to_dict(contact_statistics(s, R=2e-3, **KW))
     assert one["schema_version"] == 2 and "size_classes" not in one
+
+
+def test_calibrate_writes_the_classes_of_a_small_bidisperse_bed(tmp_path):
+    """`lyodrum calibrate` of 30 beads (15 of 3 mm, 15 of 5 mm) in a small drum: version 3,
+    two classes holding the batch's beads, the whole bed the sum of its classes, an index."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    out = tmp_path / "b.stats.json"
+    p = subprocess.run([sys.executable, "-m", "cli", "calibrate", "scenes/bidisperse.toml",
+                        "--set", "beads.count=30", "--set", "drum.diameter=40 mm", "--set",
+                        "drum.length=20 mm", "--duration", "0.6 s", "--allow-short", "--out",
+                        str(out)], cwd=root, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "radial segregation index" in p.stderr and "class 1 (5-5 mm, 15 beads)" in p.stderr
+    st = read_statistics(out)
+    assert json.loads(out.read_text())["schema_version"] == 3
+    small, large = st.size_classes.classes
+    assert (small.beads, large.beads) == (15, 15)
+    assert (small.diameter_mean_m, large.diameter_mean_m) == pytest.approx((3e-3, 5e-3))
+    # the bed's wall fraction is the number-weighted mean of its classes'
+    assert st.wall.contact_fraction == pytest.approx(
+        0.5 * (small.wall.contact_fraction + large.wall.contact_fraction), rel=1e-12)
+    assert st.pairs.coordination_number == pytest.approx(
+        0.5 * (small.pairs.coordination_number + large.pairs.coordination_number), rel=1e-12)
+    seg = st.size_classes.segregation
+    assert -1.0 <= seg["index"] <= 1.0 and seg["small_fraction_bed"] == 0.5
