@@ -21,7 +21,7 @@ import os
 from pathlib import Path
 
 from coupling.errors import InputError
-from coupling.statistics.file import (MECHANICS_KEYS, check_mechanics, mechanics_of,
+from coupling.statistics.file import (MECHANICS_KEYS, SIZES_KEY, check_mechanics, mechanics_of,
                                       read_statistics, write_statistics)
 from reduced.statistics_record import CONTENT_VERSION
 
@@ -53,9 +53,12 @@ def _canonical(value):
 def mechanics_digest(scene) -> str:
     """The cache key of a scene's calibration (module docstring)."""
     mech = mechanics_of(scene)
-    text = json.dumps({"schema_version": CONTENT_VERSION,
-                       "mechanics": {k: _canonical(mech[k]) for k in MECHANICS_KEYS},
-                       "gas_cutoff_m": _canonical(scene.process.gas.cutoff)}, sort_keys=True)
+    key = {"schema_version": CONTENT_VERSION,
+           "mechanics": {k: _canonical(mech[k]) for k in MECHANICS_KEYS},
+           "gas_cutoff_m": _canonical(scene.process.gas.cutoff)}
+    if SIZES_KEY in mech:  # a polydisperse batch (a one-size key stays what it was)
+        key["sizes"] = mech[SIZES_KEY]
+    text = json.dumps(key, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

@@ -70,8 +70,22 @@ os.umask(_UMASK)
 MECHANICS_RTOL = 1e-6
 
 
+#: a size distribution's drawn batch, as a digest of its diameters: recorded (and compared)
+#: only for a polydisperse scene, so that one-size files and their checks are unchanged
+SIZES_KEY = "beads.size_distribution"
+
+
+def sizes_digest(diameters) -> str:
+    """A digest of a batch's drawn diameters [m] (their float64 bytes, in bead order)."""
+    import hashlib
+
+    return "sha256:" + hashlib.sha256(np.asarray(diameters, np.float64).tobytes()).hexdigest()[:16]
+
+
 def mechanics_of(scene) -> dict:
-    """The mechanical settings of a scene, keyed by scene key (SI values).
+    """The mechanical settings of a scene, keyed by scene key (SI values); a polydisperse
+    scene adds `SIZES_KEY` (its drawn batch: the mean diameter and dry mass alone do not fix
+    it).
 
     Parameters
     ----------
@@ -87,6 +101,8 @@ def mechanics_of(scene) -> dict:
             out[key] = int(value)
         else:
             out[key] = float(value)
+    if scene.beads.polydisperse:
+        out[SIZES_KEY] = sizes_digest(scene.beads.diameters())
     return out
 
 
@@ -112,7 +128,11 @@ def check_mechanics(stats: ContactStatistics, scene, rtol: float = MECHANICS_RTO
     """
     here = mechanics_of(scene)
     theirs = stats.mechanics or {}
-    return [k for k in MECHANICS_KEYS if k not in theirs or not _same(here[k], theirs[k], rtol)]
+    differ = [k for k in MECHANICS_KEYS if k not in theirs or not _same(here[k], theirs[k], rtol)]
+    # one size against a distribution, or another drawn batch: the beads differ
+    if here.get(SIZES_KEY) != theirs.get(SIZES_KEY) and "beads.diameter" not in differ:
+        differ.append("beads.diameter")
+    return differ
 
 
 # --------------------------------------------------------------------------- serialisation

@@ -145,3 +145,28 @@ def test_calibrate_writes_the_classes_of_a_small_bidisperse_bed(tmp_path):
         0.5 * (small.pairs.coordination_number + large.pairs.coordination_number), rel=1e-12)
     seg = st.size_classes.segregation
     assert -1.0 <= seg["index"] <= 1.0 and seg["small_fraction_bed"] == 0.5
+
+
+def test_the_drawn_batch_is_part_of_the_mechanics():
+    """A one-size scene of the batch's mean size and mass, or another draw of the distribution,
+    is not the calibrated bed: `beads.diameter` differs (and the cache keys differ)."""
+    from pathlib import Path
+
+    from coupling.scene.load import load
+    from coupling.statistics.cache import mechanics_digest
+    from coupling.statistics.file import check_mechanics, mechanics_of
+
+    root = Path(__file__).resolve().parents[3]
+    lognormal = ['beads.diameter={ distribution = "lognormal", mean = "4 mm", sd = "0.8 mm" }',
+                 "beads.count=40"]
+    sized = load(root / "scenes" / "bidisperse.toml", lognormal)
+    s, _ = _samples()
+    st = contact_statistics(s, R=2e-3, **KW, mechanics=mechanics_of(sized))
+    assert check_mechanics(st, sized) == []
+    other = load(root / "scenes" / "bidisperse.toml", [*lognormal, "beads.seed=2"])
+    assert "beads.diameter" in check_mechanics(st, other)
+    one = load(root / "scenes" / "paper_drum.toml", [
+        "beads.count=40", f"beads.diameter={sized.beads.diameter * 1e3!r} mm",
+        f"beads.dry_mass={sized.beads.dry_mass * 1e6!r} mg", "material.porosity=0.4"])
+    assert "beads.diameter" in check_mechanics(st, one)
+    assert len({mechanics_digest(sized), mechanics_digest(other), mechanics_digest(one)}) == 3
