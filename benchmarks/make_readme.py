@@ -73,6 +73,8 @@ INDEX = {
                            "~15 min for the bed sizes; `--compare` ~10 min (14 reduced runs)"),
     "revalidate_reduced.py": ("Does today's reduced model still match DEM runs already made (a `validate_paper.py` JSON)?",
                               "about a minute (the reduced side only)"),
+    "validate_sizes.py": ("Does the reduced model reproduce full thermal DEM on beds of several sizes (3/5 mm bidisperse, lognormal), per size class, and does their segregation change the batch end?",
+                          "~15-20 min per case on one core (calibration of 11 revolutions, 3 thermal DEM seeds at S = 1e4); `--store DIR` reuses both"),
 }
 #: result files of a script beyond its own name's
 MORE_RESULTS = {"validate_paper.py": ("validate_soft*.json",),
