@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from coupling.statistics.calibration import (DEFAULT_BATCHES, DEFAULT_BRIDGING_S, batch_edges, batch_se,
-                                  extract_episodes)
+from coupling.statistics.calibration import DEFAULT_BATCHES, DEFAULT_BRIDGING_S
+from coupling.statistics.episodes import batch_edges, batch_se, extract_episodes
 from dem.observers import ContactSamples
 
 

@@ -42,31 +42,6 @@ def class_ends(beads: pd.DataFrame, sizes, size_classes, M: int) -> list[dict]:
     return out
 
 
-def summary_lines(result: dict) -> list[str]:
-    """The estimate summary's lines of the size classes (none for one size)."""
-    from coupling.output.summary_text import format_duration
-
-    rows = result.get("size_classes") or []
-    lines = []
-    seg = result.get("segregation_index")
-    if rows:
-        head = "drying end by size class"
-        if seg is not None:
-            head += f" (calibrated radial segregation index {seg:.3f})"
-        lines.append(head + ":")
-    for r in rows:
-        end = r.get("drying_end_s")
-        text = format_duration(end) if end is not None else "not reached"
-        prim = r.get("primary_drying_end_s")
-        lo, hi = r["diameter_lo_m"] * 1e3, r["diameter_hi_m"] * 1e3
-        span = f"{lo:.3g} mm" if f"{lo:.3g}" == f"{hi:.3g}" else f"{lo:.3g}-{hi:.3g} mm"
-        lines.append(f"  {span} "
-                     f"({r['beads_per_batch']} beads, wall fraction "
-                     f"{r['wall_contact_fraction']:.3f}): every bead dry {text}; primary "
-                     + (format_duration(prim) if prim is not None else "not reached"))
-    return lines
-
-
 def compared_class_ends(dem_beads: pd.DataFrame, reduced_classes: list[dict], size_classes,
                         batch_diameters) -> list[dict]:
     """Per size class, the DEM's drying and primary drying end of its beads of a batch (the

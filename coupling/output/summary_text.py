@@ -151,6 +151,29 @@ def _indicator_lines(inds: dict) -> list[str]:
     return lines
 
 
+def _size_class_lines(result: dict) -> list[str]:
+    """The estimate summary's lines of the size classes (none for one size)."""
+    rows = result.get("size_classes") or []
+    lines = []
+    seg = result.get("segregation_index")
+    if rows:
+        head = "drying end by size class"
+        if seg is not None:
+            head += f" (calibrated radial segregation index {seg:.3f})"
+        lines.append(head + ":")
+    for r in rows:
+        end = r.get("drying_end_s")
+        text = format_duration(end) if end is not None else "not reached"
+        prim = r.get("primary_drying_end_s")
+        lo, hi = r["diameter_lo_m"] * 1e3, r["diameter_hi_m"] * 1e3
+        span = f"{lo:.3g} mm" if f"{lo:.3g}" == f"{hi:.3g}" else f"{lo:.3g}-{hi:.3g} mm"
+        lines.append(f"  {span} "
+                     f"({r['beads_per_batch']} beads, wall fraction "
+                     f"{r['wall_contact_fraction']:.3f}): every bead dry {text}; primary "
+                     + (format_duration(prim) if prim is not None else "not reached"))
+    return lines
+
+
 def estimate_summary(result: dict) -> str:
     """A few lines for stderr: the drying end with its interval, the primary drying end, the
     per-bead quantiles, each indicator and its lag, energy closure, wall time, and notes."""
@@ -193,9 +216,7 @@ def estimate_summary(result: dict) -> str:
     if q:
         parts = [f"{k} {_short(q[k]) if _finite(q.get(k)) else 'not dry'}" for k in ("p50", "p90", "p99", "max")]
         lines.append("per-bead drying time: " + ", ".join(parts))
-    from coupling.estimate.by_size import summary_lines as size_lines
-
-    lines += size_lines(r)
+    lines += _size_class_lines(r)
     if r.get("indicators"):
         lines += _indicator_lines(r["indicators"])
     from coupling.estimate.product_temperature import summary_line

@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from coupling.statistics.episodes import (MAX_PAIR_RADIUS_SAMPLES, batch_se, force_percentiles,
+                                          mean_or_nan, pair_lifetimes, wall_statistics)
 from reduced.statistics_record import PairStatistics, SizeClass, SizeClasses
 
 #: quantile classes of a normal or lognormal batch (quartiles by number)
@@ -50,19 +52,16 @@ def small_classes(counts: np.ndarray) -> np.ndarray:
 def _pair_statistics(frame, a, F, life, n_class, n_frames, edges, errors, prefix):
     """PairStatistics of the contacts of a class's beads (`frame`, `a`, `F`: one entry per
     contact and class bead in it), batch-means errors into `errors`."""
-    from coupling.statistics.calibration import (MAX_PAIR_RADIUS_SAMPLES, _mean_or_nan,
-                                                 batch_se, force_percentiles)
-
     z = np.bincount(frame, minlength=n_frames) / max(1, n_class)
     per = {"coordination_number": [], "mean_a_m": []}
     for lo, hi in zip(edges[:-1], edges[1:]):
         m = (frame >= lo) & (frame < hi)
         per["coordination_number"].append(z[lo:hi].mean())
-        per["mean_a_m"].append(_mean_or_nan(a[m]))
+        per["mean_a_m"].append(mean_or_nan(a[m]))
     for k, v in per.items():
         errors[f"{prefix}.{k}"] = batch_se(v)
     thin = max(1, int(math.ceil(a.size / MAX_PAIR_RADIUS_SAMPLES)))
-    return PairStatistics(coordination_number=float(z.mean()), mean_a_m=_mean_or_nan(a),
+    return PairStatistics(coordination_number=float(z.mean()), mean_a_m=mean_or_nan(a),
                           a_m=a[::thin].copy(), lifetime_s=life,
                           force_percentiles_N=force_percentiles(F))
 
@@ -81,7 +80,6 @@ def size_classes(samples, a_wall, a_cap, a_pair, diameters, bounds, rule: str, *
     edges : frame edges of the batch-means sub-windows
     core_series : (n_frames,) the core's small-bead fraction per frame (`dem.segregation`)
     """
-    from coupling.statistics.calibration import _wall_statistics, batch_se, pair_lifetimes
     from dem.segregation import CORE_FRACTION, segregation_index
 
     d = np.asarray(diameters, float)
@@ -92,11 +90,11 @@ def size_classes(samples, a_wall, a_cap, a_pair, diameters, bounds, rule: str, *
     for c in range(n_cls):
         mask = cls == c
         errors: dict[str, float] = {}
-        wall, _ = _wall_statistics(a_wall[:, mask], samples.wall_F[:, mask], dt, nbridge,
+        wall, _ = wall_statistics(a_wall[:, mask], samples.wall_F[:, mask], dt, nbridge,
                                    edges, errors, "wall")
         cap = None
         if caps:
-            cap, _ = _wall_statistics(a_cap[:, mask], samples.cap_F[:, mask], dt, nbridge,
+            cap, _ = wall_statistics(a_cap[:, mask], samples.cap_F[:, mask], dt, nbridge,
                                       edges, errors, "caps")
         on_i, on_j = ci == c, cj == c
         either = on_i | on_j

@@ -37,16 +37,17 @@ import math
 
 import numpy as np
 
+from coupling.statistics.episodes import (MAX_PAIR_RADIUS_SAMPLES, batch_edges, batch_se,
+                                          force_percentiles, mean_or_nan, pair_lifetimes,
+                                          wall_statistics)
 from dem.observers import ContactSamples
 from reduced.network import network_from_radii
-from reduced.statistics_record import ContactStatistics, EpisodeStatistics, PairStatistics
+from reduced.statistics_record import ContactStatistics, PairStatistics
 
 #: Default gap bridging [s]: the anchor table's last row.
 DEFAULT_BRIDGING_S = 0.1
 #: Batches of the batch-means sampling errors.
 DEFAULT_BATCHES = 8
-#: At most this many bead-bead radius samples are stored (evenly thinned).
-MAX_PAIR_RADIUS_SAMPLES = 20000
 #: the most bead-frames the recorded network keeps (the paper bed's window: 2.7e6); measured
 #: ~2.8 bytes each in the file (benchmarks/results/stats_file_size.json): <= ~140 MB
 MAX_NETWORK_BEAD_FRAMES = 5e7
@@ -67,151 +68,6 @@ def cylinder_effective_radius(R: float, R_drum: float) -> float:
 def hertz_radius(F_n, R_eff: float, E_eff: float):
     """Hertz contact radius `a = (3 F_n R* / (4 E*))^(1/3)` [m]; `F_n` clipped at zero."""
     return np.cbrt(3.0 * np.maximum(F_n, 0.0) * R_eff / (4.0 * E_eff))
-
-
-# ------------------------------------------------------------------ runs and episodes
-def runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Start and end (exclusive) indices of the runs of True in a 1-D boolean series."""
-    d = np.diff(np.concatenate(([0], flag.astype(np.int8), [0])))
-    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-
-
-def bridge(flag: np.ndarray, nmax: int) -> np.ndarray:
-    """Close the gaps of at most `nmax` samples between two runs of True (1-D)."""
-    out = flag.copy()
-    if nmax <= 0:
-        return out
-    starts, ends = runs(flag)
-    for e, s in zip(ends[:-1], starts[1:]):
-        if s - e <= nmax:
-            out[e:s] = True
-    return out
-
-
-def extract_episodes(a: np.ndarray, dt: float, nbridge: int) -> dict:
-    """Episodes and gaps of every bead from its sampled contact radius.
-
-    Parameters
-    ----------
-    a : (n_frames, n_beads) raw contact radius [m], 0 off contact
-    dt : sampling interval [s]
-    nbridge : gaps of at most this many samples are bridged
-
-    Returns
-    -------
-    dict with ``episode_s``, ``episode_a_m`` (time mean of the raw `a` over each complete bridged
-    episode), ``gap_s``, ``episode_start`` (frame of each episode's start), ``gap_start``,
-    ``censored`` (episodes cut by the window).
-    """
-    T = a.shape[0]
-    dur, mean_a, start, gap, gap_start = [], [], [], [], []
-    censored = 0
-    csum = np.vstack([np.zeros((1, a.shape[1])), np.cumsum(a, axis=0)])
-    for i in range(a.shape[1]):
-        f = bridge(a[:, i] > 0.0, nbridge)
-        s, e = runs(f)
-        for s0, e0 in zip(s, e):
-            if s0 > 0 and e0 < T:
-                dur.append((e0 - s0) * dt)
-                mean_a.append((csum[e0, i] - csum[s0, i]) / (e0 - s0))
-                start.append(s0)
-            else:
-                censored += 1
-        for e0, s1 in zip(e[:-1], s[1:]):
-            gap.append((s1 - e0) * dt)
-            gap_start.append(e0)
-    return {
-        "episode_s": np.asarray(dur, float), "episode_a_m": np.asarray(mean_a, float),
-        "episode_start": np.asarray(start, np.int64), "gap_s": np.asarray(gap, float),
-        "gap_start": np.asarray(gap_start, np.int64), "censored": censored,
-    }
-
-
-def pair_lifetimes(frame, i, j, n_beads: int, n_frames: int, dt: float, nbridge: int):
-    """Lifetimes [s] of complete bead-bead contacts and the frame each one started.
-
-    A pair's contact is a run of frames where it is sampled in contact, gaps of at most
-    `nbridge` frames bridged; runs touching the window's first or last frame are censored.
-    """
-    key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
-    order = np.lexsort((frame, key))
-    k, f = key[order], np.asarray(frame, np.int64)[order]
-    if k.size == 0:
-        return np.zeros(0), np.zeros(0, np.int64), 0
-    new = np.ones(k.size, bool)
-    new[1:] = (k[1:] != k[:-1]) | (f[1:] - f[:-1] > nbridge + 1)
-    first = np.flatnonzero(new)
-    last = np.concatenate((first[1:] - 1, [k.size - 1]))
-    f0, f1 = f[first], f[last]
-    complete = (f0 > 0) & (f1 < n_frames - 1)
-    return (f1 - f0 + 1)[complete] * dt, f0[complete], int((~complete).sum())
-
-
-# ------------------------------------------------------------------ summaries
-def force_percentiles(F: np.ndarray) -> dict[str, float]:
-    """p10, p50, p90 and mean of per-contact normal forces [N] (NaN when none)."""
-    if F.size == 0:
-        return {"p10": math.nan, "p50": math.nan, "p90": math.nan, "mean": math.nan}
-    p10, p50, p90 = np.percentile(F, [10, 50, 90])
-    return {"p10": float(p10), "p50": float(p50), "p90": float(p90), "mean": float(F.mean())}
-
-
-def batch_se(values: np.ndarray) -> float:
-    """Standard error of the mean of batch means: std(ddof=1)/sqrt(B), NaN with < 2 finite."""
-    v = np.asarray(values, float)
-    v = v[np.isfinite(v)]
-    return float(v.std(ddof=1) / math.sqrt(v.size)) if v.size >= 2 else math.nan
-
-
-def batch_edges(n_frames: int, n_batches: int) -> np.ndarray:
-    """Frame indices cutting `n_frames` into `n_batches` contiguous sub-windows."""
-    return np.linspace(0, n_frames, n_batches + 1).round().astype(int)
-
-
-def _mean_or_nan(x) -> float:
-    x = np.asarray(x, float)
-    return float(x.mean()) if x.size else math.nan
-
-
-def exposure_variance_rate(a: np.ndarray, dt: float, lag_fraction: float = 1.0 / 3.0):
-    """Var[int a dt over a lag] / lag across beads and start times [m^2 s], at the lag
-    `lag_fraction` of the window (long enough that successive wall passes, whose lengths are
-    anti-correlated in a rolling bed, average out). Returns (rate, lag_s); (None, None) when the
-    window is too short."""
-    n = a.shape[0]
-    L = int(n * lag_fraction)
-    if L < 2 or n - L < 2:
-        return None, None
-    C = np.vstack([np.zeros((1, a.shape[1])), np.cumsum(a, axis=0) * dt])
-    inc = C[L:] - C[:-L]
-    return float(inc.var() / (L * dt)), L * dt
-
-
-def _wall_statistics(a, F, dt, nbridge, edges, errors, name):
-    """EpisodeStatistics of one wall kind plus its batch-means errors into `errors`."""
-    touch = a > 0.0
-    ep = extract_episodes(a, dt, nbridge)
-    frac = float(touch.mean())
-    mean_a = float(a[touch].mean()) if touch.any() else math.nan
-    per = {"contact_fraction": [], "mean_a_m": [], "force_mean_N": [], "episode_mean_s": [],
-           "gap_mean_s": []}
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        t = touch[lo:hi]
-        per["contact_fraction"].append(t.mean())
-        per["mean_a_m"].append(a[lo:hi][t].mean() if t.any() else math.nan)
-        per["force_mean_N"].append(F[lo:hi][t].mean() if t.any() else math.nan)
-        m = (ep["episode_start"] >= lo) & (ep["episode_start"] < hi)
-        per["episode_mean_s"].append(_mean_or_nan(ep["episode_s"][m]))
-        g = (ep["gap_start"] >= lo) & (ep["gap_start"] < hi)
-        per["gap_mean_s"].append(_mean_or_nan(ep["gap_s"][g]))
-    for k, v in per.items():
-        errors[f"{name}.{k}"] = batch_se(v)
-    v, lag = exposure_variance_rate(a, dt)
-    stats = EpisodeStatistics(
-        episode_s=ep["episode_s"], episode_a_m=ep["episode_a_m"], gap_s=ep["gap_s"],
-        contact_fraction=frac, mean_a_m=mean_a, force_percentiles_N=force_percentiles(F[touch]),
-        exposure_variance_rate=v, exposure_lag_s=lag)
-    return stats, ep["censored"]
 
 
 def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_bead: float,
@@ -249,11 +105,11 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
         ri, rj = r[samples.pair_i], r[samples.pair_j]
         R_pair = ri * rj / (ri + rj)
     a_wall = hertz_radius(samples.wall_F, R_cyl, E_w)
-    wall, cens_wall = _wall_statistics(a_wall, samples.wall_F, dt, nbridge, edges, errors, "wall")
+    wall, cens_wall = wall_statistics(a_wall, samples.wall_F, dt, nbridge, edges, errors, "wall")
     cap_stats, cens_caps = None, 0
     if caps:
         a_cap = hertz_radius(samples.cap_F, R_cap, E_w)
-        cap_stats, cens_caps = _wall_statistics(a_cap, samples.cap_F, dt, nbridge, edges, errors,
+        cap_stats, cens_caps = wall_statistics(a_cap, samples.cap_F, dt, nbridge, edges, errors,
                                                 "caps")
     # bead-bead
     E_p = effective_modulus(E_bead, nu_bead, E_bead, nu_bead)
@@ -267,14 +123,14 @@ def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_be
     for lo, hi in zip(edges[:-1], edges[1:]):
         m = (samples.pair_frame >= lo) & (samples.pair_frame < hi)
         per["coordination_number"].append(coordination[lo:hi].mean())
-        per["mean_a_m"].append(_mean_or_nan(a_pair[m]))
-        per["force_mean_N"].append(_mean_or_nan(samples.pair_F[m]))
-        per["lifetime_mean_s"].append(_mean_or_nan(life[(life_start >= lo) & (life_start < hi)]))
+        per["mean_a_m"].append(mean_or_nan(a_pair[m]))
+        per["force_mean_N"].append(mean_or_nan(samples.pair_F[m]))
+        per["lifetime_mean_s"].append(mean_or_nan(life[(life_start >= lo) & (life_start < hi)]))
     for k, v in per.items():
         errors[f"pairs.{k}"] = batch_se(v)
     thin = max(1, int(math.ceil(a_pair.size / MAX_PAIR_RADIUS_SAMPLES)))
     pairs = PairStatistics(
-        coordination_number=float(coordination.mean()), mean_a_m=_mean_or_nan(a_pair),
+        coordination_number=float(coordination.mean()), mean_a_m=mean_or_nan(a_pair),
         a_m=a_pair[::thin].copy(), lifetime_s=life, force_percentiles_N=force_percentiles(
             samples.pair_F))
     # a bed too large for the whole window: the network of its last frames (module docstring)

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from coupling.statistics.calibration import (bridge, contact_statistics, cylinder_effective_radius,
-                                  effective_modulus, extract_episodes, hertz_radius,
-                                  pair_lifetimes)
+from coupling.statistics.calibration import (contact_statistics, cylinder_effective_radius,
+                                             effective_modulus, hertz_radius)
+from coupling.statistics.episodes import bridge, extract_episodes, pair_lifetimes
 from dem.observers import ContactSamples
 
 
