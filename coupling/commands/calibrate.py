@@ -66,8 +66,9 @@ def run(scene, args) -> int:
 def _print_classes(sc) -> None:
     """One stderr line per size class, and the segregation index."""
     for k, c in enumerate(sc.classes):
-        print(f"lyodrum calibrate:   class {k} ({c.diameter_lo_m * 1e3:.3g}-"
-              f"{c.diameter_hi_m * 1e3:.3g} mm, {c.beads} beads): wall fraction "
+        lo, hi = f"{c.diameter_lo_m * 1e3:.3g}", f"{c.diameter_hi_m * 1e3:.3g}"
+        print(f"lyodrum calibrate:   class {k} ({lo if lo == hi else f'{lo}-{hi}'} mm, "
+              f"{c.beads} beads): wall fraction "
               f"{c.wall.contact_fraction:.3f} (+- "
               f"{c.sampling_errors.get('wall.contact_fraction', math.nan):.3f}), coordination "
               f"{c.pairs.coordination_number:.2f}", file=sys.stderr)

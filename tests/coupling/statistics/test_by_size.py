@@ -132,7 +132,7 @@ def test_calibrate_writes_the_classes_of_a_small_bidisperse_bed(tmp_path):
                         "drum.length=20 mm", "--duration", "0.6 s", "--allow-short", "--out",
                         str(out)], cwd=root, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
-    assert "radial segregation index" in p.stderr and "class 1 (5-5 mm, 15 beads)" in p.stderr
+    assert "radial segregation index" in p.stderr and "class 1 (5 mm, 15 beads)" in p.stderr
     st = read_statistics(out)
     assert json.loads(out.read_text())["schema_version"] == 3
     small, large = st.size_classes.classes
