@@ -36,7 +36,8 @@ from coupling.estimate.reduced_run import run_reduced  # noqa: E402
 from coupling.output.tables import json_text  # noqa: E402
 from coupling.scene.load import load  # noqa: E402
 from coupling.statistics.calibrate import calibrate  # noqa: E402
-from coupling.statistics.file import read_statistics, write_statistics  # noqa: E402
+from coupling.statistics.file import (check_mechanics, read_statistics,  # noqa: E402
+                                      write_statistics)
 from coupling.studies.compare import curve_differences, relative_error  # noqa: E402
 from coupling.studies.validate import CALIBRATION_REVOLUTIONS, validate, with_scaling  # noqa: E402
 
@@ -82,9 +83,12 @@ def run_case(case: str, S: float, seeds: int, folder: Path,
     t0 = time.perf_counter()
     cal_s = revolutions * 2 * 3.141592653589793 / abs(scene.drum.speed)
     kept = None if store is None else store / case / f"calibration_{revolutions:g}rev.stats.json"
+    stats = None
     if kept is not None and kept.exists():  # the calibration is deterministic: reuse it
         stats = read_statistics(kept)
-    else:
+        if check_mechanics(stats, scene):  # kept by an older lyodrum: not vouched for
+            stats = None
+    if stats is None:
         stats = calibrate(scene, cal_s)
         if kept is not None:
             write_statistics(stats, kept)
