@@ -159,11 +159,28 @@ class BeadSizes:
     # matchings carries t_i t_j times the bed's geometry, so that a bead of class c has its
     # class's mean bead-bead geometry Z_c <2a>_c (the number-weighted mean of t is 1)
     pair_weight: np.ndarray | None = None
+    # within a class of several sizes (a quantile class): each bead's log-diameter [ln m] and
+    # the exponent alpha of the wall exposure rate phi <a> ~ d^alpha across the classes; a
+    # bead of diameter d standing for a recorded bead or a class of diameter d_ref has its wall
+    # geometry times (d / d_ref)^alpha (1 exactly for a table's sizes)
+    log_d: np.ndarray | None = None
+    alpha: float = 0.0
 
     def tiled(self, M: int):
         """(mass_ratio, bead_class) of a replicate of M beads."""
         k = np.arange(M) % self.mass_ratio.size
         return self.mass_ratio[k].copy(), self.bead_class[k].copy()
+
+    def wall_factors(self, M: int) -> np.ndarray:
+        """(d_i / d_c)^alpha of a replicate of M beads, d_c the geometric mean diameter of the
+        bead's class (the renewal modes' class statistics stand for it); ones without sizes."""
+        k = np.arange(M) % self.mass_ratio.size
+        if self.log_d is None:
+            return np.ones(M)
+        ld = np.asarray(self.log_d, float)
+        ref = np.array([ld[self.bead_class == c].mean() if (self.bead_class == c).any() else 0.0
+                        for c in range(len(self.class_walls))])
+        return np.exp(self.alpha * (ld - ref[self.bead_class]))[k]
 
     def pair_weights(self, M: int) -> np.ndarray:
         """`pair_weight` of a replicate of M beads (1 when not given)."""

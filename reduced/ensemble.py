@@ -460,12 +460,18 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     beads = Beads(T, X, wall_heat, drying_time, primary_time, rng, icy_peak, icy_peak_time,
                   heat_shift)
     if replay:
-        frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo,
-                        *((env.sizes.tiled(M)[0], *classes) if classes is not None else ()))
+        sized_frames = ()
+        if classes is not None:
+            sz = env.sizes
+            ld = np.zeros(net.n_beads) if sz.log_d is None else np.asarray(sz.log_d, float)
+            sized_frames = (sz.tiled(M)[0], *classes, ld[np.arange(M) % ld.size].copy(),
+                            ld.copy(), float(sz.alpha))
+        frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo, *sized_frames)
     else:
         walls = Walls(phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
                       flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
-                      *(env.sizes.tiled(M) if env.sizes is not None else ()))
+                      *((*env.sizes.tiled(M), env.sizes.wall_factors(M))
+                        if env.sizes is not None else ()))
         slots = Slots(partner, pg, g_samples, p_break,
                       *((env.sizes.pair_weights(M),) if env.sizes is not None else ()))
 

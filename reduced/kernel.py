@@ -95,6 +95,7 @@ class Walls(NamedTuple):
     # the law's and its size class, whose walls are `bead_class * n_walls + k` in the CSR
     mass: np.ndarray = np.zeros(0)
     bead_class: np.ndarray = np.zeros(0, np.int64)
+    factor: np.ndarray = np.zeros(0)  # (d_i / d_class)^alpha (`BeadSizes.wall_factors`)
 
 
 class Slots(NamedTuple):
@@ -401,7 +402,7 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
         ep_s, ep_g, ep_ptr = walls.ep_s, walls.ep_g, walls.ep_ptr
         gap_s, gap_ptr, rate_g, var_g = walls.gap_s, walls.gap_ptr, walls.rate_g, walls.var_g
         fixed_K = walls.fixed_K
-        mass, bead_class = walls.mass, walls.bead_class
+        mass, bead_class, factor = walls.mass, walls.bead_class, walls.factor
         partner, pg, g_samples, p_break = slots.partner, slots.pg, slots.g_samples, slots.p_break
         weight = slots.weight
         rec_g, rec_partner, rec_pg = recording.g, recording.partner, recording.pg
@@ -481,7 +482,8 @@ def make_advance(wall: bool, pairs: bool, drying: bool, coarse: bool, fixed_wall
                     if SIZED:  # a law bead through K / s_i, its heat s_i times
                         if WALL:
                             T[r, i], X[r, i], q = bead.exchange_with_wall(
-                                p, T[r, i], X[r, i], K / mass[i], T_wall, dt, DRYING)
+                                p, T[r, i], X[r, i], K * factor[i] / mass[i], T_wall, dt,
+                                DRYING)
                             wall_heat[r, i] += mass[i] * q
                     elif WALL or VAPOUR:
                         if not WALL:

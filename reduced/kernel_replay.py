@@ -20,6 +20,7 @@ kernel computes exactly the paper's contact paths.
 """
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -57,6 +58,12 @@ class Frames(NamedTuple):
     mass: np.ndarray = np.zeros(0)
     class_ptr: np.ndarray = np.zeros(0, np.int64)
     members: np.ndarray = np.zeros(0, np.int64)
+    # each bead's and each recorded bead's log-diameter, and the exponent alpha: a bead
+    # playing a recorded bead of another diameter (within its class) has its wall geometry
+    # times (d_i / d_b)^alpha (`reduced.contacts.BeadSizes`)
+    log_d: np.ndarray = np.zeros(0)
+    log_d_rec: np.ndarray = np.zeros(0)
+    alpha: float = 0.0
 
 
 class ReplayPaths(NamedTuple):
@@ -172,6 +179,7 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
         frame, role, actor = frames.frame, frames.role, frames.actor
         wall_g, pptr, pi, pj, pg = frames.wall_g, frames.pptr, frames.pi, frames.pj, frames.pg
         mass, class_ptr, members = frames.mass, frames.class_ptr, frames.members
+        log_d, log_d_rec, alpha = frames.log_d, frames.log_d_rec, frames.alpha
         pk0, G, cyl_code, cap_code, layer = (paths.pk, paths.G, paths.cyl_code, paths.cap_code,
                                              paths.layer)
         nptr, ni, nj, nw, nh = near.ptr, near.i, near.j, near.w, near.h
@@ -219,6 +227,8 @@ def make_replay(wall: bool, pairs: bool, drying: bool, gas: bool = False,
                             K = 0.0
                             if WALL:
                                 g = wall_g[f, b]
+                                if SIZED and g > 0.0:  # the role's contact at this bead's size
+                                    g *= math.exp(alpha * (log_d[i] - log_d_rec[b]))
                                 if g > 0.0:
                                     K += bead.harmonic_mean(lam[i], lam_wall) * size[i] * g
                             if GAS:

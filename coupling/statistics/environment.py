@@ -131,7 +131,27 @@ def with_bead_sizes(scene: Scene, env: Environment, stats, path, heated: bool) -
     t = np.array([c.pairs.coordination_number * c.pairs.mean_a_m / bed
                   if bed > 0 and c.pairs.coordination_number > 0 else 0.0 for c in sc.classes])
     return dataclasses.replace(env, sizes=BeadSizes(mass, cls.astype(np.int64), walls,
-                                                    t[cls]))
+                                                    t[cls], np.log(d), exposure_exponent(sc)))
+
+
+#: the exponent of the wall exposure rate in the diameter when the classes cannot give it:
+#: Hertz under the bead's own weight, a ~ (F R)^(1/3) with F ~ d^3
+HERTZ_WEIGHT_EXPONENT = 4.0 / 3.0
+
+
+def exposure_exponent(sc) -> float:
+    """alpha of phi_c <a>_c ~ d_c^alpha: the least-squares slope in log-log over the size
+    classes with wall contact, weighted by their beads (`HERTZ_WEIGHT_EXPONENT` with fewer than
+    two such classes). It carries each class's statistics to the sizes within it (model.md
+    §11); a table's classes are of one size each, where it changes nothing."""
+    rows = [(c.diameter_mean_m, c.wall.contact_fraction * c.wall.mean_a_m, c.beads)
+            for c in sc.classes if c.wall.contact_fraction > 0 and np.isfinite(c.wall.mean_a_m)]
+    if len(rows) < 2 or len({r[0] for r in rows}) < 2:
+        return HERTZ_WEIGHT_EXPONENT
+    x, y, w = (np.log([r[0] for r in rows]), np.log([r[1] for r in rows]),
+               np.array([r[2] for r in rows], float))
+    xm, ym = np.average(x, weights=w), np.average(y, weights=w)
+    return float(np.sum(w * (x - xm) * (y - ym)) / np.sum(w * (x - xm) ** 2))
 
 
 def _refuse_unsized_paths(scene: Scene) -> None:
