@@ -15,7 +15,9 @@ each bead in roles of its own size class) at equal S, `validate`'s criteria and 
 drying ends per size class of both, and the renewal process (exact walk) on the same DEM. Then
 the finding: the S = 1 estimate with each class's own wall statistics against the same batch
 with every class given the bed's mean wall statistics (each bead still its own mass): the
-difference is what the size classes' different wall exposure (segregation) does to the ends;
+difference is what the size classes' different wall exposure does to the ends; and against
+each class keeping its own contact radii but touching the wall as often as the bed does (the
+segregation of wall contact alone);
 the same at S on the renewal walk (the replay plays the recorded beads' own contacts, where
 the segregation is part of the recording).
 """
@@ -38,6 +40,7 @@ from coupling.scene.load import load  # noqa: E402
 from coupling.statistics.calibrate import calibrate  # noqa: E402
 from coupling.statistics.file import (check_mechanics, read_statistics,  # noqa: E402
                                       write_statistics)
+from coupling.statistics.environment import exposure_exponent  # noqa: E402
 from coupling.studies.compare import curve_differences, relative_error  # noqa: E402
 from coupling.studies.validate import CALIBRATION_REVOLUTIONS, validate, with_scaling  # noqa: E402
 
@@ -64,6 +67,17 @@ def unsegregated(stats):
     its mass, no class touches the wall more than another."""
     sc = stats.size_classes
     same = tuple(dataclasses.replace(c, wall=stats.wall, caps=stats.caps) for c in sc.classes)
+    return dataclasses.replace(stats, size_classes=dataclasses.replace(sc, classes=same))
+
+
+def bed_fraction(stats):
+    """The same record with every size class touching the wall as often as the bed does (its
+    contact fraction the bed's), each keeping its own contact radii and episodes: the
+    segregation of wall contact removed, the size dependence of the contacts kept."""
+    sc = stats.size_classes
+    phi = stats.wall.contact_fraction
+    same = tuple(dataclasses.replace(c, wall=dataclasses.replace(c.wall, contact_fraction=phi))
+                 for c in sc.classes)
     return dataclasses.replace(stats, size_classes=dataclasses.replace(sc, classes=same))
 
 
@@ -128,6 +142,7 @@ def run_case(case: str, S: float, seeds: int, folder: Path,
     # the finding at S = 1: per-class wall statistics against the bed's mean ones
     own = run_reduced(scene, S=1.0, stats=stats).summary
     mixed = run_reduced(scene, S=1.0, stats=unsegregated(stats)).summary
+    fraction = run_reduced(scene, S=1.0, stats=bed_fraction(stats)).summary
     # at S the replay plays the recorded beads' own contacts (the segregation is in them):
     # the bed-mean walls are compared on the renewal walk, against `renewal`
     at_S = run_reduced(with_scaling(scene, S), S=S, stats=unsegregated(stats),
@@ -137,6 +152,12 @@ def run_case(case: str, S: float, seeds: int, folder: Path,
         "S1_drying_end_change": relative_error(own["drying_end_s"], mixed["drying_end_s"]),
         "S1_primary_end_change": relative_error(own["primary_drying_end_s"],
                                                 mixed["primary_drying_end_s"]),
+        "S1_bed_wall_fraction": ends(fraction),
+        "S1_drying_end_change_vs_bed_wall_fraction": relative_error(
+            own["drying_end_s"], fraction["drying_end_s"]),
+        "S1_primary_end_change_vs_bed_wall_fraction": relative_error(
+            own["primary_drying_end_s"], fraction["primary_drying_end_s"]),
+        "exposure_exponent_alpha": exposure_exponent(stats.size_classes),
         "S_renewal_bed_mean_walls": ends(at_S),
         "S_renewal_drying_end_change": relative_error(old.summary["drying_end_s"],
                                                       at_S["drying_end_s"]),
@@ -144,7 +165,9 @@ def run_case(case: str, S: float, seeds: int, folder: Path,
             at_S["drying_end_s"], out["drying_end_s"]["dem"]),
         "note": "bed_mean_walls: every size class given the whole bed's wall episodes, gaps "
                 "and exposure (each bead its own mass): what the ends would be if the sizes "
-                "did not differ in their wall contact"}
+                "did not differ in their wall contact; bed_wall_fraction: each class its own "
+                "contact radii and episodes but the bed's wall-contact fraction: the "
+                "segregation of wall contact alone removed"}
     out["scene_text"] = scene_text(case)
     return out
 
