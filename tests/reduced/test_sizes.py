@@ -48,11 +48,11 @@ def test_energy_closes_and_heavier_beads_dry_later():
 
 
 def test_a_class_off_the_wall_gets_no_wall_heat():
-    env0 = small_environment()
+    env0 = small_environment(a_pair=1e-12)  # pairs negligible (the same compiled variant)
     cls = (np.arange(M) >= M // 2).astype(np.int64)
-    env = _sized(np.ones(M), [env0.walls[0], empty_renewal()], cls)
-    res = run_ensemble(paper_law(), env, _settings(pairs=False, duration=2e4,
-                                                   force_mode="coarse"))
+    env = dataclasses.replace(_sized(np.ones(M), [env0.walls[0], empty_renewal()], cls),
+                              pairs=env0.pairs)
+    res = run_ensemble(paper_law(), env, _settings(duration=2e4, force_mode="coarse"))
     assert (res.wall_heat[:, cls == 1] == 0.0).all()
     assert (res.wall_heat[:, cls == 0] > 0.0).all()
     assert (res.X[:, cls == 1] == pytest.approx(0.33))
