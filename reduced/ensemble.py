@@ -22,7 +22,7 @@ from reduced.history import FIXED, GEOMETRY, ContactHistory
 from reduced.kernel import (N_OUT, WALK_STATE, Beads, Recording, Rows, Run, Slots, WalkPaths,
                             Walls, histogram, make_advance, row_stats)
 from reduced.kernel_replay import (Frames, ImpactFrames, NearFrames, ReplayPaths,
-                                   initial_roles, make_replay)
+                                   class_members, initial_roles, make_replay)
 from reduced.law import C_DRY, M_D, T_SUB, VAPOUR, X_DES
 from reduced.product import initial_peak
 from reduced.pressure import LAW_T_SUB, law_at, law_rows, law_steps, no_law_steps
@@ -107,6 +107,13 @@ def thermal_time_constant(law: np.ndarray, env: Environment, lam_max: float) -> 
     """Thermal time constant m_d c_dry / K_wall of a bead under the mean wall conductance [s]
     (scaled). The wall sets the step: each pair exchange is an exact two-body solution for any
     step, whereas the wall's exposure is spread over the step."""
+    if env.sizes is not None:  # the shortest of the classes: each class's lightest bead
+        sz = env.sizes
+        taus = [law[M_D] * law[C_DRY] * float(sz.mass_ratio[sz.bead_class == c].min())
+                / K for c, ws in enumerate(sz.class_walls)
+                if (K := sum(lam_max * w.rate_g for w in ws)) > 0.0
+                and (sz.bead_class == c).any()]
+        return min(taus, default=math.inf)
     if env.fixed_K > 0.0:
         K = env.fixed_K
     elif env.paths is not None:
@@ -187,6 +194,9 @@ def _initial_renewal(env: Environment, R: int, M: int, seed: int):
     remain = np.zeros((R, n_w, M))
     gcur = np.zeros((R, n_w, M))
     rng = np.random.default_rng(np.random.SeedSequence([seed, 7]))
+    if env.sizes is not None:
+        _initial_renewal_by_class(env, phase, remain, gcur, rng)
+        return phase, remain, gcur
     for k, w in enumerate(env.walls):
         on = rng.random((R, M)) < w.contact_fraction
         ie = rng.choice(w.episode_s.size, size=(R, M), p=w.episode_s / w.episode_s.sum())
@@ -196,6 +206,23 @@ def _initial_renewal(env: Environment, R: int, M: int, seed: int):
         remain[:, k] = np.where(on, w.episode_s[ie], w.gap_s[ig]) * u
         gcur[:, k] = np.where(on, w.episode_g[ie], 0.0)
     return phase, remain, gcur
+
+
+def _initial_renewal_by_class(env: Environment, phase, remain, gcur, rng) -> None:
+    """`_initial_renewal` of a polydisperse batch: each bead from its class's walls."""
+    R, _, M = phase.shape
+    cls = env.sizes.tiled(M)[1]
+    for c, ws in enumerate(env.sizes.class_walls):
+        idx = np.flatnonzero(cls == c)
+        n = idx.size
+        for k, w in enumerate(ws):
+            on = rng.random((R, n)) < w.contact_fraction
+            ie = rng.choice(w.episode_s.size, size=(R, n), p=w.episode_s / w.episode_s.sum())
+            ig = rng.choice(w.gap_s.size, size=(R, n), p=w.gap_s / w.gap_s.sum())
+            u = rng.random((R, n))
+            phase[:, k, idx] = on
+            remain[:, k, idx] = np.where(on, w.episode_s[ie], np.minimum(w.gap_s[ig] * u, 1e300))
+            gcur[:, k, idx] = np.where(on, w.episode_g[ie], 0.0)
 
 
 def _path_arrays(env: Environment, R: int, M: int, seed: int, dt: float, replay: bool):
@@ -383,12 +410,17 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         net = env.network
         wall_g = net.wall_frames(env.heated_caps)
         pptr, pi, pj, pgeo = net.pair_frames()
-        frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng)
+        classes = None
+        if env.sizes is not None:  # roles within each size class (kernel_replay)
+            classes = class_members(env.sizes.bead_class, len(env.sizes.class_walls))
+            vapour["sized"] = True
+        frame, role, actor = initial_roles(net.n_beads, net.n_frames, R, M, rng, classes)
         advance = make_replay(st.wall, st.pairs, st.drying, gas, radiation, env.heated_caps,
                               collisional, **vapour)
     else:
+        sized = {"sized": True} if env.sizes is not None else {}
         advance = make_advance(st.wall, st.pairs and pairs is not None, st.drying, coarse,
-                               fixed, st.record, gas, radiation, collisional, **vapour)
+                               fixed, st.record, gas, radiation, collisional, **vapour, **sized)
     # rows up to the cap when the caller fixed them; else grown as the run goes (it stops when
     # every bead is dry, usually long before the cap)
     capacity = n_rows_total if st.min_rows <= 0 else min(n_rows_total, 4 * st.min_rows)
@@ -428,11 +460,20 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
     beads = Beads(T, X, wall_heat, drying_time, primary_time, rng, icy_peak, icy_peak_time,
                   heat_shift)
     if replay:
-        frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo)
+        sized_frames = ()
+        if classes is not None:
+            sz = env.sizes
+            ld = np.zeros(net.n_beads) if sz.log_d is None else np.asarray(sz.log_d, float)
+            sized_frames = (sz.tiled(M)[0], *classes, ld[np.arange(M) % ld.size].copy(),
+                            ld.copy(), float(sz.alpha))
+        frames = Frames(frame, role, actor, wall_g, pptr, pi, pj, pgeo, *sized_frames)
     else:
         walls = Walls(phase, remain, gcur, flat["ep_s"], flat["ep_g"], flat["ep_ptr"],
-                      flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K)
-        slots = Slots(partner, pg, g_samples, p_break)
+                      flat["gap_s"], flat["gap_ptr"], flat["rate_g"], flat["var_g"], env.fixed_K,
+                      *((*env.sizes.tiled(M), env.sizes.wall_factors(M))
+                        if env.sizes is not None else ()))
+        slots = Slots(partner, pg, g_samples, p_break,
+                      *((env.sizes.pair_weights(M),) if env.sizes is not None else ()))
 
     def grow(n_rows):
         nonlocal rows, hist
@@ -502,6 +543,8 @@ def run_ensemble(law: np.ndarray, env: Environment, st: EnsembleSettings, progre
         law, pressure_steps(st, done_rows * stride, dt, 0)[0])
     stored = law[M_D] * (_stored(law_end, T, X) - heat_shift
                          - _stored(law, np.full_like(T, st.T0), np.full_like(X, st.X0)))
+    if env.sizes is not None:  # each bead's dry mass
+        stored = stored * env.sizes.tiled(M)[0]
     delivered = wall_heat.sum()
     closure = abs(stored.sum() - delivered) / max(abs(delivered), 1e-300)
     history = None
