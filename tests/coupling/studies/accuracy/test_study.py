@@ -121,17 +121,16 @@ def cli(*args, timeout=120):
 
 def test_cli_budget_json_plot_and_table(tmp_path):
     sets = [a for s in STOCHASTIC for a in ("--set", s)]
-    # numba's disk cache warm first (an estimate of the same scene compiles the same kernels):
-    # with a cold one the compilation, ~15 s, eats the budget or the probe's measure below
-    warm = subprocess.run([sys.executable, "-m", "cli", "estimate", str(SCENE), *sets],
-                          capture_output=True, text=True, cwd=ROOT, timeout=600)
-    assert warm.returncode == 0, warm.stderr
-    # A study with no budget runs only the pilot: it measures this machine's speed now. The
-    # budget is then a number of pilots, not seconds: each row of these knobs costs about one
-    # pilot, so on a loaded machine (2 cores shared with the rest of the suite) a budget in
-    # seconds can fit no row of any knob (seen in CI with 20 s).
-    probe = cli(*sets, "--budget", "0.01 s", "--json")
-    assert probe.returncode == 0, probe.stderr
+    # A study with no budget runs only the pilot; run twice, the first warms numba's disk cache
+    # (its compilation, ~8 s, would eat the budget; an `estimate` of the scene does not compile
+    # every kernel the pilot uses, and a pilot measured cold made the budget 25 x 7 s) and the
+    # second measures this machine's speed now. The budget is then a number of pilots, not
+    # seconds: each row of these knobs costs about one pilot, so on a loaded machine (2 cores
+    # shared with the rest of the suite) a budget in seconds can fit no row of any knob (seen
+    # in CI with 20 s).
+    for _ in range(2):
+        probe = cli(*sets, "--budget", "0.01 s", "--json", timeout=600)
+        assert probe.returncode == 0, probe.stderr
     pilot_s = json.loads(probe.stdout)["pilot"]["wall_time_s"]
     # 8 knobs share what the pilot leaves; the first knob's two cheapest rows cost ~2.1
     # pilots, its share of 25 is 3 (room for the load to change between probe and study)
