@@ -24,6 +24,7 @@ import math
 import os
 import re
 import shlex
+import shutil
 import statistics as st
 import sys
 import tempfile
@@ -96,6 +97,7 @@ def main():
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--duration", default="0.2s")
     ap.add_argument("--mpirun", default="mpirun --bind-to core")
+    ap.add_argument("--keep", action="store_true", help="keep the runs' folders (deck, log, dumps)")
     ap.add_argument("--project-beads", type=float, default=1e6)
     ap.add_argument("--project-duration", type=float, default=20.0,
                     help="calibration length [s] of the projection (the paper scene's 20 s)")
@@ -122,6 +124,9 @@ def main():
     stats = engine.statistics_from(rows[-1]["directory"], scene, wall_s=rows[-1]["wall_s"])
     reduction_s = time.perf_counter() - t
     write_statistics(stats, Path(rows[-1]["directory"]) / "scaling.stats.json")
+    if not a.keep:  # each run's dumps: ~50 MB per 20,000 beads and 0.2 s
+        for r in rows:
+            shutil.rmtree(r["directory"], ignore_errors=True)
     per = {}
     for ranks in a.ranks:
         mine = [r for r in rows if r["ranks"] == ranks]

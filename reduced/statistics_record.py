@@ -87,8 +87,13 @@ class SizeClasses:
 
     def class_of(self, diameters) -> np.ndarray:
         """The class of each diameter [m] (int64)."""
-        return np.searchsorted(np.asarray(self.bounds_m, float), np.asarray(diameters, float),
-                               side="right").astype(np.int64)
+        return class_index(self.bounds_m, diameters)
+
+
+def class_index(bounds_m, diameters) -> np.ndarray:
+    """The size class of each diameter [m] under the interior class edges `bounds_m` (int64)."""
+    return np.searchsorted(np.asarray(bounds_m, float), np.asarray(diameters, float),
+                           side="right").astype(np.int64)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ import numpy as np
 
 from coupling.statistics.episodes import (MAX_PAIR_RADIUS_SAMPLES, batch_se, force_percentiles,
                                           mean_or_nan, pair_lifetimes, wall_statistics)
-from reduced.statistics_record import PairStatistics, SizeClass, SizeClasses
+from reduced.statistics_record import PairStatistics, SizeClass, SizeClasses, class_index
 
 #: quantile classes of a normal or lognormal batch (quartiles by number)
 QUANTILE_CLASSES = 4
@@ -83,7 +83,7 @@ def size_classes(samples, a_wall, a_cap, a_pair, diameters, bounds, rule: str, *
     from dem.segregation import CORE_FRACTION, segregation_index
 
     d = np.asarray(diameters, float)
-    cls = np.searchsorted(bounds, d, side="right")
+    cls = class_index(bounds, d)
     n_cls = bounds.size + 1
     ci, cj = cls[samples.pair_i], cls[samples.pair_j]
     out = []

@@ -234,8 +234,10 @@ def segregation_sampler(scene):
     from coupling.statistics.by_size import small_classes
     from dem.segregation import SegregationSampler
 
+    from reduced.statistics_record import class_index
+
     bounds, _, d = spec
-    cls = np.searchsorted(bounds, d, side="right")
+    cls = class_index(bounds, d)
     small = small_classes(np.bincount(cls, minlength=bounds.size + 1))[cls]
     return SegregationSampler(SAMPLE_S, small)
 
