@@ -100,28 +100,309 @@ def make_step(effects: Effects, parallel: bool = False):
 def _make_step(key, parallel):
     GRAVITY, ROLLING = key
 
-    def run_chunk(n_steps, beads, pairs, walls, x_ref, p, builds):
-        x, v, w, F, T, radius, mass, inertia = beads
+    # Each loop over beads or pairs is its own kernel, called by the serial driver below. The
+    # driver reassigns the pair arrays when it rebuilds the list; inside one function with the
+    # prange loops, numba's parfors handed the loops stale arrays after the first rebuild of an
+    # empty list (heap corruption, "free(): invalid pointer", from ~200 beads on any thread
+    # count). As separate kernels, every loop gets the driver's current arrays as arguments.
+    def kick_drift(state, inv, x_ref, dt, half_dt, half_skin_sq):
+        """First half-kick and drift of every bead; the number of beads that moved more than
+        half the skin since the list was built."""
+        x, v, w, F, T = state
+        inv_m, inv_I = inv
+        n = x.shape[0]
+        n_far = 0  # a count, not a flag: a reduction the parallel loop can share
+        for b in prange(n):
+            for d in range(3):
+                v[b, d] += half_dt * F[b, d] * inv_m[b]
+                w[b, d] += half_dt * T[b, d] * inv_I[b]
+                x[b, d] += dt * v[b, d]
+            d0 = x[b, 0] - x_ref[b, 0]
+            d1 = x[b, 1] - x_ref[b, 1]
+            d2 = x[b, 2] - x_ref[b, 2]
+            if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq:
+                n_far += 1
+        return n_far
+
+    def pair_forces(pairs, beads, work, p, hist_dt):
+        """The force and torques of every listed pair, into the per-pair arrays of `work`."""
         pair_i, pair_j, pair_xi, pair_F_n, pair_delta = pairs
+        x, v, w, radius = beads
+        pF, pTi, pTj, R_eff, m_eff = work
+        Y_bb = p[K_Y_BB]
+        G_bb = p[K_G_BB]
+        beta = p[K_BETA]
+        mu = p[K_MU]
+        mu_r = p[K_MU_R]
+        P = pair_i.shape[0]
+        for k in prange(P):
+            i = pair_i[k]
+            j = pair_j[k]
+            d0 = x[i, 0] - x[j, 0]
+            d1 = x[i, 1] - x[j, 1]
+            d2 = x[i, 2] - x[j, 2]
+            Ri = radius[i]
+            Rj = radius[j]
+            r_sum = Ri + Rj
+            rsq = d0 * d0 + d1 * d1 + d2 * d2
+            if rsq >= r_sum * r_sum:
+                pair_xi[k, 0] = 0.0
+                pair_xi[k, 1] = 0.0
+                pair_xi[k, 2] = 0.0
+                pair_F_n[k] = 0.0
+                pair_delta[k] = 0.0
+                for d in range(3):
+                    pF[k, d] = 0.0
+                    pTi[k, d] = 0.0
+                    pTj[k, d] = 0.0
+            else:
+                r = math.sqrt(rsq)
+                n1 = d0 / r
+                n2 = d1 / r
+                n3 = d2 / r
+                delta = r_sum - r
+                # contact point in the middle of the overlap: lever arms R - delta/2 (as
+                # LIGGGHTS), which sum to r, so each pair conserves angular momentum exactly
+                cri = Ri - 0.5 * delta
+                crj = Rj - 0.5 * delta
+                c1 = cri * w[i, 0] + crj * w[j, 0]
+                c2 = cri * w[i, 1] + crj * w[j, 1]
+                c3 = cri * w[i, 2] + crj * w[j, 2]
+                vc1 = v[i, 0] - v[j, 0] - (c2 * n3 - c3 * n2)
+                vc2 = v[i, 1] - v[j, 1] - (c3 * n1 - c1 * n3)
+                vc3 = v[i, 2] - v[j, 2] - (c1 * n2 - c2 * n1)
+                Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
+                    delta, (n1, n2, n3), (vc1, vc2, vc3), Y_bb, G_bb, R_eff[k], m_eff[k],
+                    beta, mu,
+                    (pair_xi[k, 0], pair_xi[k, 1], pair_xi[k, 2]), hist_dt)
+                pair_xi[k, 0] = xi1
+                pair_xi[k, 1] = xi2
+                pair_xi[k, 2] = xi3
+                pair_F_n[k] = F_el
+                pair_delta[k] = delta
+                pF[k, 0] = Fx
+                pF[k, 1] = Fy
+                pF[k, 2] = Fz
+                # n x F_t; the lever arms are -cri n (bead i) and +crj n (bead j)
+                q1 = n2 * Ft3 - n3 * Ft2
+                q2 = n3 * Ft1 - n1 * Ft3
+                q3 = n1 * Ft2 - n2 * Ft1
+                ti1 = -cri * q1
+                ti2 = -cri * q2
+                ti3 = -cri * q3
+                tj1 = -crj * q1
+                tj2 = -crj * q2
+                tj3 = -crj * q3
+                if ROLLING:
+                    tr1, tr2, tr3 = cdt_rolling_torque(
+                        w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                        n1, n2, n3, mu_r, F_el, R_eff[k])
+                    ti1 += tr1
+                    ti2 += tr2
+                    ti3 += tr3
+                    tj1 -= tr1
+                    tj2 -= tr2
+                    tj3 -= tr3
+                pTi[k, 0] = ti1
+                pTi[k, 1] = ti2
+                pTi[k, 2] = ti3
+                pTj[k, 0] = tj1
+                pTj[k, 1] = tj2
+                pTj[k, 2] = tj3
+
+
+    def bead_forces(n_steps, step, beads, index, work, walls, R_cyl, p):
+        """Per bead: its pairs, its wall contacts (cylinder, end cap) and gravity; the second
+        half-kick when the chunk advances."""
+        x, v, w, F, T, radius, mass, inertia, inv_m, inv_I = beads
+        istart, jstart, jlist = index
+        pF, pTi, pTj = work
         wall_xi, wall_F_n, wall_delta = walls
         n = x.shape[0]
         dt = p[K_DT]
         half_dt = 0.5 * dt
         g = p[K_G]
-        Y_bb = p[K_Y_BB]
-        G_bb = p[K_G_BB]
         Y_bw = p[K_Y_BW]
         G_bw = p[K_G_BW]
         beta = p[K_BETA]
         mu = p[K_MU]
         mu_r = p[K_MU_R]
         R_drum = p[K_R_DRUM]
-        half_L = p[K_HALF_L]
         Omega = p[K_OMEGA]
         Omega_roll = p[K_OMEGA_ROLL]
+        half_L = p[K_HALF_L]
         n_facets = int(p[K_FACETS])
         d_phi = 2.0 * math.pi / max(n_facets, 1)
         apothem = R_drum * math.cos(0.5 * d_phi)
+        hist_dt = dt if n_steps > 0 else 0.0
+        for b in prange(n):
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            tx = 0.0
+            ty = 0.0
+            tz = 0.0
+            for k in range(istart[b], istart[b + 1]):
+                fx += pF[k, 0]
+                fy += pF[k, 1]
+                fz += pF[k, 2]
+                tx += pTi[k, 0]
+                ty += pTi[k, 1]
+                tz += pTi[k, 2]
+            for q in range(jstart[b], jstart[b + 1]):
+                k = jlist[q]
+                fx -= pF[k, 0]
+                fy -= pF[k, 1]
+                fz -= pF[k, 2]
+                tx += pTj[k, 0]
+                ty += pTj[k, 1]
+                tz += pTj[k, 2]
+            if GRAVITY:
+                fy -= mass[b] * g
+            R = radius[b]
+            xb = x[b, 0]
+            yb = x[b, 1]
+            zb = x[b, 2]
+            # cylinder: smooth, or the deepest of n flat facets turning with the drum
+            touching = False
+            delta = 0.0
+            n1 = 0.0
+            n2 = 0.0
+            R_c = R_cyl[b]
+            if n_facets == 0:
+                rho_sq = xb * xb + yb * yb
+                lim = R_drum - R
+                if rho_sq > lim * lim:
+                    rho = math.sqrt(rho_sq)
+                    delta = rho + R - R_drum
+                    n1 = -xb / rho
+                    n2 = -yb / rho
+                    touching = True
+            else:
+                # positions are those of step step0 + step + 1 (after the drift)
+                t_now = p[K_T0] + (p[K_STEP0] + step + (1 if n_steps > 0 else 0)) * dt
+                theta = Omega * t_now
+                k_f = math.floor((math.atan2(yb, xb) - theta) / d_phi)
+                phi_k = theta + (k_f + 0.5) * d_phi
+                e1 = math.cos(phi_k)
+                e2 = math.sin(phi_k)
+                delta = R - (apothem - (xb * e1 + yb * e2))
+                if delta > 0.0:
+                    n1 = -e1
+                    n2 = -e2
+                    R_c = R
+                    touching = True
+            if touching:
+                cr = R - 0.5 * delta  # lever arm, as for a pair
+                # wall velocity Omega z x r_c at the same contact point r_c = x - cr n,
+                # so that solid-body rotation with the drum has no slip
+                u1 = -Omega * (yb - cr * n2)
+                u2 = Omega * (xb - cr * n1)
+                # omega x n (n3 = 0)
+                c1 = -w[b, 2] * n2
+                c2 = w[b, 2] * n1
+                c3 = w[b, 0] * n2 - w[b, 1] * n1
+                vc1 = v[b, 0] - cr * c1 - u1
+                vc2 = v[b, 1] - cr * c2 - u2
+                vc3 = v[b, 2] - cr * c3
+                Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
+                    delta, (n1, n2, 0.0), (vc1, vc2, vc3), Y_bw, G_bw, R_c, mass[b], beta,
+                    mu, (wall_xi[b, 0, 0], wall_xi[b, 0, 1], wall_xi[b, 0, 2]), hist_dt)
+                wall_xi[b, 0, 0] = xi1
+                wall_xi[b, 0, 1] = xi2
+                wall_xi[b, 0, 2] = xi3
+                wall_F_n[b, 0] = F_el
+                wall_delta[b, 0] = delta
+                fx += Fx
+                fy += Fy
+                fz += Fz
+                tx -= cr * (n2 * Ft3)
+                ty -= cr * (-n1 * Ft3)
+                tz -= cr * (n1 * Ft2 - n2 * Ft1)
+                if ROLLING:
+                    tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega_roll,
+                                                       n1, n2, 0.0, mu_r, F_el, cr)
+                    tx += tr1
+                    ty += tr2
+                    tz += tr3
+            else:
+                wall_xi[b, 0, 0] = 0.0
+                wall_xi[b, 0, 1] = 0.0
+                wall_xi[b, 0, 2] = 0.0
+                wall_F_n[b, 0] = 0.0
+                wall_delta[b, 0] = 0.0
+            # end cap (the nearer one)
+            if zb < 0.0:
+                delta = R - (zb + half_L)
+                n3 = 1.0
+            else:
+                delta = zb + R - half_L
+                n3 = -1.0
+            if delta > 0.0:
+                u1 = -Omega * yb
+                u2 = Omega * xb
+                # omega x n with n = (0, 0, n3)
+                c1 = w[b, 1] * n3
+                c2 = -w[b, 0] * n3
+                cr = R - 0.5 * delta
+                vc1 = v[b, 0] - cr * c1 - u1
+                vc2 = v[b, 1] - cr * c2 - u2
+                vc3 = v[b, 2]
+                Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
+                    delta, (0.0, 0.0, n3), (vc1, vc2, vc3), Y_bw, G_bw, R, mass[b], beta, mu,
+                    (wall_xi[b, 1, 0], wall_xi[b, 1, 1], wall_xi[b, 1, 2]), hist_dt)
+                wall_xi[b, 1, 0] = xi1
+                wall_xi[b, 1, 1] = xi2
+                wall_xi[b, 1, 2] = xi3
+                wall_F_n[b, 1] = F_el
+                wall_delta[b, 1] = delta
+                fx += Fx
+                fy += Fy
+                fz += Fz
+                tx -= cr * (-n3 * Ft2)
+                ty -= cr * (n3 * Ft1)
+                if ROLLING:
+                    tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega_roll,
+                                                       0.0, 0.0, n3, mu_r, F_el, cr)
+                    tx += tr1
+                    ty += tr2
+                    tz += tr3
+            else:
+                wall_xi[b, 1, 0] = 0.0
+                wall_xi[b, 1, 1] = 0.0
+                wall_xi[b, 1, 2] = 0.0
+                wall_F_n[b, 1] = 0.0
+                wall_delta[b, 1] = 0.0
+            F[b, 0] = fx
+            F[b, 1] = fy
+            F[b, 2] = fz
+            T[b, 0] = tx
+            T[b, 1] = ty
+            T[b, 2] = tz
+            if n_steps > 0:
+                v[b, 0] += half_dt * fx * inv_m[b]
+                v[b, 1] += half_dt * fy * inv_m[b]
+                v[b, 2] += half_dt * fz * inv_m[b]
+                w[b, 0] += half_dt * tx * inv_I[b]
+                w[b, 1] += half_dt * ty * inv_I[b]
+                w[b, 2] += half_dt * tz * inv_I[b]
+
+    flags = (*zip(("g", "r"), key), ("p", parallel))
+    kick_drift = compiled_variant(kick_drift, "kick_drift", flags, error_model="numpy",
+                                  parallel=parallel)
+    pair_forces = compiled_variant(pair_forces, "pair_forces", flags, error_model="numpy",
+                                   parallel=parallel)
+    bead_forces = compiled_variant(bead_forces, "bead_forces", flags, error_model="numpy",
+                                   parallel=parallel)
+
+    def run_chunk(n_steps, beads, pairs, walls, x_ref, p, builds):
+        x, v, w, F, T, radius, mass, inertia = beads
+        pair_i, pair_j, pair_xi, pair_F_n, pair_delta = pairs
+        n = x.shape[0]
+        dt = p[K_DT]
+        half_dt = 0.5 * dt
+        R_drum = p[K_R_DRUM]
+        half_L = p[K_HALF_L]
         skin = p[K_SKIN]
         half_skin_sq = 0.25 * skin * skin
         lo = np.array([-R_drum, -R_drum, -half_L])
@@ -149,18 +430,8 @@ def _make_step(key, parallel):
         hist_dt = dt if n_steps > 0 else 0.0
         for step in range(max(n_steps, 1)):
             if n_steps > 0:
-                n_far = 0  # a count, not a flag: a reduction the parallel loop can share
-                for b in prange(n):
-                    for d in range(3):
-                        v[b, d] += half_dt * F[b, d] * inv_m[b]
-                        w[b, d] += half_dt * T[b, d] * inv_I[b]
-                        x[b, d] += dt * v[b, d]
-                    d0 = x[b, 0] - x_ref[b, 0]
-                    d1 = x[b, 1] - x_ref[b, 1]
-                    d2 = x[b, 2] - x_ref[b, 2]
-                    if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq:
-                        n_far += 1
-                if n_far > 0:
+                if kick_drift((x, v, w, F, T), (inv_m, inv_I), x_ref, dt, half_dt,
+                              half_skin_sq) > 0:
                     rebuild = True
             if rebuild:
                 new_i, new_j = build_pairs(x, radius, skin, lo, hi)
@@ -178,236 +449,10 @@ def _make_step(key, parallel):
                 x_ref[:, :] = x
                 builds += 1
                 rebuild = False
-
-            # ---- bead-bead contacts, one per listed pair ----------------------------------
-            for k in prange(P):
-                i = pair_i[k]
-                j = pair_j[k]
-                d0 = x[i, 0] - x[j, 0]
-                d1 = x[i, 1] - x[j, 1]
-                d2 = x[i, 2] - x[j, 2]
-                Ri = radius[i]
-                Rj = radius[j]
-                r_sum = Ri + Rj
-                rsq = d0 * d0 + d1 * d1 + d2 * d2
-                if rsq >= r_sum * r_sum:
-                    pair_xi[k, 0] = 0.0
-                    pair_xi[k, 1] = 0.0
-                    pair_xi[k, 2] = 0.0
-                    pair_F_n[k] = 0.0
-                    pair_delta[k] = 0.0
-                    for d in range(3):
-                        pF[k, d] = 0.0
-                        pTi[k, d] = 0.0
-                        pTj[k, d] = 0.0
-                else:
-                    r = math.sqrt(rsq)
-                    n1 = d0 / r
-                    n2 = d1 / r
-                    n3 = d2 / r
-                    delta = r_sum - r
-                    # contact point in the middle of the overlap: lever arms R - delta/2 (as
-                    # LIGGGHTS), which sum to r, so each pair conserves angular momentum exactly
-                    cri = Ri - 0.5 * delta
-                    crj = Rj - 0.5 * delta
-                    c1 = cri * w[i, 0] + crj * w[j, 0]
-                    c2 = cri * w[i, 1] + crj * w[j, 1]
-                    c3 = cri * w[i, 2] + crj * w[j, 2]
-                    vc1 = v[i, 0] - v[j, 0] - (c2 * n3 - c3 * n2)
-                    vc2 = v[i, 1] - v[j, 1] - (c3 * n1 - c1 * n3)
-                    vc3 = v[i, 2] - v[j, 2] - (c1 * n2 - c2 * n1)
-                    Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                        delta, (n1, n2, n3), (vc1, vc2, vc3), Y_bb, G_bb, R_eff[k], m_eff[k],
-                        beta, mu,
-                        (pair_xi[k, 0], pair_xi[k, 1], pair_xi[k, 2]), hist_dt)
-                    pair_xi[k, 0] = xi1
-                    pair_xi[k, 1] = xi2
-                    pair_xi[k, 2] = xi3
-                    pair_F_n[k] = F_el
-                    pair_delta[k] = delta
-                    pF[k, 0] = Fx
-                    pF[k, 1] = Fy
-                    pF[k, 2] = Fz
-                    # n x F_t; the lever arms are -cri n (bead i) and +crj n (bead j)
-                    q1 = n2 * Ft3 - n3 * Ft2
-                    q2 = n3 * Ft1 - n1 * Ft3
-                    q3 = n1 * Ft2 - n2 * Ft1
-                    ti1 = -cri * q1
-                    ti2 = -cri * q2
-                    ti3 = -cri * q3
-                    tj1 = -crj * q1
-                    tj2 = -crj * q2
-                    tj3 = -crj * q3
-                    if ROLLING:
-                        tr1, tr2, tr3 = cdt_rolling_torque(
-                            w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                            n1, n2, n3, mu_r, F_el, R_eff[k])
-                        ti1 += tr1
-                        ti2 += tr2
-                        ti3 += tr3
-                        tj1 -= tr1
-                        tj2 -= tr2
-                        tj3 -= tr3
-                    pTi[k, 0] = ti1
-                    pTi[k, 1] = ti2
-                    pTi[k, 2] = ti3
-                    pTj[k, 0] = tj1
-                    pTj[k, 1] = tj2
-                    pTj[k, 2] = tj3
-
-            # ---- per bead: gather pairs, walls, gravity ----------------------------------
-            for b in prange(n):
-                fx = 0.0
-                fy = 0.0
-                fz = 0.0
-                tx = 0.0
-                ty = 0.0
-                tz = 0.0
-                for k in range(istart[b], istart[b + 1]):
-                    fx += pF[k, 0]
-                    fy += pF[k, 1]
-                    fz += pF[k, 2]
-                    tx += pTi[k, 0]
-                    ty += pTi[k, 1]
-                    tz += pTi[k, 2]
-                for q in range(jstart[b], jstart[b + 1]):
-                    k = jlist[q]
-                    fx -= pF[k, 0]
-                    fy -= pF[k, 1]
-                    fz -= pF[k, 2]
-                    tx += pTj[k, 0]
-                    ty += pTj[k, 1]
-                    tz += pTj[k, 2]
-                if GRAVITY:
-                    fy -= mass[b] * g
-                R = radius[b]
-                xb = x[b, 0]
-                yb = x[b, 1]
-                zb = x[b, 2]
-                # cylinder: smooth, or the deepest of n flat facets turning with the drum
-                touching = False
-                delta = 0.0
-                n1 = 0.0
-                n2 = 0.0
-                R_c = R_cyl[b]
-                if n_facets == 0:
-                    rho_sq = xb * xb + yb * yb
-                    lim = R_drum - R
-                    if rho_sq > lim * lim:
-                        rho = math.sqrt(rho_sq)
-                        delta = rho + R - R_drum
-                        n1 = -xb / rho
-                        n2 = -yb / rho
-                        touching = True
-                else:
-                    # positions are those of step step0 + step + 1 (after the drift)
-                    t_now = p[K_T0] + (p[K_STEP0] + step + (1 if n_steps > 0 else 0)) * dt
-                    theta = Omega * t_now
-                    k_f = math.floor((math.atan2(yb, xb) - theta) / d_phi)
-                    phi_k = theta + (k_f + 0.5) * d_phi
-                    e1 = math.cos(phi_k)
-                    e2 = math.sin(phi_k)
-                    delta = R - (apothem - (xb * e1 + yb * e2))
-                    if delta > 0.0:
-                        n1 = -e1
-                        n2 = -e2
-                        R_c = R
-                        touching = True
-                if touching:
-                    cr = R - 0.5 * delta  # lever arm, as for a pair
-                    # wall velocity Omega z x r_c at the same contact point r_c = x - cr n,
-                    # so that solid-body rotation with the drum has no slip
-                    u1 = -Omega * (yb - cr * n2)
-                    u2 = Omega * (xb - cr * n1)
-                    # omega x n (n3 = 0)
-                    c1 = -w[b, 2] * n2
-                    c2 = w[b, 2] * n1
-                    c3 = w[b, 0] * n2 - w[b, 1] * n1
-                    vc1 = v[b, 0] - cr * c1 - u1
-                    vc2 = v[b, 1] - cr * c2 - u2
-                    vc3 = v[b, 2] - cr * c3
-                    Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                        delta, (n1, n2, 0.0), (vc1, vc2, vc3), Y_bw, G_bw, R_c, mass[b], beta,
-                        mu, (wall_xi[b, 0, 0], wall_xi[b, 0, 1], wall_xi[b, 0, 2]), hist_dt)
-                    wall_xi[b, 0, 0] = xi1
-                    wall_xi[b, 0, 1] = xi2
-                    wall_xi[b, 0, 2] = xi3
-                    wall_F_n[b, 0] = F_el
-                    wall_delta[b, 0] = delta
-                    fx += Fx
-                    fy += Fy
-                    fz += Fz
-                    tx -= cr * (n2 * Ft3)
-                    ty -= cr * (-n1 * Ft3)
-                    tz -= cr * (n1 * Ft2 - n2 * Ft1)
-                    if ROLLING:
-                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega_roll,
-                                                           n1, n2, 0.0, mu_r, F_el, cr)
-                        tx += tr1
-                        ty += tr2
-                        tz += tr3
-                else:
-                    wall_xi[b, 0, 0] = 0.0
-                    wall_xi[b, 0, 1] = 0.0
-                    wall_xi[b, 0, 2] = 0.0
-                    wall_F_n[b, 0] = 0.0
-                    wall_delta[b, 0] = 0.0
-                # end cap (the nearer one)
-                if zb < 0.0:
-                    delta = R - (zb + half_L)
-                    n3 = 1.0
-                else:
-                    delta = zb + R - half_L
-                    n3 = -1.0
-                if delta > 0.0:
-                    u1 = -Omega * yb
-                    u2 = Omega * xb
-                    # omega x n with n = (0, 0, n3)
-                    c1 = w[b, 1] * n3
-                    c2 = -w[b, 0] * n3
-                    cr = R - 0.5 * delta
-                    vc1 = v[b, 0] - cr * c1 - u1
-                    vc2 = v[b, 1] - cr * c2 - u2
-                    vc3 = v[b, 2]
-                    Fx, Fy, Fz, Ft1, Ft2, Ft3, F_el, xi1, xi2, xi3 = contact_force(
-                        delta, (0.0, 0.0, n3), (vc1, vc2, vc3), Y_bw, G_bw, R, mass[b], beta, mu,
-                        (wall_xi[b, 1, 0], wall_xi[b, 1, 1], wall_xi[b, 1, 2]), hist_dt)
-                    wall_xi[b, 1, 0] = xi1
-                    wall_xi[b, 1, 1] = xi2
-                    wall_xi[b, 1, 2] = xi3
-                    wall_F_n[b, 1] = F_el
-                    wall_delta[b, 1] = delta
-                    fx += Fx
-                    fy += Fy
-                    fz += Fz
-                    tx -= cr * (-n3 * Ft2)
-                    ty -= cr * (n3 * Ft1)
-                    if ROLLING:
-                        tr1, tr2, tr3 = cdt_rolling_torque(w[b, 0], w[b, 1], w[b, 2] - Omega_roll,
-                                                           0.0, 0.0, n3, mu_r, F_el, cr)
-                        tx += tr1
-                        ty += tr2
-                        tz += tr3
-                else:
-                    wall_xi[b, 1, 0] = 0.0
-                    wall_xi[b, 1, 1] = 0.0
-                    wall_xi[b, 1, 2] = 0.0
-                    wall_F_n[b, 1] = 0.0
-                    wall_delta[b, 1] = 0.0
-                F[b, 0] = fx
-                F[b, 1] = fy
-                F[b, 2] = fz
-                T[b, 0] = tx
-                T[b, 1] = ty
-                T[b, 2] = tz
-                if n_steps > 0:
-                    v[b, 0] += half_dt * fx * inv_m[b]
-                    v[b, 1] += half_dt * fy * inv_m[b]
-                    v[b, 2] += half_dt * fz * inv_m[b]
-                    w[b, 0] += half_dt * tx * inv_I[b]
-                    w[b, 1] += half_dt * ty * inv_I[b]
-                    w[b, 2] += half_dt * tz * inv_I[b]
+            pair_forces((pair_i, pair_j, pair_xi, pair_F_n, pair_delta), (x, v, w, radius),
+                        (pF, pTi, pTj, R_eff, m_eff), p, hist_dt)
+            bead_forces(n_steps, step, (x, v, w, F, T, radius, mass, inertia, inv_m, inv_I),
+                        (istart, jstart, jlist), (pF, pTi, pTj), walls, R_cyl, p)
         return pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds
 
-    return compiled_variant(run_chunk, "run_chunk", (*zip(("g", "r"), key), ("p", parallel)),
-                            error_model="numpy", parallel=parallel)
+    return compiled_variant(run_chunk, "run_chunk", flags, error_model="numpy")

@@ -90,3 +90,34 @@ def test_the_threaded_step_is_the_serial_step_bit_for_bit():
             assert np.array_equal(serial.contacts.pair_xi, par.contacts.pair_xi)
     finally:
         numba.set_num_threads(before)
+
+
+def test_the_threaded_step_builds_a_first_list_as_the_serial_step():
+    """A bed that starts without a list (a fresh fill: x_ref NaN, no pairs): the set-up builds
+    it inside the chunk. With the prange loops inside the driver, numba handed them the stale
+    empty arrays after that first rebuild and the heap broke ("free(): invalid pointer", from
+    ~200 beads, on 1 thread as on 2); the loops are separate kernels now. 300 freshly placed
+    beads, set-up and 300 steps: the serial run's bits."""
+    import numba
+
+    from dem.fill import place, random_positions
+    from dem.params import MechParams
+    from dem.simulate import Simulation
+
+    p = MechParams(bead_radius=2.5e-3, dry_mass=63.5e-6, water_content=0.33,
+                   youngs_modulus=25e9, stiffness_scaling=1e-3, drum_speed=0.0)
+    x = random_positions(p, 300, 4)
+    serial = Simulation(p, Effects(), place(p, x), parallel=False)
+    serial.advance(300)
+    assert serial.contacts.builds >= 1 and serial.contacts.pair_i.size > 0
+    before = numba.get_num_threads()
+    try:
+        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+            numba.set_num_threads(threads)
+            par = Simulation(p, Effects(), place(p, x), parallel=True)
+            par.advance(300)
+            for name in ("x", "v", "omega"):
+                assert np.array_equal(getattr(serial, name), getattr(par, name)), (threads, name)
+            assert np.array_equal(serial.contacts.pair_i, par.contacts.pair_i)
+    finally:
+        numba.set_num_threads(before)
