@@ -211,9 +211,12 @@ def _make_step(key, parallel):
                 pTj[k, 2] = tj3
 
 
-    def bead_forces(n_steps, step, beads, index, work, walls, R_cyl, p):
+    def bead_forces(n_steps, step, beads, index, work, walls, R_cyl, p, x_ref):
         """Per bead: its pairs, its wall contacts (cylinder, end cap) and gravity; the second
-        half-kick when the chunk advances."""
+        half-kick when the chunk advances and, unless this is the chunk's last step, the next
+        step's half-kick and drift (`kick_drift`'s operations, bead by bead in its order: one
+        parallel loop fewer per step). Returns the number of beads that drifted more than half
+        the skin (0 when none drifted)."""
         x, v, w, F, T, radius, mass, inertia, inv_m, inv_I = beads
         istart, jstart, jlist = index
         pF, pTi, pTj = work
@@ -235,6 +238,10 @@ def _make_step(key, parallel):
         d_phi = 2.0 * math.pi / max(n_facets, 1)
         apothem = R_drum * math.cos(0.5 * d_phi)
         hist_dt = dt if n_steps > 0 else 0.0
+        skin = p[K_SKIN]
+        half_skin_sq = 0.25 * skin * skin
+        drift_next = step + 1 < n_steps
+        n_far = 0  # a count, not a flag: a reduction the parallel loop can share
         for b in prange(n):
             fx = 0.0
             fy = 0.0
@@ -386,6 +393,17 @@ def _make_step(key, parallel):
                 w[b, 0] += half_dt * tx * inv_I[b]
                 w[b, 1] += half_dt * ty * inv_I[b]
                 w[b, 2] += half_dt * tz * inv_I[b]
+            if drift_next:
+                for d in range(3):
+                    v[b, d] += half_dt * F[b, d] * inv_m[b]
+                    w[b, d] += half_dt * T[b, d] * inv_I[b]
+                    x[b, d] += dt * v[b, d]
+                d0 = x[b, 0] - x_ref[b, 0]
+                d1 = x[b, 1] - x_ref[b, 1]
+                d2 = x[b, 2] - x_ref[b, 2]
+                if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq:
+                    n_far += 1
+        return n_far
 
     flags = (*zip(("g", "r"), key), ("p", parallel))
     kick_drift = compiled_variant(kick_drift, "kick_drift", flags, error_model="numpy",
@@ -428,11 +446,11 @@ def _make_step(key, parallel):
             if not (d0 * d0 + d1 * d1 + d2 * d2 <= half_skin_sq):
                 rebuild = True
         hist_dt = dt if n_steps > 0 else 0.0
+        if n_steps > 0:  # the first step's kick and drift; bead_forces does the others'
+            if kick_drift((x, v, w, F, T), (inv_m, inv_I), x_ref, dt, half_dt,
+                          half_skin_sq) > 0:
+                rebuild = True
         for step in range(max(n_steps, 1)):
-            if n_steps > 0:
-                if kick_drift((x, v, w, F, T), (inv_m, inv_I), x_ref, dt, half_dt,
-                              half_skin_sq) > 0:
-                    rebuild = True
             if rebuild:
                 new_i, new_j = build_pairs(x, radius, skin, lo, hi)
                 pair_xi = transfer_history(pair_i, pair_j, pair_xi, new_i, new_j)
@@ -451,8 +469,10 @@ def _make_step(key, parallel):
                 rebuild = False
             pair_forces((pair_i, pair_j, pair_xi, pair_F_n, pair_delta), (x, v, w, radius),
                         (pF, pTi, pTj, R_eff, m_eff), p, hist_dt)
-            bead_forces(n_steps, step, (x, v, w, F, T, radius, mass, inertia, inv_m, inv_I),
-                        (istart, jstart, jlist), (pF, pTi, pTj), walls, R_cyl, p)
+            if bead_forces(n_steps, step, (x, v, w, F, T, radius, mass, inertia, inv_m, inv_I),
+                           (istart, jstart, jlist), (pF, pTi, pTj), walls, R_cyl, p,
+                           x_ref) > 0:
+                rebuild = True
         return pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds
 
     return compiled_variant(run_chunk, "run_chunk", flags, error_model="numpy")
