@@ -13,7 +13,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from reduced.compiled import compiled_variant
 
 
 @njit(cache=True, error_model="numpy")
@@ -59,67 +61,86 @@ def bucket_by_cell(cell, n_cells):
 
 
 @njit(cache=True, error_model="numpy")
-def build_pairs(x, radius, skin, lo, hi):
-    """Pairs i < j with |x_i - x_j| < R_i + R_j + skin, sorted by (i, j).
+def _scan_bead(i, x, radius, skin, cells, sweep, offs, pair_i, pair_j):
+    """The listed partners j > i of bead i: their number (sweep 0), or (sweep 1) written to
+    ``pair_i/pair_j[offs[i]:]`` and sorted by j (an insertion sort: a few partners each)."""
+    cx, dims, start, items = cells
+    m = 0
+    for a in range(max(cx[i, 0] - 1, 0), min(cx[i, 0] + 2, dims[0])):
+        for b in range(max(cx[i, 1] - 1, 0), min(cx[i, 1] + 2, dims[1])):
+            for c in range(max(cx[i, 2] - 1, 0), min(cx[i, 2] + 2, dims[2])):
+                k = (a * dims[1] + b) * dims[2] + c
+                for q in range(start[k], start[k + 1]):
+                    j = items[q]
+                    if j <= i:
+                        continue
+                    cut = radius[i] + radius[j] + skin
+                    d0 = x[i, 0] - x[j, 0]
+                    d1 = x[i, 1] - x[j, 1]
+                    d2 = x[i, 2] - x[j, 2]
+                    if d0 * d0 + d1 * d1 + d2 * d2 < cut * cut:
+                        if sweep == 1:
+                            s = offs[i] + m
+                            pair_i[s] = i
+                            pair_j[s] = j
+                        m += 1
+    if sweep == 1:
+        lo_s = offs[i]
+        for s in range(lo_s + 1, lo_s + m):
+            val = pair_j[s]
+            t = s - 1
+            while t >= lo_s and pair_j[t] > val:
+                pair_j[t + 1] = pair_j[t]
+                t -= 1
+            pair_j[t + 1] = val
+    return m
+
+
+def _pair_builder(parallel: bool):
+    """`build_pairs`, its loops over beads on numba's threads when `parallel`: every bead's
+    partners are counted, then written to its own slots, so the list is the serial one on any
+    thread count."""
+    def build(x, radius, skin, lo, hi):
+        n = x.shape[0]
+        if n == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        r_max = radius.max()
+        dims, width = _cell_grid(lo, hi, 2.0 * r_max + skin)
+        n_cells = dims[0] * dims[1] * dims[2]
+        cell = np.empty(n, np.int64)
+        cx = np.empty((n, 3), np.int64)
+        for i in prange(n):
+            c = _cell_of(x[i], lo, width, dims)
+            cx[i, 0] = c[0]
+            cx[i, 1] = c[1]
+            cx[i, 2] = c[2]
+            cell[i] = (c[0] * dims[1] + c[1]) * dims[2] + c[2]
+        start, items = bucket_by_cell(cell, n_cells)
+        cells = (cx, dims, start, items)
+        none = np.zeros(0, np.int64)
+        n_per = np.zeros(n, np.int64)
+        for i in prange(n):
+            n_per[i] = _scan_bead(i, x, radius, skin, cells, 0, none, none, none)
+        offs = np.zeros(n + 1, np.int64)
+        for i in range(n):
+            offs[i + 1] = offs[i] + n_per[i]
+        pair_i = np.empty(offs[n], np.int64)
+        pair_j = np.empty(offs[n], np.int64)
+        for i in prange(n):
+            _scan_bead(i, x, radius, skin, cells, 1, offs, pair_i, pair_j)
+        return pair_i, pair_j
+
+    build.__doc__ = """Pairs i < j with |x_i - x_j| < R_i + R_j + skin, sorted by (i, j).
 
     Parameters: x (N, 3) [m], radius (N,) [m], skin [m], lo/hi (3,) box corners [m].
     Returns (pair_i, pair_j) int64 arrays."""
-    n = x.shape[0]
-    if n == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    r_max = radius.max()
-    dims, width = _cell_grid(lo, hi, 2.0 * r_max + skin)
-    n_cells = dims[0] * dims[1] * dims[2]
-    cell = np.empty(n, np.int64)
-    cx = np.empty((n, 3), np.int64)
-    for i in range(n):
-        c = _cell_of(x[i], lo, width, dims)
-        cx[i, 0] = c[0]
-        cx[i, 1] = c[1]
-        cx[i, 2] = c[2]
-        cell[i] = (c[0] * dims[1] + c[1]) * dims[2] + c[2]
-    start, items = bucket_by_cell(cell, n_cells)
-    # two passes: count, then fill; the j of each i are sorted by insertion
-    n_per = np.zeros(n, np.int64)
-    for sweep in range(2):
-        if sweep == 1:
-            offs = np.zeros(n + 1, np.int64)
-            for i in range(n):
-                offs[i + 1] = offs[i] + n_per[i]
-            pair_i = np.empty(offs[n], np.int64)
-            pair_j = np.empty(offs[n], np.int64)
-        for i in range(n):
-            m = 0
-            for a in range(max(cx[i, 0] - 1, 0), min(cx[i, 0] + 2, dims[0])):
-                for b in range(max(cx[i, 1] - 1, 0), min(cx[i, 1] + 2, dims[1])):
-                    for c in range(max(cx[i, 2] - 1, 0), min(cx[i, 2] + 2, dims[2])):
-                        k = (a * dims[1] + b) * dims[2] + c
-                        for q in range(start[k], start[k + 1]):
-                            j = items[q]
-                            if j <= i:
-                                continue
-                            cut = radius[i] + radius[j] + skin
-                            d0 = x[i, 0] - x[j, 0]
-                            d1 = x[i, 1] - x[j, 1]
-                            d2 = x[i, 2] - x[j, 2]
-                            if d0 * d0 + d1 * d1 + d2 * d2 < cut * cut:
-                                if sweep == 1:
-                                    s = offs[i] + m
-                                    pair_i[s] = i
-                                    pair_j[s] = j
-                                m += 1
-            if sweep == 0:
-                n_per[i] = m
-            else:
-                lo_s = offs[i]
-                for s in range(lo_s + 1, lo_s + m):
-                    val = pair_j[s]
-                    t = s - 1
-                    while t >= lo_s and pair_j[t] > val:
-                        pair_j[t + 1] = pair_j[t]
-                        t -= 1
-                    pair_j[t + 1] = val
-    return pair_i, pair_j
+    return compiled_variant(build, "build_pairs", (("p", parallel),), error_model="numpy",
+                            parallel=parallel)
+
+
+build_pairs = _pair_builder(False)
+#: `build_pairs` on numba's threads (the threaded DEM step's rebuilds; the same list)
+build_pairs_threaded = _pair_builder(True)
 
 
 @njit(cache=True, error_model="numpy")

@@ -30,11 +30,13 @@ from dem.params import K_SKIN, K_STEP0, K_T0, MechParams
 from dem.reorder import SORT_MIN_BEADS, SORT_PERIOD_STEPS, inverse, renumber_pairs, spatial_order
 from dem.state import WALL_CAP, WALL_CYLINDER, BeadState, ContactState, as_dict, from_dict
 from dem.step import make_step
+from dem.threads import StepChooser
 
 STATE_VERSION = 1
-#: beds from this size on run the step on numba's threads by default: below it a step is too
-#: short for the threads' start-up to pay (benchmarks/dem_speed.py, the thread table)
-PARALLEL_MIN_BEADS = 4000
+#: beds from this size on may run the step on numba's threads (when it measures faster): below
+#: it a step is too short for the threads to pay (benchmarks/dem_threads.py: 1.0-1.4x at 250
+#: beads, 1.1-1.6x at 500 on an idle 2-core machine)
+PARALLEL_MIN_BEADS = 500
 
 
 @dataclass(frozen=True)
@@ -77,7 +79,9 @@ class Simulation:
     order : that order, as `get_state()` returns it (None: computed now)
     parallel : the compiled step's loops on numba's threads (bit for bit the serial step: every
         bead and pair is computed by one thread in a fixed order); None: from
-        `PARALLEL_MIN_BEADS` beads on, when numba has more than one thread
+        `PARALLEL_MIN_BEADS` beads on, when numba has more than one thread, whichever of the
+        two measures faster as the run goes (`dem.threads.StepChooser`: threads that wait on
+        a busy machine are dropped, and tried again later)
     """
 
     def __init__(self, params: MechParams, effects: Effects, beads: BeadState,
@@ -99,8 +103,13 @@ class Simulation:
         if self.sort:
             self._set_order(order)
         t = _time.perf_counter()
-        if parallel is None:
-            parallel = beads.n >= PARALLEL_MIN_BEADS and numba.get_num_threads() > 1
+        # None: threads allowed, the faster step chosen as the run goes (dem.threads)
+        self._chooser = None
+        if parallel is None and beads.n >= PARALLEL_MIN_BEADS and numba.get_num_threads() > 1:
+            self._chooser = StepChooser((effects.mechanical_key, beads.n,
+                                         numba.get_num_threads()))
+            self._runs = {False: make_step(effects, False), True: make_step(effects, True)}
+            parallel = self._chooser.mode()
         self.parallel = bool(parallel)
         self._run = make_step(effects, self.parallel)
         if contacts is None or not np.all(np.isfinite(self.contacts.x_ref)):
@@ -175,9 +184,16 @@ class Simulation:
                 if self.step % SORT_PERIOD_STEPS == 0 and self.step != self._sorted_at:
                     self._set_order(None)
                 n = min(n, SORT_PERIOD_STEPS - self.step % SORT_PERIOD_STEPS)
+            if self._chooser is not None:
+                self.parallel = self._chooser.mode()
+                self._run = self._runs[self.parallel]
+                n = min(n, self._chooser.chunk_limit() or n)
             t = _time.perf_counter()
             self._call(n)
-            self.wall_time_s += _time.perf_counter() - t
+            wall = _time.perf_counter() - t
+            self.wall_time_s += wall
+            if self._chooser is not None:
+                self._chooser.record(self.parallel, n, wall)
             self.step += n
             if not np.isfinite(self.beads.x).all():
                 raise FloatingPointError(

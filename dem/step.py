@@ -34,7 +34,7 @@ from dem.contact.normal_hertz import SQRT_5_6, hertz_normal
 from dem.contact.rolling_cdt import cdt_rolling_torque
 from dem.contact.tangential_mindlin import mindlin_tangential
 from dem.effects import Effects
-from dem.neighbors import build_pairs, index_pairs, transfer_history
+from dem.neighbors import build_pairs, build_pairs_threaded, index_pairs, transfer_history
 from dem.params import (K_BETA, K_CYL_CONCAVE, K_DT, K_G, K_G_BB, K_G_BW, K_HALF_L, K_MU,
                         K_MU_R, K_OMEGA, K_OMEGA_ROLL, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW,
                         K_FACETS, K_T0, K_STEP0)
@@ -406,6 +406,7 @@ def _make_step(key, parallel):
         return n_far
 
     flags = (*zip(("g", "r"), key), ("p", parallel))
+    list_pairs = build_pairs_threaded if parallel else build_pairs
     kick_drift = compiled_variant(kick_drift, "kick_drift", flags, error_model="numpy",
                                   parallel=parallel)
     pair_forces = compiled_variant(pair_forces, "pair_forces", flags, error_model="numpy",
@@ -452,7 +453,7 @@ def _make_step(key, parallel):
                 rebuild = True
         for step in range(max(n_steps, 1)):
             if rebuild:
-                new_i, new_j = build_pairs(x, radius, skin, lo, hi)
+                new_i, new_j = list_pairs(x, radius, skin, lo, hi)
                 pair_xi = transfer_history(pair_i, pair_j, pair_xi, new_i, new_j)
                 pair_i = new_i
                 pair_j = new_j

@@ -9,6 +9,15 @@ from hypothesis import settings
 
 from tests.common import small_scene
 
+# Under pytest-xdist the workers already fill the cores: one numba thread each, else each
+# worker's threads wait on the others' (dem.threads). Tests of the threaded step raise the count
+# themselves (numba.config.NUMBA_NUM_THREADS stays the cores; setting it in the environment
+# once numba is loaded is refused at its next compile).
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    import numba
+
+    numba.set_num_threads(1)
+
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
