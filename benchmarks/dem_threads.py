@@ -23,6 +23,12 @@ side, and the bed size from which the threaded step is faster.
    the whole time (another job), the serial step, the threaded step and the step
    `Simulation` chooses itself (`parallel=None`, `dem.threads.StepChooser`), interleaved.
 Writes `results/dem_threads.json`. ~10 min on the 2-core machine.
+
+`--seeds S`: instead, the validation's DEM seeds of the paper scene with the gas gap and
+radiation at thermal time scaling S (two seeds, `validate`'s warm-up and stop rule) one after
+the other in this process (the step as chosen by the run, 2 threads allowed) against side by
+side (`coupling.studies.seed_pool`: one process, one thread each). Writes
+`results/dem_threads_seeds.json`; ~15 min at S = 300.
 """
 from __future__ import annotations
 
@@ -39,7 +45,6 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 PAPER = ROOT / "scenes" / "paper_drum.toml"
 MODES = ("mechanics", "contact", "contact+gas+radiation")
 CONFIGS = ((1, False), (2, True))  # (numba threads, threaded step)
@@ -189,13 +194,42 @@ def busy_machine(args, cache: Path) -> dict:
             "chosen_over_serial": med["chosen"] / med["serial"], "chosen_runs": chosen}
 
 
+def seeds_side_by_side(S: float) -> dict:
+    from coupling.scene.load import load
+    from coupling.studies.seed_pool import run_seeds
+    from coupling.studies.validate import thermal_dem, with_scaling
+
+    scene = with_scaling(load(PAPER, ["effects.gas_conduction=true", "effects.radiation=true"]),
+                         S)
+    seeds = [scene.beads.seed + 1000, scene.beads.seed + 2000]
+    max_process = 4 * 3600.0
+    t = time.perf_counter()
+    alone = {s: thermal_dem(scene, s, max_process) for s in seeds}
+    one_after = time.perf_counter() - t
+    t = time.perf_counter()
+    pooled = run_seeds(scene, seeds, max_process, None, lambda s, r: None)
+    side = time.perf_counter() - t
+    return {"S": S, "seeds": seeds, "one_after_the_other_wall_s": one_after,
+            "side_by_side_wall_s": side, "throughput_gain": one_after / side,
+            "per_seed_wall_s": {"one_after_the_other": [alone[s].wall_time_s for s in seeds],
+                                "side_by_side": [pooled[s].wall_time_s for s in seeds]},
+            "same_drying_end": all(alone[s].summary["drying_end_s"]
+                                   == pooled[s].summary["drying_end_s"] for s in seeds),
+            "drying_end_h": [alone[s].summary["drying_end_s"] / 3600 for s in seeds]}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--seconds", type=float, default=0.4, help="simulated seconds per run")
     ap.add_argument("--beads", default="125,250,500,1000,2000,4000")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--seeds", type=float, default=None, metavar="S",
+                    help="only the seeds side by side, at this thermal time scaling")
     args = ap.parse_args(argv)
+    if args.seeds is not None:
+        bench_record.write("dem_threads_seeds", seeds_side_by_side(args.seeds), args.json)
+        return 0
     if numba.config.NUMBA_NUM_THREADS < 2:
         raise SystemExit("dem_threads.py: needs 2 numba threads (unset NUMBA_NUM_THREADS)")
     cache = Path(tempfile.gettempdir()) / "lyodrum_dem_threads"

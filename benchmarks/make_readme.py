@@ -31,6 +31,8 @@ INDEX = {
                          "~10 min (5 interleaved repeats of 3 s simulated per tree and variant)"),
     "thermal_update_cost.py": ("What does one thermal DEM update cost with one kernel for every heat path against the two kernels before?",
                                "~3-5 min"),
+    "dem_threads.py": ("Do the DEM's threads pay on the paper scene (the thermal DEM on 1 thread against 2), from how many beads, and what happens on a busy machine?",
+                       "~5 min idle (5 interleaved repeats per configuration)"),
     "dem_speed.py": ("How fast is the DEM against LIGGGHTS 3.8 on the paper drum, and how does it scale to 100,000 beads, sorted and on threads?",
                      "~3 min LIGGGHTS fill once, then tens of minutes (3 interleaved repeats of 55,000 steps per case and code); the beds for the bead-count table ~35 min once (cached)"),
     "penetration_table.py": ("What does the bed-average penetration model give with each heat path?",
@@ -129,6 +131,30 @@ def engine_agreement_rows(figures) -> dict:
                      "yes" if ok else "**no**"])
     return {"columns": ["quantity", "LIGGGHTS (mean +- seed sd)", "lyodrum DEM (mean +- seed sd)",
                         "difference", "in SE of the difference", "agrees"], "rows": rows}
+
+
+def dem_threads_rows(figures) -> dict:
+    """`dem_threads.py`: the paper bed's thermal DEM on 1 and 2 threads, the bead counts, and the
+    busy machine."""
+    rows = [[f"paper bed rolling, {r['mode']}", f"{r['us_per_step_1_thread']:.1f}",
+             f"{r['us_per_step_2_threads']:.1f}", f"**x{r['speedup']:.2f}**",
+             f"{100 * r['thermal_share_1_thread']:.1f} %",
+             "yes" if r["identical_positions"] else "**no**"]
+            for r in figures["paper"]["table"]]
+    for r in figures["by_beads"]:
+        rows.append([f"{r['beads']} beads settled, mechanics",
+                     f"{r['ns_per_bead_step_1_thread'] * r['beads'] / 1e3:.1f}",
+                     f"{r['ns_per_bead_step_2_threads'] * r['beads'] / 1e3:.1f}",
+                     f"x{r['speedup']:.2f}", "—", "—"])
+    b = figures["busy_machine"]
+    rows.append(["paper bed rolling, mechanics, one core busy with another job: forced threads",
+                 f"{b['us_per_step']['serial']:.1f}", f"{b['us_per_step']['threaded']:.1f}",
+                 f"x{1 / b['threaded_over_serial']:.2f}", "—", "—"])
+    rows.append(["the same, the step chosen as the run goes (`parallel=None`)",
+                 f"{b['us_per_step']['serial']:.1f}", f"{b['us_per_step']['chosen']:.1f}",
+                 f"x{1 / b['chosen_over_serial']:.2f}", "—", "—"])
+    return {"columns": ["case", "1 thread [us/step]", "2 threads [us/step]", "speed-up",
+                        "thermal kernels (1 thread)", "same bits"], "rows": rows}
 
 
 def engine_scaling_rows(figures) -> dict:
@@ -317,6 +343,7 @@ FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
                 "results/stats_file_size.json": stats_file_size_rows,
                 "results/engine_agreement.json": engine_agreement_rows,
                 "results/engine_scaling.json": engine_scaling_rows,
+                "results/dem_threads.json": dem_threads_rows,
                 "results/dem_step_cost.json": dem_step_cost_rows,
                 "results/reduced_scaling_gasrad.json": reduced_scaling_modes_rows,
                 "results/thermal_update_cost.json": thermal_update_cost_rows,

@@ -212,24 +212,29 @@ def reduced_force_mode(mode: str) -> str | None:
 def dem_runs(scene: Scene, S: float, n_seeds: int, max_process: float, every: float | None,
              store=None, log=None) -> tuple[list, list[str]]:
     """The `n_seeds` thermal DEM runs of `scene` at S (seeds ``beads.seed + 1000 k``); with a
-    `store` folder (`coupling.studies.dem_store`) a stored run is reused and a new one stored."""
+    `store` folder (`coupling.studies.dem_store`) a stored run is reused and a new one stored.
+    The seeds still to run go side by side on the machine's cores
+    (`coupling.studies.seed_pool`)."""
     from coupling.studies.dem_store import load_run, save_run
+    from coupling.studies.seed_pool import run_seeds
 
-    runs, notes = [], []
-    for k in range(n_seeds):
-        seed = scene.beads.seed + 1000 * (k + 1)
+    seeds = [scene.beads.seed + 1000 * (k + 1) for k in range(n_seeds)]
+    done, notes = {}, []
+    for seed in seeds:
         stored = None if store is None else load_run(store, scene, S, seed)
         if stored is not None:
             if log:
                 log(f"validate: S = {S:g}, DEM seed {seed}: stored run reused")
             notes.extend(stored.notes)
-            runs.append(stored)
-            continue
-        run = thermal_dem(with_scaling(scene, S), seed, max_process, every=every)
+            done[seed] = stored
+
+    def finished(seed, run):
         if store is not None:
             save_run(store, scene, S, seed, run, every)
-        runs.append(run)
-    return runs, notes
+
+    done.update(run_seeds(with_scaling(scene, S), [s for s in seeds if s not in done],
+                          max_process, every, finished, log))
+    return [done[seed] for seed in seeds], notes
 
 
 def reduced_at(scene: Scene, S: float, stats, every: float | None, mode: str):

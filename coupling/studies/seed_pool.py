@@ -1,0 +1,67 @@
+"""The DEM seeds of one S side by side, one process and one numba thread per core.
+
+Why: on the 2-core machine two seeds run at once each at ~0.95x the speed of one alone (1.9x
+the throughput), where the threads of one run give the paper bed 1.2x (benchmarks/dem_threads.py,
+docs/commands.md "Large beds: spatial order and threads"). Each worker starts with
+NUMBA_NUM_THREADS=1, set before it imports numba (the initializer's module imports nothing
+else), so that no worker's threads wait on another's. A worker ignores SIGINT: Ctrl-C reaches
+the parent, which stops the workers; the seeds finished by then are stored already.
+"""
+from __future__ import annotations
+
+import os
+import signal
+
+
+def _init_worker() -> None:
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_seed(scene, seed: int, max_process: float, every):
+    from coupling.studies.validate import thermal_dem
+
+    return seed, thermal_dem(scene, seed, max_process, every=every)
+
+
+def cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def run_seeds(scene, seeds: list[int], max_process: float, every, on_done, log=None) -> dict:
+    """{seed: DemRun} of `scene` (its S) for `seeds`; `on_done(seed, run)` as each finishes
+    (the caller stores it). Side by side when there are two seeds or more and two cores or more;
+    else one after the other in this process."""
+    from coupling.studies.validate import thermal_dem
+
+    workers = min(len(seeds), cores())
+    runs = {}
+    if workers < 2:
+        for seed in seeds:
+            runs[seed] = thermal_dem(scene, seed, max_process, every=every)
+            on_done(seed, runs[seed])
+        return runs
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    if log:
+        log(f"validate: DEM seeds {', '.join(map(str, seeds))} side by side on {workers} "
+            "cores, one numba thread each")
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                               mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = [pool.submit(_run_seed, scene, seed, max_process, every) for seed in seeds]
+        for f in as_completed(futures):
+            seed, run = f.result()  # a worker's InputError (exit 2) is raised here
+            runs[seed] = run
+            on_done(seed, run)
+    except BaseException:
+        for p in list(getattr(pool, "_processes", {}).values()):
+            p.kill()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return runs
