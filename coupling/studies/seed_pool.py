@@ -2,9 +2,8 @@
 
 Why: on the 2-core machine two seeds run at once each at ~0.95x the speed of one alone (1.9x
 the throughput), where the threads of one run give the paper bed 1.2x (benchmarks/dem_threads.py,
-docs/commands.md "Large beds: spatial order and threads"). Each worker starts with
-NUMBA_NUM_THREADS=1, set before it imports numba (the initializer's module imports nothing
-else), so that no worker's threads wait on another's. A worker ignores SIGINT: Ctrl-C reaches
+docs/commands.md "Large beds: spatial order and threads"). Each worker runs on one numba
+thread (`numba.set_num_threads(1)`), so that no worker's threads wait on another's. A worker ignores SIGINT: Ctrl-C reaches
 the parent, which stops the workers; the seeds finished by then are stored already.
 """
 from __future__ import annotations
@@ -14,7 +13,11 @@ import signal
 
 
 def _init_worker() -> None:
-    os.environ["NUMBA_NUM_THREADS"] = "1"
+    import numba
+
+    # at run time, not through NUMBA_NUM_THREADS: a worker may have loaded numba already (spawn
+    # imports the parent's main module), and numba refuses a changed variable at its next compile
+    numba.set_num_threads(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 

@@ -9,22 +9,50 @@ from coupling.studies.validate import thermal_dem
 from tests.common import small_scene
 
 
-def test_seeds_side_by_side_are_the_seeds_one_after_the_other():
-    """Two seeds of the small bed in two worker processes (one numba thread each): each run is
-    the run this process makes of that seed, bit for bit, and each is handed over as it ends."""
+#: a command whose main module loads numba, as `python -m cli` does: spawn imports it again in
+#: every worker (with NUMBA_NUM_THREADS of the environment), before the worker's initializer
+MAIN = """import numba
+import pickle
+import sys
+
+if __name__ == "__main__":
+    from coupling.studies import seed_pool
+    from tests.common import small_scene
+
+    done = []
+    runs = seed_pool.run_seeds(small_scene(), [11, 12], 2e5, None,
+                               lambda s, r: done.append(s))
+    pickle.dump((done, runs), open(sys.argv[1], "wb"))
+"""
+
+
+def test_seeds_side_by_side_are_the_seeds_one_after_the_other(tmp_path):
+    """Two seeds of the small bed in two worker processes (one numba thread each), started by
+    a command that runs on two threads: each run is the run this process makes of that seed,
+    bit for bit, and each is handed over as it ends."""
+    import os
+    import pickle
+    import subprocess
+    import sys
+
+    from tests.common import ROOT
+
     if seed_pool.cores() < 2:
         pytest.skip("one core")
-    scene = small_scene()
-    seeds = [11, 12]
-    finished = []
-    runs = seed_pool.run_seeds(scene, seeds, 2e5, None, lambda s, r: finished.append(s))
-    assert sorted(finished) == seeds and sorted(runs) == seeds
-    alone = thermal_dem(scene, 12, 2e5, progress=False)
+    script = tmp_path / "main.py"
+    script.write_text(MAIN)
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, str(script), str(tmp_path / "runs.pkl")], cwd=ROOT,
+                       env=env, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    finished, runs = pickle.loads((tmp_path / "runs.pkl").read_bytes())
+    assert sorted(finished) == [11, 12] and sorted(runs) == [11, 12]
+    alone = thermal_dem(small_scene(), 12, 2e5, progress=False)
     pd.testing.assert_frame_equal(runs[12].beads, alone.beads)
     pd.testing.assert_frame_equal(runs[12].ts, alone.ts)
-    assert runs[12].summary["drying_end_s"] == alone.summary["drying_end_s"]
+    assert runs[12].summary["wall_heat_J"] == alone.summary["wall_heat_J"]
     # two seeds, two beds: not the same run twice
-    assert not np.array_equal(runs[11].beads["drying_time_s"], runs[12].beads["drying_time_s"])
+    assert not np.array_equal(runs[11].beads["X"], runs[12].beads["X"])
 
 
 def test_a_worker_bad_input_error_reaches_the_caller_as_itself():
