@@ -124,9 +124,12 @@ def _make_step(key, parallel):
                 n_far += 1
         return n_far
 
-    def pair_forces(pairs, beads, work, p, hist_dt):
-        """The force and torques of every listed pair, into the per-pair arrays of `work`."""
-        pair_i, pair_j, pair_xi, pair_F_n, pair_delta = pairs
+    def pair_forces(pairs, pair_F_n, pair_delta, beads, work, p, hist_dt):
+        """The force and torques of every listed pair, into the per-pair arrays of `work`;
+        the elastic normal force and overlap into `pair_F_n` and `pair_delta`. (These two are
+        separate arguments: unpacked from the `pairs` tuple, the threaded loop's writes to
+        them were lost, numba 0.68, while those to the 2-D `pair_xi` beside them landed.)"""
+        pair_i, pair_j, pair_xi = pairs
         x, v, w, radius = beads
         pF, pTi, pTj, R_eff, m_eff = work
         Y_bb = p[K_Y_BB]
@@ -468,7 +471,7 @@ def _make_step(key, parallel):
                 x_ref[:, :] = x
                 builds += 1
                 rebuild = False
-            pair_forces((pair_i, pair_j, pair_xi, pair_F_n, pair_delta), (x, v, w, radius),
+            pair_forces((pair_i, pair_j, pair_xi), pair_F_n, pair_delta, (x, v, w, radius),
                         (pF, pTi, pTj, R_eff, m_eff), p, hist_dt)
             if bead_forces(n_steps, step, (x, v, w, F, T, radius, mass, inertia, inv_m, inv_I),
                            (istart, jstart, jlist), (pF, pTi, pTj), walls, R_cyl, p,

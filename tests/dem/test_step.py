@@ -87,7 +87,12 @@ def test_the_threaded_step_is_the_serial_step_bit_for_bit():
             par.advance(800)
             for name in ("x", "v", "omega"):
                 assert np.array_equal(getattr(serial, name), getattr(par, name)), (threads, name)
-            assert np.array_equal(serial.contacts.pair_xi, par.contacts.pair_xi)
+            # what observers read as well: the contact forces and overlaps (a threaded loop
+            # once lost its writes to the 1-D pair arrays while the positions stayed right)
+            for name in ("pair_xi", "pair_F_n", "pair_delta", "wall_F_n", "wall_delta"):
+                assert np.array_equal(getattr(serial.contacts, name),
+                                      getattr(par.contacts, name)), (threads, name)
+            assert np.any(par.contacts.pair_F_n > 0)
     finally:
         numba.set_num_threads(before)
 
@@ -118,6 +123,8 @@ def test_the_threaded_step_builds_a_first_list_as_the_serial_step():
             par.advance(300)
             for name in ("x", "v", "omega"):
                 assert np.array_equal(getattr(serial, name), getattr(par, name)), (threads, name)
-            assert np.array_equal(serial.contacts.pair_i, par.contacts.pair_i)
+            for name in ("pair_i", "pair_j", "pair_F_n", "pair_delta", "wall_F_n"):
+                assert np.array_equal(getattr(serial.contacts, name),
+                                      getattr(par.contacts, name)), (threads, name)
     finally:
         numba.set_num_threads(before)

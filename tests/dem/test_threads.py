@@ -109,3 +109,5 @@ def test_the_chosen_step_gives_the_serial_bits(monkeypatch):
     assert np.isfinite(s["us_per_step_serial"]) and np.isfinite(s["us_per_step_threaded"])
     for name in ("x", "v", "omega"):
         assert np.array_equal(getattr(serial, name), getattr(auto, name)), name
+    for name in ("pair_F_n", "pair_delta", "wall_F_n", "wall_delta"):
+        assert np.array_equal(getattr(serial.contacts, name), getattr(auto.contacts, name)), name
