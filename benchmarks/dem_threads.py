@@ -207,7 +207,7 @@ def seeds_side_by_side(S: float) -> dict:
     alone = {s: thermal_dem(scene, s, max_process) for s in seeds}
     one_after = time.perf_counter() - t
     t = time.perf_counter()
-    pooled = run_seeds(scene, seeds, max_process, None, lambda s, r: None)
+    pooled = run_seeds(thermal_dem, scene, seeds, max_process, None, lambda s, r: None)
     side = time.perf_counter() - t
     return {"S": S, "seeds": seeds, "one_after_the_other_wall_s": one_after,
             "side_by_side_wall_s": side, "throughput_gain": one_after / side,

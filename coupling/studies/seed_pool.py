@@ -21,12 +21,6 @@ def _init_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run_seed(scene, seed: int, max_process: float, every):
-    from coupling.studies.validate import thermal_dem
-
-    return seed, thermal_dem(scene, seed, max_process, every=every)
-
-
 def cores() -> int:
     try:
         return len(os.sched_getaffinity(0))
@@ -34,17 +28,17 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
-def run_seeds(scene, seeds: list[int], max_process: float, every, on_done, log=None) -> dict:
-    """{seed: DemRun} of `scene` (its S) for `seeds`; `on_done(seed, run)` as each finishes
-    (the caller stores it). Side by side when there are two seeds or more and two cores or more;
-    else one after the other in this process."""
-    from coupling.studies.validate import thermal_dem
-
+def run_seeds(run, scene, seeds: list[int], max_process: float, every, on_done,
+              log=None) -> dict:
+    """{seed: run(scene, seed, max_process, every=every)} for `seeds` (`run` a module-level
+    function, e.g. `coupling.studies.validate.thermal_dem`, so that workers can import it);
+    `on_done(seed, result)` as each finishes (the caller stores it). Side by side when there are
+    two seeds or more and two cores or more; else one after the other in this process."""
     workers = min(len(seeds), cores())
     runs = {}
     if workers < 2:
         for seed in seeds:
-            runs[seed] = thermal_dem(scene, seed, max_process, every=every)
+            runs[seed] = run(scene, seed, max_process, every=every)
             on_done(seed, runs[seed])
         return runs
     import multiprocessing
@@ -56,11 +50,12 @@ def run_seeds(scene, seeds: list[int], max_process: float, every, on_done, log=N
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
                                mp_context=multiprocessing.get_context("spawn"))
     try:
-        futures = [pool.submit(_run_seed, scene, seed, max_process, every) for seed in seeds]
+        futures = {pool.submit(run, scene, seed, max_process, every=every): seed
+                   for seed in seeds}
         for f in as_completed(futures):
-            seed, run = f.result()  # a worker's InputError (exit 2) is raised here
-            runs[seed] = run
-            on_done(seed, run)
+            seed = futures[f]
+            runs[seed] = f.result()  # a worker's InputError (exit 2) is raised here
+            on_done(seed, runs[seed])
     except BaseException:
         for p in list(getattr(pool, "_processes", {}).values()):
             p.kill()

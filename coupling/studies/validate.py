@@ -232,8 +232,9 @@ def dem_runs(scene: Scene, S: float, n_seeds: int, max_process: float, every: fl
         if store is not None:
             save_run(store, scene, S, seed, run, every)
 
-    done.update(run_seeds(with_scaling(scene, S), [s for s in seeds if s not in done],
-                          max_process, every, finished, log))
+    done.update(run_seeds(thermal_dem, with_scaling(scene, S),
+                          [s for s in seeds if s not in done], max_process, every, finished,
+                          log))
     return [done[seed] for seed in seeds], notes
 
 

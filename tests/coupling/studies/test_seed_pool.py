@@ -20,7 +20,9 @@ if __name__ == "__main__":
     from tests.common import small_scene
 
     done = []
-    runs = seed_pool.run_seeds(small_scene(), [11, 12], 2e5, None,
+    from coupling.studies.validate import thermal_dem
+
+    runs = seed_pool.run_seeds(thermal_dem, small_scene(), [11, 12], 2e5, None,
                                lambda s, r: done.append(s))
     pickle.dump((done, runs), open(sys.argv[1], "wb"))
 """
@@ -62,15 +64,16 @@ def test_a_worker_bad_input_error_reaches_the_caller_as_itself():
         pytest.skip("one core")
     scene = small_scene("dem.time_step=2e-3 s")
     with pytest.raises(InputError):
-        seed_pool.run_seeds(scene, [11, 12], 2e5, None, lambda s, r: None)
+        seed_pool.run_seeds(thermal_dem, scene, [11, 12], 2e5, None, lambda s, r: None)
+
+
+def fake_run(scene, seed, max_process, every=None):
+    return seed * 2
 
 
 def test_one_core_runs_the_seeds_here(monkeypatch):
     monkeypatch.setattr(seed_pool, "cores", lambda: 1)
-    import coupling.studies.validate as validate_mod
-
-    monkeypatch.setattr(validate_mod, "thermal_dem", lambda scene, seed, *a, **k: seed * 2)
     done = []
-    assert seed_pool.run_seeds(None, [1, 2], 1.0, None, lambda s, r: done.append((s, r))) \
-        == {1: 2, 2: 4}
+    assert seed_pool.run_seeds(fake_run, None, [1, 2], 1.0, None,
+                               lambda s, r: done.append((s, r))) == {1: 2, 2: 4}
     assert done == [(1, 2), (2, 4)]
