@@ -118,7 +118,12 @@ def test_validate_stops_a_dem_seed_whose_bed_blows_up_naming_bead_time_and_stabl
     import coupling.studies.validate as validate_module
     from cli.main import main
 
+    from coupling.studies import seed_pool
+
     monkeypatch.setattr(validate_module, "check_time_step", lambda *a, **k: None)
+    # the seeds in this process, where the patch above holds (side by side, each worker would
+    # import the real check and refuse the step before the run)
+    monkeypatch.setattr(seed_pool, "cores", lambda: 1)
     scene = scene_with_placements(tmp_path, THREE)
     plot = tmp_path / "v.png"
     rc = main(["validate", str(scene), *SMALL, *OTHER_MECHANICS, "--set", "dem.time_step=3e-4 s",
