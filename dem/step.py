@@ -81,6 +81,22 @@ def pair_effective(pair_i, pair_j, radius, mass):
     return R_eff, m_eff
 
 
+@njit(cache=True, error_model="numpy")
+def kick_drift_bead(b, state, inv, x_ref, dt, half_dt, half_skin_sq):
+    """Half-kick and drift of bead b (`state = (x, v, omega, F, T)`, `inv = (1/m, 1/I)`);
+    1 when it has moved more than half the skin since the list was built, else 0."""
+    x, v, w, F, T = state
+    inv_m, inv_I = inv
+    for d in range(3):
+        v[b, d] += half_dt * F[b, d] * inv_m[b]
+        w[b, d] += half_dt * T[b, d] * inv_I[b]
+        x[b, d] += dt * v[b, d]
+    d0 = x[b, 0] - x_ref[b, 0]
+    d1 = x[b, 1] - x_ref[b, 1]
+    d2 = x[b, 2] - x_ref[b, 2]
+    return 1 if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq else 0
+
+
 def make_step(effects: Effects, parallel: bool = False):
     """The compiled chunk runner for these effects (memoised on `effects.mechanical_key`).
 
@@ -108,20 +124,10 @@ def _make_step(key, parallel):
     def kick_drift(state, inv, x_ref, dt, half_dt, half_skin_sq):
         """First half-kick and drift of every bead; the number of beads that moved more than
         half the skin since the list was built."""
-        x, v, w, F, T = state
-        inv_m, inv_I = inv
-        n = x.shape[0]
+        n = state[0].shape[0]
         n_far = 0  # a count, not a flag: a reduction the parallel loop can share
         for b in prange(n):
-            for d in range(3):
-                v[b, d] += half_dt * F[b, d] * inv_m[b]
-                w[b, d] += half_dt * T[b, d] * inv_I[b]
-                x[b, d] += dt * v[b, d]
-            d0 = x[b, 0] - x_ref[b, 0]
-            d1 = x[b, 1] - x_ref[b, 1]
-            d2 = x[b, 2] - x_ref[b, 2]
-            if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq:
-                n_far += 1
+            n_far += kick_drift_bead(b, state, inv, x_ref, dt, half_dt, half_skin_sq)
         return n_far
 
     def pair_forces(pairs, pair_F_n, pair_delta, beads, work, p, hist_dt):
@@ -397,15 +403,8 @@ def _make_step(key, parallel):
                 w[b, 1] += half_dt * ty * inv_I[b]
                 w[b, 2] += half_dt * tz * inv_I[b]
             if drift_next:
-                for d in range(3):
-                    v[b, d] += half_dt * F[b, d] * inv_m[b]
-                    w[b, d] += half_dt * T[b, d] * inv_I[b]
-                    x[b, d] += dt * v[b, d]
-                d0 = x[b, 0] - x_ref[b, 0]
-                d1 = x[b, 1] - x_ref[b, 1]
-                d2 = x[b, 2] - x_ref[b, 2]
-                if d0 * d0 + d1 * d1 + d2 * d2 > half_skin_sq:
-                    n_far += 1
+                n_far += kick_drift_bead(b, (x, v, w, F, T), (inv_m, inv_I), x_ref, dt,
+                                         half_dt, half_skin_sq)
         return n_far
 
     flags = (*zip(("g", "r"), key), ("p", parallel))
