@@ -145,9 +145,20 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
     `keep_partial`, the statistics of the frames sampled so far, with
     ``provenance["interrupted"]`` saying how far it got (KeyboardInterrupt still when fewer
     than `MIN_PARTIAL_FRAMES` were sampled)."""
+    duration = default_duration(scene) if duration is None else float(duration)
+    params, samplers, run, segregation = sample_run(scene, duration, progress=progress,
+                                                    keep_partial=keep_partial)
+    return reduce_samples(scene, params, samplers, run, requested_s=duration,
+                          segregation=segregation)
+
+
+def sample_run(scene, duration: float, *, progress: bool = True, keep_partial: bool = False):
+    """The calibration's DEM run without its reduction: (params, `[ContactSampler,
+    FlowSampler, PathSampler]`, the run's provenance for `reduce_samples`, the segregation
+    sampler or None). `calibrate` reduces it to one window; a study of the window's length
+    cuts the same samples into many (`window_statistics`)."""
     from coupling.dem_run.setup import Progress, initial_simulation
 
-    duration = default_duration(scene) if duration is None else float(duration)
     params, effects = calibration_mechanics(scene)
     if duration < MIN_PARTIAL_FRAMES * SAMPLE_S:
         raise InputError("--duration", (), f"{duration:g} s: the contacts are sampled every "
@@ -194,7 +205,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
     rate = bar.steps_per_s() if bar is not None else math.nan
     samplers = [sampler, flow, path_sampler]
     del sampler, path_sampler, observers  # reduce_samples lets go of their blocks as it goes
-    return reduce_samples(scene, params, samplers, {
+    return params, samplers, {
         "method": ("lyodrum calibrate: mechanics-only DEM (effects "
                    f"{', '.join(effects.on()) or 'none'}), contacts sampled every "
                    f"{SAMPLE_S:g} s; Hertz radii from the elastic normal force with the real "
@@ -211,7 +222,7 @@ def calibrate(scene, duration: float | None = None, *, progress: bool = True,
                 "particle_steps_per_s": sim.n * rate if math.isfinite(rate) else None,
                 "time_step_warning": time_step_warning},
         "wall_time_s": time.perf_counter() - wall0,
-        "interrupted": interrupted}, requested_s=duration, segregation=segregation)
+        "interrupted": interrupted}, segregation
 
 
 def size_classes_of(scene) -> tuple[np.ndarray, str, np.ndarray] | None:
@@ -261,8 +272,21 @@ def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: flo
     del samples  # the window copies the pairs it keeps; the dense forces are shared views
     paths = path_sampler.samples().frames(start, n_sampled)
     del path_sampler
-    warmup_s = window.t0 - t0
+    info = {"steady_state_found": steady, "block_s": block * window.dt,
+            "discarded_s": window.t0 - t0}
+    core = None if segregation is None else segregation.series()[start:n_sampled]
+    return window_statistics(scene, params, window, paths, run, requested_s=requested_s,
+                             warmup=info, segregation_core=core)
+
+
+def window_statistics(scene, params, window, paths, run: dict, *, requested_s: float,
+                      warmup: dict, segregation_core=None):
+    """The `ContactStatistics` of one window of a calibration's samples (`window`, `paths`:
+    the `ContactSamples` and `PathSamples` of its frames), with the provenance `run` (see
+    `reduce_samples`) and `warmup` (``steady_state_found``, ``block_s``, ``discarded_s``: the
+    simulated time before the window)."""
     window_rev = revolutions(scene, window.window_s)
+    steady = warmup["steady_state_found"]
     provenance = {
         "scene": str(scene.path), "scene_digest": scene.digest,
         "overrides": list(scene.overrides),
@@ -276,8 +300,7 @@ def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: flo
         "requested_s": requested_s,
         "method": run["method"],
         "dem": run["dem"],
-        "warmup": {"steady_state_found": steady, "block_s": block * window.dt,
-                   "discarded_s": warmup_s,
+        "warmup": {**warmup,
                    "series": "wall-contact fraction, coordination number, mean speed, angle of "
                              "repose per sample",
                    "rule": "first block whose means lie within 2.5 scatter units (successive "
@@ -294,15 +317,13 @@ def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: flo
     spec = size_classes_of(scene)
     if spec is not None:
         bounds, rule, d = spec
-        core = None if segregation is None else segregation.series()[start:n_sampled]
-        sized = {"radii": 0.5 * d, "classes": (bounds, rule, core)}
-    stats = contact_statistics(
+        sized = {"radii": 0.5 * d, "classes": (bounds, rule, segregation_core)}
+    return contact_statistics(
         window, R=params.bead_radius, R_drum=params.drum_radius, E_bead=params.youngs_modulus,
         nu_bead=params.poisson_ratio, E_wall=params.wall_youngs_modulus,
         nu_wall=params.wall_poisson_ratio, caps=True, bridging_s=DEFAULT_BRIDGING_S,
-        warmup_s=warmup_s, mechanics=mechanics_of(scene), provenance=provenance,
+        warmup_s=warmup["discarded_s"], mechanics=mechanics_of(scene), provenance=provenance,
         paths=paths, **sized)
-    return stats
 
 
 def check_duration(scene, duration: float | None, allow_short: bool) -> None:
