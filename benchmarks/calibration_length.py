@@ -180,6 +180,23 @@ def summarise(runs: list[dict], refs: dict, lengths: list[float]) -> dict:
     return out
 
 
+def budget_check(work: Path, lengths: list[float], windows: dict) -> dict:
+    """Per L, the estimate's own error budget for the window (`coupling.estimate.error_budget.
+    window_error`: a 95 % half-width from the file's sampling errors), mean over the windows:
+    set beside 1.96 x the measured SD between windows it claims to bound."""
+    from coupling.estimate.error_budget import window_error
+    from coupling.statistics.file import read_statistics
+
+    out = {}
+    for L in lengths:
+        rel = [window_error(read_statistics(work / f"L{L:g}_k{k}.stats.json"), False,
+                            1.0)["relative"] for k in range(windows.get(f"{L:g}", 0))]
+        rel = [r for r in rel if r is not None]
+        if rel:
+            out[f"{L:g}"] = {"mean_predicted_rel_95": float(np.mean(rel)), "n_windows": len(rel)}
+    return out
+
+
 def plot(summary: dict, lengths: list[float], path: Path) -> None:
     import matplotlib
 
@@ -245,10 +262,12 @@ def main() -> None:
                   f"{(r['drying_end_s'] or math.nan) / 3600:.4g} h ({r['wall_s']:.0f} s)",
                   flush=True)
     summary = summarise(runs, refs, lengths)
+    budget = budget_check(work, lengths, info["windows"])
     plot(summary, lengths, RESULTS / "calibration_length.png")
     bench_record.write("calibration_length", {
         "dem": info, "references": refs, "cases": [list(c) for c in CASES],
-        "reduced_wall_s": time.perf_counter() - t, "summary": summary},
+        "reduced_wall_s": time.perf_counter() - t, "summary": summary,
+        "error_budget_window": budget},
         RESULTS / "calibration_length.json")
     for case, table in summary.items():
         for key in ENDS:

@@ -27,6 +27,8 @@ README = HERE / "README.md"
 INDEX = {
     "dem_ladder.py": ("What does full thermal DEM give as the thermal time scaling S falls towards 1 (the runs `validate --scaling ... --resume` compares the reduced model with)?",
                       "hours: ~4 s of wall time per simulated second of the paper bed, idle; S = 300 ~4 min per seed, S = 10 ~1 h, S = 3 ~3.5 h (gas gap + radiation)"),
+    "calibration_length.py": ("How long must a calibration run be: how far do the drying and primary ends move with the calibration window (1-16 revolutions), for both reduced modes at S = 1 and at the DEM's S?",
+                              "~25 min of DEM (33 revolutions of the paper bed), then ~1 h of reduced runs on 2 workers"),
     "dem_step_cost.py": ("What does a DEM step cost today against an earlier commit, mechanics alone and with the paper's heat?",
                          "~10 min (5 interleaved repeats of 3 s simulated per tree and variant)"),
     "thermal_update_cost.py": ("What does one thermal DEM update cost with one kernel for every heat path against the two kernels before?",
@@ -155,6 +157,30 @@ def dem_threads_rows(figures) -> dict:
                  f"x{1 / b['chosen_over_serial']:.2f}", "—", "—"])
     return {"columns": ["case", "1 thread [us/step]", "2 threads [us/step]", "speed-up",
                         "thermal kernels (1 thread)", "same bits"], "rows": rows}
+
+
+def calibration_length_rows(figures) -> dict:
+    """`calibration_length.py`: the error of the drying and primary ends per case and window
+    length, mean over the windows +- their SD, and the RMS error of one window."""
+    lengths = sorted({float(L) for t in figures["summary"].values() for e in t.values()
+                      for L in e["by_window_revolutions"]})
+    rows = []
+    for case, table in figures["summary"].items():
+        for key, label in (("drying_end_s", "every bead dry"),
+                           ("primary_drying_end_s", "primary end")):
+            per = table[key]["by_window_revolutions"]
+            if not per:
+                continue
+            ref = table[key]["reference_s"]
+            row = [case, label, f"{ref / 3600:.4g} h" if ref else "—"]
+            for L in lengths:
+                v = per.get(f"{L:g}")
+                row.append("—" if v is None else
+                           f"{100 * v['mean_error']:+.1f} ± {100 * (v['sd_between_windows'] or 0):.1f}"
+                           f" ({100 * v['rms_error']:.1f}; n = {v['n_windows']})")
+            rows.append(row)
+    return {"columns": ["case", "end", "reference"] +
+            [f"{L:g} rev: mean ± SD % (RMS; windows)" for L in lengths], "rows": rows}
 
 
 def engine_scaling_rows(figures) -> dict:
@@ -344,6 +370,7 @@ FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
                 "results/engine_agreement.json": engine_agreement_rows,
                 "results/engine_scaling.json": engine_scaling_rows,
                 "results/dem_threads.json": dem_threads_rows,
+                "results/calibration_length.json": calibration_length_rows,
                 "results/dem_step_cost.json": dem_step_cost_rows,
                 "results/reduced_scaling_gasrad.json": reduced_scaling_modes_rows,
                 "results/thermal_update_cost.json": thermal_update_cost_rows,

@@ -81,3 +81,39 @@ def test_a_calibration_whose_samples_cannot_fit_is_refused_before_the_run(monkey
     # the paper bed passes the check (and reaches the DEM, stopped here)
     with pytest.raises(AssertionError, match="the DEM started"):
         calibrate(load(PAPER), progress=False)
+
+
+def test_windows_cut_from_one_run_are_its_calibration_where_they_coincide():
+    """`sample_run` + `window_statistics` (what the calibration-length study cuts one run into)
+    give `calibrate`'s record over the detected window, and consecutive windows of their own
+    length, the shorter one flagged short."""
+    from coupling.statistics.calibrate import (MIN_REVOLUTIONS, detect_warmup, reduce_samples,
+                                               revolutions, sample_run, window_statistics)
+    from coupling.statistics.file import statistics_to_dict
+
+    scene = load(SCENE, SMALL + ["beads.seed=3"])
+    params, samplers, run, seg = sample_run(scene, 4.0, progress=False)
+    sampler, flow, paths_sampler = samplers
+    samples, paths = sampler.samples(), paths_sampler.samples()
+    start, steady, block = detect_warmup(samples, flow.table(), scene)
+    whole = reduce_samples(scene, params, list(samplers), run, requested_s=4.0)
+    info = {"steady_state_found": steady, "block_s": block * samples.dt}
+    n = samples.n_frames
+    again = window_statistics(scene, params, samples.frames(start, n), paths.frames(start, n),
+                              run, requested_s=4.0,
+                              warmup={**info, "discarded_s": start * samples.dt})
+    a, b = statistics_to_dict(whole), statistics_to_dict(again)
+    for d in (a, b):
+        d["provenance"].pop("created")
+    assert a == b
+    half = (n - start) // 2
+    parts = [window_statistics(scene, params, samples.frames(lo, lo + half),
+                               paths.frames(lo, lo + half), run, requested_s=4.0,
+                               warmup={**info, "discarded_s": lo * samples.dt})
+             for lo in (start, start + half)]
+    for k, s in enumerate(parts):
+        assert s.window_s == pytest.approx(half * samples.dt)
+        assert s.warmup_s == pytest.approx((start + k * half) * samples.dt)
+        rev = revolutions(scene, s.window_s)
+        assert s.provenance["window_revolutions"] == pytest.approx(rev)
+        assert s.provenance["short_window"] is (rev < MIN_REVOLUTIONS)
