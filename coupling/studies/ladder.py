@@ -39,10 +39,13 @@ EVERY_FRACTION = 1.0 / 300.0
 
 
 def ladder_cost_s(scene, scalings, n_seeds: int, t_dry: float, rate: float, dt: float) -> float:
-    """Wall seconds the DEM runs of the ladder need (none stored): seeds x (warm-up + DRY_MARGIN
+    """Wall seconds the DEM runs of the ladder need (none stored): per S, the seeds side by side
+    on the cores (`coupling.studies.seed_pool.rounds` seeds' run times) x (warm-up + DRY_MARGIN
     x drying end / S) / dt x N / rate."""
+    from coupling.studies.seed_pool import rounds
+
     per_step = scene.beads.count / rate
-    return sum(n_seeds * (warmup_seconds(scene) + DRY_MARGIN * t_dry / S) / dt * per_step
+    return sum(rounds(n_seeds) * (warmup_seconds(scene) + DRY_MARGIN * t_dry / S) / dt * per_step
                for S in scalings)
 
 

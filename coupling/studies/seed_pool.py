@@ -28,6 +28,15 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
+def rounds(n_seeds: int) -> int:
+    """How many seeds' run times `n_seeds` seeds of one S take here, as `run_seeds` runs them:
+    one per core side by side (seeds of one S run about equally long, and single-threaded DEM
+    processes on separate cores barely slow each other: two paper-scene seeds side by side took
+    154 s against 257 s one after the other, benchmarks/results/dem_threads_seeds.json)."""
+    workers = min(n_seeds, cores())
+    return n_seeds if workers < 2 else -(-n_seeds // workers)
+
+
 def run_seeds(run, scene, seeds: list[int], max_process: float, every, on_done,
               log=None) -> dict:
     """{seed: run(scene, seed, max_process, every=every)} for `seeds` (`run` a module-level

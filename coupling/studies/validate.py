@@ -140,9 +140,11 @@ FASTEST_DEM_RATE = 6e6
 
 def minimum_wall_time(scene: Scene, n_seeds: int = DEFAULT_SEEDS) -> tuple[float, str]:
     """A lower bound of a validation's wall time [s] before any of its DEM runs, and what it
-    counts: the calibration (`CALIBRATION_REVOLUTIONS`) and every seed's warm-up, at the scene's
-    measured DEM rate (its statistics file) or `FASTEST_DEM_RATE`, whichever is faster."""
+    counts: the calibration (`CALIBRATION_REVOLUTIONS`) and the seeds' warm-ups (side by side on
+    the cores, `coupling.studies.seed_pool.rounds`), at the scene's measured DEM rate (its
+    statistics file) or `FASTEST_DEM_RATE`, whichever is faster."""
     from coupling.statistics.calibrate import default_duration
+    from coupling.studies.seed_pool import rounds
 
     dt = scene.resolved.mechanics[0].dt
     w = abs(scene.drum.speed)
@@ -150,7 +152,7 @@ def minimum_wall_time(scene: Scene, n_seeds: int = DEFAULT_SEEDS) -> tuple[float
                      else default_duration(scene))
     rate = max(FASTEST_DEM_RATE, _measured_rate(scene))
     n = scene.beads.count
-    steps = (calibration_s + n_seeds * warmup_seconds(scene)) / dt
+    steps = (calibration_s + rounds(n_seeds) * warmup_seconds(scene)) / dt
     what = (f"the calibration ({calibration_s:.3g} s simulated) and {n_seeds} DEM warm-ups of "
             f"{warmup_seconds(scene):.3g} s, {steps:.3g} steps of {n} beads at most "
             f"{rate:.2g} particle-steps/s")
@@ -170,16 +172,17 @@ def _measured_rate(scene: Scene) -> float:
         return 0.0
 
 
-def choose_scaling(*, budget_s: float, spent_s: float, n_seeds: int, n_beads: int, dt: float,
-                   rate: float, warmup_s: float, drying_end_s: float) -> float:
-    """The smallest S whose DEM runs fit the budget: wall = seeds x (warm-up + DRY_MARGIN x
-    drying end / S) / dt x N / rate."""
+def choose_scaling(*, budget_s: float, spent_s: float, seed_rounds: int, n_beads: int,
+                   dt: float, rate: float, warmup_s: float, drying_end_s: float) -> float:
+    """The smallest S whose DEM runs fit the budget: wall = rounds x (warm-up + DRY_MARGIN x
+    drying end / S) / dt x N / rate, where `seed_rounds` is how many seeds' run times the seeds
+    take one after the other (`coupling.studies.seed_pool.rounds`: side by side on the cores)."""
     per_step = n_beads / rate
-    fixed = n_seeds * warmup_s / dt * per_step
+    fixed = seed_rounds * warmup_s / dt * per_step
     left = BUDGET_SHARE_DEM * (budget_s - spent_s) - fixed
     if left <= 0:
         return math.inf
-    return max(1.0, n_seeds * DRY_MARGIN * drying_end_s / dt * per_step / left)
+    return max(1.0, seed_rounds * DRY_MARGIN * drying_end_s / dt * per_step / left)
 
 
 def reusable_statistics(scene: Scene, min_simulated_s: float):
@@ -367,8 +370,10 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
         raise ValueError("the reduced model finds no drying end within process.duration: "
                          "nothing to validate")
     if S is None:
+        from coupling.studies.seed_pool import rounds
+
         S = choose_scaling(budget_s=budget_s, spent_s=time.perf_counter() - wall0,
-                           n_seeds=n_seeds, n_beads=scene.beads.count, dt=dt, rate=rate,
+                           seed_rounds=rounds(n_seeds), n_beads=scene.beads.count, dt=dt, rate=rate,
                            warmup_s=warmup_seconds(scene), drying_end_s=t_dry)
         if not math.isfinite(S):
             raise ValueError("the budget is too small for the DEM warm-up alone")

@@ -11,7 +11,7 @@ from coupling.studies.validate import DRY_MARGIN, BUDGET_SHARE_DEM, choose_scali
 
 
 def test_choose_scaling_fits_the_budget_exactly():
-    kw = dict(budget_s=1800.0, spent_s=100.0, n_seeds=3, n_beads=500, dt=2e-5, rate=2e6,
+    kw = dict(budget_s=1800.0, spent_s=100.0, seed_rounds=3, n_beads=500, dt=2e-5, rate=2e6,
               warmup_s=20.0, drying_end_s=3.6e5)
     S = choose_scaling(**kw)
     per_step = 500 / 2e6
@@ -20,6 +20,21 @@ def test_choose_scaling_fits_the_budget_exactly():
     # a budget smaller than the warm-ups cannot be met; a generous one needs no scaling
     assert choose_scaling(**{**kw, "budget_s": 150.0}) == math.inf
     assert choose_scaling(**{**kw, "budget_s": 1e12}) == 1.0
+    # 3 seeds side by side on 2 cores take two seeds' run times: S falls by 2/3
+    assert choose_scaling(**{**kw, "seed_rounds": 2, "budget_s": 1e4}) == pytest.approx(
+        (2 / 3) * choose_scaling(**{**kw, "budget_s": 1e4}) * (
+            (BUDGET_SHARE_DEM * 9900 - 3 * 20 / 2e-5 * 500 / 2e6)
+            / (BUDGET_SHARE_DEM * 9900 - 2 * 20 / 2e-5 * 500 / 2e6)), rel=1e-12)
+
+
+@pytest.mark.parametrize("cores, seeds, rounds", [(1, 3, 3), (2, 3, 2), (2, 4, 2), (2, 1, 1),
+                                                  (4, 3, 1), (3, 7, 3)])
+def test_seeds_side_by_side_take_ceil_seeds_over_cores_run_times(monkeypatch, cores, seeds,
+                                                                 rounds):
+    from coupling.studies import seed_pool
+
+    monkeypatch.setattr(seed_pool, "cores", lambda: cores)
+    assert seed_pool.rounds(seeds) == rounds
 
 
 def test_mean_curves_average_seeds_on_their_common_rows():
