@@ -11,6 +11,10 @@ import argparse
 import re
 import sys
 
+from coupling.statistics.window_length import (DEFAULT_RUN_REVOLUTIONS as _DEFAULT_REV,
+                                               ESTIMATE_WINDOW_REVOLUTIONS as _MIN_WINDOW_REV,
+                                               MIN_RUN_REVOLUTIONS as _MIN_RUN_REV)
+
 DURATION = "D"  # metavar of options that take a duration with its unit, e.g. "10 s"
 
 
@@ -96,10 +100,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--from", dest="from_dir", metavar="DIR",
                    help="--engine liggghts: make the statistics from the finished run in DIR")
     p.add_argument("--duration", metavar=DURATION,
-                   help="simulated time of the DEM run (default 3 drum revolutions: a detected "
-                        "warm-up of ~0.1-0.3 revolutions and a window of >= 2; 2 s at 0 rpm)")
+                   help=f"simulated time of the DEM run (default {_DEFAULT_REV:g} drum "
+                        "revolutions: a detected warm-up of ~0.1-0.3 revolutions and a window "
+                        f"of >= {_MIN_WINDOW_REV:g}, from which the estimate's drying and "
+                        "primary ends are within 1 %%; 2 s at 0 rpm)")
     p.add_argument("--allow-short", action="store_true",
-                   help="run a --duration under 2 drum revolutions (refused otherwise); the "
+                   help=f"run a --duration under {_MIN_RUN_REV:g} drum revolutions (refused "
+                        f"otherwise: its window would be under {_MIN_WINDOW_REV:g}); the "
                         "statistics are flagged short and every estimate on them says so")
 
     p = command("validate", "reduced model against full thermal DEM on the same scene")
@@ -190,7 +197,9 @@ CALIBRATE_EPILOG = """\
 Cost: the wall time is about beads x (duration / DEM step) x 162 ns (one thread of a 2-core
 AMD EPYC VM; a loaded machine takes 2-3x; the first run adds ~10-25 s of numba compilation).
 `lyodrum calibrate SCENE --help` prints the figures for SCENE. The paper scene (500 beads,
-6 rpm, 30 s by default): ~1.5e6 steps, ~2 min.
+6 rpm, 90 s by default): ~4.5e6 steps, ~6 min.
+Why 9 revolutions: windows of 8 keep the estimate's drying and primary ends within 1 % of long
+ones; shorter windows end early (2 revolutions: primary end -1.8 %; docs/validation.md §7).
 The file is also kept in the calibration cache ($LYODRUM_CACHE_DIR, default
 ~/.cache/lyodrum/calibrations), where estimate, sweep and validate find it for any scene of the
 same mechanics."""

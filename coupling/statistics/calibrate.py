@@ -25,11 +25,17 @@ from coupling.statistics.calibration import (DEFAULT_BRIDGING_S, contact_statist
 from coupling.dem_run.guard import run_contained
 from coupling.dem_run.stability import check_time_step
 from coupling.statistics.file import mechanics_of
+from coupling.statistics.window_length import (DEFAULT_RUN_REVOLUTIONS,
+                                               ESTIMATE_WINDOW_REVOLUTIONS, MIN_RUN_REVOLUTIONS)
 from dem.observers import ContactSampler, FlowSampler, PathSampler
 
 SAMPLE_S = 0.02  # [s simulated] the anchor's sampling interval
-DEFAULT_REVOLUTIONS = 3.0  # default run: warm-up (detected, ~0.1-0.3 rev) + >= 2 rev window
-MIN_REVOLUTIONS = 2.0  # a shorter run is refused unless --allow-short; a shorter window flagged
+#: a window shorter than this is flagged short, and a run too short for it (under
+#: MIN_RUN_REVOLUTIONS) refused unless --allow-short; the default run holds the detected warm-up
+#: (~0.1-0.3 revolutions) and such a window: the estimate's ends are within 1 % from here on
+#: (coupling.statistics.window_length)
+MIN_REVOLUTIONS = ESTIMATE_WINDOW_REVOLUTIONS
+DEFAULT_REVOLUTIONS = DEFAULT_RUN_REVOLUTIONS
 STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
 BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
@@ -327,13 +333,16 @@ def window_statistics(scene, params, window, paths, run: dict, *, requested_s: f
 
 
 def check_duration(scene, duration: float | None, allow_short: bool) -> None:
-    """Refuse a run shorter than MIN_REVOLUTIONS unless asked for (InputError, exit 2)."""
+    """Refuse a run too short for a window of MIN_REVOLUTIONS (under MIN_RUN_REVOLUTIONS) unless
+    asked for (InputError, exit 2)."""
     if duration is None or allow_short:
         return
     rev = revolutions(scene, float(duration))
-    if rev < MIN_REVOLUTIONS:
+    if rev < MIN_RUN_REVOLUTIONS:
+        period = 2 * math.pi / abs(scene.drum.speed)
         raise InputError("--duration", (), f"{duration:g} s is {rev:.2g} drum revolutions at "
                          f"{scene.drum.speed * 60 / (2 * math.pi):g} rpm: a calibration window "
-                         f"needs at least {MIN_REVOLUTIONS:g} ({MIN_REVOLUTIONS * 2 * math.pi / abs(scene.drum.speed):.3g} s; "
+                         f"needs at least {MIN_REVOLUTIONS:g} (the estimate's ends within 1 %), "
+                         f"a run at least {MIN_RUN_REVOLUTIONS:g} ({MIN_RUN_REVOLUTIONS * period:.3g} s; "
                          f"default {default_duration(scene):.3g} s); --allow-short runs it anyway "
                          "and flags the statistics as short")

@@ -169,7 +169,12 @@ def short_window_notes(stats, path) -> list[str]:
     p = stats.provenance or {}
     if not p.get("short_window"):
         return []
+    from coupling.statistics.window_length import (ESTIMATE_WINDOW_REVOLUTIONS,
+                                                   short_window_effect)
+
     rev = p.get("window_revolutions")
     return [f"short calibration: the statistics window of {path} is "
-            f"{'?' if rev is None else f'{rev:.2g}'} drum revolutions (< 2): the bed's slow "
-            "mixing is cut short; recalibrate with the default --duration"]
+            f"{'?' if rev is None else f'{rev:.2g}'} drum revolutions "
+            f"(< {ESTIMATE_WINDOW_REVOLUTIONS:g}): the bed's slow mixing is cut short and the "
+            f"batch ends come out early ({short_window_effect(rev)}); recalibrate with the "
+            "default --duration"]

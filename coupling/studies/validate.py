@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from coupling.statistics.window_length import (CALIBRATION_WARMUP_REVOLUTIONS,
+                                               VALIDATE_WINDOW_REVOLUTIONS)
 from coupling.estimate import batch as batch_mod
 from coupling.studies.compare import curve_differences, relative_error, relative_standard_error
 from coupling.dem_run.guard import run_contained
@@ -39,10 +41,10 @@ DEFAULT_SEEDS = 3
 BUDGET_SHARE_DEM = 0.75  # of the budget left after calibration; the rest is slack
 DRY_MARGIN = 1.5  # the DEM may run this much beyond the reduced estimate of the drying end
 # The reduced model replays the calibration window's contacts in a scaled run and cuts the bed's
-# memory at the window's length: on the paper bed a 50 s (5 revolution) window dried 3 % early
-# with T_mean 2.8 K off, a 100 s one within 1 % and 1.3 K (benchmarks/README.md). Warm-up
-# detection keeps what is steady of it.
-CALIBRATION_REVOLUTIONS = 11.0
+# memory at the window's length: the replay's ends fall within 3 % of the DEM from a window of
+# 16 revolutions on (8: -3.4 % on the paper scene at S = 1e4; coupling.statistics.window_length).
+# The run adds the warm-up its detection discards.
+CALIBRATION_REVOLUTIONS = VALIDATE_WINDOW_REVOLUTIONS + CALIBRATION_WARMUP_REVOLUTIONS
 
 
 def with_scaling(scene: Scene, S: float) -> Scene:

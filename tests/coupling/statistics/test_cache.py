@@ -185,14 +185,15 @@ def test_calibrate_help_shows_the_default_duration_and_expected_wall_time():
     rc, out, err = lyodrum("calibrate", PAPER, "--help")
     assert rc == 0
     c = expected_cost(load(PAPER))
-    # paper: 3 revolutions at 6 rpm = 30 s; 30 s / dt steps x 500 beads x 162 ns
-    assert c["duration_s"] == pytest.approx(30.0)
-    assert c["wall_s"] == pytest.approx(30.0 / c["time_step_s"] * 500 * NS_PER_BEAD_STEP * 1e-9)
+    # paper: 9 revolutions at 6 rpm = 90 s (a window of 8 and the warm-up,
+    # coupling.statistics.window_length); 90 s / dt steps x 500 beads x 162 ns
+    assert c["duration_s"] == pytest.approx(90.0)
+    assert c["wall_s"] == pytest.approx(90.0 / c["time_step_s"] * 500 * NS_PER_BEAD_STEP * 1e-9)
     text = " ".join(out.split())
-    assert "default --duration 30 s (3 revolutions)" in text
+    assert "default --duration 90 s (9 revolutions)" in text
     assert f"expected wall time ~{c['wall_s']:.0f} s" in text and "AMD EPYC" in text
     rc, out, _ = lyodrum("calibrate", "--help")  # without a scene: the rule, not the figures
-    assert rc == 0 and "162 ns" in out and "default 3 drum revolutions" in " ".join(out.split())
+    assert rc == 0 and "162 ns" in out and "default 9 drum revolutions" in " ".join(out.split())
 
 
 def test_a_short_calibration_is_refused_before_any_run(tmp_path):
@@ -201,6 +202,8 @@ def test_a_short_calibration_is_refused_before_any_run(tmp_path):
     assert rc == 2 and not out.exists()
     assert err.strip().count("\n") == 0
     assert err.startswith("--duration: 15 s is 1.5 drum revolutions") and "--allow-short" in err
+    # the window the estimate's ends need (8 revolutions) and the run that holds it (8.5)
+    assert "at least 8 " in err and "a run at least 8.5 (85 s" in err
 
 
 def test_an_allowed_short_calibration_is_flagged_and_every_estimate_says_so(tmp_path):
@@ -223,7 +226,8 @@ def test_an_allowed_short_calibration_is_flagged_and_every_estimate_says_so(tmp_
                                  "reduced.replicates=2", "process.duration=1 h"])
     assert cc.lookup(scene) is not None
     notes = run_reduced(scene).summary["notes"]
-    assert any(n.startswith("short calibration:") and "< 2" in n for n in notes), notes
+    assert any(n.startswith("short calibration:") and "< 8" in n and "-2.4 %" in n
+               for n in notes), notes
     # a record without the flag (the shipped files) has no such note
     notes = run_reduced(load(SMALL, QUICK)).summary["notes"]
     assert not any("short calibration" in n for n in notes)
@@ -233,9 +237,9 @@ def test_check_duration_boundaries():
     with pytest.raises(InputError, match="--allow-short"):
         from coupling.statistics.calibrate import check_duration
 
-        check_duration(load(PAPER), 19.9, False)
+        check_duration(load(PAPER), 84.9, False)
     from coupling.statistics.calibrate import check_duration
 
-    check_duration(load(PAPER), 20.0, False)  # exactly 2 revolutions
+    check_duration(load(PAPER), 85.0, False)  # exactly 8.5 revolutions: a window of 8 and more
     check_duration(load(PAPER), 1.0, True)
     check_duration(load(PAPER, ["drum.speed=0 rpm"]), 1.0, False)  # a bed at rest

@@ -61,8 +61,8 @@ def test_record_is_complete_and_consistent(two_seeds, tmp_path):
 
 def test_a_calibration_whose_samples_cannot_fit_is_refused_before_the_run(monkeypatch):
     """~250 bytes per sampled bead-frame at the peak (benchmarks/stats_file_size.py): 50,000
-    beads over the default 3 revolutions (1500 frames) are ~19 GB, refused on an 8 GiB budget
-    before any DEM step (the 64 bytes assumed before let it start: 4.8 GB)."""
+    beads over the default 9 revolutions (4500 frames) are ~56 GB, refused on an 8 GiB budget
+    before any DEM step (the 64 bytes assumed before let 3 revolutions start: 4.8 GB)."""
     from coupling import sizes
     from coupling.dem_run import setup
     from coupling.errors import InputError
@@ -77,7 +77,7 @@ def test_a_calibration_whose_samples_cannot_fit_is_refused_before_the_run(monkey
     with pytest.raises(InputError) as e:
         calibrate(big, progress=False)
     assert e.value.file == "--duration" and "frames of 50000 beads" in e.value.reason
-    assert default_duration(big) / 0.02 * 50000 * PEAK_BYTES_PER_BEAD_FRAME > 18e9
+    assert default_duration(big) / 0.02 * 50000 * PEAK_BYTES_PER_BEAD_FRAME > 55e9
     # the paper bed passes the check (and reaches the DEM, stopped here)
     with pytest.raises(AssertionError, match="the DEM started"):
         calibrate(load(PAPER), progress=False)
