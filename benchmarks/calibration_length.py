@@ -180,6 +180,30 @@ def summarise(runs: list[dict], refs: dict, lengths: list[float]) -> dict:
     return out
 
 
+#: the target a calibration's default is set from: the S = 1 estimate (what users get) within
+#: TARGET of the longest windows' mean, as the RMS error of one window, on both scenes
+TARGET = 0.01
+ESTIMATE_CASES = ("paper S=1", "gasrad S=1")
+#: and the one `validate` calibrates for: its replay at the DEM's S within VALIDATE_TARGET of
+#: the DEM (the mean over the windows, beside their scatter): the low-S acceptance of issue 15
+VALIDATE_TARGET = 0.03
+VALIDATE_CASES = ("paper S=1e4 replay", "gasrad S=30 replay")
+
+
+def shortest_within(summary: dict, cases, target: float, what: str) -> dict:
+    """The shortest window length whose `what` (``rms_error`` or |``mean_error``|) of both ends
+    is within `target` in every one of `cases`, and the figures it was chosen on."""
+    lengths = sorted({float(L) for c in cases for e in summary[c].values()
+                      for L in e["by_window_revolutions"]})
+    for L in lengths:
+        figs = {c: {k: summary[c][k]["by_window_revolutions"].get(f"{L:g}", {}).get(what)
+                    for k in ENDS} for c in cases}
+        if all(v is not None and abs(v) <= target for f in figs.values() for v in f.values()):
+            return {"revolutions": L, "target": target, "criterion": what, "cases": list(cases),
+                    "figures": figs}
+    return {"revolutions": None, "target": target, "criterion": what, "cases": list(cases)}
+
+
 def budget_check(work: Path, lengths: list[float], windows: dict) -> dict:
     """Per L, the estimate's own error budget for the window (`coupling.estimate.error_budget.
     window_error`: a 95 % half-width from the file's sampling errors), mean over the windows:
@@ -263,11 +287,15 @@ def main() -> None:
                   flush=True)
     summary = summarise(runs, refs, lengths)
     budget = budget_check(work, lengths, info["windows"])
+    choice = {"estimate": shortest_within(summary, ESTIMATE_CASES, TARGET, "rms_error"),
+              "validate": shortest_within(summary, VALIDATE_CASES, VALIDATE_TARGET,
+                                          "mean_error")}
     plot(summary, lengths, RESULTS / "calibration_length.png")
     bench_record.write("calibration_length", {
         "dem": info, "references": refs, "cases": [list(c) for c in CASES],
-        "reduced_wall_s": time.perf_counter() - t, "summary": summary,
-        "error_budget_window": budget},
+        "reduced_wall_s_sum": sum(r["wall_s"] for r in runs),
+        "reduced_wall_s_this_invocation": time.perf_counter() - t, "summary": summary,
+        "error_budget_window": budget, "window_choice": choice},
         RESULTS / "calibration_length.json")
     for case, table in summary.items():
         for key in ENDS:

@@ -36,8 +36,11 @@ CALIBRATION_WARMUP_REVOLUTIONS = 1.0
 def short_window_effect(revolutions: float | None) -> str:
     """What the study measured for a window this short, for the note an estimate carries."""
     measured = ((1.0, "-2.4 %"), (2.0, "-1.8 %"), (4.0, "-1.1 %"))
-    worst = next((text for rev, text in measured if revolutions is not None
-                  and revolutions <= rev), measured[0][1])
+    if revolutions is None:  # unknown: the shortest measured
+        worst = measured[0][1]
+    else:  # the window measured next below this one (up to 8, windows of 4 were the next)
+        worst = next((text for rev, text in reversed(measured) if revolutions >= rev),
+                     measured[0][1])
     return (f"windows of this length moved the primary drying end by up to {worst} on the "
             f"paper scene with the gas gap and radiation ({STUDY})")
 
