@@ -127,7 +127,7 @@ def make_windows(scene, revolutions: float, lengths: list[float], max_windows: i
         print(f"windows of {L:g} revolutions: {n} written", flush=True)
     info = {"dem_wall_s": dem_wall, "simulated_s": duration, "warmup_s": start * samples.dt,
             "steady_state_found": steady, "frames": samples.n_frames, "revolutions": revolutions,
-            "windows": plan, "revolutions_detected": revs(scene, duration),
+            "windows": plan, "run_revolutions": revs(scene, duration),
             "particle_steps_per_s": run["dem"]["particle_steps_per_s"]}
     info_path.write_text(json.dumps(info, indent=1))
     return info
@@ -301,8 +301,8 @@ def main() -> None:
     for case, table in summary.items():
         for key in ENDS:
             per = table[key]["by_window_revolutions"]
-            row = "  ".join(f"{L}: {100 * v['mean_error']:+.1f}±{100 * (v['sd_between_windows'] or 0):.1f}"
-                            for L, v in per.items())
+            row = "  ".join(f"{L}: {100 * v['mean_error']:+.1f}"
+                            f"±{100 * (v['sd_between_windows'] or 0):.1f}" for L, v in per.items())
             print(f"{case:22s} {key:22s} {row}")
 
 

@@ -343,6 +343,7 @@ def check_duration(scene, duration: float | None, allow_short: bool) -> None:
         raise InputError("--duration", (), f"{duration:g} s is {rev:.2g} drum revolutions at "
                          f"{scene.drum.speed * 60 / (2 * math.pi):g} rpm: a calibration window "
                          f"needs at least {MIN_REVOLUTIONS:g} (the estimate's ends within 1 %), "
-                         f"a run at least {MIN_RUN_REVOLUTIONS:g} ({MIN_RUN_REVOLUTIONS * period:.3g} s; "
+                         f"a run at least {MIN_RUN_REVOLUTIONS:g} "
+                         f"({MIN_RUN_REVOLUTIONS * period:.3g} s; "
                          f"default {default_duration(scene):.3g} s); --allow-short runs it anyway "
                          "and flags the statistics as short")

@@ -31,6 +31,9 @@ VALIDATE_TARGET = 0.03
 #: scenes) with room to spare. A run shorter than the window + half of this is refused
 #: unless asked for.
 CALIBRATION_WARMUP_REVOLUTIONS = 1.0
+#: `calibrate`'s default run and the shortest it runs without --allow-short
+DEFAULT_RUN_REVOLUTIONS = ESTIMATE_WINDOW_REVOLUTIONS + CALIBRATION_WARMUP_REVOLUTIONS
+MIN_RUN_REVOLUTIONS = ESTIMATE_WINDOW_REVOLUTIONS + 0.5 * CALIBRATION_WARMUP_REVOLUTIONS
 
 
 def short_window_effect(revolutions: float | None) -> str:
@@ -44,7 +47,3 @@ def short_window_effect(revolutions: float | None) -> str:
     return (f"windows of this length moved the primary drying end by up to {worst} on the "
             f"paper scene with the gas gap and radiation ({STUDY})")
 
-
-#: `calibrate`'s default run and the shortest it runs without --allow-short
-DEFAULT_RUN_REVOLUTIONS = ESTIMATE_WINDOW_REVOLUTIONS + CALIBRATION_WARMUP_REVOLUTIONS
-MIN_RUN_REVOLUTIONS = ESTIMATE_WINDOW_REVOLUTIONS + 0.5 * CALIBRATION_WARMUP_REVOLUTIONS

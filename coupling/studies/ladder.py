@@ -29,6 +29,7 @@ import numpy as np
 
 from coupling.errors import InputError
 from coupling.estimate.reduced_run import run_reduced
+from coupling.studies.seed_pool import rounds
 from coupling.studies.validate import (DRY_MARGIN, calibrated, compare, dem_runs, reduced_at,
                                        warmup_seconds)
 
@@ -42,8 +43,6 @@ def ladder_cost_s(scene, scalings, n_seeds: int, t_dry: float, rate: float, dt: 
     """Wall seconds the DEM runs of the ladder need (none stored): per S, the seeds side by side
     on the cores (`coupling.studies.seed_pool.rounds` seeds' run times) x (warm-up + DRY_MARGIN
     x drying end / S) / dt x N / rate."""
-    from coupling.studies.seed_pool import rounds
-
     per_step = scene.beads.count / rate
     return sum(rounds(n_seeds) * (warmup_seconds(scene) + DRY_MARGIN * t_dry / S) / dt * per_step
                for S in scalings)

@@ -2,9 +2,10 @@
 
 Why: on the 2-core machine two seeds of the paper scene side by side took 154 s against 257 s
 one after the other on two threads each (x1.67): the threads of one run give the paper bed only
-~1.2x (benchmarks/dem_threads.py, docs/commands.md "Large beds: spatial order and threads"). Each worker runs on one numba
-thread (`numba.set_num_threads(1)`), so that no worker's threads wait on another's. A worker ignores SIGINT: Ctrl-C reaches
-the parent, which stops the workers; the seeds finished by then are stored already.
+~1.2x (benchmarks/dem_threads.py, docs/commands.md "Large beds: spatial order and threads").
+Each worker runs on one numba thread (`numba.set_num_threads(1)`), so that no worker's threads
+wait on another's. A worker ignores SIGINT: Ctrl-C reaches the parent, which stops the workers;
+the seeds finished by then are stored already.
 """
 from __future__ import annotations
 

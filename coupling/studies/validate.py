@@ -28,6 +28,7 @@ from coupling.statistics.window_length import (CALIBRATION_WARMUP_REVOLUTIONS,
                                                VALIDATE_WINDOW_REVOLUTIONS)
 from coupling.estimate import batch as batch_mod
 from coupling.studies.compare import curve_differences, relative_error, relative_standard_error
+from coupling.studies.seed_pool import rounds, run_seeds
 from coupling.dem_run.guard import run_contained
 from coupling.dem_run.stability import check_time_step
 from coupling.estimate.indicators import indicators
@@ -146,7 +147,6 @@ def minimum_wall_time(scene: Scene, n_seeds: int = DEFAULT_SEEDS) -> tuple[float
     the cores, `coupling.studies.seed_pool.rounds`), at the scene's measured DEM rate (its
     statistics file) or `FASTEST_DEM_RATE`, whichever is faster."""
     from coupling.statistics.calibrate import default_duration
-    from coupling.studies.seed_pool import rounds
 
     dt = scene.resolved.mechanics[0].dt
     w = abs(scene.drum.speed)
@@ -221,7 +221,6 @@ def dem_runs(scene: Scene, S: float, n_seeds: int, max_process: float, every: fl
     The seeds still to run go side by side on the machine's cores
     (`coupling.studies.seed_pool`)."""
     from coupling.studies.dem_store import load_run, save_run
-    from coupling.studies.seed_pool import run_seeds
 
     seeds = [scene.beads.seed + 1000 * (k + 1) for k in range(n_seeds)]
     done, notes = {}, []
@@ -372,11 +371,9 @@ def validate(scene: Scene, *, budget_s: float = 1800.0, n_seeds: int = DEFAULT_S
         raise ValueError("the reduced model finds no drying end within process.duration: "
                          "nothing to validate")
     if S is None:
-        from coupling.studies.seed_pool import rounds
-
         S = choose_scaling(budget_s=budget_s, spent_s=time.perf_counter() - wall0,
-                           seed_rounds=rounds(n_seeds), n_beads=scene.beads.count, dt=dt, rate=rate,
-                           warmup_s=warmup_seconds(scene), drying_end_s=t_dry)
+                           seed_rounds=rounds(n_seeds), n_beads=scene.beads.count, dt=dt,
+                           rate=rate, warmup_s=warmup_seconds(scene), drying_end_s=t_dry)
         if not math.isfinite(S):
             raise ValueError("the budget is too small for the DEM warm-up alone")
     log(f"validate: thermal time scaling S = {S:.4g} (reduced estimate of the drying end at "
