@@ -103,7 +103,8 @@ def stats_file_size_rows(figures) -> dict:
              f"{r['file_bytes'] / r['bead_frames']:.2f}", f"{r['peak_rss_bytes'] / 2 ** 20:,.0f}"]
             for r in figures["calibrations"]]
     p = figures["projection"]
-    rows.append([f"**{p['beads']:,}** (fit)", "—", "3 revolutions", f"{p['frames']:,}",
+    rows.append([f"**{p['beads']:,}** (fit)", "—", f"{p.get('revolutions', 3):g} revolutions",
+                 f"{p['frames']:,}",
                  f"{p['beads'] * p['frames']:,}",
                  f"**{p['file_MB']:.0f}** ({p['file_MB_uncapped']:.0f} without the network cap)",
                  "—",

@@ -13,9 +13,9 @@
    `/usr/bin/time -v`: the file's size and parts and the peak resident memory. Both are fitted
    as `a + b * beads + c * bead-frames` (the file by the window's frames, the memory by the
    frames sampled, warm-up included) and projected to 50,000 beads over the default
-   calibration length (3 drum revolutions: 30 s at 6 rpm, 1500 frames at 0.02 s, taken as
-   the window too: an upper bound).
-Writes `results/stats_file_size.json`. ~10 min on the 2-core machine (the 5,000-bead run
+   calibration length (9 drum revolutions: 90 s at 6 rpm, 4500 frames at 0.02 s, taken as
+   the window too: an upper bound), with the bead-frames such a bed may sample within 4 GiB.
+Writes `results/stats_file_size.json`. ~25 min on the 2-core machine (the 5,000-bead runs
 most of it).
 
 `--compare`: are the results the same on the rewritten paper file? `lyodrum estimate` of the
@@ -39,14 +39,18 @@ import bench_record  # noqa: E402  (a sibling: scripts run as benchmarks/X.py)
 
 import numpy as np
 
+from coupling.statistics.window_length import DEFAULT_RUN_REVOLUTIONS
+
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
 STATS = ROOT / "scenes" / "paper_drum.stats.json"
 #: the last commit whose paper file is version 1 (before the packing of issue 19 item 5)
 OLD_COMMIT = "bafe251"
-#: the projection: 50,000 beads over the default calibration (3 revolutions at 6 rpm)
+#: the projection: 50,000 beads over the default calibration of the paper's drum (6 rpm:
+#: 10 s a revolution), the window taken as the whole run (an upper bound)
 TARGET_BEADS = 50_000
-TARGET_FRAMES = 1500
+TARGET_REVOLUTIONS = DEFAULT_RUN_REVOLUTIONS
+TARGET_FRAMES = int(round(TARGET_REVOLUTIONS * 10.0 / 0.02))
 LIMITS = {"file_MB": 200.0, "peak_rss_GiB": 4.0}
 SAMPLING_S = 0.02  # the paper's sampling interval (coupling.statistics.calibrate)
 LISTS = (("pairs", "lifetime_s"), ("pairs", "a_m"), ("wall", "episode_s"),
@@ -195,7 +199,9 @@ def compare() -> dict:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--runs", default="500:3,2000:3,5000:3,2000:6",
+    # the longer runs hold more pair samples than one block of the per-pair reduction
+    # (reduced.bead_blocks.MAX_BLOCK_SAMPLES), as every large bed does
+    ap.add_argument("--runs", default="500:3,2000:3,2000:12,5000:6,5000:12",
                     help="BEADS:SIMULATED_SECONDS,...")
     ap.add_argument("--compare", action="store_true",
                     help="the estimates and revalidations on the old and the new paper file")
@@ -242,6 +248,10 @@ def projection(rows) -> dict:
         "file_MB_uncapped": size["projected"] / 1e6,
         "network_bead_frames_kept": kept, "file_MB": capped / 1e6,
         "peak_rss_GiB": rss["projected"] / 2 ** 30,
+        "revolutions": TARGET_REVOLUTIONS,
+        # what a 50,000-bead calibration may sample within the memory limit
+        "bead_frames_within_memory_limit": (LIMITS["peak_rss_GiB"] * 2 ** 30 - rss["a"])
+        / rss["c_per_bead_frame"],
         "limits": LIMITS,
         "within_limits": {"file": capped / 1e6 < LIMITS["file_MB"],
                           "memory": rss["projected"] / 2 ** 30 < LIMITS["peak_rss_GiB"]},

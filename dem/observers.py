@@ -23,11 +23,12 @@ import numpy as np
 class ContactSamples:
     dt: float  # [s simulated] sampling interval
     t0: float  # [s simulated] time of the first sample
+    # float32 forces and int32 indices as a sampler takes them (other engines may give wider)
     wall_F: np.ndarray  # (n_frames, n_beads) [N] cylinder elastic normal force, 0 = no contact
     cap_F: np.ndarray  # (n_frames, n_beads) [N] end-cap elastic normal force (sum of both caps)
-    pair_frame: np.ndarray  # (n_pairs,) int64 frame of each sampled bead-bead contact
-    pair_i: np.ndarray  # (n_pairs,) int64, i < j
-    pair_j: np.ndarray  # (n_pairs,) int64
+    pair_frame: np.ndarray  # (n_pairs,) int32 frame of each sampled bead-bead contact
+    pair_i: np.ndarray  # (n_pairs,) int32, i < j
+    pair_j: np.ndarray  # (n_pairs,) int32
     pair_F: np.ndarray  # (n_pairs,) [N] elastic normal force (> 0)
 
     @property
@@ -62,10 +63,10 @@ class PathSamples:
     cyl_code: np.ndarray  # (n_frames, n_beads) uint8 gap code to the cylinder
     cap_code: np.ndarray  # (n_frames, n_beads) uint8 gap code to the nearer end cap
     flags: np.ndarray  # (n_frames, n_beads) uint8 layer flags (dem.thermal.path_geometry)
-    near_frame: np.ndarray  # (k,) int64 frame of each near pair (surfaces < cutoff apart)
-    near_i: np.ndarray  # (k,) int64, i < j
+    near_frame: np.ndarray  # (k,) int32 frame of each near pair (surfaces < cutoff apart)
+    near_i: np.ndarray  # (k,) int32, i < j
     near_j: np.ndarray
-    near_h: np.ndarray  # (k,) [m] surface gap, 0 when touching
+    near_h: np.ndarray  # (k,) [m] surface gap (float32), 0 when touching
     # impacts (collisional conduction): contacts touching at a sample but not at the previous
     # one, each with Sun & Chen's heat times 1/b and its sampling weight (`PathSampler`);
     # None when not sampled
@@ -178,6 +179,20 @@ class Observer:
         self.count = int(state["count"])
 
 
+def _joiner(sampler, release: bool):
+    """`take(name, dtype)`: the sampler's list `name` of per-frame blocks joined (stacked
+    into frames x beads when `dtype` is None, else concatenated); with `release` the list is
+    dropped once joined."""
+    def take(name: str, dtype):
+        blocks = getattr(sampler, name)
+        if release:
+            setattr(sampler, name, [])
+        if dtype is None:
+            return np.stack(blocks)
+        return np.concatenate(blocks) if blocks else np.zeros(0, dtype)
+    return take
+
+
 class ContactSampler(Observer):
     """Samples every bead's wall forces and every bead-bead contact (`ContactSamples`).
 
@@ -205,19 +220,19 @@ class ContactSampler(Observer):
         self.pF.append(c.pair_F_n[on].astype(np.float32))
         self.pf.append(np.full(int(on.sum()), self.count, np.int32))
 
-    def samples(self) -> ContactSamples:
-        """Everything sampled so far."""
-        n = len(self.wall)
-        if n == 0:
+    def samples(self, release: bool = False) -> ContactSamples:
+        """Everything sampled so far; with `release` the sampler lets go of its blocks one
+        field at a time as it joins them (it is empty afterwards), so that the join never holds
+        two copies of every sample (a calibration's peak memory)."""
+        if not self.wall:
             raise ValueError("no contact samples taken")
-        cat = lambda xs, dt: np.concatenate(xs) if xs else np.zeros(0, dt)  # noqa: E731
+        take = _joiner(self, release)
+        # kept as sampled (float32, int32): widening them doubled a calibration's peak memory;
+        # the reduction widens what it computes with, a selection at a time
         return ContactSamples(
-            dt=self.period, t0=self.t0, wall_F=np.stack(self.wall).astype(float),
-            cap_F=np.stack(self.cap).astype(float),
-            pair_frame=cat(self.pf, np.int32).astype(np.int64),
-            pair_i=cat(self.pi, np.int32).astype(np.int64),
-            pair_j=cat(self.pj, np.int32).astype(np.int64),
-            pair_F=cat(self.pF, np.float32).astype(float))
+            dt=self.period, t0=self.t0, wall_F=take("wall", None), cap_F=take("cap", None),
+            pair_frame=take("pf", np.int32), pair_i=take("pi", np.int32),
+            pair_j=take("pj", np.int32), pair_F=take("pF", np.float32))
 
     def get_state(self) -> dict:
         return {"count": self.count, "t0": self.t0, "wall": list(self.wall), "cap": list(self.cap),
@@ -313,18 +328,17 @@ class PathSampler(Observer):
                             (np.full(new.size, self.count, np.int32), new, gp[:, 0], gp[:, 1]))
         self.prev_wall, self.prev_keys = touch.copy(), keys
 
-    def samples(self) -> PathSamples:
+    def samples(self, release: bool = False) -> PathSamples:
+        """Everything sampled so far (`release`: as `ContactSampler.samples`)."""
         if not self.cyl:
             raise ValueError("no path samples taken")
-        cat = lambda xs, dt: np.concatenate(xs) if xs else np.zeros(0, dt)  # noqa: E731
         last_wall, last_pair = self._last()
+        take = _joiner(self, release)
         return PathSamples(
-            dt=self.period, cutoff=self.cutoff, cyl_code=np.stack(self.cyl),
-            cap_code=np.stack(self.cap), flags=np.stack(self.flags),
-            near_frame=cat(self.nf, np.int32).astype(np.int64),
-            near_i=cat(self.ni, np.int32).astype(np.int64),
-            near_j=cat(self.nj, np.int32).astype(np.int64),
-            near_h=cat(self.nh, np.float32).astype(float),
+            dt=self.period, cutoff=self.cutoff, cyl_code=take("cyl", None),
+            cap_code=take("cap", None), flags=take("flags", None),
+            near_frame=take("nf", np.int32), near_i=take("ni", np.int32),
+            near_j=take("nj", np.int32), near_h=take("nh", np.float32),
             wall_impacts=self._joined(self.wimp, (np.int32, np.int32, np.uint8, np.float32),
                                       last_wall),
             pair_impacts=self._joined(self.pimp, (np.int32, np.int32, np.int32, np.float32),

@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from reduced import network_streams, packing
+from reduced.bead_blocks import by_bead_blocks
 
 
 @dataclass(frozen=True)
@@ -245,7 +246,13 @@ def _wall_runs(a: np.ndarray, nbridge: int):
 
 
 def pair_runs(frame, i, j, a, n_beads: int, nbridge: int = 0):
-    """Runs of each bead pair's contact with its mean 2a: i, j, f0, f1, g (as `_runs`)."""
+    """Runs of each bead pair's contact with its mean 2a: i, j, f0, f1, g (as `_runs`), a
+    block of beads at a time (`reduced.bead_blocks`)."""
+    return by_bead_blocks(lambda i, j, f, a: _pair_runs(f, i, j, a, n_beads, nbridge),
+                          i, j, frame, a, n_beads=n_beads)
+
+
+def _pair_runs(frame, i, j, a, n_beads: int, nbridge: int):
     key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
     kk, f0, f1, g = _runs(key, np.asarray(frame, np.int64), np.asarray(a, float), nbridge)
     return ((kk // n_beads).astype(np.int32), (kk % n_beads).astype(np.int32),
@@ -254,7 +261,13 @@ def pair_runs(frame, i, j, a, n_beads: int, nbridge: int = 0):
 
 def near_runs(frame, i, j, h, n_beads: int, nbridge: int = 0):
     """Runs of each near pair (bridging gaps of at most `nbridge` frames): i, j, f0, f1, the
-    fraction w of the run's frames sampled inside the cut-off and the mean gap h over those."""
+    fraction w of the run's frames sampled inside the cut-off and the mean gap h over those;
+    a block of beads at a time (`reduced.bead_blocks`)."""
+    return by_bead_blocks(lambda i, j, f, h: _near_runs(f, i, j, h, n_beads, nbridge),
+                          i, j, frame, h, n_beads=n_beads)
+
+
+def _near_runs(frame, i, j, h, n_beads: int, nbridge: int):
     frame = np.asarray(frame, np.int64)
     key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
     order = np.lexsort((frame, key))

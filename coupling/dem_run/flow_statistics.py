@@ -106,7 +106,7 @@ def flow_statistics(samples: ContactSamples, flow: dict, *, n_batches: int = DEF
 
 
 def _mean(x) -> float:
-    return float(np.mean(x)) if np.size(x) else math.nan
+    return float(np.mean(np.asarray(x, float))) if np.size(x) else math.nan
 
 
 def _median(x) -> float:

@@ -270,13 +270,13 @@ def reduce_samples(scene, params, samplers: list, run: dict, *, requested_s: flo
     segregation index from `segregation` (its `dem.segregation.SegregationSampler`, or None)."""
     sampler, flow, path_sampler = samplers
     samplers.clear()
-    samples = sampler.samples()
-    del sampler  # its float32/int32 blocks: samples holds them widened (peak memory)
+    samples = sampler.samples(release=True)
+    del sampler
     start, steady, block = detect_warmup(samples, flow.table(), scene)
     n_sampled, t0 = samples.n_frames, samples.t0
     window = samples.frames(start, n_sampled)
     del samples  # the window copies the pairs it keeps; the dense forces are shared views
-    paths = path_sampler.samples().frames(start, n_sampled)
+    paths = path_sampler.samples(release=True).frames(start, n_sampled)
     del path_sampler
     info = {"steady_state_found": steady, "block_s": block * window.dt,
             "discarded_s": window.t0 - t0}

@@ -66,8 +66,9 @@ def cylinder_effective_radius(R: float, R_drum: float) -> float:
 
 
 def hertz_radius(F_n, R_eff: float, E_eff: float):
-    """Hertz contact radius `a = (3 F_n R* / (4 E*))^(1/3)` [m]; `F_n` clipped at zero."""
-    return np.cbrt(3.0 * np.maximum(F_n, 0.0) * R_eff / (4.0 * E_eff))
+    """Hertz contact radius `a = (3 F_n R* / (4 E*))^(1/3)` [m]; `F_n` clipped at zero and
+    widened to float64 (float32 samples would otherwise keep float32)."""
+    return np.cbrt(3.0 * np.maximum(np.asarray(F_n, float), 0.0) * R_eff / (4.0 * E_eff))
 
 
 def contact_statistics(samples: ContactSamples, *, R: float, R_drum: float, E_bead: float,

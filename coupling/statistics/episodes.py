@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from reduced.bead_blocks import by_bead_blocks
 from reduced.statistics_record import EpisodeStatistics
 
 #: At most this many bead-bead radius samples are stored (evenly thinned).
@@ -78,7 +79,14 @@ def pair_lifetimes(frame, i, j, n_beads: int, n_frames: int, dt: float, nbridge:
 
     A pair's contact is a run of frames where it is sampled in contact, gaps of at most
     `nbridge` frames bridged; runs touching the window's first or last frame are censored.
+    Taken a block of beads at a time (`reduced.bead_blocks`): (lifetimes, starts, censored).
     """
+    return by_bead_blocks(
+        lambda i, j, f: _pair_lifetimes(f, i, j, n_beads, n_frames, dt, nbridge),
+        i, j, frame, n_beads=n_beads)
+
+
+def _pair_lifetimes(frame, i, j, n_beads: int, n_frames: int, dt: float, nbridge: int):
     key = np.minimum(i, j).astype(np.int64) * n_beads + np.maximum(i, j)
     order = np.lexsort((frame, key))
     k, f = key[order], np.asarray(frame, np.int64)[order]
@@ -96,6 +104,7 @@ def pair_lifetimes(frame, i, j, n_beads: int, n_frames: int, dt: float, nbridge:
 # ------------------------------------------------------------------ summaries
 def force_percentiles(F: np.ndarray) -> dict[str, float]:
     """p10, p50, p90 and mean of per-contact normal forces [N] (NaN when none)."""
+    F = np.asarray(F, float)
     if F.size == 0:
         return {"p10": math.nan, "p50": math.nan, "p90": math.nan, "mean": math.nan}
     p10, p50, p90 = np.percentile(F, [10, 50, 90])
@@ -145,7 +154,7 @@ def wall_statistics(a, F, dt, nbridge, edges, errors, name):
         t = touch[lo:hi]
         per["contact_fraction"].append(t.mean())
         per["mean_a_m"].append(a[lo:hi][t].mean() if t.any() else math.nan)
-        per["force_mean_N"].append(F[lo:hi][t].mean() if t.any() else math.nan)
+        per["force_mean_N"].append(F[lo:hi][t].astype(float).mean() if t.any() else math.nan)
         m = (ep["episode_start"] >= lo) & (ep["episode_start"] < hi)
         per["episode_mean_s"].append(mean_or_nan(ep["episode_s"][m]))
         g = (ep["gap_start"] >= lo) & (ep["gap_start"] < hi)
