@@ -57,7 +57,8 @@ takes seconds to a minute on a loaded 2-core machine (`accuracy` the longest). W
   so the study it runs, `coupling.studies.validate.validate`, is called with S given. These
   30 beads are not the 100 of the recorded network, so the reduced model runs the renewal
   process; `validate_reduced_replay` runs validate's reduced half on the shipped scene at the
-  S = 6400 of `tests/coupling/studies/test_validate_small.py`, where it replays the recorded
+  S = 6400 (`tests/coupling/studies/test_validate_small.py` ran there until 2026-12-25; it
+  runs at 12800 now, to halve its cost), where it replays the recorded
   contacts (`reduced.network`);
 - `accuracy`: the reduced model's ladders on 40 beads of the paper scene, constant contact
   model over 2 h, with an unbounded budget (the budget decides which rows run; with no bound
