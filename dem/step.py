@@ -38,7 +38,7 @@ from dem.neighbors import build_pairs, build_pairs_threaded, index_pairs, transf
 from dem.params import (K_BETA, K_CYL_CONCAVE, K_DT, K_G, K_G_BB, K_G_BW, K_HALF_L, K_MU,
                         K_MU_R, K_OMEGA, K_OMEGA_ROLL, K_R_DRUM, K_SKIN, K_Y_BB, K_Y_BW,
                         K_FACETS, K_T0, K_STEP0)
-from reduced.compiled import compiled_variant
+from reduced.compiled import closure_as_globals, compiled_variant
 
 
 @njit(cache=True, error_model="numpy")
@@ -478,4 +478,7 @@ def _make_step(key, parallel):
                 rebuild = True
         return pair_i, pair_j, pair_xi, pair_F_n, pair_delta, builds
 
-    return compiled_variant(run_chunk, "run_chunk", flags, error_model="numpy")
+    # its callees as globals, not closure cells: else numba's disk cache never hits
+    # (reduced.compiled.closure_as_globals) and every DEM process compiles the loop again
+    return compiled_variant(closure_as_globals(run_chunk), "run_chunk", flags,
+                            error_model="numpy")

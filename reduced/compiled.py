@@ -9,6 +9,10 @@ NULL"). So each variant is named after its switches, e.g. ``advance_w1_p1_d1_c0_
 """
 from __future__ import annotations
 
+import ast
+import inspect
+import textwrap
+
 import numba
 from numba import njit
 
@@ -33,3 +37,22 @@ def compiled_variant(fn, prefix: str, flags, **options):
     fn.__name__ = name
     fn.__qualname__ = name
     return njit(cache=True, **options)(fn)
+
+
+def closure_as_globals(fn):
+    """`fn` compiled anew from its source with its closure variables as globals.
+
+    numba keys a function's disk cache on the pickled contents of its closure, and a compiled
+    function (a dispatcher) pickles with an id drawn afresh in every process: a kernel that
+    closes over other kernels (`dem.step`'s chunk loop over its force kernels) never hits the
+    cache and is compiled again by every process that runs it (~8 s on this machine). The same
+    source with those names as globals is keyed by its code alone; numba resolves globals at
+    compile time, so the kernel is the same. `fn` must be a plain `def` without decorators."""
+    if not fn.__code__.co_freevars:
+        return fn
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)  # errors name the real lines
+    namespace = dict(fn.__globals__)
+    namespace.update(zip(fn.__code__.co_freevars, (c.cell_contents for c in fn.__closure__)))
+    exec(compile(tree, fn.__code__.co_filename, "exec"), namespace)
+    return namespace[fn.__name__]
