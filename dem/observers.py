@@ -179,16 +179,39 @@ class Observer:
         self.count = int(state["count"])
 
 
+#: a sampler merges its per-frame arrays into one block per field every this many frames:
+#: thousands of small arrays stay in the allocator's heap once freed (the process keeps their
+#: memory), while a block is large enough to be mapped on its own and given back when freed
+BLOCK_FRAMES = 64
+
+
+def _merge_blocks(sampler, dense: tuple, sparse: tuple) -> None:
+    """Merge the trailing per-frame arrays of the sampler's lists into one block each, once
+    there are `BLOCK_FRAMES` of them: a dense field's (n_beads,) rows into a (frames, n_beads)
+    block, a sparse field's entries concatenated (`_joiner` joins both kinds)."""
+    first = getattr(sampler, dense[0])
+    loose = 0
+    while loose < len(first) and first[-1 - loose].ndim == 1:
+        loose += 1
+    if loose < BLOCK_FRAMES:
+        return
+    for name in dense + sparse:
+        blocks = getattr(sampler, name)
+        tail = blocks[-loose:]
+        del blocks[-loose:]
+        blocks.append(np.stack(tail) if name in dense else np.concatenate(tail))
+
+
 def _joiner(sampler, release: bool):
-    """`take(name, dtype)`: the sampler's list `name` of per-frame blocks joined (stacked
-    into frames x beads when `dtype` is None, else concatenated); with `release` the list is
-    dropped once joined."""
+    """`take(name, dtype)`: the sampler's list `name` of blocks joined (a dense field's rows
+    and blocks stacked into frames x beads when `dtype` is None, else concatenated); with
+    `release` the list is dropped once joined."""
     def take(name: str, dtype):
         blocks = getattr(sampler, name)
         if release:
             setattr(sampler, name, [])
         if dtype is None:
-            return np.stack(blocks)
+            return np.concatenate([b if b.ndim == 2 else b[None, :] for b in blocks])
         return np.concatenate(blocks) if blocks else np.zeros(0, dtype)
     return take
 
@@ -219,6 +242,7 @@ class ContactSampler(Observer):
         self.pj.append(c.pair_j[on].astype(np.int32))
         self.pF.append(c.pair_F_n[on].astype(np.float32))
         self.pf.append(np.full(int(on.sum()), self.count, np.int32))
+        _merge_blocks(self, ("wall", "cap"), ("pf", "pi", "pj", "pF"))
 
     def samples(self, release: bool = False) -> ContactSamples:
         """Everything sampled so far; with `release` the sampler lets go of its blocks one
@@ -286,6 +310,7 @@ class PathSampler(Observer):
         self.nj.append(j[keep].astype(np.int32))
         self.nh.append(h[keep].astype(np.float32))
         self.nf.append(np.full(int(keep.sum()), self.count, np.int32))
+        _merge_blocks(self, ("cyl", "cap", "flags"), ("nf", "ni", "nj", "nh"))
         if self.moduli is not None:
             self._impacts(sim)
 
@@ -356,7 +381,7 @@ class PathSampler(Observer):
         if self.pending is None:
             return None, None
         (f, bead, kind, g, _), (fp, key, gp, _) = self.pending
-        n = self.cyl[-1].size
+        n = self.cyl[-1].shape[-1]
         return ((f, bead.astype(np.int32), kind.astype(np.uint8), g.astype(np.float32)),
                 (fp, (key // n).astype(np.int32), (key % n).astype(np.int32),
                  gp.astype(np.float32)))

@@ -201,7 +201,7 @@ def sample_run(scene, duration: float, *, progress: bool = True, keep_partial: b
         run_contained(scene, sim, end_step, observers, on_chunk=bar,
                       outcome="no statistics file written")
     except KeyboardInterrupt:
-        if not keep_partial or len(sampler.wall) < MIN_PARTIAL_FRAMES:
+        if not keep_partial or sampler.count < MIN_PARTIAL_FRAMES:
             raise
         interrupted = {"at_s": sim.time, "of_s": duration,
                        "note": "interrupted: the window is what was sampled up to here"}

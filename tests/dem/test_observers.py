@@ -125,3 +125,72 @@ def test_centroid_angle_of_a_tilted_segment():
     # rotate the flat bed by 25 deg about the drum axis: the centroid turns with it
     c, s = np.cos(np.radians(25)), np.sin(np.radians(25))
     assert centroid_angle_deg(c * x - s * y, s * x + c * y) == pytest.approx(25.0, abs=0.6)
+
+
+def _random_frames(n_frames=23, n=12, seed=5):
+    """Synthetic frames for the samplers: beads in the drum, wall forces, touching pairs."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(seed)
+    R, R_drum, L = 0.0025, 0.03, 0.02
+    frames = []
+    for _ in range(n_frames):
+        r = (R_drum - R) * np.sqrt(rng.uniform(0.0, 1.0, n))
+        phi = rng.uniform(0.0, 2.0 * np.pi, n)
+        x = np.column_stack([r * np.cos(phi), r * np.sin(phi), rng.uniform(-L / 2 + R, L / 2 - R, n)])
+        wall_F = np.where(rng.uniform(size=(n, 2)) < 0.3, rng.uniform(0.0, 1e-3, (n, 2)), 0.0)
+        i = rng.integers(0, n - 1, 8)
+        j = i + 1 + rng.integers(0, 3, 8) % (n - 1 - i)
+        key = np.unique(i * n + j)
+        frames.append(SimpleNamespace(
+            beads=SimpleNamespace(x=x, v=rng.normal(0.0, 0.05, (n, 3)), mass=np.full(n, 6e-5),
+                                  radius=np.full(n, R)),
+            contacts=SimpleNamespace(wall_F_n=wall_F, pair_i=key // n, pair_j=key % n,
+                                     pair_F_n=np.where(rng.uniform(size=key.size) < 0.7,
+                                                       rng.uniform(0.0, 1e-3, key.size), 0.0)),
+            params=SimpleNamespace(drum_radius=R_drum, drum_length=L), time=0.0))
+    return frames
+
+
+def _sampled(make, frames, block_frames, monkeypatch, resume_at=None):
+    """The samples of `frames` with the samplers merging every `block_frames` frames; with
+    `resume_at`, the samplers are rebuilt from their state after that many frames."""
+    import dem.observers as observers
+
+    monkeypatch.setattr(observers, "BLOCK_FRAMES", block_frames)
+    s = make()
+    for k, f in enumerate(frames):
+        if k == resume_at:
+            state, s = s.get_state(), make()
+            s.set_state(state)
+        s(f)
+    return s.samples(release=True)
+
+
+@pytest.mark.parametrize("kind", ["contacts", "paths"])
+def test_samples_merged_into_blocks_are_the_per_frame_ones_and_resume(monkeypatch, kind):
+    """Merging a sampler's per-frame arrays into blocks (its memory) changes no sample, a
+    checkpoint taken between merges resumes into the same samples, and release empties it."""
+    from dem.observers import ContactSampler, PathSampler
+
+    make = {"contacts": lambda: ContactSampler(0.02),
+            "paths": lambda: PathSampler(0.02, 5e-4, moduli=(1.5e10, 1.5e7, 1.5e10, 1.5e7))}[kind]
+    frames = _random_frames()
+    plain = _sampled(make, frames, 10**9, monkeypatch)
+    for block, resume_at in ((5, None), (5, 12), (7, 7), (1, None)):
+        merged = _sampled(make, frames, block, monkeypatch, resume_at)
+        for name in plain.__dataclass_fields__:
+            a, b = getattr(plain, name), getattr(merged, name)
+            if isinstance(a, np.ndarray):
+                assert a.dtype == b.dtype and np.array_equal(a, b), (name, block, resume_at)
+            elif isinstance(a, tuple):
+                assert all(np.array_equal(x, y) and x.dtype == y.dtype for x, y in zip(a, b))
+            else:
+                assert a == b, name
+    assert plain.n_frames == len(frames)
+    s = make()
+    for f in frames:
+        s(f)
+    s.samples(release=True)
+    with pytest.raises(ValueError):
+        s.samples()
