@@ -74,7 +74,7 @@ INDEX = {
     "fit_study.py": ("Does `lyodrum fit` recover known parameters with honest 95 % intervals (coverage over noise seeds; full thermal DEM data), and what does a two-parameter fit cost?",
                      "coverage ~15-30 min (50 fits), dem ~10-20 min, cost ~5-10 min"),
     "stats_file_size.py": ("How big is a contact statistics file (the paper bed's, version 1 against 2), what does a calibration hold in memory by bed size, and do the results on the rewritten file stay the same?",
-                           "~15 min for the bed sizes; `--compare` ~10 min (14 reduced runs)"),
+                           "~25 min for the bed sizes (5,000 beads over 12 s most of it); `--compare` ~10 min (14 reduced runs)"),
     "engine_agreement.py": ("Do LIGGGHTS and lyodrum's own DEM give the same calibration (statistics, and the estimates made from them, 3 seeds each)?",
                             "~45 min idle (3 x 20 s of the paper bed per engine, two runs at a time)"),
     "engine_scaling.py": ("How does a 20,000-bead LIGGGHTS calibration scale from 1 to 2 MPI ranks, and what would 10^6 beads cost on N cores?",

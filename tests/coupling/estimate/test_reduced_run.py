@@ -53,8 +53,9 @@ def test_every_path_on_ledger_and_invariants_in_every_mode(mode):
     T0, Tw = sc.beads.initial_temperature - 273.15, sc.drum.wall_temperature - 273.15
     assert ts["T_min_C"].min() >= T0 - 1e-9 and ts["T_max_C"].max() <= Tw + 1e-9
     assert np.all(np.diff(ts["X_mean"]) <= 1e-15)  # water never returns
-    # the paths are 10-100 times the contact: drying in hours, not days
-    contact = run_reduced(scene(), S=100.0, force_mode=mode).summary["drying_end_s"]
+    # the paths are 10-100 times the contact: drying in hours, not days (the contact-only end
+    # of the same scene, S and mode is BEFORE's, which test_switched_off_... pins exactly)
+    contact = BEFORE[(100.0, mode)]
     assert s["drying_end_s"] < 0.05 * contact
 
 

@@ -21,7 +21,10 @@ from coupling.estimate.reduced_run import estimate_fields
 
 ROOT = Path(__file__).resolve().parents[3]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
-EVERY = (60.0, None, 1800.0, 7200.0)  # --every 1 min, the default, 30 min, 2 h
+# --every 1 min, the default, 2 h (rows thinned to the nearest whole
+# number of solver steps); each is a whole run, so one thinning stands for all (30 min was a
+# second one, dropped for the suite's time)
+EVERY = (60.0, None, 7200.0)
 VARIANTS = {"paper": [], "gas gap": ["effects.gas_conduction=true"]}
 
 
@@ -69,7 +72,7 @@ def out_cap(runs):
 def test_every_sets_the_rows_only_and_says_when_it_is_rounded(runs):
     _, outs = runs
     dt = outs[None].summary["time_step_s"]
-    for every in (1800.0, 7200.0):
+    for every in (7200.0,):
         s, ts = outs[every].summary, outs[every].ts
         gap = np.diff(ts["time_s"].to_numpy())
         assert abs(gap[0] - every) <= 0.5 * dt  # the nearest whole number of solver rows

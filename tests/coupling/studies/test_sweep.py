@@ -178,8 +178,9 @@ def test_a_lost_row_is_recomputed_and_nothing_else(scheduler, tmp_path, capsys):
 
 def test_a_killed_sweep_resumes_from_its_finished_points(scheduler, tmp_path, capsys):
     out = tmp_path / "sweep.csv"
-    values = ",".join(f"{t} degC" for t in range(10, 90, 5))  # 16 points: the interrupt lands
-    # well before the last one even when later points take a fraction of a second each
+    values = ",".join(f"{t} degC" for t in range(10, 90, 10))  # 8 points: the interrupt lands
+    # well before the last one even when later points take a fraction of a second each (the
+    # kill follows the first row within ~0.05 s; the other 7 points take seconds)
     argv = [sys.executable, "-m", "cli", "sweep", SCENE, *FAST, "--set",
             f"drum.wall_temperature={values}", "--scheduler", scheduler, "--out", str(out)]
     proc = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
@@ -196,12 +197,12 @@ def test_a_killed_sweep_resumes_from_its_finished_points(scheduler, tmp_path, ca
         _stop(proc)
     before = pd.read_csv(out)
     k = len(before)
-    assert 1 <= k < 16 and (before["status"] == "ok").all()
+    assert 1 <= k < 8 and (before["status"] == "ok").all()
     rc, info = sweep(capsys, "--set", f"drum.wall_temperature={values}", "--scheduler", scheduler,
                      "--out", str(out))
-    assert rc == 0 and (info["skipped"], info["computed"]) == (k, 16 - k)
+    assert rc == 0 and (info["skipped"], info["computed"]) == (k, 8 - k)
     after = pd.read_csv(out)
-    assert len(after) == 16 and (after["status"] == "ok").all()
+    assert len(after) == 8 and (after["status"] == "ok").all()
     kept = after.set_index("point_id").loc[before["point_id"]].reset_index()
     pd.testing.assert_frame_equal(kept[before.columns], before)  # not recomputed
 

@@ -119,18 +119,28 @@ def cli(*args, timeout=120):
                           capture_output=True, text=True, cwd=ROOT, timeout=timeout)
 
 
-def test_cli_budget_json_plot_and_table(tmp_path):
+@pytest.fixture(scope="module")
+def pilot_only(tmp_path_factory):
+    """A study with no budget (only the pilot) asked for a plot: shared by the plot test and,
+    as its first probe, the budget test (one subprocess fewer)."""
+    png = tmp_path_factory.mktemp("pilot") / "a.png"
     sets = [a for s in STOCHASTIC for a in ("--set", s)]
-    # A study with no budget runs only the pilot; run twice, the first warms numba's disk cache
-    # (its compilation, ~8 s, would eat the budget; an `estimate` of the scene does not compile
-    # every kernel the pilot uses, and a pilot measured cold made the budget 25 x 7 s) and the
-    # second measures this machine's speed now. The budget is then a number of pilots, not
-    # seconds: each row of these knobs costs about one pilot, so on a loaded machine (2 cores
-    # shared with the rest of the suite) a budget in seconds can fit no row of any knob (seen
-    # in CI with 20 s).
-    for _ in range(2):
-        probe = cli(*sets, "--budget", "0.01 s", "--json", timeout=600)
-        assert probe.returncode == 0, probe.stderr
+    return cli(*sets, "--budget", "0.01 s", "--json", "--plot", str(png), timeout=600), png
+
+
+def test_cli_budget_json_plot_and_table(tmp_path, pilot_only):
+    sets = [a for s in STOCHASTIC for a in ("--set", s)]
+    # A study with no budget runs only the pilot; run twice, the first (`pilot_only`) warms
+    # numba's disk cache (its compilation, ~8 s, would eat the budget; an `estimate` of the
+    # scene does not compile every kernel the pilot uses, and a pilot measured cold made the
+    # budget 25 x 7 s) and the second measures this machine's speed now. The budget is then a
+    # number of pilots, not seconds: each row of these knobs costs about one pilot, so on a
+    # loaded machine (2 cores shared with the rest of the suite) a budget in seconds can fit no
+    # row of any knob (seen in CI with 20 s).
+    warm = pilot_only[0]
+    assert warm.returncode == 0, warm.stderr
+    probe = cli(*sets, "--budget", "0.01 s", "--json", timeout=600)
+    assert probe.returncode == 0, probe.stderr
     pilot_s = json.loads(probe.stdout)["pilot"]["wall_time_s"]
     # 8 knobs share what the pilot leaves; the first knob's two cheapest rows cost ~2.1
     # pilots, its share of 25 is 3 (room for the load to change between probe and study)
@@ -154,10 +164,8 @@ def test_cli_budget_json_plot_and_table(tmp_path):
     assert "knob" in p.stderr and "omitted:" in p.stderr
 
 
-def test_a_plot_asked_for_but_with_no_row_says_so(tmp_path):
-    sets = [a for s in STOCHASTIC for a in ("--set", s)]
-    png = tmp_path / "a.png"
-    p = cli(*sets, "--budget", "0.01 s", "--plot", str(png))
+def test_a_plot_asked_for_but_with_no_row_says_so(pilot_only):
+    p, png = pilot_only
     assert p.returncode == 0, p.stderr
     assert "0 rows" in p.stderr and not png.exists()
     assert f"no plot written to {png}" in p.stderr and "raise --budget" in p.stderr
