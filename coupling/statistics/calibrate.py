@@ -40,9 +40,9 @@ STILL_DURATION_S = 2.0  # default at 0 rpm: the bed is at rest after settling
 BLOCK_MIN_S = 0.5  # warm-up detection blocks: a tenth of a revolution, at least this
 MIN_WINDOW_FRACTION = 0.5  # the window keeps at least this fraction of the run
 #: peak memory of a calibration per sampled bead-frame [bytes]: 250 measured by
-#: benchmarks/stats_file_size.py (peak RSS of 500-5,000 beads, 2026-12-24; 326 before the
-#: samplers' blocks were freed; the 64 assumed before was 4-5x short). A 50,000-bead default
-#: calibration (1500 frames) needs ~19 GB.
+#: benchmarks/stats_file_size.py (peak RSS of 500-5,000 beads, 2026-12-24; 247 on 2026-12-25,
+#: after compact samples, blocks and the cached chunk loop lowered the fixed part: a 2,000-bead
+#: 12 s calibration 910 -> 629 MB). A 50,000-bead default calibration (4500 frames) needs ~52 GiB.
 PEAK_BYTES_PER_BEAD_FRAME = 250.0
 
 
