@@ -17,8 +17,8 @@ MAX_BLOCK_SAMPLES = 4_000_000
 
 
 def block_edges(first_bead: np.ndarray, n_beads: int, max_samples: int) -> np.ndarray:
-    """Bead indices cutting 0..n_beads into ranges of at most ~`max_samples` samples each
-    (a bead with more samples than that is a block of its own)."""
+    """Bead indices cutting 0..n_beads into ranges of ~`max_samples` samples each (a bead's
+    samples are never split: a block exceeds the limit by at most one bead's samples)."""
     total = first_bead.size
     n_blocks = max(1, int(math.ceil(total / max_samples)))
     if n_blocks == 1:
@@ -28,16 +28,15 @@ def block_edges(first_bead: np.ndarray, n_beads: int, max_samples: int) -> np.nd
     return np.unique(np.concatenate(([0], cuts, [n_beads])))
 
 
-def by_bead_blocks(fn, i, j, *columns, n_beads: int, max_samples: int | None = None):
-    """`fn(i, j, *columns)` over each block of the samples (module docstring), its results
-    joined: arrays concatenated, numbers summed. `fn` must return a tuple sorted by pair key.
-    `max_samples`: `MAX_BLOCK_SAMPLES` unless given."""
-    max_samples = MAX_BLOCK_SAMPLES if max_samples is None else max_samples
+def by_bead_blocks(fn, i, j, *columns, n_beads: int):
+    """`fn(i, j, *columns)` over each block of at most ~`MAX_BLOCK_SAMPLES` samples (module
+    docstring), its results joined: arrays concatenated, numbers summed. `fn` must return a
+    tuple sorted by pair key."""
     i, j = np.asarray(i), np.asarray(j)
-    if i.size <= max_samples:
+    if i.size <= MAX_BLOCK_SAMPLES:
         return fn(i, j, *columns)
     first = np.minimum(i, j)
-    edges = block_edges(first, n_beads, max_samples)
+    edges = block_edges(first, n_beads, MAX_BLOCK_SAMPLES)
     parts = []
     for lo, hi in zip(edges[:-1], edges[1:]):
         sel = np.flatnonzero((first >= lo) & (first < hi))

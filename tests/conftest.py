@@ -45,9 +45,3 @@ os.environ["LYODRUM_CACHE_DIR"] = tempfile.mkdtemp(prefix="lyodrum-test-cache-")
 @pytest.fixture(autouse=True)
 def _calibration_cache(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("LYODRUM_CACHE_DIR", str(tmp_path_factory.mktemp("calibration-cache")))
-
-
-def pytest_collection_modifyitems(items):
-    """The slow validation tests first: pytest-xdist's --dist loadfile hands each file whole to
-    one worker, and a file of ~3 min handed out last leaves the other worker idle that long."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
