@@ -9,8 +9,10 @@ runs here (the expensive part, hours on 2 cores); `lyodrum validate SCENE --scal
 without rerunning them. Each run starts from a steady rolling bed
 (`coupling.studies.validate.thermal_dem`: two revolutions of warm-up without heat) with the
 seeds `validate` uses (`beads.seed + 1000 k`, k = 1..N) and runs until every bead is dry.
-Finished runs are kept by `coupling.studies.dem_store` and never redone: rerunning the command
-continues the ladder. Runs go from the largest S (cheapest) down.
+Finished runs are kept by `coupling.studies.dem_store` and never redone; an unfinished one saves a
+checkpoint in its folder every ~6 min of one core and at Ctrl-C or SIGTERM
+(`coupling.studies.seed_checkpoint`), so rerunning the command continues the ladder, an
+interrupted run included, bit for bit. Runs go from the largest S (cheapest) down.
 
 Cost on the 2-core machine, one numba thread: ~4 s of wall time per simulated second of the
 paper bed (500 beads) when the machine is otherwise idle; simulated time = drying time / S +
@@ -18,12 +20,14 @@ paper bed (500 beads) when the machine is otherwise idle; simulated time = dryin
 """
 import argparse
 import math
+import sys
 import time
 from pathlib import Path
 
 from coupling.scene.load import load
 from coupling.scene.units import parse_duration
-from coupling.studies.dem_store import load_run, save_run
+from coupling import interrupts
+from coupling.studies.dem_store import load_run, run_dir, save_run
 from coupling.studies.validate import thermal_dem, with_scaling
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,6 +46,7 @@ def main() -> None:
     ap.add_argument("--every", default="1 min", help="output interval [process time]")
     ap.add_argument("--cap", default="10 h", help="process-time cap of one run")
     a = ap.parse_args()
+    interrupts.install()  # Ctrl-C, SIGTERM: stop between chunks, save the checkpoint
     scene = load(a.scene, a.set)
     every = parse_duration(a.every, "--every")
     cap = parse_duration(a.cap, "--cap")
@@ -55,7 +60,13 @@ def main() -> None:
                 continue
             print(f"S = {S:g}, seed {seed}: running", flush=True)
             t = time.perf_counter()
-            run = thermal_dem(with_scaling(scene, S), seed, cap, every=every, progress=False)
+            try:
+                run = thermal_dem(with_scaling(scene, S), seed, cap, every=every,
+                                  progress=False, checkpoint=run_dir(root, S, seed))
+            except KeyboardInterrupt:
+                print(f"S = {S:g}, seed {seed}: interrupted, checkpoint in "
+                      f"{run_dir(root, S, seed)}; rerun the command to continue", flush=True)
+                sys.exit(130)
             save_run(root, scene, S, seed, run, every)
             de = run.summary.get("drying_end_s")
             print(f"S = {S:g}, seed {seed}: drying end "

@@ -125,7 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--statistics", metavar="F.stats.json",
                    help="use these contact statistics instead of calibrating (same mechanics)")
     p.add_argument("--resume", metavar="DIR",
-                   help="keep each finished DEM run in DIR and reuse those already there")
+                   help="keep each finished DEM run in DIR and reuse those already there; an "
+                        "unfinished one keeps a checkpoint there (every ~6 min and at Ctrl-C) "
+                        "and continues from it")
 
     p = command("accuracy", "what accuracy costs in time")
     p.add_argument("scene", metavar="SCENE", help="scene file (TOML)")

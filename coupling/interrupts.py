@@ -11,6 +11,10 @@ Batch schedulers stop a job with SIGTERM, a terminal with SIGINT: both mean the 
   "SystemError: CPUDispatcher(...) returned a result with an exception set") and the state stays
   whole; a second signal raises at once.
 
+`stop_when(flag)` adds a stop request that is no signal: a worker process of
+`coupling.studies.seed_pool` stops when its parent sets a shared event (a signal to a pool's
+worker would also reach the idle ones, whose death breaks the pool).
+
 `is_interrupt(exc)` recognises such a SystemError (an interrupt that reached a compiled call
 anyway, e.g. while it compiled), so that the command line still exits 130.
 """
@@ -27,6 +31,7 @@ class _State:
     hit = False  # a signal arrived (since `install` or the last `reset`)
     name = ""  # its name, for messages
     deferring = 0  # depth of `deferred()` blocks
+    flag = None  # a callable: a stop request that is no signal (`stop_when`)
 
 
 _state = _State()
@@ -57,8 +62,16 @@ def _handle(signum, frame) -> None:
 
 
 def requested() -> bool:
-    """True once SIGINT or SIGTERM arrived."""
+    """True once SIGINT or SIGTERM arrived, or the `stop_when` flag is set."""
+    if not _state.hit and _state.flag is not None and _state.flag():
+        _state.hit, _state.name = True, "stop request"
     return _state.hit
+
+
+def stop_when(flag) -> None:
+    """`requested()` also becomes true once `flag()` is (e.g. a multiprocessing Event's
+    ``is_set``)."""
+    _state.flag = flag
 
 
 def reset() -> None:
@@ -68,7 +81,7 @@ def reset() -> None:
 
 def check() -> None:
     """Raise KeyboardInterrupt when a signal arrived during a deferred block (a safe point)."""
-    if _state.hit:
+    if requested():
         raise KeyboardInterrupt
 
 

@@ -143,8 +143,11 @@ def run(scene: Scene, args) -> int:
         raise InputError(scene.path, (), str(exc)) from None
     except KeyboardInterrupt:
         where = stages[-1] if stages else "setting up"
+        kept = (f"; the finished DEM runs are kept in {store} and the unfinished ones' "
+                "checkpoints beside them: rerun the same command to continue" if store else
+                ": nothing written (with --resume DIR the DEM runs would be kept)")
         print(f"interrupted during: {where}. A comparison needs the calibration, the reduced "
-              "run and every DEM seed: nothing was compared and nothing written", file=sys.stderr)
+              f"run and every DEM seed: nothing was compared{kept}", file=sys.stderr)
         return 130
     tables = out.pop("tables")
     out["acceptance"] = verdict(out)

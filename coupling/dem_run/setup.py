@@ -171,20 +171,24 @@ class Progress:
 
 
 class CheckpointObserver(Observer):
-    """Saves the simulation and the other observers every `period` (put it last)."""
+    """Saves the simulation and the other observers every `period` (put it last); `extra`, a
+    callable, gives the checkpoint's ``extra`` member at each save (what the run's caller must
+    know to continue it)."""
 
     name = "checkpoint"
 
-    def __init__(self, period, directory, key, observers, start=0.0):
+    def __init__(self, period, directory, key, observers, start=0.0, extra=None):
         super().__init__(period, start)
         self.directory, self.key, self.observers = directory, key, observers
+        self.extra = extra
 
     def save(self, sim, saved_count=None):
         states = {o.name: o.get_state() for o in self.observers}
         # the count this observer will have once this call returns
         states[self.name] = {"count": self.count + 1 if saved_count is None else saved_count}
         return save_checkpoint(self.directory, key=self.key, step=sim.step,
-                               state=sim.get_state(), observers=states)
+                               state=sim.get_state(), observers=states,
+                               extra=None if self.extra is None else self.extra())
 
     def observe(self, sim) -> None:
         if sim.step > 0:  # nothing to keep at the very start

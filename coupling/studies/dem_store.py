@@ -2,7 +2,8 @@
 that takes hours can stop and go on (`validate --resume DIR`) without redoing a finished run.
 
 Layout: ``DIR/S<S>/seed<seed>/`` with ``timeseries.csv``, ``beads.csv`` and ``summary.json``
-(written last, atomically: a folder without it is an unfinished run and is redone). The summary
+(written last, atomically: a folder without it is an unfinished run; it continues from the
+``checkpoint.npz`` it left there, `coupling.studies.seed_checkpoint`, or starts afresh). The summary
 keeps the scene's resolved settings; a stored run is reused only when the settings the DEM
 depends on are the same (a setting that the stored run does not know was added to lyodrum after
 it ran, and is reported, not refused).
@@ -128,6 +129,9 @@ def save_run(root: Path, scene, S: float, seed: int, run, every: float | None) -
     tmp = d / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=1, default=_json_default))
     os.replace(tmp, d / "summary.json")
+    from dem.checkpoint import checkpoint_path
+
+    checkpoint_path(d).unlink(missing_ok=True)  # the run is stored: its checkpoint is bulk
 
 
 def _json_default(x):

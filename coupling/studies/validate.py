@@ -67,47 +67,89 @@ def warmup_seconds(scene: Scene) -> float:
 
 
 def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float | None = None,
-                progress: bool = True) -> DemRun:
+                progress: bool = True, checkpoint=None) -> DemRun:
     """One thermal DEM run of `scene` (its S) from a steady rolling bed, until every bead is dry
-    or `max_process_s` of process time."""
-    from coupling.dem_run.setup import Progress, initial_simulation
+    or `max_process_s` of process time.
+
+    With `checkpoint` (a folder) the thermal run saves its state there periodically and when a
+    signal stops it, and a call with the same arguments and folder continues from there bit for
+    bit (`coupling.studies.seed_checkpoint`); the wall time counts every part."""
+    from coupling.dem_run.setup import CheckpointObserver, Progress, initial_simulation
     from coupling.dem_run.thermal import bead_table, setup_thermal, summary, timeseries
+    from coupling.studies import seed_checkpoint
+    from dem.checkpoint import checkpoint_path
 
     S = float(scene.dem.thermal_time_scaling)
     params, effects = scene.resolved.mechanics
     check_time_step(scene, params)  # a step above the stable one: exit 2 before the run
     wall0 = time.perf_counter()
-    sim, _ = initial_simulation(scene, params, effects, seed)
+    sim_duration = max_process_s / S
+    ck_steps = seed_checkpoint.period_steps(scene.beads.count)
+    key = (None if checkpoint is None else
+           seed_checkpoint.run_key(scene, seed, max_process_s, every, ck_steps))
+    payload = None if checkpoint is None else seed_checkpoint.load(checkpoint, key)
     # a bed that blows up or loses a bead: exit 2 naming it, never a comparison with it
     outcome = f"DEM seed {seed} of validate, nothing written"
-    run_contained(scene, sim, sim.step + int(round(warmup_seconds(scene) / sim.dt)), [],
-                  outcome=outcome)
-    t0 = sim.time
-    sim_duration = max_process_s / S
+    if payload is None:
+        sim, _ = initial_simulation(scene, params, effects, seed)
+        run_contained(scene, sim, sim.step + int(round(warmup_seconds(scene) / sim.dt)), [],
+                      outcome=outcome)
+        t0 = sim.time
+        end_step = sim.step + int(round(sim_duration / sim.dt))
+        before = {"wall_s": 0.0, "timed_steps": 0, "timed_s": 0.0}
+    else:
+        sim = seed_checkpoint.simulation(payload, params, effects, scene.beads.count, checkpoint)
+        extra = payload["extra"]
+        t0, end_step = float(extra["t0"]), int(extra["end_step"])
+        before = {k: extra[k] for k in ("wall_s", "timed_steps", "timed_s")}
+        print(f"validate: DEM seed {seed} at S = {S:g}: continuing from "
+              f"{checkpoint_path(checkpoint)} at {(sim.time - t0) * S / 3600:.3f} h of process "
+              "time", file=sys.stderr, flush=True)
     run = setup_thermal(scene, sim, params, sim_duration, every=every, t0=t0)
-    state = run.coupling.state
-    end_step = sim.step + int(round(sim_duration / sim.dt))
-    bar = Progress(end_step, sim.step, sim.dt, sim.n, f"dem seed {seed}") if progress else None
+    observers = [run.sampler]
     steps0, tw = sim.step, time.perf_counter()
+
+    def spent() -> dict:
+        now = time.perf_counter()
+        return {"t0": t0, "end_step": end_step, "wall_s": before["wall_s"] + now - wall0,
+                "timed_steps": before["timed_steps"] + sim.step - steps0,
+                "timed_s": before["timed_s"] + now - tw}
+
+    ck = None
+    if checkpoint is not None:
+        ck = CheckpointObserver(ck_steps * sim.dt, checkpoint, key, [run.sampler], start=t0,
+                                extra=spent)
+        observers.append(ck)
+        if payload is not None:
+            seed_checkpoint.restore_observers(payload, observers, checkpoint)
+    bar = Progress(end_step, sim.step, sim.dt, sim.n, f"dem seed {seed}") if progress else None
+
+    def all_dry() -> bool:  # the coupling's state now (a resumed run replaced the first one)
+        return not np.isnan(run.coupling.state.drying_time).any()
+
     try:
-        run_contained(scene, sim, end_step, [run.sampler], on_chunk=bar, outcome=outcome,
-                      should_stop=lambda: not np.isnan(state.drying_time).any())
+        run_contained(scene, sim, end_step, observers, on_chunk=bar, outcome=outcome,
+                      should_stop=all_dry)
+    except KeyboardInterrupt:
+        if ck is not None:  # stopped between chunks: the state is whole
+            ck.save(sim, saved_count=ck.count)
+        raise
     finally:
         if bar is not None:
-            dry = not np.isnan(state.drying_time).any()
-            bar.close(sim, "every bead dry" if dry else None)
+            bar.close(sim, "every bead dry" if all_dry() else None)
     run.sampler.finish(sim)
-    rate = sim.n * (sim.step - steps0) / max(time.perf_counter() - tw, 1e-9)
+    total = spent()
+    rate = sim.n * total["timed_steps"] / max(total["timed_s"], 1e-9)
     ts = timeseries(run)
     ts["time_s"] = ts["time_s"] - t0 * S
     beads = bead_table(run, sim)
     for col in ("drying_time_s", "primary_time_s"):
         beads[col] = beads[col] - t0 * S
     s = summary(run, scene, sim)
-    for key in ("drying_end_s", "primary_drying_end_s"):
-        if s.get(key) is not None:
-            s[key] -= t0 * S
-    return DemRun(ts, beads, s, time.perf_counter() - wall0, rate)
+    for key_ in ("drying_end_s", "primary_drying_end_s"):
+        if s.get(key_) is not None:
+            s[key_] -= t0 * S
+    return DemRun(ts, beads, s, total["wall_s"], rate)
 
 
 def mean_curves(runs: list[pd.DataFrame]) -> pd.DataFrame:
@@ -217,10 +259,11 @@ def reduced_force_mode(mode: str) -> str | None:
 def dem_runs(scene: Scene, S: float, n_seeds: int, max_process: float, every: float | None,
              store=None, log=None) -> tuple[list, list[str]]:
     """The `n_seeds` thermal DEM runs of `scene` at S (seeds ``beads.seed + 1000 k``); with a
-    `store` folder (`coupling.studies.dem_store`) a stored run is reused and a new one stored.
+    `store` folder (`coupling.studies.dem_store`) a stored run is reused and a new one stored,
+    and an unfinished one continues from the checkpoint it left in the store.
     The seeds still to run go side by side on the machine's cores
     (`coupling.studies.seed_pool`)."""
-    from coupling.studies.dem_store import load_run, save_run
+    from coupling.studies.dem_store import load_run, run_dir, save_run
 
     seeds = [scene.beads.seed + 1000 * (k + 1) for k in range(n_seeds)]
     done, notes = {}, []
@@ -238,7 +281,8 @@ def dem_runs(scene: Scene, S: float, n_seeds: int, max_process: float, every: fl
 
     done.update(run_seeds(thermal_dem, with_scaling(scene, S),
                           [s for s in seeds if s not in done], max_process, every, finished,
-                          log))
+                          log, checkpoint_of=None if store is None else
+                          (lambda seed: run_dir(store, S, seed))))
     return [done[seed] for seed in seeds], notes
 
 

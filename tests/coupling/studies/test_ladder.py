@@ -70,6 +70,24 @@ def test_a_stored_run_is_reused_and_never_rerun(tmp_path, monkeypatch):
     assert load_run(tmp_path, scene, 300.0, seed + 1000).summary["drying_end_s"] == 6000.0
 
 
+def test_a_run_under_way_keeps_its_checkpoint_in_its_store_folder(tmp_path, monkeypatch):
+    """validate --resume hands each DEM run its store folder for its checkpoint (the run and its
+    continuation: tests/coupling/studies/test_seed_checkpoint.py)."""
+    from coupling.studies import seed_pool
+    from coupling.studies.dem_store import run_dir
+
+    scene = load(SMALL)
+    given = []
+    monkeypatch.setattr(seed_pool, "cores", lambda: 1)
+    monkeypatch.setattr(validate_mod, "thermal_dem",
+                        lambda scene, seed, cap, **k: given.append(k) or _fake_run(5000.0))
+    validate_mod.dem_runs(scene, 300.0, 2, 1e5, 60.0, tmp_path)
+    seeds = [scene.beads.seed + 1000, scene.beads.seed + 2000]
+    assert [k["checkpoint"] for k in given] == [run_dir(tmp_path, 300.0, s) for s in seeds]
+    validate_mod.dem_runs(scene, 30.0, 1, 1e5, 60.0, None)
+    assert "checkpoint" not in given[-1]  # no store, no checkpoint
+
+
 def test_an_unfinished_run_has_no_summary_and_is_redone(tmp_path):
     scene = load(SMALL)
     d = tmp_path / "S300" / "seed1001"

@@ -77,3 +77,40 @@ def test_one_core_runs_the_seeds_here(monkeypatch):
     assert seed_pool.run_seeds(fake_run, None, [1, 2], 1.0, None,
                                lambda s, r: done.append((s, r))) == {1: 2, 2: 4}
     assert done == [(1, 2), (2, 4)]
+
+
+def stoppable_run(scene, seed, max_process, every=None, checkpoint=None):
+    """Seed 1 ends at once; seed 2 runs until its stop request, then 'saves its checkpoint' (a
+    marker file) and returns interrupted, as `thermal_dem` does between two chunks."""
+    import time
+
+    from coupling import interrupts
+
+    if seed == 1:
+        return "done"
+    with interrupts.deferred():
+        while not interrupts.requested():
+            time.sleep(0.01)
+    checkpoint.mkdir(parents=True, exist_ok=True)
+    (checkpoint / "saved").write_text("saved at the stop request")
+    raise KeyboardInterrupt
+
+
+def test_ctrl_c_lets_the_running_seeds_save_their_checkpoints(tmp_path):
+    """Ctrl-C in the parent (here: while it stores the first finished seed) stops the seed still
+    running through the shared stop event: it saves and returns, and the parent goes on with
+    KeyboardInterrupt well before the grace period's kill."""
+    import time
+
+    if seed_pool.cores() < 2:
+        pytest.skip("one core")
+
+    def on_done(seed, result):
+        raise KeyboardInterrupt
+
+    t = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        seed_pool.run_seeds(stoppable_run, None, [1, 2], 1.0, None, on_done,
+                            checkpoint_of=lambda seed: tmp_path / f"seed{seed}")
+    assert (tmp_path / "seed2" / "saved").exists()
+    assert time.monotonic() - t < seed_pool.STOP_GRACE_S
