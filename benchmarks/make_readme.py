@@ -27,6 +27,8 @@ README = HERE / "README.md"
 INDEX = {
     "dem_ladder.py": ("What does full thermal DEM give as the thermal time scaling S falls towards 1 (the runs `validate --scaling ... --resume` compares the reduced model with)?",
                       "hours: ~4 s of wall time per simulated second of the paper bed, idle; S = 300 ~4 min per seed, S = 10 ~1 h, S = 3 ~3.5 h (gas gap + radiation)"),
+    "renewal_gap.py": ("Why do the renewal modes miss a thermally scaled batch that the replay matches: the window's end, or the random bead-bead partners?",
+                       "~13 min (the reduced model alone, 4 variants x 3 S x 2 modes)"),
     "calibration_length.py": ("How long must a calibration run be: how far do the drying and primary ends move with the calibration window (1-16 revolutions), for both reduced modes at S = 1 and at the DEM's S?",
                               "~25 min of DEM (33 revolutions of the paper bed), then ~1 h of reduced runs on 2 workers"),
     "dem_step_cost.py": ("What does a DEM step cost today against an earlier commit, mechanics alone and with the paper's heat?",
@@ -221,6 +223,20 @@ def reduced_heat_paths_rows(figures) -> dict:
                      for r in figures["rows"]]}
 
 
+def renewal_gap_rows(figures) -> dict:
+    """`renewal_gap.py`: per variant and S, both modes' ends and the renewal's gap."""
+    return {"columns": ["variant", "S", "replay: drying / primary", "renewal: drying / primary",
+                        "renewal against replay: drying / primary"],
+            "rows": [[r["variant"], f"{r['S']:g}",
+                      f"{_hours(r['replay']['drying_end_s'])} / "
+                      f"{_hours(r['replay']['primary_drying_end_s'])}",
+                      f"{_hours(r['renewal']['drying_end_s'])} / "
+                      f"{_hours(r['renewal']['primary_drying_end_s'])}",
+                      f"{100 * r['renewal_vs_replay_drying_end_s']:+.1f} % / "
+                      f"{100 * r['renewal_vs_replay_primary_drying_end_s']:+.1f} %"]
+                     for r in figures["rows"]]}
+
+
 def dem_step_cost_rows(figures) -> dict:
     """`dem_step_cost.py`: particle-steps/s of each tree per variant, medians and runs."""
     rows = []
@@ -375,7 +391,8 @@ FROM_FIGURES = {"results/penetration_table.json": penetration_rows,
                 "results/dem_step_cost.json": dem_step_cost_rows,
                 "results/reduced_scaling_gasrad.json": reduced_scaling_modes_rows,
                 "results/thermal_update_cost.json": thermal_update_cost_rows,
-                "results/reduced_heat_paths.json": reduced_heat_paths_rows}
+                "results/reduced_heat_paths.json": reduced_heat_paths_rows,
+                "results/renewal_gap.json": renewal_gap_rows}
 
 TABLE = re.compile(r"<!-- table: (results/[\w.-]+\.json)#(\w+) -->\n.*?<!-- /table -->", re.S)
 INDEX_BLOCK = re.compile(r"<!-- index:begin -->\n.*?<!-- index:end -->", re.S)
