@@ -86,24 +86,28 @@ def run_seeds(run, scene, seeds: list[int], max_process: float, every, on_done,
             runs[seed] = f.result()  # a worker's InputError (exit 2) is raised here
             on_done(seed, runs[seed])
     except BaseException:
-        _stop(stop, futures, list(getattr(pool, "_processes", {}).values()))
+        _stop(stop, futures, pool)
         pool.shutdown(wait=False, cancel_futures=True)
         raise
     pool.shutdown()
     return runs
 
 
-def _stop(stop, futures, processes) -> None:
+def _stop(stop, futures, pool) -> None:
     """Set the workers' stop event; wait until the seeds under way have returned (stopped
     between chunks, checkpoint saved) or `STOP_GRACE_S` has passed, or a second Ctrl-C; then
-    kill the workers (an idle one waits for work and would not exit on its own)."""
+    let the idle workers exit (a killed one leaves its semaphores, e.g. tqdm's lock, to the
+    resource tracker's "leaked semaphore" warning) and kill any still running."""
     from concurrent.futures import wait
 
+    processes = list(getattr(pool, "_processes", {}).values())
     try:
         for f in futures:
             f.cancel()  # the seeds not started yet
         stop.set()
-        wait([f for f in futures if not f.done()], timeout=STOP_GRACE_S)
+        _, running = wait([f for f in futures if not f.done()], timeout=STOP_GRACE_S)
+        if not running:
+            pool.shutdown(wait=True)
     finally:
         for p in processes:
             if p.is_alive():

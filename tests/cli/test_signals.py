@@ -90,6 +90,31 @@ def test_validate_stops_and_says_where(tmp_path, sig):
     assert last_lines(err)[-1].startswith("interrupted during: calibrating the contact statistics")
 
 
+def test_validate_with_resume_keeps_each_running_seed_checkpoint(tmp_path):
+    """SIGTERM while the DEM seeds run side by side: the parent sets the workers' stop event,
+    each saves its checkpoint between two chunks, and the command says where they are."""
+    from coupling.studies import seed_pool
+    from dem.checkpoint import read_checkpoint
+
+    if seed_pool.cores() < 2:
+        pytest.skip("one core: no seed pool")
+    store = tmp_path / "ladder"
+    proc = start("validate", SMALL_SCENE, "--statistics", ROOT / "scenes" /
+                 "validate_small.stats.json", "--scaling", "12800", "--seeds", "2",
+                 "--resume", store)
+    seen = wait_for(proc, r"side by side on 2 cores")
+    deadline = time.monotonic() + 600.0
+    while len(list(store.glob("S12800/seed*/checkpoint.npz"))) < 2:  # both past their warm-up
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.5)
+    _, err = interrupt(proc, signal.SIGTERM, seen)
+    assert "checkpoints beside them: rerun the same command to continue" in last_lines(err)[-1]
+    for seed in (1001, 2001):
+        folder = store / "S12800" / f"seed{seed}"
+        assert not (folder / "summary.json").exists()
+        assert read_checkpoint(folder / "checkpoint.npz")["step"] > 0
+
+
 @pytest.mark.parametrize("sig", BOTH)
 def test_accuracy_keeps_the_rows_finished_so_far(tmp_path, sig):
     table = tmp_path / "rows.csv"
