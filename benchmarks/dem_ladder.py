@@ -12,7 +12,8 @@ seeds `validate` uses (`beads.seed + 1000 k`, k = 1..N) and runs until every bea
 Finished runs are kept by `coupling.studies.dem_store` and never redone; an unfinished one saves a
 checkpoint in its folder every ~6 min of one core and at Ctrl-C or SIGTERM
 (`coupling.studies.seed_checkpoint`), so rerunning the command continues the ladder, an
-interrupted run included, bit for bit. Runs go from the largest S (cheapest) down.
+interrupted run included, bit for bit. Runs go from the largest S (cheapest) down; the seeds of
+one S run side by side, one process and one numba thread per core (`coupling.studies.seed_pool`).
 
 Cost on the 2-core machine, one numba thread: ~4 s of wall time per simulated second of the
 paper bed (500 beads) when the machine is otherwise idle; simulated time = drying time / S +
@@ -21,13 +22,13 @@ paper bed (500 beads) when the machine is otherwise idle; simulated time = dryin
 import argparse
 import math
 import sys
-import time
 from pathlib import Path
 
 from coupling.scene.load import load
 from coupling.scene.units import parse_duration
 from coupling import interrupts
 from coupling.studies.dem_store import load_run, run_dir, save_run
+from coupling.studies.seed_pool import run_seeds
 from coupling.studies.validate import thermal_dem, with_scaling
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,8 +41,9 @@ def main() -> None:
     ap.add_argument("--S", required=True, help="comma list of thermal time scalings")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--only", default=None, metavar="K[,K..]",
-                    help="run only these seed indices (1..--seeds): two processes with disjoint "
-                         "lists run seeds side by side on two cores")
+                    help="run only these seed indices (1..--seeds), e.g. to spread a ladder over "
+                         "machines; on one machine the seeds of one S already run side by side, "
+                         "one per core")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--every", default="1 min", help="output interval [process time]")
     ap.add_argument("--cap", default="10 h", help="process-time cap of one run")
@@ -53,26 +55,31 @@ def main() -> None:
     root = ROOT / "benchmarks" / "results" / "ladder" / a.name
     only = [int(k) for k in a.only.split(",")] if a.only else None
     for S in sorted((float(s) for s in a.S.split(",")), reverse=True):
+        todo = []
         for k in only or range(1, a.seeds + 1):
             seed = scene.beads.seed + 1000 * k
             if load_run(root, scene, S, seed) is not None:
                 print(f"S = {S:g}, seed {seed}: done before, kept", flush=True)
-                continue
-            print(f"S = {S:g}, seed {seed}: running", flush=True)
-            t = time.perf_counter()
-            try:
-                run = thermal_dem(with_scaling(scene, S), seed, cap, every=every,
-                                  progress=False, checkpoint=run_dir(root, S, seed))
-            except KeyboardInterrupt:
-                print(f"S = {S:g}, seed {seed}: interrupted, checkpoint in "
-                      f"{run_dir(root, S, seed)}; rerun the command to continue", flush=True)
-                sys.exit(130)
+            else:
+                todo.append(seed)
+        if not todo:
+            continue
+
+        def finished(seed, run, S=S):
             save_run(root, scene, S, seed, run, every)
             de = run.summary.get("drying_end_s")
             print(f"S = {S:g}, seed {seed}: drying end "
                   f"{de / 3600 if de is not None else math.nan:.3f} h, "
-                  f"{time.perf_counter() - t:.0f} s wall", flush=True)
+                  f"{run.wall_time_s:.0f} s wall", flush=True)
 
+        print(f"S = {S:g}, seeds {', '.join(map(str, todo))}: running", flush=True)
+        try:
+            run_seeds(thermal_dem, with_scaling(scene, S), todo, cap, every, finished,
+                      log=print, checkpoint_of=lambda seed, S=S: run_dir(root, S, seed))
+        except KeyboardInterrupt:
+            print(f"S = {S:g}: interrupted; the unfinished seeds' checkpoints are in "
+                  f"{root / f'S{S:g}'}; rerun the command to continue", flush=True)
+            sys.exit(130)
 
 if __name__ == "__main__":
     main()
