@@ -125,12 +125,16 @@ def warmup_window(scene, sim_duration: float) -> tuple[float, str]:
 class Progress:
     """tqdm bar on stderr: simulated time and steps per second; also times the chunks."""
 
-    def __init__(self, end_step: int, start_step: int, dt: float, n_beads: int, label: str):
+    def __init__(self, end_step: int, start_step: int, dt: float, n_beads: int, label: str,
+                 position: int | None = None):
+        """`position`: the bar's line among the bars of parallel processes (tqdm's; they share
+        tqdm's lock, `coupling.studies.seed_pool`), so that they do not overwrite each other."""
         from tqdm import tqdm
 
         # one rate: the postfix's, which leaves out the first chunk (numba compilation)
         self.bar = tqdm(total=end_step, initial=start_step, unit="step", file=sys.stderr,
                         desc=label, dynamic_ncols=True, mininterval=0.5, leave=False,
+                        position=position,
                         bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
                                    "steps [{elapsed}]{postfix}")
         self.dt, self.n = dt, n_beads

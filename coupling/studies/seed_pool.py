@@ -16,12 +16,21 @@ from __future__ import annotations
 import os
 import signal
 
+#: this worker's index among the pool's (None outside a pool): the line of its progress bar
+_SLOT = None
+
 #: how long a stopped worker may take to finish its chunk and save its checkpoint
 STOP_GRACE_S = 60.0
 
 
-def _init_worker(stop) -> None:
+def _init_worker(stop, slots, bar_lock) -> None:
+    global _SLOT
     import numba
+    from tqdm import tqdm
+
+    with slots.get_lock():
+        _SLOT, slots.value = slots.value, slots.value + 1
+    tqdm.set_lock(bar_lock)  # the workers' bars share one lock and keep to their own lines
 
     # at run time, not through NUMBA_NUM_THREADS: a worker may have loaded numba already (spawn
     # imports the parent's main module), and numba refuses a changed variable at its next compile
@@ -30,6 +39,11 @@ def _init_worker(stop) -> None:
     from coupling import interrupts
 
     interrupts.stop_when(stop.is_set)
+
+
+def worker_slot() -> int | None:
+    """This process's index among the pool's workers (0, 1, ...), None outside a pool."""
+    return _SLOT
 
 
 def cores() -> int:
@@ -75,7 +89,8 @@ def run_seeds(run, scene, seeds: list[int], max_process: float, every, on_done,
             "cores, one numba thread each")
     context = multiprocessing.get_context("spawn")
     stop = context.Event()
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(stop,),
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                               initargs=(stop, context.Value("i", 0), context.RLock()),
                                mp_context=context)
     futures = {}
     try:

@@ -28,7 +28,7 @@ from coupling.statistics.window_length import (CALIBRATION_WARMUP_REVOLUTIONS,
                                                VALIDATE_WINDOW_REVOLUTIONS)
 from coupling.estimate import batch as batch_mod
 from coupling.studies.compare import curve_differences, relative_error, relative_standard_error
-from coupling.studies.seed_pool import rounds, run_seeds
+from coupling.studies.seed_pool import rounds, run_seeds, worker_slot
 from coupling.dem_run.guard import run_contained
 from coupling.dem_run.stability import check_time_step
 from coupling.estimate.indicators import indicators
@@ -122,21 +122,26 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
         observers.append(ck)
         if payload is not None:
             seed_checkpoint.restore_observers(payload, observers, checkpoint)
-    bar = Progress(end_step, sim.step, sim.dt, sim.n, f"dem seed {seed}") if progress else None
+    bar = (Progress(end_step, sim.step, sim.dt, sim.n, f"dem seed {seed}",
+                    position=worker_slot()) if progress else None)
 
     def all_dry() -> bool:  # the coupling's state now (a resumed run replaced the first one)
         return not np.isnan(run.coupling.state.drying_time).any()
 
+    stopped = False
     try:
         run_contained(scene, sim, end_step, observers, on_chunk=bar, outcome=outcome,
                       should_stop=all_dry)
     except KeyboardInterrupt:
+        stopped = True
         if ck is not None:  # stopped between chunks: the state is whole
             ck.save(sim, saved_count=ck.count)
         raise
     finally:
-        if bar is not None:
-            bar.close(sim, "every bead dry" if all_dry() else None)
+        if bar is not None:  # an interrupted run's bar keeps its total (not 100 %)
+            bar.close(sim, "interrupted, checkpoint saved" if stopped and ck is not None
+                      else "interrupted" if stopped else "every bead dry" if all_dry() else None,
+                      complete=not stopped)
     run.sampler.finish(sim)
     total = spent()
     rate = sim.n * total["timed_steps"] / max(total["timed_s"], 1e-9)

@@ -114,3 +114,22 @@ def test_ctrl_c_lets_the_running_seeds_save_their_checkpoints(tmp_path):
                             checkpoint_of=lambda seed: tmp_path / f"seed{seed}")
     assert (tmp_path / "seed2" / "saved").exists()
     assert time.monotonic() - t < seed_pool.STOP_GRACE_S
+
+
+def slot_run(scene, seed, max_process, every=None):
+    import os
+    import time
+
+    time.sleep(1.0)  # long enough that both workers take a seed
+    return os.getpid(), seed_pool.worker_slot()
+
+
+def test_each_worker_has_its_own_progress_line():
+    """Each worker's index (its bar's tqdm position) is its own: two workers, two lines."""
+    if seed_pool.cores() < 2:
+        pytest.skip("one core")
+    assert seed_pool.worker_slot() is None  # outside a pool: tqdm's default line
+    runs = seed_pool.run_seeds(slot_run, None, [1, 2], 1.0, None, lambda s, r: None)
+    by_pid = {pid: slot for pid, slot in runs.values()}
+    assert set(by_pid.values()) <= {0, 1}
+    assert len(set(by_pid.values())) == len(by_pid)  # another process, another line
