@@ -11,6 +11,19 @@ VALIDATE_SMALL = ROOT / "scenes" / "validate_small.toml"
 SMALL_BED = ("beads.count=40", "drum.diameter=50 mm", "drum.length=15 mm", "drum.speed=30 rpm")
 
 
+def cli_env() -> dict[str, str]:
+    """The environment of a `lyodrum` subprocess started by a test: under pytest-xdist one numba
+    thread, as the workers themselves run (tests/conftest.py), so that its parallel kernels do
+    not wait on the other workers' cores (each prange chunk waits for the slowest thread); else
+    the test's own environment. Tests of the threaded paths set the count themselves."""
+    import os
+
+    env = dict(os.environ)
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        env["NUMBA_NUM_THREADS"] = "1"
+    return env
+
+
 def set_options(items) -> list[str]:
     """`--set` options of the command line for scene overrides KEY=VALUE."""
     return [a for s in items for a in ("--set", s)]

@@ -6,7 +6,7 @@ import sys
 
 import pandas as pd
 import pytest
-from tests.common import ROOT
+from tests.common import ROOT, cli_env
 
 SCENE = str(ROOT / "scenes" / "paper_drum.toml")
 
@@ -20,7 +20,7 @@ KEYS = ["drying_end_s", "drying_end_ci_s", "primary_drying_end_s", "water_conten
 
 def estimate(*args, cwd=None):
     p = subprocess.run([sys.executable, "-m", "cli", "estimate", SCENE, "--json", *args],
-                       capture_output=True, text=True, cwd=cwd or ROOT, timeout=600)
+                       capture_output=True, text=True, cwd=cwd or ROOT, env=cli_env(), timeout=600)
     return p
 
 

@@ -12,7 +12,7 @@ from cli.main import main
 from coupling.output.tables import read_table
 from coupling.scene.load import load
 from coupling.estimate.reduced_run import run_reduced
-from tests.common import PAPER, ROOT
+from tests.common import PAPER, ROOT, cli_env
 
 FAST = ["reduced.replicates=2", "reduced.contacts.model=constant", "beads.count=50",
         "effects.gas_conduction=true", "effects.radiation=true", "effects.vapour_transport=true",
@@ -29,9 +29,12 @@ def sets(items):
 def designed(tmp_path_factory):
     d = tmp_path_factory.mktemp("design")
     out, plot = d / "design.csv", d / "design.png"
+    # one Dask worker: the points are the same wherever they run (tests/coupling/studies/
+    # test_sweep.py), and a second worker process would load (on a cold numba cache: compile)
+    # the same kernels beside the suite's other worker
     r = subprocess.run([sys.executable, "-m", "cli", "design", str(PAPER), *sets(FAST), *GRID,
-                        "--out", str(out), "--plot", str(plot), "--json"],
-                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+                        "--out", str(out), "--plot", str(plot), "--json", "--workers", "1"],
+                       capture_output=True, text=True, cwd=ROOT, env=cli_env(), timeout=600)
     assert r.returncode == 0, r.stderr
     return out, plot, json.loads(r.stdout), r.stderr
 

@@ -15,6 +15,7 @@ from coupling.errors import InputError
 from coupling.estimate.reduced_run import estimate_fields, run_reduced
 from coupling.scene.load import SHIPPED_SCENES, load, require_statistics
 from coupling.output.summary_text import estimate_summary
+from tests.common import cli_env
 
 ROOT = Path(__file__).resolve().parents[3]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
@@ -126,7 +127,7 @@ def test_a_copied_scene_is_pointed_at_the_shipped_statistics(tmp_path):
 def test_without_json_the_summary_is_on_stdout(tmp_path):
     p = subprocess.run([sys.executable, "-m", "cli", "estimate", str(PAPER), "--set",
                         "reduced.replicates=2", "--set", "process.water_content_limit=0.2"],
-                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+                       capture_output=True, text=True, cwd=ROOT, env=cli_env(), timeout=600)
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("lyodrum estimate: paper-drum")
     assert "drying end (every bead X <= 0.2)" in p.stdout

@@ -23,9 +23,12 @@ ROOT = Path(__file__).resolve().parents[3]
 PAPER = ROOT / "scenes" / "paper_drum.toml"
 # --every 1 min, the default, 2 h (rows thinned to the nearest whole
 # number of solver steps); each is a whole run, so one thinning stands for all (30 min was a
-# second one, dropped for the suite's time)
+# second one, dropped for the suite's time). 1 min is below the paper's step (14 min: the
+# "at least one step" rounding, and where an --every that capped the step would show); the gas
+# gap's step is 18 s, its pilot's 40 s, so there 1 min took the same path as 2 h (both above
+# either step, both rounded and noted) and is not run
 EVERY = (60.0, None, 7200.0)
-VARIANTS = {"paper": [], "gas gap": ["effects.gas_conduction=true"]}
+VARIANTS = {"paper": ([], EVERY), "gas gap": (["effects.gas_conduction=true"], (None, 7200.0))}
 
 
 def scene(sets):
@@ -35,8 +38,9 @@ def scene(sets):
 
 @pytest.fixture(scope="module", params=list(VARIANTS))
 def runs(request):
-    sc = scene(VARIANTS[request.param])
-    return sc, {e: run_reduced(sc, every=e) for e in EVERY}
+    sets, everies = VARIANTS[request.param]
+    sc = scene(sets)
+    return sc, {e: run_reduced(sc, every=e) for e in everies}
 
 
 def test_drying_end_and_indicators_do_not_depend_on_every(runs):
@@ -78,6 +82,10 @@ def test_every_sets_the_rows_only_and_says_when_it_is_rounded(runs):
         assert abs(gap[0] - every) <= 0.5 * dt  # the nearest whole number of solver rows
         assert s["output_interval_s"] == pytest.approx(gap[0])
         assert ts["time_s"].iloc[-1] == outs[None].ts["time_s"].iloc[-1]  # the stop is kept
+        # 2 h is no whole number of either scene's steps: a note says why
+        assert any("not by --every" in n for n in s["notes"])
+    if 60.0 not in outs:  # the gas gap (EVERY)
+        return
     # 1 min: the nearest whole number of solver steps, at least one (the paper's step is
     # 14 min: its rows are the solver's), and a note says why the interval is not 1 min
     s = outs[60.0].summary

@@ -13,7 +13,7 @@ import pytest
 
 from coupling.estimate.reduced_run import run_reduced
 from coupling.scene.load import load
-from tests.common import PAPER, ROOT
+from tests.common import PAPER, ROOT, cli_env
 
 SMALL = ROOT / "scenes" / "validate_small.toml"
 PATHS = ("effects.gas_conduction=true", "effects.radiation=true")
@@ -82,7 +82,7 @@ def test_narrow_pores_slow_the_batch_and_are_reported_against_the_limit(heat_lim
 
 def lyodrum(*args):
     return subprocess.run([sys.executable, "-m", "cli", *args], capture_output=True, text=True,
-                          cwd=ROOT, timeout=300)
+                          cwd=ROOT, env=cli_env(), timeout=300)
 
 
 @pytest.mark.parametrize("sets, keys", [

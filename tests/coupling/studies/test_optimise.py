@@ -11,7 +11,7 @@ import pytest
 from coupling.estimate.reduced_run import run_reduced
 from coupling.scene.load import load
 from coupling.studies.optimise import RAMP_S, recipe_rows
-from tests.common import PAPER, ROOT
+from tests.common import PAPER, ROOT, cli_env
 
 FAST = ["reduced.replicates=2", "reduced.contacts.model=constant", "beads.count=50",
         "effects.gas_conduction=true", "effects.radiation=true", "effects.vapour_transport=true",
@@ -35,10 +35,12 @@ def test_recipe_rows_hot_safe_and_hot_again():
 @pytest.fixture(scope="module")
 def optimised(tmp_path_factory):
     d = tmp_path_factory.mktemp("optimise")
+    # one numba thread (cli_env) for the optimiser's estimates in the command's own process, one
+    # Dask worker for the grid (as tests/coupling/commands/test_design.py)
     r = subprocess.run([sys.executable, "-m", "cli", "design", str(PAPER),
                         *[a for s in FAST for a in ("--set", s)], *GRID, "--out",
-                        str(d / "d.csv"), "--optimise", "--json"], capture_output=True,
-                       text=True, cwd=ROOT, timeout=900)
+                        str(d / "d.csv"), "--optimise", "--json", "--workers", "1"],
+                       capture_output=True, text=True, cwd=ROOT, env=cli_env(), timeout=900)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)["optimised"], r.stderr
 

@@ -23,7 +23,7 @@ from coupling.studies.accuracy.ledger import ROW_KEYS
 from coupling.studies.accuracy.reduced_knobs import REPLICATES, STEP_FRACTIONS
 from coupling.studies.accuracy.study import study
 from coupling.scene.load import load
-from tests.common import ROOT
+from tests.common import ROOT, cli_env
 
 SCENE = ROOT / "scenes" / "paper_drum.toml"
 TINY = ["beads.count=40", "reduced.replicates=2"]
@@ -49,8 +49,15 @@ def constant():
 def stochastic():
     # every reduced knob, the CVODE reference included: the budget is not what these tests are
     # about, so it is far above need (idle the study takes ~25 s whatever the budget above
-    # that; 240 s left the reference out on a machine loaded 2.3x, estimated 106 s)
-    return study(load(SCENE, STOCHASTIC), 3600.0, log=lambda m: None, dem=False)
+    # that; 240 s left the reference out on a machine loaded 2.3x, estimated 106 s). The bead
+    # and replicate ladders with their two cheapest rungs: of them these tests read the columns
+    # and the order only (the four-rung ladders run in `constant`, whose tests count them)
+    from coupling.studies.accuracy import reduced_knobs
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(reduced_knobs, "BEAD_FACTORS", reduced_knobs.BEAD_FACTORS[:2])
+        mp.setattr(reduced_knobs, "REPLICATES", reduced_knobs.REPLICATES[:2])
+        return study(load(SCENE, STOCHASTIC), 3600.0, log=lambda m: None, dem=False)
 
 
 def test_step_ladder_error_shrinks_monotonically_in_the_constant_model(constant):
@@ -111,12 +118,13 @@ def test_rows_have_their_columns_and_numbers(stochastic):
     for knob in {r["knob"] for r in stochastic["rows"]}:
         assert knob in stochastic["reference"]
     beads = [int(r["setting"]) for r in knob_rows(stochastic, "reduced.beads")]
-    assert beads == sorted(beads) and beads[0] == 40
+    assert beads == [40, 80]  # from the cheapest: beads.count, then twice it
 
 
 def cli(*args, timeout=120):
     return subprocess.run([sys.executable, "-m", "cli", "accuracy", str(SCENE), *args],
-                          capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+                          capture_output=True, text=True, cwd=ROOT, env=cli_env(),
+                          timeout=timeout)
 
 
 @pytest.fixture(scope="module")
