@@ -9,11 +9,15 @@ is fixed by the bead count, so the chunks of an interrupted run and an uninterru
 the same steps). `coupling.studies.dem_store.save_run` deletes the checkpoint once the finished
 run is stored: only results are kept, not the bulk.
 
-What the run must share with its checkpoint (the `key`): S, seed, the process-time cap, the
-output interval, the checkpoint period and every setting the DEM reads (the scene's resolved
-settings less the reduced model's), each as canonical JSON text (so that NaN equals NaN). The
-code is not part of the key: a checkpoint continued by a changed DEM gives a run of mixed
-versions, which is the user's call.
+What the run must share with its checkpoint (the `key`): S, seed, the output interval, the
+checkpoint period and every setting the DEM reads (the scene's resolved settings less the
+reduced model's), each as canonical JSON text (so that NaN equals NaN). The process-time cap is
+part of it only without an output interval (the default interval, and with it the thermal
+update's, is a share of the cap): a run ends when its last bead is dry, before any cap, so
+`benchmarks/dem_ladder.py` (cap 10 h) and `validate` (a cap from the reduced model's estimate),
+both with an interval, continue each other's runs; the continuing call's cap is the one that
+holds. The code is not part of the key
+either: a checkpoint continued by a changed DEM gives a run of mixed versions, the user's call.
 """
 from __future__ import annotations
 
@@ -34,12 +38,17 @@ def period_steps(n_beads: int) -> int:
     return max(1, math.ceil(CHECKPOINT_PARTICLE_STEPS / max(n_beads, 1)))
 
 
+#: key fields of checkpoints written before the cap left the key (2026-12-25): not compared
+FORMER_KEYS = ("max_process_s",)
+
+
 def run_key(scene, seed: int, max_process_s: float, every: float | None, steps: int) -> dict:
     from coupling.studies.dem_store import NOT_DEM, settings_record
 
     key = {"S": float(scene.dem.thermal_time_scaling), "seed": int(seed),
-           "max_process_s": float(max_process_s),
            "every_s": None if every is None else float(every), "period_steps": int(steps)}
+    if every is None:
+        key["cap_s"] = float(max_process_s)
     key.update({f"setting {k}": v for k, v in settings_record(scene).items()
                 if not k.startswith(NOT_DEM)})
     return {k: json.dumps(v, sort_keys=True) for k, v in key.items()}
@@ -49,7 +58,7 @@ def load(directory: Path, key: dict) -> dict | None:
     """The checkpoint in `directory` (`dem.checkpoint.load_checkpoint`'s payload), or None;
     exit 2 naming the file when it is not a checkpoint or one of another run."""
     try:
-        return load_checkpoint(directory, key)
+        return load_checkpoint(directory, key, ignore=FORMER_KEYS)
     except CheckpointInvalid as exc:
         raise InputError(str(exc.path), (), f"{exc.reason}; delete it to start this DEM run "
                          "afresh") from None
@@ -58,6 +67,16 @@ def load(directory: Path, key: dict) -> dict | None:
                          "this checkpoint of an unfinished DEM run was made with other settings "
                          "(these differ); use another --resume folder, or delete it to start "
                          "the run afresh") from None
+
+
+def thermal_start_step(payload: dict, S: float, dt: float) -> int:
+    """The step at which the checkpoint's thermal run started (checkpoints written before
+    ``start_step`` was kept: their end step less their cap)."""
+    extra = payload["extra"]
+    if "start_step" in extra:
+        return int(extra["start_step"])
+    cap = float(json.loads(payload["key"]["max_process_s"]))
+    return int(extra["end_step"]) - int(round(cap / S / dt))
 
 
 def simulation(payload: dict, params, effects, n_beads: int, directory: Path):

@@ -94,24 +94,26 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
         sim, _ = initial_simulation(scene, params, effects, seed)
         run_contained(scene, sim, sim.step + int(round(warmup_seconds(scene) / sim.dt)), [],
                       outcome=outcome)
-        t0 = sim.time
-        end_step = sim.step + int(round(sim_duration / sim.dt))
+        t0, start_step = sim.time, sim.step
         before = {"wall_s": 0.0, "timed_steps": 0, "timed_s": 0.0}
     else:
         sim = seed_checkpoint.simulation(payload, params, effects, scene.beads.count, checkpoint)
         extra = payload["extra"]
-        t0, end_step = float(extra["t0"]), int(extra["end_step"])
+        t0 = float(extra["t0"])
+        start_step = seed_checkpoint.thermal_start_step(payload, S, sim.dt)
         before = {k: extra[k] for k in ("wall_s", "timed_steps", "timed_s")}
         print(f"validate: DEM seed {seed} at S = {S:g}: continuing from "
               f"{checkpoint_path(checkpoint)} at {(sim.time - t0) * S / 3600:.3f} h of process "
               "time", file=sys.stderr, flush=True)
+    end_step = start_step + int(round(sim_duration / sim.dt))  # this call's cap
     run = setup_thermal(scene, sim, params, sim_duration, every=every, t0=t0)
     observers = [run.sampler]
     steps0, tw = sim.step, time.perf_counter()
 
     def spent() -> dict:
         now = time.perf_counter()
-        return {"t0": t0, "end_step": end_step, "wall_s": before["wall_s"] + now - wall0,
+        return {"t0": t0, "start_step": start_step, "end_step": end_step,
+                "wall_s": before["wall_s"] + now - wall0,
                 "timed_steps": before["timed_steps"] + sim.step - steps0,
                 "timed_s": before["timed_s"] + now - tw}
 

@@ -73,11 +73,30 @@ def test_a_checkpoint_of_other_settings_is_exit_2_naming_them(tmp_path, monkeypa
     with pytest.raises(InputError) as err:
         v.thermal_dem(small_scene("drum.wall_temperature=30 degC"), SEED, 2 * CAP,
                       progress=False, checkpoint=tmp_path)
-    assert set(err.value.keys) == {"max_process_s", "drum.wall_temperature"}
+    assert set(err.value.keys) == {"cap_s", "drum.wall_temperature"}
     assert str(checkpoint_path(tmp_path)) in str(err.value)
     (tmp_path / "checkpoint.npz").write_bytes(b"not a checkpoint")
     with pytest.raises(InputError, match="not a checkpoint of lyodrum"):
         v.thermal_dem(small_scene(), SEED, CAP, progress=False, checkpoint=tmp_path)
+
+
+def test_with_an_output_interval_another_cap_continues_the_same_run(tmp_path, monkeypatch,
+                                                                   frequent):
+    """`dem_ladder.py` and `validate` cap a run differently; with an output interval the cap
+    is not part of the key, and a run that dries before both caps is the same run."""
+    every = 2000.0  # [s of process time]
+    whole = v.thermal_dem(small_scene(), SEED, CAP, every=every, progress=False,
+                          checkpoint=tmp_path / "a")
+    with monkeypatch.context() as m:
+        stop_after(m, 60)
+        with pytest.raises(KeyboardInterrupt):
+            v.thermal_dem(small_scene(), SEED, 3 * CAP, every=every, progress=False,
+                          checkpoint=tmp_path / "b")
+    interrupts.reset()
+    rest = v.thermal_dem(small_scene(), SEED, CAP, every=every, progress=False,
+                         checkpoint=tmp_path / "b")
+    pd.testing.assert_frame_equal(rest.beads, whole.beads, check_exact=True)
+    pd.testing.assert_frame_equal(rest.ts, whole.ts, check_exact=True)
 
 
 def test_the_store_drops_the_checkpoint_of_a_run_it_keeps(tmp_path, monkeypatch, frequent):
