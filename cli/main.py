@@ -118,7 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scaling", metavar="S[,S...]",
                    help="thermal time scaling S of the comparison (instead of the budget's choice); "
                         "a comma list runs a ladder, one row per S, with the DEM's limit S -> 1")
-    p.add_argument("--seeds", metavar="N", type=_positive_int, help="DEM seeds per S (default 3)")
+    p.add_argument("--seeds", metavar="N[,N...]",
+                   help="DEM seeds per S (default 3), or one count per --scaling value, e.g. "
+                        "3,3,3,1 (a costly low S with fewer seeds)")
     p.add_argument("--reduced-mode", metavar="MODE", default="auto",
                    help="auto (the estimate's choice at that S), replay, renewal (the modes of an "
                         "S = 1 estimate), or a comma list of them")

@@ -82,6 +82,26 @@ def _scalings(text: str | None) -> list[float] | None:
     return values
 
 
+def _seed_counts(text: str | None, scalings: list[float] | None):
+    """`--seeds`: None (the default), one count (int) for every S, or {S: count}, one count per
+    `--scaling` value in its order."""
+    if text is None:
+        return None
+    try:
+        counts = [int(v) for v in str(text).split(",")]
+    except ValueError:
+        raise InputError("--seeds", (), f'"{text}" is not a whole number or a comma list of '
+                                        "them") from None
+    if any(c < 1 for c in counts):
+        raise InputError("--seeds", (), f"each seed count must be at least 1, got {text}")
+    if len(counts) == 1:
+        return counts[0]
+    if scalings is None or len(counts) != len(scalings):
+        raise InputError("--seeds", (), f"{len(counts)} seed counts need as many --scaling "
+                                        f"values, one count per S (got {text})")
+    return dict(zip(scalings, counts))
+
+
 def _modes(text: str) -> list[str]:
     modes = [m.strip() for m in text.split(",")]
     bad = [m for m in modes if m not in MODES]
@@ -107,7 +127,7 @@ def run(scene: Scene, args) -> int:
     scalings = _scalings(getattr(args, "scaling", None))
     modes = _modes(getattr(args, "reduced_mode", None) or "auto")
     stats = _statistics(scene, getattr(args, "statistics", None))
-    seeds = getattr(args, "seeds", None)
+    seeds = _seed_counts(getattr(args, "seeds", None), scalings)
     store = getattr(args, "resume", None)
     if scalings is None and len(modes) > 1:
         raise InputError("--reduced-mode", (), "several modes are compared on a ladder: give "

@@ -39,12 +39,17 @@ FIT_MAX_S = 100.0
 EVERY_FRACTION = 1.0 / 300.0
 
 
-def ladder_cost_s(scene, scalings, n_seeds: int, t_dry: float, rate: float, dt: float) -> float:
+def seeds_at(n_seeds, S: float) -> int:
+    """The DEM seeds at S: `n_seeds` an int for every S, or {S: count}."""
+    return int(n_seeds[S]) if isinstance(n_seeds, dict) else int(n_seeds)
+
+
+def ladder_cost_s(scene, scalings, n_seeds, t_dry: float, rate: float, dt: float) -> float:
     """Wall seconds the DEM runs of the ladder need (none stored): per S, the seeds side by side
     on the cores (`coupling.studies.seed_pool.rounds` seeds' run times) x (warm-up + DRY_MARGIN
     x drying end / S) / dt x N / rate."""
     per_step = scene.beads.count / rate
-    return sum(rounds(n_seeds) * (warmup_seconds(scene) + DRY_MARGIN * t_dry / S) / dt * per_step
+    return sum(rounds(seeds_at(n_seeds, S)) * (warmup_seconds(scene) + DRY_MARGIN * t_dry / S) / dt * per_step
                for S in scalings)
 
 
@@ -97,7 +102,7 @@ def limit_fit(points: list[tuple[float, float, float]], power: float = 1.0) -> d
             "residuals_s": resid.tolist(), "dof": dof}
 
 
-def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds: int = 3, stats=None,
+def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds=3, stats=None,
                     store=None, budget_s: float | None = None, log=None) -> dict:
     """The ladder (module docstring): ``ladder`` (one `validate` object per S and mode),
     ``dem_limit`` (the fits), ``estimate_S1`` (the reduced model at S = 1 as `estimate` runs
@@ -113,8 +118,9 @@ def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds: int = 3, stats
         raise ValueError("the reduced model finds no drying end within process.duration: "
                          "nothing to validate")
     cost = ladder_cost_s(scene, scalings, n_seeds, t_dry, rate, dt)
-    log(f"validate: ladder S = {', '.join(f'{S:g}' for S in scalings)}, {n_seeds} DEM seeds "
-        f"each: ~{cost / 3600:.2g} h of DEM on this machine if none is stored")
+    log(f"validate: ladder S = {', '.join(f'{S:g}' for S in scalings)}, "
+        f"{', '.join(str(seeds_at(n_seeds, S)) for S in scalings)} DEM seeds: "
+        f"~{cost / 3600:.2g} h of DEM on this machine if none is stored")
     if budget_s is not None and cost > budget_s and store is None:
         raise ValueError(f"the ladder's DEM runs need ~{cost:.0f} s, the budget is "
                          f"{budget_s:.0f} s: give a larger --budget, fewer S or seeds, or "
@@ -127,7 +133,8 @@ def validate_ladder(scene, scalings, *, modes=("auto",), n_seeds: int = 3, stats
         t_red = max((r[0].summary["drying_end_s"] or 0.0) for r in reduced.values())
         max_process = min(scene.process.duration,
                           DRY_MARGIN * 2.0 * t_red if t_red else scene.process.duration)
-        dem, run_notes = dem_runs(scene, S, n_seeds, max_process, every, store, log)
+        dem, run_notes = dem_runs(scene, S, seeds_at(n_seeds, S), max_process, every, store,
+                                  log)
         notes.extend(run_notes)
         for m in modes:
             out = compare(scene, S, stats, dem, every, m, reduced[m])

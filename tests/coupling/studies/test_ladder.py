@@ -41,6 +41,20 @@ def test_limit_fit_inflates_its_error_by_the_scatter_about_the_line():
     assert fit["at_S1_se_s"] == pytest.approx(exact["at_S1_se_s"] * math.sqrt(chi2 / 1), rel=1e-9)
 
 
+def test_a_seed_count_per_S_sets_the_seeds_and_the_cost_there():
+    from coupling.commands.validate import _seed_counts
+    from coupling.studies.ladder import ladder_cost_s, seeds_at
+    from coupling.studies.seed_pool import rounds
+
+    assert _seed_counts("3", [300.0, 10.0]) == 3
+    per_S = _seed_counts("3,1", [300.0, 10.0])
+    assert per_S == {300.0: 3, 10.0: 1} and seeds_at(per_S, 10.0) == 1 and seeds_at(2, 10.0) == 2
+    scene = load(SMALL)
+    one = {S: ladder_cost_s(scene, [S], 1, 3600.0, 1e6, 1e-5) for S in (300.0, 10.0)}
+    assert ladder_cost_s(scene, [300.0, 10.0], per_S, 3600.0, 1e6, 1e-5) == pytest.approx(
+        rounds(3) * one[300.0] + rounds(1) * one[10.0])
+
+
 def test_limit_fit_needs_two_points():
     assert limit_fit([(10.0, 1.0, 0.1)]) is None
     assert limit_fit([(10.0, None, None), (30.0, 2.0, 0.1)]) is None
@@ -128,6 +142,10 @@ def test_a_setting_unknown_to_a_stored_run_is_a_note_not_a_refusal(tmp_path):
     (["--scaling", "nan"], "--scaling"),
     (["--scaling", "100", "--reduced-mode", "fast"], "--reduced-mode"),
     (["--reduced-mode", "replay,renewal"], "--reduced-mode"),
+    (["--scaling", "100,30", "--seeds", "3,1,1"], "--seeds"),
+    (["--seeds", "3,1"], "--seeds"),
+    (["--seeds", "0"], "--seeds"),
+    (["--seeds", "three"], "--seeds"),
 ])
 def test_bad_ladder_options_exit_2_naming_the_option(argv, key, capsys):
     from cli.main import main
