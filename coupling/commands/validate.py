@@ -166,6 +166,7 @@ def run(scene: Scene, args) -> int:
         kept = (f"; the finished DEM runs are kept in {store} and the unfinished ones' "
                 "checkpoints beside them: rerun the same command to continue" if store else
                 ": nothing written (with --resume DIR the DEM runs would be kept)")
+        print(file=sys.stderr)  # off the line of the last worker's progress bar
         print(f"interrupted during: {where}. A comparison needs the calibration, the reduced "
               f"run and every DEM seed: nothing was compared{kept}", file=sys.stderr)
         return 130
@@ -230,6 +231,14 @@ def _run_ladder(scene: Scene, args, scalings, modes, stats, seeds, store) -> int
                               stats=stats, store=store, budget_s=args.budget)
     except ValueError as exc:
         raise InputError(scene.path, (), str(exc)) from None
+    except KeyboardInterrupt:
+        print(file=sys.stderr)  # off the line of the last worker's progress bar
+        print("interrupted: the ladder compares nothing until every S has its DEM seeds; "
+              + (f"the finished DEM runs are kept in {store} and the unfinished ones' "
+                 "checkpoints beside them: rerun the same command to continue" if store else
+                 "nothing written (with --resume DIR the DEM runs would be kept)"),
+              file=sys.stderr)
+        return 130
     out.pop("tables")
     for row in out["ladder"]:
         row["acceptance"] = verdict(row)
