@@ -216,9 +216,8 @@ def read_checkpoint(path) -> dict:
     return {"format": FORMAT, "key": key, "step": step, **tree}
 
 
-def load_checkpoint(directory, key: dict, ignore: tuple = ()) -> dict | None:
-    """The checkpoint of DIR, or None when there is none; key fields in `ignore` are not
-    compared (fields a caller no longer keys on, in checkpoints written when it did).
+def load_checkpoint(directory, key: dict) -> dict | None:
+    """The checkpoint of DIR, or None when there is none.
 
     Raises
     ------
@@ -237,8 +236,7 @@ def load_checkpoint(directory, key: dict, ignore: tuple = ()) -> dict | None:
         return None
     payload = read_checkpoint(path)
     theirs = payload["key"]
-    differ = sorted(k for k in set(key) | set(theirs)
-                    if k not in ignore and key.get(k) != theirs.get(k))
+    differ = sorted(k for k in set(key) | set(theirs) if key.get(k) != theirs.get(k))
     if differ:
         raise CheckpointMismatch(path, differ)
     return payload

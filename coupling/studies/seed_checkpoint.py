@@ -38,10 +38,6 @@ def period_steps(n_beads: int) -> int:
     return max(1, math.ceil(CHECKPOINT_PARTICLE_STEPS / max(n_beads, 1)))
 
 
-#: key fields of checkpoints written before the cap left the key (2026-12-25): not compared
-FORMER_KEYS = ("max_process_s",)
-
-
 def run_key(scene, seed: int, max_process_s: float, every: float | None, steps: int) -> dict:
     from coupling.studies.dem_store import NOT_DEM, settings_record
 
@@ -58,7 +54,7 @@ def load(directory: Path, key: dict) -> dict | None:
     """The checkpoint in `directory` (`dem.checkpoint.load_checkpoint`'s payload), or None;
     exit 2 naming the file when it is not a checkpoint or one of another run."""
     try:
-        return load_checkpoint(directory, key, ignore=FORMER_KEYS)
+        return load_checkpoint(directory, key)
     except CheckpointInvalid as exc:
         raise InputError(str(exc.path), (), f"{exc.reason}; delete it to start this DEM run "
                          "afresh") from None
@@ -67,16 +63,6 @@ def load(directory: Path, key: dict) -> dict | None:
                          "this checkpoint of an unfinished DEM run was made with other settings "
                          "(these differ); use another --resume folder, or delete it to start "
                          "the run afresh") from None
-
-
-def thermal_start_step(payload: dict, S: float, dt: float) -> int:
-    """The step at which the checkpoint's thermal run started (checkpoints written before
-    ``start_step`` was kept: their end step less their cap)."""
-    extra = payload["extra"]
-    if "start_step" in extra:
-        return int(extra["start_step"])
-    cap = float(json.loads(payload["key"]["max_process_s"]))
-    return int(extra["end_step"]) - int(round(cap / S / dt))
 
 
 def simulation(payload: dict, params, effects, n_beads: int, directory: Path):

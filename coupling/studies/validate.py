@@ -100,7 +100,7 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
         sim = seed_checkpoint.simulation(payload, params, effects, scene.beads.count, checkpoint)
         extra = payload["extra"]
         t0 = float(extra["t0"])
-        start_step = seed_checkpoint.thermal_start_step(payload, S, sim.dt)
+        start_step = int(extra["start_step"])
         before = {k: extra[k] for k in ("wall_s", "timed_steps", "timed_s")}
         print(f"validate: DEM seed {seed} at S = {S:g}: continuing from "
               f"{checkpoint_path(checkpoint)} at {(sim.time - t0) * S / 3600:.3f} h of process "
@@ -112,8 +112,7 @@ def thermal_dem(scene: Scene, seed: int, max_process_s: float, *, every: float |
 
     def spent() -> dict:
         now = time.perf_counter()
-        return {"t0": t0, "start_step": start_step, "end_step": end_step,
-                "wall_s": before["wall_s"] + now - wall0,
+        return {"t0": t0, "start_step": start_step, "wall_s": before["wall_s"] + now - wall0,
                 "timed_steps": before["timed_steps"] + sim.step - steps0,
                 "timed_s": before["timed_s"] + now - tw}
 
